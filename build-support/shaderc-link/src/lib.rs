@@ -1,0 +1,2 @@
+//! Link-only crate: see `build.rs`. Depend on it next to `shaderc`.
+#![no_std]

@@ -1,0 +1,85 @@
+//! Compiles every shader in `glsl/` (`.vert`, `.frag`, `.comp`) to SPIR-V in
+//! `OUT_DIR` with shaderc. Constants shared with Rust come from
+//! `src/shader_defs.rs` as macro definitions. A compile error fails the build and
+//! shows the shader file and line.
+use std::path::{Path, PathBuf};
+
+// Links glslang and SPIRV-Tools beside Debian's libshaderc (see build-support/).
+extern crate shaderc_link;
+
+#[allow(dead_code)]
+mod defs {
+    include!("src/shader_defs.rs");
+}
+
+fn main() {
+    let glsl = Path::new("glsl");
+    let out = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
+    println!("cargo:rerun-if-changed=src/shader_defs.rs");
+    watch(glsl);
+
+    let compiler = shaderc::Compiler::new().expect("shaderc compiler");
+    let mut failed = Vec::new();
+    for entry in std::fs::read_dir(glsl).expect("glsl/") {
+        let path = entry.expect("glsl entry").path();
+        let kind = match path.extension().and_then(|e| e.to_str()) {
+            Some("vert") => shaderc::ShaderKind::Vertex,
+            Some("frag") => shaderc::ShaderKind::Fragment,
+            Some("comp") => shaderc::ShaderKind::Compute,
+            _ => continue,
+        };
+        let source = std::fs::read_to_string(&path).expect("read shader");
+        let mut options = shaderc::CompileOptions::new().expect("shaderc options");
+        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+        options.set_generate_debug_info();
+        options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+        for (name, value) in defs::SHADER_DEFINES {
+            options.add_macro_definition(name, Some(&value.to_string()));
+        }
+        options.set_include_callback(|name, _ty, from, _depth| {
+            let base = Path::new(from).parent().unwrap_or(Path::new("glsl")).to_path_buf();
+            for dir in [base, PathBuf::from("glsl")] {
+                let candidate = dir.join(name);
+                if let Ok(content) = std::fs::read_to_string(&candidate) {
+                    return Ok(shaderc::ResolvedInclude {
+                        resolved_name: candidate.to_string_lossy().into_owned(),
+                        content,
+                    });
+                }
+            }
+            Err(format!("include {name} not found (from {from})"))
+        });
+        let name = path.to_string_lossy().into_owned();
+        match compiler.compile_into_spirv(&source, kind, &name, "main", Some(&options)) {
+            Ok(artifact) => {
+                let file = path.file_name().unwrap().to_string_lossy().into_owned();
+                std::fs::write(out.join(format!("{file}.spv")), artifact.as_binary_u8())
+                    .expect("write spv");
+                if artifact.get_num_warnings() > 0 {
+                    for line in artifact.get_warning_messages().lines() {
+                        println!("cargo:warning={line}");
+                    }
+                }
+            }
+            Err(e) => failed.push(e.to_string()),
+        }
+    }
+    if !failed.is_empty() {
+        for f in &failed {
+            eprintln!("{f}");
+        }
+        panic!("shader compilation failed:\n{}", failed.join("\n"));
+    }
+}
+
+fn watch(dir: &Path) {
+    println!("cargo:rerun-if-changed={}", dir.display());
+    for entry in std::fs::read_dir(dir).expect("read glsl dir").flatten() {
+        let p = entry.path();
+        if p.is_dir() {
+            watch(&p);
+        } else {
+            println!("cargo:rerun-if-changed={}", p.display());
+        }
+    }
+}

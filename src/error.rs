@@ -1,0 +1,80 @@
+//! The crate's one error type. Variants are the things a caller can act on:
+//! a bad input file (with the file and the field), no usable Vulkan device, a
+//! failed Vulkan call, I/O and image encoding.
+use std::path::PathBuf;
+
+use ash::vk;
+
+/// Result alias used across the crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong, with enough context to say where.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A scene file (or a glTF file it names) is invalid: `field` is a JSON-path
+    /// like `lights[2].attenuation` or a glTF path like `meshes[0].primitives[1]`.
+    #[error("{}: {field}: {reason}", file.display())]
+    Scene {
+        /// The file at fault.
+        file: PathBuf,
+        /// The field at fault.
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An image could not be decoded or encoded.
+    #[error("{}: {reason}", path.display())]
+    Image {
+        /// The image file (or the glTF that embeds it).
+        path: PathBuf,
+        /// What failed.
+        reason: String,
+    },
+    /// The Vulkan loader or driver is missing, or no device fits.
+    #[error("no usable Vulkan device: {0}")]
+    NoDevice(String),
+    /// The device lacks a feature, format or limit this crate needs.
+    #[error("the Vulkan device lacks {0}")]
+    MissingFeature(String),
+    /// A Vulkan call failed.
+    #[error("Vulkan call {call} failed: {result}")]
+    Vulkan {
+        /// The function that failed.
+        call: &'static str,
+        /// Its result code.
+        result: vk::Result,
+    },
+    /// GPU memory allocation failed.
+    #[error("GPU memory allocation failed: {0}")]
+    Allocation(String),
+    /// A request the renderer cannot honor (e.g. a resolution above the device limit).
+    #[error("{0}")]
+    Invalid(String),
+}
+
+impl Error {
+    /// Shorthand for a [`Error::Scene`].
+    pub fn scene(file: impl Into<PathBuf>, field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::Scene { file: file.into(), field: field.into(), reason: reason.into() }
+    }
+}
+
+/// Maps a raw `vk::Result` error to [`Error::Vulkan`] naming the call.
+pub(crate) trait VkContext<T> {
+    fn vk(self, call: &'static str) -> Result<T>;
+}
+
+impl<T> VkContext<T> for std::result::Result<T, vk::Result> {
+    fn vk(self, call: &'static str) -> Result<T> {
+        self.map_err(|result| Error::Vulkan { call, result })
+    }
+}

@@ -1,0 +1,1 @@
+//! GPU structs (to be written).

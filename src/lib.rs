@@ -1,0 +1,23 @@
+//! # deferlight
+//!
+//! A headless deferred renderer on Vulkan. A raster pass writes a G-buffer of
+//! eye-space positions, normals and material coefficients; a GLSL compute pass
+//! lights every pixel with the OpenGL fixed-function lighting model (eight
+//! lights, light model, two-sided materials, color material, fog), as defined
+//! in `docs/lighting.md`.
+//!
+//! - [`scene`]: scene file + glTF → CPU structs.
+//! - [`lighting`]: the model's types and the float64 CPU reference.
+//! - [`vk`]: a thin ash layer (context, validation, memory, images).
+//! - [`renderer`]: the G-buffer pass and the lighting pass.
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod gpu_types;
+pub mod lighting;
+pub mod renderer;
+pub mod scene;
+pub mod shader_defs;
+pub mod vk;
+
+pub use error::{Error, Result};

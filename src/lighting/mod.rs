@@ -1,0 +1,209 @@
+//! The lighting model on the CPU: light, material and light-model types with the
+//! OpenGL defaults of `LIGHTING.md`, and the float64 reference evaluation
+//! ([`reference`]). Pure math: no Vulkan, no files.
+//!
+//! All positions and directions here are in **eye space** (camera at the
+//! origin looking down -Z). Colors are linear RGBA.
+
+pub mod reference;
+
+/// RGBA color, linear.
+pub type Rgba = [f32; 4];
+
+/// One light in eye space, with the fields of `glLightfv`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    /// GL_AMBIENT.
+    pub ambient: Rgba,
+    /// GL_DIFFUSE.
+    pub diffuse: Rgba,
+    /// GL_SPECULAR.
+    pub specular: Rgba,
+    /// GL_POSITION in eye space; `w == 0` is a directional light whose xyz
+    /// points *towards* the light.
+    pub position: [f32; 4],
+    /// GL_SPOT_DIRECTION in eye space (need not be unit length).
+    pub spot_direction: [f32; 3],
+    /// GL_SPOT_EXPONENT, in [0, 128].
+    pub spot_exponent: f32,
+    /// GL_SPOT_CUTOFF in degrees, in [0, 90] or exactly 180.
+    pub spot_cutoff: f32,
+    /// GL_CONSTANT/LINEAR/QUADRATIC_ATTENUATION: [k0, k1, k2], all >= 0.
+    pub attenuation: [f32; 3],
+}
+
+impl Light {
+    /// GL defaults for light `index` (light 0 is white, the others black).
+    pub fn gl_default(index: usize) -> Self {
+        let on = if index == 0 { 1.0 } else { 0.0 };
+        Light {
+            ambient: [0.0, 0.0, 0.0, 1.0],
+            diffuse: [on, on, on, 1.0],
+            specular: [on, on, on, 1.0],
+            position: [0.0, 0.0, 1.0, 0.0],
+            spot_direction: [0.0, 0.0, -1.0],
+            spot_exponent: 0.0,
+            spot_cutoff: 180.0,
+            attenuation: [1.0, 0.0, 0.0],
+        }
+    }
+
+    /// True for a directional light (`position.w == 0`).
+    pub fn is_directional(&self) -> bool {
+        self.position[3] == 0.0
+    }
+}
+
+/// A GL material (one face).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// GL_AMBIENT.
+    pub ambient: Rgba,
+    /// GL_DIFFUSE; its alpha is the output alpha.
+    pub diffuse: Rgba,
+    /// GL_SPECULAR.
+    pub specular: Rgba,
+    /// GL_EMISSION.
+    pub emission: Rgba,
+    /// GL_SHININESS, finite and >= 0 (values above GL's 128 are accepted).
+    pub shininess: f32,
+}
+
+impl Default for Material {
+    /// The GL default material.
+    fn default() -> Self {
+        Material {
+            ambient: [0.2, 0.2, 0.2, 1.0],
+            diffuse: [0.8, 0.8, 0.8, 1.0],
+            specular: [0.0, 0.0, 0.0, 1.0],
+            emission: [0.0, 0.0, 0.0, 1.0],
+            shininess: 0.0,
+        }
+    }
+}
+
+/// GL_LIGHT_MODEL_COLOR_CONTROL.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ColorControl {
+    /// GL_SINGLE_COLOR: primary and secondary summed, then clamped.
+    #[default]
+    Single,
+    /// GL_SEPARATE_SPECULAR_COLOR: each clamped, then added after texturing.
+    SeparateSpecular,
+}
+
+/// The light model (`glLightModel`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightModel {
+    /// GL_LIGHT_MODEL_AMBIENT.
+    pub ambient: Rgba,
+    /// GL_LIGHT_MODEL_LOCAL_VIEWER.
+    pub local_viewer: bool,
+    /// GL_LIGHT_MODEL_TWO_SIDE.
+    pub two_side: bool,
+    /// GL_LIGHT_MODEL_COLOR_CONTROL.
+    pub color_control: ColorControl,
+}
+
+impl Default for LightModel {
+    fn default() -> Self {
+        LightModel {
+            ambient: [0.2, 0.2, 0.2, 1.0],
+            local_viewer: false,
+            two_side: false,
+            color_control: ColorControl::Single,
+        }
+    }
+}
+
+/// GL_FOG_MODE.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FogMode {
+    /// `f = (end - z) / (end - start)`.
+    Linear,
+    /// `f = exp(-density z)`.
+    Exp,
+    /// `f = exp(-(density z)^2)`.
+    Exp2,
+}
+
+/// Which distance feeds the fog equation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FogCoord {
+    /// `z = |P.z|` (GL's usual choice).
+    #[default]
+    EyeZ,
+    /// `z = |P|`.
+    EyeDistance,
+}
+
+/// Fog parameters (`glFog`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fog {
+    /// GL_FOG_MODE.
+    pub mode: FogMode,
+    /// GL_FOG_START (linear).
+    pub start: f32,
+    /// GL_FOG_END (linear).
+    pub end: f32,
+    /// GL_FOG_DENSITY (exp, exp2).
+    pub density: f32,
+    /// GL_FOG_COLOR.
+    pub color: Rgba,
+    /// Fog coordinate.
+    pub coord: FogCoord,
+}
+
+impl Default for Fog {
+    /// GL defaults: exp fog, start 0, end 1, density 1, color (0,0,0,0).
+    fn default() -> Self {
+        Fog {
+            mode: FogMode::Exp,
+            start: 0.0,
+            end: 1.0,
+            density: 1.0,
+            color: [0.0, 0.0, 0.0, 0.0],
+            coord: FogCoord::EyeZ,
+        }
+    }
+}
+
+/// Everything scene-wide that the lighting pass reads.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct LightingParams {
+    /// Enabled lights, in eye space (at most 8 in GL mode).
+    pub lights: Vec<Light>,
+    /// The light model.
+    pub light_model: LightModel,
+    /// Fog, or `None` for no fog.
+    pub fog: Option<Fog>,
+    /// Color of pixels with no geometry.
+    pub background: Rgba,
+}
+
+/// Facing of the visible surface at a pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Facing {
+    /// Front face (counter-clockwise in window space).
+    Front,
+    /// Back face.
+    Back,
+}
+
+/// One G-buffer sample: what the lighting pass reads for a covered pixel.
+/// The material is the one the G-buffer pass chose for the visible face
+/// (front, or back when two-sided lighting is on and the face is a back face),
+/// after color material was applied.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// Eye-space position `P`.
+    pub position: [f32; 3],
+    /// Eye-space normal (normalized by the lighting pass, not here).
+    pub normal: [f32; 3],
+    /// Facing of the visible face.
+    pub facing: Facing,
+    /// Material of the visible face.
+    pub material: Material,
+    /// Base color texel (GL_MODULATE); (1,1,1,1) for untextured surfaces.
+    pub texel: Rgba,
+}

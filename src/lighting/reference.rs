@@ -1,0 +1,1 @@
+//! The float64 reference evaluation of `LIGHTING.md` (to be written).

@@ -1,0 +1,1 @@
+//! The JSON scene file (to be written).

@@ -1,0 +1,179 @@
+//! Scene loading: the JSON scene file ([`file`]) and the glTF it names
+//! ([`gltf_import`]) become plain CPU structs ([`Scene`]). No Vulkan here.
+//!
+//! Reads: the scene file, the glTF file and its buffers/images.
+//! Produces: meshes in world space with their node transforms, GL materials
+//! (front and back) after overrides, textures as RGBA8, the camera, and the
+//! lighting parameters with every light already in **eye space**.
+
+pub mod file;
+pub mod gltf_import;
+
+use std::path::PathBuf;
+
+use glam::DMat4;
+
+use crate::lighting::{LightingParams, Material};
+
+/// A scene ready to render.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The scene file it came from (for messages).
+    pub source: PathBuf,
+    /// Output size in pixels, [width, height].
+    pub resolution: [u32; 2],
+    /// The camera.
+    pub camera: Camera,
+    /// Lights (eye space), light model, fog, background.
+    pub lighting: LightingParams,
+    /// Triangle meshes, one per glTF primitive instance.
+    pub meshes: Vec<Mesh>,
+    /// Materials; `Mesh::material` indexes this.
+    pub materials: Vec<SceneMaterial>,
+    /// Textures; `SceneMaterial::base_color_texture` indexes this.
+    pub textures: Vec<Texture>,
+    /// glColorMaterial, or `None` when color material is off.
+    pub color_material: Option<ColorMaterial>,
+}
+
+/// Camera: world-to-eye transform and projection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// World to eye space (the GL modelview of the camera).
+    pub view: DMat4,
+    /// Projection.
+    pub projection: Projection,
+}
+
+/// Projection of a [`Camera`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// Perspective, with a vertical field of view.
+    Perspective {
+        /// Vertical field of view in radians.
+        yfov: f64,
+        /// Near plane distance (> 0).
+        znear: f64,
+        /// Far plane distance (> znear).
+        zfar: f64,
+    },
+    /// Orthographic (glTF `xmag`/`ymag` are half extents).
+    Orthographic {
+        /// Half width of the view volume.
+        xmag: f64,
+        /// Half height of the view volume.
+        ymag: f64,
+        /// Near plane distance.
+        znear: f64,
+        /// Far plane distance.
+        zfar: f64,
+    },
+}
+
+/// One drawable triangle list (a glTF primitive on one node).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    /// `mesh name / primitive index / node name`, for messages and debug names.
+    pub name: String,
+    /// Object-space positions.
+    pub positions: Vec<[f32; 3]>,
+    /// Object-space normals, one per position (flat normals when the glTF has none).
+    pub normals: Vec<[f32; 3]>,
+    /// COLOR_0 as linear RGBA (RGB inputs get alpha 1), if present.
+    pub colors: Option<Vec<[f32; 4]>>,
+    /// The texture coordinates the material's base color texture uses, if any.
+    pub texcoords: Option<Vec<[f32; 2]>>,
+    /// Triangle list indices into the vertex arrays.
+    pub indices: Vec<u32>,
+    /// Object to world transform (the node's global transform).
+    pub world: DMat4,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+}
+
+/// A GL material pair plus the glTF material state that rasterization needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneMaterial {
+    /// glTF material name, if any.
+    pub name: Option<String>,
+    /// Front material.
+    pub front: Material,
+    /// Back material (used only with two-sided lighting).
+    pub back: Material,
+    /// glTF `doubleSided`: when false, back faces are culled.
+    pub double_sided: bool,
+    /// Index into [`Scene::textures`] of the baseColorTexture.
+    pub base_color_texture: Option<usize>,
+}
+
+/// An RGBA8 texture (sRGB-encoded, as glTF base color textures are).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Row-major RGBA8, sRGB-encoded color, linear alpha.
+    pub rgba8: Vec<u8>,
+    /// Sampler state.
+    pub sampler: Sampler,
+}
+
+/// Texture sampler state from the glTF sampler.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sampler {
+    /// Magnification filter is linear (else nearest).
+    pub mag_linear: bool,
+    /// Minification filter is linear (else nearest); mipmaps are not used.
+    pub min_linear: bool,
+    /// Wrap mode along u.
+    pub wrap_u: Wrap,
+    /// Wrap mode along v.
+    pub wrap_v: Wrap,
+}
+
+/// Texture wrap mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wrap {
+    /// REPEAT.
+    Repeat,
+    /// MIRRORED_REPEAT.
+    MirroredRepeat,
+    /// CLAMP_TO_EDGE.
+    ClampToEdge,
+}
+
+/// Which faces glColorMaterial affects.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MaterialFace {
+    /// GL_FRONT.
+    Front,
+    /// GL_BACK.
+    Back,
+    /// GL_FRONT_AND_BACK.
+    FrontAndBack,
+}
+
+/// Which material color the vertex color replaces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColorMaterialMode {
+    /// GL_AMBIENT.
+    Ambient,
+    /// GL_DIFFUSE.
+    Diffuse,
+    /// GL_SPECULAR.
+    Specular,
+    /// GL_EMISSION.
+    Emission,
+    /// GL_AMBIENT_AND_DIFFUSE (GL's default mode).
+    AmbientAndDiffuse,
+}
+
+/// glColorMaterial state: vertex colors (COLOR_0) replace a material color.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ColorMaterial {
+    /// Faces affected.
+    pub face: MaterialFace,
+    /// Color replaced.
+    pub mode: ColorMaterialMode,
+}

@@ -1,0 +1,47 @@
+// Constants that both Rust and GLSL need, defined once here. `build.rs`
+// `include!`s this file and passes every entry of `SHADER_DEFINES` to shaderc
+// as a macro, so the shaders never restate a number.
+
+/// Compute workgroup width of the lighting pass.
+pub const SHADE_GROUP_X: u32 = 8;
+/// Compute workgroup height of the lighting pass.
+pub const SHADE_GROUP_Y: u32 = 8;
+/// Number of lights in GL mode (GL_LIGHT0..7).
+pub const MAX_GL_LIGHTS: u32 = 8;
+/// Number of color attachments of the exact (32-bit float) G-buffer.
+pub const GBUFFER_COLOR_ATTACHMENTS: u32 = 7;
+
+/// Lighting pass: descriptor binding of the uniform block (globals + lights).
+pub const BINDING_SHADE_UNIFORMS: u32 = 0;
+/// Lighting pass: first G-buffer storage image binding (one per attachment).
+pub const BINDING_SHADE_GBUFFER0: u32 = 1;
+/// Lighting pass: output storage image binding.
+pub const BINDING_SHADE_OUTPUT: u32 = BINDING_SHADE_GBUFFER0 + GBUFFER_COLOR_ATTACHMENTS;
+
+/// G-buffer pass: descriptor binding of the material storage buffer (set 0).
+pub const BINDING_GBUF_MATERIALS: u32 = 0;
+/// G-buffer pass: descriptor binding of the base color texture (set 1).
+pub const BINDING_GBUF_TEXTURE: u32 = 0;
+
+/// Facing code stored in the G-buffer: no geometry at this pixel.
+pub const FACING_BACKGROUND: u32 = 0;
+/// Facing code stored in the G-buffer: front face.
+pub const FACING_FRONT: u32 = 1;
+/// Facing code stored in the G-buffer: back face.
+pub const FACING_BACK: u32 = 2;
+
+/// Every (name, value) pair handed to shaderc as `#define NAME value`.
+pub const SHADER_DEFINES: &[(&str, u32)] = &[
+    ("SHADE_GROUP_X", SHADE_GROUP_X),
+    ("SHADE_GROUP_Y", SHADE_GROUP_Y),
+    ("MAX_GL_LIGHTS", MAX_GL_LIGHTS),
+    ("GBUFFER_COLOR_ATTACHMENTS", GBUFFER_COLOR_ATTACHMENTS),
+    ("BINDING_SHADE_UNIFORMS", BINDING_SHADE_UNIFORMS),
+    ("BINDING_SHADE_GBUFFER0", BINDING_SHADE_GBUFFER0),
+    ("BINDING_SHADE_OUTPUT", BINDING_SHADE_OUTPUT),
+    ("BINDING_GBUF_MATERIALS", BINDING_GBUF_MATERIALS),
+    ("BINDING_GBUF_TEXTURE", BINDING_GBUF_TEXTURE),
+    ("FACING_BACKGROUND", FACING_BACKGROUND),
+    ("FACING_FRONT", FACING_FRONT),
+    ("FACING_BACK", FACING_BACK),
+];

@@ -1,0 +1,1 @@
+//! Thin ash layer (to be written).

@@ -17,6 +17,7 @@ pub mod gpu_types;
 pub mod lighting;
 pub mod renderer;
 pub mod scene;
+/// Constants shared with the shaders (passed to shaderc as macros).
 pub mod shader_defs;
 pub mod vk;
 

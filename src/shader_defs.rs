@@ -13,13 +13,16 @@ pub const GBUFFER_COLOR_ATTACHMENTS: u32 = 7;
 
 /// Lighting pass: descriptor binding of the uniform block (globals + lights).
 pub const BINDING_SHADE_UNIFORMS: u32 = 0;
-/// Lighting pass: first G-buffer storage image binding (one per attachment).
+/// Lighting pass: the G-buffer storage images (an array of
+/// `GBUFFER_COLOR_ATTACHMENTS` at one binding).
 pub const BINDING_SHADE_GBUFFER0: u32 = 1;
 /// Lighting pass: output storage image binding.
-pub const BINDING_SHADE_OUTPUT: u32 = BINDING_SHADE_GBUFFER0 + GBUFFER_COLOR_ATTACHMENTS;
+pub const BINDING_SHADE_OUTPUT: u32 = BINDING_SHADE_GBUFFER0 + 1;
 
+/// G-buffer pass: descriptor binding of the uniform block (set 0).
+pub const BINDING_GBUF_GLOBALS: u32 = 0;
 /// G-buffer pass: descriptor binding of the material storage buffer (set 0).
-pub const BINDING_GBUF_MATERIALS: u32 = 0;
+pub const BINDING_GBUF_MATERIALS: u32 = 1;
 /// G-buffer pass: descriptor binding of the base color texture (set 1).
 pub const BINDING_GBUF_TEXTURE: u32 = 0;
 
@@ -39,6 +42,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_SHADE_UNIFORMS", BINDING_SHADE_UNIFORMS),
     ("BINDING_SHADE_GBUFFER0", BINDING_SHADE_GBUFFER0),
     ("BINDING_SHADE_OUTPUT", BINDING_SHADE_OUTPUT),
+    ("BINDING_GBUF_GLOBALS", BINDING_GBUF_GLOBALS),
     ("BINDING_GBUF_MATERIALS", BINDING_GBUF_MATERIALS),
     ("BINDING_GBUF_TEXTURE", BINDING_GBUF_TEXTURE),
     ("FACING_BACKGROUND", FACING_BACKGROUND),

@@ -1,1 +1,256 @@
-//! Passes (to be written).
+//! The passes and the frame: render targets ([`targets`]), the G-buffer raster
+//! pass ([`gbuffer`]), the compute lighting pass ([`shade`]), host upload and
+//! read-back of the G-buffer ([`gbuffer_data`], [`host`]) and image output
+//! ([`output`]).
+//!
+//! Reads a [`Scene`] (CPU structs); owns every GPU resource it creates and frees
+//! them on drop. It borrows the [`Context`], which must outlive it.
+
+pub mod gbuffer;
+pub mod gbuffer_data;
+pub mod host;
+pub mod output;
+pub mod shade;
+pub mod targets;
+mod texture;
+
+use std::time::Instant;
+
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+pub use gbuffer_data::GBufferData;
+pub use host::shade_gbuffer;
+
+use crate::error::{Error, Result};
+use crate::lighting::LightingParams;
+use crate::scene::Scene;
+use crate::vk::sync::{transition, ImageTransition};
+use crate::vk::timing::Timestamps;
+use crate::vk::{Buffer, Context};
+use gbuffer::GBufferPass;
+use shade::LightingPass;
+use targets::Targets;
+
+/// GPU time of each pass (timestamp queries) and the frame's wall time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PassTimings {
+    /// G-buffer raster pass, milliseconds (None without timestamp support).
+    pub gbuffer_ms: Option<f64>,
+    /// Lighting pass, milliseconds.
+    pub shade_ms: Option<f64>,
+    /// Record + submit + wait + read back, milliseconds of wall time.
+    pub frame_ms: f64,
+}
+
+/// One rendered frame, read back to the host.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Lit RGBA (float32, exactly what the lighting pass wrote), row 0 at the top.
+    pub pixels: Vec<[f32; 4]>,
+    /// The G-buffer, when [`RenderOptions::read_gbuffer`] asked for it.
+    pub gbuffer: Option<GBufferData>,
+    /// Pass timings.
+    pub timings: PassTimings,
+}
+
+/// What a frame reads back.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RenderOptions {
+    /// Also read the G-buffer back (for the reference and for debugging dumps).
+    pub read_gbuffer: bool,
+}
+
+/// Renders one scene: uploads its geometry once, then renders frames.
+pub struct Renderer<'a> {
+    ctx: &'a Context,
+    scene: Scene,
+    targets: Option<Targets>,
+    gbuffer: Option<GBufferPass>,
+    shade: Option<LightingPass>,
+    timestamps: Option<Timestamps>,
+}
+
+impl<'a> Renderer<'a> {
+    /// Uploads `scene` and creates the passes and targets at its resolution.
+    pub fn new(ctx: &'a Context, scene: &Scene) -> Result<Self> {
+        let extent = vk::Extent2D { width: scene.resolution[0], height: scene.resolution[1] };
+        targets::check_extent(ctx, extent).map_err(|e| Error::scene(&scene.source, "resolution", e.to_string()))?;
+        let mut r = Renderer { ctx, scene: scene.clone(), targets: None, gbuffer: None, shade: None, timestamps: None };
+        r.targets = Some(Targets::new(ctx, extent)?);
+        r.gbuffer = Some(GBufferPass::new(ctx, scene)?);
+        let shade = LightingPass::new(ctx)?;
+        shade.bind_targets(ctx, r.targets());
+        r.shade = Some(shade);
+        r.timestamps = Timestamps::new(ctx, 2)?;
+        Ok(r)
+    }
+
+    fn targets(&self) -> &Targets {
+        self.targets.as_ref().expect("targets exist while the renderer lives")
+    }
+
+    /// The scene being rendered.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Replaces the lights, light model, fog and background for later frames.
+    pub fn set_lighting(&mut self, lighting: LightingParams) {
+        self.scene.lighting = lighting;
+    }
+
+    /// Renders a frame and reads it back (blocking).
+    pub fn render(&mut self, options: RenderOptions) -> Result<Frame> {
+        let start = Instant::now();
+        let ctx = self.ctx;
+        let extent = self.targets().extent;
+        let pixels = (extent.width * extent.height) as u64;
+        let images = if options.read_gbuffer { 1 + gbuffer_data::ATTACHMENTS as u64 } else { 1 };
+        let readback = Buffer::new(
+            ctx,
+            "frame.readback",
+            images * pixels * 16,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let result = self.render_into(&readback, options, start);
+        readback.destroy(ctx);
+        result
+    }
+
+    fn render_into(&mut self, readback: &Buffer, options: RenderOptions, start: Instant) -> Result<Frame> {
+        let ctx = self.ctx;
+        let extent = self.targets().extent;
+        self.gbuffer.as_mut().expect("pass").update(&self.scene, extent)?;
+        self.shade.as_mut().expect("pass").update(&self.scene.lighting, extent)?;
+        let (targets, gb, shade, ts) =
+            (self.targets(), self.gbuffer.as_ref().expect("pass"), self.shade.as_ref().expect("pass"), &self.timestamps);
+        ctx.submit_and_wait(|cmd| {
+            if let Some(ts) = ts {
+                ts.reset(ctx, cmd);
+            }
+            transition(ctx, cmd, &begin_frame_transitions(targets));
+            if let Some(ts) = ts {
+                ts.write(ctx, cmd, 0, false);
+            }
+            gb.record(ctx, cmd, targets);
+            if let Some(ts) = ts {
+                ts.write(ctx, cmd, 0, true);
+            }
+            transition(ctx, cmd, &gbuffer_to_general(targets));
+            if let Some(ts) = ts {
+                ts.write(ctx, cmd, 1, false);
+            }
+            shade.record(ctx, cmd, extent);
+            if let Some(ts) = ts {
+                ts.write(ctx, cmd, 1, true);
+            }
+            let mut list = vec![&targets.output];
+            if options.read_gbuffer {
+                list.extend(targets.gbuffer.iter());
+            }
+            host::record_readback(ctx, cmd, &list, readback);
+            Ok(())
+        })?;
+        let (gbuffer_ms, shade_ms) = match &self.timestamps {
+            Some(ts) => {
+                let ms = ts.read_ms(ctx)?;
+                (Some(ms[0]), Some(ms[1]))
+            }
+            None => (None, None),
+        };
+        let mut planes = host::split_planes(readback, extent, if options.read_gbuffer { 8 } else { 1 })?;
+        let pixels = planes.remove(0);
+        let gbuffer = options
+            .read_gbuffer
+            .then(|| GBufferData { width: extent.width, height: extent.height, attachments: planes });
+        Ok(Frame {
+            width: extent.width,
+            height: extent.height,
+            pixels,
+            gbuffer,
+            timings: PassTimings { gbuffer_ms, shade_ms, frame_ms: start.elapsed().as_secs_f64() * 1e3 },
+        })
+    }
+}
+
+impl Drop for Renderer<'_> {
+    fn drop(&mut self) {
+        // SAFETY: waiting for the device before destroying what it may still use.
+        unsafe {
+            let _ = self.ctx.device.device_wait_idle();
+        }
+        if let Some(t) = self.timestamps.take() {
+            t.destroy(self.ctx);
+        }
+        if let Some(s) = self.shade.take() {
+            s.destroy(self.ctx);
+        }
+        if let Some(g) = self.gbuffer.take() {
+            g.destroy(self.ctx);
+        }
+        if let Some(t) = self.targets.take() {
+            t.destroy(self.ctx);
+        }
+    }
+}
+
+fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
+    let mut list: Vec<ImageTransition> = t
+        .gbuffer
+        .iter()
+        .map(|img| ImageTransition {
+            image: img.raw,
+            aspect: vk::ImageAspectFlags::COLOR,
+            old_layout: vk::ImageLayout::UNDEFINED,
+            new_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            // The previous frame's lighting pass and read-back used these images.
+            src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COPY,
+            src_access: vk::AccessFlags2::NONE,
+            dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        })
+        .collect();
+    list.push(ImageTransition {
+        image: t.depth.raw,
+        aspect: vk::ImageAspectFlags::DEPTH,
+        old_layout: vk::ImageLayout::UNDEFINED,
+        new_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+        src_access: vk::AccessFlags2::NONE,
+        dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+        dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+    });
+    list.push(ImageTransition {
+        image: t.output.raw,
+        aspect: vk::ImageAspectFlags::COLOR,
+        old_layout: vk::ImageLayout::UNDEFINED,
+        new_layout: vk::ImageLayout::GENERAL,
+        src_stage: vk::PipelineStageFlags2::COPY,
+        src_access: vk::AccessFlags2::NONE,
+        dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        dst_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
+    });
+    list
+}
+
+fn gbuffer_to_general(t: &Targets) -> Vec<ImageTransition> {
+    t.gbuffer
+        .iter()
+        .map(|img| ImageTransition {
+            image: img.raw,
+            aspect: vk::ImageAspectFlags::COLOR,
+            old_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            new_layout: vk::ImageLayout::GENERAL,
+            src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COPY,
+            dst_access: vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::TRANSFER_READ,
+        })
+        .collect()
+}

@@ -1,1 +1,28 @@
-//! Thin ash layer (to be written).
+//! A thin ash layer: context creation (instance, validation messenger, device
+//! choice), memory-backed buffers and images, barriers, shader modules and
+//! timestamp queries. It knows nothing of lighting.
+
+mod context;
+mod debug;
+mod memory;
+pub mod sync;
+pub mod timing;
+
+pub use context::{Context, ContextOptions, Validation, ENV_DEVICE, ENV_VALIDATION};
+pub use debug::ValidationLog;
+pub use memory::{aspect_of, full_range, Buffer, Image};
+
+use ash::vk;
+
+use crate::error::{Result, VkContext};
+
+/// Creates a shader module from SPIR-V bytes (as written by `build.rs`).
+pub fn shader_module(ctx: &Context, name: &str, spirv: &[u8]) -> Result<vk::ShaderModule> {
+    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
+        .map_err(|e| crate::Error::Invalid(format!("{name}: invalid SPIR-V: {e}")))?;
+    let info = vk::ShaderModuleCreateInfo::default().code(&words);
+    // SAFETY: valid SPIR-V words produced by shaderc.
+    let module = unsafe { ctx.device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
+    ctx.set_name(module, name);
+    Ok(module)
+}

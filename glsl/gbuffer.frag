@@ -1,0 +1,57 @@
+#version 460
+// G-buffer pass, fragment stage: writes the visible face's position, normal,
+// material (after two-sided selection and color material) and texel.
+#include "shared/types.glsl"
+
+layout(set = 0, binding = BINDING_GBUF_GLOBALS, std140) uniform Globals { GbufGlobals g; };
+layout(set = 0, binding = BINDING_GBUF_MATERIALS, std430) readonly buffer Materials { GpuMaterialPair materials[]; };
+layout(set = 1, binding = BINDING_GBUF_TEXTURE) uniform sampler2D base_color;
+
+layout(push_constant) uniform Draw {
+    mat4 model_view;
+    vec4 normal_matrix[3];
+    uvec4 draw;
+} pc;
+
+layout(location = 0) in vec3 v_position;
+layout(location = 1) in vec3 v_normal;
+layout(location = 2) in vec4 v_color;
+layout(location = 3) in vec2 v_uv;
+
+layout(location = GB_POSITION) out vec4 o_position;
+layout(location = GB_NORMAL) out vec4 o_normal;
+layout(location = GB_AMBIENT) out vec4 o_ambient;
+layout(location = GB_DIFFUSE) out vec4 o_diffuse;
+layout(location = GB_SPECULAR) out vec4 o_specular;
+layout(location = GB_EMISSION) out vec4 o_emission;
+layout(location = GB_TEXEL) out vec4 o_texel;
+
+void main() {
+    bool back = !gl_FrontFacing;
+    // GL lights back faces with the front material unless two-sided lighting is on.
+    bool use_back = back && g.flags.x != 0u;
+    GpuMaterial m;
+    if (use_back) {
+        m = materials[pc.draw.x].back;
+    } else {
+        m = materials[pc.draw.x].front;
+    }
+
+    // glColorMaterial: the vertex color replaces one color of the faces it tracks.
+    bool tracks = use_back ? g.flags.z != CM_FACE_FRONT : g.flags.z != CM_FACE_BACK;
+    if (g.flags.y != 0u && pc.draw.y != 0u && tracks) {
+        uint mode = g.flags.w;
+        if (mode == CM_AMBIENT || mode == CM_AMBIENT_AND_DIFFUSE) m.ambient = v_color;
+        if (mode == CM_DIFFUSE || mode == CM_AMBIENT_AND_DIFFUSE) m.diffuse = v_color;
+        if (mode == CM_SPECULAR) m.specular = v_color;
+        if (mode == CM_EMISSION) m.emission = v_color;
+    }
+
+    o_position = vec4(v_position, float(back ? FACING_BACK : FACING_FRONT));
+    o_normal = vec4(v_normal, m.params.x);
+    o_ambient = m.ambient;
+    o_diffuse = m.diffuse;
+    o_specular = m.specular;
+    o_emission = m.emission;
+    o_texel = pc.draw.z != 0u ? texture(base_color, v_uv) : vec4(1.0);
+}

@@ -1,0 +1,112 @@
+// The OpenGL fixed-function lighting equation, per pixel, as docs/lighting.md
+// states it (which follows the project's LIGHTING.md). One function per term
+// group; shade.comp is a thin loop around `light_surface`. The includer
+// declares the uniforms `g` (ShadeGlobals) and `lights[MAX_GL_LIGHTS]`
+// (aggregates from uniform blocks are not passed by value: SPIR-V copies of
+// explicitly laid out structs trip the optimizer).
+//
+// Edge conventions (docs/lighting.md):
+//  - unit(0) = 0: a zero vector normalizes to the zero vector (no NaN);
+//  - x^0 = 1 for every x >= 0, including 0^0; bases are clamped to [0, 1]
+//    before a power, so rounding above 1 cannot amplify;
+//  - the spot cone includes its boundary (cos >= cos(cutoff)).
+
+struct Surface {
+    vec3 P;           // eye-space position
+    vec3 n;           // unit normal, already flipped for two-sided back faces
+    vec4 ambient;
+    vec4 diffuse;
+    vec4 specular;
+    vec4 emission;
+    float shininess;
+    vec4 texel;
+};
+
+// Normalizes v without overflow or underflow: scale by the largest component
+// first. Returns 0 for the zero vector.
+vec3 unit_or_zero(vec3 v) {
+    vec3 a = abs(v);
+    float m = max(a.x, max(a.y, a.z));
+    if (m == 0.0) return vec3(0.0);
+    vec3 w = v / m;
+    return w * inversesqrt(dot(w, w));
+}
+
+// |v| without overflow or underflow.
+float safe_length(vec3 v) {
+    vec3 a = abs(v);
+    float m = max(a.x, max(a.y, a.z));
+    if (m == 0.0) return 0.0;
+    vec3 w = v / m;
+    return m * sqrt(dot(w, w));
+}
+
+// x^e for a base clamped to [0, 1]; x^0 = 1 including 0^0.
+float clamped_pow(float x, float e) {
+    if (e == 0.0) return 1.0;
+    float b = clamp(x, 0.0, 1.0);
+    return b == 0.0 ? 0.0 : pow(b, e);
+}
+
+// att_i * spot_i and the unit vector towards light `L`.
+float light_factor(uint i, vec3 P, out vec3 VP) {
+    GpuLight L = lights[i];
+    float att = 1.0;
+    if (L.position.w == 0.0) {
+        VP = unit_or_zero(L.position.xyz);
+    } else {
+        vec3 to_light = L.position.xyz / L.position.w - P;
+        float d = safe_length(to_light);
+        VP = unit_or_zero(to_light);
+        att = 1.0 / (L.attenuation.x + L.attenuation.y * d + L.attenuation.z * d * d);
+    }
+    float spot = 1.0;
+    if (L.flags.x != 0u) {
+        float c = dot(-VP, L.spot_direction.xyz);
+        spot = c < L.spot_direction.w ? 0.0 : clamped_pow(c, L.attenuation.w);
+    }
+    return att * spot;
+}
+
+// The lit color of one covered pixel (before fog), per LIGHTING.md.
+vec4 light_surface(Surface s) {
+    vec3 primary = s.emission.rgb + s.ambient.rgb * g.scene_ambient.rgb;
+    vec3 secondary = vec3(0.0);
+    vec3 VE = g.model.y != 0u ? unit_or_zero(-s.P) : vec3(0.0, 0.0, 1.0);
+    for (uint i = 0u; i < g.model.x; ++i) {
+        vec3 VP;
+        float k = light_factor(i, s.P, VP);
+        float ndl = dot(s.n, VP);
+        vec3 h = unit_or_zero(VP + VE);
+        vec3 ambient = s.ambient.rgb * lights[i].ambient.rgb;
+        vec3 diffuse = max(ndl, 0.0) * s.diffuse.rgb * lights[i].diffuse.rgb;
+        float f = ndl > 0.0 ? 1.0 : 0.0;
+        vec3 specular = f * clamped_pow(dot(s.n, h), s.shininess) * s.specular.rgb * lights[i].specular.rgb;
+        primary += k * (ambient + diffuse);
+        secondary += k * specular;
+    }
+    vec3 rgb;
+    if (g.model.w == 0u) {
+        rgb = clamp(clamp(primary + secondary, 0.0, 1.0) * s.texel.rgb, 0.0, 1.0);
+    } else {
+        rgb = clamp(clamp(primary, 0.0, 1.0) * s.texel.rgb + clamp(secondary, 0.0, 1.0), 0.0, 1.0);
+    }
+    return vec4(rgb, clamp(s.diffuse.a, 0.0, 1.0) * s.texel.a);
+}
+
+// Fog (GL 2.1 section 3.10), applied to the clamped color; alpha is unchanged.
+vec4 apply_fog(vec4 color, vec3 P) {
+    if (g.fog_mode.x == FOG_NONE) return color;
+    float z = g.fog_mode.y == 0u ? abs(P.z) : safe_length(P);
+    float f;
+    if (g.fog_mode.x == FOG_LINEAR) {
+        f = (g.fog_params.y - z) * g.fog_params.w;
+    } else if (g.fog_mode.x == FOG_EXP) {
+        f = exp(-g.fog_params.z * z);
+    } else {
+        float t = g.fog_params.z * z;
+        f = exp(-t * t);
+    }
+    f = clamp(f, 0.0, 1.0);
+    return vec4(f * color.rgb + (1.0 - f) * g.fog_color.rgb, color.a);
+}

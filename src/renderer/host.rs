@@ -1,0 +1,182 @@
+//! Host side of the G-buffer: read-back of images into a host buffer, and the
+//! lighting pass run on a G-buffer uploaded from the host (one surface point
+//! per pixel), which is how external test vectors are checked.
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use super::gbuffer_data::GBufferData;
+use super::shade::LightingPass;
+use super::targets::Targets;
+use crate::error::{Error, Result};
+use crate::lighting::LightingParams;
+use crate::vk::sync::{memory_barrier, transition, ImageTransition};
+use crate::vk::{Buffer, Context, Image};
+
+/// Records copies of `images` (RGBA32F, in `GENERAL`, last written by the
+/// compute or color attachment stage) into consecutive planes of `buffer`,
+/// then makes them visible to the host.
+pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, images: &[&Image], buffer: &Buffer) {
+    memory_barrier(
+        ctx,
+        cmd,
+        (
+            vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        ),
+        (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ),
+    );
+    for (i, img) in images.iter().enumerate() {
+        let plane = img.extent.width as u64 * img.extent.height as u64 * 16;
+        let region = vk::BufferImageCopy {
+            buffer_offset: i as u64 * plane,
+            image_subresource: color_layers(),
+            image_extent: vk::Extent3D { width: img.extent.width, height: img.extent.height, depth: 1 },
+            ..Default::default()
+        };
+        // SAFETY: `cmd` is recording; the buffer holds every plane.
+        unsafe { ctx.device.cmd_copy_image_to_buffer(cmd, img.raw, vk::ImageLayout::GENERAL, buffer.raw, &[region]) };
+    }
+    memory_barrier(
+        ctx,
+        cmd,
+        (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
+        (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+    );
+}
+
+/// Splits a read-back buffer into `count` RGBA32F planes of `extent`.
+pub fn split_planes(buffer: &Buffer, extent: vk::Extent2D, count: usize) -> Result<Vec<Vec<[f32; 4]>>> {
+    let bytes = buffer.read()?;
+    let n = (extent.width * extent.height) as usize;
+    if bytes.len() < count * n * 16 {
+        return Err(Error::Invalid("read-back buffer too small".into()));
+    }
+    Ok((0..count)
+        .map(|p| {
+            bytes[p * n * 16..(p + 1) * n * 16]
+                .chunks_exact(16)
+                .map(|c| {
+                    let f = |k: usize| f32::from_le_bytes([c[4 * k], c[4 * k + 1], c[4 * k + 2], c[4 * k + 3]]);
+                    [f(0), f(1), f(2), f(3)]
+                })
+                .collect()
+        })
+        .collect())
+}
+
+fn color_layers() -> vk::ImageSubresourceLayers {
+    vk::ImageSubresourceLayers { aspect_mask: vk::ImageAspectFlags::COLOR, mip_level: 0, base_array_layer: 0, layer_count: 1 }
+}
+
+/// Runs only the lighting pass on a G-buffer given by the host and returns the
+/// lit pixels (blocking). The G-buffer uses the exact layout.
+pub fn shade_gbuffer(ctx: &Context, params: &LightingParams, data: &GBufferData) -> Result<Vec<[f32; 4]>> {
+    let extent = vk::Extent2D { width: data.width, height: data.height };
+    let n = (data.width * data.height) as usize;
+    if data.attachments.len() != super::gbuffer_data::ATTACHMENTS || data.attachments.iter().any(|a| a.len() != n) {
+        return Err(Error::Invalid("G-buffer planes do not match its size".into()));
+    }
+    let targets = Targets::new(ctx, extent)?;
+    let result = LightingPass::new(ctx).and_then(|mut pass| {
+        let r = shade_with(ctx, &mut pass, &targets, params, data);
+        pass.destroy(ctx);
+        r
+    });
+    targets.destroy(ctx);
+    result
+}
+
+fn shade_with(
+    ctx: &Context,
+    pass: &mut LightingPass,
+    targets: &Targets,
+    params: &LightingParams,
+    data: &GBufferData,
+) -> Result<Vec<[f32; 4]>> {
+    let extent = targets.extent;
+    pass.bind_targets(ctx, targets);
+    pass.update(params, extent)?;
+    let upload_bytes: Vec<u8> = data.attachments.iter().flat_map(|a| bytemuck::cast_slice::<_, u8>(a).to_vec()).collect();
+    let upload = Buffer::with_data(ctx, "gbuffer.upload", &upload_bytes, vk::BufferUsageFlags::TRANSFER_SRC)?;
+    let readback = Buffer::new(
+        ctx,
+        "shade.readback",
+        extent.width as u64 * extent.height as u64 * 16,
+        vk::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuToCpu,
+    );
+    let readback = match readback {
+        Ok(b) => b,
+        Err(e) => {
+            upload.destroy(ctx);
+            return Err(e);
+        }
+    };
+    let submitted = ctx.submit_and_wait(|cmd| {
+        record_upload(ctx, cmd, &upload, targets);
+        pass.record(ctx, cmd, extent);
+        record_readback(ctx, cmd, &[&targets.output], &readback);
+        Ok(())
+    });
+    let result = submitted.and_then(|_| split_planes(&readback, extent, 1)).map(|mut p| p.remove(0));
+    upload.destroy(ctx);
+    readback.destroy(ctx);
+    result
+}
+
+fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets: &Targets) {
+    let to = |img: &Image, old, new, src: (vk::PipelineStageFlags2, vk::AccessFlags2), dst: (vk::PipelineStageFlags2, vk::AccessFlags2)| {
+        ImageTransition {
+            image: img.raw,
+            aspect: vk::ImageAspectFlags::COLOR,
+            old_layout: old,
+            new_layout: new,
+            src_stage: src.0,
+            src_access: src.1,
+            dst_stage: dst.0,
+            dst_access: dst.1,
+        }
+    };
+    let none = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
+    let copy_write = (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE);
+    let before: Vec<_> = targets
+        .gbuffer
+        .iter()
+        .map(|img| to(img, vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL, none, copy_write))
+        .chain(std::iter::once(to(
+            &targets.output,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::GENERAL,
+            none,
+            (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
+        )))
+        .collect();
+    transition(ctx, cmd, &before);
+    let plane = targets.extent.width as u64 * targets.extent.height as u64 * 16;
+    for (i, img) in targets.gbuffer.iter().enumerate() {
+        let region = vk::BufferImageCopy {
+            buffer_offset: i as u64 * plane,
+            image_subresource: color_layers(),
+            image_extent: vk::Extent3D { width: img.extent.width, height: img.extent.height, depth: 1 },
+            ..Default::default()
+        };
+        // SAFETY: `cmd` is recording; the buffer holds every plane.
+        unsafe {
+            ctx.device.cmd_copy_buffer_to_image(cmd, upload.raw, img.raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &[region])
+        };
+    }
+    let after: Vec<_> = targets
+        .gbuffer
+        .iter()
+        .map(|img| {
+            to(
+                img,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                vk::ImageLayout::GENERAL,
+                copy_write,
+                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_READ),
+            )
+        })
+        .collect();
+    transition(ctx, cmd, &after);
+}

@@ -1,0 +1,70 @@
+//! Writing frames: PNG (8-bit, values clamped to [0, 1] and rounded) or OpenEXR
+//! (32-bit float, the lighting pass's exact values), chosen by the file
+//! extension; and G-buffer dumps as one EXR per attachment.
+use std::path::{Path, PathBuf};
+
+use super::gbuffer_data::{GBufferData, ATTACHMENT_NAMES};
+use crate::error::{Error, Result};
+
+/// The output formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// 8-bit RGBA PNG.
+    Png,
+    /// 32-bit float RGBA OpenEXR.
+    Exr,
+}
+
+impl OutputFormat {
+    /// The format for `path`'s extension (`.png` or `.exr`, any case).
+    pub fn from_path(path: &Path) -> Result<Self> {
+        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+            Some("png") => Ok(OutputFormat::Png),
+            Some("exr") => Ok(OutputFormat::Exr),
+            _ => Err(Error::Image {
+                path: path.to_path_buf(),
+                reason: "unknown output format: the file name must end in .png or .exr".into(),
+            }),
+        }
+    }
+}
+
+/// Converts a float color to 8 bits the way GL does for a fixed-point
+/// framebuffer: clamp to [0, 1], scale by 255, round to nearest.
+pub fn to_u8(c: f32) -> u8 {
+    (c.clamp(0.0, 1.0) * 255.0).round() as u8
+}
+
+/// Writes `pixels` (row 0 at the top) to `path` as PNG or EXR by extension.
+pub fn save(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> Result<()> {
+    let err = |e: image::ImageError| Error::Image { path: path.to_path_buf(), reason: e.to_string() };
+    if pixels.len() != (width * height) as usize {
+        return Err(Error::Invalid(format!("{} pixels for a {width}x{height} image", pixels.len())));
+    }
+    match OutputFormat::from_path(path)? {
+        OutputFormat::Png => {
+            let bytes: Vec<u8> = pixels.iter().flat_map(|p| p.map(to_u8)).collect();
+            let img = image::RgbaImage::from_raw(width, height, bytes).expect("size checked above");
+            img.save_with_format(path, image::ImageFormat::Png).map_err(err)
+        }
+        OutputFormat::Exr => {
+            let floats: Vec<f32> = pixels.iter().flatten().copied().collect();
+            let img = image::Rgba32FImage::from_raw(width, height, floats).expect("size checked above");
+            img.save_with_format(path, image::ImageFormat::OpenExr).map_err(err)
+        }
+    }
+}
+
+/// Writes each G-buffer attachment as `<stem>.gbuffer.<name>.exr` next to
+/// `path`; returns the files written.
+pub fn save_gbuffer(path: &Path, g: &GBufferData) -> Result<Vec<PathBuf>> {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("frame");
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut written = Vec::new();
+    for (name, plane) in ATTACHMENT_NAMES.iter().zip(&g.attachments) {
+        let file = dir.join(format!("{stem}.gbuffer.{name}.exr"));
+        save(&file, g.width, g.height, plane)?;
+        written.push(file);
+    }
+    Ok(written)
+}

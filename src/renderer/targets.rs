@@ -1,0 +1,106 @@
+//! Render targets: the seven RGBA32F G-buffer attachments, the depth buffer and
+//! the RGBA32F lighting output, all at one size.
+use ash::vk;
+
+use super::gbuffer_data::{ATTACHMENTS, ATTACHMENT_NAMES};
+use crate::error::{Error, Result};
+use crate::vk::{Context, Image};
+
+/// Format of every G-buffer attachment and of the output.
+pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// Depth buffer format.
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// The images one frame renders into.
+pub struct Targets {
+    /// Size.
+    pub extent: vk::Extent2D,
+    /// G-buffer attachments (see `glsl/shared/types.glsl` for the layout).
+    pub gbuffer: Vec<Image>,
+    /// Depth buffer.
+    pub depth: Image,
+    /// Lighting pass output.
+    pub output: Image,
+}
+
+impl Targets {
+    /// Creates the targets; fails with a clear error when the size exceeds the
+    /// device's limits or a format is unsupported.
+    pub fn new(ctx: &Context, extent: vk::Extent2D) -> Result<Self> {
+        check_extent(ctx, extent)?;
+        check_format(ctx, COLOR_FORMAT, vk::FormatFeatureFlags::COLOR_ATTACHMENT | vk::FormatFeatureFlags::STORAGE_IMAGE)?;
+        check_format(ctx, DEPTH_FORMAT, vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)?;
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
+            | vk::ImageUsageFlags::STORAGE
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::TRANSFER_DST;
+        let mut gbuffer = Vec::with_capacity(ATTACHMENTS);
+        let mut made = || -> Result<(Image, Image)> {
+            for name in ATTACHMENT_NAMES {
+                gbuffer.push(Image::new(ctx, &format!("gbuffer.{name}"), COLOR_FORMAT, extent, usage)?);
+            }
+            let depth = Image::new(ctx, "gbuffer.depth", DEPTH_FORMAT, extent, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT)?;
+            let output = match Image::new(
+                ctx,
+                "shade.output",
+                COLOR_FORMAT,
+                extent,
+                vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+            ) {
+                Ok(o) => o,
+                Err(e) => {
+                    depth.destroy(ctx);
+                    return Err(e);
+                }
+            };
+            Ok((depth, output))
+        };
+        match made() {
+            Ok((depth, output)) => Ok(Targets { extent, gbuffer, depth, output }),
+            Err(e) => {
+                for img in gbuffer {
+                    img.destroy(ctx);
+                }
+                Err(e)
+            }
+        }
+    }
+
+    /// Destroys every image.
+    pub fn destroy(self, ctx: &Context) {
+        for img in self.gbuffer {
+            img.destroy(ctx);
+        }
+        self.depth.destroy(ctx);
+        self.output.destroy(ctx);
+    }
+}
+
+/// Rejects a zero size or one beyond the device's image and framebuffer limits.
+pub fn check_extent(ctx: &Context, extent: vk::Extent2D) -> Result<()> {
+    let l = &ctx.properties.limits;
+    let max_w = l.max_image_dimension2_d.min(l.max_framebuffer_width);
+    let max_h = l.max_image_dimension2_d.min(l.max_framebuffer_height);
+    if extent.width == 0 || extent.height == 0 {
+        return Err(Error::Invalid(format!("resolution {}x{} has a zero side", extent.width, extent.height)));
+    }
+    if extent.width > max_w || extent.height > max_h {
+        return Err(Error::Invalid(format!(
+            "resolution {}x{} exceeds the device limit {max_w}x{max_h} of {}",
+            extent.width,
+            extent.height,
+            ctx.device_name()
+        )));
+    }
+    Ok(())
+}
+
+fn check_format(ctx: &Context, format: vk::Format, needed: vk::FormatFeatureFlags) -> Result<()> {
+    // SAFETY: plain query on the context's physical device.
+    let props = unsafe { ctx.instance.get_physical_device_format_properties(ctx.physical_device, format) };
+    if props.optimal_tiling_features.contains(needed) {
+        Ok(())
+    } else {
+        Err(Error::MissingFeature(format!("format {format:?} with {needed:?}")))
+    }
+}

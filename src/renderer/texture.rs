@@ -1,0 +1,173 @@
+//! Base color textures: an sRGB RGBA8 sampled image (so sampling returns linear
+//! color), its sampler, and the descriptor set that binds them.
+use ash::vk;
+
+use crate::error::Result;
+use crate::scene::{Sampler, Texture, Wrap};
+use crate::shader_defs::BINDING_GBUF_TEXTURE;
+use crate::vk::sync::{transition, ImageTransition};
+use crate::vk::{Buffer, Context, Image};
+
+/// A texture on the GPU.
+pub struct GpuTexture {
+    image: Image,
+    sampler: vk::Sampler,
+    /// Descriptor set (set 1 of the G-buffer pass) binding it; set by the pass.
+    pub set: vk::DescriptorSet,
+}
+
+impl GpuTexture {
+    /// Uploads `texture` (blocking).
+    pub fn new(ctx: &Context, name: &str, texture: &Texture) -> Result<Self> {
+        check_texture(texture)?;
+        let extent = vk::Extent2D { width: texture.width.max(1), height: texture.height.max(1) };
+        let image = Image::new(
+            ctx,
+            name,
+            vk::Format::R8G8B8A8_SRGB,
+            extent,
+            vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        )?;
+        let staging = Buffer::with_data(ctx, &format!("{name}.staging"), &texture.rgba8, vk::BufferUsageFlags::TRANSFER_SRC);
+        let staging = match staging {
+            Ok(s) => s,
+            Err(e) => {
+                image.destroy(ctx);
+                return Err(e);
+            }
+        };
+        let uploaded = ctx.submit_and_wait(|cmd| {
+            upload(ctx, cmd, &staging, &image);
+            Ok(())
+        });
+        staging.destroy(ctx);
+        if let Err(e) = uploaded {
+            image.destroy(ctx);
+            return Err(e);
+        }
+        let info = sampler_info(&texture.sampler);
+        // SAFETY: valid device and create info.
+        let sampler = match unsafe { ctx.device.create_sampler(&info, None) } {
+            Ok(s) => s,
+            Err(result) => {
+                image.destroy(ctx);
+                return Err(crate::Error::Vulkan { call: "vkCreateSampler", result });
+            }
+        };
+        ctx.set_name(sampler, name);
+        Ok(GpuTexture { image, sampler, set: vk::DescriptorSet::null() })
+    }
+
+    /// A 1×1 white texture, bound for untextured draws.
+    pub fn white(ctx: &Context) -> Result<Self> {
+        let t = Texture {
+            width: 1,
+            height: 1,
+            rgba8: vec![255; 4],
+            sampler: Sampler { mag_linear: false, min_linear: false, wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat },
+        };
+        GpuTexture::new(ctx, "texture.white", &t)
+    }
+
+    /// Points `self.set` at this texture.
+    pub fn write_set(&self, ctx: &Context) {
+        let info = [vk::DescriptorImageInfo {
+            sampler: self.sampler,
+            image_view: self.image.view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        }];
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(BINDING_GBUF_TEXTURE)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&info);
+        // SAFETY: the set is not in use.
+        unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
+    }
+
+    /// Destroys the sampler and image (the set is freed with its pool).
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: no pending submission uses the sampler.
+        unsafe { ctx.device.destroy_sampler(self.sampler, None) };
+        self.image.destroy(ctx);
+    }
+}
+
+fn upload(ctx: &Context, cmd: vk::CommandBuffer, staging: &Buffer, image: &Image) {
+    let color = vk::ImageAspectFlags::COLOR;
+    transition(
+        ctx,
+        cmd,
+        &[ImageTransition {
+            image: image.raw,
+            aspect: color,
+            old_layout: vk::ImageLayout::UNDEFINED,
+            new_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            src_stage: vk::PipelineStageFlags2::NONE,
+            src_access: vk::AccessFlags2::NONE,
+            dst_stage: vk::PipelineStageFlags2::COPY,
+            dst_access: vk::AccessFlags2::TRANSFER_WRITE,
+        }],
+    );
+    let region = vk::BufferImageCopy {
+        image_subresource: vk::ImageSubresourceLayers { aspect_mask: color, mip_level: 0, base_array_layer: 0, layer_count: 1 },
+        image_extent: vk::Extent3D { width: image.extent.width, height: image.extent.height, depth: 1 },
+        ..Default::default()
+    };
+    // SAFETY: `cmd` is recording; the buffer holds width*height*4 bytes.
+    unsafe {
+        ctx.device.cmd_copy_buffer_to_image(
+            cmd,
+            staging.raw,
+            image.raw,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            &[region],
+        )
+    };
+    transition(
+        ctx,
+        cmd,
+        &[ImageTransition {
+            image: image.raw,
+            aspect: color,
+            old_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            src_stage: vk::PipelineStageFlags2::COPY,
+            src_access: vk::AccessFlags2::TRANSFER_WRITE,
+            dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
+            dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+        }],
+    );
+}
+
+fn sampler_info(s: &Sampler) -> vk::SamplerCreateInfo<'static> {
+    let filter = |linear: bool| if linear { vk::Filter::LINEAR } else { vk::Filter::NEAREST };
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+        Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
+        Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+    };
+    vk::SamplerCreateInfo::default()
+        .mag_filter(filter(s.mag_linear))
+        .min_filter(filter(s.min_linear))
+        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+        .address_mode_u(wrap(s.wrap_u))
+        .address_mode_v(wrap(s.wrap_v))
+        .address_mode_w(vk::SamplerAddressMode::REPEAT)
+        .max_lod(0.0)
+}
+
+/// Ensures the texture's pixel data matches its size (the loader guarantees it;
+/// this keeps a malformed `Texture` from reading past the staging buffer).
+pub fn check_texture(t: &Texture) -> Result<()> {
+    let want = t.width as usize * t.height as usize * 4;
+    if t.rgba8.len() != want || t.width == 0 || t.height == 0 {
+        return Err(crate::Error::Invalid(format!(
+            "texture of {}x{} has {} bytes, expected {want}",
+            t.width,
+            t.height,
+            t.rgba8.len()
+        )));
+    }
+    Ok(())
+}

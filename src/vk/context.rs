@@ -1,0 +1,392 @@
+//! The Vulkan context: instance (+ validation messenger), the chosen physical
+//! device, a device with one graphics+compute queue, the memory allocator and a
+//! command pool for one-shot submissions. Headless: no surface, no swapchain.
+use std::ffi::{c_char, CStr, CString};
+use std::mem::ManuallyDrop;
+use std::sync::Mutex;
+
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+
+use super::debug::{messenger_info, ValidationLog};
+use crate::error::{Error, Result, VkContext};
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// Environment variable: pick the device whose name contains this substring.
+pub const ENV_DEVICE: &str = "DEFERLIGHT_DEVICE";
+/// Environment variable: `1` enables the Khronos validation layer when installed.
+pub const ENV_VALIDATION: &str = "DEFERLIGHT_VALIDATION";
+
+/// Whether to load the validation layer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Validation {
+    /// Never.
+    Off,
+    /// When it is installed (silently without it).
+    IfInstalled,
+    /// Always; creating the context fails when the layer is missing.
+    Required,
+}
+
+/// How to create a [`Context`].
+#[derive(Clone, Debug)]
+pub struct ContextOptions {
+    /// Validation layer policy.
+    pub validation: Validation,
+    /// Pick the first device whose name contains this (case-insensitive).
+    pub device_name: Option<String>,
+}
+
+impl ContextOptions {
+    /// Options from the environment: [`ENV_VALIDATION`]` = 1` turns validation
+    /// on (when installed), [`ENV_DEVICE`] selects a device.
+    pub fn from_env() -> Self {
+        let validation = match std::env::var(ENV_VALIDATION).as_deref() {
+            Ok("1") | Ok("true") | Ok("on") => Validation::IfInstalled,
+            _ => Validation::Off,
+        };
+        let device_name = std::env::var(ENV_DEVICE).ok().filter(|s| !s.is_empty());
+        ContextOptions { validation, device_name }
+    }
+}
+
+/// A headless Vulkan 1.3 device and what every pass needs from it.
+pub struct Context {
+    /// The loader entry points.
+    pub entry: ash::Entry,
+    /// The instance.
+    pub instance: ash::Instance,
+    /// The physical device in use.
+    pub physical_device: vk::PhysicalDevice,
+    /// The logical device.
+    pub device: ash::Device,
+    /// The graphics + compute queue.
+    pub queue: vk::Queue,
+    /// Its family index.
+    pub queue_family: u32,
+    /// Device properties (limits, name, timestamp period).
+    pub properties: vk::PhysicalDeviceProperties,
+    /// Valid bits of timestamps on the queue family (0: no timestamps).
+    pub timestamp_valid_bits: u32,
+    pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub(crate) command_pool: vk::CommandPool,
+    debug_utils: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    debug_device: Option<ash::ext::debug_utils::Device>,
+    log: Box<ValidationLog>,
+    validation_on: bool,
+}
+
+impl Context {
+    /// Creates a headless context: a real GPU when there is one, else a CPU
+    /// implementation such as lavapipe; `options.device_name` overrides.
+    pub fn new(options: &ContextOptions) -> Result<Self> {
+        // SAFETY: loading the system Vulkan loader; its entry points are only
+        // used while `entry` lives (it is stored in the context).
+        let entry = unsafe { ash::Entry::load() }
+            .map_err(|e| Error::NoDevice(format!("cannot load the Vulkan loader (libvulkan): {e}")))?;
+        let log = Box::new(ValidationLog::default());
+        let validation_on = match options.validation {
+            Validation::Off => false,
+            v => {
+                let found = layer_installed(&entry)?;
+                if !found && v == Validation::Required {
+                    return Err(Error::MissingFeature(
+                        "the Khronos validation layer VK_LAYER_KHRONOS_validation \
+                         (install vulkan-validationlayers)"
+                            .into(),
+                    ));
+                }
+                found
+            }
+        };
+        let instance = create_instance(&entry, validation_on, &log)?;
+        let debug_utils = if validation_on {
+            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            // SAFETY: valid instance; the create info's user data (`log`) is boxed
+            // and outlives the messenger (destroyed in Drop before `log`).
+            let messenger = unsafe { loader.create_debug_utils_messenger(&messenger_info(&log), None) };
+            match messenger {
+                Ok(m) => Some((loader, m)),
+                Err(result) => {
+                    // SAFETY: nothing else was created from this instance yet.
+                    unsafe { instance.destroy_instance(None) };
+                    return Err(Error::Vulkan { call: "vkCreateDebugUtilsMessengerEXT", result });
+                }
+            }
+        } else {
+            None
+        };
+        let mut partial = Partial { instance: Some(instance.clone()), debug: debug_utils.clone() };
+        let (physical_device, queue_family, properties, timestamp_valid_bits) =
+            pick_device(&instance, options.device_name.as_deref())?;
+        let device = create_device(&instance, physical_device, queue_family)?;
+        // SAFETY: the family was created with one queue.
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: the device has no child objects yet.
+                unsafe { device.destroy_device(None) };
+                return Err(Error::Allocation(e.to_string()));
+            }
+        };
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid device and family index.
+        let command_pool = match unsafe { device.create_command_pool(&pool_info, None) } {
+            Ok(p) => p,
+            Err(result) => {
+                drop(allocator);
+                // SAFETY: no child objects left.
+                unsafe { device.destroy_device(None) };
+                return Err(Error::Vulkan { call: "vkCreateCommandPool", result });
+            }
+        };
+        let debug_device = validation_on.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
+        partial.instance = None;
+        partial.debug = None;
+        Ok(Context {
+            entry,
+            instance,
+            physical_device,
+            device,
+            queue,
+            queue_family,
+            properties,
+            timestamp_valid_bits,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            command_pool,
+            debug_utils,
+            debug_device,
+            log,
+            validation_on,
+        })
+    }
+
+    /// The device's name, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
+    pub fn device_name(&self) -> String {
+        self.properties
+            .device_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|_| "(unnamed)".into())
+    }
+
+    /// True when the validation layer is loaded.
+    pub fn validation_enabled(&self) -> bool {
+        self.validation_on
+    }
+
+    /// The validation messages recorded so far (shared handle: it stays valid
+    /// after the context is dropped, and then includes teardown messages such as
+    /// leaked objects).
+    pub fn validation_log(&self) -> ValidationLog {
+        (*self.log).clone()
+    }
+
+    /// Gives a Vulkan object a debug name (when validation is on), so that
+    /// validation messages say which object they are about.
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        if let Some(du) = &self.debug_device {
+            if let Ok(name) = CString::new(name) {
+                let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
+                // SAFETY: the handle belongs to this device; naming cannot fail in a
+                // way that matters (the result is ignored on purpose).
+                let _ = unsafe { du.set_debug_utils_object_name(&info) };
+            }
+        }
+    }
+
+    /// Records commands with `record` into a fresh command buffer, submits it and
+    /// waits for completion.
+    pub fn submit_and_wait(&self, record: impl FnOnce(vk::CommandBuffer) -> Result<()>) -> Result<()> {
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool belongs to this device and is used from one thread
+        // (the context is not Sync for submissions: `&self` methods are called
+        // from the owner's thread).
+        let cmd = unsafe { self.device.allocate_command_buffers(&alloc) }.vk("vkAllocateCommandBuffers")?[0];
+        let result = self.record_submit_wait(cmd, record);
+        // SAFETY: the submission has completed (or never started) when we get here.
+        unsafe { self.device.free_command_buffers(self.command_pool, &[cmd]) };
+        result
+    }
+
+    fn record_submit_wait(
+        &self,
+        cmd: vk::CommandBuffer,
+        record: impl FnOnce(vk::CommandBuffer) -> Result<()>,
+    ) -> Result<()> {
+        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: `cmd` is a fresh primary command buffer of this device.
+        unsafe { self.device.begin_command_buffer(cmd, &begin) }.vk("vkBeginCommandBuffer")?;
+        record(cmd)?;
+        // SAFETY: recording began above.
+        unsafe { self.device.end_command_buffer(cmd) }.vk("vkEndCommandBuffer")?;
+        // SAFETY: plain fence creation.
+        let fence = unsafe { self.device.create_fence(&vk::FenceCreateInfo::default(), None) }.vk("vkCreateFence")?;
+        let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+        let submit = vk::SubmitInfo2::default().command_buffer_infos(&cmds);
+        // SAFETY: the command buffer is fully recorded; the fence is unsignaled.
+        let result = unsafe { self.device.queue_submit2(self.queue, &[submit], fence) }
+            .vk("vkQueueSubmit2")
+            // SAFETY: waiting on our own fence.
+            .and_then(|_| unsafe { self.device.wait_for_fences(&[fence], true, u64::MAX) }.vk("vkWaitForFences"));
+        // SAFETY: the fence is not in use any more (signaled, or the submit failed).
+        unsafe { self.device.destroy_fence(fence, None) };
+        result
+    }
+}
+
+impl Drop for Context {
+    fn drop(&mut self) {
+        // SAFETY: teardown in reverse creation order after the device is idle;
+        // every object created from this context has been destroyed by its owner
+        // (owners borrow the context, so they are gone before it).
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            self.device.destroy_command_pool(self.command_pool, None);
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_device(None);
+            if let Some((loader, messenger)) = self.debug_utils.take() {
+                loader.destroy_debug_utils_messenger(messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}
+
+/// Destroys what was created if `Context::new` fails half way.
+struct Partial {
+    instance: Option<ash::Instance>,
+    debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+}
+
+impl Drop for Partial {
+    fn drop(&mut self) {
+        // SAFETY: only reached on an error path, with no device-level objects alive.
+        unsafe {
+            if let Some((loader, m)) = self.debug.take() {
+                loader.destroy_debug_utils_messenger(m, None);
+            }
+            if let Some(i) = self.instance.take() {
+                i.destroy_instance(None);
+            }
+        }
+    }
+}
+
+fn layer_installed(entry: &ash::Entry) -> Result<bool> {
+    // SAFETY: plain enumeration call.
+    let layers = unsafe { entry.enumerate_instance_layer_properties() }.vk("vkEnumerateInstanceLayerProperties")?;
+    Ok(layers.iter().any(|l| l.layer_name_as_c_str().map(|n| n == VALIDATION_LAYER).unwrap_or(false)))
+}
+
+fn create_instance(entry: &ash::Entry, validation: bool, log: &ValidationLog) -> Result<ash::Instance> {
+    // SAFETY: plain query.
+    let version = unsafe { entry.try_enumerate_instance_version() }
+        .vk("vkEnumerateInstanceVersion")?
+        .unwrap_or(vk::API_VERSION_1_0);
+    if version < vk::API_VERSION_1_3 {
+        return Err(Error::NoDevice(format!(
+            "the Vulkan loader supports {}.{}, deferlight needs 1.3",
+            vk::api_version_major(version),
+            vk::api_version_minor(version)
+        )));
+    }
+    let app = vk::ApplicationInfo::default()
+        .application_name(c"deferlight")
+        .engine_name(c"deferlight")
+        .api_version(vk::API_VERSION_1_3);
+    let layers: Vec<*const c_char> = if validation { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
+    let exts: Vec<*const c_char> = if validation { vec![ash::ext::debug_utils::NAME.as_ptr()] } else { vec![] };
+    // Chained so that instance creation and destruction are validated too.
+    let mut chained = messenger_info(log);
+    let mut info = vk::InstanceCreateInfo::default()
+        .application_info(&app)
+        .enabled_layer_names(&layers)
+        .enabled_extension_names(&exts);
+    if validation {
+        info = info.push_next(&mut chained);
+    }
+    // SAFETY: all pointers in `info` live until the call returns.
+    unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
+        vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDevice("no Vulkan driver (ICD) is installed".into()),
+        result => Error::Vulkan { call: "vkCreateInstance", result },
+    })
+}
+
+type Picked = (vk::PhysicalDevice, u32, vk::PhysicalDeviceProperties, u32);
+
+fn pick_device(instance: &ash::Instance, wanted: Option<&str>) -> Result<Picked> {
+    // SAFETY: valid instance.
+    let devices = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    let mut candidates = Vec::new();
+    let mut names = Vec::new();
+    for pd in devices {
+        // SAFETY: `pd` comes from this instance.
+        let props = unsafe { instance.get_physical_device_properties(pd) };
+        let name = props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        names.push(name.clone());
+        if props.api_version < vk::API_VERSION_1_3 {
+            continue;
+        }
+        if let Some(w) = wanted {
+            if !name.to_lowercase().contains(&w.to_lowercase()) {
+                continue;
+            }
+        }
+        // SAFETY: as above.
+        let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+        let want = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;
+        if let Some((i, fam)) = families.iter().enumerate().find(|(_, f)| f.queue_flags.contains(want)) {
+            let rank = match props.device_type {
+                vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+                vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+                vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+                vk::PhysicalDeviceType::CPU => 3,
+                _ => 4,
+            };
+            candidates.push((rank, pd, i as u32, props, fam.timestamp_valid_bits));
+        }
+    }
+    candidates.sort_by_key(|c| c.0);
+    match candidates.into_iter().next() {
+        Some((_, pd, fam, props, bits)) => Ok((pd, fam, props, bits)),
+        None => Err(Error::NoDevice(match wanted {
+            Some(w) => format!("no Vulkan 1.3 device with graphics+compute whose name contains {w:?} (devices: {names:?})"),
+            None if names.is_empty() => "no Vulkan device found (install mesa-vulkan-drivers for lavapipe)".into(),
+            None => format!("no Vulkan 1.3 device with graphics+compute (devices: {names:?})"),
+        })),
+    }
+}
+
+fn create_device(instance: &ash::Instance, pd: vk::PhysicalDevice, family: u32) -> Result<ash::Device> {
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+    // SAFETY: valid physical device; the chain lives on this stack frame.
+    unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+    if f13.dynamic_rendering == vk::FALSE {
+        return Err(Error::MissingFeature("dynamicRendering (Vulkan 1.3)".into()));
+    }
+    if f13.synchronization2 == vk::FALSE {
+        return Err(Error::MissingFeature("synchronization2 (Vulkan 1.3)".into()));
+    }
+    let mut enable13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+    let priorities = [1.0f32];
+    let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
+    let info = vk::DeviceCreateInfo::default().queue_create_infos(&queues).push_next(&mut enable13);
+    // SAFETY: all pointers in `info` live until the call returns.
+    unsafe { instance.create_device(pd, &info, None) }.vk("vkCreateDevice")
+}

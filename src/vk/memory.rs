@@ -1,0 +1,216 @@
+//! Buffers and images with their memory. Each is a plain struct (raw handle +
+//! allocation + description) destroyed by a function that takes it by value,
+//! so a double free does not compile.
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+use super::Context;
+use crate::error::{Error, Result, VkContext};
+
+/// A buffer and its memory.
+pub struct Buffer {
+    /// The Vulkan handle.
+    pub raw: vk::Buffer,
+    /// Size in bytes.
+    pub size: vk::DeviceSize,
+    allocation: Allocation,
+}
+
+impl Buffer {
+    /// Creates a buffer of `size` bytes in `location` (host-visible locations
+    /// are persistently mapped).
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        size: vk::DeviceSize,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Self> {
+        let size = size.max(4);
+        let info = vk::BufferCreateInfo::default().size(size).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid device and create info.
+        let raw = unsafe { ctx.device.create_buffer(&info, None) }.vk("vkCreateBuffer")?;
+        // SAFETY: `raw` was just created on this device.
+        let requirements = unsafe { ctx.device.get_buffer_memory_requirements(raw) };
+        let allocation = allocate(ctx, name, requirements, location, true);
+        let allocation = match allocation {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: the buffer is unused.
+                unsafe { ctx.device.destroy_buffer(raw, None) };
+                return Err(e);
+            }
+        };
+        // SAFETY: memory from the allocator for this buffer's requirements.
+        let bound = unsafe { ctx.device.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) };
+        if let Err(result) = bound {
+            free(ctx, allocation);
+            // SAFETY: the buffer is unused.
+            unsafe { ctx.device.destroy_buffer(raw, None) };
+            return Err(Error::Vulkan { call: "vkBindBufferMemory", result });
+        }
+        ctx.set_name(raw, name);
+        Ok(Buffer { raw, size, allocation })
+    }
+
+    /// A host-visible buffer filled with `data`.
+    pub fn with_data(ctx: &Context, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Self> {
+        let mut b = Buffer::new(ctx, name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;
+        b.write(0, data)?;
+        Ok(b)
+    }
+
+    /// Copies `data` into the mapped buffer at `offset`.
+    pub fn write(&mut self, offset: usize, data: &[u8]) -> Result<()> {
+        let slice = self
+            .allocation
+            .mapped_slice_mut()
+            .ok_or_else(|| Error::Invalid("write to a buffer that is not host visible".into()))?;
+        let end = offset + data.len();
+        if end > slice.len() {
+            return Err(Error::Invalid(format!("write of {end} bytes past a {} byte buffer", slice.len())));
+        }
+        slice[offset..end].copy_from_slice(data);
+        Ok(())
+    }
+
+    /// The mapped contents (host-visible buffers only).
+    pub fn read(&self) -> Result<&[u8]> {
+        self.allocation
+            .mapped_slice()
+            .map(|s| &s[..self.size as usize])
+            .ok_or_else(|| Error::Invalid("read from a buffer that is not host visible".into()))
+    }
+
+    /// Destroys the buffer and frees its memory.
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: the caller guarantees the GPU no longer uses the buffer.
+        unsafe { ctx.device.destroy_buffer(self.raw, None) };
+        free(ctx, self.allocation);
+    }
+}
+
+/// A 2D image, its memory and a full-image view.
+pub struct Image {
+    /// The Vulkan handle.
+    pub raw: vk::Image,
+    /// A view of the whole image (one mip, one layer).
+    pub view: vk::ImageView,
+    /// Format.
+    pub format: vk::Format,
+    /// Size.
+    pub extent: vk::Extent2D,
+    allocation: Allocation,
+}
+
+impl Image {
+    /// Creates a device-local 2D image with one mip level and a view on it.
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        format: vk::Format,
+        extent: vk::Extent2D,
+        usage: vk::ImageUsageFlags,
+    ) -> Result<Self> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(format)
+            .extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid device and create info.
+        let raw = unsafe { ctx.device.create_image(&info, None) }.vk("vkCreateImage")?;
+        // SAFETY: `raw` was just created.
+        let requirements = unsafe { ctx.device.get_image_memory_requirements(raw) };
+        let allocation = match allocate(ctx, name, requirements, MemoryLocation::GpuOnly, false) {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: unused image.
+                unsafe { ctx.device.destroy_image(raw, None) };
+                return Err(e);
+            }
+        };
+        // SAFETY: memory sized for this image.
+        if let Err(result) = unsafe { ctx.device.bind_image_memory(raw, allocation.memory(), allocation.offset()) } {
+            free(ctx, allocation);
+            // SAFETY: unused image.
+            unsafe { ctx.device.destroy_image(raw, None) };
+            return Err(Error::Vulkan { call: "vkBindImageMemory", result });
+        }
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(format)
+            .subresource_range(full_range(aspect_of(format)));
+        // SAFETY: the image is bound to memory.
+        let view = match unsafe { ctx.device.create_image_view(&view_info, None) } {
+            Ok(v) => v,
+            Err(result) => {
+                free(ctx, allocation);
+                // SAFETY: unused image.
+                unsafe { ctx.device.destroy_image(raw, None) };
+                return Err(Error::Vulkan { call: "vkCreateImageView", result });
+            }
+        };
+        ctx.set_name(raw, name);
+        ctx.set_name(view, name);
+        Ok(Image { raw, view, format, extent, allocation })
+    }
+
+    /// Destroys the view, the image and its memory.
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: the caller guarantees the GPU no longer uses the image.
+        unsafe {
+            ctx.device.destroy_image_view(self.view, None);
+            ctx.device.destroy_image(self.raw, None);
+        }
+        free(ctx, self.allocation);
+    }
+}
+
+/// The aspect of a format: depth for depth formats, else color.
+pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
+    match format {
+        vk::Format::D32_SFLOAT | vk::Format::D16_UNORM | vk::Format::X8_D24_UNORM_PACK32 => {
+            vk::ImageAspectFlags::DEPTH
+        }
+        _ => vk::ImageAspectFlags::COLOR,
+    }
+}
+
+/// The one mip, one layer subresource range of `aspect`.
+pub fn full_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange { aspect_mask: aspect, base_mip_level: 0, level_count: 1, base_array_layer: 0, layer_count: 1 }
+}
+
+fn allocate(
+    ctx: &Context,
+    name: &str,
+    requirements: vk::MemoryRequirements,
+    location: MemoryLocation,
+    linear: bool,
+) -> Result<Allocation> {
+    let mut alloc = ctx.allocator.lock().map_err(|_| Error::Allocation("allocator lock poisoned".into()))?;
+    alloc
+        .allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map_err(|e| Error::Allocation(format!("{name}: {e}")))
+}
+
+fn free(ctx: &Context, allocation: Allocation) {
+    if let Ok(mut alloc) = ctx.allocator.lock() {
+        // A failed free leaks memory until the allocator is dropped; nothing to do.
+        let _ = alloc.free(allocation);
+    }
+}

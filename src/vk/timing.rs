@@ -1,0 +1,62 @@
+//! GPU timestamps around passes: a query pool with two queries per pass.
+use ash::vk;
+
+use super::Context;
+use crate::error::{Result, VkContext};
+
+/// Timestamp queries for a fixed number of passes.
+pub struct Timestamps {
+    pool: vk::QueryPool,
+    passes: u32,
+    period_ns: f64,
+}
+
+impl Timestamps {
+    /// A pool for `passes` passes, or `None` when the queue has no timestamps.
+    pub fn new(ctx: &Context, passes: u32) -> Result<Option<Self>> {
+        if ctx.timestamp_valid_bits == 0 || ctx.properties.limits.timestamp_period <= 0.0 {
+            return Ok(None);
+        }
+        let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(passes * 2);
+        // SAFETY: valid device and create info.
+        let pool = unsafe { ctx.device.create_query_pool(&info, None) }.vk("vkCreateQueryPool")?;
+        ctx.set_name(pool, "timestamps");
+        Ok(Some(Timestamps { pool, passes, period_ns: ctx.properties.limits.timestamp_period as f64 }))
+    }
+
+    /// Resets all queries; record before the first pass.
+    pub fn reset(&self, ctx: &Context, cmd: vk::CommandBuffer) {
+        // SAFETY: `cmd` is recording outside a render pass.
+        unsafe { ctx.device.cmd_reset_query_pool(cmd, self.pool, 0, self.passes * 2) };
+    }
+
+    /// Writes the start (`end == false`) or end timestamp of pass `pass`.
+    pub fn write(&self, ctx: &Context, cmd: vk::CommandBuffer, pass: u32, end: bool) {
+        let stage = if end { vk::PipelineStageFlags2::ALL_COMMANDS } else { vk::PipelineStageFlags2::NONE };
+        // SAFETY: the query index is within the pool and was reset.
+        unsafe { ctx.device.cmd_write_timestamp2(cmd, stage, self.pool, pass * 2 + end as u32) };
+    }
+
+    /// Milliseconds of each pass, after the submission completed.
+    pub fn read_ms(&self, ctx: &Context) -> Result<Vec<f64>> {
+        let mut data = vec![0u64; (self.passes * 2) as usize];
+        // SAFETY: the queries were written by a completed submission; WAIT
+        // guarantees availability.
+        unsafe {
+            ctx.device.get_query_pool_results(
+                self.pool,
+                0,
+                &mut data,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+        }
+        .vk("vkGetQueryPoolResults")?;
+        Ok(data.chunks(2).map(|p| p[1].saturating_sub(p[0]) as f64 * self.period_ns / 1e6).collect())
+    }
+
+    /// Destroys the pool.
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: no submission using the pool is pending.
+        unsafe { ctx.device.destroy_query_pool(self.pool, None) };
+    }
+}

@@ -1,6 +1,6 @@
 //! The lighting model on the CPU: light, material and light-model types with the
 //! OpenGL defaults of `LIGHTING.md`, and the float64 reference evaluation
-//! ([`reference`]). Pure math: no Vulkan, no files.
+//! ([`mod@reference`]). Pure math: no Vulkan, no files.
 //!
 //! All positions and directions here are in **eye space** (camera at the
 //! origin looking down -Z). Colors are linear RGBA.

@@ -22,6 +22,9 @@ struct Surface {
     vec4 texel;
 };
 
+// Largest attenuation is 1 / this.
+#define MIN_ATTENUATION_DENOMINATOR 1e-30
+
 // Normalizes v without overflow or underflow: scale by the largest component
 // first. Returns 0 for the zero vector.
 vec3 unit_or_zero(vec3 v) {
@@ -58,7 +61,10 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
         vec3 to_light = L.position.xyz / L.position.w - P;
         float d = safe_length(to_light);
         VP = unit_or_zero(to_light);
-        att = 1.0 / (L.attenuation.x + L.attenuation.y * d + L.attenuation.z * d * d);
+        float denominator = L.attenuation.x + L.attenuation.y * d + L.attenuation.z * d * d;
+        // Capped where the denominator vanishes (k0 = 0 at d = 0), so that
+        // att * 0 stays 0 instead of NaN; the clamped color is 1 there anyway.
+        att = denominator > MIN_ATTENUATION_DENOMINATOR ? 1.0 / denominator : 1.0 / MIN_ATTENUATION_DENOMINATOR;
     }
     float spot = 1.0;
     if (L.flags.x != 0u) {

@@ -14,17 +14,23 @@ use crate::vk::{Buffer, Context, Image};
 
 /// Records copies of `images` (RGBA32F, in `GENERAL`, last written by the
 /// compute or color attachment stage) into consecutive planes of `buffer`,
-/// then makes them visible to the host.
+/// then makes them visible to the host. The images are left in
+/// `TRANSFER_SRC_OPTIMAL`.
 pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, images: &[&Image], buffer: &Buffer) {
-    memory_barrier(
-        ctx,
-        cmd,
-        (
-            vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-        ),
-        (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ),
-    );
+    let to_src: Vec<ImageTransition> = images
+        .iter()
+        .map(|img| ImageTransition {
+            image: img.raw,
+            aspect: vk::ImageAspectFlags::COLOR,
+            old_layout: vk::ImageLayout::GENERAL,
+            new_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            dst_stage: vk::PipelineStageFlags2::COPY,
+            dst_access: vk::AccessFlags2::TRANSFER_READ,
+        })
+        .collect();
+    transition(ctx, cmd, &to_src);
     for (i, img) in images.iter().enumerate() {
         let plane = img.extent.width as u64 * img.extent.height as u64 * 16;
         let region = vk::BufferImageCopy {
@@ -34,7 +40,9 @@ pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, images: &[&Image],
             ..Default::default()
         };
         // SAFETY: `cmd` is recording; the buffer holds every plane.
-        unsafe { ctx.device.cmd_copy_image_to_buffer(cmd, img.raw, vk::ImageLayout::GENERAL, buffer.raw, &[region]) };
+        unsafe {
+            ctx.device.cmd_copy_image_to_buffer(cmd, img.raw, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &[region])
+        };
     }
     memory_barrier(
         ctx,

@@ -193,7 +193,9 @@ pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<S
                 FogCoord::EyeZ => 0,
                 FogCoord::EyeDistance => 1,
             };
-            (f.color, [f.start, f.end, f.density, inv_range as f32], [mode, coord])
+            // GL clamps the fog color to [0, 1] when it is specified.
+            let color = f.color.map(|c| c.clamp(0.0, 1.0));
+            (color, [f.start, f.end, f.density, inv_range as f32], [mode, coord])
         }
     };
     u.globals = ShadeGlobals {

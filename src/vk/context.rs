@@ -383,7 +383,14 @@ fn create_device(instance: &ash::Instance, pd: vk::PhysicalDevice, family: u32) 
     if f13.synchronization2 == vk::FALSE {
         return Err(Error::MissingFeature("synchronization2 (Vulkan 1.3)".into()));
     }
-    let mut enable13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+    // shaderc targets SPIR-V 1.6, whose compute shaders declare LocalSizeId.
+    if f13.maintenance4 == vk::FALSE {
+        return Err(Error::MissingFeature("maintenance4 (Vulkan 1.3)".into()));
+    }
+    let mut enable13 = vk::PhysicalDeviceVulkan13Features::default()
+        .dynamic_rendering(true)
+        .synchronization2(true)
+        .maintenance4(true);
     let priorities = [1.0f32];
     let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
     let info = vk::DeviceCreateInfo::default().queue_create_infos(&queues).push_next(&mut enable13);

@@ -1,0 +1,57 @@
+//! Shared test harness: a headless Vulkan context with the validation layer
+//! required, and a check that no validation message was emitted — including
+//! at device destruction, where leaked objects are reported.
+#![allow(dead_code)]
+
+pub mod mesa;
+
+use deferlight::vk::{Context, ContextOptions, Validation};
+
+/// True when a missing GPU must fail the test instead of skipping it.
+pub fn gpu_required() -> bool {
+    ["CI", "REQUIRE_GPU", "DEFERLIGHT_REQUIRE_GPU"]
+        .iter()
+        .any(|v| std::env::var(v).map(|s| !s.is_empty() && s != "0" && s != "false").unwrap_or(false))
+}
+
+/// Runs `body` with a validated context, then drops the context and fails the
+/// test if the validation layer said anything. Without a Vulkan device the test
+/// prints `SKIPPED` — and fails when `CI` or `REQUIRE_GPU` is set.
+pub fn with_gpu<T>(name: &str, body: impl FnOnce(&Context) -> T) -> Option<T> {
+    let options = ContextOptions {
+        validation: Validation::Required,
+        device_name: std::env::var(deferlight::vk::ENV_DEVICE).ok().filter(|s| !s.is_empty()),
+    };
+    let ctx = match Context::new(&options) {
+        Ok(c) => c,
+        Err(e) => {
+            if gpu_required() {
+                panic!("{name}: no usable Vulkan device with validation, and CI/REQUIRE_GPU is set: {e}");
+            }
+            eprintln!("SKIPPED: {name}: {e}");
+            return None;
+        }
+    };
+    eprintln!("{name}: device {}", ctx.device_name());
+    let log = ctx.validation_log();
+    let out = body(&ctx);
+    drop(ctx);
+    let messages = log.messages();
+    assert!(messages.is_empty(), "{name}: {} validation message(s):\n{}", messages.len(), messages.join("\n"));
+    Some(out)
+}
+
+/// Largest absolute component difference between two RGBA lists, with the
+/// index where it occurs.
+pub fn max_abs_diff(a: &[[f32; 4]], b: &[[f64; 4]]) -> (f64, usize) {
+    let mut worst = (0.0f64, 0usize);
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        for c in 0..4 {
+            let d = (x[c] as f64 - y[c]).abs();
+            if d.is_nan() || d > worst.0 {
+                worst = (if d.is_nan() { f64::INFINITY } else { d }, i);
+            }
+        }
+    }
+    worst
+}

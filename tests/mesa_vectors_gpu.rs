@@ -1,0 +1,41 @@
+//! Every Mesa test vector through the GPU lighting pass, fed as a host-uploaded
+//! G-buffer (one point per pixel): within 1e-5 of the specification's float64
+//! values on every case, and of Mesa's llvmpipe except where Mesa departs from
+//! the specification (Q1–Q4 in docs/lighting.md).
+mod common;
+
+use deferlight::renderer::{shade_gbuffer, GBufferData};
+
+const TOLERANCE: f64 = 1e-5;
+
+#[test]
+fn lighting_pass_matches_mesa_vectors() {
+    let cases = common::mesa::load_all();
+    assert!(cases.len() >= 35, "expected the 35 shipped cases, found {}", cases.len());
+    common::with_gpu("lighting_pass_matches_mesa_vectors", |ctx| {
+        let mut failures = Vec::new();
+        for case in &cases {
+            let points: Vec<_> = case.points.iter().copied().map(Some).collect();
+            let width = points.len() as u32;
+            let gbuffer = GBufferData::from_points(width, 1, &points);
+            let out = shade_gbuffer(ctx, &case.params, &gbuffer).expect("lighting pass");
+            let (spec_err, spec_at) = common::max_abs_diff(&out, &case.expected_spec);
+            let (mesa_err, _) = common::max_abs_diff(&out, &case.mesa);
+            println!(
+                "{:48} vs spec {spec_err:.2e}  vs mesa {mesa_err:.2e}{}",
+                case.file,
+                case.departure.as_deref().map(|d| format!("  (Mesa departure {d})")).unwrap_or_default()
+            );
+            if spec_err > TOLERANCE {
+                failures.push(format!(
+                    "{}: {spec_err:.3e} from spec at point {spec_at}: got {:?}, want {:?}",
+                    case.file, out[spec_at], case.expected_spec[spec_at]
+                ));
+            }
+            if case.departure.is_none() && mesa_err > TOLERANCE {
+                failures.push(format!("{}: {mesa_err:.3e} from Mesa", case.file));
+            }
+        }
+        assert!(failures.is_empty(), "{} failure(s):\n{}", failures.len(), failures.join("\n"));
+    });
+}

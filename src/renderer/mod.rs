@@ -6,6 +6,7 @@
 //! Reads a [`Scene`] (CPU structs); owns every GPU resource it creates and frees
 //! them on drop. It borrows the [`Context`], which must outlive it.
 
+pub mod check;
 pub mod gbuffer;
 pub mod gbuffer_data;
 pub mod host;

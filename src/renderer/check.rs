@@ -1,0 +1,50 @@
+//! The float64 reference on a rendered frame: evaluates
+//! [`crate::lighting::reference`] on the G-buffer read back from the GPU (so the
+//! comparison isolates the lighting pass), applies the background where there
+//! is no geometry, and reports the error.
+use super::gbuffer_data::GBufferData;
+use crate::lighting::{reference, LightingParams};
+
+/// Per-pixel error of a frame against the reference.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ErrorStats {
+    /// Largest absolute component difference (infinite for a non-finite pixel).
+    pub max_abs: f64,
+    /// Pixel index of the largest difference.
+    pub at: usize,
+    /// Pixels with geometry.
+    pub covered: usize,
+    /// Pixels with a NaN or infinite component.
+    pub non_finite: usize,
+}
+
+/// The reference color of every pixel of `g`.
+pub fn reference_image(params: &LightingParams, g: &GBufferData) -> Vec<[f64; 4]> {
+    (0..(g.width * g.height) as usize)
+        .map(|i| match g.point(i) {
+            Some(p) => reference::shade(&p, params),
+            None => params.background.map(f64::from),
+        })
+        .collect()
+}
+
+/// Compares GPU pixels with reference pixels.
+pub fn compare(pixels: &[[f32; 4]], reference: &[[f64; 4]], g: &GBufferData) -> ErrorStats {
+    let mut s = ErrorStats { covered: g.covered(), ..Default::default() };
+    for (i, (p, r)) in pixels.iter().zip(reference).enumerate() {
+        if p.iter().any(|c| !c.is_finite()) {
+            s.non_finite += 1;
+            s.max_abs = f64::INFINITY;
+            s.at = i;
+            continue;
+        }
+        for c in 0..4 {
+            let d = (p[c] as f64 - r[c]).abs();
+            if d > s.max_abs {
+                s.max_abs = d;
+                s.at = i;
+            }
+        }
+    }
+    s
+}

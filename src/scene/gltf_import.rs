@@ -1,1 +1,428 @@
-//! glTF import (to be written).
+//! glTF import: a `.gltf`/`.glb` file and its buffers and images become
+//! [`GltfScene`] — meshes with their world transforms (f64), GL materials,
+//! RGBA8 textures, and the cameras and KHR_lights_punctual lights instanced in
+//! the active scene, in world space. Every error names the glTF file and a glTF
+//! path (`meshes[0].primitives[1].attributes.NORMAL`).
+//!
+//! Reads: the glTF file, its `.bin` buffers and images (relative URIs are
+//! resolved against the glTF's folder; `data:` URIs of any MIME type are
+//! decoded). Animations, skins and morph targets are ignored (rest pose).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use glam::{DMat4, DQuat, DVec3};
+
+use super::gltf_lights::{self, GltfCamera, GltfLight};
+use super::gltf_materials;
+use super::gltf_mesh;
+use super::{Mesh, SceneMaterial, Texture};
+use crate::error::{Error, Result};
+
+/// glTF extensions this importer understands (a file may require only these).
+const SUPPORTED_REQUIRED: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_specular",
+];
+
+/// Deepest node hierarchy accepted (guards the recursion).
+const MAX_DEPTH: usize = 1024;
+
+/// Everything a glTF file contributes to a scene, before a scene file applies.
+#[derive(Clone, Debug)]
+pub struct GltfScene {
+    /// The glTF file.
+    pub path: PathBuf,
+    /// Which nodes were rendered: `scenes[N]`, or `root nodes` for a file without scenes.
+    pub scene_label: String,
+    /// Number of meshes the file defines (instanced or not).
+    pub mesh_count: usize,
+    /// One entry per primitive instance of the active scene.
+    pub meshes: Vec<Mesh>,
+    /// glTF material `i` is entry `i`; when some primitive has no material, a
+    /// last entry holds the GL default material.
+    pub materials: Vec<SceneMaterial>,
+    /// Base color textures, in order of first use.
+    pub textures: Vec<Texture>,
+    /// Number of cameras the file defines.
+    pub camera_count: usize,
+    /// Cameras instanced in the active scene, in node traversal order.
+    pub cameras: Vec<GltfCamera>,
+    /// KHR_lights_punctual lights instanced in the active scene, world space.
+    pub lights: Vec<GltfLight>,
+    /// World-space bounding box (min, max) of all mesh vertices.
+    pub bounds: Option<(DVec3, DVec3)>,
+}
+
+/// Loads a glTF file. It is not an error here for it to have no meshes (see
+/// [`GltfScene::meshes`]); [`super::from_gltf`] and [`super::load`] reject that.
+pub fn import(path: &Path) -> Result<GltfScene> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| gltf_error(path, e))?;
+    let doc = gltf.document;
+    for ext in doc.extensions_required() {
+        if !SUPPORTED_REQUIRED.contains(&ext) {
+            return Err(Error::scene(
+                path,
+                "extensionsRequired",
+                format!("extension {ext} is not supported"),
+            ));
+        }
+    }
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = load_buffers(&doc, path, base, gltf.blob)?;
+    let mats = gltf_materials::convert(&doc, path, base, &buffers)?;
+    let (roots, scene_label) = roots(&doc);
+    let mut out = GltfScene {
+        path: path.to_path_buf(),
+        scene_label,
+        mesh_count: doc.meshes().len(),
+        meshes: Vec::new(),
+        materials: mats.materials,
+        textures: mats.textures,
+        camera_count: doc.cameras().len(),
+        cameras: Vec::new(),
+        lights: Vec::new(),
+        bounds: None,
+    };
+    let mut walk = Walk {
+        file: path,
+        buffers: &buffers,
+        tex_coords: &mats.tex_coords,
+        default_material: doc.materials().len(),
+        cache: HashMap::new(),
+        on_path: vec![false; doc.nodes().len()],
+        out: &mut out,
+        uses_default: false,
+    };
+    for node in roots {
+        walk.node(&node, DMat4::IDENTITY, 0)?;
+    }
+    if walk.uses_default {
+        out.materials.push(SceneMaterial {
+            name: None,
+            front: Default::default(),
+            back: Default::default(),
+            double_sided: false,
+            base_color_texture: None,
+        });
+    }
+    Ok(out)
+}
+
+fn gltf_error(path: &Path, e: gltf::Error) -> Error {
+    match e {
+        gltf::Error::Io(source) => Error::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        gltf::Error::Validation(errors) => {
+            let field = errors
+                .first()
+                .map(|(p, _)| p.to_string())
+                .unwrap_or_default();
+            let all: Vec<String> = errors.iter().map(|(p, e)| format!("{p}: {e}")).collect();
+            Error::scene(path, field, format!("invalid glTF: {}", all.join("; ")))
+        }
+        gltf::Error::Deserialize(e) => Error::scene(
+            path,
+            "(json)",
+            format!(
+                "invalid glTF JSON at line {}, column {}: {e}",
+                e.line(),
+                e.column()
+            ),
+        ),
+        other => Error::scene(path, "(file)", format!("invalid glTF: {other}")),
+    }
+}
+
+fn load_buffers(
+    doc: &gltf::Document,
+    file: &Path,
+    base: &Path,
+    mut blob: Option<Vec<u8>>,
+) -> Result<Vec<Vec<u8>>> {
+    let mut out = Vec::new();
+    for buffer in doc.buffers() {
+        let field = format!("buffers[{}]", buffer.index());
+        let data = match buffer.source() {
+            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
+                Error::scene(
+                    file,
+                    &field,
+                    "refers to the GLB binary chunk, which is missing",
+                )
+            })?,
+            gltf::buffer::Source::Uri(uri) => read_uri(uri, file, base, &format!("{field}.uri"))?,
+        };
+        if data.len() < buffer.length() {
+            return Err(Error::scene(
+                file,
+                format!("{field}.byteLength"),
+                format!(
+                    "is {} but the data holds only {} bytes",
+                    buffer.length(),
+                    data.len()
+                ),
+            ));
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+/// Reads a glTF URI: a base64 `data:` URI (any MIME type), or a path relative
+/// to the glTF's folder (percent-encoded).
+pub(crate) fn read_uri(uri: &str, file: &Path, base: &Path, field: &str) -> Result<Vec<u8>> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let (_, data) = rest.split_once(";base64,").ok_or_else(|| {
+            Error::scene(
+                file,
+                field,
+                "data: URI without \";base64,\" is not supported",
+            )
+        })?;
+        return base64_decode(data)
+            .ok_or_else(|| Error::scene(file, field, "invalid base64 in data: URI"));
+    }
+    let rel = percent_decode(uri)
+        .ok_or_else(|| Error::scene(file, field, format!("invalid percent-encoding in {uri:?}")))?;
+    if let Some(rest) = rel.strip_prefix("file://") {
+        return read_file(Path::new(rest), file, field);
+    }
+    if rel
+        .split('/')
+        .next()
+        .is_some_and(|s| s.contains(':') && s.len() > 2)
+    {
+        return Err(Error::scene(
+            file,
+            field,
+            format!("unsupported URI scheme in {uri:?}"),
+        ));
+    }
+    read_file(&base.join(rel), file, field)
+}
+
+fn read_file(p: &Path, file: &Path, field: &str) -> Result<Vec<u8>> {
+    std::fs::read(p)
+        .map_err(|e| Error::scene(file, field, format!("cannot read {}: {e}", p.display())))
+}
+
+fn percent_decode(s: &str) -> Option<String> {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let hex = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+fn base64_decode(s: &str) -> Option<Vec<u8>> {
+    fn val(c: u8) -> Option<u32> {
+        Some(match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' | b'-' => 62,
+            b'/' | b'_' => 63,
+            _ => return None,
+        } as u32)
+    }
+    let digits: Vec<u8> = s.bytes().filter(|c| !c.is_ascii_whitespace()).collect();
+    let digits = match digits.iter().position(|&c| c == b'=') {
+        Some(p) if digits[p..].iter().all(|&c| c == b'=') && digits[p..].len() <= 2 => &digits[..p],
+        Some(_) => return None,
+        None => &digits[..],
+    };
+    if digits.len() % 4 == 1 {
+        return None;
+    }
+    let mut out = Vec::with_capacity(digits.len() * 3 / 4);
+    for chunk in digits.chunks(4) {
+        let mut acc = 0u32;
+        for (k, &c) in chunk.iter().enumerate() {
+            acc |= val(c)? << (18 - 6 * k);
+        }
+        let bytes = acc.to_be_bytes();
+        out.extend_from_slice(&bytes[1..chunk.len()]);
+    }
+    Some(out)
+}
+
+/// The root nodes to render: the default `scene`, else scene 0, else (a file
+/// with no scenes) every node that is no other node's child.
+fn roots(doc: &gltf::Document) -> (Vec<gltf::Node<'_>>, String) {
+    if let Some(s) = doc.default_scene().or_else(|| doc.scenes().next()) {
+        return (s.nodes().collect(), format!("scenes[{}]", s.index()));
+    }
+    let mut is_child = vec![false; doc.nodes().len()];
+    for n in doc.nodes() {
+        for c in n.children() {
+            is_child[c.index()] = true;
+        }
+    }
+    let roots = doc.nodes().filter(|n| !is_child[n.index()]).collect();
+    (roots, "root nodes (the file has no scenes)".into())
+}
+
+/// The local transform of a node in f64. Quaternions are renormalized in f64
+/// (they are stored as f32); one further than 1e-3 from unit length is an error.
+pub(crate) fn local_transform(node: &gltf::Node, file: &Path) -> Result<DMat4> {
+    let field = format!("nodes[{}]", node.index());
+    match node.transform() {
+        gltf::scene::Transform::Matrix { matrix } => {
+            let m = DMat4::from_cols_array_2d(&matrix.map(|c| c.map(f64::from)));
+            if !m.is_finite() {
+                return Err(Error::scene(
+                    file,
+                    field + ".matrix",
+                    "has a non-finite element",
+                ));
+            }
+            Ok(m)
+        }
+        gltf::scene::Transform::Decomposed {
+            translation,
+            rotation,
+            scale,
+        } => {
+            let t = DVec3::from(translation.map(f64::from));
+            let s = DVec3::from(scale.map(f64::from));
+            let q = DQuat::from_array(rotation.map(f64::from));
+            if !(t.is_finite() && s.is_finite() && q.is_finite()) {
+                return Err(Error::scene(
+                    file,
+                    field,
+                    "translation, rotation or scale is not finite",
+                ));
+            }
+            if (q.length() - 1.0).abs() > 1e-3 {
+                return Err(Error::scene(
+                    file,
+                    field + ".rotation",
+                    format!(
+                        "quaternion {rotation:?} is not unit length (length {})",
+                        q.length()
+                    ),
+                ));
+            }
+            Ok(DMat4::from_scale_rotation_translation(s, q.normalize(), t))
+        }
+    }
+}
+
+/// Depth-first traversal state of the active scene.
+struct Walk<'a> {
+    file: &'a Path,
+    buffers: &'a [Vec<u8>],
+    tex_coords: &'a [Option<u32>],
+    default_material: usize,
+    cache: HashMap<(usize, usize), gltf_mesh::Primitive>,
+    on_path: Vec<bool>,
+    out: &'a mut GltfScene,
+    uses_default: bool,
+}
+
+impl Walk<'_> {
+    fn node(&mut self, node: &gltf::Node, parent: DMat4, depth: usize) -> Result<()> {
+        let field = format!("nodes[{}]", node.index());
+        if self.on_path[node.index()] || depth > MAX_DEPTH {
+            return Err(Error::scene(
+                self.file,
+                field,
+                "the node hierarchy has a cycle (or is deeper than 1024)",
+            ));
+        }
+        self.on_path[node.index()] = true;
+        let world = parent * local_transform(node, self.file)?;
+        if let Some(mesh) = node.mesh() {
+            self.mesh(node, &mesh, world)?;
+        }
+        if let Some(camera) = node.camera() {
+            let c = gltf_lights::camera(&camera, node.index(), world, self.file)?;
+            self.out.cameras.push(c);
+        }
+        if let Some(light) = node.light() {
+            let l = gltf_lights::light(&light, node.index(), world, self.file)?;
+            self.out.lights.push(l);
+        }
+        for child in node.children() {
+            self.node(&child, world, depth + 1)?;
+        }
+        self.on_path[node.index()] = false;
+        Ok(())
+    }
+
+    fn mesh(&mut self, node: &gltf::Node, mesh: &gltf::Mesh, world: DMat4) -> Result<()> {
+        for prim in mesh.primitives() {
+            let key = (mesh.index(), prim.index());
+            let material = prim.material().index();
+            let tex_coord = material.and_then(|m| self.tex_coords.get(m).copied().flatten());
+            if !self.cache.contains_key(&key) {
+                let field = format!("meshes[{}].primitives[{}]", key.0, key.1);
+                let p = gltf_mesh::read(&prim, self.buffers, tex_coord, self.file, &field)?;
+                self.cache.insert(key, p);
+            }
+            let Some(p) = self.cache.get(&key) else {
+                continue;
+            };
+            self.uses_default |= material.is_none();
+            let name = format!(
+                "{} / {} / {}",
+                mesh.name()
+                    .map_or(format!("meshes[{}]", key.0), str::to_string),
+                key.1,
+                node.name()
+                    .map_or(format!("nodes[{}]", node.index()), str::to_string),
+            );
+            for v in &p.positions {
+                let w = world.transform_point3(DVec3::from(v.map(f64::from)));
+                self.out.bounds = Some(match self.out.bounds {
+                    Some((lo, hi)) => (lo.min(w), hi.max(w)),
+                    None => (w, w),
+                });
+            }
+            self.out.meshes.push(Mesh {
+                name,
+                positions: p.positions.clone(),
+                normals: p.normals.clone(),
+                colors: p.colors.clone(),
+                texcoords: p.texcoords.clone(),
+                indices: p.indices.clone(),
+                world,
+                material: material.unwrap_or(self.default_material),
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{base64_decode, percent_decode};
+
+    #[test]
+    fn base64_and_percent_decoding() {
+        assert_eq!(base64_decode("aGVsbG8=").as_deref(), Some(&b"hello"[..]));
+        assert_eq!(base64_decode("aGVsbG8").as_deref(), Some(&b"hello"[..]));
+        assert_eq!(base64_decode("AAAA").as_deref(), Some(&[0u8, 0, 0][..]));
+        assert_eq!(base64_decode("a*=="), None);
+        assert_eq!(percent_decode("a%20b.bin").as_deref(), Some("a b.bin"));
+        assert_eq!(percent_decode("a%2"), None);
+        assert_eq!(percent_decode("%FF"), None);
+    }
+}

@@ -6,14 +6,98 @@
 //! (front and back) after overrides, textures as RGBA8, the camera, and the
 //! lighting parameters with every light already in **eye space**.
 
+mod assemble;
 pub mod file;
 pub mod gltf_import;
+pub mod gltf_lights;
+mod gltf_materials;
+mod gltf_mesh;
+mod json;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+pub use gltf_import::{import as import_gltf, GltfScene};
 
 use glam::DMat4;
 
+use crate::error::{Error, Result};
 use crate::lighting::{LightingParams, Material};
+
+/// Resolution used when neither the scene file nor an override gives one.
+pub const DEFAULT_RESOLUTION: [u32; 2] = [640, 480];
+
+/// Values that replace those of the scene file (the CLI's `--width`/`--height`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadOverrides {
+    /// Replaces `resolution[0]`.
+    pub width: Option<u32>,
+    /// Replaces `resolution[1]`.
+    pub height: Option<u32>,
+}
+
+/// Loads a scene file and the glTF it names (see `docs/scene-format.md`).
+pub fn load(path: &Path) -> Result<Scene> {
+    load_with(path, &LoadOverrides::default())
+}
+
+/// Like [`load`], with the resolution replaced by `overrides`; the camera's
+/// aspect follows the final resolution. An override of 0 is an error.
+pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let spec = file::parse(&text, path)?;
+    let mut resolution = spec.resolution.unwrap_or(DEFAULT_RESOLUTION);
+    for (i, (o, name)) in [(overrides.width, "width"), (overrides.height, "height")]
+        .into_iter()
+        .enumerate()
+    {
+        match o {
+            Some(0) => {
+                return Err(Error::scene(
+                    path,
+                    format!("resolution[{i}]"),
+                    format!("the {name} override is 0; it must be at least 1 pixel"),
+                ))
+            }
+            Some(n) => resolution[i] = n,
+            None => {}
+        }
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let gltf_path = dir.join(&spec.gltf);
+    if let Err(e) = std::fs::metadata(&gltf_path) {
+        return Err(Error::scene(
+            path,
+            "gltf",
+            format!(
+                "cannot read the glTF file {:?} ({}): {e}",
+                spec.gltf,
+                gltf_path.display()
+            ),
+        ));
+    }
+    let g = gltf_import::import(&gltf_path)?;
+    assemble::scene(Some((path, &spec)), g, resolution)
+}
+
+/// A scene from a bare glTF file with every default: the glTF's first camera
+/// (else an automatic one), its KHR lights (else a head light), GL light model,
+/// no fog, black background. Fails when the glTF has nothing to render.
+pub fn from_gltf(gltf_path: &Path, resolution: [u32; 2]) -> Result<Scene> {
+    for (i, n) in resolution.iter().enumerate() {
+        if *n == 0 {
+            return Err(Error::scene(
+                gltf_path,
+                format!("resolution[{i}]"),
+                "must be at least 1 pixel",
+            ));
+        }
+    }
+    let g = gltf_import::import(gltf_path)?;
+    assemble::scene(None, g, resolution)
+}
 
 /// A scene ready to render.
 #[derive(Clone, Debug)]

@@ -1,0 +1,226 @@
+//! glTF materials → GL materials, and base color textures → RGBA8 images.
+//! The mapping is documented in `docs/scene-format.md` ("glTF materials").
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use serde_json::Value;
+
+use super::gltf_import::read_uri;
+use super::json::{key, Reader};
+use super::{SceneMaterial, Texture, Wrap};
+use crate::error::{Error, Result};
+use crate::lighting::Material;
+
+/// Materials of a document, indexed like the glTF materials.
+pub(crate) struct Materials {
+    pub materials: Vec<SceneMaterial>,
+    /// The TEXCOORD set of each material's base color texture (None: untextured).
+    pub tex_coords: Vec<Option<u32>>,
+    pub textures: Vec<Texture>,
+}
+
+/// GL shininess cap used when deriving shininess from roughness.
+const MAX_DERIVED_SHININESS: f64 = 128.0;
+
+pub(crate) fn convert(
+    doc: &gltf::Document,
+    file: &Path,
+    base: &Path,
+    buffers: &[Vec<u8>],
+) -> Result<Materials> {
+    let mut out = Materials {
+        materials: Vec::new(),
+        tex_coords: Vec::new(),
+        textures: Vec::new(),
+    };
+    let mut loaded: HashMap<usize, usize> = HashMap::new();
+    for m in doc.materials() {
+        let i = m.index().unwrap_or(0);
+        let field = format!("materials[{i}]");
+        let front = gl_material(&m, file, &field)?;
+        let mut base_color_texture = None;
+        let mut tex_coord = None;
+        if let Some(info) = m.pbr_metallic_roughness().base_color_texture() {
+            let tex = info.texture();
+            // A texture without an image source is tolerated: untextured.
+            if let Some(image) = tex.source() {
+                let slot = match loaded.get(&tex.index()) {
+                    Some(&s) => s,
+                    None => {
+                        let t = texture(&tex, &image, file, base, buffers)?;
+                        out.textures.push(t);
+                        loaded.insert(tex.index(), out.textures.len() - 1);
+                        out.textures.len() - 1
+                    }
+                };
+                base_color_texture = Some(slot);
+                tex_coord = Some(info.tex_coord());
+            }
+        }
+        out.materials.push(SceneMaterial {
+            name: m.name().map(str::to_string),
+            front,
+            back: front,
+            double_sided: m.double_sided(),
+            base_color_texture,
+        });
+        out.tex_coords.push(tex_coord);
+    }
+    Ok(out)
+}
+
+fn check_finite(v: &[f32], file: &Path, field: &str) -> Result<()> {
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(Error::scene(file, field, format!("{v:?} is not finite")));
+    }
+    Ok(())
+}
+
+/// The GL material of a glTF material (see the module docs for the mapping).
+fn gl_material(m: &gltf::Material, file: &Path, field: &str) -> Result<Material> {
+    let pbr = m.pbr_metallic_roughness();
+    let base = pbr.base_color_factor();
+    check_finite(
+        &base,
+        file,
+        &format!("{field}.pbrMetallicRoughness.baseColorFactor"),
+    )?;
+    let emissive = m.emissive_factor();
+    check_finite(&emissive, file, &format!("{field}.emissiveFactor"))?;
+    let strength = m.emissive_strength().unwrap_or(1.0);
+    let sfield = format!("{field}.extensions.KHR_materials_emissive_strength.emissiveStrength");
+    check_finite(&[strength], file, &sfield)?;
+    if strength < 0.0 {
+        return Err(Error::scene(
+            file,
+            sfield,
+            format!("{strength} is negative"),
+        ));
+    }
+    let roughness = pbr.roughness_factor();
+    check_finite(
+        &[roughness],
+        file,
+        &format!("{field}.pbrMetallicRoughness.roughnessFactor"),
+    )?;
+
+    let mut mat = Material {
+        ambient: [base[0], base[1], base[2], 1.0],
+        diffuse: base,
+        specular: [0.0, 0.0, 0.0, 1.0],
+        emission: [
+            emissive[0] * strength,
+            emissive[1] * strength,
+            emissive[2] * strength,
+            1.0,
+        ],
+        shininess: 0.0,
+    };
+    if let Some(spec) = m.specular() {
+        let kfield = format!("{field}.extensions.KHR_materials_specular");
+        let f = spec.specular_factor();
+        let c = spec.specular_color_factor();
+        check_finite(&[f], file, &format!("{kfield}.specularFactor"))?;
+        check_finite(&c, file, &format!("{kfield}.specularColorFactor"))?;
+        mat.specular = [c[0] * f, c[1] * f, c[2] * f, 1.0];
+        mat.shininess = shininess_from_roughness(roughness);
+    }
+    if let Some(raw) = m.extras() {
+        extras(raw.get(), &mut mat, file, &format!("{field}.extras"))?;
+    }
+    Ok(mat)
+}
+
+/// Blinn-Phong exponent equivalent to a GGX roughness: `2/α² − 2` with
+/// `α = roughness²`, clamped to [0, 128].
+pub fn shininess_from_roughness(roughness: f32) -> f32 {
+    let a = f64::from(roughness).powi(2);
+    if a == 0.0 {
+        return MAX_DERIVED_SHININESS as f32;
+    }
+    (2.0 / (a * a) - 2.0).clamp(0.0, MAX_DERIVED_SHININESS) as f32
+}
+
+/// `extras.specular` ([r,g,b] or [r,g,b,a]) and `extras.shininess` override the
+/// derived values; other extras keys belong to other applications and are ignored.
+fn extras(raw: &str, mat: &mut Material, file: &Path, field: &str) -> Result<()> {
+    let v: Value = serde_json::from_str(raw)
+        .map_err(|e| Error::scene(file, field, format!("invalid JSON: {e}")))?;
+    let Some(obj) = v.as_object() else {
+        return Ok(());
+    };
+    let r = Reader { file };
+    if let Some(s) = obj.get("specular") {
+        mat.specular = r.color(s, &key(field, "specular"))?;
+    }
+    if let Some(s) = obj.get("shininess") {
+        let p = key(field, "shininess");
+        let x = r.f32(s, &p)?;
+        if x < 0.0 {
+            return Err(r.err(&p, format!("{x} is negative")));
+        }
+        mat.shininess = x;
+    }
+    Ok(())
+}
+
+fn texture(
+    tex: &gltf::Texture,
+    image: &gltf::Image,
+    file: &Path,
+    base: &Path,
+    buffers: &[Vec<u8>],
+) -> Result<Texture> {
+    let field = format!("images[{}]", image.index());
+    let bytes: Vec<u8> = match image.source() {
+        gltf::image::Source::View { view, .. } => {
+            let end = view.offset() + view.length();
+            buffers
+                .get(view.buffer().index())
+                .and_then(|b| b.get(view.offset()..end))
+                .ok_or_else(|| {
+                    Error::scene(
+                        file,
+                        format!("{field}.bufferView"),
+                        "runs past the end of its buffer",
+                    )
+                })?
+                .to_vec()
+        }
+        gltf::image::Source::Uri { uri, .. } => read_uri(uri, file, base, &format!("{field}.uri"))?,
+    };
+    let img = image::load_from_memory(&bytes)
+        .map_err(|e| Error::Image {
+            path: file.to_path_buf(),
+            reason: format!("{field}: {e}"),
+        })?
+        .to_rgba8();
+    let s = tex.sampler();
+    use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+    let wrap = |w: WrappingMode| match w {
+        WrappingMode::Repeat => Wrap::Repeat,
+        WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+    };
+    Ok(Texture {
+        width: img.width(),
+        height: img.height(),
+        sampler: super::Sampler {
+            // Unset filters are implementation-defined in glTF: linear here.
+            mag_linear: !matches!(s.mag_filter(), Some(MagFilter::Nearest)),
+            // No mipmaps: the filter within the base level decides.
+            min_linear: !matches!(
+                s.min_filter(),
+                Some(
+                    MinFilter::Nearest
+                        | MinFilter::NearestMipmapNearest
+                        | MinFilter::NearestMipmapLinear
+                )
+            ),
+            wrap_u: wrap(s.wrap_s()),
+            wrap_v: wrap(s.wrap_t()),
+        },
+        rgba8: img.into_raw(),
+    })
+}

@@ -215,10 +215,7 @@ fn orientation_test_quaternions_matrices_and_u8_indices() {
     // ArrowX1: TRS, rotation (-0.3007..., 0, 0, 0.9537...) about X, translation (5, 0, 0).
     let m = by_node("ArrowX1");
     assert_eq!(m.indices.len(), 114, "u8 indices");
-    assert_eq!(
-        m.positions[0],
-        [0.330_651_13, 1.0, -0.354_695_86]
-    );
+    assert_eq!(m.positions[0], [0.330_651_13, 1.0, -0.354_695_86]);
     let th = 2.0 * (-0.30070576071739197f64).atan2(0.9537169933319092);
     let sc = 0.9999999403953552;
     let p = DVec3::from(m.positions[0].map(f64::from));

@@ -1,5 +1,5 @@
 //! The JSON scene file: parsed and validated into [`SceneFile`], with GL
-//! defaults filled in. Knows nothing of glTF; [`super::build`] combines the two.
+//! defaults filled in. Knows nothing of glTF; `assemble` combines the two.
 //! The format is documented in `docs/scene-format.md`.
 
 use std::path::Path;
@@ -208,6 +208,7 @@ fn camera(r: &Reader, v: &Value) -> Result<CameraSpec> {
         };
     }
     if v.get("gltf_index").is_some() {
+        // With gltf_index, no other camera field applies.
         let m = r.object(v, "camera", &["gltf_index"])?;
         let n = r.u32(&m["gltf_index"], "camera.gltf_index")?;
         return Ok(CameraSpec::GltfIndex(n as usize));

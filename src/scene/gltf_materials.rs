@@ -175,7 +175,7 @@ fn texture(
     let field = format!("images[{}]", image.index());
     let bytes: Vec<u8> = match image.source() {
         gltf::image::Source::View { view, .. } => {
-            let end = view.offset() + view.length();
+            let end = view.offset().saturating_add(view.length());
             buffers
                 .get(view.buffer().index())
                 .and_then(|b| b.get(view.offset()..end))

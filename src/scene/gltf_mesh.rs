@@ -238,9 +238,14 @@ fn check(
                     view.index()
                 )));
             }
-            let end = offset + stride * (count - 1) + elem;
+            // Checked: counts and offsets come from the file.
+            let end = stride
+                .checked_mul(count - 1)
+                .and_then(|x| x.checked_add(offset))
+                .and_then(|x| x.checked_add(elem));
+            let view_end = view.offset().checked_add(view.length());
             let buf_len = buffers.get(view.buffer().index()).map_or(0, Vec::len);
-            if end > view.length() || view.offset() + view.length() > buf_len {
+            if end.is_none_or(|e| e > view.length()) || view_end.is_none_or(|e| e > buf_len) {
                 return Err(err(format!(
                     "{what}: data runs past the end of bufferViews[{}] or its buffer",
                     view.index()

@@ -170,9 +170,10 @@ impl<'a> Reader<'a> {
         Ok([a[0], a[1], a[2], a[3]])
     }
 
-    /// An RGBA color: 4 numbers, or 3 numbers meaning alpha 1.
+    /// An RGBA color: 4 numbers, or 3 numbers meaning alpha 1. Any finite value
+    /// is accepted (GL allows negative "dark" colors and values above 1).
     pub fn color(&self, v: &Value, path: &str) -> Result<[f32; 4]> {
-        let a = self.numbers(v, path, &[4, 3])?;
+        let a = self.numbers(v, path, &[3, 4])?;
         let alpha = a.get(3).copied().unwrap_or(1.0);
         Ok([a[0] as f32, a[1] as f32, a[2] as f32, alpha as f32])
     }

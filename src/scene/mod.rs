@@ -1,4 +1,4 @@
-//! Scene loading: the JSON scene file ([`file`]) and the glTF it names
+//! Scene loading: the JSON scene file ([`mod@file`]) and the glTF it names
 //! ([`gltf_import`]) become plain CPU structs ([`Scene`]). No Vulkan here.
 //!
 //! Reads: the scene file, the glTF file and its buffers/images.

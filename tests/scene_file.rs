@@ -727,3 +727,39 @@ fn strips_become_lists_and_textures_without_images_are_untextured() {
     assert!(s.meshes[0].texcoords.is_none());
     assert!(s.textures.is_empty());
 }
+
+#[test]
+fn broken_gltf_data_is_rejected_with_its_gltf_path() {
+    let cases = [
+        ("missingbin.gltf", "buffers[0].uri", "missing.bin"),
+        (
+            "badindex.gltf",
+            "meshes[0].primitives[0].indices[2]",
+            "out of range",
+        ),
+        (
+            "nan.gltf",
+            "meshes[0].primitives[0].attributes.POSITION[1]",
+            "not finite",
+        ),
+        (
+            "notexcoord.gltf",
+            "meshes[0].primitives[0].attributes.TEXCOORD_0",
+            "missing",
+        ),
+    ];
+    for (file, field, reason) in cases {
+        let msg = scene::from_gltf(&data(file), [64, 64])
+            .expect_err(file)
+            .to_string();
+        println!("{msg}");
+        assert!(
+            msg.contains(file) && msg.contains(field) && msg.contains(reason),
+            "{msg}"
+        );
+    }
+    let msg = scene::from_gltf(&data("plain.gltf"), [0, 64])
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("resolution[0]"), "{msg}");
+}

@@ -83,7 +83,7 @@ def quad_gltf():
         "accessors": accessors,
     })
 
-def embedded(name, prim_extra=None, attributes=None, materials=None, textures=None, extra=None, indices=True):
+def embedded(name, prim_extra=None, attributes=None, materials=None, textures=None, extra=None, indices=True, data=QUAD, uri=None):
     views, accessors = views_and_accessors()
     prim = {"attributes": attributes or {"POSITION": 0, "NORMAL": 1}}
     if indices:
@@ -95,8 +95,8 @@ def embedded(name, prim_extra=None, attributes=None, materials=None, textures=No
         "scenes": [{"nodes": [0]}],
         "nodes": [{"mesh": 0, "translation": [0, 0, -5]}],
         "meshes": [{"primitives": [prim]}],
-        "buffers": [{"uri": "data:application/octet-stream;base64," + base64.b64encode(QUAD).decode(),
-                     "byteLength": len(QUAD)}],
+        "buffers": [{"uri": uri or "data:application/octet-stream;base64," + base64.b64encode(data).decode(),
+                     "byteLength": len(data)}],
         "bufferViews": views,
         "accessors": accessors,
     }
@@ -129,3 +129,16 @@ embedded("ninelights.gltf", extra={
     "scenes": [{"nodes": [0] + list(range(1, 10))}],
     "nodes": [{"mesh": 0}] + [{"translation": [i, 1, 0], "extensions": {"KHR_lights_punctual": {"light": i}}} for i in range(9)],
 })
+# missingbin.gltf: the buffer's .bin file does not exist.
+embedded("missingbin.gltf", uri="missing.bin")
+# badindex.gltf: index 7 with 4 vertices.
+embedded("badindex.gltf", data=QUAD[:128] + struct.pack("<6H", 0, 1, 7, 0, 3, 2))
+# nan.gltf: the second position's y is NaN.
+embedded("nan.gltf", data=QUAD[:16] + struct.pack("<f", float("nan")) + QUAD[20:])
+# notexcoord.gltf: a textured material on a primitive without TEXCOORD_0.
+PNG_1x1 = base64.b64decode(
+    "iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mP8z8DwHwAFBQIAX8jx0gAAAABJRU5ErkJggg==")
+embedded("notexcoord.gltf", prim_extra={"material": 0},
+         materials=[{"name": "Textured", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+         textures=[{"source": 0}],
+         extra={"images": [{"uri": "data:image/png;base64," + base64.b64encode(PNG_1x1).decode()}]})

@@ -1,1 +1,124 @@
-fn main() {}
+//! `deferlight`: render a scene file headlessly with the deferred pipeline.
+//!
+//! ```text
+//! deferlight render [SCENE.json] [-o out.png|out.exr] [--width W] [--height H]
+//!                   [--device NAME] [--validation] [--dump-gbuffer] [--check]
+//! ```
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context as _, Result};
+use clap::{Parser, Subcommand};
+use deferlight::renderer::{check, output, RenderOptions, Renderer};
+use deferlight::scene::{self, LoadOverrides};
+use deferlight::vk::{Context, ContextOptions, Validation};
+
+#[derive(Parser)]
+#[command(name = "deferlight", version, about = "Headless deferred renderer with OpenGL fixed-function lighting on Vulkan")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file (default: the shipped default scene) to PNG or EXR.
+    Render(RenderArgs),
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// Scene file (JSON); without it, assets/default.json.
+    scene: Option<PathBuf>,
+    /// Output image: .png (8-bit) or .exr (32-bit float).
+    #[arg(short, long, default_value = "deferlight.png")]
+    output: PathBuf,
+    /// Output width in pixels (overrides the scene's resolution).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Output height in pixels (overrides the scene's resolution).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Use the first Vulkan device whose name contains this.
+    #[arg(long)]
+    device: Option<String>,
+    /// Enable the Khronos validation layer (fails if it is not installed).
+    #[arg(long)]
+    validation: bool,
+    /// Also write the G-buffer as <output>.gbuffer.<attachment>.exr.
+    #[arg(long)]
+    dump_gbuffer: bool,
+    /// Compare the frame with the float64 CPU reference and print the error.
+    #[arg(long)]
+    check: bool,
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => render(args),
+    };
+    if let Err(e) = result {
+        eprintln!("deferlight: error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn default_scene() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join("default.json")
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    // Fail before any GPU work on an output name we cannot write.
+    output::OutputFormat::from_path(&args.output)?;
+    let path = args.scene.clone().unwrap_or_else(default_scene);
+    let overrides = LoadOverrides { width: args.width, height: args.height };
+    let scene = scene::load_with(&path, &overrides)?;
+    let mut options = ContextOptions::from_env();
+    if args.device.is_some() {
+        options.device_name = args.device.clone();
+    }
+    if args.validation {
+        options.validation = Validation::Required;
+    }
+    let ctx = Context::new(&options)?;
+    println!(
+        "device: {}{}",
+        ctx.device_name(),
+        if ctx.validation_enabled() { " (validation on)" } else { "" }
+    );
+    let log = ctx.validation_log();
+    let [w, h] = scene.resolution;
+    println!("scene: {} ({w}x{h}, {} meshes, {} lights)", path.display(), scene.meshes.len(), scene.lighting.lights.len());
+    {
+        let mut renderer = Renderer::new(&ctx, &scene)?;
+        let want_gbuffer = args.dump_gbuffer || args.check;
+        let frame = renderer.render(RenderOptions { read_gbuffer: want_gbuffer })?;
+        let ms = |v: Option<f64>| v.map(|v| format!("{v:.3} ms")).unwrap_or_else(|| "n/a".into());
+        println!("gbuffer pass: {}", ms(frame.timings.gbuffer_ms));
+        println!("lighting pass: {}", ms(frame.timings.shade_ms));
+        println!("frame (record, submit, wait, read back): {:.3} ms", frame.timings.frame_ms);
+        output::save(&args.output, frame.width, frame.height, &frame.pixels)
+            .with_context(|| format!("writing {}", args.output.display()))?;
+        println!("wrote {}", args.output.display());
+        if let Some(g) = &frame.gbuffer {
+            if args.dump_gbuffer {
+                for f in output::save_gbuffer(&args.output, g)? {
+                    println!("wrote {}", f.display());
+                }
+            }
+            if args.check {
+                let reference = check::reference_image(&scene.lighting, g);
+                let stats = check::compare(&frame.pixels, &reference, g);
+                println!(
+                    "float64 reference: max abs error {:.3e} over {} lit pixels, {} non-finite",
+                    stats.max_abs, stats.covered, stats.non_finite
+                );
+            }
+        }
+    }
+    drop(ctx);
+    if !log.is_empty() {
+        bail!("{} validation message(s) (printed above)", log.len());
+    }
+    Ok(())
+}

@@ -1,0 +1,128 @@
+//! The command-line program end to end: it renders PNG and EXR with the
+//! validation layer on, prints the device and pass times, and turns bad
+//! requests (no device, unknown device, oversized resolution, bad output name,
+//! missing scene) into one clear error line with a non-zero exit, never a panic.
+mod common;
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn deferlight(args: &[&str], envs: &[(&str, &str)]) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_deferlight"));
+    cmd.args(args).current_dir(root());
+    for (k, v) in envs {
+        cmd.env(k, v);
+    }
+    cmd.output().expect("run deferlight")
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = root().join("target/test-output").join(name);
+    std::fs::create_dir_all(&d).expect("output dir");
+    d
+}
+
+fn assert_clean_failure(o: &Output, wants: &[&str]) {
+    let t = text(o);
+    assert!(!o.status.success(), "expected failure, got success:\n{t}");
+    assert_eq!(o.status.code(), Some(1), "expected exit code 1 (not a panic):\n{t}");
+    assert!(!t.contains("panicked"), "panicked:\n{t}");
+    for w in wants {
+        assert!(t.contains(w), "error should mention {w:?}:\n{t}");
+    }
+    println!("{}", t.trim());
+}
+
+fn have_gpu() -> bool {
+    common::with_gpu("cli: device probe", |_| ()).is_some()
+}
+
+#[test]
+fn renders_png_and_exr_with_validation_on() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = out_dir("cli");
+    let scene = "assets/tests/directional.json";
+    for name in ["directional.png", "directional.exr"] {
+        let out = dir.join(name);
+        let _ = std::fs::remove_file(&out);
+        let o = deferlight(&["render", scene, "-o", out.to_str().unwrap(), "--validation", "--check"], &[]);
+        let t = text(&o);
+        assert!(o.status.success(), "render failed:\n{t}");
+        for w in ["device:", "(validation on)", "gbuffer pass:", "lighting pass:", "float64 reference: max abs error"] {
+            assert!(t.contains(w), "output lacks {w:?}:\n{t}");
+        }
+        let img = image::open(&out).unwrap_or_else(|e| panic!("{}: {e}", out.display()));
+        let scene_file: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(root().join(scene)).unwrap()).unwrap();
+        let res = &scene_file["resolution"];
+        assert_eq!((img.width() as u64, img.height() as u64), (res[0].as_u64().unwrap(), res[1].as_u64().unwrap()));
+        println!("{}", t.trim());
+    }
+}
+
+#[test]
+fn width_and_height_override_the_scene() {
+    if !have_gpu() {
+        return;
+    }
+    let out = out_dir("cli").join("override.png");
+    let o = deferlight(
+        &["render", "assets/tests/directional.json", "-o", out.to_str().unwrap(), "--width", "40", "--height", "30", "--validation"],
+        &[],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let img = image::open(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (40, 30));
+}
+
+#[test]
+fn no_vulkan_driver_is_a_clear_error() {
+    let o = deferlight(
+        &["render", "assets/tests/directional.json", "-o", "target/test-output/none.png"],
+        &[("VK_DRIVER_FILES", "/nonexistent/icd.json"), ("VK_ICD_FILENAMES", "/nonexistent/icd.json")],
+    );
+    assert_clean_failure(&o, &["no usable Vulkan device"]);
+}
+
+#[test]
+fn unknown_device_name_is_a_clear_error() {
+    let o = deferlight(
+        &["render", "assets/tests/directional.json", "-o", "target/test-output/none.png", "--device", "no-such-gpu-xyz"],
+        &[],
+    );
+    assert_clean_failure(&o, &["no-such-gpu-xyz"]);
+}
+
+#[test]
+fn resolution_beyond_the_device_limit_names_the_field() {
+    if !have_gpu() {
+        return;
+    }
+    let o = deferlight(
+        &["render", "assets/tests/directional.json", "-o", "target/test-output/none.png", "--width", "1000000"],
+        &[],
+    );
+    assert_clean_failure(&o, &["directional.json", "resolution", "exceeds the device limit"]);
+}
+
+#[test]
+fn unknown_output_extension_is_refused_before_rendering() {
+    let o = deferlight(&["render", "assets/tests/directional.json", "-o", "target/test-output/out.jpg"], &[]);
+    assert_clean_failure(&o, &["out.jpg", ".png or .exr"]);
+}
+
+#[test]
+fn missing_scene_file_names_the_file() {
+    let o = deferlight(&["render", "no/such/scene.json", "-o", "target/test-output/none.png"], &[]);
+    assert_clean_failure(&o, &["no/such/scene.json"]);
+}

@@ -1,0 +1,111 @@
+//! Every test scene in `assets/tests/` rendered on the GPU and compared per
+//! pixel with the float64 reference evaluated on the G-buffer read back from
+//! the GPU: max abs error ≤ 1e-4 (the figure is printed), no non-finite pixel,
+//! and enough lit pixels for the comparison to mean something.
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use deferlight::renderer::{check, RenderOptions, Renderer};
+use deferlight::scene;
+
+const TOLERANCE: f64 = 1e-4;
+
+fn test_scenes() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tests");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    files.sort();
+    files
+}
+
+fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, String> {
+    let scene = scene::load(path).map_err(|e| format!("load: {e}"))?;
+    let mut renderer = Renderer::new(ctx, &scene).map_err(|e| format!("renderer: {e}"))?;
+    let frame = renderer.render(RenderOptions { read_gbuffer: true }).map_err(|e| format!("render: {e}"))?;
+    let g = frame.gbuffer.as_ref().expect("asked for the G-buffer");
+    gbuffer_materials_come_from_the_scene(&scene, g)?;
+    let reference = check::reference_image(&scene.lighting, g);
+    let s = check::compare(&frame.pixels, &reference, g);
+    let line = format!(
+        "max abs {:.2e} over {} lit of {} pixels (worst at pixel {}: gpu {:?} vs ref {:?})",
+        s.max_abs,
+        s.covered,
+        frame.pixels.len(),
+        s.at,
+        frame.pixels[s.at],
+        reference[s.at]
+    );
+    if s.non_finite > 0 {
+        return Err(format!("{} non-finite pixels; {line}", s.non_finite));
+    }
+    if s.covered * 4 < frame.pixels.len() {
+        return Err(format!("only {} of {} pixels have geometry; {line}", s.covered, frame.pixels.len()));
+    }
+    if s.max_abs > TOLERANCE {
+        return Err(line);
+    }
+    Ok(line)
+}
+
+/// The G-buffer pass's material choice, checked independently of the shader:
+/// every covered pixel carries the front material of some scene material (or
+/// the back one for a back face under two-sided lighting), except for the one
+/// color that color material replaces — and where color material is on, that
+/// color really comes from the vertices somewhere.
+fn gbuffer_materials_come_from_the_scene(scene: &scene::Scene, g: &deferlight::renderer::GBufferData) -> Result<(), String> {
+    use deferlight::lighting::{Facing, Material};
+    use deferlight::scene::ColorMaterialMode as M;
+    let replaced = scene.color_material.map(|c| c.mode);
+    let same = |a: [f32; 4], b: [f32; 4]| a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 1e-6);
+    let matches = |got: &Material, want: &Material| {
+        (same(got.ambient, want.ambient) || matches!(replaced, Some(M::Ambient | M::AmbientAndDiffuse)))
+            && (same(got.diffuse, want.diffuse) || matches!(replaced, Some(M::Diffuse | M::AmbientAndDiffuse)))
+            && (same(got.specular, want.specular) || replaced == Some(M::Specular))
+            && (same(got.emission, want.emission) || replaced == Some(M::Emission))
+            && got.shininess == want.shininess
+    };
+    let mut vertex_colored = 0;
+    for i in 0..(g.width * g.height) as usize {
+        let Some(p) = g.point(i) else { continue };
+        let back = p.facing == Facing::Back && scene.lighting.light_model.two_side;
+        let candidates: Vec<&Material> =
+            scene.materials.iter().map(|m| if back { &m.back } else { &m.front }).collect();
+        if !candidates.iter().any(|m| matches(&p.material, m)) {
+            return Err(format!("pixel {i}: G-buffer material {:?} is no scene material", p.material));
+        }
+        if replaced.is_some() && !candidates.iter().any(|m| **m == p.material) {
+            vertex_colored += 1;
+        }
+        if p.texel.iter().any(|t| !(0.0..=1.0).contains(t)) {
+            return Err(format!("pixel {i}: texel {:?} outside [0, 1]", p.texel));
+        }
+    }
+    if replaced.is_some() && vertex_colored == 0 {
+        return Err("color material is on but no pixel carries a vertex color".into());
+    }
+    Ok(())
+}
+
+#[test]
+fn every_test_scene_matches_the_float64_reference() {
+    let scenes = test_scenes();
+    assert!(scenes.len() >= 15, "expected the shipped test scenes, found {}", scenes.len());
+    common::with_gpu("every_test_scene_matches_the_float64_reference", |ctx| {
+        let mut failures = Vec::new();
+        for path in &scenes {
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            match check_scene(ctx, path) {
+                Ok(line) => println!("{name:36} {line}"),
+                Err(e) => {
+                    println!("{name:36} FAIL {e}");
+                    failures.push(format!("{name}: {e}"));
+                }
+            }
+        }
+        assert!(failures.is_empty(), "{} scene(s) failed:\n{}", failures.len(), failures.join("\n"));
+    });
+}

@@ -4,10 +4,10 @@
 //! (back faces) is lit with a back material. Units: 1 = the notes' d_L = 1.
 
 use crate::gltf::{Material, LINEAR, REPEAT};
+use crate::json::J;
 use crate::mesh::{cuboid, half_cylinder, plane, rot_y, uv_sphere};
 use crate::scene::{grey, min_angle_to, sphere_span_deg, Camera, Fog, Light, SceneFile, Stage};
 use crate::textures;
-use crate::json::J;
 use anyhow::Result;
 use glam::{DQuat, DVec3};
 use std::path::Path;
@@ -41,19 +41,29 @@ pub fn write(dir: &Path) -> Result<()> {
     props(&mut stage, sphere);
     bulbs(&mut stage, sphere, &apexes);
     let att_lights = attenuation_spots(&stage, &apexes);
-    textures::checker(&dir.join("checker.png"), 8, [[235, 232, 220], [38, 70, 150]])?;
+    textures::checker(
+        &dir.join("checker.png"),
+        8,
+        [[235, 232, 220], [38, 70, 150]],
+    )?;
 
-    let floor_spot = Light::point([0.2, 2.6, 2.0], [1.0, 0.0, 0.05])
-        .spot([0.0, -2.6, -0.4], 4.0, 30.0)
+    let floor_spot = Light::point([0.4, 2.6, 2.0], [1.0, 0.0, 0.05])
+        .spot([0.0, -2.6, -0.4], 4.0, 34.0)
         .colors(grey(0.0), [1.0, 0.82, 0.6, 1.0], [1.0, 0.9, 0.8, 1.0]);
     check_floor_spot(&stage, &floor_spot);
-    let sun = Light::directional([0.45, 0.6, 0.66]).colors(grey(0.0), grey(1.0), grey(1.0));
+    let sun = Light::directional([-0.5, 0.6, 0.62]).colors(grey(0.0), grey(1.0), grey(1.0));
     let mut lights = vec![sun];
     lights.extend(att_lights);
     lights.push(floor_spot);
     stage.write(dir, "default")?;
 
-    let camera = Camera { eye: [0.72, 1.9, 6.0], target: [0.72, 1.05, 0.3], yfov_deg: 30.0, znear: 0.5, zfar: 30.0 };
+    let camera = Camera {
+        eye: [0.72, 2.3, 6.4],
+        target: [0.72, 0.95, 0.4],
+        yfov_deg: 32.0,
+        znear: 0.5,
+        zfar: 30.0,
+    };
     let sky = [0.6, 0.66, 0.74, 1.0];
     let mut s = SceneFile::new("default.gltf", [960, 540], camera);
     s.background = sky;
@@ -61,8 +71,17 @@ pub fn write(dir: &Path) -> Result<()> {
     s.two_side = true;
     s.separate_specular = true;
     s.lights = lights;
-    s.fog = Some((Fog::Linear { start: 5.0, end: 16.0 }, sky, false));
-    let inside = J::obj().with("ambient", [0.85, 0.2, 0.3, 1.0]).with("diffuse", [0.85, 0.2, 0.3, 1.0]);
+    s.fog = Some((
+        Fog::Linear {
+            start: 5.0,
+            end: 16.0,
+        },
+        sky,
+        false,
+    ));
+    let inside = J::obj()
+        .with("ambient", [0.85, 0.2, 0.3, 1.0])
+        .with("diffuse", [0.85, 0.2, 0.3, 1.0]);
     s.materials = vec![("Shell".into(), J::obj().with("back", inside))];
     s.color_material = Some(("front_and_back", "ambient_and_diffuse"));
     s.write(&dir.join("default.json"))
@@ -75,7 +94,14 @@ fn phong_grid(stage: &mut Stage, sphere: usize) {
             let m = Material::matte(&name, [0.75, 0.2, 0.15, 1.0]).shiny(*ks as f32, *n as f32);
             let mat = stage.material(m);
             let at = DVec3::new(PHONG_X0 + COL * j as f64, ROWS_Y[i], 0.0);
-            stage.place(&format!("phong r{i} c{j}"), sphere, mat, at, DQuat::IDENTITY, R);
+            stage.place(
+                &format!("phong r{i} c{j}"),
+                sphere,
+                mat,
+                at,
+                DQuat::IDENTITY,
+                R,
+            );
         }
     }
 }
@@ -84,12 +110,21 @@ fn phong_grid(stage: &mut Stage, sphere: usize) {
 fn attenuation_grid(stage: &mut Stage, sphere: usize) -> Vec<DVec3> {
     let dir = DVec3::from(ROW_DIR);
     assert!((dir.length() - 1.0).abs() < 1e-12);
-    let mat = stage.material(Material::matte("Attenuation", [0.75, 0.68, 0.45, 1.0]));
-    let apexes: Vec<DVec3> = (0..3).map(|i| DVec3::from(ATT_LIGHT0) - DVec3::Y * (ROW * i as f64)).collect();
+    let mat = stage.material(Material::matte("Attenuation", [0.5, 0.47, 0.36, 1.0]));
+    let apexes: Vec<DVec3> = (0..3)
+        .map(|i| DVec3::from(ATT_LIGHT0) - DVec3::Y * (ROW * i as f64))
+        .collect();
     for (i, apex) in apexes.iter().enumerate() {
         for (j, d) in D_L.iter().enumerate() {
             let at = *apex + dir * *d;
-            stage.place(&format!("attenuation r{i} c{j}"), sphere, mat, at, DQuat::IDENTITY, R);
+            stage.place(
+                &format!("attenuation r{i} c{j}"),
+                sphere,
+                mat,
+                at,
+                DQuat::IDENTITY,
+                R,
+            );
         }
     }
     apexes
@@ -98,10 +133,20 @@ fn attenuation_grid(stage: &mut Stage, sphere: usize) -> Vec<DVec3> {
 /// Marks each attenuation light with a small emissive bulb. A bulb gets no
 /// light from its own spot: the light sits at its centre, so n·VP < 0.
 fn bulbs(stage: &mut Stage, sphere: usize, apexes: &[DVec3]) {
-    let bulb_m = Material { emissive: [1.0, 0.95, 0.7], ..Material::matte("Bulb", [0.0, 0.0, 0.0, 1.0]) };
+    let bulb_m = Material {
+        emissive: [1.0, 0.95, 0.7],
+        ..Material::matte("Bulb", [0.0, 0.0, 0.0, 1.0])
+    };
     let bulb = stage.material(bulb_m);
     for (i, apex) in apexes.iter().enumerate() {
-        stage.place(&format!("bulb r{i}"), sphere, bulb, *apex, DQuat::IDENTITY, 0.035);
+        stage.place(
+            &format!("bulb r{i}"),
+            sphere,
+            bulb,
+            *apex,
+            DQuat::IDENTITY,
+            0.035,
+        );
     }
 }
 
@@ -115,55 +160,118 @@ fn attenuation_spots(stage: &Stage, apexes: &[DVec3]) -> Vec<Light> {
         .fold(0.0, f64::max);
     let mut room = f64::INFINITY;
     for (i, apex) in apexes.iter().enumerate() {
-        let own = |name: &str| name.starts_with(&format!("attenuation r{i} ")) || name == format!("bulb r{i}");
+        let own = |name: &str| {
+            name.starts_with(&format!("attenuation r{i} ")) || name == format!("bulb r{i}")
+        };
         for o in stage.objects.iter().filter(|o| !own(&o.name)) {
             room = room.min(min_angle_to(o, *apex, dir));
         }
     }
     let cutoff = ((need + room) / 2.0 * 10.0).round() / 10.0;
-    assert!(need + 0.25 < cutoff && cutoff < room - 0.25, "rows too close: need {need}°, room {room}°");
-    eprintln!("default: attenuation spots need {need:.2}°, the rest is {room:.2}° away: cutoff {cutoff}°");
+    assert!(
+        need + 0.25 < cutoff && cutoff < room - 0.25,
+        "rows too close: need {need}°, room {room}°"
+    );
+    eprintln!(
+        "default: attenuation spots need {need:.2}°, the rest is {room:.2}° away: cutoff {cutoff}°"
+    );
     apexes
         .iter()
         .zip(K)
         .map(|(apex, k)| {
-            Light::point(apex.to_array(), k).spot(ROW_DIR, 0.0, cutoff).colors(grey(0.0), grey(1.0), grey(0.0))
+            Light::point(apex.to_array(), k)
+                .spot(ROW_DIR, 0.0, cutoff)
+                .colors(grey(0.0), grey(1.0), grey(0.0))
         })
         .collect()
 }
 
 /// Floor, textured cube, emissive ball and the open shell, in front of the grids.
 fn props(stage: &mut Stage, sphere: usize) {
-    let floor_mesh = plane([6.8, 4.4], [34, 22], [1.0, 1.0]).without_uvs().wide().paint(|p| {
-        let (u, v) = (((p.x + 3.4) / 6.8) as f32, ((p.z + 2.2) / 4.4) as f32);
-        let wave = 0.08 * ((p.x * 2.1).sin() * (p.z * 2.7).cos()) as f32;
-        [0.35 + 0.4 * u + wave, 0.5 + 0.2 * v - wave, 0.75 - 0.35 * u, 1.0]
-    });
+    let floor_mesh = plane([7.0, 6.0], [28, 24], [1.0, 1.0])
+        .without_uvs()
+        .wide()
+        .paint(|p| {
+            let (u, v) = (((p.x + 3.5) / 7.0) as f32, ((p.z + 3.0) / 6.0) as f32);
+            let wave = 0.08 * ((p.x * 2.1).sin() * (p.z * 2.7).cos()) as f32;
+            [
+                0.35 + 0.4 * u + wave,
+                0.5 + 0.2 * v - wave,
+                0.75 - 0.35 * u,
+                1.0,
+            ]
+        });
     let floor = stage.shape("floor", floor_mesh, false);
-    let floor_mat = stage.material(Material::matte("Floor", [0.8, 0.8, 0.8, 1.0]).shiny(0.15, 12.0));
-    stage.place("floor", floor, floor_mat, DVec3::new(0.7, 0.0, 0.5), DQuat::IDENTITY, 1.0);
+    let floor_mat =
+        stage.material(Material::matte("Floor", [0.8, 0.8, 0.8, 1.0]).shiny(0.15, 12.0));
+    stage.place(
+        "floor",
+        floor,
+        floor_mat,
+        DVec3::new(0.6, 0.0, 0.0),
+        DQuat::IDENTITY,
+        1.0,
+    );
 
     let tex = stage.gltf.texture("checker.png", LINEAR, [REPEAT, REPEAT]);
     let cube = stage.shape("cube", cuboid(DVec3::splat(1.0), false), false);
-    let checker = Material { texture: Some(tex), ..Material::matte("Checker", [1.0; 4]).shiny(1.0, 40.0) };
+    let checker = Material {
+        texture: Some(tex),
+        ..Material::matte("Checker", [1.0; 4]).shiny(1.0, 40.0)
+    };
     let checker = stage.material(checker);
-    stage.place("checker cube", cube, checker, DVec3::new(-1.0, 0.22, 1.4), rot_y(30.0), 0.22);
+    stage.place(
+        "checker cube",
+        cube,
+        checker,
+        DVec3::new(-1.0, 0.22, 1.4),
+        rot_y(30.0),
+        0.22,
+    );
 
-    let glow_m = Material { emissive: [1.0, 0.45, 0.08], ..Material::matte("Glow", [0.3, 0.1, 0.0, 1.0]).shiny(0.5, 30.0) };
+    let glow_m = Material {
+        emissive: [1.0, 0.45, 0.08],
+        ..Material::matte("Glow", [0.3, 0.1, 0.0, 1.0]).shiny(0.5, 30.0)
+    };
     let glow = stage.material(glow_m);
-    stage.place("emissive ball", sphere, glow, DVec3::new(0.15, 0.2, 1.6), DQuat::IDENTITY, 0.2);
+    stage.place(
+        "emissive ball",
+        sphere,
+        glow,
+        DVec3::new(0.15, 0.2, 1.6),
+        DQuat::IDENTITY,
+        0.2,
+    );
 
     let shell = stage.shape("shell", half_cylinder(1.5, 24).without_uvs(), false);
-    let shell_m = Material { double_sided: true, ..Material::matte("Shell", [0.3, 0.7, 0.35, 1.0]).shiny(0.3, 20.0) };
+    let shell_m = Material {
+        double_sided: true,
+        ..Material::matte("Shell", [0.3, 0.7, 0.35, 1.0]).shiny(0.3, 20.0)
+    };
     let shell_mat = stage.material(shell_m);
-    stage.place("open shell", shell, shell_mat, DVec3::new(1.45, 0.0, 1.35), rot_y(-50.0), 0.3);
+    stage.place(
+        "open shell",
+        shell,
+        shell_mat,
+        DVec3::new(1.45, 0.0, 1.35),
+        rot_y(-50.0),
+        0.3,
+    );
 }
 
 /// The floor spot must miss both sphere grids (it lights the props and floor).
 fn check_floor_spot(stage: &Stage, spot: &Light) {
     let (apex, axis, cutoff) = spot.cone();
-    for o in stage.objects.iter().filter(|o| o.name.starts_with("phong") || o.name.starts_with("attenuation")) {
+    for o in stage
+        .objects
+        .iter()
+        .filter(|o| o.name.starts_with("phong") || o.name.starts_with("attenuation"))
+    {
         let a = min_angle_to(o, apex, axis);
-        assert!(a > cutoff + 1.0, "floor spot reaches {} ({a:.1}° < {cutoff}°)", o.name);
+        assert!(
+            a > cutoff + 1.0,
+            "floor spot reaches {} ({a:.1}° < {cutoff}°)",
+            o.name
+        );
     }
 }

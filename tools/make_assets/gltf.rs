@@ -78,7 +78,7 @@ pub struct Gltf {
 
 impl Gltf {
     fn view(&mut self, bytes: &[u8], target: u32) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let view = J::obj()
@@ -92,7 +92,11 @@ impl Gltf {
     }
 
     fn floats<const N: usize>(&mut self, data: &[[f32; N]], kind: &str, bounds: bool) -> usize {
-        let bytes: Vec<u8> = data.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        let bytes: Vec<u8> = data
+            .iter()
+            .flatten()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
         let view = self.view(&bytes, ARRAY_BUFFER);
         let mut acc = J::obj()
             .with("bufferView", view)
@@ -118,7 +122,10 @@ impl Gltf {
         let bytes: Vec<u8> = if wide {
             indices.iter().flat_map(|i| i.to_le_bytes()).collect()
         } else {
-            indices.iter().flat_map(|&i| u16::try_from(i).expect("u16 index").to_le_bytes()).collect()
+            indices
+                .iter()
+                .flat_map(|&i| u16::try_from(i).expect("u16 index").to_le_bytes())
+                .collect()
         };
         let view = self.view(&bytes, ELEMENT_ARRAY_BUFFER);
         let ty = if wide { UNSIGNED_INT } else { UNSIGNED_SHORT };
@@ -139,7 +146,10 @@ impl Gltf {
         let col = m.colors.as_ref().map(|c| self.floats(c, "VEC4", false));
         let uv = m.uvs.as_ref().map(|t| self.floats(t, "VEC2", false));
         let indices = self.indices(&m.indices, m.wide_indices);
-        Geometry { attributes: [Some(pos), Some(nrm), col, uv], indices }
+        Geometry {
+            attributes: [Some(pos), Some(nrm), col, uv],
+            indices,
+        }
     }
 
     /// Adds a material; returns its index.
@@ -148,15 +158,20 @@ impl Gltf {
         if let Some(t) = m.texture {
             pbr.set("baseColorTexture", J::obj().with("index", t));
         }
-        pbr.set("metallicFactor", 0.0f32).set("roughnessFactor", 1.0f32);
-        let mut j = J::obj().with("name", m.name.as_str()).with("pbrMetallicRoughness", pbr);
+        pbr.set("metallicFactor", 0.0f32)
+            .set("roughnessFactor", 1.0f32);
+        let mut j = J::obj()
+            .with("name", m.name.as_str())
+            .with("pbrMetallicRoughness", pbr);
         if m.emissive != [0.0; 3] {
             j.set("emissiveFactor", m.emissive);
         }
         if m.double_sided {
             j.set("doubleSided", true);
         }
-        let extras = J::obj().with("specular", m.specular).with("shininess", m.shininess);
+        let extras = J::obj()
+            .with("specular", m.specular)
+            .with("shininess", m.shininess);
         j.set("extras", extras);
         self.materials.push(j);
         self.materials.len() - 1
@@ -164,7 +179,8 @@ impl Gltf {
 
     /// Adds a texture reading the PNG at `uri` (relative to the .gltf).
     pub fn texture(&mut self, uri: &str, filter: u32, wrap: [u32; 2]) -> usize {
-        self.images.push(J::obj().with("uri", uri).with("mimeType", "image/png"));
+        self.images
+            .push(J::obj().with("uri", uri).with("mimeType", "image/png"));
         self.samplers.push(
             J::obj()
                 .with("magFilter", filter)
@@ -172,7 +188,9 @@ impl Gltf {
                 .with("wrapS", wrap[0])
                 .with("wrapT", wrap[1]),
         );
-        let t = J::obj().with("sampler", self.samplers.len() - 1).with("source", self.images.len() - 1);
+        let t = J::obj()
+            .with("sampler", self.samplers.len() - 1)
+            .with("source", self.images.len() - 1);
         self.textures.push(t);
         self.textures.len() - 1
     }
@@ -191,7 +209,11 @@ impl Gltf {
             .with("indices", g.indices)
             .with("material", material)
             .with("mode", 4u32);
-        self.meshes.push(J::obj().with("name", name).with("primitives", J::Arr(vec![prim])));
+        self.meshes.push(
+            J::obj()
+                .with("name", name)
+                .with("primitives", J::Arr(vec![prim])),
+        );
         self.meshes.len() - 1
     }
 
@@ -215,7 +237,12 @@ impl Gltf {
         let bin_name = format!("{stem}.bin");
         let roots: Vec<usize> = (0..self.nodes.len()).collect();
         let mut doc = J::obj()
-            .with("asset", J::obj().with("version", "2.0").with("generator", "deferlight make-assets"))
+            .with(
+                "asset",
+                J::obj()
+                    .with("version", "2.0")
+                    .with("generator", "deferlight make-assets"),
+            )
             .with("scene", 0usize)
             .with("scenes", J::Arr(vec![J::obj().with("nodes", roots)]))
             .with("nodes", J::Arr(self.nodes))
@@ -226,7 +253,9 @@ impl Gltf {
                 .set("images", J::Arr(self.images))
                 .set("samplers", J::Arr(self.samplers));
         }
-        let buffer = J::obj().with("uri", bin_name.as_str()).with("byteLength", self.bin.len());
+        let buffer = J::obj()
+            .with("uri", bin_name.as_str())
+            .with("byteLength", self.bin.len());
         doc.set("buffers", J::Arr(vec![buffer]))
             .set("bufferViews", J::Arr(self.views))
             .set("accessors", J::Arr(self.accessors));

@@ -36,13 +36,19 @@ fn f3(v: DVec3) -> [f32; 3] {
 impl Mesh {
     /// A (ns × nt)-cell grid of `f(s, t)` for s, t in [0, 1].
     pub fn grid(ns: u32, nt: u32, f: impl Fn(f64, f64) -> Vertex) -> Mesh {
-        let mut m = Mesh { uvs: Some(Vec::new()), ..Mesh::default() };
+        let mut m = Mesh {
+            uvs: Some(Vec::new()),
+            ..Mesh::default()
+        };
         for j in 0..=nt {
             for i in 0..=ns {
                 let v = f(i as f64 / ns as f64, j as f64 / nt as f64);
                 m.positions.push(f3(v.pos));
                 m.normals.push(f3(v.normal.normalize()));
-                m.uvs.as_mut().unwrap().push([v.uv[0] as f32, v.uv[1] as f32]);
+                m.uvs
+                    .as_mut()
+                    .unwrap()
+                    .push([v.uv[0] as f32, v.uv[1] as f32]);
             }
         }
         let at = |i: u32, j: u32| j * (ns + 1) + i;
@@ -69,7 +75,10 @@ impl Mesh {
             }
             let normal = n(t[0]) + n(t[1]) + n(t[2]);
             let facing = cross.normalize().dot(normal.normalize());
-            assert!(facing.abs() > 0.5, "triangle normal disagrees with its vertex normals");
+            assert!(
+                facing.abs() > 0.5,
+                "triangle normal disagrees with its vertex normals"
+            );
             if facing > 0.0 {
                 kept.extend_from_slice(t);
             } else {
@@ -99,7 +108,11 @@ impl Mesh {
 
     /// Sets COLOR_0 from each vertex's position.
     pub fn paint(mut self, f: impl Fn(DVec3) -> [f32; 4]) -> Mesh {
-        let colors = self.positions.iter().map(|p| f(DVec3::from(p.map(f64::from)))).collect();
+        let colors = self
+            .positions
+            .iter()
+            .map(|p| f(DVec3::from(p.map(f64::from))))
+            .collect();
         self.colors = Some(colors);
         self
     }
@@ -122,8 +135,16 @@ impl Mesh {
 pub fn uv_sphere(slices: u32, stacks: u32) -> Mesh {
     Mesh::grid(slices, stacks, |s, t| {
         let (theta, phi) = (t * PI, s * 2.0 * PI);
-        let p = DVec3::new(theta.sin() * phi.sin(), theta.cos(), theta.sin() * phi.cos());
-        Vertex { pos: p, normal: p, uv: [s, t] }
+        let p = DVec3::new(
+            theta.sin() * phi.sin(),
+            theta.cos(),
+            theta.sin() * phi.cos(),
+        );
+        Vertex {
+            pos: p,
+            normal: p,
+            uv: [s, t],
+        }
     })
 }
 
@@ -141,12 +162,23 @@ pub fn plane(size: [f64; 2], cells: [u32; 2], uv_scale: [f64; 2]) -> Mesh {
 /// uv [0, 1] on each face. `open_pz` leaves out the +Z face.
 pub fn cuboid(half: DVec3, open_pz: bool) -> Mesh {
     let mut out: Option<Mesh> = None;
-    for axis in [DVec3::X, DVec3::NEG_X, DVec3::Y, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_Z] {
+    for axis in [
+        DVec3::X,
+        DVec3::NEG_X,
+        DVec3::Y,
+        DVec3::NEG_Y,
+        DVec3::Z,
+        DVec3::NEG_Z,
+    ] {
         if open_pz && axis == DVec3::Z {
             continue;
         }
         // Two tangents spanning the face; `orient` fixes the winding.
-        let u = if axis.y != 0.0 { DVec3::X } else { DVec3::Y.cross(axis) };
+        let u = if axis.y != 0.0 {
+            DVec3::X
+        } else {
+            DVec3::Y.cross(axis)
+        };
         let v = axis.cross(u);
         let face = Mesh::grid(2, 2, |s, t| Vertex {
             pos: (axis + u * (2.0 * s - 1.0) + v * (2.0 * t - 1.0)) * half,
@@ -168,7 +200,11 @@ pub fn half_cylinder(height: f64, slices: u32) -> Mesh {
     Mesh::grid(slices, 4, |s, t| {
         let a = s * PI;
         let n = DVec3::new(a.cos(), 0.0, -a.sin());
-        Vertex { pos: n + DVec3::Y * (t * height), normal: n, uv: [s, t] }
+        Vertex {
+            pos: n + DVec3::Y * (t * height),
+            normal: n,
+            uv: [s, t],
+        }
     })
 }
 

@@ -52,13 +52,20 @@ impl Light {
     /// A directional light; `towards` points at the light.
     pub fn directional(towards: [f64; 3]) -> Light {
         let [x, y, z] = towards;
-        Light { position: [x, y, z, 0.0], ..Light::default() }
+        Light {
+            position: [x, y, z, 0.0],
+            ..Light::default()
+        }
     }
 
     /// A positional light with attenuation [k0, k1, k2].
     pub fn point(at: [f64; 3], attenuation: [f64; 3]) -> Light {
         let [x, y, z] = at;
-        Light { position: [x, y, z, 1.0], attenuation: Some(attenuation), ..Light::default() }
+        Light {
+            position: [x, y, z, 1.0],
+            attenuation: Some(attenuation),
+            ..Light::default()
+        }
     }
 
     /// Makes it a spot light.
@@ -83,14 +90,20 @@ impl Light {
 
     fn json(&self) -> J {
         let mut j = J::obj().with("space", if self.eye_space { "eye" } else { "world" });
-        for (key, value) in [("ambient", self.ambient), ("diffuse", self.diffuse), ("specular", self.specular)] {
+        for (key, value) in [
+            ("ambient", self.ambient),
+            ("diffuse", self.diffuse),
+            ("specular", self.specular),
+        ] {
             if let Some(c) = value {
                 j.set(key, c);
             }
         }
         j.set("position", self.position);
         if let Some((dir, exponent, cutoff)) = self.spot {
-            j.set("spot_direction", dir).set("spot_exponent", exponent).set("spot_cutoff", cutoff);
+            j.set("spot_direction", dir)
+                .set("spot_exponent", exponent)
+                .set("spot_cutoff", cutoff);
         }
         if let Some(k) = self.attenuation {
             j.set("attenuation", k);
@@ -103,7 +116,11 @@ impl Light {
         let (dir, _, cutoff) = self.spot.expect("not a spot light");
         assert!(!self.eye_space && self.position[3] == 1.0);
         let p = self.position;
-        (DVec3::new(p[0], p[1], p[2]), DVec3::from(dir).normalize(), cutoff)
+        (
+            DVec3::new(p[0], p[1], p[2]),
+            DVec3::from(dir).normalize(),
+            cutoff,
+        )
     }
 }
 
@@ -158,29 +175,46 @@ impl SceneFile {
         if let Some(a) = self.ambient {
             j.set("ambient", a);
         }
-        let control = if self.separate_specular { "separate_specular" } else { "single" };
-        j.with("local_viewer", self.local_viewer).with("two_side", self.two_side).with("color_control", control)
+        let control = if self.separate_specular {
+            "separate_specular"
+        } else {
+            "single"
+        };
+        j.with("local_viewer", self.local_viewer)
+            .with("two_side", self.two_side)
+            .with("color_control", control)
     }
 
     fn fog_json(fog: &Fog, color: [f64; 4], distance: bool) -> J {
         let j = match *fog {
-            Fog::Linear { start, end } => J::obj().with("mode", "linear").with("start", start).with("end", end),
+            Fog::Linear { start, end } => J::obj()
+                .with("mode", "linear")
+                .with("start", start)
+                .with("end", end),
             Fog::Exp { density } => J::obj().with("mode", "exp").with("density", density),
             Fog::Exp2 { density } => J::obj().with("mode", "exp2").with("density", density),
         };
-        j.with("color", color).with("coord", if distance { "eye_distance" } else { "eye_z" })
+        j.with("color", color)
+            .with("coord", if distance { "eye_distance" } else { "eye_z" })
     }
 
     /// Writes the scene file (asserting the limits the loader enforces).
     pub fn write(&self, path: &Path) -> Result<()> {
-        assert!(self.lights.len() <= 8, "{}: more than 8 lights", path.display());
+        assert!(
+            self.lights.len() <= 8,
+            "{}: more than 8 lights",
+            path.display()
+        );
         let mut j = J::obj()
             .with("gltf", self.gltf.as_str())
             .with("resolution", self.resolution)
             .with("background", self.background)
             .with("camera", self.camera.json())
             .with("light_model", self.light_model())
-            .with("lights", J::Arr(self.lights.iter().map(Light::json).collect()));
+            .with(
+                "lights",
+                J::Arr(self.lights.iter().map(Light::json).collect()),
+            );
         if let Some((fog, color, distance)) = &self.fog {
             j.set("fog", Self::fog_json(fog, *color, *distance));
         }
@@ -188,7 +222,10 @@ impl SceneFile {
             j.set("materials", J::Obj(self.materials.clone()));
         }
         if let Some((face, mode)) = self.color_material {
-            j.set("color_material", J::obj().with("face", face).with("mode", mode));
+            j.set(
+                "color_material",
+                J::obj().with("face", face).with("mode", mode),
+            );
         }
         std::fs::write(path, j.pretty())?;
         Ok(())
@@ -226,7 +263,12 @@ impl Stage {
     /// Uploads a mesh to be placed any number of times; `is_sphere` marks a unit sphere.
     pub fn shape(&mut self, name: &str, mesh: Mesh, is_sphere: bool) -> usize {
         let geometry = self.gltf.geometry(&mesh);
-        self.shapes.push(Shape { name: name.to_string(), mesh, geometry, is_sphere });
+        self.shapes.push(Shape {
+            name: name.to_string(),
+            mesh,
+            geometry,
+            is_sphere,
+        });
         self.shapes.len() - 1
     }
 
@@ -254,7 +296,11 @@ impl Stage {
         let world = |p: [f32; 3]| t + r * (DVec3::from(p.map(f64::from)) * s);
         let sphere = sh.is_sphere.then_some((t, s));
         let samples = sample_triangles(&sh.mesh, world);
-        self.objects.push(Object { name: name.to_string(), sphere, samples });
+        self.objects.push(Object {
+            name: name.to_string(),
+            sphere,
+            samples,
+        });
     }
 
     /// Writes `<dir>/<stem>.gltf` and its `.bin`.
@@ -280,7 +326,12 @@ fn sample_triangles(m: &Mesh, world: impl Fn([f32; 3]) -> DVec3) -> Vec<DVec3> {
 
 /// Angle in degrees between `axis` (unit) and the direction from `apex` to `p`.
 pub fn angle_deg(apex: DVec3, axis: DVec3, p: DVec3) -> f64 {
-    (p - apex).normalize().dot(axis).clamp(-1.0, 1.0).acos().to_degrees()
+    (p - apex)
+        .normalize()
+        .dot(axis)
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
 }
 
 /// The angular interval [min, max] (degrees from the axis) that a sphere spans seen from `apex`.
@@ -296,6 +347,10 @@ pub fn sphere_span_deg(apex: DVec3, axis: DVec3, center: DVec3, radius: f64) -> 
 pub fn min_angle_to(o: &Object, apex: DVec3, axis: DVec3) -> f64 {
     match o.sphere {
         Some((c, r)) => sphere_span_deg(apex, axis, c, r).0,
-        None => o.samples.iter().map(|&p| angle_deg(apex, axis, p)).fold(f64::INFINITY, f64::min),
+        None => o
+            .samples
+            .iter()
+            .map(|&p| angle_deg(apex, axis, p))
+            .fold(f64::INFINITY, f64::min),
     }
 }

@@ -10,7 +10,13 @@ const RES: [u32; 2] = [96, 72];
 
 /// Looking down at the sphere on the plane (plane_sphere.gltf).
 fn cam_top() -> Camera {
-    Camera { eye: [0.0, 4.5, 3.5], target: [0.0, 0.3, -0.3], yfov_deg: 50.0, znear: 0.1, zfar: 50.0 }
+    Camera {
+        eye: [0.0, 4.5, 3.5],
+        target: [0.0, 0.3, -0.3],
+        yfov_deg: 50.0,
+        znear: 0.1,
+        zfar: 50.0,
+    }
 }
 
 fn plane_sphere(camera: Camera) -> SceneFile {
@@ -30,7 +36,16 @@ pub fn write(dir: &Path) -> Result<()> {
         ("two_side_off", two_side(false)),
         ("separate_specular", separate_specular()),
         ("textured", textured()),
-        ("fog_linear", fog(Fog::Linear { start: 4.0, end: 14.0 }, false)),
+        (
+            "fog_linear",
+            fog(
+                Fog::Linear {
+                    start: 4.0,
+                    end: 14.0,
+                },
+                false,
+            ),
+        ),
         ("fog_exp", fog(Fog::Exp { density: 0.12 }, true)),
         ("fog_exp2", fog(Fog::Exp2 { density: 0.09 }, false)),
         ("eight_lights", eight_lights()),
@@ -38,7 +53,13 @@ pub fn write(dir: &Path) -> Result<()> {
     for (name, scene) in scenes {
         scene.write(&dir.join(format!("{name}.json")))?;
     }
-    for mode in ["ambient", "diffuse", "specular", "emission", "ambient_and_diffuse"] {
+    for mode in [
+        "ambient",
+        "diffuse",
+        "specular",
+        "emission",
+        "ambient_and_diffuse",
+    ] {
         color_material(mode).write(&dir.join(format!("color_material_{mode}.json")))?;
     }
     Ok(())
@@ -46,7 +67,11 @@ pub fn write(dir: &Path) -> Result<()> {
 
 fn directional() -> SceneFile {
     let mut s = plane_sphere(cam_top());
-    s.lights = vec![Light::directional([-0.4, 0.8, 0.45]).colors(grey(0.05), [0.9, 0.9, 0.85, 1.0], grey(1.0))];
+    s.lights = vec![Light::directional([-0.4, 0.8, 0.45]).colors(
+        grey(0.05),
+        [0.9, 0.9, 0.85, 1.0],
+        grey(1.0),
+    )];
     s
 }
 
@@ -54,9 +79,21 @@ fn point_attenuation() -> SceneFile {
     let mut s = plane_sphere(cam_top());
     s.ambient = Some(grey(0.1));
     s.lights = vec![
-        Light::point([-1.8, 0.6, 1.0], [1.0, 0.5, 0.25]).colors(grey(0.0), [1.0, 0.25, 0.2, 1.0], grey(1.0)),
-        Light::point([1.8, 0.8, 0.6], [0.2, 0.6, 0.0]).colors(grey(0.0), [0.2, 1.0, 0.3, 1.0], grey(0.6)),
-        Light::point([0.2, 1.5, -2.2], [0.0, 0.0, 0.45]).colors(grey(0.05), [0.3, 0.4, 1.0, 1.0], grey(0.8)),
+        Light::point([-1.8, 0.6, 1.0], [1.0, 0.5, 0.25]).colors(
+            grey(0.0),
+            [1.0, 0.25, 0.2, 1.0],
+            grey(1.0),
+        ),
+        Light::point([1.8, 0.8, 0.6], [0.2, 0.6, 0.0]).colors(
+            grey(0.0),
+            [0.2, 1.0, 0.3, 1.0],
+            grey(0.6),
+        ),
+        Light::point([0.2, 1.5, -2.2], [0.0, 0.0, 0.45]).colors(
+            grey(0.05),
+            [0.3, 0.4, 1.0, 1.0],
+            grey(0.8),
+        ),
     ];
     s
 }
@@ -75,8 +112,8 @@ fn spot() -> SceneFile {
 fn spot_cutoff_90() -> SceneFile {
     let mut s = plane_sphere(cam_top());
     s.ambient = Some(grey(0.15));
-    let light = Light::point([-0.6, 2.0, 0.0], [1.0, 0.0, 0.08])
-        .spot([1.0, -0.25, 0.0], 3.0, 90.0)
+    let light = Light::point([-0.5, 1.0, 1.6], [1.0, 0.0, 0.1])
+        .spot([1.0, -0.3, 0.0], 2.0, 90.0)
         .colors(grey(0.05), [1.0, 0.9, 0.7, 1.0], grey(1.0));
     s.lights = vec![light];
     s
@@ -85,7 +122,13 @@ fn spot_cutoff_90() -> SceneFile {
 /// A steep wide view of a shiny plane lit from behind: with an infinite viewer
 /// the plane's highlight is uniform, with a local viewer it is a band.
 fn local_viewer(on: bool) -> SceneFile {
-    let cam = Camera { eye: [0.0, 3.0, 3.0], target: [0.0, 0.0, 0.9], yfov_deg: 60.0, znear: 0.1, zfar: 50.0 };
+    let cam = Camera {
+        eye: [0.0, 3.0, 3.0],
+        target: [0.0, 0.0, 0.9],
+        yfov_deg: 60.0,
+        znear: 0.1,
+        zfar: 50.0,
+    };
     let mut s = plane_sphere(cam);
     s.local_viewer = on;
     s.lights = vec![
@@ -100,7 +143,13 @@ fn local_viewer(on: bool) -> SceneFile {
 /// Looking into the open box: inner walls are back faces, lit by a light
 /// inside; the outside of the +X wall is lit by a directional light.
 fn two_side(on: bool) -> SceneFile {
-    let cam = Camera { eye: [1.3, 1.5, 2.6], target: [-0.1, 1.0, 0.0], yfov_deg: 50.0, znear: 0.1, zfar: 20.0 };
+    let cam = Camera {
+        eye: [1.1, 1.4, 2.3],
+        target: [-0.1, 1.0, 0.0],
+        yfov_deg: 50.0,
+        znear: 0.1,
+        zfar: 20.0,
+    };
     let mut s = SceneFile::new("open_box.gltf", RES, cam);
     s.two_side = on;
     s.lights = vec![
@@ -117,7 +166,13 @@ fn two_side(on: bool) -> SceneFile {
 }
 
 fn cam_textured() -> Camera {
-    Camera { eye: [0.0, 3.2, 3.0], target: [0.0, 0.3, -0.2], yfov_deg: 55.0, znear: 0.1, zfar: 30.0 }
+    Camera {
+        eye: [0.0, 3.2, 3.0],
+        target: [0.0, 0.3, -0.2],
+        yfov_deg: 55.0,
+        znear: 0.1,
+        zfar: 30.0,
+    }
 }
 
 /// Strong white highlights over the dark checks (separate specular keeps them
@@ -128,7 +183,11 @@ fn separate_specular() -> SceneFile {
     s.lights = vec![
         Light::directional([0.3, 0.7, 0.9]).colors(grey(0.0), grey(0.8), grey(1.0)),
         Light::point([0.8, 0.7, 0.8], [1.0, 0.0, 0.3]).colors(grey(0.0), grey(0.4), grey(1.0)),
-        Light::point([-1.2, 0.6, 0.4], [1.0, 0.0, 0.5]).colors(grey(0.0), [-0.7, -0.7, -0.5, 1.0], grey(0.0)),
+        Light::point([-1.2, 0.6, 0.4], [1.0, 0.0, 0.5]).colors(
+            grey(0.0),
+            [-0.7, -0.7, -0.5, 1.0],
+            grey(0.0),
+        ),
     ];
     let shiny = J::obj().with("specular", grey(1.0)).with("shininess", 25.0);
     s.materials = vec![("CheckerPlane".into(), shiny)];
@@ -140,13 +199,23 @@ fn textured() -> SceneFile {
     s.ambient = Some(grey(0.25));
     s.lights = vec![
         Light::directional([-0.3, 0.8, 0.5]).colors(grey(0.0), grey(0.75), grey(0.0)),
-        Light::point([1.2, 1.2, 1.0], [1.0, 0.2, 0.1]).colors(grey(0.0), [0.5, 0.45, 0.3, 1.0], grey(0.0)),
+        Light::point([1.2, 1.2, 1.0], [1.0, 0.2, 0.1]).colors(
+            grey(0.0),
+            [0.5, 0.45, 0.3, 1.0],
+            grey(0.0),
+        ),
     ];
     s
 }
 
 fn fog(fog: Fog, eye_distance: bool) -> SceneFile {
-    let cam = Camera { eye: [0.0, 3.0, 5.0], target: [0.0, 0.0, -1.0], yfov_deg: 40.0, znear: 0.1, zfar: 60.0 };
+    let cam = Camera {
+        eye: [0.0, 3.0, 5.0],
+        target: [0.0, 0.0, -1.0],
+        yfov_deg: 40.0,
+        znear: 0.1,
+        zfar: 60.0,
+    };
     let mut s = plane_sphere(cam);
     let color = [0.55, 0.6, 0.7, 1.0];
     s.background = color;
@@ -159,10 +228,17 @@ fn fog(fog: Fog, eye_distance: bool) -> SceneFile {
 /// `diffuse` uses face `back` with two-sided lighting: only the inside of the
 /// shell takes the vertex colors there.
 fn color_material(mode: &'static str) -> SceneFile {
-    let cam = Camera { eye: [0.0, 2.4, 2.6], target: [0.0, 0.35, -0.3], yfov_deg: 50.0, znear: 0.1, zfar: 20.0 };
+    let cam = Camera {
+        eye: [0.0, 2.6, 2.4],
+        target: [0.0, 0.3, -0.4],
+        yfov_deg: 50.0,
+        znear: 0.1,
+        zfar: 20.0,
+    };
     let mut s = SceneFile::new("vertex_colors.gltf", RES, cam);
     let key = Light::directional([0.3, 1.0, 0.6]).colors(grey(0.1), grey(0.6), grey(0.8));
-    let front_fill = Light::point([0.0, 0.7, 0.6], [1.0, 0.2, 0.2]).colors(grey(0.0), grey(0.5), grey(1.0));
+    let front_fill =
+        Light::point([0.0, 0.7, 0.6], [1.0, 0.2, 0.2]).colors(grey(0.0), grey(0.5), grey(1.0));
     s.lights = vec![key, front_fill];
     s.color_material = Some(("front_and_back", mode));
     match mode {
@@ -170,18 +246,30 @@ fn color_material(mode: &'static str) -> SceneFile {
         "diffuse" => {
             s.color_material = Some(("back", mode));
             s.two_side = true;
-            let back = J::obj().with("ambient", grey(0.2)).with("specular", grey(0.3)).with("shininess", 10.0);
+            let back = J::obj()
+                .with("ambient", grey(0.2))
+                .with("specular", grey(0.3))
+                .with("shininess", 10.0);
             s.materials = vec![("ColorShell".into(), J::obj().with("back", back))];
         }
         "specular" => {
             s.color_material = Some(("front", mode));
-            s.lights.push(Light::point([1.2, 0.5, -0.4], [1.0, 0.0, 0.5]).colors(grey(0.0), grey(0.3), grey(1.0)));
+            s.lights
+                .push(Light::point([1.2, 0.5, -0.4], [1.0, 0.0, 0.5]).colors(
+                    grey(0.0),
+                    grey(0.3),
+                    grey(1.0),
+                ));
             let sharp = J::obj().with("shininess", 30.0);
-            s.materials = vec![("ColorPlane".into(), sharp.clone()), ("ColorShell".into(), sharp)];
+            s.materials = vec![
+                ("ColorPlane".into(), sharp.clone()),
+                ("ColorShell".into(), sharp),
+            ];
         }
         "emission" => {
             s.ambient = Some(grey(0.1));
-            s.lights.truncate(1);
+            s.lights =
+                vec![Light::directional([0.3, 1.0, 0.6]).colors(grey(0.0), grey(0.3), grey(0.5))];
         }
         _ => s.two_side = true,
     }
@@ -195,11 +283,29 @@ fn eight_lights() -> SceneFile {
     s.ambient = Some([0.1, 0.1, 0.12, 1.0]);
     s.lights = vec![
         Light::directional([-0.5, 0.8, 0.3]).colors(grey(0.02), grey(0.3), grey(0.4)),
-        Light::directional([0.0, 0.0, 1.0]).in_eye().colors(grey(0.0), [0.1, 0.1, 0.25, 1.0], grey(0.2)),
-        Light::directional([1.0, 0.4, -0.2]).colors([0.05, 0.03, 0.0, 1.0], [0.2, 0.1, 0.05, 1.0], grey(0.0)),
-        Light::point([-2.0, 0.5, 1.5], [1.0, 0.3, 0.1]).colors(grey(0.0), [0.6, 0.1, 0.1, 1.0], grey(0.5)),
-        Light::point([2.0, 0.5, 1.5], [0.5, 0.0, 0.2]).colors(grey(0.0), [0.1, 0.5, 0.1, 1.0], grey(0.5)),
-        Light::point([0.8, 0.5, -3.0], [1.0, 0.1, 0.05]).in_eye().colors(grey(0.0), [0.1, 0.2, 0.6, 1.0], grey(0.3)),
+        Light::directional([0.0, 0.0, 1.0]).in_eye().colors(
+            grey(0.0),
+            [0.1, 0.1, 0.25, 1.0],
+            grey(0.2),
+        ),
+        Light::directional([1.0, 0.4, -0.2]).colors(
+            [0.05, 0.03, 0.0, 1.0],
+            [0.2, 0.1, 0.05, 1.0],
+            grey(0.0),
+        ),
+        Light::point([-2.0, 0.5, 1.5], [1.0, 0.3, 0.1]).colors(
+            grey(0.0),
+            [0.6, 0.1, 0.1, 1.0],
+            grey(0.5),
+        ),
+        Light::point([2.0, 0.5, 1.5], [0.5, 0.0, 0.2]).colors(
+            grey(0.0),
+            [0.1, 0.5, 0.1, 1.0],
+            grey(0.5),
+        ),
+        Light::point([0.8, 0.5, -3.0], [1.0, 0.1, 0.05])
+            .in_eye()
+            .colors(grey(0.0), [0.1, 0.2, 0.6, 1.0], grey(0.3)),
         Light::point([0.0, 4.0, 0.0], [1.0, 0.0, 0.02])
             .spot([0.0, -1.0, 0.0], 5.0, 30.0)
             .colors(grey(0.0), grey(0.5), grey(0.5)),

@@ -30,14 +30,20 @@ fn main() {
         };
         let source = std::fs::read_to_string(&path).expect("read shader");
         let mut options = shaderc::CompileOptions::new().expect("shaderc options");
-        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+        options.set_target_env(
+            shaderc::TargetEnv::Vulkan,
+            shaderc::EnvVersion::Vulkan1_3 as u32,
+        );
         options.set_generate_debug_info();
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         for (name, value) in defs::SHADER_DEFINES {
             options.add_macro_definition(name, Some(&value.to_string()));
         }
         options.set_include_callback(|name, _ty, from, _depth| {
-            let base = Path::new(from).parent().unwrap_or(Path::new("glsl")).to_path_buf();
+            let base = Path::new(from)
+                .parent()
+                .unwrap_or(Path::new("glsl"))
+                .to_path_buf();
             for dir in [base, PathBuf::from("glsl")] {
                 let candidate = dir.join(name);
                 if let Ok(content) = std::fs::read_to_string(&candidate) {

@@ -63,8 +63,16 @@ pub enum Error {
 
 impl Error {
     /// Shorthand for a [`Error::Scene`].
-    pub fn scene(file: impl Into<PathBuf>, field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Error::Scene { file: file.into(), field: field.into(), reason: reason.into() }
+    pub fn scene(
+        file: impl Into<PathBuf>,
+        field: impl Into<String>,
+        reason: impl Into<String>,
+    ) -> Self {
+        Error::Scene {
+            file: file.into(),
+            field: field.into(),
+            reason: reason.into(),
+        }
     }
 }
 

@@ -21,7 +21,11 @@ fn deferlight(args: &[&str], envs: &[(&str, &str)]) -> Output {
 }
 
 fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 fn out_dir(name: &str) -> PathBuf {
@@ -33,7 +37,11 @@ fn out_dir(name: &str) -> PathBuf {
 fn assert_clean_failure(o: &Output, wants: &[&str]) {
     let t = text(o);
     assert!(!o.status.success(), "expected failure, got success:\n{t}");
-    assert_eq!(o.status.code(), Some(1), "expected exit code 1 (not a panic):\n{t}");
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "expected exit code 1 (not a panic):\n{t}"
+    );
     assert!(!t.contains("panicked"), "panicked:\n{t}");
     for w in wants {
         assert!(t.contains(w), "error should mention {w:?}:\n{t}");
@@ -55,17 +63,36 @@ fn renders_png_and_exr_with_validation_on() {
     for name in ["directional.png", "directional.exr"] {
         let out = dir.join(name);
         let _ = std::fs::remove_file(&out);
-        let o = deferlight(&["render", scene, "-o", out.to_str().unwrap(), "--validation", "--check"], &[]);
+        let o = deferlight(
+            &[
+                "render",
+                scene,
+                "-o",
+                out.to_str().unwrap(),
+                "--validation",
+                "--check",
+            ],
+            &[],
+        );
         let t = text(&o);
         assert!(o.status.success(), "render failed:\n{t}");
-        for w in ["device:", "(validation on)", "gbuffer pass:", "lighting pass:", "float64 reference: max abs error"] {
+        for w in [
+            "device:",
+            "(validation on)",
+            "gbuffer pass:",
+            "lighting pass:",
+            "float64 reference: max abs error",
+        ] {
             assert!(t.contains(w), "output lacks {w:?}:\n{t}");
         }
         let img = image::open(&out).unwrap_or_else(|e| panic!("{}: {e}", out.display()));
         let scene_file: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(root().join(scene)).unwrap()).unwrap();
         let res = &scene_file["resolution"];
-        assert_eq!((img.width() as u64, img.height() as u64), (res[0].as_u64().unwrap(), res[1].as_u64().unwrap()));
+        assert_eq!(
+            (img.width() as u64, img.height() as u64),
+            (res[0].as_u64().unwrap(), res[1].as_u64().unwrap())
+        );
         println!("{}", t.trim());
     }
 }
@@ -77,7 +104,17 @@ fn width_and_height_override_the_scene() {
     }
     let out = out_dir("cli").join("override.png");
     let o = deferlight(
-        &["render", "assets/tests/directional.json", "-o", out.to_str().unwrap(), "--width", "40", "--height", "30", "--validation"],
+        &[
+            "render",
+            "assets/tests/directional.json",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "40",
+            "--height",
+            "30",
+            "--validation",
+        ],
         &[],
     );
     assert!(o.status.success(), "{}", text(&o));
@@ -88,8 +125,16 @@ fn width_and_height_override_the_scene() {
 #[test]
 fn no_vulkan_driver_is_a_clear_error() {
     let o = deferlight(
-        &["render", "assets/tests/directional.json", "-o", "target/test-output/none.png"],
-        &[("VK_DRIVER_FILES", "/nonexistent/icd.json"), ("VK_ICD_FILENAMES", "/nonexistent/icd.json")],
+        &[
+            "render",
+            "assets/tests/directional.json",
+            "-o",
+            "target/test-output/none.png",
+        ],
+        &[
+            ("VK_DRIVER_FILES", "/nonexistent/icd.json"),
+            ("VK_ICD_FILENAMES", "/nonexistent/icd.json"),
+        ],
     );
     assert_clean_failure(&o, &["no usable Vulkan device"]);
 }
@@ -97,7 +142,14 @@ fn no_vulkan_driver_is_a_clear_error() {
 #[test]
 fn unknown_device_name_is_a_clear_error() {
     let o = deferlight(
-        &["render", "assets/tests/directional.json", "-o", "target/test-output/none.png", "--device", "no-such-gpu-xyz"],
+        &[
+            "render",
+            "assets/tests/directional.json",
+            "-o",
+            "target/test-output/none.png",
+            "--device",
+            "no-such-gpu-xyz",
+        ],
         &[],
     );
     assert_clean_failure(&o, &["no-such-gpu-xyz"]);
@@ -109,20 +161,46 @@ fn resolution_beyond_the_device_limit_names_the_field() {
         return;
     }
     let o = deferlight(
-        &["render", "assets/tests/directional.json", "-o", "target/test-output/none.png", "--width", "1000000"],
+        &[
+            "render",
+            "assets/tests/directional.json",
+            "-o",
+            "target/test-output/none.png",
+            "--width",
+            "1000000",
+        ],
         &[],
     );
-    assert_clean_failure(&o, &["directional.json", "resolution", "exceeds the device limit"]);
+    assert_clean_failure(
+        &o,
+        &["directional.json", "resolution", "exceeds the device limit"],
+    );
 }
 
 #[test]
 fn unknown_output_extension_is_refused_before_rendering() {
-    let o = deferlight(&["render", "assets/tests/directional.json", "-o", "target/test-output/out.jpg"], &[]);
+    let o = deferlight(
+        &[
+            "render",
+            "assets/tests/directional.json",
+            "-o",
+            "target/test-output/out.jpg",
+        ],
+        &[],
+    );
     assert_clean_failure(&o, &["out.jpg", ".png or .exr"]);
 }
 
 #[test]
 fn missing_scene_file_names_the_file() {
-    let o = deferlight(&["render", "no/such/scene.json", "-o", "target/test-output/none.png"], &[]);
+    let o = deferlight(
+        &[
+            "render",
+            "no/such/scene.json",
+            "-o",
+            "target/test-output/none.png",
+        ],
+        &[],
+    );
     assert_clean_failure(&o, &["no/such/scene.json"]);
 }

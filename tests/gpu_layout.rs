@@ -17,10 +17,17 @@ const DECORATION_OFFSET: u32 = 35;
 
 /// struct name -> member name -> every offset seen (one per struct instance).
 fn member_offsets(spv: &[u8]) -> HashMap<String, HashMap<String, Vec<u32>>> {
-    let words: Vec<u32> = spv.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    let words: Vec<u32> = spv
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
     assert_eq!(words[0], 0x0723_0203, "SPIR-V magic");
     let string = |ws: &[u32]| -> String {
-        let bytes: Vec<u8> = ws.iter().flat_map(|w| w.to_le_bytes()).take_while(|&b| b != 0).collect();
+        let bytes: Vec<u8> = ws
+            .iter()
+            .flat_map(|w| w.to_le_bytes())
+            .take_while(|&b| b != 0)
+            .collect();
         String::from_utf8(bytes).expect("utf8 name")
     };
     let (mut names, mut members, mut offsets) = (HashMap::new(), HashMap::new(), Vec::new());
@@ -35,27 +42,47 @@ fn member_offsets(spv: &[u8]) -> HashMap<String, HashMap<String, Vec<u32>>> {
             OP_MEMBER_NAME => {
                 members.insert((ins[1], ins[2]), string(&ins[3..]));
             }
-            OP_MEMBER_DECORATE if ins[3] == DECORATION_OFFSET => offsets.push((ins[1], ins[2], ins[4])),
+            OP_MEMBER_DECORATE if ins[3] == DECORATION_OFFSET => {
+                offsets.push((ins[1], ins[2], ins[4]))
+            }
             _ => {}
         }
         i += count;
     }
     let mut out: HashMap<String, HashMap<String, Vec<u32>>> = HashMap::new();
     for (ty, member, offset) in offsets {
-        let (Some(s), Some(m)) = (names.get(&ty), members.get(&(ty, member))) else { continue };
-        out.entry(s.clone()).or_default().entry(m.clone()).or_default().push(offset);
+        let (Some(s), Some(m)) = (names.get(&ty), members.get(&(ty, member))) else {
+            continue;
+        };
+        out.entry(s.clone())
+            .or_default()
+            .entry(m.clone())
+            .or_default()
+            .push(offset);
     }
     out
 }
 
 fn check(spv: &[u8], name: &str, expected: &[(&str, usize)]) {
     let all = member_offsets(spv);
-    let found = all.get(name).unwrap_or_else(|| panic!("struct {name} not in SPIR-V (have {:?})", all.keys()));
+    let found = all
+        .get(name)
+        .unwrap_or_else(|| panic!("struct {name} not in SPIR-V (have {:?})", all.keys()));
     for (member, offset) in expected {
-        let seen = found.get(*member).unwrap_or_else(|| panic!("{name}.{member} not in SPIR-V"));
-        assert!(seen.iter().all(|&o| o as usize == *offset), "{name}.{member}: SPIR-V {seen:?}, Rust {offset}");
+        let seen = found
+            .get(*member)
+            .unwrap_or_else(|| panic!("{name}.{member} not in SPIR-V"));
+        assert!(
+            seen.iter().all(|&o| o as usize == *offset),
+            "{name}.{member}: SPIR-V {seen:?}, Rust {offset}"
+        );
     }
-    assert_eq!(found.len(), expected.len(), "{name}: member count differs: {:?}", found.keys());
+    assert_eq!(
+        found.len(),
+        expected.len(),
+        "{name}: member count differs: {:?}",
+        found.keys()
+    );
 }
 
 #[test]
@@ -85,7 +112,14 @@ fn light_and_globals_offsets_match_the_lighting_shader() {
             ("fog_mode", offset_of!(ShadeGlobals, fog_mode)),
         ],
     );
-    check(SHADE, "Uniforms", &[("g", offset_of!(ShadeUniforms, globals)), ("lights", offset_of!(ShadeUniforms, lights))]);
+    check(
+        SHADE,
+        "Uniforms",
+        &[
+            ("g", offset_of!(ShadeUniforms, globals)),
+            ("lights", offset_of!(ShadeUniforms, lights)),
+        ],
+    );
 }
 
 #[test]
@@ -104,12 +138,18 @@ fn material_and_draw_offsets_match_the_gbuffer_shaders() {
     check(
         FRAG,
         "GpuMaterialPair",
-        &[("front", offset_of!(GpuMaterialPair, front)), ("back", offset_of!(GpuMaterialPair, back))],
+        &[
+            ("front", offset_of!(GpuMaterialPair, front)),
+            ("back", offset_of!(GpuMaterialPair, back)),
+        ],
     );
     check(
         VERT,
         "GbufGlobals",
-        &[("projection", offset_of!(GbufGlobals, projection)), ("flags", offset_of!(GbufGlobals, flags))],
+        &[
+            ("projection", offset_of!(GbufGlobals, projection)),
+            ("flags", offset_of!(GbufGlobals, flags)),
+        ],
     );
     check(
         VERT,

@@ -11,7 +11,11 @@ const TOLERANCE: f64 = 1e-5;
 #[test]
 fn lighting_pass_matches_mesa_vectors() {
     let cases = common::mesa::load_all();
-    assert!(cases.len() >= 35, "expected the 35 shipped cases, found {}", cases.len());
+    assert!(
+        cases.len() >= 35,
+        "expected the 35 shipped cases, found {}",
+        cases.len()
+    );
     common::with_gpu("lighting_pass_matches_mesa_vectors", |ctx| {
         let mut failures = Vec::new();
         for case in &cases {
@@ -24,7 +28,10 @@ fn lighting_pass_matches_mesa_vectors() {
             println!(
                 "{:48} vs spec {spec_err:.2e}  vs mesa {mesa_err:.2e}{}",
                 case.file,
-                case.departure.as_deref().map(|d| format!("  (Mesa departure {d})")).unwrap_or_default()
+                case.departure
+                    .as_deref()
+                    .map(|d| format!("  (Mesa departure {d})"))
+                    .unwrap_or_default()
             );
             if spec_err > TOLERANCE {
                 failures.push(format!(
@@ -36,6 +43,11 @@ fn lighting_pass_matches_mesa_vectors() {
                 failures.push(format!("{}: {mesa_err:.3e} from Mesa", case.file));
             }
         }
-        assert!(failures.is_empty(), "{} failure(s):\n{}", failures.len(), failures.join("\n"));
+        assert!(
+            failures.is_empty(),
+            "{} failure(s):\n{}",
+            failures.len(),
+            failures.join("\n")
+        );
     });
 }

@@ -13,10 +13,19 @@ const SIZE: u32 = 32;
 
 /// A quad at z = -2 covering the upper half of a 90° view (y in [0, 2]).
 fn upper_half_quad(ccw: bool, double_sided: bool, world: DMat4) -> Scene {
-    let indices = if ccw { vec![0, 1, 2, 0, 2, 3] } else { vec![0, 2, 1, 0, 3, 2] };
+    let indices = if ccw {
+        vec![0, 1, 2, 0, 2, 3]
+    } else {
+        vec![0, 2, 1, 0, 3, 2]
+    };
     let mesh = Mesh {
         name: "quad".into(),
-        positions: vec![[-2.0, 0.0, -2.0], [2.0, 0.0, -2.0], [2.0, 2.0, -2.0], [-2.0, 2.0, -2.0]],
+        positions: vec![
+            [-2.0, 0.0, -2.0],
+            [2.0, 0.0, -2.0],
+            [2.0, 2.0, -2.0],
+            [-2.0, 2.0, -2.0],
+        ],
         normals: vec![[0.0, 0.0, 1.0]; 4],
         colors: None,
         texcoords: None,
@@ -24,13 +33,20 @@ fn upper_half_quad(ccw: bool, double_sided: bool, world: DMat4) -> Scene {
         world,
         material: 0,
     };
-    let material = Material { diffuse: [0.25, 0.5, 0.75, 1.0], ..Material::default() };
+    let material = Material {
+        diffuse: [0.25, 0.5, 0.75, 1.0],
+        ..Material::default()
+    };
     Scene {
         source: "raster_conventions".into(),
         resolution: [SIZE, SIZE],
         camera: Camera {
             view: DMat4::IDENTITY,
-            projection: Projection::Perspective { yfov: std::f64::consts::FRAC_PI_2, znear: 0.5, zfar: 10.0 },
+            projection: Projection::Perspective {
+                yfov: std::f64::consts::FRAC_PI_2,
+                znear: 0.5,
+                zfar: 10.0,
+            },
         },
         lighting: LightingParams {
             lights: vec![deferlight::lighting::Light::gl_default(0)],
@@ -41,7 +57,10 @@ fn upper_half_quad(ccw: bool, double_sided: bool, world: DMat4) -> Scene {
         materials: vec![SceneMaterial {
             name: Some("quad".into()),
             front: material,
-            back: Material { diffuse: [0.9, 0.1, 0.1, 1.0], ..material },
+            back: Material {
+                diffuse: [0.9, 0.1, 0.1, 1.0],
+                ..material
+            },
             double_sided,
             base_color_texture: None,
         }],
@@ -52,7 +71,8 @@ fn upper_half_quad(ccw: bool, double_sided: bool, world: DMat4) -> Scene {
 
 fn render(ctx: &deferlight::vk::Context, scene: &Scene) -> deferlight::renderer::Frame {
     let mut r = Renderer::new(ctx, scene).expect("renderer");
-    r.render(RenderOptions { read_gbuffer: true }).expect("frame")
+    r.render(RenderOptions { read_gbuffer: true })
+        .expect("frame")
 }
 
 #[test]
@@ -67,7 +87,9 @@ fn pixel_centers_rows_and_front_faces_follow_gl() {
                 let idx = (j * SIZE + i) as usize;
                 let p = g.point(idx);
                 if j < SIZE / 2 {
-                    let p = p.unwrap_or_else(|| panic!("pixel ({i},{j}) of the upper half is not covered"));
+                    let p = p.unwrap_or_else(|| {
+                        panic!("pixel ({i},{j}) of the upper half is not covered")
+                    });
                     assert_eq!(p.facing, Facing::Front, "pixel ({i},{j})");
                     // Eye-space point seen through the pixel's center.
                     let x = ((i as f64 + 0.5) / (SIZE as f64 / 2.0) - 1.0) * 2.0;
@@ -77,12 +99,18 @@ fn pixel_centers_rows_and_front_faces_follow_gl() {
                     }
                 } else {
                     assert!(p.is_none(), "pixel ({i},{j}) of the lower half is covered");
-                    assert_eq!(frame.pixels[idx], scene.lighting.background, "background at ({i},{j})");
+                    assert_eq!(
+                        frame.pixels[idx], scene.lighting.background,
+                        "background at ({i},{j})"
+                    );
                 }
             }
         }
         println!("max position error at pixel centers: {worst:.2e}");
-        assert!(worst < 1e-5, "eye-space positions off pixel centers by {worst}");
+        assert!(
+            worst < 1e-5,
+            "eye-space positions off pixel centers by {worst}"
+        );
         let reference = check::reference_image(&scene.lighting, g);
         let stats = check::compare(&frame.pixels, &reference, g);
         println!("vs float64 reference: {stats:?}");
@@ -94,7 +122,11 @@ fn pixel_centers_rows_and_front_faces_follow_gl() {
 fn back_faces_are_culled_unless_double_sided() {
     common::with_gpu("back_faces_are_culled_unless_double_sided", |ctx| {
         let culled = render(ctx, &upper_half_quad(false, false, DMat4::IDENTITY));
-        assert_eq!(culled.gbuffer.as_ref().unwrap().covered(), 0, "a single-sided back face was drawn");
+        assert_eq!(
+            culled.gbuffer.as_ref().unwrap().covered(),
+            0,
+            "a single-sided back face was drawn"
+        );
         let shown = render(ctx, &upper_half_quad(false, true, DMat4::IDENTITY));
         let g = shown.gbuffer.as_ref().unwrap();
         assert_eq!(g.covered(), (SIZE * SIZE / 2) as usize);
@@ -109,9 +141,17 @@ fn mirrored_transform_keeps_front_faces_front() {
         let mirror = DMat4::from_scale(glam::DVec3::new(-1.0, 1.0, 1.0));
         let frame = render(ctx, &upper_half_quad(true, false, mirror));
         let g = frame.gbuffer.as_ref().unwrap();
-        assert_eq!(g.covered(), (SIZE * SIZE / 2) as usize, "mirrored single-sided quad was culled");
+        assert_eq!(
+            g.covered(),
+            (SIZE * SIZE / 2) as usize,
+            "mirrored single-sided quad was culled"
+        );
         let p = g.point(0).expect("covered");
         assert_eq!(p.facing, Facing::Front);
-        assert!(p.normal[2] > 0.99, "mirrored normal {:?} should still face the viewer", p.normal);
+        assert!(
+            p.normal[2] > 0.99,
+            "mirrored normal {:?} should still face the viewer",
+            p.normal
+        );
     });
 }

@@ -25,7 +25,9 @@ fn test_scenes() -> Vec<PathBuf> {
 fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, String> {
     let scene = scene::load(path).map_err(|e| format!("load: {e}"))?;
     let mut renderer = Renderer::new(ctx, &scene).map_err(|e| format!("renderer: {e}"))?;
-    let frame = renderer.render(RenderOptions { read_gbuffer: true }).map_err(|e| format!("render: {e}"))?;
+    let frame = renderer
+        .render(RenderOptions { read_gbuffer: true })
+        .map_err(|e| format!("render: {e}"))?;
     let g = frame.gbuffer.as_ref().expect("asked for the G-buffer");
     gbuffer_materials_come_from_the_scene(&scene, g)?;
     let reference = check::reference_image(&scene.lighting, g);
@@ -43,7 +45,11 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
         return Err(format!("{} non-finite pixels; {line}", s.non_finite));
     }
     if s.covered * 4 < frame.pixels.len() {
-        return Err(format!("only {} of {} pixels have geometry; {line}", s.covered, frame.pixels.len()));
+        return Err(format!(
+            "only {} of {} pixels have geometry; {line}",
+            s.covered,
+            frame.pixels.len()
+        ));
     }
     if s.max_abs > TOLERANCE {
         return Err(line);
@@ -56,14 +62,19 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
 /// the back one for a back face under two-sided lighting), except for the one
 /// color that color material replaces — and where color material is on, that
 /// color really comes from the vertices somewhere.
-fn gbuffer_materials_come_from_the_scene(scene: &scene::Scene, g: &deferlight::renderer::GBufferData) -> Result<(), String> {
+fn gbuffer_materials_come_from_the_scene(
+    scene: &scene::Scene,
+    g: &deferlight::renderer::GBufferData,
+) -> Result<(), String> {
     use deferlight::lighting::{Facing, Material};
     use deferlight::scene::ColorMaterialMode as M;
     let replaced = scene.color_material.map(|c| c.mode);
     let same = |a: [f32; 4], b: [f32; 4]| a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 1e-6);
     let matches = |got: &Material, want: &Material| {
-        (same(got.ambient, want.ambient) || matches!(replaced, Some(M::Ambient | M::AmbientAndDiffuse)))
-            && (same(got.diffuse, want.diffuse) || matches!(replaced, Some(M::Diffuse | M::AmbientAndDiffuse)))
+        (same(got.ambient, want.ambient)
+            || matches!(replaced, Some(M::Ambient | M::AmbientAndDiffuse)))
+            && (same(got.diffuse, want.diffuse)
+                || matches!(replaced, Some(M::Diffuse | M::AmbientAndDiffuse)))
             && (same(got.specular, want.specular) || replaced == Some(M::Specular))
             && (same(got.emission, want.emission) || replaced == Some(M::Emission))
             && got.shininess == want.shininess
@@ -72,10 +83,16 @@ fn gbuffer_materials_come_from_the_scene(scene: &scene::Scene, g: &deferlight::r
     for i in 0..(g.width * g.height) as usize {
         let Some(p) = g.point(i) else { continue };
         let back = p.facing == Facing::Back && scene.lighting.light_model.two_side;
-        let candidates: Vec<&Material> =
-            scene.materials.iter().map(|m| if back { &m.back } else { &m.front }).collect();
+        let candidates: Vec<&Material> = scene
+            .materials
+            .iter()
+            .map(|m| if back { &m.back } else { &m.front })
+            .collect();
         if !candidates.iter().any(|m| matches(&p.material, m)) {
-            return Err(format!("pixel {i}: G-buffer material {:?} is no scene material", p.material));
+            return Err(format!(
+                "pixel {i}: G-buffer material {:?} is no scene material",
+                p.material
+            ));
         }
         if replaced.is_some() && !candidates.iter().any(|m| **m == p.material) {
             vertex_colored += 1;
@@ -93,7 +110,11 @@ fn gbuffer_materials_come_from_the_scene(scene: &scene::Scene, g: &deferlight::r
 #[test]
 fn every_test_scene_matches_the_float64_reference() {
     let scenes = test_scenes();
-    assert!(scenes.len() >= 15, "expected the shipped test scenes, found {}", scenes.len());
+    assert!(
+        scenes.len() >= 15,
+        "expected the shipped test scenes, found {}",
+        scenes.len()
+    );
     common::with_gpu("every_test_scene_matches_the_float64_reference", |ctx| {
         let mut failures = Vec::new();
         for path in &scenes {
@@ -106,6 +127,11 @@ fn every_test_scene_matches_the_float64_reference() {
                 }
             }
         }
-        assert!(failures.is_empty(), "{} scene(s) failed:\n{}", failures.len(), failures.join("\n"));
+        assert!(
+            failures.is_empty(),
+            "{} scene(s) failed:\n{}",
+            failures.len(),
+            failures.join("\n")
+        );
     });
 }

@@ -13,7 +13,11 @@ use deferlight::scene::{self, LoadOverrides};
 use deferlight::vk::{Context, ContextOptions, Validation};
 
 #[derive(Parser)]
-#[command(name = "deferlight", version, about = "Headless deferred renderer with OpenGL fixed-function lighting on Vulkan")]
+#[command(
+    name = "deferlight",
+    version,
+    about = "Headless deferred renderer with OpenGL fixed-function lighting on Vulkan"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -27,7 +31,8 @@ enum Command {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// Scene file (JSON); without it, assets/default.json.
+    /// Scene file (JSON), or a bare .gltf/.glb (default camera and lights);
+    /// without it, assets/default.json.
     scene: Option<PathBuf>,
     /// Output image: .png (8-bit) or .exr (32-bit float).
     #[arg(short, long, default_value = "deferlight.png")]
@@ -64,15 +69,32 @@ fn main() {
 }
 
 fn default_scene() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join("default.json")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets")
+        .join("default.json")
 }
 
 fn render(args: RenderArgs) -> Result<()> {
     // Fail before any GPU work on an output name we cannot write.
     output::OutputFormat::from_path(&args.output)?;
     let path = args.scene.clone().unwrap_or_else(default_scene);
-    let overrides = LoadOverrides { width: args.width, height: args.height };
-    let scene = scene::load_with(&path, &overrides)?;
+    let overrides = LoadOverrides {
+        width: args.width,
+        height: args.height,
+    };
+    let is_gltf = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+    let scene = if is_gltf {
+        let res = [
+            args.width.unwrap_or(scene::DEFAULT_RESOLUTION[0]),
+            args.height.unwrap_or(scene::DEFAULT_RESOLUTION[1]),
+        ];
+        scene::from_gltf(&path, res)?
+    } else {
+        scene::load_with(&path, &overrides)?
+    };
     let mut options = ContextOptions::from_env();
     if args.device.is_some() {
         options.device_name = args.device.clone();
@@ -84,19 +106,36 @@ fn render(args: RenderArgs) -> Result<()> {
     println!(
         "device: {}{}",
         ctx.device_name(),
-        if ctx.validation_enabled() { " (validation on)" } else { "" }
+        if ctx.validation_enabled() {
+            " (validation on)"
+        } else {
+            ""
+        }
     );
     let log = ctx.validation_log();
     let [w, h] = scene.resolution;
-    println!("scene: {} ({w}x{h}, {} meshes, {} lights)", path.display(), scene.meshes.len(), scene.lighting.lights.len());
+    println!(
+        "scene: {} ({w}x{h}, {} meshes, {} lights)",
+        path.display(),
+        scene.meshes.len(),
+        scene.lighting.lights.len()
+    );
     {
         let mut renderer = Renderer::new(&ctx, &scene)?;
         let want_gbuffer = args.dump_gbuffer || args.check;
-        let frame = renderer.render(RenderOptions { read_gbuffer: want_gbuffer })?;
-        let ms = |v: Option<f64>| v.map(|v| format!("{v:.3} ms")).unwrap_or_else(|| "n/a".into());
+        let frame = renderer.render(RenderOptions {
+            read_gbuffer: want_gbuffer,
+        })?;
+        let ms = |v: Option<f64>| {
+            v.map(|v| format!("{v:.3} ms"))
+                .unwrap_or_else(|| "n/a".into())
+        };
         println!("gbuffer pass: {}", ms(frame.timings.gbuffer_ms));
         println!("lighting pass: {}", ms(frame.timings.shade_ms));
-        println!("frame (record, submit, wait, read back): {:.3} ms", frame.timings.frame_ms);
+        println!(
+            "frame (record, submit, wait, read back): {:.3} ms",
+            frame.timings.frame_ms
+        );
         output::save(&args.output, frame.width, frame.height, &frame.pixels)
             .with_context(|| format!("writing {}", args.output.display()))?;
         println!("wrote {}", args.output.display());

@@ -3,7 +3,8 @@
 //! This script adds those static libraries (from `glslang-dev` and `spirv-tools`)
 //! to every binary that depends on this crate, in dependency order.
 fn main() {
-    let dir = std::env::var("SHADERC_LIB_DIR").unwrap_or_else(|_| "/usr/lib/x86_64-linux-gnu".into());
+    let dir =
+        std::env::var("SHADERC_LIB_DIR").unwrap_or_else(|_| "/usr/lib/x86_64-linux-gnu".into());
     println!("cargo:rerun-if-env-changed=SHADERC_LIB_DIR");
     println!("cargo:rustc-link-search=native={dir}");
     for lib in [

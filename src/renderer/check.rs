@@ -30,7 +30,10 @@ pub fn reference_image(params: &LightingParams, g: &GBufferData) -> Vec<[f64; 4]
 
 /// Compares GPU pixels with reference pixels.
 pub fn compare(pixels: &[[f32; 4]], reference: &[[f64; 4]], g: &GBufferData) -> ErrorStats {
-    let mut s = ErrorStats { covered: g.covered(), ..Default::default() };
+    let mut s = ErrorStats {
+        covered: g.covered(),
+        ..Default::default()
+    };
     for (i, (p, r)) in pixels.iter().zip(reference).enumerate() {
         if p.iter().any(|c| !c.is_finite()) {
             s.non_finite += 1;

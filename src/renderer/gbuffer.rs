@@ -15,7 +15,9 @@ use crate::error::{Error, Result, VkContext};
 use crate::gpu_types::{DrawConstants, GbufGlobals, GpuMaterial, GpuMaterialPair, Vertex};
 use crate::lighting::Material;
 use crate::scene::{ColorMaterialMode, MaterialFace, Projection, Scene};
-use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE, GBUFFER_COLOR_ATTACHMENTS};
+use crate::shader_defs::{
+    BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE, GBUFFER_COLOR_ATTACHMENTS,
+};
 use crate::vk::{shader_module, Buffer, Context};
 
 const VERT_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.vert.spv"));
@@ -51,13 +53,25 @@ impl GBufferPass {
         let (set_layouts, layout, pipeline) = create_pipeline(ctx)?;
         let set_count = 2 + scene.textures.len() as u32;
         let sizes = [
-            vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
-            vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 1 },
-            vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: set_count },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: 1,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: 1,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                descriptor_count: set_count,
+            },
         ];
-        let pool_info = vk::DescriptorPoolCreateInfo::default().max_sets(set_count).pool_sizes(&sizes);
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(set_count)
+            .pool_sizes(&sizes);
         // SAFETY: valid device and create info.
-        let pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }.vk("vkCreateDescriptorPool")?;
+        let pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }
+            .vk("vkCreateDescriptorPool")?;
         let globals = Buffer::new(
             ctx,
             "gbuffer.globals",
@@ -68,11 +82,22 @@ impl GBufferPass {
         let pairs: Vec<GpuMaterialPair> = scene
             .materials
             .iter()
-            .map(|m| GpuMaterialPair { front: gpu_material(&m.front), back: gpu_material(&m.back) })
+            .map(|m| GpuMaterialPair {
+                front: gpu_material(&m.front),
+                back: gpu_material(&m.back),
+            })
             .collect();
-        let pairs = if pairs.is_empty() { vec![GpuMaterialPair::default()] } else { pairs };
-        let materials =
-            Buffer::with_data(ctx, "gbuffer.materials", bytemuck::cast_slice(&pairs), vk::BufferUsageFlags::STORAGE_BUFFER)?;
+        let pairs = if pairs.is_empty() {
+            vec![GpuMaterialPair::default()]
+        } else {
+            pairs
+        };
+        let materials = Buffer::with_data(
+            ctx,
+            "gbuffer.materials",
+            bytemuck::cast_slice(&pairs),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?;
         let mut pass = GBufferPass {
             set_layouts,
             layout,
@@ -88,7 +113,8 @@ impl GBufferPass {
         pass.globals_set = pass.allocate_set(ctx, 0)?;
         pass.write_globals_set(ctx);
         for (i, t) in scene.textures.iter().enumerate() {
-            pass.textures.push(GpuTexture::new(ctx, &format!("texture[{i}]"), t)?);
+            pass.textures
+                .push(GpuTexture::new(ctx, &format!("texture[{i}]"), t)?);
         }
         pass.white.set = pass.allocate_set(ctx, 1)?;
         pass.white.write_set(ctx);
@@ -103,14 +129,27 @@ impl GBufferPass {
 
     fn allocate_set(&self, ctx: &Context, which: usize) -> Result<vk::DescriptorSet> {
         let layouts = [self.set_layouts[which]];
-        let info = vk::DescriptorSetAllocateInfo::default().descriptor_pool(self.pool).set_layouts(&layouts);
+        let info = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(self.pool)
+            .set_layouts(&layouts);
         // SAFETY: the pool was sized for every set allocated here.
-        Ok(unsafe { ctx.device.allocate_descriptor_sets(&info) }.vk("vkAllocateDescriptorSets")?[0])
+        Ok(
+            unsafe { ctx.device.allocate_descriptor_sets(&info) }.vk("vkAllocateDescriptorSets")?
+                [0],
+        )
     }
 
     fn write_globals_set(&self, ctx: &Context) {
-        let g = [vk::DescriptorBufferInfo { buffer: self.globals.raw, offset: 0, range: vk::WHOLE_SIZE }];
-        let m = [vk::DescriptorBufferInfo { buffer: self.materials.raw, offset: 0, range: vk::WHOLE_SIZE }];
+        let g = [vk::DescriptorBufferInfo {
+            buffer: self.globals.raw,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
+        let m = [vk::DescriptorBufferInfo {
+            buffer: self.materials.raw,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
         let writes = [
             vk::WriteDescriptorSet::default()
                 .dst_set(self.globals_set)
@@ -130,17 +169,34 @@ impl GBufferPass {
     fn upload_meshes(&mut self, ctx: &Context, scene: &Scene) -> Result<()> {
         for (i, mesh) in scene.meshes.iter().enumerate() {
             let material = scene.materials.get(mesh.material);
-            let texture = material.and_then(|m| m.base_color_texture).filter(|_| mesh.texcoords.is_some());
+            let texture = material
+                .and_then(|m| m.base_color_texture)
+                .filter(|_| mesh.texcoords.is_some());
             let vertices: Vec<Vertex> = (0..mesh.positions.len())
                 .map(|v| Vertex {
                     position: mesh.positions[v],
                     normal: mesh.normals.get(v).copied().unwrap_or([0.0; 3]),
-                    color: mesh.colors.as_ref().and_then(|c| c.get(v).copied()).unwrap_or([1.0; 4]),
-                    uv: mesh.texcoords.as_ref().and_then(|c| c.get(v).copied()).unwrap_or([0.0; 2]),
+                    color: mesh
+                        .colors
+                        .as_ref()
+                        .and_then(|c| c.get(v).copied())
+                        .unwrap_or([1.0; 4]),
+                    uv: mesh
+                        .texcoords
+                        .as_ref()
+                        .and_then(|c| c.get(v).copied())
+                        .unwrap_or([0.0; 2]),
                 })
                 .collect();
-            if let Some(&bad) = mesh.indices.iter().find(|&&ix| ix as usize >= vertices.len()) {
-                return Err(Error::Invalid(format!("mesh {}: index {bad} out of range", mesh.name)));
+            if let Some(&bad) = mesh
+                .indices
+                .iter()
+                .find(|&&ix| ix as usize >= vertices.len())
+            {
+                return Err(Error::Invalid(format!(
+                    "mesh {}: index {bad} out of range",
+                    mesh.name
+                )));
             }
             let vb = Buffer::with_data(
                 ctx,
@@ -170,13 +226,30 @@ impl GBufferPass {
                 constants: DrawConstants {
                     model_view: [0.0; 16],
                     normal_matrix: [[0.0; 4]; 3],
-                    draw: [mesh.material as u32, mesh.colors.is_some() as u32, texture.is_some() as u32, 0],
+                    draw: [
+                        mesh.material as u32,
+                        mesh.colors.is_some() as u32,
+                        texture.is_some() as u32,
+                        0,
+                    ],
                 },
-                cull: if double_sided { vk::CullModeFlags::NONE } else { vk::CullModeFlags::BACK },
+                cull: if double_sided {
+                    vk::CullModeFlags::NONE
+                } else {
+                    vk::CullModeFlags::BACK
+                },
                 // A mirroring transform reverses the winding (glTF 3.7.4).
-                front_face: if det < 0.0 { vk::FrontFace::CLOCKWISE } else { vk::FrontFace::COUNTER_CLOCKWISE },
+                front_face: if det < 0.0 {
+                    vk::FrontFace::CLOCKWISE
+                } else {
+                    vk::FrontFace::COUNTER_CLOCKWISE
+                },
                 texture_set: match texture {
-                    Some(t) => self.textures.get(t).map(|t| t.set).unwrap_or(self.white.set),
+                    Some(t) => self
+                        .textures
+                        .get(t)
+                        .map(|t| t.set)
+                        .unwrap_or(self.white.set),
                     None => self.white.set,
                 },
             });
@@ -233,7 +306,9 @@ impl GBufferPass {
                     .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
                     .load_op(vk::AttachmentLoadOp::CLEAR)
                     .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })
+                    .clear_value(vk::ClearValue {
+                        color: vk::ClearColorValue { float32: [0.0; 4] },
+                    })
             })
             .collect();
         let depth = vk::RenderingAttachmentInfo::default()
@@ -241,8 +316,16 @@ impl GBufferPass {
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
-        let area = vk::Rect2D { offset: vk::Offset2D::default(), extent };
+            .clear_value(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            });
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        };
         let info = vk::RenderingInfo::default()
             .render_area(area)
             .layer_count(1)
@@ -266,14 +349,28 @@ impl GBufferPass {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
             d.cmd_set_viewport(cmd, 0, &[viewport]);
             d.cmd_set_scissor(cmd, 0, &[area]);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout, 0, &[self.globals_set], &[]);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout,
+                0,
+                &[self.globals_set],
+                &[],
+            );
             for mesh in &self.meshes {
                 if mesh.index_count == 0 {
                     continue;
                 }
                 d.cmd_set_cull_mode(cmd, mesh.cull);
                 d.cmd_set_front_face(cmd, mesh.front_face);
-                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout, 1, &[mesh.texture_set], &[]);
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.layout,
+                    1,
+                    &[mesh.texture_set],
+                    &[],
+                );
                 d.cmd_push_constants(
                     cmd,
                     self.layout,
@@ -327,10 +424,15 @@ fn gpu_material(m: &Material) -> GpuMaterial {
 /// by the viewport.
 pub fn projection_matrix(p: &Projection, aspect: f64) -> DMat4 {
     match *p {
-        Projection::Perspective { yfov, znear, zfar } => DMat4::perspective_rh(yfov, aspect, znear, zfar),
-        Projection::Orthographic { xmag, ymag, znear, zfar } => {
-            DMat4::orthographic_rh(-xmag, xmag, -ymag, ymag, znear, zfar)
+        Projection::Perspective { yfov, znear, zfar } => {
+            DMat4::perspective_rh(yfov, aspect, znear, zfar)
         }
+        Projection::Orthographic {
+            xmag,
+            ymag,
+            znear,
+            zfar,
+        } => DMat4::orthographic_rh(-xmag, xmag, -ymag, ymag, znear, zfar),
     }
 }
 
@@ -350,7 +452,11 @@ pub fn normal_matrix(model_view: &DMat4) -> [[f32; 4]; 3] {
     [col(n.x_axis), col(n.y_axis), col(n.z_axis)]
 }
 
-type PipelineParts = ([vk::DescriptorSetLayout; 2], vk::PipelineLayout, vk::Pipeline);
+type PipelineParts = (
+    [vk::DescriptorSetLayout; 2],
+    vk::PipelineLayout,
+    vk::Pipeline,
+);
 
 fn create_pipeline(ctx: &Context) -> Result<PipelineParts> {
     let d = &ctx.device;
@@ -373,18 +479,31 @@ fn create_pipeline(ctx: &Context) -> Result<PipelineParts> {
         .descriptor_count(1)
         .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
     // SAFETY: valid device and create infos (for every call in this function).
-    let l0 = unsafe { d.create_descriptor_set_layout(&vk::DescriptorSetLayoutCreateInfo::default().bindings(&set0), None) }
-        .vk("vkCreateDescriptorSetLayout")?;
-    let l1 = unsafe { d.create_descriptor_set_layout(&vk::DescriptorSetLayoutCreateInfo::default().bindings(&set1), None) }
-        .vk("vkCreateDescriptorSetLayout")?;
+    let l0 = unsafe {
+        d.create_descriptor_set_layout(
+            &vk::DescriptorSetLayoutCreateInfo::default().bindings(&set0),
+            None,
+        )
+    }
+    .vk("vkCreateDescriptorSetLayout")?;
+    let l1 = unsafe {
+        d.create_descriptor_set_layout(
+            &vk::DescriptorSetLayoutCreateInfo::default().bindings(&set1),
+            None,
+        )
+    }
+    .vk("vkCreateDescriptorSetLayout")?;
     let layouts = [l0, l1];
     let push = [vk::PushConstantRange {
         stage_flags: frag_vert,
         offset: 0,
         size: std::mem::size_of::<DrawConstants>() as u32,
     }];
-    let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts).push_constant_ranges(&push);
-    let layout = unsafe { d.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
+    let layout_info = vk::PipelineLayoutCreateInfo::default()
+        .set_layouts(&layouts)
+        .push_constant_ranges(&push);
+    let layout =
+        unsafe { d.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
     let vert = shader_module(ctx, "gbuffer.vert", VERT_SPV)?;
     let frag = shader_module(ctx, "gbuffer.frag", FRAG_SPV)?;
     let pipeline = build_graphics_pipeline(ctx, layout, vert, frag);
@@ -404,15 +523,26 @@ fn build_graphics_pipeline(
     frag: vk::ShaderModule,
 ) -> Result<vk::Pipeline> {
     let stages = [
-        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vert).name(c"main"),
-        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(frag).name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(vert)
+            .name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(frag)
+            .name(c"main"),
     ];
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
         stride: std::mem::size_of::<Vertex>() as u32,
         input_rate: vk::VertexInputRate::VERTEX,
     }];
-    let attr = |location, format, offset| vk::VertexInputAttributeDescription { location, binding: 0, format, offset };
+    let attr = |location, format, offset| vk::VertexInputAttributeDescription {
+        location,
+        binding: 0,
+        format,
+        offset,
+    };
     let attributes = [
         attr(0, vk::Format::R32G32B32_SFLOAT, 0),
         attr(1, vk::Format::R32G32B32_SFLOAT, 12),
@@ -422,18 +552,22 @@ fn build_graphics_pipeline(
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(&bindings)
         .vertex_attribute_descriptions(&attributes);
-    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-    let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
     let raster = vk::PipelineRasterizationStateCreateInfo::default()
         .polygon_mode(vk::PolygonMode::FILL)
         .line_width(1.0);
-    let multisample =
-        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(true)
         .depth_write_enable(true)
         .depth_compare_op(vk::CompareOp::LESS);
-    let blend_one = vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
+    let blend_one = vk::PipelineColorBlendAttachmentState::default()
+        .color_write_mask(vk::ColorComponentFlags::RGBA);
     let blends = [blend_one; GBUFFER_COLOR_ATTACHMENTS as usize];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
     let dynamic = [
@@ -460,8 +594,11 @@ fn build_graphics_pipeline(
         .layout(layout)
         .push_next(&mut rendering);
     // SAFETY: every pointer in `info` lives until the call returns.
-    let pipelines = unsafe { ctx.device.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
-        .map_err(|(_, r)| r)
-        .vk("vkCreateGraphicsPipelines")?;
+    let pipelines = unsafe {
+        ctx.device
+            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+    }
+    .map_err(|(_, r)| r)
+    .vk("vkCreateGraphicsPipelines")?;
     Ok(pipelines[0])
 }

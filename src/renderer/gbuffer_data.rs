@@ -8,8 +8,9 @@ use crate::shader_defs::{FACING_BACK, FACING_BACKGROUND, FACING_FRONT, GBUFFER_C
 pub const ATTACHMENTS: usize = GBUFFER_COLOR_ATTACHMENTS as usize;
 
 /// Names of the attachments, in binding order (also the EXR dump file suffixes).
-pub const ATTACHMENT_NAMES: [&str; ATTACHMENTS] =
-    ["position", "normal", "ambient", "diffuse", "specular", "emission", "texel"];
+pub const ATTACHMENT_NAMES: [&str; ATTACHMENTS] = [
+    "position", "normal", "ambient", "diffuse", "specular", "emission", "texel",
+];
 
 /// A G-buffer on the host: `attachments[a][y * width + x]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -43,7 +44,11 @@ impl GBufferData {
             attachments[5][i] = p.material.emission;
             attachments[6][i] = p.texel;
         }
-        GBufferData { width, height, attachments }
+        GBufferData {
+            width,
+            height,
+            attachments,
+        }
     }
 
     /// The surface point at pixel `index` (row-major), `None` for background.
@@ -73,6 +78,9 @@ impl GBufferData {
 
     /// Number of pixels with geometry.
     pub fn covered(&self) -> usize {
-        self.attachments[0].iter().filter(|p| p[3] as u32 != FACING_BACKGROUND).count()
+        self.attachments[0]
+            .iter()
+            .filter(|p| p[3] as u32 != FACING_BACKGROUND)
+            .count()
     }
 }

@@ -24,8 +24,10 @@ pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, images: &[&Image],
             aspect: vk::ImageAspectFlags::COLOR,
             old_layout: vk::ImageLayout::GENERAL,
             new_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER
+                | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE
+                | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
             dst_stage: vk::PipelineStageFlags2::COPY,
             dst_access: vk::AccessFlags2::TRANSFER_READ,
         })
@@ -36,24 +38,41 @@ pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, images: &[&Image],
         let region = vk::BufferImageCopy {
             buffer_offset: i as u64 * plane,
             image_subresource: color_layers(),
-            image_extent: vk::Extent3D { width: img.extent.width, height: img.extent.height, depth: 1 },
+            image_extent: vk::Extent3D {
+                width: img.extent.width,
+                height: img.extent.height,
+                depth: 1,
+            },
             ..Default::default()
         };
         // SAFETY: `cmd` is recording; the buffer holds every plane.
         unsafe {
-            ctx.device.cmd_copy_image_to_buffer(cmd, img.raw, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer.raw, &[region])
+            ctx.device.cmd_copy_image_to_buffer(
+                cmd,
+                img.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                buffer.raw,
+                &[region],
+            )
         };
     }
     memory_barrier(
         ctx,
         cmd,
-        (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
+        (
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        ),
         (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
     );
 }
 
 /// Splits a read-back buffer into `count` RGBA32F planes of `extent`.
-pub fn split_planes(buffer: &Buffer, extent: vk::Extent2D, count: usize) -> Result<Vec<Vec<[f32; 4]>>> {
+pub fn split_planes(
+    buffer: &Buffer,
+    extent: vk::Extent2D,
+    count: usize,
+) -> Result<Vec<Vec<[f32; 4]>>> {
     let bytes = buffer.read()?;
     let n = (extent.width * extent.height) as usize;
     if bytes.len() < count * n * 16 {
@@ -64,7 +83,9 @@ pub fn split_planes(buffer: &Buffer, extent: vk::Extent2D, count: usize) -> Resu
             bytes[p * n * 16..(p + 1) * n * 16]
                 .chunks_exact(16)
                 .map(|c| {
-                    let f = |k: usize| f32::from_le_bytes([c[4 * k], c[4 * k + 1], c[4 * k + 2], c[4 * k + 3]]);
+                    let f = |k: usize| {
+                        f32::from_le_bytes([c[4 * k], c[4 * k + 1], c[4 * k + 2], c[4 * k + 3]])
+                    };
                     [f(0), f(1), f(2), f(3)]
                 })
                 .collect()
@@ -73,16 +94,32 @@ pub fn split_planes(buffer: &Buffer, extent: vk::Extent2D, count: usize) -> Resu
 }
 
 fn color_layers() -> vk::ImageSubresourceLayers {
-    vk::ImageSubresourceLayers { aspect_mask: vk::ImageAspectFlags::COLOR, mip_level: 0, base_array_layer: 0, layer_count: 1 }
+    vk::ImageSubresourceLayers {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        mip_level: 0,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
 }
 
 /// Runs only the lighting pass on a G-buffer given by the host and returns the
 /// lit pixels (blocking). The G-buffer uses the exact layout.
-pub fn shade_gbuffer(ctx: &Context, params: &LightingParams, data: &GBufferData) -> Result<Vec<[f32; 4]>> {
-    let extent = vk::Extent2D { width: data.width, height: data.height };
+pub fn shade_gbuffer(
+    ctx: &Context,
+    params: &LightingParams,
+    data: &GBufferData,
+) -> Result<Vec<[f32; 4]>> {
+    let extent = vk::Extent2D {
+        width: data.width,
+        height: data.height,
+    };
     let n = (data.width * data.height) as usize;
-    if data.attachments.len() != super::gbuffer_data::ATTACHMENTS || data.attachments.iter().any(|a| a.len() != n) {
-        return Err(Error::Invalid("G-buffer planes do not match its size".into()));
+    if data.attachments.len() != super::gbuffer_data::ATTACHMENTS
+        || data.attachments.iter().any(|a| a.len() != n)
+    {
+        return Err(Error::Invalid(
+            "G-buffer planes do not match its size".into(),
+        ));
     }
     let targets = Targets::new(ctx, extent)?;
     let result = LightingPass::new(ctx).and_then(|mut pass| {
@@ -104,8 +141,17 @@ fn shade_with(
     let extent = targets.extent;
     pass.bind_targets(ctx, targets);
     pass.update(params, extent)?;
-    let upload_bytes: Vec<u8> = data.attachments.iter().flat_map(|a| bytemuck::cast_slice::<_, u8>(a).to_vec()).collect();
-    let upload = Buffer::with_data(ctx, "gbuffer.upload", &upload_bytes, vk::BufferUsageFlags::TRANSFER_SRC)?;
+    let upload_bytes: Vec<u8> = data
+        .attachments
+        .iter()
+        .flat_map(|a| bytemuck::cast_slice::<_, u8>(a).to_vec())
+        .collect();
+    let upload = Buffer::with_data(
+        ctx,
+        "gbuffer.upload",
+        &upload_bytes,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+    )?;
     let readback = Buffer::new(
         ctx,
         "shade.readback",
@@ -126,14 +172,20 @@ fn shade_with(
         record_readback(ctx, cmd, &[&targets.output], &readback);
         Ok(())
     });
-    let result = submitted.and_then(|_| split_planes(&readback, extent, 1)).map(|mut p| p.remove(0));
+    let result = submitted
+        .and_then(|_| split_planes(&readback, extent, 1))
+        .map(|mut p| p.remove(0));
     upload.destroy(ctx);
     readback.destroy(ctx);
     result
 }
 
 fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets: &Targets) {
-    let to = |img: &Image, old, new, src: (vk::PipelineStageFlags2, vk::AccessFlags2), dst: (vk::PipelineStageFlags2, vk::AccessFlags2)| {
+    let to = |img: &Image,
+              old,
+              new,
+              src: (vk::PipelineStageFlags2, vk::AccessFlags2),
+              dst: (vk::PipelineStageFlags2, vk::AccessFlags2)| {
         ImageTransition {
             image: img.raw,
             aspect: vk::ImageAspectFlags::COLOR,
@@ -146,17 +198,31 @@ fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets
         }
     };
     let none = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE);
-    let copy_write = (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE);
+    let copy_write = (
+        vk::PipelineStageFlags2::COPY,
+        vk::AccessFlags2::TRANSFER_WRITE,
+    );
     let before: Vec<_> = targets
         .gbuffer
         .iter()
-        .map(|img| to(img, vk::ImageLayout::UNDEFINED, vk::ImageLayout::TRANSFER_DST_OPTIMAL, none, copy_write))
+        .map(|img| {
+            to(
+                img,
+                vk::ImageLayout::UNDEFINED,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                none,
+                copy_write,
+            )
+        })
         .chain(std::iter::once(to(
             &targets.output,
             vk::ImageLayout::UNDEFINED,
             vk::ImageLayout::GENERAL,
             none,
-            (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
+            (
+                vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_WRITE,
+            ),
         )))
         .collect();
     transition(ctx, cmd, &before);
@@ -165,12 +231,22 @@ fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets
         let region = vk::BufferImageCopy {
             buffer_offset: i as u64 * plane,
             image_subresource: color_layers(),
-            image_extent: vk::Extent3D { width: img.extent.width, height: img.extent.height, depth: 1 },
+            image_extent: vk::Extent3D {
+                width: img.extent.width,
+                height: img.extent.height,
+                depth: 1,
+            },
             ..Default::default()
         };
         // SAFETY: `cmd` is recording; the buffer holds every plane.
         unsafe {
-            ctx.device.cmd_copy_buffer_to_image(cmd, upload.raw, img.raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &[region])
+            ctx.device.cmd_copy_buffer_to_image(
+                cmd,
+                upload.raw,
+                img.raw,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
         };
     }
     let after: Vec<_> = targets
@@ -182,7 +258,10 @@ fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                 vk::ImageLayout::GENERAL,
                 copy_write,
-                (vk::PipelineStageFlags2::COMPUTE_SHADER, vk::AccessFlags2::SHADER_STORAGE_READ),
+                (
+                    vk::PipelineStageFlags2::COMPUTE_SHADER,
+                    vk::AccessFlags2::SHADER_STORAGE_READ,
+                ),
             )
         })
         .collect();

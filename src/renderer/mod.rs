@@ -79,9 +79,20 @@ pub struct Renderer<'a> {
 impl<'a> Renderer<'a> {
     /// Uploads `scene` and creates the passes and targets at its resolution.
     pub fn new(ctx: &'a Context, scene: &Scene) -> Result<Self> {
-        let extent = vk::Extent2D { width: scene.resolution[0], height: scene.resolution[1] };
-        targets::check_extent(ctx, extent).map_err(|e| Error::scene(&scene.source, "resolution", e.to_string()))?;
-        let mut r = Renderer { ctx, scene: scene.clone(), targets: None, gbuffer: None, shade: None, timestamps: None };
+        let extent = vk::Extent2D {
+            width: scene.resolution[0],
+            height: scene.resolution[1],
+        };
+        targets::check_extent(ctx, extent)
+            .map_err(|e| Error::scene(&scene.source, "resolution", e.to_string()))?;
+        let mut r = Renderer {
+            ctx,
+            scene: scene.clone(),
+            targets: None,
+            gbuffer: None,
+            shade: None,
+            timestamps: None,
+        };
         r.targets = Some(Targets::new(ctx, extent)?);
         r.gbuffer = Some(GBufferPass::new(ctx, scene)?);
         let shade = LightingPass::new(ctx)?;
@@ -92,7 +103,9 @@ impl<'a> Renderer<'a> {
     }
 
     fn targets(&self) -> &Targets {
-        self.targets.as_ref().expect("targets exist while the renderer lives")
+        self.targets
+            .as_ref()
+            .expect("targets exist while the renderer lives")
     }
 
     /// The scene being rendered.
@@ -111,7 +124,11 @@ impl<'a> Renderer<'a> {
         let ctx = self.ctx;
         let extent = self.targets().extent;
         let pixels = (extent.width * extent.height) as u64;
-        let images = if options.read_gbuffer { 1 + gbuffer_data::ATTACHMENTS as u64 } else { 1 };
+        let images = if options.read_gbuffer {
+            1 + gbuffer_data::ATTACHMENTS as u64
+        } else {
+            1
+        };
         let readback = Buffer::new(
             ctx,
             "frame.readback",
@@ -124,13 +141,28 @@ impl<'a> Renderer<'a> {
         result
     }
 
-    fn render_into(&mut self, readback: &Buffer, options: RenderOptions, start: Instant) -> Result<Frame> {
+    fn render_into(
+        &mut self,
+        readback: &Buffer,
+        options: RenderOptions,
+        start: Instant,
+    ) -> Result<Frame> {
         let ctx = self.ctx;
         let extent = self.targets().extent;
-        self.gbuffer.as_mut().expect("pass").update(&self.scene, extent)?;
-        self.shade.as_mut().expect("pass").update(&self.scene.lighting, extent)?;
-        let (targets, gb, shade, ts) =
-            (self.targets(), self.gbuffer.as_ref().expect("pass"), self.shade.as_ref().expect("pass"), &self.timestamps);
+        self.gbuffer
+            .as_mut()
+            .expect("pass")
+            .update(&self.scene, extent)?;
+        self.shade
+            .as_mut()
+            .expect("pass")
+            .update(&self.scene.lighting, extent)?;
+        let (targets, gb, shade, ts) = (
+            self.targets(),
+            self.gbuffer.as_ref().expect("pass"),
+            self.shade.as_ref().expect("pass"),
+            &self.timestamps,
+        );
         ctx.submit_and_wait(|cmd| {
             if let Some(ts) = ts {
                 ts.reset(ctx, cmd);
@@ -165,17 +197,24 @@ impl<'a> Renderer<'a> {
             }
             None => (None, None),
         };
-        let mut planes = host::split_planes(readback, extent, if options.read_gbuffer { 8 } else { 1 })?;
+        let mut planes =
+            host::split_planes(readback, extent, if options.read_gbuffer { 8 } else { 1 })?;
         let pixels = planes.remove(0);
-        let gbuffer = options
-            .read_gbuffer
-            .then(|| GBufferData { width: extent.width, height: extent.height, attachments: planes });
+        let gbuffer = options.read_gbuffer.then(|| GBufferData {
+            width: extent.width,
+            height: extent.height,
+            attachments: planes,
+        });
         Ok(Frame {
             width: extent.width,
             height: extent.height,
             pixels,
             gbuffer,
-            timings: PassTimings { gbuffer_ms, shade_ms, frame_ms: start.elapsed().as_secs_f64() * 1e3 },
+            timings: PassTimings {
+                gbuffer_ms,
+                shade_ms,
+                frame_ms: start.elapsed().as_secs_f64() * 1e3,
+            },
         })
     }
 }
@@ -224,8 +263,10 @@ fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
         new_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
         src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
         src_access: vk::AccessFlags2::NONE,
-        dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-        dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+            | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+        dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
+            | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
     });
     list.push(ImageTransition {
         image: t.output.raw,

@@ -18,7 +18,12 @@ pub enum OutputFormat {
 impl OutputFormat {
     /// The format for `path`'s extension (`.png` or `.exr`, any case).
     pub fn from_path(path: &Path) -> Result<Self> {
-        match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase())
+            .as_deref()
+        {
             Some("png") => Ok(OutputFormat::Png),
             Some("exr") => Ok(OutputFormat::Exr),
             _ => Err(Error::Image {
@@ -37,20 +42,29 @@ pub fn to_u8(c: f32) -> u8 {
 
 /// Writes `pixels` (row 0 at the top) to `path` as PNG or EXR by extension.
 pub fn save(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> Result<()> {
-    let err = |e: image::ImageError| Error::Image { path: path.to_path_buf(), reason: e.to_string() };
+    let err = |e: image::ImageError| Error::Image {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
     if pixels.len() != (width * height) as usize {
-        return Err(Error::Invalid(format!("{} pixels for a {width}x{height} image", pixels.len())));
+        return Err(Error::Invalid(format!(
+            "{} pixels for a {width}x{height} image",
+            pixels.len()
+        )));
     }
     match OutputFormat::from_path(path)? {
         OutputFormat::Png => {
             let bytes: Vec<u8> = pixels.iter().flat_map(|p| p.map(to_u8)).collect();
             let img = image::RgbaImage::from_raw(width, height, bytes).expect("size checked above");
-            img.save_with_format(path, image::ImageFormat::Png).map_err(err)
+            img.save_with_format(path, image::ImageFormat::Png)
+                .map_err(err)
         }
         OutputFormat::Exr => {
             let floats: Vec<f32> = pixels.iter().flatten().copied().collect();
-            let img = image::Rgba32FImage::from_raw(width, height, floats).expect("size checked above");
-            img.save_with_format(path, image::ImageFormat::OpenExr).map_err(err)
+            let img =
+                image::Rgba32FImage::from_raw(width, height, floats).expect("size checked above");
+            img.save_with_format(path, image::ImageFormat::OpenExr)
+                .map_err(err)
         }
     }
 }

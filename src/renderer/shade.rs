@@ -13,8 +13,8 @@ use crate::error::{Result, VkContext};
 use crate::gpu_types::{GpuLight, ShadeGlobals, ShadeUniforms};
 use crate::lighting::{ColorControl, FogCoord, FogMode, LightingParams};
 use crate::shader_defs::{
-    BINDING_SHADE_GBUFFER0, BINDING_SHADE_OUTPUT, BINDING_SHADE_UNIFORMS, GBUFFER_COLOR_ATTACHMENTS, MAX_GL_LIGHTS,
-    SHADE_GROUP_X, SHADE_GROUP_Y,
+    BINDING_SHADE_GBUFFER0, BINDING_SHADE_OUTPUT, BINDING_SHADE_UNIFORMS,
+    GBUFFER_COLOR_ATTACHMENTS, MAX_GL_LIGHTS, SHADE_GROUP_X, SHADE_GROUP_Y,
 };
 use crate::vk::{shader_module, Buffer, Context};
 
@@ -34,8 +34,16 @@ impl LightingPass {
     /// Creates the pipeline and its descriptor set.
     pub fn new(ctx: &Context) -> Result<Self> {
         let bindings = [
-            binding(BINDING_SHADE_UNIFORMS, vk::DescriptorType::UNIFORM_BUFFER, 1),
-            binding(BINDING_SHADE_GBUFFER0, vk::DescriptorType::STORAGE_IMAGE, GBUFFER_COLOR_ATTACHMENTS),
+            binding(
+                BINDING_SHADE_UNIFORMS,
+                vk::DescriptorType::UNIFORM_BUFFER,
+                1,
+            ),
+            binding(
+                BINDING_SHADE_GBUFFER0,
+                vk::DescriptorType::STORAGE_IMAGE,
+                GBUFFER_COLOR_ATTACHMENTS,
+            ),
             binding(BINDING_SHADE_OUTPUT, vk::DescriptorType::STORAGE_IMAGE, 1),
         ];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
@@ -44,30 +52,45 @@ impl LightingPass {
             .vk("vkCreateDescriptorSetLayout")?;
         let set_layouts = [set_layout];
         let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
-        let layout = unsafe { ctx.device.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
+        let layout = unsafe { ctx.device.create_pipeline_layout(&layout_info, None) }
+            .vk("vkCreatePipelineLayout")?;
         let module = shader_module(ctx, "shade.comp", SHADE_SPV)?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(c"main");
-        let pinfo = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout);
-        let pipeline = unsafe { ctx.device.create_compute_pipelines(vk::PipelineCache::null(), &[pinfo], None) }
-            .map_err(|(_, r)| r)
-            .vk("vkCreateComputePipelines");
+        let pinfo = vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout);
+        let pipeline = unsafe {
+            ctx.device
+                .create_compute_pipelines(vk::PipelineCache::null(), &[pinfo], None)
+        }
+        .map_err(|(_, r)| r)
+        .vk("vkCreateComputePipelines");
         unsafe { ctx.device.destroy_shader_module(module, None) };
         let pipeline = pipeline?[0];
         ctx.set_name(pipeline, "shade.comp");
         let sizes = [
-            vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 1 },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: 1,
+            },
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_IMAGE,
                 descriptor_count: GBUFFER_COLOR_ATTACHMENTS + 1,
             },
         ];
-        let pool_info = vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes);
-        let pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }.vk("vkCreateDescriptorPool")?;
-        let alloc = vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&set_layouts);
-        let set = unsafe { ctx.device.allocate_descriptor_sets(&alloc) }.vk("vkAllocateDescriptorSets")?[0];
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(&sizes);
+        let pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }
+            .vk("vkCreateDescriptorPool")?;
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool)
+            .set_layouts(&set_layouts);
+        let set = unsafe { ctx.device.allocate_descriptor_sets(&alloc) }
+            .vk("vkAllocateDescriptorSets")?[0];
         let uniforms = Buffer::new(
             ctx,
             "shade.uniforms",
@@ -75,14 +98,25 @@ impl LightingPass {
             vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
-        let buffer_info = [vk::DescriptorBufferInfo { buffer: uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
+        let buffer_info = [vk::DescriptorBufferInfo {
+            buffer: uniforms.raw,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
         let write = vk::WriteDescriptorSet::default()
             .dst_set(set)
             .dst_binding(BINDING_SHADE_UNIFORMS)
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .buffer_info(&buffer_info);
         unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
-        Ok(LightingPass { set_layout, layout, pipeline, pool, set, uniforms })
+        Ok(LightingPass {
+            set_layout,
+            layout,
+            pipeline,
+            pool,
+            set,
+            uniforms,
+        })
     }
 
     /// Points the descriptor set at `targets` (call again after a resize).
@@ -90,7 +124,11 @@ impl LightingPass {
         let gbuffer: Vec<vk::DescriptorImageInfo> = targets
             .gbuffer
             .iter()
-            .map(|img| vk::DescriptorImageInfo { image_view: img.view, image_layout: vk::ImageLayout::GENERAL, ..Default::default() })
+            .map(|img| vk::DescriptorImageInfo {
+                image_view: img.view,
+                image_layout: vk::ImageLayout::GENERAL,
+                ..Default::default()
+            })
             .collect();
         let output = [vk::DescriptorImageInfo {
             image_view: targets.output.view,
@@ -124,9 +162,22 @@ impl LightingPass {
     pub fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
         // SAFETY: `cmd` is recording outside a render pass; the set matches the layout.
         unsafe {
-            ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline);
-            ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, self.layout, 0, &[self.set], &[]);
-            ctx.device.cmd_dispatch(cmd, extent.width.div_ceil(SHADE_GROUP_X), extent.height.div_ceil(SHADE_GROUP_Y), 1);
+            ctx.device
+                .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline);
+            ctx.device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                self.layout,
+                0,
+                &[self.set],
+                &[],
+            );
+            ctx.device.cmd_dispatch(
+                cmd,
+                extent.width.div_ceil(SHADE_GROUP_X),
+                extent.height.div_ceil(SHADE_GROUP_Y),
+                1,
+            );
         }
     }
 
@@ -137,13 +188,18 @@ impl LightingPass {
             ctx.device.destroy_pipeline(self.pipeline, None);
             ctx.device.destroy_pipeline_layout(self.layout, None);
             ctx.device.destroy_descriptor_pool(self.pool, None);
-            ctx.device.destroy_descriptor_set_layout(self.set_layout, None);
+            ctx.device
+                .destroy_descriptor_set_layout(self.set_layout, None);
         }
         self.uniforms.destroy(ctx);
     }
 }
 
-fn binding(index: u32, ty: vk::DescriptorType, count: u32) -> vk::DescriptorSetLayoutBinding<'static> {
+fn binding(
+    index: u32,
+    ty: vk::DescriptorType,
+    count: u32,
+) -> vk::DescriptorSetLayoutBinding<'static> {
     vk::DescriptorSetLayoutBinding::default()
         .binding(index)
         .descriptor_type(ty)
@@ -165,17 +221,30 @@ pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<S
         let is_spot = l.spot_cutoff != 180.0;
         let d = l.spot_direction.map(f64::from);
         let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        let dir = if len > 0.0 { d.map(|c| (c / len) as f32) } else { [0.0; 3] };
+        let dir = if len > 0.0 {
+            d.map(|c| (c / len) as f32)
+        } else {
+            [0.0; 3]
+        };
         // cos(90°) is exactly 0 (float64 cos(π/2) is 6e-17, which would move
         // the cone's boundary off the light's plane).
-        let cos_cutoff = if l.spot_cutoff == 90.0 { 0.0 } else { (l.spot_cutoff as f64).to_radians().cos() as f32 };
+        let cos_cutoff = if l.spot_cutoff == 90.0 {
+            0.0
+        } else {
+            (l.spot_cutoff as f64).to_radians().cos() as f32
+        };
         *slot = GpuLight {
             ambient: l.ambient,
             diffuse: l.diffuse,
             specular: l.specular,
             position: l.position,
             spot_direction: [dir[0], dir[1], dir[2], cos_cutoff],
-            attenuation: [l.attenuation[0], l.attenuation[1], l.attenuation[2], l.spot_exponent],
+            attenuation: [
+                l.attenuation[0],
+                l.attenuation[1],
+                l.attenuation[2],
+                l.spot_exponent,
+            ],
             flags: [is_spot as u32, 0, 0, 0],
         };
     }
@@ -195,7 +264,11 @@ pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<S
             };
             // GL clamps the fog color to [0, 1] when it is specified.
             let color = f.color.map(|c| c.clamp(0.0, 1.0));
-            (color, [f.start, f.end, f.density, inv_range as f32], [mode, coord])
+            (
+                color,
+                [f.start, f.end, f.density, inv_range as f32],
+                [mode, coord],
+            )
         }
     };
     u.globals = ShadeGlobals {

@@ -28,8 +28,16 @@ impl Targets {
     /// device's limits or a format is unsupported.
     pub fn new(ctx: &Context, extent: vk::Extent2D) -> Result<Self> {
         check_extent(ctx, extent)?;
-        check_format(ctx, COLOR_FORMAT, vk::FormatFeatureFlags::COLOR_ATTACHMENT | vk::FormatFeatureFlags::STORAGE_IMAGE)?;
-        check_format(ctx, DEPTH_FORMAT, vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT)?;
+        check_format(
+            ctx,
+            COLOR_FORMAT,
+            vk::FormatFeatureFlags::COLOR_ATTACHMENT | vk::FormatFeatureFlags::STORAGE_IMAGE,
+        )?;
+        check_format(
+            ctx,
+            DEPTH_FORMAT,
+            vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT,
+        )?;
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
             | vk::ImageUsageFlags::STORAGE
             | vk::ImageUsageFlags::TRANSFER_SRC
@@ -37,9 +45,21 @@ impl Targets {
         let mut gbuffer = Vec::with_capacity(ATTACHMENTS);
         let mut made = || -> Result<(Image, Image)> {
             for name in ATTACHMENT_NAMES {
-                gbuffer.push(Image::new(ctx, &format!("gbuffer.{name}"), COLOR_FORMAT, extent, usage)?);
+                gbuffer.push(Image::new(
+                    ctx,
+                    &format!("gbuffer.{name}"),
+                    COLOR_FORMAT,
+                    extent,
+                    usage,
+                )?);
             }
-            let depth = Image::new(ctx, "gbuffer.depth", DEPTH_FORMAT, extent, vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT)?;
+            let depth = Image::new(
+                ctx,
+                "gbuffer.depth",
+                DEPTH_FORMAT,
+                extent,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            )?;
             let output = match Image::new(
                 ctx,
                 "shade.output",
@@ -56,7 +76,12 @@ impl Targets {
             Ok((depth, output))
         };
         match made() {
-            Ok((depth, output)) => Ok(Targets { extent, gbuffer, depth, output }),
+            Ok((depth, output)) => Ok(Targets {
+                extent,
+                gbuffer,
+                depth,
+                output,
+            }),
             Err(e) => {
                 for img in gbuffer {
                     img.destroy(ctx);
@@ -82,7 +107,10 @@ pub fn check_extent(ctx: &Context, extent: vk::Extent2D) -> Result<()> {
     let max_w = l.max_image_dimension2_d.min(l.max_framebuffer_width);
     let max_h = l.max_image_dimension2_d.min(l.max_framebuffer_height);
     if extent.width == 0 || extent.height == 0 {
-        return Err(Error::Invalid(format!("resolution {}x{} has a zero side", extent.width, extent.height)));
+        return Err(Error::Invalid(format!(
+            "resolution {}x{} has a zero side",
+            extent.width, extent.height
+        )));
     }
     if extent.width > max_w || extent.height > max_h {
         return Err(Error::Invalid(format!(
@@ -97,10 +125,15 @@ pub fn check_extent(ctx: &Context, extent: vk::Extent2D) -> Result<()> {
 
 fn check_format(ctx: &Context, format: vk::Format, needed: vk::FormatFeatureFlags) -> Result<()> {
     // SAFETY: plain query on the context's physical device.
-    let props = unsafe { ctx.instance.get_physical_device_format_properties(ctx.physical_device, format) };
+    let props = unsafe {
+        ctx.instance
+            .get_physical_device_format_properties(ctx.physical_device, format)
+    };
     if props.optimal_tiling_features.contains(needed) {
         Ok(())
     } else {
-        Err(Error::MissingFeature(format!("format {format:?} with {needed:?}")))
+        Err(Error::MissingFeature(format!(
+            "format {format:?} with {needed:?}"
+        )))
     }
 }

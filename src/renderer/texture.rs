@@ -20,7 +20,10 @@ impl GpuTexture {
     /// Uploads `texture` (blocking).
     pub fn new(ctx: &Context, name: &str, texture: &Texture) -> Result<Self> {
         check_texture(texture)?;
-        let extent = vk::Extent2D { width: texture.width.max(1), height: texture.height.max(1) };
+        let extent = vk::Extent2D {
+            width: texture.width.max(1),
+            height: texture.height.max(1),
+        };
         let image = Image::new(
             ctx,
             name,
@@ -28,7 +31,12 @@ impl GpuTexture {
             extent,
             vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         )?;
-        let staging = Buffer::with_data(ctx, &format!("{name}.staging"), &texture.rgba8, vk::BufferUsageFlags::TRANSFER_SRC);
+        let staging = Buffer::with_data(
+            ctx,
+            &format!("{name}.staging"),
+            &texture.rgba8,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+        );
         let staging = match staging {
             Ok(s) => s,
             Err(e) => {
@@ -51,11 +59,18 @@ impl GpuTexture {
             Ok(s) => s,
             Err(result) => {
                 image.destroy(ctx);
-                return Err(crate::Error::Vulkan { call: "vkCreateSampler", result });
+                return Err(crate::Error::Vulkan {
+                    call: "vkCreateSampler",
+                    result,
+                });
             }
         };
         ctx.set_name(sampler, name);
-        Ok(GpuTexture { image, sampler, set: vk::DescriptorSet::null() })
+        Ok(GpuTexture {
+            image,
+            sampler,
+            set: vk::DescriptorSet::null(),
+        })
     }
 
     /// A 1×1 white texture, bound for untextured draws.
@@ -64,7 +79,12 @@ impl GpuTexture {
             width: 1,
             height: 1,
             rgba8: vec![255; 4],
-            sampler: Sampler { mag_linear: false, min_linear: false, wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat },
+            sampler: Sampler {
+                mag_linear: false,
+                min_linear: false,
+                wrap_u: Wrap::Repeat,
+                wrap_v: Wrap::Repeat,
+            },
         };
         GpuTexture::new(ctx, "texture.white", &t)
     }
@@ -110,8 +130,17 @@ fn upload(ctx: &Context, cmd: vk::CommandBuffer, staging: &Buffer, image: &Image
         }],
     );
     let region = vk::BufferImageCopy {
-        image_subresource: vk::ImageSubresourceLayers { aspect_mask: color, mip_level: 0, base_array_layer: 0, layer_count: 1 },
-        image_extent: vk::Extent3D { width: image.extent.width, height: image.extent.height, depth: 1 },
+        image_subresource: vk::ImageSubresourceLayers {
+            aspect_mask: color,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        },
+        image_extent: vk::Extent3D {
+            width: image.extent.width,
+            height: image.extent.height,
+            depth: 1,
+        },
         ..Default::default()
     };
     // SAFETY: `cmd` is recording; the buffer holds width*height*4 bytes.
@@ -141,7 +170,13 @@ fn upload(ctx: &Context, cmd: vk::CommandBuffer, staging: &Buffer, image: &Image
 }
 
 fn sampler_info(s: &Sampler) -> vk::SamplerCreateInfo<'static> {
-    let filter = |linear: bool| if linear { vk::Filter::LINEAR } else { vk::Filter::NEAREST };
+    let filter = |linear: bool| {
+        if linear {
+            vk::Filter::LINEAR
+        } else {
+            vk::Filter::NEAREST
+        }
+    };
     let wrap = |w: Wrap| match w {
         Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
         Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,

@@ -16,6 +16,8 @@ use crate::shader_defs::MAX_GL_LIGHTS;
 
 /// Vertical field of view of the automatic camera.
 pub const AUTO_YFOV_DEG: f64 = 45.0;
+/// Elevation of the automatic camera above the horizontal, in degrees.
+pub const AUTO_ELEVATION_DEG: f64 = 30.0;
 
 /// An infinite glTF perspective gets this far plane, in units of znear, at least.
 pub const INFINITE_ZFAR_NEAR_RATIO: f64 = 1000.0;
@@ -245,8 +247,10 @@ fn finite_far(eye: DVec3, znear: f64, g: &GltfScene) -> f64 {
     far
 }
 
-/// Looks down -Z at the center of the world bounding box, from the distance at
-/// which the box's bounding sphere fits both fields of view.
+/// Looks at the center of the world bounding box from the front (+Z) and
+/// 30° above, from the distance at which the box's bounding sphere fits both
+/// fields of view. The elevation keeps flat scenes (a ground plane, normal +Y)
+/// from being seen edge-on.
 fn auto_camera(g: &GltfScene, aspect: f64) -> Camera {
     let (lo, hi) = g.bounds.unwrap_or((DVec3::splat(-1.0), DVec3::splat(1.0)));
     let center = (lo + hi) * 0.5;
@@ -255,7 +259,8 @@ fn auto_camera(g: &GltfScene, aspect: f64) -> Camera {
     let yfov = AUTO_YFOV_DEG.to_radians();
     let xfov = 2.0 * ((yfov * 0.5).tan() * aspect).atan();
     let d = r / (yfov.min(xfov) * 0.5).sin();
-    let eye = center + DVec3::new(0.0, 0.0, d);
+    let elevation = AUTO_ELEVATION_DEG.to_radians();
+    let eye = center + DVec3::new(0.0, elevation.sin(), elevation.cos()) * d;
     Camera {
         view: DMat4::look_at_rh(eye, center, DVec3::Y),
         projection: Projection::Perspective {

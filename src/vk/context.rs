@@ -47,7 +47,10 @@ impl ContextOptions {
             _ => Validation::Off,
         };
         let device_name = std::env::var(ENV_DEVICE).ok().filter(|s| !s.is_empty());
-        ContextOptions { validation, device_name }
+        ContextOptions {
+            validation,
+            device_name,
+        }
     }
 }
 
@@ -83,8 +86,9 @@ impl Context {
     pub fn new(options: &ContextOptions) -> Result<Self> {
         // SAFETY: loading the system Vulkan loader; its entry points are only
         // used while `entry` lives (it is stored in the context).
-        let entry = unsafe { ash::Entry::load() }
-            .map_err(|e| Error::NoDevice(format!("cannot load the Vulkan loader (libvulkan): {e}")))?;
+        let entry = unsafe { ash::Entry::load() }.map_err(|e| {
+            Error::NoDevice(format!("cannot load the Vulkan loader (libvulkan): {e}"))
+        })?;
         let log = Box::new(ValidationLog::default());
         let validation_on = match options.validation {
             Validation::Off => false,
@@ -105,19 +109,26 @@ impl Context {
             let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
             // SAFETY: valid instance; the create info's user data (`log`) is boxed
             // and outlives the messenger (destroyed in Drop before `log`).
-            let messenger = unsafe { loader.create_debug_utils_messenger(&messenger_info(&log), None) };
+            let messenger =
+                unsafe { loader.create_debug_utils_messenger(&messenger_info(&log), None) };
             match messenger {
                 Ok(m) => Some((loader, m)),
                 Err(result) => {
                     // SAFETY: nothing else was created from this instance yet.
                     unsafe { instance.destroy_instance(None) };
-                    return Err(Error::Vulkan { call: "vkCreateDebugUtilsMessengerEXT", result });
+                    return Err(Error::Vulkan {
+                        call: "vkCreateDebugUtilsMessengerEXT",
+                        result,
+                    });
                 }
             }
         } else {
             None
         };
-        let mut partial = Partial { instance: Some(instance.clone()), debug: debug_utils.clone() };
+        let mut partial = Partial {
+            instance: Some(instance.clone()),
+            debug: debug_utils.clone(),
+        };
         let (physical_device, queue_family, properties, timestamp_valid_bits) =
             pick_device(&instance, options.device_name.as_deref())?;
         let device = create_device(&instance, physical_device, queue_family)?;
@@ -149,10 +160,14 @@ impl Context {
                 drop(allocator);
                 // SAFETY: no child objects left.
                 unsafe { device.destroy_device(None) };
-                return Err(Error::Vulkan { call: "vkCreateCommandPool", result });
+                return Err(Error::Vulkan {
+                    call: "vkCreateCommandPool",
+                    result,
+                });
             }
         };
-        let debug_device = validation_on.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
+        let debug_device =
+            validation_on.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
         partial.instance = None;
         partial.debug = None;
         Ok(Context {
@@ -198,7 +213,9 @@ impl Context {
     pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
         if let Some(du) = &self.debug_device {
             if let Ok(name) = CString::new(name) {
-                let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&name);
+                let info = vk::DebugUtilsObjectNameInfoEXT::default()
+                    .object_handle(handle)
+                    .object_name(&name);
                 // SAFETY: the handle belongs to this device; naming cannot fail in a
                 // way that matters (the result is ignored on purpose).
                 let _ = unsafe { du.set_debug_utils_object_name(&info) };
@@ -208,7 +225,10 @@ impl Context {
 
     /// Records commands with `record` into a fresh command buffer, submits it and
     /// waits for completion.
-    pub fn submit_and_wait(&self, record: impl FnOnce(vk::CommandBuffer) -> Result<()>) -> Result<()> {
+    pub fn submit_and_wait(
+        &self,
+        record: impl FnOnce(vk::CommandBuffer) -> Result<()>,
+    ) -> Result<()> {
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(self.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
@@ -216,7 +236,8 @@ impl Context {
         // SAFETY: the pool belongs to this device and is used from one thread
         // (the context is not Sync for submissions: `&self` methods are called
         // from the owner's thread).
-        let cmd = unsafe { self.device.allocate_command_buffers(&alloc) }.vk("vkAllocateCommandBuffers")?[0];
+        let cmd = unsafe { self.device.allocate_command_buffers(&alloc) }
+            .vk("vkAllocateCommandBuffers")?[0];
         let result = self.record_submit_wait(cmd, record);
         // SAFETY: the submission has completed (or never started) when we get here.
         unsafe { self.device.free_command_buffers(self.command_pool, &[cmd]) };
@@ -228,21 +249,29 @@ impl Context {
         cmd: vk::CommandBuffer,
         record: impl FnOnce(vk::CommandBuffer) -> Result<()>,
     ) -> Result<()> {
-        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         // SAFETY: `cmd` is a fresh primary command buffer of this device.
         unsafe { self.device.begin_command_buffer(cmd, &begin) }.vk("vkBeginCommandBuffer")?;
         record(cmd)?;
         // SAFETY: recording began above.
         unsafe { self.device.end_command_buffer(cmd) }.vk("vkEndCommandBuffer")?;
         // SAFETY: plain fence creation.
-        let fence = unsafe { self.device.create_fence(&vk::FenceCreateInfo::default(), None) }.vk("vkCreateFence")?;
+        let fence = unsafe {
+            self.device
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+        }
+        .vk("vkCreateFence")?;
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = vk::SubmitInfo2::default().command_buffer_infos(&cmds);
         // SAFETY: the command buffer is fully recorded; the fence is unsignaled.
         let result = unsafe { self.device.queue_submit2(self.queue, &[submit], fence) }
             .vk("vkQueueSubmit2")
             // SAFETY: waiting on our own fence.
-            .and_then(|_| unsafe { self.device.wait_for_fences(&[fence], true, u64::MAX) }.vk("vkWaitForFences"));
+            .and_then(|_| {
+                unsafe { self.device.wait_for_fences(&[fence], true, u64::MAX) }
+                    .vk("vkWaitForFences")
+            });
         // SAFETY: the fence is not in use any more (signaled, or the submit failed).
         unsafe { self.device.destroy_fence(fence, None) };
         result
@@ -289,11 +318,20 @@ impl Drop for Partial {
 
 fn layer_installed(entry: &ash::Entry) -> Result<bool> {
     // SAFETY: plain enumeration call.
-    let layers = unsafe { entry.enumerate_instance_layer_properties() }.vk("vkEnumerateInstanceLayerProperties")?;
-    Ok(layers.iter().any(|l| l.layer_name_as_c_str().map(|n| n == VALIDATION_LAYER).unwrap_or(false)))
+    let layers = unsafe { entry.enumerate_instance_layer_properties() }
+        .vk("vkEnumerateInstanceLayerProperties")?;
+    Ok(layers.iter().any(|l| {
+        l.layer_name_as_c_str()
+            .map(|n| n == VALIDATION_LAYER)
+            .unwrap_or(false)
+    }))
 }
 
-fn create_instance(entry: &ash::Entry, validation: bool, log: &ValidationLog) -> Result<ash::Instance> {
+fn create_instance(
+    entry: &ash::Entry,
+    validation: bool,
+    log: &ValidationLog,
+) -> Result<ash::Instance> {
     // SAFETY: plain query.
     let version = unsafe { entry.try_enumerate_instance_version() }
         .vk("vkEnumerateInstanceVersion")?
@@ -309,8 +347,16 @@ fn create_instance(entry: &ash::Entry, validation: bool, log: &ValidationLog) ->
         .application_name(c"deferlight")
         .engine_name(c"deferlight")
         .api_version(vk::API_VERSION_1_3);
-    let layers: Vec<*const c_char> = if validation { vec![VALIDATION_LAYER.as_ptr()] } else { vec![] };
-    let exts: Vec<*const c_char> = if validation { vec![ash::ext::debug_utils::NAME.as_ptr()] } else { vec![] };
+    let layers: Vec<*const c_char> = if validation {
+        vec![VALIDATION_LAYER.as_ptr()]
+    } else {
+        vec![]
+    };
+    let exts: Vec<*const c_char> = if validation {
+        vec![ash::ext::debug_utils::NAME.as_ptr()]
+    } else {
+        vec![]
+    };
     // Chained so that instance creation and destruction are validated too.
     let mut chained = messenger_info(log);
     let mut info = vk::InstanceCreateInfo::default()
@@ -322,8 +368,13 @@ fn create_instance(entry: &ash::Entry, validation: bool, log: &ValidationLog) ->
     }
     // SAFETY: all pointers in `info` live until the call returns.
     unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
-        vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDevice("no Vulkan driver (ICD) is installed".into()),
-        result => Error::Vulkan { call: "vkCreateInstance", result },
+        vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
+            Error::NoDevice("no Vulkan driver (ICD) is installed".into())
+        }
+        result => Error::Vulkan {
+            call: "vkCreateInstance",
+            result,
+        },
     })
 }
 
@@ -331,13 +382,17 @@ type Picked = (vk::PhysicalDevice, u32, vk::PhysicalDeviceProperties, u32);
 
 fn pick_device(instance: &ash::Instance, wanted: Option<&str>) -> Result<Picked> {
     // SAFETY: valid instance.
-    let devices = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    let devices =
+        unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
     let mut candidates = Vec::new();
     let mut names = Vec::new();
     for pd in devices {
         // SAFETY: `pd` comes from this instance.
         let props = unsafe { instance.get_physical_device_properties(pd) };
-        let name = props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = props
+            .device_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         names.push(name.clone());
         if props.api_version < vk::API_VERSION_1_3 {
             continue;
@@ -350,7 +405,11 @@ fn pick_device(instance: &ash::Instance, wanted: Option<&str>) -> Result<Picked>
         // SAFETY: as above.
         let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
         let want = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;
-        if let Some((i, fam)) = families.iter().enumerate().find(|(_, f)| f.queue_flags.contains(want)) {
+        if let Some((i, fam)) = families
+            .iter()
+            .enumerate()
+            .find(|(_, f)| f.queue_flags.contains(want))
+        {
             let rank = match props.device_type {
                 vk::PhysicalDeviceType::DISCRETE_GPU => 0,
                 vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
@@ -372,16 +431,24 @@ fn pick_device(instance: &ash::Instance, wanted: Option<&str>) -> Result<Picked>
     }
 }
 
-fn create_device(instance: &ash::Instance, pd: vk::PhysicalDevice, family: u32) -> Result<ash::Device> {
+fn create_device(
+    instance: &ash::Instance,
+    pd: vk::PhysicalDevice,
+    family: u32,
+) -> Result<ash::Device> {
     let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
     let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
     // SAFETY: valid physical device; the chain lives on this stack frame.
     unsafe { instance.get_physical_device_features2(pd, &mut f2) };
     if f13.dynamic_rendering == vk::FALSE {
-        return Err(Error::MissingFeature("dynamicRendering (Vulkan 1.3)".into()));
+        return Err(Error::MissingFeature(
+            "dynamicRendering (Vulkan 1.3)".into(),
+        ));
     }
     if f13.synchronization2 == vk::FALSE {
-        return Err(Error::MissingFeature("synchronization2 (Vulkan 1.3)".into()));
+        return Err(Error::MissingFeature(
+            "synchronization2 (Vulkan 1.3)".into(),
+        ));
     }
     // shaderc targets SPIR-V 1.6, whose compute shaders declare LocalSizeId.
     if f13.maintenance4 == vk::FALSE {
@@ -392,8 +459,12 @@ fn create_device(instance: &ash::Instance, pd: vk::PhysicalDevice, family: u32) 
         .synchronization2(true)
         .maintenance4(true);
     let priorities = [1.0f32];
-    let queues = [vk::DeviceQueueCreateInfo::default().queue_family_index(family).queue_priorities(&priorities)];
-    let info = vk::DeviceCreateInfo::default().queue_create_infos(&queues).push_next(&mut enable13);
+    let queues = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(family)
+        .queue_priorities(&priorities)];
+    let info = vk::DeviceCreateInfo::default()
+        .queue_create_infos(&queues)
+        .push_next(&mut enable13);
     // SAFETY: all pointers in `info` live until the call returns.
     unsafe { instance.create_device(pd, &info, None) }.vk("vkCreateDevice")
 }

@@ -64,7 +64,9 @@ unsafe extern "system" fn callback(
         let text = if data.is_null() || (*data).p_message.is_null() {
             String::from("(no message)")
         } else {
-            CStr::from_ptr((*data).p_message).to_string_lossy().into_owned()
+            CStr::from_ptr((*data).p_message)
+                .to_string_lossy()
+                .into_owned()
         };
         (text, (user as *const ValidationLog).as_ref())
     };

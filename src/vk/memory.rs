@@ -28,7 +28,10 @@ impl Buffer {
         location: MemoryLocation,
     ) -> Result<Self> {
         let size = size.max(4);
-        let info = vk::BufferCreateInfo::default().size(size).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid device and create info.
         let raw = unsafe { ctx.device.create_buffer(&info, None) }.vk("vkCreateBuffer")?;
         // SAFETY: `raw` was just created on this device.
@@ -43,20 +46,41 @@ impl Buffer {
             }
         };
         // SAFETY: memory from the allocator for this buffer's requirements.
-        let bound = unsafe { ctx.device.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) };
+        let bound = unsafe {
+            ctx.device
+                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
+        };
         if let Err(result) = bound {
             free(ctx, allocation);
             // SAFETY: the buffer is unused.
             unsafe { ctx.device.destroy_buffer(raw, None) };
-            return Err(Error::Vulkan { call: "vkBindBufferMemory", result });
+            return Err(Error::Vulkan {
+                call: "vkBindBufferMemory",
+                result,
+            });
         }
         ctx.set_name(raw, name);
-        Ok(Buffer { raw, size, allocation })
+        Ok(Buffer {
+            raw,
+            size,
+            allocation,
+        })
     }
 
     /// A host-visible buffer filled with `data`.
-    pub fn with_data(ctx: &Context, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Self> {
-        let mut b = Buffer::new(ctx, name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;
+    pub fn with_data(
+        ctx: &Context,
+        name: &str,
+        data: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> Result<Self> {
+        let mut b = Buffer::new(
+            ctx,
+            name,
+            data.len() as u64,
+            usage,
+            MemoryLocation::CpuToGpu,
+        )?;
         b.write(0, data)?;
         Ok(b)
     }
@@ -69,7 +93,10 @@ impl Buffer {
             .ok_or_else(|| Error::Invalid("write to a buffer that is not host visible".into()))?;
         let end = offset + data.len();
         if end > slice.len() {
-            return Err(Error::Invalid(format!("write of {end} bytes past a {} byte buffer", slice.len())));
+            return Err(Error::Invalid(format!(
+                "write of {end} bytes past a {} byte buffer",
+                slice.len()
+            )));
         }
         slice[offset..end].copy_from_slice(data);
         Ok(())
@@ -116,7 +143,11 @@ impl Image {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(format)
-            .extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 })
+            .extent(vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            })
             .mip_levels(1)
             .array_layers(1)
             .samples(vk::SampleCountFlags::TYPE_1)
@@ -137,11 +168,17 @@ impl Image {
             }
         };
         // SAFETY: memory sized for this image.
-        if let Err(result) = unsafe { ctx.device.bind_image_memory(raw, allocation.memory(), allocation.offset()) } {
+        if let Err(result) = unsafe {
+            ctx.device
+                .bind_image_memory(raw, allocation.memory(), allocation.offset())
+        } {
             free(ctx, allocation);
             // SAFETY: unused image.
             unsafe { ctx.device.destroy_image(raw, None) };
-            return Err(Error::Vulkan { call: "vkBindImageMemory", result });
+            return Err(Error::Vulkan {
+                call: "vkBindImageMemory",
+                result,
+            });
         }
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
@@ -155,12 +192,21 @@ impl Image {
                 free(ctx, allocation);
                 // SAFETY: unused image.
                 unsafe { ctx.device.destroy_image(raw, None) };
-                return Err(Error::Vulkan { call: "vkCreateImageView", result });
+                return Err(Error::Vulkan {
+                    call: "vkCreateImageView",
+                    result,
+                });
             }
         };
         ctx.set_name(raw, name);
         ctx.set_name(view, name);
-        Ok(Image { raw, view, format, extent, allocation })
+        Ok(Image {
+            raw,
+            view,
+            format,
+            extent,
+            allocation,
+        })
     }
 
     /// Destroys the view, the image and its memory.
@@ -186,7 +232,13 @@ pub fn aspect_of(format: vk::Format) -> vk::ImageAspectFlags {
 
 /// The one mip, one layer subresource range of `aspect`.
 pub fn full_range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
-    vk::ImageSubresourceRange { aspect_mask: aspect, base_mip_level: 0, level_count: 1, base_array_layer: 0, layer_count: 1 }
+    vk::ImageSubresourceRange {
+        aspect_mask: aspect,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
 }
 
 fn allocate(
@@ -196,7 +248,10 @@ fn allocate(
     location: MemoryLocation,
     linear: bool,
 ) -> Result<Allocation> {
-    let mut alloc = ctx.allocator.lock().map_err(|_| Error::Allocation("allocator lock poisoned".into()))?;
+    let mut alloc = ctx
+        .allocator
+        .lock()
+        .map_err(|_| Error::Allocation("allocator lock poisoned".into()))?;
     alloc
         .allocate(&AllocationCreateDesc {
             name,

@@ -22,7 +22,8 @@ pub fn shader_module(ctx: &Context, name: &str, spirv: &[u8]) -> Result<vk::Shad
         .map_err(|e| crate::Error::Invalid(format!("{name}: invalid SPIR-V: {e}")))?;
     let info = vk::ShaderModuleCreateInfo::default().code(&words);
     // SAFETY: valid SPIR-V words produced by shaderc.
-    let module = unsafe { ctx.device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
+    let module =
+        unsafe { ctx.device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
     ctx.set_name(module, name);
     Ok(module)
 }

@@ -17,24 +17,40 @@ impl Timestamps {
         if ctx.timestamp_valid_bits == 0 || ctx.properties.limits.timestamp_period <= 0.0 {
             return Ok(None);
         }
-        let info = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(passes * 2);
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(passes * 2);
         // SAFETY: valid device and create info.
         let pool = unsafe { ctx.device.create_query_pool(&info, None) }.vk("vkCreateQueryPool")?;
         ctx.set_name(pool, "timestamps");
-        Ok(Some(Timestamps { pool, passes, period_ns: ctx.properties.limits.timestamp_period as f64 }))
+        Ok(Some(Timestamps {
+            pool,
+            passes,
+            period_ns: ctx.properties.limits.timestamp_period as f64,
+        }))
     }
 
     /// Resets all queries; record before the first pass.
     pub fn reset(&self, ctx: &Context, cmd: vk::CommandBuffer) {
         // SAFETY: `cmd` is recording outside a render pass.
-        unsafe { ctx.device.cmd_reset_query_pool(cmd, self.pool, 0, self.passes * 2) };
+        unsafe {
+            ctx.device
+                .cmd_reset_query_pool(cmd, self.pool, 0, self.passes * 2)
+        };
     }
 
     /// Writes the start (`end == false`) or end timestamp of pass `pass`.
     pub fn write(&self, ctx: &Context, cmd: vk::CommandBuffer, pass: u32, end: bool) {
-        let stage = if end { vk::PipelineStageFlags2::ALL_COMMANDS } else { vk::PipelineStageFlags2::NONE };
+        let stage = if end {
+            vk::PipelineStageFlags2::ALL_COMMANDS
+        } else {
+            vk::PipelineStageFlags2::NONE
+        };
         // SAFETY: the query index is within the pool and was reset.
-        unsafe { ctx.device.cmd_write_timestamp2(cmd, stage, self.pool, pass * 2 + end as u32) };
+        unsafe {
+            ctx.device
+                .cmd_write_timestamp2(cmd, stage, self.pool, pass * 2 + end as u32)
+        };
     }
 
     /// Milliseconds of each pass, after the submission completed.
@@ -51,7 +67,10 @@ impl Timestamps {
             )
         }
         .vk("vkGetQueryPoolResults")?;
-        Ok(data.chunks(2).map(|p| p[1].saturating_sub(p[0]) as f64 * self.period_ns / 1e6).collect())
+        Ok(data
+            .chunks(2)
+            .map(|p| p[1].saturating_sub(p[0]) as f64 * self.period_ns / 1e6)
+            .collect())
     }
 
     /// Destroys the pool.

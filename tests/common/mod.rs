@@ -11,7 +11,11 @@ use deferlight::vk::{Context, ContextOptions, Validation};
 pub fn gpu_required() -> bool {
     ["CI", "REQUIRE_GPU", "DEFERLIGHT_REQUIRE_GPU"]
         .iter()
-        .any(|v| std::env::var(v).map(|s| !s.is_empty() && s != "0" && s != "false").unwrap_or(false))
+        .any(|v| {
+            std::env::var(v)
+                .map(|s| !s.is_empty() && s != "0" && s != "false")
+                .unwrap_or(false)
+        })
 }
 
 /// Runs `body` with a validated context, then drops the context and fails the
@@ -20,7 +24,9 @@ pub fn gpu_required() -> bool {
 pub fn with_gpu<T>(name: &str, body: impl FnOnce(&Context) -> T) -> Option<T> {
     let options = ContextOptions {
         validation: Validation::Required,
-        device_name: std::env::var(deferlight::vk::ENV_DEVICE).ok().filter(|s| !s.is_empty()),
+        device_name: std::env::var(deferlight::vk::ENV_DEVICE)
+            .ok()
+            .filter(|s| !s.is_empty()),
     };
     let ctx = match Context::new(&options) {
         Ok(c) => c,
@@ -37,7 +43,12 @@ pub fn with_gpu<T>(name: &str, body: impl FnOnce(&Context) -> T) -> Option<T> {
     let out = body(&ctx);
     drop(ctx);
     let messages = log.messages();
-    assert!(messages.is_empty(), "{name}: {} validation message(s):\n{}", messages.len(), messages.join("\n"));
+    assert!(
+        messages.is_empty(),
+        "{name}: {} validation message(s):\n{}",
+        messages.len(),
+        messages.join("\n")
+    );
     Some(out)
 }
 

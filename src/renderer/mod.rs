@@ -66,6 +66,17 @@ pub struct RenderOptions {
     pub read_gbuffer: bool,
 }
 
+impl RenderOptions {
+    /// Images read back: the output, plus the G-buffer attachments if asked.
+    fn planes(&self) -> usize {
+        1 + if self.read_gbuffer {
+            gbuffer_data::ATTACHMENTS
+        } else {
+            0
+        }
+    }
+}
+
 /// Renders one scene: uploads its geometry once, then renders frames.
 pub struct Renderer<'a> {
     ctx: &'a Context,
@@ -124,15 +135,10 @@ impl<'a> Renderer<'a> {
         let ctx = self.ctx;
         let extent = self.targets().extent;
         let pixels = (extent.width * extent.height) as u64;
-        let images = if options.read_gbuffer {
-            1 + gbuffer_data::ATTACHMENTS as u64
-        } else {
-            1
-        };
         let readback = Buffer::new(
             ctx,
             "frame.readback",
-            images * pixels * 16,
+            options.planes() as u64 * pixels * 16,
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
@@ -197,10 +203,9 @@ impl<'a> Renderer<'a> {
             }
             None => (None, None),
         };
-        let mut planes =
-            host::split_planes(readback, extent, if options.read_gbuffer { 8 } else { 1 })?;
+        let mut planes = host::split_planes(readback, extent, options.planes())?;
         let pixels = planes.remove(0);
-        let gbuffer = options.read_gbuffer.then(|| GBufferData {
+        let gbuffer = options.read_gbuffer.then_some(GBufferData {
             width: extent.width,
             height: extent.height,
             attachments: planes,

@@ -1,0 +1,79 @@
+//! Golden image of the default scene at 320×180: the 8-bit render must match
+//! `tests/golden/default_320x180.png` (regenerate with
+//! `deferlight render --width 320 --height 180 -o tests/golden/default_320x180.png`
+//! after an intended change, and say why in the commit). Tolerance: at most
+//! 0.5% of pixels may differ by more than 2/255 in any channel (rasterization
+//! and transcendental functions differ slightly between drivers). On failure,
+//! `-actual` and `-diff` images are written next to the golden one.
+mod common;
+
+use std::path::Path;
+
+use deferlight::renderer::{output, RenderOptions, Renderer};
+use deferlight::scene::{self, LoadOverrides};
+
+const LEVELS: i32 = 2;
+const MAX_SHARE: f64 = 0.005;
+
+#[test]
+fn default_scene_matches_its_golden_image() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let golden_path = root.join("tests/golden/default_320x180.png");
+    let golden = image::open(&golden_path)
+        .unwrap_or_else(|e| panic!("{}: {e}", golden_path.display()))
+        .to_rgba8();
+    let overrides = LoadOverrides {
+        width: Some(320),
+        height: Some(180),
+    };
+    let scene =
+        scene::load_with(&root.join("assets/default.json"), &overrides).expect("default scene");
+    common::with_gpu("default_scene_matches_its_golden_image", |ctx| {
+        let mut r = Renderer::new(ctx, &scene).expect("renderer");
+        let frame = r.render(RenderOptions::default()).expect("frame");
+        let actual: Vec<u8> = frame
+            .pixels
+            .iter()
+            .flat_map(|p| p.map(output::to_u8))
+            .collect();
+        assert_eq!(
+            (golden.width(), golden.height()),
+            (frame.width, frame.height)
+        );
+        let mut diff = vec![0u8; actual.len()];
+        let (mut off, mut worst) = (0usize, 0i32);
+        for (i, (a, g)) in actual.chunks(4).zip(golden.as_raw().chunks(4)).enumerate() {
+            let d = (0..4)
+                .map(|c| (a[c] as i32 - g[c] as i32).abs())
+                .max()
+                .unwrap_or(0);
+            worst = worst.max(d);
+            if d > LEVELS {
+                off += 1;
+            }
+            let v = (d * 16).min(255) as u8;
+            diff[i * 4..i * 4 + 4].copy_from_slice(&[v, v, v, 255]);
+        }
+        let share = off as f64 / frame.pixels.len() as f64;
+        println!("golden: {off} pixels ({:.3}%) differ by more than {LEVELS}/255; largest difference {worst}/255", share * 100.0);
+        if share > MAX_SHARE {
+            let save = |suffix: &str, bytes: Vec<u8>| {
+                let p = golden_path.with_file_name(format!("default_320x180-{suffix}.png"));
+                image::RgbaImage::from_raw(frame.width, frame.height, bytes)
+                    .unwrap()
+                    .save(&p)
+                    .unwrap();
+                p
+            };
+            let a = save("actual", actual);
+            let d = save("diff", diff);
+            panic!(
+                "{:.3}% of pixels differ (limit {:.1}%); wrote {} and {}",
+                share * 100.0,
+                MAX_SHARE * 100.0,
+                a.display(),
+                d.display()
+            );
+        }
+    });
+}

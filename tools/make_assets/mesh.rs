@@ -149,7 +149,7 @@ pub fn uv_sphere(slices: u32, stacks: u32) -> Mesh {
 }
 
 /// Plane in y = 0 centred at the origin, normal +Y, `size` = [x, z] extent,
-/// uv = [0, uv_scale[0]] along +X and [0, uv_scale[1]] along +Z.
+/// uv = `[0, uv_scale[0]]` along +X and `[0, uv_scale[1]]` along +Z.
 pub fn plane(size: [f64; 2], cells: [u32; 2], uv_scale: [f64; 2]) -> Mesh {
     Mesh::grid(cells[0], cells[1], |s, t| Vertex {
         pos: DVec3::new((s - 0.5) * size[0], 0.0, (t - 0.5) * size[1]),

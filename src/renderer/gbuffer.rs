@@ -238,7 +238,7 @@ impl GBufferPass {
                 } else {
                     vk::CullModeFlags::BACK
                 },
-                // A mirroring transform reverses the winding (glTF 3.7.4).
+                // A mirroring transform reverses the winding (glTF 2.0 specification).
                 front_face: if det < 0.0 {
                     vk::FrontFace::CLOCKWISE
                 } else {

@@ -3,7 +3,7 @@
 //! the file, or checks the specific error for files with nothing to render.
 //! The sample folder missing is a failure, not a skip.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use deferlight::lighting::Light;
 use deferlight::scene::{self, Mesh, Projection, Scene, Wrap};
@@ -12,7 +12,10 @@ use glam::{DVec3, DVec4};
 const RES: [u32; 2] = [640, 480];
 
 fn sample(rel: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples");
+    let dir = std::env::var_os("DEFERLIGHT_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"))
+        .join("gltf-samples");
     assert!(
         dir.is_dir(),
         "the glTF sample files are missing: expected the folder {} (the shared/gltf-samples folder next to the crate)",

@@ -5,13 +5,16 @@
 //! error that names the file.
 mod common;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use deferlight::renderer::{check, RenderOptions, Renderer};
 use deferlight::scene;
 
 fn sample(rel: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples");
+    let dir = std::env::var_os("DEFERLIGHT_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"))
+        .join("gltf-samples");
     assert!(
         dir.is_dir(),
         "the glTF sample files are missing: expected {}",
@@ -90,8 +93,17 @@ sample_tests! {
 /// border is in the quad's outer corner, the quad's inner corner is plain white.
 #[test]
 fn texture_coordinates_are_not_flipped() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/scenes/texcoord_orientation.json");
+    // Seen from -Z, where the model's texture reads the right way round.
+    let gltf = sample("TextureCoordinateTest/TextureCoordinateTest.gltf");
+    let json = serde_json::json!({
+        "gltf": gltf,
+        "resolution": [64, 64],
+        "camera": {"eye": [0, 0, -4], "target": [0, 0, 0], "up": [0, 1, 0], "yfov_deg": 40, "znear": 0.1, "zfar": 100},
+        "lights": [{"space": "eye", "position": [0, 0, 1, 0]}],
+        "light_model": {"ambient": [0.3, 0.3, 0.3, 1]}
+    });
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("texcoord_orientation.json");
+    std::fs::write(&path, json.to_string()).expect("write scene");
     let scene = scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
     common::with_gpu("texture_coordinates_are_not_flipped", |ctx| {
         let mut r = Renderer::new(ctx, &scene).expect("renderer");

@@ -17,7 +17,10 @@ fn data(name: &str) -> PathBuf {
 }
 
 fn sample(rel: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples");
+    let dir = std::env::var_os("DEFERLIGHT_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"))
+        .join("gltf-samples");
     assert!(
         dir.is_dir(),
         "the glTF sample files are missing: expected {}",

@@ -42,9 +42,13 @@ pub struct MesaCase {
     pub mesa: Vec<[f64; 4]>,
 }
 
-/// The vector folder: `<crate>/../shared/mesa-vectors`.
+/// The vector folder: `$DEFERLIGHT_SHARED_DIR/mesa-vectors`, by default
+/// `<crate>/../shared/mesa-vectors`.
 pub fn vectors_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/mesa-vectors")
+    std::env::var_os("DEFERLIGHT_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"))
+        .join("mesa-vectors")
 }
 
 /// Every case in the vector folder, sorted by file name. Panics with a clear

@@ -95,6 +95,26 @@ fn renders_png_and_exr_with_validation_on() {
         );
         println!("{}", t.trim());
     }
+    // The EXR holds the float values the PNG was quantized from.
+    let exr = image::open(dir.join("directional.exr"))
+        .unwrap()
+        .to_rgba32f();
+    let png = image::open(dir.join("directional.png")).unwrap().to_rgba8();
+    for (f, b) in exr.as_raw().chunks(4).zip(png.as_raw().chunks(4)) {
+        for c in 0..4 {
+            assert_eq!(
+                deferlight::renderer::output::to_u8(f[c]),
+                b[c],
+                "EXR {f:?} vs PNG {b:?}"
+            );
+        }
+    }
+    assert!(
+        exr.as_raw()
+            .iter()
+            .any(|v| *v > 0.0 && *v < 1.0 && (v * 255.0).fract() != 0.0),
+        "EXR looks quantized"
+    );
 }
 
 #[test]

@@ -33,7 +33,8 @@ void main() {
     s.diffuse = imageLoad(gbuffer[GB_DIFFUSE], px);
     s.specular = imageLoad(gbuffer[GB_SPECULAR], px);
     s.emission = imageLoad(gbuffer[GB_EMISSION], px);
-    s.texel = imageLoad(gbuffer[GB_TEXEL], px);
+    // Texels are colors in [0, 1] (GL_MODULATE); a host-supplied G-buffer may hold others.
+    s.texel = clamp(imageLoad(gbuffer[GB_TEXEL], px), 0.0, 1.0);
     vec4 color = light_surface(s);
     imageStore(result, px, apply_fog(color, s.P));
 }

@@ -25,30 +25,45 @@ struct Surface {
 // Largest attenuation is 1 / this.
 #define MIN_ATTENUATION_DENOMINATOR 1e-30
 
+// Smallest normal float32. Vectors whose components are all below it count as
+// zero (GPUs may flush subnormals to zero, so their direction is unknowable).
+#define FLT_MIN_NORMAL 1.17549435e-38
+
+// Products of colors are kept within +-COLOR_RANGE, so that colors whose
+// products overflow float32 saturate instead of meeting as inf - inf = NaN.
+// The output is clamped to [0, 1], so only the sign of such terms matters.
+#define COLOR_RANGE 1e37
+
 // Normalizes v without overflow or underflow: scale by the largest component
-// first. Returns 0 for the zero vector.
+// first. Returns 0 for the zero (or all-subnormal) vector.
 vec3 unit_or_zero(vec3 v) {
     vec3 a = abs(v);
     float m = max(a.x, max(a.y, a.z));
-    if (m == 0.0) return vec3(0.0);
+    if (m < FLT_MIN_NORMAL) return vec3(0.0);
     vec3 w = v / m;
     return w * inversesqrt(dot(w, w));
 }
 
-// |v| without overflow or underflow.
+// |v| without overflow or underflow (0 for an all-subnormal vector).
 float safe_length(vec3 v) {
     vec3 a = abs(v);
     float m = max(a.x, max(a.y, a.z));
-    if (m == 0.0) return 0.0;
+    if (m < FLT_MIN_NORMAL) return 0.0;
     vec3 w = v / m;
     return m * sqrt(dot(w, w));
 }
 
-// x^e for a base clamped to [0, 1]; x^0 = 1 including 0^0.
+// x^e for a base clamped to [0, 1]; x^0 = 1 including 0^0 (exponents below 0
+// are invalid input, rejected at load time, and count as 0 like the reference).
 float clamped_pow(float x, float e) {
-    if (e == 0.0) return 1.0;
+    if (e <= 0.0) return 1.0;
     float b = clamp(x, 0.0, 1.0);
     return b == 0.0 ? 0.0 : pow(b, e);
+}
+
+// a * b, saturated to +-COLOR_RANGE (never inf, so never inf - inf later).
+vec3 color_mul(vec3 a, vec3 b) {
+    return clamp(a * b, -COLOR_RANGE, COLOR_RANGE);
 }
 
 // att_i * spot_i and the unit vector towards light `L`.
@@ -58,7 +73,8 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
     if (L.position.w == 0.0) {
         VP = unit_or_zero(L.position.xyz);
     } else {
-        vec3 to_light = L.position.xyz / L.position.w - P;
+        // The host divides by w in float64 and sends w = 1.
+        vec3 to_light = L.position.xyz - P;
         float d = safe_length(to_light);
         VP = unit_or_zero(to_light);
         float denominator = L.attenuation.x + L.attenuation.y * d + L.attenuation.z * d * d;
@@ -76,7 +92,7 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
 
 // The lit color of one covered pixel (before fog), per LIGHTING.md.
 vec4 light_surface(Surface s) {
-    vec3 primary = s.emission.rgb + s.ambient.rgb * g.scene_ambient.rgb;
+    vec3 primary = s.emission.rgb + color_mul(s.ambient.rgb, g.scene_ambient.rgb);
     vec3 secondary = vec3(0.0);
     vec3 VE = g.model.y != 0u ? unit_or_zero(-s.P) : vec3(0.0, 0.0, 1.0);
     for (uint i = 0u; i < g.model.x; ++i) {
@@ -84,12 +100,14 @@ vec4 light_surface(Surface s) {
         float k = light_factor(i, s.P, VP);
         float ndl = dot(s.n, VP);
         vec3 h = unit_or_zero(VP + VE);
-        vec3 ambient = s.ambient.rgb * lights[i].ambient.rgb;
-        vec3 diffuse = max(ndl, 0.0) * s.diffuse.rgb * lights[i].diffuse.rgb;
+        vec3 ambient = color_mul(s.ambient.rgb, lights[i].ambient.rgb);
+        vec3 diffuse = max(ndl, 0.0) * color_mul(s.diffuse.rgb, lights[i].diffuse.rgb);
         float f = ndl > 0.0 ? 1.0 : 0.0;
-        vec3 specular = f * clamped_pow(dot(s.n, h), s.shininess) * s.specular.rgb * lights[i].specular.rgb;
-        primary += k * (ambient + diffuse);
-        secondary += k * specular;
+        vec3 specular = f * clamped_pow(dot(s.n, h), s.shininess) * color_mul(s.specular.rgb, lights[i].specular.rgb);
+        // k is at most 1e30, the colors at most 2e37: the products may reach
+        // inf, so saturate them before summing over lights.
+        primary += clamp(k * (ambient + diffuse), -COLOR_RANGE, COLOR_RANGE);
+        secondary += clamp(k * specular, -COLOR_RANGE, COLOR_RANGE);
     }
     vec3 rgb;
     if (g.model.w == 0u) {

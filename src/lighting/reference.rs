@@ -30,7 +30,7 @@ pub type Rgb = [f64; 3];
 /// finite (no `inf · 0 = NaN`) while still saturating the light's nonzero
 /// channels, which is the limit as `d → 0`. No valid, non-degenerate input
 /// from `f32` data comes near this bound.
-pub const MAX_ATTENUATION: f64 = 1e150;
+pub const MAX_ATTENUATION: f64 = 1e30;
 
 /// The sum of the lights' terms at one point, before clamping.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -263,10 +263,13 @@ pub fn pow_gl(x: f64, e: f64) -> f64 {
 /// `v / |v|`, and the zero vector for a zero-length `v` (`unit(0) = 0`).
 ///
 /// Scales by the largest component first so that tiny (but nonzero) vectors
-/// do not underflow to length 0 and huge ones do not overflow.
+/// do not underflow to length 0 and huge ones do not overflow. A vector whose
+/// components are all below the smallest normal float32 (`f32::MIN_POSITIVE`,
+/// 1.2e-38) counts as zero: GPUs may flush such subnormal values to zero, so
+/// their direction is not something a float32 renderer can know.
 pub fn unit(v: Vec3) -> Vec3 {
     let largest = v.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
-    if largest > 0.0 {
+    if largest >= f64::from(f32::MIN_POSITIVE) {
         let w = v.map(|c| c / largest);
         let len = length(w);
         w.map(|c| c / len)

@@ -179,9 +179,13 @@ fn dot_products_are_clamped_to_one_before_a_power() {
 #[test]
 fn zero_vectors_normalize_to_zero() {
     assert_eq!(unit([0.0; 3]), [0.0; 3]);
-    // Tiny and huge vectors still normalize.
-    assert_eq!(unit([1e-300, 0.0, 0.0]), [1.0, 0.0, 0.0]);
+    // Tiny (down to the smallest normal float32) and huge vectors still normalize.
+    assert_eq!(unit([1e-30, 0.0, 0.0]), [1.0, 0.0, 0.0]);
+    assert_eq!(unit([f32::MIN_POSITIVE as f64, 0.0, 0.0]), [1.0, 0.0, 0.0]);
     assert_eq!(unit([0.0, -1e300, 0.0]), [0.0, -1.0, 0.0]);
+    // Below it (float32 subnormals, which a GPU may flush to zero) they count as zero.
+    assert_eq!(unit([1e-40, 0.0, 0.0]), [0.0; 3]);
+    assert_eq!(unit([1e-300, -1e-39, 0.0]), [0.0; 3]);
 }
 
 #[test]

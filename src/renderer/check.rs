@@ -20,7 +20,7 @@ pub struct ErrorStats {
 
 /// The reference color of every pixel of `g`.
 pub fn reference_image(params: &LightingParams, g: &GBufferData) -> Vec<[f64; 4]> {
-    (0..(g.width * g.height) as usize)
+    (0..g.width as usize * g.height as usize)
         .map(|i| match g.point(i) {
             Some(p) => reference::shade(&p, params),
             None => params.background.map(f64::from),

@@ -9,19 +9,14 @@ use ash::vk;
 use glam::{DMat3, DMat4};
 use gpu_allocator::MemoryLocation;
 
-use super::targets::{COLOR_FORMAT, DEPTH_FORMAT};
+use super::gbuffer_pipeline::{create_pipeline, PipelineParts};
 use super::texture::GpuTexture;
 use crate::error::{Error, Result, VkContext};
 use crate::gpu_types::{DrawConstants, GbufGlobals, GpuMaterial, GpuMaterialPair, Vertex};
 use crate::lighting::Material;
-use crate::scene::{ColorMaterialMode, MaterialFace, Projection, Scene};
-use crate::shader_defs::{
-    BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE, GBUFFER_COLOR_ATTACHMENTS,
-};
-use crate::vk::{shader_module, Buffer, Context};
-
-const VERT_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.vert.spv"));
-const FRAG_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.frag.spv"));
+use crate::scene::{ColorMaterialMode, MaterialFace, Mesh, Projection, Scene};
+use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS};
+use crate::vk::{Buffer, Context};
 
 struct GpuMesh {
     vertices: Buffer,
@@ -33,53 +28,71 @@ struct GpuMesh {
     texture_set: vk::DescriptorSet,
 }
 
-/// The raster pass and the scene's GPU geometry.
+/// The raster pass and the scene's GPU geometry. Built step by step; a
+/// failure half way destroys what was built, so no object leaks.
 pub struct GBufferPass {
-    set_layouts: [vk::DescriptorSetLayout; 2],
-    layout: vk::PipelineLayout,
-    pipeline: vk::Pipeline,
+    pipeline: PipelineParts,
     pool: vk::DescriptorPool,
     globals_set: vk::DescriptorSet,
-    globals: Buffer,
-    materials: Buffer,
+    globals: Option<Buffer>,
+    materials: Option<Buffer>,
     textures: Vec<GpuTexture>,
-    white: GpuTexture,
+    white: Option<GpuTexture>,
     meshes: Vec<GpuMesh>,
 }
 
 impl GBufferPass {
-    /// Uploads the scene's meshes, materials and textures and builds the pipeline.
+    /// Uploads the scene's meshes (device-local), materials and textures and
+    /// builds the pipeline.
     pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
-        let (set_layouts, layout, pipeline) = create_pipeline(ctx)?;
+        let mut pass = GBufferPass {
+            pipeline: PipelineParts::default(),
+            pool: vk::DescriptorPool::null(),
+            globals_set: vk::DescriptorSet::null(),
+            globals: None,
+            materials: None,
+            textures: Vec::new(),
+            white: None,
+            meshes: Vec::new(),
+        };
+        match pass.build(ctx, scene) {
+            Ok(()) => Ok(pass),
+            Err(e) => {
+                pass.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn build(&mut self, ctx: &Context, scene: &Scene) -> Result<()> {
+        create_pipeline(ctx, &mut self.pipeline)?;
         let set_count = 2 + scene.textures.len() as u32;
+        let size = |ty, descriptor_count| vk::DescriptorPoolSize {
+            ty,
+            descriptor_count,
+        };
         let sizes = [
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_BUFFER,
-                descriptor_count: 1,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::STORAGE_BUFFER,
-                descriptor_count: 1,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: set_count,
-            },
+            size(vk::DescriptorType::UNIFORM_BUFFER, 1),
+            size(vk::DescriptorType::STORAGE_BUFFER, 1),
+            size(vk::DescriptorType::COMBINED_IMAGE_SAMPLER, set_count),
         ];
         let pool_info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(set_count)
             .pool_sizes(&sizes);
         // SAFETY: valid device and create info.
-        let pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }
+        self.pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }
             .vk("vkCreateDescriptorPool")?;
-        let globals = Buffer::new(
+        ctx.set_name(self.pool, "gbuffer.descriptors");
+        let globals_size = std::mem::size_of::<GbufGlobals>() as u64;
+        let usage = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        self.globals = Some(Buffer::new(
             ctx,
             "gbuffer.globals",
-            std::mem::size_of::<GbufGlobals>() as u64,
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            globals_size,
+            usage,
             MemoryLocation::CpuToGpu,
-        )?;
-        let pairs: Vec<GpuMaterialPair> = scene
+        )?);
+        let mut pairs: Vec<GpuMaterialPair> = scene
             .materials
             .iter()
             .map(|m| GpuMaterialPair {
@@ -87,48 +100,36 @@ impl GBufferPass {
                 back: gpu_material(&m.back),
             })
             .collect();
-        let pairs = if pairs.is_empty() {
-            vec![GpuMaterialPair::default()]
-        } else {
-            pairs
-        };
-        let materials = Buffer::with_data(
+        if pairs.is_empty() {
+            pairs.push(GpuMaterialPair::default());
+        }
+        let bytes = bytemuck::cast_slice(&pairs);
+        self.materials = Some(Buffer::device_local(
             ctx,
             "gbuffer.materials",
-            bytemuck::cast_slice(&pairs),
+            bytes,
             vk::BufferUsageFlags::STORAGE_BUFFER,
-        )?;
-        let mut pass = GBufferPass {
-            set_layouts,
-            layout,
-            pipeline,
-            pool,
-            globals_set: vk::DescriptorSet::null(),
-            globals,
-            materials,
-            textures: Vec::new(),
-            white: GpuTexture::white(ctx)?,
-            meshes: Vec::new(),
-        };
-        pass.globals_set = pass.allocate_set(ctx, 0)?;
-        pass.write_globals_set(ctx);
+        )?);
+        self.globals_set = self.allocate_set(ctx, 0)?;
+        self.write_globals_set(ctx);
+        self.white = Some(GpuTexture::white(ctx)?);
+        let set = self.allocate_set(ctx, 1)?;
+        self.white.as_mut().expect("just created").bind(ctx, set);
         for (i, t) in scene.textures.iter().enumerate() {
-            pass.textures
+            self.textures
                 .push(GpuTexture::new(ctx, &format!("texture[{i}]"), t)?);
+            let set = self.allocate_set(ctx, 1)?;
+            self.textures[i].bind(ctx, set);
         }
-        pass.white.set = pass.allocate_set(ctx, 1)?;
-        pass.white.write_set(ctx);
-        for i in 0..pass.textures.len() {
-            let set = pass.allocate_set(ctx, 1)?;
-            pass.textures[i].set = set;
-            pass.textures[i].write_set(ctx);
+        for (i, mesh) in scene.meshes.iter().enumerate() {
+            let gpu = self.upload_mesh(ctx, scene, i, mesh)?;
+            self.meshes.push(gpu);
         }
-        pass.upload_meshes(ctx, scene)?;
-        Ok(pass)
+        Ok(())
     }
 
     fn allocate_set(&self, ctx: &Context, which: usize) -> Result<vk::DescriptorSet> {
-        let layouts = [self.set_layouts[which]];
+        let layouts = [self.pipeline.set_layouts[which]];
         let info = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(self.pool)
             .set_layouts(&layouts);
@@ -140,16 +141,14 @@ impl GBufferPass {
     }
 
     fn write_globals_set(&self, ctx: &Context) {
-        let g = [vk::DescriptorBufferInfo {
-            buffer: self.globals.raw,
-            offset: 0,
-            range: vk::WHOLE_SIZE,
-        }];
-        let m = [vk::DescriptorBufferInfo {
-            buffer: self.materials.raw,
-            offset: 0,
-            range: vk::WHOLE_SIZE,
-        }];
+        let info = |b: &Option<Buffer>| {
+            [vk::DescriptorBufferInfo {
+                buffer: b.as_ref().expect("created").raw,
+                offset: 0,
+                range: vk::WHOLE_SIZE,
+            }]
+        };
+        let (g, m) = (info(&self.globals), info(&self.materials));
         let writes = [
             vk::WriteDescriptorSet::default()
                 .dst_set(self.globals_set)
@@ -166,95 +165,94 @@ impl GBufferPass {
         unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
     }
 
-    fn upload_meshes(&mut self, ctx: &Context, scene: &Scene) -> Result<()> {
-        for (i, mesh) in scene.meshes.iter().enumerate() {
-            let material = scene.materials.get(mesh.material);
-            let texture = material
-                .and_then(|m| m.base_color_texture)
-                .filter(|_| mesh.texcoords.is_some());
-            let vertices: Vec<Vertex> = (0..mesh.positions.len())
-                .map(|v| Vertex {
-                    position: mesh.positions[v],
-                    normal: mesh.normals.get(v).copied().unwrap_or([0.0; 3]),
-                    color: mesh
-                        .colors
-                        .as_ref()
-                        .and_then(|c| c.get(v).copied())
-                        .unwrap_or([1.0; 4]),
-                    uv: mesh
-                        .texcoords
-                        .as_ref()
-                        .and_then(|c| c.get(v).copied())
-                        .unwrap_or([0.0; 2]),
-                })
-                .collect();
-            if let Some(&bad) = mesh
-                .indices
-                .iter()
-                .find(|&&ix| ix as usize >= vertices.len())
-            {
-                return Err(Error::Invalid(format!(
-                    "mesh {}: index {bad} out of range",
-                    mesh.name
-                )));
-            }
-            let vb = Buffer::with_data(
-                ctx,
-                &format!("mesh[{i}].vertices"),
-                bytemuck::cast_slice(&vertices),
-                vk::BufferUsageFlags::VERTEX_BUFFER,
-            )?;
-            let ib = Buffer::with_data(
-                ctx,
-                &format!("mesh[{i}].indices"),
-                bytemuck::cast_slice(&mesh.indices),
-                vk::BufferUsageFlags::INDEX_BUFFER,
-            );
-            let ib = match ib {
-                Ok(b) => b,
-                Err(e) => {
-                    vb.destroy(ctx);
-                    return Err(e);
-                }
-            };
-            let det = DMat3::from_mat4(mesh.world).determinant();
-            let double_sided = material.map(|m| m.double_sided).unwrap_or(false);
-            self.meshes.push(GpuMesh {
-                vertices: vb,
-                indices: ib,
-                index_count: mesh.indices.len() as u32,
-                constants: DrawConstants {
-                    model_view: [0.0; 16],
-                    normal_matrix: [[0.0; 4]; 3],
-                    draw: [
-                        mesh.material as u32,
-                        mesh.colors.is_some() as u32,
-                        texture.is_some() as u32,
-                        0,
-                    ],
-                },
-                cull: if double_sided {
-                    vk::CullModeFlags::NONE
-                } else {
-                    vk::CullModeFlags::BACK
-                },
-                // A mirroring transform reverses the winding (glTF 2.0 specification).
-                front_face: if det < 0.0 {
-                    vk::FrontFace::CLOCKWISE
-                } else {
-                    vk::FrontFace::COUNTER_CLOCKWISE
-                },
-                texture_set: match texture {
-                    Some(t) => self
-                        .textures
-                        .get(t)
-                        .map(|t| t.set)
-                        .unwrap_or(self.white.set),
-                    None => self.white.set,
-                },
-            });
+    fn upload_mesh(&self, ctx: &Context, scene: &Scene, i: usize, mesh: &Mesh) -> Result<GpuMesh> {
+        let material = scene.materials.get(mesh.material);
+        let texture = material
+            .and_then(|m| m.base_color_texture)
+            .filter(|_| mesh.texcoords.is_some());
+        let vertices: Vec<Vertex> = (0..mesh.positions.len())
+            .map(|v| Vertex {
+                position: mesh.positions[v],
+                normal: mesh.normals.get(v).copied().unwrap_or([0.0; 3]),
+                color: mesh
+                    .colors
+                    .as_ref()
+                    .and_then(|c| c.get(v).copied())
+                    .unwrap_or([1.0; 4]),
+                uv: mesh
+                    .texcoords
+                    .as_ref()
+                    .and_then(|c| c.get(v).copied())
+                    .unwrap_or([0.0; 2]),
+            })
+            .collect();
+        if let Some(&bad) = mesh
+            .indices
+            .iter()
+            .find(|&&ix| ix as usize >= vertices.len())
+        {
+            return Err(Error::scene(
+                &scene.source,
+                format!("meshes[{i}] ({})", mesh.name),
+                format!(
+                    "index {bad} is out of range for {} vertices",
+                    vertices.len()
+                ),
+            ));
         }
-        Ok(())
+        let usage = vk::BufferUsageFlags::VERTEX_BUFFER;
+        let vb = Buffer::device_local(
+            ctx,
+            &format!("mesh[{i}].vertices"),
+            bytemuck::cast_slice(&vertices),
+            usage,
+        )?;
+        let usage = vk::BufferUsageFlags::INDEX_BUFFER;
+        let ib = match Buffer::device_local(
+            ctx,
+            &format!("mesh[{i}].indices"),
+            bytemuck::cast_slice(&mesh.indices),
+            usage,
+        ) {
+            Ok(b) => b,
+            Err(e) => {
+                vb.destroy(ctx);
+                return Err(e);
+            }
+        };
+        let det = DMat3::from_mat4(mesh.world).determinant();
+        let double_sided = material.map(|m| m.double_sided).unwrap_or(false);
+        let white = self.white.as_ref().expect("created before meshes").set;
+        Ok(GpuMesh {
+            vertices: vb,
+            indices: ib,
+            index_count: mesh.indices.len() as u32,
+            constants: DrawConstants {
+                model_view: [0.0; 16],
+                normal_matrix: [[0.0; 4]; 3],
+                draw: [
+                    mesh.material as u32,
+                    mesh.colors.is_some() as u32,
+                    texture.is_some() as u32,
+                    0,
+                ],
+            },
+            cull: if double_sided {
+                vk::CullModeFlags::NONE
+            } else {
+                vk::CullModeFlags::BACK
+            },
+            // A mirroring transform reverses the winding (glTF 2.0 specification).
+            front_face: if det < 0.0 {
+                vk::FrontFace::CLOCKWISE
+            } else {
+                vk::FrontFace::COUNTER_CLOCKWISE
+            },
+            texture_set: texture
+                .and_then(|t| self.textures.get(t))
+                .map(|t| t.set)
+                .unwrap_or(white),
+        })
     }
 
     /// Writes the per-frame uniforms and draw constants for `scene`'s camera.
@@ -283,7 +281,10 @@ impl GBufferPass {
                 .unwrap_or(0),
             ],
         };
-        self.globals.write(0, bytemuck::bytes_of(&globals))?;
+        self.globals
+            .as_mut()
+            .expect("created")
+            .write(0, bytemuck::bytes_of(&globals))?;
         for (gpu, mesh) in self.meshes.iter_mut().zip(&scene.meshes) {
             let model_view = scene.camera.view * mesh.world;
             gpu.constants.model_view = model_view.as_mat4().to_cols_array();
@@ -346,13 +347,13 @@ impl GBufferPass {
         // outlives the submission (the renderer waits for each frame).
         unsafe {
             d.cmd_begin_rendering(cmd, &info);
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.pipeline);
             d.cmd_set_viewport(cmd, 0, &[viewport]);
             d.cmd_set_scissor(cmd, 0, &[area]);
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
-                self.layout,
+                self.pipeline.layout,
                 0,
                 &[self.globals_set],
                 &[],
@@ -366,14 +367,14 @@ impl GBufferPass {
                 d.cmd_bind_descriptor_sets(
                     cmd,
                     vk::PipelineBindPoint::GRAPHICS,
-                    self.layout,
+                    self.pipeline.layout,
                     1,
                     &[mesh.texture_set],
                     &[],
                 );
                 d.cmd_push_constants(
                     cmd,
-                    self.layout,
+                    self.pipeline.layout,
                     vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
                     0,
                     bytemuck::bytes_of(&mesh.constants),
@@ -386,7 +387,7 @@ impl GBufferPass {
         }
     }
 
-    /// Destroys every resource of the pass.
+    /// Destroys every resource of the pass (also a partly built one).
     pub fn destroy(self, ctx: &Context) {
         for m in self.meshes {
             m.vertices.destroy(ctx);
@@ -395,18 +396,15 @@ impl GBufferPass {
         for t in self.textures {
             t.destroy(ctx);
         }
-        self.white.destroy(ctx);
-        self.globals.destroy(ctx);
-        self.materials.destroy(ctx);
-        // SAFETY: no pending submission uses these objects.
-        unsafe {
-            ctx.device.destroy_descriptor_pool(self.pool, None);
-            ctx.device.destroy_pipeline(self.pipeline, None);
-            ctx.device.destroy_pipeline_layout(self.layout, None);
-            for l in self.set_layouts {
-                ctx.device.destroy_descriptor_set_layout(l, None);
-            }
+        for b in [self.globals, self.materials].into_iter().flatten() {
+            b.destroy(ctx);
         }
+        if let Some(w) = self.white {
+            w.destroy(ctx);
+        }
+        // SAFETY: no pending submission uses the pool (its sets go with it).
+        unsafe { ctx.device.destroy_descriptor_pool(self.pool, None) };
+        self.pipeline.destroy(ctx);
     }
 }
 
@@ -450,155 +448,4 @@ pub fn normal_matrix(model_view: &DMat4) -> [[f32; 4]; 3] {
     let n = cof * sign;
     let col = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
     [col(n.x_axis), col(n.y_axis), col(n.z_axis)]
-}
-
-type PipelineParts = (
-    [vk::DescriptorSetLayout; 2],
-    vk::PipelineLayout,
-    vk::Pipeline,
-);
-
-fn create_pipeline(ctx: &Context) -> Result<PipelineParts> {
-    let d = &ctx.device;
-    let frag_vert = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-    let set0 = [
-        vk::DescriptorSetLayoutBinding::default()
-            .binding(BINDING_GBUF_GLOBALS)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(frag_vert),
-        vk::DescriptorSetLayoutBinding::default()
-            .binding(BINDING_GBUF_MATERIALS)
-            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT),
-    ];
-    let set1 = [vk::DescriptorSetLayoutBinding::default()
-        .binding(BINDING_GBUF_TEXTURE)
-        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-        .descriptor_count(1)
-        .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
-    // SAFETY: valid device and create infos (for every call in this function).
-    let l0 = unsafe {
-        d.create_descriptor_set_layout(
-            &vk::DescriptorSetLayoutCreateInfo::default().bindings(&set0),
-            None,
-        )
-    }
-    .vk("vkCreateDescriptorSetLayout")?;
-    let l1 = unsafe {
-        d.create_descriptor_set_layout(
-            &vk::DescriptorSetLayoutCreateInfo::default().bindings(&set1),
-            None,
-        )
-    }
-    .vk("vkCreateDescriptorSetLayout")?;
-    let layouts = [l0, l1];
-    let push = [vk::PushConstantRange {
-        stage_flags: frag_vert,
-        offset: 0,
-        size: std::mem::size_of::<DrawConstants>() as u32,
-    }];
-    let layout_info = vk::PipelineLayoutCreateInfo::default()
-        .set_layouts(&layouts)
-        .push_constant_ranges(&push);
-    let layout =
-        unsafe { d.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
-    let vert = shader_module(ctx, "gbuffer.vert", VERT_SPV)?;
-    let frag = shader_module(ctx, "gbuffer.frag", FRAG_SPV)?;
-    let pipeline = build_graphics_pipeline(ctx, layout, vert, frag);
-    unsafe {
-        d.destroy_shader_module(vert, None);
-        d.destroy_shader_module(frag, None);
-    }
-    let pipeline = pipeline?;
-    ctx.set_name(pipeline, "gbuffer");
-    Ok((layouts, layout, pipeline))
-}
-
-fn build_graphics_pipeline(
-    ctx: &Context,
-    layout: vk::PipelineLayout,
-    vert: vk::ShaderModule,
-    frag: vk::ShaderModule,
-) -> Result<vk::Pipeline> {
-    let stages = [
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::VERTEX)
-            .module(vert)
-            .name(c"main"),
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::FRAGMENT)
-            .module(frag)
-            .name(c"main"),
-    ];
-    let bindings = [vk::VertexInputBindingDescription {
-        binding: 0,
-        stride: std::mem::size_of::<Vertex>() as u32,
-        input_rate: vk::VertexInputRate::VERTEX,
-    }];
-    let attr = |location, format, offset| vk::VertexInputAttributeDescription {
-        location,
-        binding: 0,
-        format,
-        offset,
-    };
-    let attributes = [
-        attr(0, vk::Format::R32G32B32_SFLOAT, 0),
-        attr(1, vk::Format::R32G32B32_SFLOAT, 12),
-        attr(2, vk::Format::R32G32B32A32_SFLOAT, 24),
-        attr(3, vk::Format::R32G32_SFLOAT, 40),
-    ];
-    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
-        .vertex_binding_descriptions(&bindings)
-        .vertex_attribute_descriptions(&attributes);
-    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-    let viewport = vk::PipelineViewportStateCreateInfo::default()
-        .viewport_count(1)
-        .scissor_count(1);
-    let raster = vk::PipelineRasterizationStateCreateInfo::default()
-        .polygon_mode(vk::PolygonMode::FILL)
-        .line_width(1.0);
-    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-        .depth_test_enable(true)
-        .depth_write_enable(true)
-        .depth_compare_op(vk::CompareOp::LESS);
-    let blend_one = vk::PipelineColorBlendAttachmentState::default()
-        .color_write_mask(vk::ColorComponentFlags::RGBA);
-    let blends = [blend_one; GBUFFER_COLOR_ATTACHMENTS as usize];
-    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
-    let dynamic = [
-        vk::DynamicState::VIEWPORT,
-        vk::DynamicState::SCISSOR,
-        vk::DynamicState::CULL_MODE,
-        vk::DynamicState::FRONT_FACE,
-    ];
-    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
-    let formats = [COLOR_FORMAT; GBUFFER_COLOR_ATTACHMENTS as usize];
-    let mut rendering = vk::PipelineRenderingCreateInfo::default()
-        .color_attachment_formats(&formats)
-        .depth_attachment_format(DEPTH_FORMAT);
-    let info = vk::GraphicsPipelineCreateInfo::default()
-        .stages(&stages)
-        .vertex_input_state(&vertex_input)
-        .input_assembly_state(&assembly)
-        .viewport_state(&viewport)
-        .rasterization_state(&raster)
-        .multisample_state(&multisample)
-        .depth_stencil_state(&depth)
-        .color_blend_state(&blend)
-        .dynamic_state(&dynamic)
-        .layout(layout)
-        .push_next(&mut rendering);
-    // SAFETY: every pointer in `info` lives until the call returns.
-    let pipelines = unsafe {
-        ctx.device
-            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-    }
-    .map_err(|(_, r)| r)
-    .vk("vkCreateGraphicsPipelines")?;
-    Ok(pipelines[0])
 }

@@ -26,7 +26,7 @@ pub struct GBufferData {
 impl GBufferData {
     /// Packs one optional point per pixel (`None`: background), row-major.
     pub fn from_points(width: u32, height: u32, points: &[Option<SurfacePoint>]) -> Self {
-        let n = (width * height) as usize;
+        let n = width as usize * height as usize;
         let mut attachments = vec![vec![[0.0f32; 4]; n]; ATTACHMENTS];
         for (i, p) in points.iter().take(n).enumerate() {
             let Some(p) = p else { continue };

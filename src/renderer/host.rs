@@ -74,7 +74,7 @@ pub fn split_planes(
     count: usize,
 ) -> Result<Vec<Vec<[f32; 4]>>> {
     let bytes = buffer.read()?;
-    let n = (extent.width * extent.height) as usize;
+    let n = extent.width as usize * extent.height as usize;
     if bytes.len() < count * n * 16 {
         return Err(Error::Invalid("read-back buffer too small".into()));
     }
@@ -113,7 +113,7 @@ pub fn shade_gbuffer(
         width: data.width,
         height: data.height,
     };
-    let n = (data.width * data.height) as usize;
+    let n = data.width as usize * data.height as usize;
     if data.attachments.len() != super::gbuffer_data::ATTACHMENTS
         || data.attachments.iter().any(|a| a.len() != n)
     {

@@ -9,6 +9,7 @@
 pub mod check;
 pub mod gbuffer;
 pub mod gbuffer_data;
+mod gbuffer_pipeline;
 pub mod host;
 pub mod output;
 pub mod shade;
@@ -104,7 +105,11 @@ impl<'a> Renderer<'a> {
             shade: None,
             timestamps: None,
         };
-        r.targets = Some(Targets::new(ctx, extent)?);
+        r.targets = Some(Targets::new(ctx, extent).map_err(|e| match e {
+            // Out of memory for the targets: the resolution is what to change.
+            Error::Allocation(reason) => Error::scene(&scene.source, "resolution", reason),
+            e => e,
+        })?);
         r.gbuffer = Some(GBufferPass::new(ctx, scene)?);
         let shade = LightingPass::new(ctx)?;
         shade.bind_targets(ctx, r.targets());
@@ -134,7 +139,7 @@ impl<'a> Renderer<'a> {
         let start = Instant::now();
         let ctx = self.ctx;
         let extent = self.targets().extent;
-        let pixels = (extent.width * extent.height) as u64;
+        let pixels = extent.width as u64 * extent.height as u64;
         let readback = Buffer::new(
             ctx,
             "frame.readback",

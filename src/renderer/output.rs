@@ -46,7 +46,7 @@ pub fn save(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> Result
         path: path.to_path_buf(),
         reason: e.to_string(),
     };
-    if pixels.len() != (width * height) as usize {
+    if pixels.len() as u64 != width as u64 * height as u64 {
         return Err(Error::Invalid(format!(
             "{} pixels for a {width}x{height} image",
             pixels.len()

@@ -27,12 +27,31 @@ pub struct LightingPass {
     pipeline: vk::Pipeline,
     pool: vk::DescriptorPool,
     set: vk::DescriptorSet,
-    uniforms: Buffer,
+    uniforms: Option<Buffer>,
 }
 
 impl LightingPass {
-    /// Creates the pipeline and its descriptor set.
+    /// Creates the pipeline and its descriptor set. A failure half way
+    /// destroys what was built.
     pub fn new(ctx: &Context) -> Result<Self> {
+        let mut pass = LightingPass {
+            set_layout: vk::DescriptorSetLayout::null(),
+            layout: vk::PipelineLayout::null(),
+            pipeline: vk::Pipeline::null(),
+            pool: vk::DescriptorPool::null(),
+            set: vk::DescriptorSet::null(),
+            uniforms: None,
+        };
+        match pass.build(ctx) {
+            Ok(()) => Ok(pass),
+            Err(e) => {
+                pass.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn build(&mut self, ctx: &Context) -> Result<()> {
         let bindings = [
             binding(
                 BINDING_SHADE_UNIFORMS,
@@ -47,13 +66,16 @@ impl LightingPass {
             binding(BINDING_SHADE_OUTPUT, vk::DescriptorType::STORAGE_IMAGE, 1),
         ];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
-        // SAFETY: valid device and create info (for all unsafe calls below).
-        let set_layout = unsafe { ctx.device.create_descriptor_set_layout(&info, None) }
+        let d = &ctx.device;
+        // SAFETY: valid device and create infos (for all unsafe calls below).
+        self.set_layout = unsafe { d.create_descriptor_set_layout(&info, None) }
             .vk("vkCreateDescriptorSetLayout")?;
-        let set_layouts = [set_layout];
+        ctx.set_name(self.set_layout, "shade.set0");
+        let set_layouts = [self.set_layout];
         let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
-        let layout = unsafe { ctx.device.create_pipeline_layout(&layout_info, None) }
-            .vk("vkCreatePipelineLayout")?;
+        self.layout =
+            unsafe { d.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
+        ctx.set_name(self.layout, "shade.layout");
         let module = shader_module(ctx, "shade.comp", SHADE_SPV)?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
@@ -61,16 +83,14 @@ impl LightingPass {
             .name(c"main");
         let pinfo = vk::ComputePipelineCreateInfo::default()
             .stage(stage)
-            .layout(layout);
-        let pipeline = unsafe {
-            ctx.device
-                .create_compute_pipelines(vk::PipelineCache::null(), &[pinfo], None)
-        }
-        .map_err(|(_, r)| r)
-        .vk("vkCreateComputePipelines");
-        unsafe { ctx.device.destroy_shader_module(module, None) };
-        let pipeline = pipeline?[0];
-        ctx.set_name(pipeline, "shade.comp");
+            .layout(self.layout);
+        let pipeline =
+            unsafe { d.create_compute_pipelines(vk::PipelineCache::null(), &[pinfo], None) }
+                .map_err(|(_, r)| r)
+                .vk("vkCreateComputePipelines");
+        unsafe { d.destroy_shader_module(module, None) };
+        self.pipeline = pipeline?[0];
+        ctx.set_name(self.pipeline, "shade.comp");
         let sizes = [
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::UNIFORM_BUFFER,
@@ -84,39 +104,29 @@ impl LightingPass {
         let pool_info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(1)
             .pool_sizes(&sizes);
-        let pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }
-            .vk("vkCreateDescriptorPool")?;
+        self.pool =
+            unsafe { d.create_descriptor_pool(&pool_info, None) }.vk("vkCreateDescriptorPool")?;
+        ctx.set_name(self.pool, "shade.descriptors");
         let alloc = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(pool)
+            .descriptor_pool(self.pool)
             .set_layouts(&set_layouts);
-        let set = unsafe { ctx.device.allocate_descriptor_sets(&alloc) }
-            .vk("vkAllocateDescriptorSets")?[0];
-        let uniforms = Buffer::new(
-            ctx,
-            "shade.uniforms",
-            std::mem::size_of::<ShadeUniforms>() as u64,
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-            MemoryLocation::CpuToGpu,
-        )?;
+        self.set = unsafe { d.allocate_descriptor_sets(&alloc) }.vk("vkAllocateDescriptorSets")?[0];
+        let size = std::mem::size_of::<ShadeUniforms>() as u64;
+        let usage = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        let uniforms = Buffer::new(ctx, "shade.uniforms", size, usage, MemoryLocation::CpuToGpu)?;
         let buffer_info = [vk::DescriptorBufferInfo {
             buffer: uniforms.raw,
             offset: 0,
             range: vk::WHOLE_SIZE,
         }];
+        self.uniforms = Some(uniforms);
         let write = vk::WriteDescriptorSet::default()
-            .dst_set(set)
+            .dst_set(self.set)
             .dst_binding(BINDING_SHADE_UNIFORMS)
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .buffer_info(&buffer_info);
-        unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
-        Ok(LightingPass {
-            set_layout,
-            layout,
-            pipeline,
-            pool,
-            set,
-            uniforms,
-        })
+        unsafe { d.update_descriptor_sets(&[write], &[]) };
+        Ok(())
     }
 
     /// Points the descriptor set at `targets` (call again after a resize).
@@ -155,7 +165,10 @@ impl LightingPass {
     /// Writes the lights and light model for the next dispatch.
     pub fn update(&mut self, params: &LightingParams, extent: vk::Extent2D) -> Result<()> {
         let uniforms = shade_uniforms(params, extent)?;
-        self.uniforms.write(0, bytemuck::bytes_of(&uniforms))
+        self.uniforms
+            .as_mut()
+            .expect("created")
+            .write(0, bytemuck::bytes_of(&uniforms))
     }
 
     /// Records the dispatch (one invocation per pixel).
@@ -181,7 +194,7 @@ impl LightingPass {
         }
     }
 
-    /// Destroys the pipeline, descriptors and uniform buffer.
+    /// Destroys the pipeline, descriptors and uniform buffer (also of a partly built pass).
     pub fn destroy(self, ctx: &Context) {
         // SAFETY: no pending submission uses these objects.
         unsafe {
@@ -191,7 +204,9 @@ impl LightingPass {
             ctx.device
                 .destroy_descriptor_set_layout(self.set_layout, None);
         }
-        self.uniforms.destroy(ctx);
+        if let Some(u) = self.uniforms {
+            u.destroy(ctx);
+        }
     }
 }
 
@@ -217,7 +232,22 @@ pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<S
         )));
     }
     let mut u = ShadeUniforms::default();
-    for (slot, l) in u.lights.iter_mut().zip(&params.lights) {
+    for (i, (slot, l)) in u.lights.iter_mut().zip(&params.lights).enumerate() {
+        // Positional lights: xyz / w in float64, so a tiny or huge w cannot
+        // overflow in the shader; the shader then sees w = 1.
+        let position = if l.is_directional() {
+            l.position
+        } else {
+            let w = l.position[3] as f64;
+            let p = [0, 1, 2].map(|k| (l.position[k] as f64 / w) as f32);
+            if p.iter().any(|c| !c.is_finite()) {
+                return Err(crate::Error::Invalid(format!(
+                    "lights[{i}].position: xyz / w = ({}, {}, {}) / {w} does not fit float32",
+                    l.position[0], l.position[1], l.position[2]
+                )));
+            }
+            [p[0], p[1], p[2], 1.0]
+        };
         let is_spot = l.spot_cutoff != 180.0;
         let d = l.spot_direction.map(f64::from);
         let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
@@ -237,7 +267,7 @@ pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<S
             ambient: l.ambient,
             diffuse: l.diffuse,
             specular: l.specular,
-            position: l.position,
+            position,
             spot_direction: [dir[0], dir[1], dir[2], cos_cutoff],
             attenuation: [
                 l.attenuation[0],

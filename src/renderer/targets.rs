@@ -27,6 +27,7 @@ impl Targets {
     /// Creates the targets; fails with a clear error when the size exceeds the
     /// device's limits or a format is unsupported.
     pub fn new(ctx: &Context, extent: vk::Extent2D) -> Result<Self> {
+        check_limits(ctx)?;
         check_extent(ctx, extent)?;
         check_format(
             ctx,
@@ -119,6 +120,48 @@ pub fn check_extent(ctx: &Context, extent: vk::Extent2D) -> Result<()> {
             extent.height,
             ctx.device_name()
         )));
+    }
+    Ok(())
+}
+
+/// Rejects a device whose limits are below what the passes use (Vulkan only
+/// guarantees 4 color attachments and 4 storage images per stage).
+pub fn check_limits(ctx: &Context) -> Result<()> {
+    let l = &ctx.properties.limits;
+    let n = ATTACHMENTS as u32;
+    let push = std::mem::size_of::<crate::gpu_types::DrawConstants>() as u32;
+    let needs = [
+        ("maxColorAttachments", l.max_color_attachments, n),
+        (
+            "maxFragmentOutputAttachments",
+            l.max_fragment_output_attachments,
+            n,
+        ),
+        // The fragment stage writes the attachments and reads the material buffer.
+        (
+            "maxFragmentCombinedOutputResources",
+            l.max_fragment_combined_output_resources,
+            n + 1,
+        ),
+        // The lighting pass binds the G-buffer and the output as storage images.
+        (
+            "maxPerStageDescriptorStorageImages",
+            l.max_per_stage_descriptor_storage_images,
+            n + 1,
+        ),
+        (
+            "maxDescriptorSetStorageImages",
+            l.max_descriptor_set_storage_images,
+            n + 1,
+        ),
+        ("maxPushConstantsSize", l.max_push_constants_size, push),
+    ];
+    for (name, have, need) in needs {
+        if have < need {
+            return Err(Error::MissingFeature(format!(
+                "{name} >= {need} (the device has {have})"
+            )));
+        }
     }
     Ok(())
 }

@@ -12,7 +12,7 @@ use crate::vk::{Buffer, Context, Image};
 pub struct GpuTexture {
     image: Image,
     sampler: vk::Sampler,
-    /// Descriptor set (set 1 of the G-buffer pass) binding it; set by the pass.
+    /// Descriptor set (set 1 of the G-buffer pass) binding it; see [`GpuTexture::bind`].
     pub set: vk::DescriptorSet,
 }
 
@@ -89,8 +89,9 @@ impl GpuTexture {
         GpuTexture::new(ctx, "texture.white", &t)
     }
 
-    /// Points `self.set` at this texture.
-    pub fn write_set(&self, ctx: &Context) {
+    /// Makes `set` (a set-1 descriptor set of the G-buffer pass) bind this texture.
+    pub fn bind(&mut self, ctx: &Context, set: vk::DescriptorSet) {
+        self.set = set;
         let info = [vk::DescriptorImageInfo {
             sampler: self.sampler,
             image_view: self.image.view,

@@ -78,6 +78,9 @@ pub struct Context {
     debug_device: Option<ash::ext::debug_utils::Device>,
     log: Box<ValidationLog>,
     validation_on: bool,
+    /// One command pool and queue without a lock: submissions must come from
+    /// one thread at a time, so the context is `Send` but not `Sync`.
+    _not_sync: std::marker::PhantomData<std::cell::Cell<()>>,
 }
 
 impl Context {
@@ -185,6 +188,7 @@ impl Context {
             debug_device,
             log,
             validation_on,
+            _not_sync: std::marker::PhantomData,
         })
     }
 
@@ -234,8 +238,7 @@ impl Context {
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
         // SAFETY: the pool belongs to this device and is used from one thread
-        // (the context is not Sync for submissions: `&self` methods are called
-        // from the owner's thread).
+        // at a time (`Context` is not `Sync`).
         let cmd = unsafe { self.device.allocate_command_buffers(&alloc) }
             .vk("vkAllocateCommandBuffers")?[0];
         let result = self.record_submit_wait(cmd, record);

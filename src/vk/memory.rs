@@ -85,6 +85,69 @@ impl Buffer {
         Ok(b)
     }
 
+    /// A device-local buffer filled with `data` through a staging buffer
+    /// (blocking). The copy is made visible to every later read.
+    pub fn device_local(
+        ctx: &Context,
+        name: &str,
+        data: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> Result<Self> {
+        let staging = Buffer::with_data(
+            ctx,
+            &format!("{name}.staging"),
+            data,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+        )?;
+        let buffer = Buffer::new(
+            ctx,
+            name,
+            data.len() as u64,
+            usage | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuOnly,
+        );
+        let buffer = match buffer {
+            Ok(b) => b,
+            Err(e) => {
+                staging.destroy(ctx);
+                return Err(e);
+            }
+        };
+        let copied = ctx.submit_and_wait(|cmd| {
+            let region = vk::BufferCopy {
+                src_offset: 0,
+                dst_offset: 0,
+                size: data.len().max(1) as u64,
+            };
+            // SAFETY: `cmd` is recording; both buffers hold at least `size` bytes.
+            unsafe {
+                ctx.device
+                    .cmd_copy_buffer(cmd, staging.raw, buffer.raw, &[region])
+            };
+            super::sync::memory_barrier(
+                ctx,
+                cmd,
+                (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::TRANSFER_WRITE,
+                ),
+                (
+                    vk::PipelineStageFlags2::ALL_COMMANDS,
+                    vk::AccessFlags2::MEMORY_READ,
+                ),
+            );
+            Ok(())
+        });
+        staging.destroy(ctx);
+        match copied {
+            Ok(()) => Ok(buffer),
+            Err(e) => {
+                buffer.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
     /// Copies `data` into the mapped buffer at `offset`.
     pub fn write(&mut self, offset: usize, data: &[u8]) -> Result<()> {
         let slice = self

@@ -39,13 +39,11 @@ impl Timestamps {
         };
     }
 
-    /// Writes the start (`end == false`) or end timestamp of pass `pass`.
+    /// Writes the start (`end == false`) or end timestamp of pass `pass`. Both
+    /// wait for all earlier commands, so a pass's start is not written while
+    /// the previous pass still runs.
     pub fn write(&self, ctx: &Context, cmd: vk::CommandBuffer, pass: u32, end: bool) {
-        let stage = if end {
-            vk::PipelineStageFlags2::ALL_COMMANDS
-        } else {
-            vk::PipelineStageFlags2::NONE
-        };
+        let stage = vk::PipelineStageFlags2::ALL_COMMANDS;
         // SAFETY: the query index is within the pool and was reset.
         unsafe {
             ctx.device

@@ -1,0 +1,185 @@
+//! The G-buffer pass's pipeline: descriptor set layouts (set 0: uniforms and
+//! materials; set 1: the base color texture), push constants, and the graphics
+//! pipeline for dynamic rendering into the exact G-buffer.
+use ash::vk;
+
+use super::targets::{COLOR_FORMAT, DEPTH_FORMAT};
+use crate::error::{Result, VkContext};
+use crate::gpu_types::{DrawConstants, Vertex};
+use crate::shader_defs::{
+    BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE, GBUFFER_COLOR_ATTACHMENTS,
+};
+use crate::vk::{shader_module, Context};
+
+const VERT_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.vert.spv"));
+const FRAG_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.frag.spv"));
+
+/// The pipeline objects; each handle is null until created, so a partly built
+/// value can be destroyed.
+#[derive(Default)]
+pub struct PipelineParts {
+    /// Set 0 and set 1 layouts.
+    pub set_layouts: [vk::DescriptorSetLayout; 2],
+    /// The pipeline layout.
+    pub layout: vk::PipelineLayout,
+    /// The graphics pipeline.
+    pub pipeline: vk::Pipeline,
+}
+
+impl PipelineParts {
+    /// Destroys whatever was created (null handles are skipped by Vulkan).
+    pub fn destroy(&self, ctx: &Context) {
+        // SAFETY: no pending submission uses these objects.
+        unsafe {
+            ctx.device.destroy_pipeline(self.pipeline, None);
+            ctx.device.destroy_pipeline_layout(self.layout, None);
+            for l in self.set_layouts {
+                ctx.device.destroy_descriptor_set_layout(l, None);
+            }
+        }
+    }
+}
+
+/// Creates the layouts and the pipeline into `parts`, one object at a time.
+pub fn create_pipeline(ctx: &Context, parts: &mut PipelineParts) -> Result<()> {
+    let d = &ctx.device;
+    let frag_vert = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+    let set0 = [
+        vk::DescriptorSetLayoutBinding::default()
+            .binding(BINDING_GBUF_GLOBALS)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(frag_vert),
+        vk::DescriptorSetLayoutBinding::default()
+            .binding(BINDING_GBUF_MATERIALS)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+    ];
+    let set1 = [vk::DescriptorSetLayoutBinding::default()
+        .binding(BINDING_GBUF_TEXTURE)
+        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+        .descriptor_count(1)
+        .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
+    // SAFETY: valid device and create infos (for every call in this function).
+    for (k, bindings) in [&set0[..], &set1[..]].into_iter().enumerate() {
+        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(bindings);
+        parts.set_layouts[k] = unsafe { d.create_descriptor_set_layout(&info, None) }
+            .vk("vkCreateDescriptorSetLayout")?;
+        ctx.set_name(parts.set_layouts[k], &format!("gbuffer.set{k}"));
+    }
+    let push = [vk::PushConstantRange {
+        stage_flags: frag_vert,
+        offset: 0,
+        size: std::mem::size_of::<DrawConstants>() as u32,
+    }];
+    let layout_info = vk::PipelineLayoutCreateInfo::default()
+        .set_layouts(&parts.set_layouts)
+        .push_constant_ranges(&push);
+    parts.layout =
+        unsafe { d.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
+    ctx.set_name(parts.layout, "gbuffer.layout");
+    let vert = shader_module(ctx, "gbuffer.vert", VERT_SPV)?;
+    let frag = match shader_module(ctx, "gbuffer.frag", FRAG_SPV) {
+        Ok(f) => f,
+        Err(e) => {
+            unsafe { d.destroy_shader_module(vert, None) };
+            return Err(e);
+        }
+    };
+    let pipeline = build_graphics_pipeline(ctx, parts.layout, vert, frag);
+    unsafe {
+        d.destroy_shader_module(vert, None);
+        d.destroy_shader_module(frag, None);
+    }
+    parts.pipeline = pipeline?;
+    ctx.set_name(parts.pipeline, "gbuffer");
+    Ok(())
+}
+
+fn build_graphics_pipeline(
+    ctx: &Context,
+    layout: vk::PipelineLayout,
+    vert: vk::ShaderModule,
+    frag: vk::ShaderModule,
+) -> Result<vk::Pipeline> {
+    let stages = [
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(vert)
+            .name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(frag)
+            .name(c"main"),
+    ];
+    let bindings = [vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: std::mem::size_of::<Vertex>() as u32,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
+    let attr = |location, format, offset| vk::VertexInputAttributeDescription {
+        location,
+        binding: 0,
+        format,
+        offset,
+    };
+    let attributes = [
+        attr(0, vk::Format::R32G32B32_SFLOAT, 0),
+        attr(1, vk::Format::R32G32B32_SFLOAT, 12),
+        attr(2, vk::Format::R32G32B32A32_SFLOAT, 24),
+        attr(3, vk::Format::R32G32_SFLOAT, 40),
+    ];
+    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+        .vertex_binding_descriptions(&bindings)
+        .vertex_attribute_descriptions(&attributes);
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
+    let raster = vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(vk::PolygonMode::FILL)
+        .line_width(1.0);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(true)
+        .depth_write_enable(true)
+        .depth_compare_op(vk::CompareOp::LESS);
+    let blend_one = vk::PipelineColorBlendAttachmentState::default()
+        .color_write_mask(vk::ColorComponentFlags::RGBA);
+    let blends = [blend_one; GBUFFER_COLOR_ATTACHMENTS as usize];
+    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
+    let dynamic = [
+        vk::DynamicState::VIEWPORT,
+        vk::DynamicState::SCISSOR,
+        vk::DynamicState::CULL_MODE,
+        vk::DynamicState::FRONT_FACE,
+    ];
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
+    let formats = [COLOR_FORMAT; GBUFFER_COLOR_ATTACHMENTS as usize];
+    let mut rendering = vk::PipelineRenderingCreateInfo::default()
+        .color_attachment_formats(&formats)
+        .depth_attachment_format(DEPTH_FORMAT);
+    let info = vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&raster)
+        .multisample_state(&multisample)
+        .depth_stencil_state(&depth)
+        .color_blend_state(&blend)
+        .dynamic_state(&dynamic)
+        .layout(layout)
+        .push_next(&mut rendering);
+    // SAFETY: every pointer in `info` lives until the call returns.
+    let pipelines = unsafe {
+        ctx.device
+            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+    }
+    .map_err(|(_, r)| r)
+    .vk("vkCreateGraphicsPipelines")?;
+    Ok(pipelines[0])
+}

@@ -330,6 +330,17 @@ fn layer_installed(entry: &ash::Entry) -> Result<bool> {
     }))
 }
 
+fn layer_has_extension(entry: &ash::Entry, name: &CStr) -> Result<bool> {
+    // SAFETY: plain enumeration call on the validation layer.
+    let exts = unsafe { entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER)) }
+        .vk("vkEnumerateInstanceExtensionProperties")?;
+    Ok(exts.iter().any(|e| {
+        e.extension_name_as_c_str()
+            .map(|n| n == name)
+            .unwrap_or(false)
+    }))
+}
+
 fn create_instance(
     entry: &ash::Entry,
     validation: bool,
@@ -355,11 +366,20 @@ fn create_instance(
     } else {
         vec![]
     };
-    let exts: Vec<*const c_char> = if validation {
+    let mut exts: Vec<*const c_char> = if validation {
         vec![ash::ext::debug_utils::NAME.as_ptr()]
     } else {
         vec![]
     };
+    // Synchronization validation (hazards between passes, copies and host
+    // reads) on top of the core checks, where the layer offers it.
+    let sync_validation =
+        validation && layer_has_extension(entry, ash::ext::validation_features::NAME)?;
+    if sync_validation {
+        exts.push(ash::ext::validation_features::NAME.as_ptr());
+    }
+    let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+    let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
     // Chained so that instance creation and destruction are validated too.
     let mut chained = messenger_info(log);
     let mut info = vk::InstanceCreateInfo::default()
@@ -368,6 +388,9 @@ fn create_instance(
         .enabled_extension_names(&exts);
     if validation {
         info = info.push_next(&mut chained);
+    }
+    if sync_validation {
+        info = info.push_next(&mut features);
     }
     // SAFETY: all pointers in `info` live until the call returns.
     unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {

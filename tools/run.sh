@@ -11,7 +11,7 @@
 # Paths in ARGS are relative to the directory you run it from.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-min_rust="1.82"
+min_rust="1.87"
 
 packages=(mesa-vulkan-drivers libvulkan-dev vulkan-validationlayers libshaderc-dev glslang-dev spirv-tools)
 command -v c++ >/dev/null 2>&1 || packages+=(g++)

@@ -19,8 +19,8 @@ pub struct GpuLight {
     pub spot_direction: [f32; 4],
     /// k0, k1, k2, spot exponent.
     pub attenuation: [f32; 4],
-    /// x: 1 for a spot light (cutoff != 180).
-    pub flags: [u32; 4],
+    /// x: 1 for a spot light (cutoff != 180); y: sin²(cutoff).
+    pub spot: [f32; 4],
 }
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 112);
 

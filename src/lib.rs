@@ -19,6 +19,7 @@ pub mod renderer;
 pub mod scene;
 /// Constants shared with the shaders (passed to shaderc as macros).
 pub mod shader_defs;
+pub mod stability;
 pub mod vk;
 
 pub use error::{Error, Result};

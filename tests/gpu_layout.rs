@@ -97,7 +97,7 @@ fn light_and_globals_offsets_match_the_lighting_shader() {
             ("position", offset_of!(GpuLight, position)),
             ("spot_direction", offset_of!(GpuLight, spot_direction)),
             ("attenuation", offset_of!(GpuLight, attenuation)),
-            ("flags", offset_of!(GpuLight, flags)),
+            ("spot", offset_of!(GpuLight, spot)),
         ],
     );
     check(

@@ -27,6 +27,25 @@ struct Cli {
 enum Command {
     /// Render a scene file (default: the shipped default scene) to PNG or EXR.
     Render(RenderArgs),
+    /// Run the numerical-stability catalogue against the float64 reference;
+    /// exits non-zero if any case misses its bound or produces a non-finite pixel.
+    Stability(StabilityArgs),
+}
+
+#[derive(clap::Args)]
+struct StabilityArgs {
+    /// Also write the table as CSV.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Also write the table as Markdown.
+    #[arg(long)]
+    markdown: Option<PathBuf>,
+    /// Use the first Vulkan device whose name contains this.
+    #[arg(long)]
+    device: Option<String>,
+    /// Run only the cases whose name contains this.
+    #[arg(long)]
+    only: Option<String>,
 }
 
 #[derive(clap::Args)]
@@ -61,11 +80,67 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render(args),
+        Command::Stability(args) => stability(args),
     };
     if let Err(e) = result {
         eprintln!("deferlight: error: {e:#}");
         std::process::exit(1);
     }
+}
+
+fn stability(args: StabilityArgs) -> Result<()> {
+    let mut options = ContextOptions::from_env();
+    if args.device.is_some() {
+        options.device_name = args.device.clone();
+    }
+    let ctx = Context::new(&options)?;
+    println!("device: {}", ctx.device_name());
+    let mut results = Vec::new();
+    for case in deferlight::stability::catalogue() {
+        if args.only.as_deref().is_some_and(|o| !case.name.contains(o)) {
+            continue;
+        }
+        let r = deferlight::stability::run_case(&ctx, &case)?;
+        println!(
+            "{:22} max abs {:9.2e}  float ulps {:>10}  8-bit {:>3}  non-finite {}  bound {:.0e}  {}",
+            r.name,
+            r.max_abs,
+            r.max_float_ulps,
+            r.max_u8_diff,
+            r.non_finite,
+            r.bound,
+            if r.passed() { "pass" } else { "FAIL" }
+        );
+        if let (false, Some((at, gpu, want))) = (r.passed(), r.worst) {
+            println!("    worst at point {at}: gpu {gpu:?}, reference {want:?}");
+        }
+        results.push(r);
+    }
+    if let Some(p) = &args.csv {
+        std::fs::write(p, deferlight::stability::csv(&results))
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.markdown {
+        std::fs::write(p, deferlight::stability::markdown(&results))
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    let failed: Vec<&str> = results
+        .iter()
+        .filter(|r| !r.passed())
+        .map(|r| r.name.as_str())
+        .collect();
+    if !failed.is_empty() {
+        bail!(
+            "{} case(s) missed their bound: {}",
+            failed.len(),
+            failed.join(", ")
+        );
+    }
+    println!(
+        "all {} cases within their bounds, no non-finite pixel",
+        results.len()
+    );
+    Ok(())
 }
 
 fn default_scene() -> PathBuf {

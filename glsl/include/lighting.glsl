@@ -53,12 +53,22 @@ float safe_length(vec3 v) {
     return m * sqrt(dot(w, w));
 }
 
-// x^e for a base clamped to [0, 1]; x^0 = 1 including 0^0 (exponents below 0
-// are invalid input, rejected at load time, and count as 0 like the reference).
-float clamped_pow(float x, float e) {
+// (a·b)^e for unit vectors a, b, with x^0 = 1 (also 0^0) and the base taken
+// in [0, 1]. Near a·b = 1 a large exponent amplifies the rounding of the dot
+// product (its absolute error is about 1e-7); instead 1 - a·b is computed as
+// |a - b|^2 / 2, whose rounding is relative, and ln(1 - t) by the series of
+// 2 atanh(-t / (2 - t)). Exponents below 0 are invalid input and count as 0.
+float cos_pow(vec3 a, vec3 b, float e) {
     if (e <= 0.0) return 1.0;
-    float b = clamp(x, 0.0, 1.0);
-    return b == 0.0 ? 0.0 : pow(b, e);
+    float c = dot(a, b);
+    if (c <= 0.0) return 0.0;
+    vec3 d = a - b;
+    float t = 0.5 * dot(d, d);
+    if (t >= 0.1) return pow(min(c, 1.0), e);
+    float u = t / (2.0 - t);
+    float u2 = u * u;
+    float ln = -2.0 * u * (1.0 + u2 * (1.0 / 3.0 + u2 * (0.2 + u2 * (1.0 / 7.0))));
+    return exp(e * ln);
 }
 
 // a * b, saturated to +-COLOR_RANGE (never inf, so never inf - inf later).
@@ -83,9 +93,21 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
         att = denominator > MIN_ATTENUATION_DENOMINATOR ? 1.0 / denominator : 1.0 / MIN_ATTENUATION_DENOMINATOR;
     }
     float spot = 1.0;
-    if (L.flags.x != 0u) {
-        float c = dot(-VP, L.spot_direction.xyz);
-        spot = c < L.spot_direction.w ? 0.0 : clamped_pow(c, L.attenuation.w);
+    if (L.spot.x != 0.0) {
+        vec3 to_point = -VP;
+        vec3 axis = L.spot_direction.xyz;
+        float c = dot(to_point, axis);
+        // Inside the cone: angle <= cutoff, boundary included. Below 45 degrees
+        // the test uses sin^2 of the angle (|to_point x axis|^2), which float32
+        // resolves to about 1e-7 rad; cos(angle) near 1 only to about 3e-4 rad.
+        bool inside;
+        if (L.spot_direction.w > 0.70710678) {
+            vec3 x = cross(to_point, axis);
+            inside = c > 0.0 && dot(x, x) <= L.spot.y;
+        } else {
+            inside = c >= L.spot_direction.w;
+        }
+        spot = inside ? cos_pow(to_point, axis, L.attenuation.w) : 0.0;
     }
     return att * spot;
 }
@@ -103,7 +125,7 @@ vec4 light_surface(Surface s) {
         vec3 ambient = color_mul(s.ambient.rgb, lights[i].ambient.rgb);
         vec3 diffuse = max(ndl, 0.0) * color_mul(s.diffuse.rgb, lights[i].diffuse.rgb);
         float f = ndl > 0.0 ? 1.0 : 0.0;
-        vec3 specular = f * clamped_pow(dot(s.n, h), s.shininess) * color_mul(s.specular.rgb, lights[i].specular.rgb);
+        vec3 specular = f * cos_pow(s.n, h, s.shininess) * color_mul(s.specular.rgb, lights[i].specular.rgb);
         // k is at most 1e30, the colors at most 2e37: the products may reach
         // inf, so saturate them before summing over lights.
         primary += clamp(k * (ambient + diffuse), -COLOR_RANGE, COLOR_RANGE);

@@ -11,7 +11,7 @@ struct GpuLight {
     vec4 position;        // eye space; w == 0: directional, xyz towards the light
     vec4 spot_direction;  // xyz: unit spot direction; w: cos(cutoff) (computed in f64)
     vec4 attenuation;     // x, y, z: k0, k1, k2; w: spot exponent
-    uvec4 flags;          // x: 1 when a spot light (cutoff != 180)
+    vec4 spot;            // x: 1 for a spot light (cutoff != 180); y: sin^2(cutoff) (f64)
 };
 
 struct ShadeGlobals {

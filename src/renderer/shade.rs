@@ -258,11 +258,13 @@ pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<S
         };
         // cos(90°) is exactly 0 (float64 cos(π/2) is 6e-17, which would move
         // the cone's boundary off the light's plane).
+        let cutoff = (l.spot_cutoff as f64).to_radians();
         let cos_cutoff = if l.spot_cutoff == 90.0 {
             0.0
         } else {
-            (l.spot_cutoff as f64).to_radians().cos() as f32
+            cutoff.cos() as f32
         };
+        let sin2_cutoff = (cutoff.sin() * cutoff.sin()) as f32;
         *slot = GpuLight {
             ambient: l.ambient,
             diffuse: l.diffuse,
@@ -275,7 +277,7 @@ pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<S
                 l.attenuation[2],
                 l.spot_exponent,
             ],
-            flags: [is_spot as u32, 0, 0, 0],
+            spot: [is_spot as u32 as f32, sin2_cutoff, 0.0, 0.0],
         };
     }
     let m = &params.light_model;

@@ -20,14 +20,31 @@ layout(location = 3) in vec2 v_uv;
 
 layout(location = GB_POSITION) out vec4 o_position;
 layout(location = GB_NORMAL) out vec4 o_normal;
+#ifdef GB_AMBIENT
 layout(location = GB_AMBIENT) out vec4 o_ambient;
+#endif
+#ifdef GB_DIFFUSE
 layout(location = GB_DIFFUSE) out vec4 o_diffuse;
+#endif
+#ifdef GB_SPECULAR
 layout(location = GB_SPECULAR) out vec4 o_specular;
+#endif
+#ifdef GB_EMISSION
 layout(location = GB_EMISSION) out vec4 o_emission;
+#endif
+#ifdef GB_TEXEL
 layout(location = GB_TEXEL) out vec4 o_texel;
+#endif
 
 void main() {
     bool back = !gl_FrontFacing;
+    uint facing = back ? FACING_BACK : FACING_FRONT;
+#if MATERIAL_TABLE
+    // Materials are uniform per mesh: store the index, the lighting pass looks
+    // the coefficients up (and picks front or back itself).
+    o_position = vec4(v_position, float(facing + 4u * pc.draw.x));
+    o_normal = vec4(v_normal, 0.0);
+#else
     // GL lights back faces with the front material unless two-sided lighting is on.
     bool use_back = back && g.flags.x != 0u;
     GpuMaterial m;
@@ -47,11 +64,22 @@ void main() {
         if (mode == CM_EMISSION) m.emission = v_color;
     }
 
-    o_position = vec4(v_position, float(back ? FACING_BACK : FACING_FRONT));
+    o_position = vec4(v_position, float(facing));
     o_normal = vec4(v_normal, m.params.x);
+#ifdef GB_AMBIENT
     o_ambient = m.ambient;
+#endif
+#ifdef GB_DIFFUSE
     o_diffuse = m.diffuse;
+#endif
+#ifdef GB_SPECULAR
     o_specular = m.specular;
+#endif
+#ifdef GB_EMISSION
     o_emission = m.emission;
+#endif
+#endif
+#ifdef GB_TEXEL
     o_texel = pc.draw.z != 0u ? texture(base_color, v_uv) : vec4(1.0);
+#endif
 }

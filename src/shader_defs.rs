@@ -19,6 +19,13 @@ pub const BINDING_SHADE_GBUFFER0: u32 = 1;
 /// Lighting pass: output storage image binding.
 pub const BINDING_SHADE_OUTPUT: u32 = BINDING_SHADE_GBUFFER0 + 1;
 
+/// Lighting pass: the material table (a uniform texel buffer, RGBA32F) of
+/// pipelines that store a material index per pixel.
+pub const BINDING_SHADE_MATERIALS: u32 = BINDING_SHADE_OUTPUT + 1;
+/// Texels per material pair in the table: front then back, five each
+/// (ambient, diffuse, specular, emission, (shininess, 0, 0, 0)).
+pub const MATERIAL_TABLE_TEXELS: u32 = 10;
+
 /// G-buffer pass: descriptor binding of the uniform block (set 0).
 pub const BINDING_GBUF_GLOBALS: u32 = 0;
 /// G-buffer pass: descriptor binding of the material storage buffer (set 0).
@@ -42,6 +49,8 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_SHADE_UNIFORMS", BINDING_SHADE_UNIFORMS),
     ("BINDING_SHADE_GBUFFER0", BINDING_SHADE_GBUFFER0),
     ("BINDING_SHADE_OUTPUT", BINDING_SHADE_OUTPUT),
+    ("BINDING_SHADE_MATERIALS", BINDING_SHADE_MATERIALS),
+    ("MATERIAL_TABLE_TEXELS", MATERIAL_TABLE_TEXELS),
     ("BINDING_GBUF_GLOBALS", BINDING_GBUF_GLOBALS),
     ("BINDING_GBUF_MATERIALS", BINDING_GBUF_MATERIALS),
     ("BINDING_GBUF_TEXTURE", BINDING_GBUF_TEXTURE),

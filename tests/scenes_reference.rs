@@ -67,17 +67,26 @@ fn gbuffer_materials_come_from_the_scene(
     g: &deferlight::renderer::GBufferData,
 ) -> Result<(), String> {
     use deferlight::lighting::{Facing, Material};
+    use deferlight::renderer::features::Channel;
     use deferlight::scene::ColorMaterialMode as M;
     let replaced = scene.color_material.map(|c| c.mode);
     let same = |a: [f32; 4], b: [f32; 4]| a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 1e-6);
+    // A specialized G-buffer may leave a channel out (its products are all
+    // zero); only what it stores can be compared.
+    let stored = |c: Channel| g.table.is_some() || g.channels.contains(&c);
     let matches = |got: &Material, want: &Material| {
         (same(got.ambient, want.ambient)
+            || !stored(Channel::Ambient)
             || matches!(replaced, Some(M::Ambient | M::AmbientAndDiffuse)))
             && (same(got.diffuse, want.diffuse)
                 || matches!(replaced, Some(M::Diffuse | M::AmbientAndDiffuse)))
-            && (same(got.specular, want.specular) || replaced == Some(M::Specular))
-            && (same(got.emission, want.emission) || replaced == Some(M::Emission))
-            && got.shininess == want.shininess
+            && (same(got.specular, want.specular)
+                || !stored(Channel::Specular)
+                || replaced == Some(M::Specular))
+            && (same(got.emission, want.emission)
+                || !stored(Channel::Emission)
+                || replaced == Some(M::Emission))
+            && (got.shininess == want.shininess || !stored(Channel::Specular))
     };
     let mut vertex_colored = 0;
     for i in 0..(g.width * g.height) as usize {
@@ -94,7 +103,13 @@ fn gbuffer_materials_come_from_the_scene(
                 p.material
             ));
         }
-        if replaced.is_some() && !candidates.iter().any(|m| **m == p.material) {
+        let exact = |m: &Material| {
+            same(m.ambient, p.material.ambient)
+                && same(m.diffuse, p.material.diffuse)
+                && same(m.specular, p.material.specular)
+                && same(m.emission, p.material.emission)
+        };
+        if replaced.is_some() && !candidates.iter().any(|m| exact(m)) {
             vertex_colored += 1;
         }
         if p.texel.iter().any(|t| !(0.0..=1.0).contains(t)) {

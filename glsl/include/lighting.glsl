@@ -11,6 +11,36 @@
 //    before a power, so rounding above 1 cannot amplify;
 //  - the spot cone includes its boundary (cos >= cos(cutoff)).
 
+// Features: compile-time constants in a specialized variant (the driver's
+// compiler then drops what a scene does not use), uniforms in the general one.
+#ifdef SPECIALIZED
+#define LIGHT_COUNT SPEC_LIGHT_COUNT
+#define IS_POSITIONAL(i) (((SPEC_POSITIONAL_MASK >> (i)) & 1u) != 0u)
+#define IS_SPOT(i) (((SPEC_SPOT_MASK >> (i)) & 1u) != 0u)
+#define IS_ATTENUATED(i) (((SPEC_ATTENUATED_MASK >> (i)) & 1u) != 0u)
+#define LOCAL_VIEWER (SPEC_LOCAL_VIEWER != 0)
+#define TWO_SIDE (SPEC_TWO_SIDE != 0)
+#define SEPARATE_SPECULAR (SPEC_SEPARATE_SPECULAR != 0)
+#define FOG_MODE SPEC_FOG_MODE
+#define FOG_DISTANCE (SPEC_FOG_COORD != 0)
+#define HAS_AMBIENT (SPEC_AMBIENT != 0)
+#define HAS_SPECULAR (SPEC_SPECULAR != 0)
+#define HAS_EMISSION (SPEC_EMISSION != 0)
+#else
+#define LIGHT_COUNT g.model.x
+#define IS_POSITIONAL(i) (lights[i].position.w != 0.0)
+#define IS_SPOT(i) (lights[i].spot.x != 0.0)
+#define IS_ATTENUATED(i) true
+#define LOCAL_VIEWER (g.model.y != 0u)
+#define TWO_SIDE (g.model.z != 0u)
+#define SEPARATE_SPECULAR (g.model.w != 0u)
+#define FOG_MODE g.fog_mode.x
+#define FOG_DISTANCE (g.fog_mode.y != 0u)
+#define HAS_AMBIENT true
+#define HAS_SPECULAR true
+#define HAS_EMISSION true
+#endif
+
 struct Surface {
     vec3 P;           // eye-space position
     vec3 n;           // unit normal, already flipped for two-sided back faces
@@ -76,63 +106,69 @@ vec3 color_mul(vec3 a, vec3 b) {
     return clamp(a * b, -COLOR_RANGE, COLOR_RANGE);
 }
 
-// att_i * spot_i and the unit vector towards light `L`.
+// att_i * spot_i and the unit vector towards light i.
 float light_factor(uint i, vec3 P, out vec3 VP) {
-    GpuLight L = lights[i];
     float att = 1.0;
-    if (L.position.w == 0.0) {
-        VP = unit_or_zero(L.position.xyz);
+    if (!IS_POSITIONAL(i)) {
+        VP = unit_or_zero(lights[i].position.xyz);
     } else {
         // The host divides by w in float64 and sends w = 1.
-        vec3 to_light = L.position.xyz - P;
-        float d = safe_length(to_light);
+        vec3 to_light = lights[i].position.xyz - P;
         VP = unit_or_zero(to_light);
-        float denominator = L.attenuation.x + L.attenuation.y * d + L.attenuation.z * d * d;
-        // Capped where the denominator vanishes (k0 = 0 at d = 0), so that
-        // att * 0 stays 0 instead of NaN; the clamped color is 1 there anyway.
-        att = denominator > MIN_ATTENUATION_DENOMINATOR ? 1.0 / denominator : 1.0 / MIN_ATTENUATION_DENOMINATOR;
+        if (IS_ATTENUATED(i)) {
+            float d = safe_length(to_light);
+            vec3 k = lights[i].attenuation.xyz;
+            float denominator = k.x + k.y * d + k.z * d * d;
+            // Capped where the denominator vanishes (k0 = 0 at d = 0), so that
+            // att * 0 stays 0 instead of NaN; the clamped color is 1 there anyway.
+            att = denominator > MIN_ATTENUATION_DENOMINATOR ? 1.0 / denominator : 1.0 / MIN_ATTENUATION_DENOMINATOR;
+        }
     }
     float spot = 1.0;
-    if (L.spot.x != 0.0) {
+    if (IS_SPOT(i)) {
         vec3 to_point = -VP;
-        vec3 axis = L.spot_direction.xyz;
+        vec3 axis = lights[i].spot_direction.xyz;
+        float cos_cutoff = lights[i].spot_direction.w;
         float c = dot(to_point, axis);
         // Inside the cone: angle <= cutoff, boundary included. Below 45 degrees
         // the test uses sin^2 of the angle (|to_point x axis|^2), which float32
         // resolves to about 1e-7 rad; cos(angle) near 1 only to about 3e-4 rad.
         bool inside;
-        if (L.spot_direction.w > 0.70710678) {
+        if (cos_cutoff > 0.70710678) {
             vec3 x = cross(to_point, axis);
-            inside = c > 0.0 && dot(x, x) <= L.spot.y;
+            inside = c > 0.0 && dot(x, x) <= lights[i].spot.y;
         } else {
-            inside = c >= L.spot_direction.w;
+            inside = c >= cos_cutoff;
         }
-        spot = inside ? cos_pow(to_point, axis, L.attenuation.w) : 0.0;
+        spot = inside ? cos_pow(to_point, axis, lights[i].attenuation.w) : 0.0;
     }
     return att * spot;
 }
 
 // The lit color of one covered pixel (before fog), per LIGHTING.md.
 vec4 light_surface(Surface s) {
-    vec3 primary = s.emission.rgb + color_mul(s.ambient.rgb, g.scene_ambient.rgb);
+    vec3 primary = HAS_EMISSION ? s.emission.rgb : vec3(0.0);
+    if (HAS_AMBIENT) primary += color_mul(s.ambient.rgb, g.scene_ambient.rgb);
     vec3 secondary = vec3(0.0);
-    vec3 VE = g.model.y != 0u ? unit_or_zero(-s.P) : vec3(0.0, 0.0, 1.0);
-    for (uint i = 0u; i < g.model.x; ++i) {
+    vec3 VE = LOCAL_VIEWER ? unit_or_zero(-s.P) : vec3(0.0, 0.0, 1.0);
+    [[unroll]] for (uint i = 0u; i < LIGHT_COUNT; ++i) {
         vec3 VP;
         float k = light_factor(i, s.P, VP);
         float ndl = dot(s.n, VP);
-        vec3 h = unit_or_zero(VP + VE);
-        vec3 ambient = color_mul(s.ambient.rgb, lights[i].ambient.rgb);
-        vec3 diffuse = max(ndl, 0.0) * color_mul(s.diffuse.rgb, lights[i].diffuse.rgb);
-        float f = ndl > 0.0 ? 1.0 : 0.0;
-        vec3 specular = f * cos_pow(s.n, h, s.shininess) * color_mul(s.specular.rgb, lights[i].specular.rgb);
+        vec3 lit = max(ndl, 0.0) * color_mul(s.diffuse.rgb, lights[i].diffuse.rgb);
+        if (HAS_AMBIENT) lit += color_mul(s.ambient.rgb, lights[i].ambient.rgb);
         // k is at most 1e30, the colors at most 2e37: the products may reach
         // inf, so saturate them before summing over lights.
-        primary += clamp(k * (ambient + diffuse), -COLOR_RANGE, COLOR_RANGE);
-        secondary += clamp(k * specular, -COLOR_RANGE, COLOR_RANGE);
+        primary += clamp(k * lit, -COLOR_RANGE, COLOR_RANGE);
+        if (HAS_SPECULAR) {
+            vec3 h = unit_or_zero(VP + VE);
+            float f = ndl > 0.0 ? 1.0 : 0.0;
+            vec3 specular = f * cos_pow(s.n, h, s.shininess) * color_mul(s.specular.rgb, lights[i].specular.rgb);
+            secondary += clamp(k * specular, -COLOR_RANGE, COLOR_RANGE);
+        }
     }
     vec3 rgb;
-    if (g.model.w == 0u) {
+    if (!SEPARATE_SPECULAR) {
         rgb = clamp(clamp(primary + secondary, 0.0, 1.0) * s.texel.rgb, 0.0, 1.0);
     } else {
         rgb = clamp(clamp(primary, 0.0, 1.0) * s.texel.rgb + clamp(secondary, 0.0, 1.0), 0.0, 1.0);
@@ -142,12 +178,12 @@ vec4 light_surface(Surface s) {
 
 // Fog (GL 2.1 section 3.10), applied to the clamped color; alpha is unchanged.
 vec4 apply_fog(vec4 color, vec3 P) {
-    if (g.fog_mode.x == FOG_NONE) return color;
-    float z = g.fog_mode.y == 0u ? abs(P.z) : safe_length(P);
+    if (FOG_MODE == FOG_NONE) return color;
+    float z = FOG_DISTANCE ? safe_length(P) : abs(P.z);
     float f;
-    if (g.fog_mode.x == FOG_LINEAR) {
+    if (FOG_MODE == FOG_LINEAR) {
         f = (g.fog_params.y - z) * g.fog_params.w;
-    } else if (g.fog_mode.x == FOG_EXP) {
+    } else if (FOG_MODE == FOG_EXP) {
         f = exp(-g.fog_params.z * z);
     } else {
         float t = g.fog_params.z * z;

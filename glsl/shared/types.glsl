@@ -57,11 +57,17 @@ struct GbufGlobals {
 #define FOG_EXP 2u
 #define FOG_EXP2 3u
 
-// G-buffer attachments of the exact layout (all RGBA32F):
-//   0: eye-space position xyz, facing code (FACING_*)
+// G-buffer attachments. The host passes the layout of a pipeline variant as
+// GBUFFER_CHANNELS and one GB_<CHANNEL> index per channel it has (see
+// src/renderer/features.rs); without them (the build-time check compile) the
+// exact, general layout applies:
+//   0: eye-space position xyz, facing code (FACING_*), plus 4 x material index
+//      when MATERIAL_TABLE is 1
 //   1: eye-space normal xyz (interpolated, not normalized), shininess
 //   2: ambient   3: diffuse (alpha = output alpha)   4: specular   5: emission
 //   6: base color texel (1,1,1,1 when untextured)
+#ifndef GBUFFER_CHANNELS
+#define GBUFFER_CHANNELS 7
 #define GB_POSITION 0
 #define GB_NORMAL 1
 #define GB_AMBIENT 2
@@ -69,3 +75,6 @@ struct GbufGlobals {
 #define GB_SPECULAR 4
 #define GB_EMISSION 5
 #define GB_TEXEL 6
+#define MATERIAL_TABLE 0
+#define F_TEXTURE 1
+#endif

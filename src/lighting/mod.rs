@@ -117,7 +117,7 @@ impl Default for LightModel {
 }
 
 /// GL_FOG_MODE.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum FogMode {
     /// `f = (end - z) / (end - start)`.
     Linear,
@@ -128,7 +128,7 @@ pub enum FogMode {
 }
 
 /// Which distance feeds the fog equation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum FogCoord {
     /// `z = |P.z|` (GL's usual choice).
     #[default]

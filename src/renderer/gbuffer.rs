@@ -9,6 +9,7 @@ use ash::vk;
 use glam::{DMat3, DMat4};
 use gpu_allocator::MemoryLocation;
 
+use super::features::Features;
 use super::gbuffer_pipeline::{create_pipeline, PipelineParts};
 use super::texture::GpuTexture;
 use crate::error::{Error, Result, VkContext};
@@ -44,7 +45,7 @@ pub struct GBufferPass {
 impl GBufferPass {
     /// Uploads the scene's meshes (device-local), materials and textures and
     /// builds the pipeline.
-    pub fn new(ctx: &Context, scene: &Scene) -> Result<Self> {
+    pub fn new(ctx: &Context, scene: &Scene, features: &Features) -> Result<Self> {
         let mut pass = GBufferPass {
             pipeline: PipelineParts::default(),
             pool: vk::DescriptorPool::null(),
@@ -55,7 +56,7 @@ impl GBufferPass {
             white: None,
             meshes: Vec::new(),
         };
-        match pass.build(ctx, scene) {
+        match pass.build(ctx, scene, features) {
             Ok(()) => Ok(pass),
             Err(e) => {
                 pass.destroy(ctx);
@@ -64,8 +65,8 @@ impl GBufferPass {
         }
     }
 
-    fn build(&mut self, ctx: &Context, scene: &Scene) -> Result<()> {
-        create_pipeline(ctx, &mut self.pipeline)?;
+    fn build(&mut self, ctx: &Context, scene: &Scene, features: &Features) -> Result<()> {
+        create_pipeline(ctx, &mut self.pipeline, features)?;
         let set_count = 2 + scene.textures.len() as u32;
         let size = |ty, descriptor_count| vk::DescriptorPoolSize {
             ty,
@@ -406,6 +407,18 @@ impl GBufferPass {
         unsafe { ctx.device.destroy_descriptor_pool(self.pool, None) };
         self.pipeline.destroy(ctx);
     }
+}
+
+/// The scene's materials as the GPU reads them (front and back per material).
+pub fn material_pairs(scene: &Scene) -> Vec<GpuMaterialPair> {
+    scene
+        .materials
+        .iter()
+        .map(|m| GpuMaterialPair {
+            front: gpu_material(&m.front),
+            back: gpu_material(&m.back),
+        })
+        .collect()
 }
 
 fn gpu_material(m: &Material) -> GpuMaterial {

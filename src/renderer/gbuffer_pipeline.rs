@@ -3,16 +3,12 @@
 //! pipeline for dynamic rendering into the exact G-buffer.
 use ash::vk;
 
+use super::features::Features;
 use super::targets::{COLOR_FORMAT, DEPTH_FORMAT};
 use crate::error::{Result, VkContext};
 use crate::gpu_types::{DrawConstants, Vertex};
-use crate::shader_defs::{
-    BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE, GBUFFER_COLOR_ATTACHMENTS,
-};
+use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE};
 use crate::vk::{shader_module, Context};
-
-const VERT_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.vert.spv"));
-const FRAG_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/gbuffer.frag.spv"));
 
 /// The pipeline objects; each handle is null until created, so a partly built
 /// value can be destroyed.
@@ -41,7 +37,11 @@ impl PipelineParts {
 }
 
 /// Creates the layouts and the pipeline into `parts`, one object at a time.
-pub fn create_pipeline(ctx: &Context, parts: &mut PipelineParts) -> Result<()> {
+pub fn create_pipeline(
+    ctx: &Context,
+    parts: &mut PipelineParts,
+    features: &Features,
+) -> Result<()> {
     let d = &ctx.device;
     let frag_vert = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
     let set0 = [
@@ -79,15 +79,22 @@ pub fn create_pipeline(ctx: &Context, parts: &mut PipelineParts) -> Result<()> {
     parts.layout =
         unsafe { d.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
     ctx.set_name(parts.layout, "gbuffer.layout");
-    let vert = shader_module(ctx, "gbuffer.vert", VERT_SPV)?;
-    let frag = match shader_module(ctx, "gbuffer.frag", FRAG_SPV) {
+    let defines = features.defines();
+    let vert = shader_module(
+        ctx,
+        "gbuffer.vert",
+        &super::shaders::compile("gbuffer.vert", &defines)?,
+    )?;
+    let frag_spirv = super::shaders::compile("gbuffer.frag", &defines);
+    let frag = match frag_spirv.and_then(|w| shader_module(ctx, "gbuffer.frag", &w)) {
         Ok(f) => f,
         Err(e) => {
             unsafe { d.destroy_shader_module(vert, None) };
             return Err(e);
         }
     };
-    let pipeline = build_graphics_pipeline(ctx, parts.layout, vert, frag);
+    let pipeline =
+        build_graphics_pipeline(ctx, parts.layout, vert, frag, features.channels().len());
     unsafe {
         d.destroy_shader_module(vert, None);
         d.destroy_shader_module(frag, None);
@@ -102,6 +109,7 @@ fn build_graphics_pipeline(
     layout: vk::PipelineLayout,
     vert: vk::ShaderModule,
     frag: vk::ShaderModule,
+    attachments: usize,
 ) -> Result<vk::Pipeline> {
     let stages = [
         vk::PipelineShaderStageCreateInfo::default()
@@ -149,7 +157,7 @@ fn build_graphics_pipeline(
         .depth_compare_op(vk::CompareOp::LESS);
     let blend_one = vk::PipelineColorBlendAttachmentState::default()
         .color_write_mask(vk::ColorComponentFlags::RGBA);
-    let blends = [blend_one; GBUFFER_COLOR_ATTACHMENTS as usize];
+    let blends = vec![blend_one; attachments];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
     let dynamic = [
         vk::DynamicState::VIEWPORT,
@@ -158,7 +166,7 @@ fn build_graphics_pipeline(
         vk::DynamicState::FRONT_FACE,
     ];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
-    let formats = [COLOR_FORMAT; GBUFFER_COLOR_ATTACHMENTS as usize];
+    let formats = vec![COLOR_FORMAT; attachments];
     let mut rendering = vk::PipelineRenderingCreateInfo::default()
         .color_attachment_formats(&formats)
         .depth_attachment_format(DEPTH_FORMAT);

@@ -114,15 +114,18 @@ pub fn shade_gbuffer(
         height: data.height,
     };
     let n = data.width as usize * data.height as usize;
-    if data.attachments.len() != super::gbuffer_data::ATTACHMENTS
+    if data.channels != super::features::ALL_CHANNELS
+        || data.table.is_some()
+        || data.attachments.len() != data.channels.len()
         || data.attachments.iter().any(|a| a.len() != n)
     {
         return Err(Error::Invalid(
-            "G-buffer planes do not match its size".into(),
+            "a host G-buffer uses the exact layout (GBufferData::from_points) and one value per pixel".into(),
         ));
     }
-    let targets = Targets::new(ctx, extent)?;
-    let result = LightingPass::new(ctx).and_then(|mut pass| {
+    let features = super::features::Features::general();
+    let targets = Targets::new(ctx, extent, &data.channels)?;
+    let result = LightingPass::new(ctx, &features, &[]).and_then(|mut pass| {
         let r = shade_with(ctx, &mut pass, &targets, params, data);
         pass.destroy(ctx);
         r
@@ -139,7 +142,7 @@ fn shade_with(
     data: &GBufferData,
 ) -> Result<Vec<[f32; 4]>> {
     let extent = targets.extent;
-    pass.bind_targets(ctx, targets);
+    pass.bind_targets(ctx, targets)?;
     pass.update(params, extent)?;
     let upload_bytes: Vec<u8> = data
         .attachments

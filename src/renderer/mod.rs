@@ -7,12 +7,14 @@
 //! them on drop. It borrows the [`Context`], which must outlive it.
 
 pub mod check;
+pub mod features;
 pub mod gbuffer;
 pub mod gbuffer_data;
 mod gbuffer_pipeline;
 pub mod host;
 pub mod output;
 pub mod shade;
+pub mod shaders;
 pub mod targets;
 mod texture;
 
@@ -30,6 +32,7 @@ use crate::scene::Scene;
 use crate::vk::sync::{transition, ImageTransition};
 use crate::vk::timing::Timestamps;
 use crate::vk::{Buffer, Context};
+use features::Features;
 use gbuffer::GBufferPass;
 use shade::LightingPass;
 use targets::Targets;
@@ -67,15 +70,15 @@ pub struct RenderOptions {
     pub read_gbuffer: bool,
 }
 
-impl RenderOptions {
-    /// Images read back: the output, plus the G-buffer attachments if asked.
-    fn planes(&self) -> usize {
-        1 + if self.read_gbuffer {
-            gbuffer_data::ATTACHMENTS
-        } else {
-            0
-        }
-    }
+/// Which pipeline renders a scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PipelineKind {
+    /// Every feature, decided at run time, and the exact 112-byte G-buffer.
+    General,
+    /// Only what the scene uses, compiled in, with the G-buffer layout that
+    /// follows ([`features::Features::of`]).
+    #[default]
+    Specialized,
 }
 
 /// Renders one scene: uploads its geometry once, then renders frames.
@@ -86,17 +89,28 @@ pub struct Renderer<'a> {
     gbuffer: Option<GBufferPass>,
     shade: Option<LightingPass>,
     timestamps: Option<Timestamps>,
+    features: Features,
 }
 
 impl<'a> Renderer<'a> {
-    /// Uploads `scene` and creates the passes and targets at its resolution.
+    /// Uploads `scene` and creates the passes (specialized for it) and the
+    /// targets at its resolution.
     pub fn new(ctx: &'a Context, scene: &Scene) -> Result<Self> {
+        Renderer::with_pipeline(ctx, scene, PipelineKind::Specialized)
+    }
+
+    /// Like [`Renderer::new`], with the pipeline chosen.
+    pub fn with_pipeline(ctx: &'a Context, scene: &Scene, kind: PipelineKind) -> Result<Self> {
         let extent = vk::Extent2D {
             width: scene.resolution[0],
             height: scene.resolution[1],
         };
         targets::check_extent(ctx, extent)
             .map_err(|e| Error::scene(&scene.source, "resolution", e.to_string()))?;
+        let features = match kind {
+            PipelineKind::General => Features::general(),
+            PipelineKind::Specialized => Features::of(scene),
+        };
         let mut r = Renderer {
             ctx,
             scene: scene.clone(),
@@ -104,18 +118,41 @@ impl<'a> Renderer<'a> {
             gbuffer: None,
             shade: None,
             timestamps: None,
+            features,
         };
-        r.targets = Some(Targets::new(ctx, extent).map_err(|e| match e {
+        let channels = r.features.channels();
+        r.targets = Some(Targets::new(ctx, extent, &channels).map_err(|e| match e {
             // Out of memory for the targets: the resolution is what to change.
             Error::Allocation(reason) => Error::scene(&scene.source, "resolution", reason),
             e => e,
         })?);
-        r.gbuffer = Some(GBufferPass::new(ctx, scene)?);
-        let shade = LightingPass::new(ctx)?;
-        shade.bind_targets(ctx, r.targets());
-        r.shade = Some(shade);
+        r.gbuffer = Some(GBufferPass::new(ctx, scene, &r.features)?);
+        let table = if r.features.material_table {
+            gbuffer::material_pairs(scene)
+        } else {
+            Vec::new()
+        };
+        r.shade = Some(LightingPass::new(ctx, &r.features, &table)?);
+        r.shade
+            .as_ref()
+            .expect("just created")
+            .bind_targets(ctx, r.targets())?;
         r.timestamps = Timestamps::new(ctx, 2)?;
         Ok(r)
+    }
+
+    /// Images read back: the output, plus the G-buffer attachments if asked.
+    fn planes(&self, options: RenderOptions) -> usize {
+        1 + if options.read_gbuffer {
+            self.features.channels().len()
+        } else {
+            0
+        }
+    }
+
+    /// The features the pipeline supports (what it compiled in, when specialized).
+    pub fn features(&self) -> &Features {
+        &self.features
     }
 
     fn targets(&self) -> &Targets {
@@ -130,8 +167,19 @@ impl<'a> Renderer<'a> {
     }
 
     /// Replaces the lights, light model, fog and background for later frames.
-    pub fn set_lighting(&mut self, lighting: LightingParams) {
+    /// A specialized pipeline accepts only lighting with the same features it
+    /// was compiled for (light kinds, local viewer, color control, fog mode);
+    /// anything else is an error, and nothing is changed.
+    pub fn set_lighting(&mut self, lighting: LightingParams) -> Result<()> {
+        if !self.features.supports(&lighting) {
+            return Err(Error::Invalid(
+                "the new lighting uses features the specialized pipeline left out; \
+                 create a new renderer (or use PipelineKind::General)"
+                    .into(),
+            ));
+        }
         self.scene.lighting = lighting;
+        Ok(())
     }
 
     /// Renders a frame and reads it back (blocking).
@@ -143,7 +191,7 @@ impl<'a> Renderer<'a> {
         let readback = Buffer::new(
             ctx,
             "frame.readback",
-            options.planes() as u64 * pixels * 16,
+            self.planes(options) as u64 * pixels * 16,
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
@@ -208,12 +256,26 @@ impl<'a> Renderer<'a> {
             }
             None => (None, None),
         };
-        let mut planes = host::split_planes(readback, extent, options.planes())?;
+        let mut planes = host::split_planes(readback, extent, self.planes(options))?;
         let pixels = planes.remove(0);
+        let table = self
+            .features
+            .material_table
+            .then(|| gbuffer_data::MaterialTable {
+                faces: self
+                    .scene
+                    .materials
+                    .iter()
+                    .map(|m| (m.front, m.back))
+                    .collect(),
+                two_side: self.features.two_side,
+            });
         let gbuffer = options.read_gbuffer.then_some(GBufferData {
             width: extent.width,
             height: extent.height,
+            channels: self.features.channels(),
             attachments: planes,
+            table,
         });
         Ok(Frame {
             width: extent.width,

@@ -3,7 +3,7 @@
 //! extension; and G-buffer dumps as one EXR per attachment.
 use std::path::{Path, PathBuf};
 
-use super::gbuffer_data::{GBufferData, ATTACHMENT_NAMES};
+use super::gbuffer_data::GBufferData;
 use crate::error::{Error, Result};
 
 /// The output formats.
@@ -75,7 +75,8 @@ pub fn save_gbuffer(path: &Path, g: &GBufferData) -> Result<Vec<PathBuf>> {
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("frame");
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut written = Vec::new();
-    for (name, plane) in ATTACHMENT_NAMES.iter().zip(&g.attachments) {
+    for (channel, plane) in g.channels.iter().zip(&g.attachments) {
+        let name = channel.name();
         let file = dir.join(format!("{stem}.gbuffer.{name}.exr"));
         save(&file, g.width, g.height, plane)?;
         written.push(file);

@@ -8,17 +8,16 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::features::Features;
 use super::targets::Targets;
 use crate::error::{Result, VkContext};
-use crate::gpu_types::{GpuLight, ShadeGlobals, ShadeUniforms};
+use crate::gpu_types::{GpuLight, GpuMaterialPair, ShadeGlobals, ShadeUniforms};
 use crate::lighting::{ColorControl, FogCoord, FogMode, LightingParams};
 use crate::shader_defs::{
-    BINDING_SHADE_GBUFFER0, BINDING_SHADE_OUTPUT, BINDING_SHADE_UNIFORMS,
-    GBUFFER_COLOR_ATTACHMENTS, MAX_GL_LIGHTS, SHADE_GROUP_X, SHADE_GROUP_Y,
+    BINDING_SHADE_GBUFFER0, BINDING_SHADE_MATERIALS, BINDING_SHADE_OUTPUT, BINDING_SHADE_UNIFORMS,
+    MAX_GL_LIGHTS, SHADE_GROUP_X, SHADE_GROUP_Y,
 };
 use crate::vk::{shader_module, Buffer, Context};
-
-const SHADE_SPV: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/shade.comp.spv"));
 
 /// The compute lighting pass.
 pub struct LightingPass {
@@ -28,12 +27,17 @@ pub struct LightingPass {
     pool: vk::DescriptorPool,
     set: vk::DescriptorSet,
     uniforms: Option<Buffer>,
+    table: Option<Buffer>,
+    table_view: vk::BufferView,
+    channels: u32,
 }
 
 impl LightingPass {
-    /// Creates the pipeline and its descriptor set. A failure half way
-    /// destroys what was built.
-    pub fn new(ctx: &Context) -> Result<Self> {
+    /// Creates the variant of `features` (its G-buffer layout and, when
+    /// specialized, its compiled-in features) and its descriptor set. With a
+    /// material table, `materials` fills it. A failure half way destroys what
+    /// was built.
+    pub fn new(ctx: &Context, features: &Features, materials: &[GpuMaterialPair]) -> Result<Self> {
         let mut pass = LightingPass {
             set_layout: vk::DescriptorSetLayout::null(),
             layout: vk::PipelineLayout::null(),
@@ -41,8 +45,11 @@ impl LightingPass {
             pool: vk::DescriptorPool::null(),
             set: vk::DescriptorSet::null(),
             uniforms: None,
+            table: None,
+            table_view: vk::BufferView::null(),
+            channels: features.channels().len() as u32,
         };
-        match pass.build(ctx) {
+        match pass.build(ctx, features, materials) {
             Ok(()) => Ok(pass),
             Err(e) => {
                 pass.destroy(ctx);
@@ -51,8 +58,13 @@ impl LightingPass {
         }
     }
 
-    fn build(&mut self, ctx: &Context) -> Result<()> {
-        let bindings = [
+    fn build(
+        &mut self,
+        ctx: &Context,
+        features: &Features,
+        materials: &[GpuMaterialPair],
+    ) -> Result<()> {
+        let mut bindings = vec![
             binding(
                 BINDING_SHADE_UNIFORMS,
                 vk::DescriptorType::UNIFORM_BUFFER,
@@ -61,10 +73,17 @@ impl LightingPass {
             binding(
                 BINDING_SHADE_GBUFFER0,
                 vk::DescriptorType::STORAGE_IMAGE,
-                GBUFFER_COLOR_ATTACHMENTS,
+                self.channels,
             ),
             binding(BINDING_SHADE_OUTPUT, vk::DescriptorType::STORAGE_IMAGE, 1),
         ];
+        if features.material_table {
+            bindings.push(binding(
+                BINDING_SHADE_MATERIALS,
+                vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+                1,
+            ));
+        }
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         let d = &ctx.device;
         // SAFETY: valid device and create infos (for all unsafe calls below).
@@ -76,7 +95,8 @@ impl LightingPass {
         self.layout =
             unsafe { d.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
         ctx.set_name(self.layout, "shade.layout");
-        let module = shader_module(ctx, "shade.comp", SHADE_SPV)?;
+        let spirv = super::shaders::compile("shade.comp", &features.defines())?;
+        let module = shader_module(ctx, "shade.comp", &spirv)?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
@@ -98,7 +118,11 @@ impl LightingPass {
             },
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_IMAGE,
-                descriptor_count: GBUFFER_COLOR_ATTACHMENTS + 1,
+                descriptor_count: self.channels + 1,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+                descriptor_count: 1,
             },
         ];
         let pool_info = vk::DescriptorPoolCreateInfo::default()
@@ -126,11 +150,58 @@ impl LightingPass {
             .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
             .buffer_info(&buffer_info);
         unsafe { d.update_descriptor_sets(&[write], &[]) };
+        if features.material_table {
+            self.build_table(ctx, materials)?;
+        }
+        Ok(())
+    }
+
+    /// The material table as a uniform texel buffer (RGBA32F), one of the fast
+    /// paths for per-pixel lookups on lavapipe.
+    fn build_table(&mut self, ctx: &Context, materials: &[GpuMaterialPair]) -> Result<()> {
+        let one = [GpuMaterialPair::default()];
+        let materials = if materials.is_empty() {
+            &one[..]
+        } else {
+            materials
+        };
+        let usage = vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER;
+        let table = Buffer::device_local(
+            ctx,
+            "shade.materials",
+            bytemuck::cast_slice(materials),
+            usage,
+        )?;
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(table.raw)
+            .format(vk::Format::R32G32B32A32_SFLOAT)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        self.table = Some(table);
+        // SAFETY: the buffer was created with UNIFORM_TEXEL_BUFFER usage.
+        self.table_view =
+            unsafe { ctx.device.create_buffer_view(&info, None) }.vk("vkCreateBufferView")?;
+        ctx.set_name(self.table_view, "shade.materials");
+        let views = [self.table_view];
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(BINDING_SHADE_MATERIALS)
+            .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+            .texel_buffer_view(&views);
+        // SAFETY: the set is not in use yet.
+        unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
         Ok(())
     }
 
     /// Points the descriptor set at `targets` (call again after a resize).
-    pub fn bind_targets(&self, ctx: &Context, targets: &Targets) {
+    pub fn bind_targets(&self, ctx: &Context, targets: &Targets) -> Result<()> {
+        if targets.gbuffer.len() as u32 != self.channels {
+            return Err(crate::Error::Invalid(format!(
+                "the lighting pass reads {} G-buffer attachments, the targets have {}",
+                self.channels,
+                targets.gbuffer.len()
+            )));
+        }
         let gbuffer: Vec<vk::DescriptorImageInfo> = targets
             .gbuffer
             .iter()
@@ -160,6 +231,7 @@ impl LightingPass {
         // SAFETY: the set is not in use by a pending submission (the renderer
         // waits for each frame).
         unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
+        Ok(())
     }
 
     /// Writes the lights and light model for the next dispatch.
@@ -204,8 +276,10 @@ impl LightingPass {
             ctx.device
                 .destroy_descriptor_set_layout(self.set_layout, None);
         }
-        if let Some(u) = self.uniforms {
-            u.destroy(ctx);
+        // SAFETY: no pending submission uses the view.
+        unsafe { ctx.device.destroy_buffer_view(self.table_view, None) };
+        for b in [self.uniforms, self.table].into_iter().flatten() {
+            b.destroy(ctx);
         }
     }
 }

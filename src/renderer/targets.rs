@@ -2,7 +2,8 @@
 //! the RGBA32F lighting output, all at one size.
 use ash::vk;
 
-use super::gbuffer_data::{ATTACHMENTS, ATTACHMENT_NAMES};
+use super::features::Channel;
+use super::gbuffer_data::ATTACHMENTS;
 use crate::error::{Error, Result};
 use crate::vk::{Context, Image};
 
@@ -15,7 +16,9 @@ pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 pub struct Targets {
     /// Size.
     pub extent: vk::Extent2D,
-    /// G-buffer attachments (see `glsl/shared/types.glsl` for the layout).
+    /// What each G-buffer attachment holds.
+    pub channels: Vec<Channel>,
+    /// G-buffer attachments, one per channel.
     pub gbuffer: Vec<Image>,
     /// Depth buffer.
     pub depth: Image,
@@ -26,7 +29,7 @@ pub struct Targets {
 impl Targets {
     /// Creates the targets; fails with a clear error when the size exceeds the
     /// device's limits or a format is unsupported.
-    pub fn new(ctx: &Context, extent: vk::Extent2D) -> Result<Self> {
+    pub fn new(ctx: &Context, extent: vk::Extent2D, channels: &[Channel]) -> Result<Self> {
         check_limits(ctx)?;
         check_extent(ctx, extent)?;
         check_format(
@@ -43,12 +46,12 @@ impl Targets {
             | vk::ImageUsageFlags::STORAGE
             | vk::ImageUsageFlags::TRANSFER_SRC
             | vk::ImageUsageFlags::TRANSFER_DST;
-        let mut gbuffer = Vec::with_capacity(ATTACHMENTS);
+        let mut gbuffer = Vec::with_capacity(channels.len());
         let mut made = || -> Result<(Image, Image)> {
-            for name in ATTACHMENT_NAMES {
+            for c in channels {
                 gbuffer.push(Image::new(
                     ctx,
-                    &format!("gbuffer.{name}"),
+                    &format!("gbuffer.{}", c.name()),
                     COLOR_FORMAT,
                     extent,
                     usage,
@@ -79,6 +82,7 @@ impl Targets {
         match made() {
             Ok((depth, output)) => Ok(Targets {
                 extent,
+                channels: channels.to_vec(),
                 gbuffer,
                 depth,
                 output,

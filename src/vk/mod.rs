@@ -16,11 +16,9 @@ use ash::vk;
 
 use crate::error::{Result, VkContext};
 
-/// Creates a shader module from SPIR-V bytes (as written by `build.rs`).
-pub fn shader_module(ctx: &Context, name: &str, spirv: &[u8]) -> Result<vk::ShaderModule> {
-    let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
-        .map_err(|e| crate::Error::Invalid(format!("{name}: invalid SPIR-V: {e}")))?;
-    let info = vk::ShaderModuleCreateInfo::default().code(&words);
+/// Creates a shader module from SPIR-V words.
+pub fn shader_module(ctx: &Context, name: &str, words: &[u32]) -> Result<vk::ShaderModule> {
+    let info = vk::ShaderModuleCreateInfo::default().code(words);
     // SAFETY: valid SPIR-V words produced by shaderc.
     let module =
         unsafe { ctx.device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;

@@ -1,0 +1,374 @@
+//! Scene analysis: the set of lighting features a scene actually uses, the
+//! G-buffer layout that follows from it, and the shader defines that let the
+//! driver's compiler remove everything else.
+//!
+//! The general pipeline is the same shaders with every feature on and the
+//! light count, light kinds and modes read from uniforms at run time.
+use std::fmt::Write as _;
+
+use crate::lighting::{ColorControl, FogCoord, FogMode, Light, LightingParams};
+use crate::scene::{ColorMaterialMode, Scene};
+use crate::shader_defs::MAX_GL_LIGHTS;
+
+/// One G-buffer channel (an RGBA32F attachment).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Channel {
+    /// Eye-space position; w: facing code (plus 4 × material index with a material table).
+    Position,
+    /// Eye-space normal; w: shininess (per-pixel materials only).
+    Normal,
+    /// Ambient color of the visible face.
+    Ambient,
+    /// Diffuse color of the visible face (its alpha is the output alpha).
+    Diffuse,
+    /// Specular color of the visible face.
+    Specular,
+    /// Emission of the visible face.
+    Emission,
+    /// Base color texel.
+    Texel,
+}
+
+impl Channel {
+    /// Name used in messages, debug names and G-buffer dumps.
+    pub fn name(self) -> &'static str {
+        match self {
+            Channel::Position => "position",
+            Channel::Normal => "normal",
+            Channel::Ambient => "ambient",
+            Channel::Diffuse => "diffuse",
+            Channel::Specular => "specular",
+            Channel::Emission => "emission",
+            Channel::Texel => "texel",
+        }
+    }
+
+    fn define(self) -> &'static str {
+        match self {
+            Channel::Position => "GB_POSITION",
+            Channel::Normal => "GB_NORMAL",
+            Channel::Ambient => "GB_AMBIENT",
+            Channel::Diffuse => "GB_DIFFUSE",
+            Channel::Specular => "GB_SPECULAR",
+            Channel::Emission => "GB_EMISSION",
+            Channel::Texel => "GB_TEXEL",
+        }
+    }
+}
+
+/// Every channel, in attachment order: the exact, general layout.
+pub const ALL_CHANNELS: [Channel; 7] = [
+    Channel::Position,
+    Channel::Normal,
+    Channel::Ambient,
+    Channel::Diffuse,
+    Channel::Specular,
+    Channel::Emission,
+    Channel::Texel,
+];
+
+/// Kind bits of one light, for the specialized shader.
+const KIND_POSITIONAL: u32 = 1;
+const KIND_SPOT: u32 = 2;
+const KIND_ATTENUATED: u32 = 4;
+
+/// The features a pipeline supports. [`Features::general`] has all of them;
+/// [`Features::of`] only what a scene uses.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Features {
+    /// False for the general pipeline: light count, kinds and modes come from
+    /// uniforms at run time instead of being compiled in.
+    pub specialized: bool,
+    /// Per light: positional, spot and attenuated bits (specialized only).
+    pub light_kinds: Vec<u32>,
+    /// GL_LIGHT_MODEL_LOCAL_VIEWER.
+    pub local_viewer: bool,
+    /// Two-sided lighting with back faces that can show.
+    pub two_side: bool,
+    /// GL_SEPARATE_SPECULAR_COLOR.
+    pub separate_specular: bool,
+    /// Fog mode and coordinate, if any.
+    pub fog: Option<(FogMode, FogCoord)>,
+    /// Some ambient term can be nonzero.
+    pub ambient: bool,
+    /// Some specular term can be nonzero.
+    pub specular: bool,
+    /// Some emission is nonzero.
+    pub emission: bool,
+    /// Some mesh is textured.
+    pub texture: bool,
+    /// Materials are uniform per mesh: the G-buffer stores a material index and
+    /// the lighting pass reads the coefficients from a table.
+    pub material_table: bool,
+}
+
+impl Features {
+    /// Everything on, decided at run time: the all-features pipeline.
+    pub fn general() -> Self {
+        Features {
+            specialized: false,
+            light_kinds: Vec::new(),
+            local_viewer: true,
+            two_side: true,
+            separate_specular: true,
+            fog: None,
+            ambient: true,
+            specular: true,
+            emission: true,
+            texture: true,
+            material_table: false,
+        }
+    }
+
+    /// What `scene` uses.
+    pub fn of(scene: &Scene) -> Self {
+        let l = &scene.lighting;
+        let faces = || scene.materials.iter().flat_map(|m| [&m.front, &m.back]);
+        let rgb_nonzero = |c: &[f32; 4]| c[..3].iter().any(|v| *v != 0.0);
+        let used_mesh = |mesh: &crate::scene::Mesh| !mesh.indices.is_empty();
+        let cm = scene.color_material.filter(|_| {
+            scene
+                .meshes
+                .iter()
+                .any(|m| used_mesh(m) && m.colors.is_some())
+        });
+        let cm_sets = |modes: &[ColorMaterialMode]| cm.is_some_and(|c| modes.contains(&c.mode));
+        let back_faces = scene.materials.iter().any(|m| m.double_sided)
+            || scene
+                .meshes
+                .iter()
+                .any(|m| glam::DMat3::from_mat4(m.world).determinant() == 0.0);
+        let any_light = |f: &dyn Fn(&Light) -> bool| l.lights.iter().any(f);
+        let ambient_in =
+            any_light(&|x| rgb_nonzero(&x.ambient)) || rgb_nonzero(&l.light_model.ambient);
+        let ambient_cm = cm_sets(&[
+            ColorMaterialMode::Ambient,
+            ColorMaterialMode::AmbientAndDiffuse,
+        ]);
+        let specular_cm = cm_sets(&[ColorMaterialMode::Specular]);
+        Features {
+            specialized: true,
+            light_kinds: l.lights.iter().map(light_kind).collect(),
+            local_viewer: l.light_model.local_viewer,
+            two_side: l.light_model.two_side && back_faces,
+            separate_specular: l.light_model.color_control == ColorControl::SeparateSpecular,
+            fog: l.fog.map(|f| (f.mode, f.coord)),
+            ambient: ambient_in && (ambient_cm || faces().any(|m| rgb_nonzero(&m.ambient))),
+            specular: any_light(&|x| rgb_nonzero(&x.specular))
+                && (specular_cm || faces().any(|m| rgb_nonzero(&m.specular))),
+            emission: cm_sets(&[ColorMaterialMode::Emission])
+                || faces().any(|m| rgb_nonzero(&m.emission)),
+            texture: scene.meshes.iter().any(|m| {
+                used_mesh(m)
+                    && m.texcoords.is_some()
+                    && scene
+                        .materials
+                        .get(m.material)
+                        .is_some_and(|x| x.base_color_texture.is_some())
+            }),
+            material_table: cm.is_none(),
+        }
+    }
+
+    /// The G-buffer channels this pipeline writes and reads, in attachment order.
+    pub fn channels(&self) -> Vec<Channel> {
+        let mut c = vec![Channel::Position, Channel::Normal];
+        if !self.material_table {
+            if self.ambient {
+                c.push(Channel::Ambient);
+            }
+            c.push(Channel::Diffuse);
+            if self.specular {
+                c.push(Channel::Specular);
+            }
+            if self.emission {
+                c.push(Channel::Emission);
+            }
+        }
+        if self.texture {
+            c.push(Channel::Texel);
+        }
+        c
+    }
+
+    /// Bytes per pixel of the color attachments (RGBA32F each).
+    pub fn gbuffer_bytes_per_pixel(&self) -> u32 {
+        16 * self.channels().len() as u32
+    }
+
+    /// The macros handed to shaderc for both passes.
+    pub fn defines(&self) -> Vec<(String, String)> {
+        let mut d: Vec<(String, String)> = Vec::new();
+        let mut set = |k: &str, v: String| d.push((k.to_string(), v));
+        let channels = self.channels();
+        set("GBUFFER_CHANNELS", channels.len().to_string());
+        for (i, c) in channels.iter().enumerate() {
+            set(c.define(), i.to_string());
+        }
+        set("MATERIAL_TABLE", (self.material_table as u32).to_string());
+        set("F_TEXTURE", (self.texture as u32).to_string());
+        if self.specialized {
+            set("SPECIALIZED", "1".into());
+            set("SPEC_LIGHT_COUNT", self.light_kinds.len().to_string());
+            let kinds = |bit: u32| {
+                self.light_kinds
+                    .iter()
+                    .enumerate()
+                    .fold(0u32, |m, (i, k)| m | (((k & bit) != 0) as u32) << i)
+            };
+            set(
+                "SPEC_POSITIONAL_MASK",
+                format!("{}u", kinds(KIND_POSITIONAL)),
+            );
+            set("SPEC_SPOT_MASK", format!("{}u", kinds(KIND_SPOT)));
+            set(
+                "SPEC_ATTENUATED_MASK",
+                format!("{}u", kinds(KIND_ATTENUATED)),
+            );
+            set("SPEC_LOCAL_VIEWER", (self.local_viewer as u32).to_string());
+            set("SPEC_TWO_SIDE", (self.two_side as u32).to_string());
+            set(
+                "SPEC_SEPARATE_SPECULAR",
+                (self.separate_specular as u32).to_string(),
+            );
+            let fog = match self.fog.map(|f| f.0) {
+                None => 0,
+                Some(FogMode::Linear) => 1,
+                Some(FogMode::Exp) => 2,
+                Some(FogMode::Exp2) => 3,
+            };
+            set("SPEC_FOG_MODE", format!("{fog}u"));
+            set(
+                "SPEC_FOG_COORD",
+                (self.fog.is_some_and(|f| f.1 == FogCoord::EyeDistance) as u32).to_string(),
+            );
+            set("SPEC_AMBIENT", (self.ambient as u32).to_string());
+            set("SPEC_SPECULAR", (self.specular as u32).to_string());
+            set("SPEC_EMISSION", (self.emission as u32).to_string());
+        }
+        d
+    }
+
+    /// Checks that this (specialized) feature set can render `lighting`, e.g.
+    /// after [`crate::renderer::Renderer::set_lighting`] changed the lights.
+    pub fn supports(&self, lighting: &LightingParams) -> bool {
+        if !self.specialized {
+            return lighting.lights.len() <= MAX_GL_LIGHTS as usize;
+        }
+        let kinds: Vec<u32> = lighting.lights.iter().map(light_kind).collect();
+        let lm = &lighting.light_model;
+        kinds == self.light_kinds
+            && lm.local_viewer == self.local_viewer
+            && (lm.color_control == ColorControl::SeparateSpecular) == self.separate_specular
+            && lighting.fog.map(|f| (f.mode, f.coord)) == self.fog
+    }
+
+    /// A human-readable account: what is in, what was left out and why, and
+    /// the G-buffer layout.
+    pub fn explain(&self) -> String {
+        let mut s = String::new();
+        if !self.specialized {
+            let _ = writeln!(
+                s,
+                "pipeline: general (every feature, decided at run time from uniforms)"
+            );
+        } else {
+            let _ = writeln!(s, "pipeline: specialized for this scene");
+            let n = self.light_kinds.len();
+            let count = |bit: u32| self.light_kinds.iter().filter(|k| *k & bit != 0).count();
+            let _ = writeln!(
+                s,
+                "  lights: {n} ({} directional, {} positional, {} spot, {} with attenuation other than 1); \
+                 {} unused light slots left out",
+                n - count(KIND_POSITIONAL),
+                count(KIND_POSITIONAL),
+                count(KIND_SPOT),
+                count(KIND_ATTENUATED),
+                MAX_GL_LIGHTS as usize - n
+            );
+            let onoff = |b: bool| if b { "on" } else { "off" };
+            let _ = writeln!(s, "  local viewer: {}", onoff(self.local_viewer));
+            let _ = writeln!(
+                s,
+                "  two-sided lighting: {} (needs two_side and a face that can show its back)",
+                onoff(self.two_side)
+            );
+            let _ = writeln!(s, "  separate specular: {}", onoff(self.separate_specular));
+            let _ = writeln!(
+                s,
+                "  fog: {}",
+                self.fog
+                    .map(|f| format!("{:?}, {:?}", f.0, f.1))
+                    .unwrap_or("off".into())
+            );
+            let _ = writeln!(
+                s,
+                "  ambient terms: {}",
+                if self.ambient {
+                    "on"
+                } else {
+                    "left out: no material ambient meets a nonzero scene or light ambient"
+                }
+            );
+            let _ = writeln!(
+                s,
+                "  specular terms: {}",
+                if self.specular {
+                    "on"
+                } else {
+                    "left out: no material specular meets a nonzero light specular"
+                }
+            );
+            let _ = writeln!(
+                s,
+                "  emission: {}",
+                if self.emission {
+                    "on"
+                } else {
+                    "left out: every emission is 0"
+                }
+            );
+        }
+        let _ = writeln!(
+            s,
+            "  texture: {}",
+            if self.texture {
+                "on"
+            } else {
+                "left out: no textured mesh"
+            }
+        );
+        let _ = writeln!(
+            s,
+            "  materials: {}",
+            if self.material_table {
+                "a table indexed per pixel (materials are uniform per mesh)"
+            } else {
+                "per-pixel coefficients in the G-buffer"
+            }
+        );
+        let names: Vec<&str> = self.channels().iter().map(|c| c.name()).collect();
+        let _ = writeln!(
+            s,
+            "G-buffer: {} x RGBA32F ({}) = {} bytes per pixel (the general layout: 112)",
+            names.len(),
+            names.join(", "),
+            self.gbuffer_bytes_per_pixel()
+        );
+        s
+    }
+}
+
+fn light_kind(l: &Light) -> u32 {
+    let mut k = 0;
+    if !l.is_directional() {
+        k |= KIND_POSITIONAL;
+        if l.attenuation != [1.0, 0.0, 0.0] {
+            k |= KIND_ATTENUATED;
+        }
+    }
+    if l.spot_cutoff != 180.0 {
+        k |= KIND_SPOT;
+    }
+    k
+}

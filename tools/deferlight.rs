@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
 use clap::{Parser, Subcommand};
-use deferlight::renderer::{check, output, RenderOptions, Renderer};
+use deferlight::renderer::{check, output, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::{self, LoadOverrides};
 use deferlight::vk::{Context, ContextOptions, Validation};
 
@@ -74,6 +74,28 @@ struct RenderArgs {
     /// Compare the frame with the float64 CPU reference and print the error.
     #[arg(long)]
     check: bool,
+    /// `specialized` (default): only what the scene uses, compiled in, and the
+    /// G-buffer layout that follows; `general`: every feature, decided at run time.
+    #[arg(long, value_enum, default_value_t = Pipeline::Specialized)]
+    pipeline: Pipeline,
+    /// Print the feature set, what was left out and why, and the G-buffer layout.
+    #[arg(long)]
+    explain: bool,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Pipeline {
+    General,
+    Specialized,
+}
+
+impl From<Pipeline> for PipelineKind {
+    fn from(p: Pipeline) -> Self {
+        match p {
+            Pipeline::General => PipelineKind::General,
+            Pipeline::Specialized => PipelineKind::Specialized,
+        }
+    }
 }
 
 fn main() {
@@ -196,7 +218,10 @@ fn render(args: RenderArgs) -> Result<()> {
         scene.lighting.lights.len()
     );
     {
-        let mut renderer = Renderer::new(&ctx, &scene)?;
+        let mut renderer = Renderer::with_pipeline(&ctx, &scene, args.pipeline.into())?;
+        if args.explain {
+            print!("{}", renderer.features().explain());
+        }
         let want_gbuffer = args.dump_gbuffer || args.check;
         let frame = renderer.render(RenderOptions {
             read_gbuffer: want_gbuffer,

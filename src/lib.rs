@@ -12,6 +12,8 @@
 //! - [`renderer`]: the G-buffer pass and the lighting pass.
 #![warn(missing_docs)]
 
+/// The specialization benchmark (`deferlight bench`).
+pub mod bench;
 pub mod error;
 pub mod gpu_types;
 pub mod lighting;

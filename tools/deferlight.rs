@@ -30,6 +30,35 @@ enum Command {
     /// Run the numerical-stability catalogue against the float64 reference;
     /// exits non-zero if any case misses its bound or produces a non-finite pixel.
     Stability(StabilityArgs),
+    /// Benchmark the lighting pass, general against specialized pipeline.
+    Bench(BenchArgs),
+}
+
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// Scene files (default: assets/bench/*.json).
+    scenes: Vec<PathBuf>,
+    /// Timed runs per pipeline and scene.
+    #[arg(long, default_value_t = 25)]
+    runs: usize,
+    /// Untimed runs first (lavapipe compiles shaders at the first dispatch).
+    #[arg(long, default_value_t = 3)]
+    warmup: usize,
+    /// Override the scenes' width.
+    #[arg(long)]
+    width: Option<u32>,
+    /// Override the scenes' height.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Also write the table as Markdown.
+    #[arg(long)]
+    markdown: Option<PathBuf>,
+    /// Also write the table as CSV.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Use the first Vulkan device whose name contains this.
+    #[arg(long)]
+    device: Option<String>,
 }
 
 #[derive(clap::Args)]
@@ -103,6 +132,7 @@ fn main() {
     let result = match cli.command {
         Command::Render(args) => render(args),
         Command::Stability(args) => stability(args),
+        Command::Bench(args) => bench(args),
     };
     if let Err(e) = result {
         eprintln!("deferlight: error: {e:#}");
@@ -162,6 +192,56 @@ fn stability(args: StabilityArgs) -> Result<()> {
         "all {} cases within their bounds, no non-finite pixel",
         results.len()
     );
+    Ok(())
+}
+
+fn bench(args: BenchArgs) -> Result<()> {
+    if args.runs < 20 {
+        bail!("--runs must be at least 20 for a meaningful median");
+    }
+    let scenes = if args.scenes.is_empty() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bench");
+        let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .with_context(|| format!("reading {}", dir.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "json"))
+            .collect();
+        v.sort();
+        v
+    } else {
+        args.scenes.clone()
+    };
+    let mut options = ContextOptions::from_env();
+    if args.device.is_some() {
+        options.device_name = args.device.clone();
+    }
+    let ctx = Context::new(&options)?;
+    let device = ctx.device_name();
+    println!("device: {device}");
+    let overrides = LoadOverrides { width: args.width, height: args.height };
+    let mut rows = Vec::new();
+    for path in &scenes {
+        let scene = scene::load_with(path, &overrides)?;
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let r = deferlight::bench::run_scene(&ctx, &name, &scene, args.warmup, args.runs)?;
+        println!(
+            "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)",
+            r.resolution[0],
+            r.resolution[1],
+            r.bytes_per_pixel.0,
+            r.bytes_per_pixel.1,
+            r.shade.0.median,
+            r.shade.1.median,
+            r.shade_speedup()
+        );
+        rows.push(r);
+    }
+    if let Some(p) = &args.markdown {
+        std::fs::write(p, deferlight::bench::markdown(&rows, &device)).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.csv {
+        std::fs::write(p, deferlight::bench::csv(&rows)).with_context(|| format!("writing {}", p.display()))?;
+    }
     Ok(())
 }
 

@@ -4,6 +4,8 @@
 //!
 //! Usage: `cargo run --bin make-assets [-- --out assets]`
 
+#[path = "make_assets/bench_scenes.rs"]
+mod bench_scenes;
 #[path = "make_assets/default_scene.rs"]
 mod default_scene;
 #[path = "make_assets/gltf.rs"]
@@ -40,6 +42,9 @@ fn main() -> Result<()> {
     default_scene::write(&args.out)?;
     test_gltf::write(&tests)?;
     test_scenes::write(&tests)?;
+    let bench = args.out.join("bench");
+    std::fs::create_dir_all(&bench)?;
+    bench_scenes::write(&bench)?;
     eprintln!("wrote {}", args.out.display());
     Ok(())
 }

@@ -200,22 +200,25 @@ impl<'a> Renderer<'a> {
         result
     }
 
-    fn render_into(
+    /// Renders a frame without reading anything back and returns the pass
+    /// timings (for benchmarks).
+    pub fn render_timed(&mut self) -> Result<PassTimings> {
+        let start = Instant::now();
+        let (gbuffer_ms, shade_ms) = self.record_and_submit(None, RenderOptions::default())?;
+        Ok(PassTimings { gbuffer_ms, shade_ms, frame_ms: start.elapsed().as_secs_f64() * 1e3 })
+    }
+
+    /// Records and submits one frame (reading back into `readback` if given)
+    /// and waits for it; returns the G-buffer and lighting pass times.
+    fn record_and_submit(
         &mut self,
-        readback: &Buffer,
+        readback: Option<&Buffer>,
         options: RenderOptions,
-        start: Instant,
-    ) -> Result<Frame> {
+    ) -> Result<(Option<f64>, Option<f64>)> {
         let ctx = self.ctx;
         let extent = self.targets().extent;
-        self.gbuffer
-            .as_mut()
-            .expect("pass")
-            .update(&self.scene, extent)?;
-        self.shade
-            .as_mut()
-            .expect("pass")
-            .update(&self.scene.lighting, extent)?;
+        self.gbuffer.as_mut().expect("pass").update(&self.scene, extent)?;
+        self.shade.as_mut().expect("pass").update(&self.scene.lighting, extent)?;
         let (targets, gb, shade, ts) = (
             self.targets(),
             self.gbuffer.as_ref().expect("pass"),
@@ -242,20 +245,27 @@ impl<'a> Renderer<'a> {
             if let Some(ts) = ts {
                 ts.write(ctx, cmd, 1, true);
             }
-            let mut list = vec![&targets.output];
-            if options.read_gbuffer {
-                list.extend(targets.gbuffer.iter());
+            if let Some(readback) = readback {
+                let mut list = vec![&targets.output];
+                if options.read_gbuffer {
+                    list.extend(targets.gbuffer.iter());
+                }
+                host::record_readback(ctx, cmd, &list, readback);
             }
-            host::record_readback(ctx, cmd, &list, readback);
             Ok(())
         })?;
-        let (gbuffer_ms, shade_ms) = match &self.timestamps {
+        match &self.timestamps {
             Some(ts) => {
                 let ms = ts.read_ms(ctx)?;
-                (Some(ms[0]), Some(ms[1]))
+                Ok((Some(ms[0]), Some(ms[1])))
             }
-            None => (None, None),
-        };
+            None => Ok((None, None)),
+        }
+    }
+
+    fn render_into(&mut self, readback: &Buffer, options: RenderOptions, start: Instant) -> Result<Frame> {
+        let extent = self.targets().extent;
+        let (gbuffer_ms, shade_ms) = self.record_and_submit(Some(readback), options)?;
         let mut planes = host::split_planes(readback, extent, self.planes(options))?;
         let pixels = planes.remove(0);
         let table = self

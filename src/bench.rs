@@ -22,7 +22,11 @@ impl Stats {
     fn of(samples: &mut [f64]) -> Stats {
         samples.sort_by(f64::total_cmp);
         let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
-        Stats { median: at(0.5), p10: at(0.1), p90: at(0.9) }
+        Stats {
+            median: at(0.5),
+            p10: at(0.1),
+            p90: at(0.9),
+        }
     }
 }
 
@@ -54,7 +58,13 @@ impl BenchRow {
 
 /// Benchmarks one scene: `warmup` untimed frames per pipeline (lavapipe
 /// compiles shaders at the first dispatch), then `runs` timed frames each.
-pub fn run_scene(ctx: &Context, name: &str, scene: &Scene, warmup: usize, runs: usize) -> Result<BenchRow> {
+pub fn run_scene(
+    ctx: &Context,
+    name: &str,
+    scene: &Scene,
+    warmup: usize,
+    runs: usize,
+) -> Result<BenchRow> {
     let mut general = Renderer::with_pipeline(ctx, scene, PipelineKind::General)?;
     let mut special = Renderer::with_pipeline(ctx, scene, PipelineKind::Specialized)?;
     for _ in 0..warmup {
@@ -75,7 +85,10 @@ pub fn run_scene(ctx: &Context, name: &str, scene: &Scene, warmup: usize, runs: 
         scene: name.into(),
         resolution: scene.resolution,
         lights: scene.lighting.lights.len(),
-        bytes_per_pixel: (general.features().gbuffer_bytes_per_pixel(), special.features().gbuffer_bytes_per_pixel()),
+        bytes_per_pixel: (
+            general.features().gbuffer_bytes_per_pixel(),
+            special.features().gbuffer_bytes_per_pixel(),
+        ),
         shade: (Stats::of(&mut gs), Stats::of(&mut ss)),
         gbuffer: (Stats::of(&mut gg), Stats::of(&mut sg)),
         runs,

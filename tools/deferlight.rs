@@ -218,11 +218,17 @@ fn bench(args: BenchArgs) -> Result<()> {
     let ctx = Context::new(&options)?;
     let device = ctx.device_name();
     println!("device: {device}");
-    let overrides = LoadOverrides { width: args.width, height: args.height };
+    let overrides = LoadOverrides {
+        width: args.width,
+        height: args.height,
+    };
     let mut rows = Vec::new();
     for path in &scenes {
         let scene = scene::load_with(path, &overrides)?;
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let r = deferlight::bench::run_scene(&ctx, &name, &scene, args.warmup, args.runs)?;
         println!(
             "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)",
@@ -237,10 +243,12 @@ fn bench(args: BenchArgs) -> Result<()> {
         rows.push(r);
     }
     if let Some(p) = &args.markdown {
-        std::fs::write(p, deferlight::bench::markdown(&rows, &device)).with_context(|| format!("writing {}", p.display()))?;
+        std::fs::write(p, deferlight::bench::markdown(&rows, &device))
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.csv {
-        std::fs::write(p, deferlight::bench::csv(&rows)).with_context(|| format!("writing {}", p.display()))?;
+        std::fs::write(p, deferlight::bench::csv(&rows))
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(())
 }

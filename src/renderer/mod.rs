@@ -205,7 +205,11 @@ impl<'a> Renderer<'a> {
     pub fn render_timed(&mut self) -> Result<PassTimings> {
         let start = Instant::now();
         let (gbuffer_ms, shade_ms) = self.record_and_submit(None, RenderOptions::default())?;
-        Ok(PassTimings { gbuffer_ms, shade_ms, frame_ms: start.elapsed().as_secs_f64() * 1e3 })
+        Ok(PassTimings {
+            gbuffer_ms,
+            shade_ms,
+            frame_ms: start.elapsed().as_secs_f64() * 1e3,
+        })
     }
 
     /// Records and submits one frame (reading back into `readback` if given)
@@ -217,8 +221,14 @@ impl<'a> Renderer<'a> {
     ) -> Result<(Option<f64>, Option<f64>)> {
         let ctx = self.ctx;
         let extent = self.targets().extent;
-        self.gbuffer.as_mut().expect("pass").update(&self.scene, extent)?;
-        self.shade.as_mut().expect("pass").update(&self.scene.lighting, extent)?;
+        self.gbuffer
+            .as_mut()
+            .expect("pass")
+            .update(&self.scene, extent)?;
+        self.shade
+            .as_mut()
+            .expect("pass")
+            .update(&self.scene.lighting, extent)?;
         let (targets, gb, shade, ts) = (
             self.targets(),
             self.gbuffer.as_ref().expect("pass"),
@@ -263,7 +273,12 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    fn render_into(&mut self, readback: &Buffer, options: RenderOptions, start: Instant) -> Result<Frame> {
+    fn render_into(
+        &mut self,
+        readback: &Buffer,
+        options: RenderOptions,
+        start: Instant,
+    ) -> Result<Frame> {
         let extent = self.targets().extent;
         let (gbuffer_ms, shade_ms) = self.record_and_submit(Some(readback), options)?;
         let mut planes = host::split_planes(readback, extent, self.planes(options))?;

@@ -10,7 +10,13 @@ use std::path::Path;
 const RES: [u32; 2] = [1920, 1080];
 
 fn base() -> SceneFile {
-    let camera = Camera { eye: [0.0, 4.5, 3.5], target: [0.0, 0.3, -0.3], yfov_deg: 50.0, znear: 0.1, zfar: 50.0 };
+    let camera = Camera {
+        eye: [0.0, 4.5, 3.5],
+        target: [0.0, 0.3, -0.3],
+        yfov_deg: 50.0,
+        znear: 0.1,
+        zfar: 50.0,
+    };
     SceneFile::new("../tests/plane_sphere.gltf", RES, camera)
 }
 
@@ -23,13 +29,22 @@ fn ring(r: f64, y: f64) -> impl Iterator<Item = [f64; 3]> {
 }
 
 fn color(i: usize) -> [f64; 4] {
-    let c = [[0.5, 0.2, 0.2], [0.2, 0.5, 0.2], [0.2, 0.2, 0.5], [0.4, 0.4, 0.1]][i % 4];
+    let c = [
+        [0.5, 0.2, 0.2],
+        [0.2, 0.5, 0.2],
+        [0.2, 0.2, 0.5],
+        [0.4, 0.4, 0.1],
+    ][i % 4];
     [c[0], c[1], c[2], 1.0]
 }
 
 fn one_directional() -> SceneFile {
     let mut s = base();
-    s.lights = vec![Light::directional([-0.4, 0.8, 0.45]).colors(grey(0.05), [0.9, 0.9, 0.85, 1.0], grey(1.0))];
+    s.lights = vec![Light::directional([-0.4, 0.8, 0.45]).colors(
+        grey(0.05),
+        [0.9, 0.9, 0.85, 1.0],
+        grey(1.0),
+    )];
     s
 }
 
@@ -48,10 +63,21 @@ fn eight_spot_fog() -> SceneFile {
         .enumerate()
         .map(|(i, p)| {
             let d = [-p[0], -p[1], -p[2]];
-            Light::point(p, [1.0, 0.1, 0.02]).spot(d, 8.0, 35.0).colors(grey(0.02), color(i), grey(0.4))
+            Light::point(p, [1.0, 0.1, 0.02]).spot(d, 8.0, 35.0).colors(
+                grey(0.02),
+                color(i),
+                grey(0.4),
+            )
         })
         .collect();
-    s.fog = Some((Fog::Linear { start: 3.0, end: 12.0 }, [0.5, 0.55, 0.6, 1.0], false));
+    s.fog = Some((
+        Fog::Linear {
+            start: 3.0,
+            end: 12.0,
+        },
+        [0.5, 0.55, 0.6, 1.0],
+        false,
+    ));
     s
 }
 

@@ -1,0 +1,56 @@
+//! Error against run time: every G-buffer and shader-math variant measured on
+//! the same scenes against the float64 reference, next to CPU peers, written
+//! as a Markdown table, a CSV and one PNG plot per scene (`deferlight report`).
+//!
+//! The reference is evaluated on the exact geometry: the float32 G-buffer of
+//! the exact variant (the scene's own positions, normals and materials at each
+//! pixel center, to float32 precision), so the error of a variant includes
+//! what its G-buffer encoding loses.
+
+pub mod metrics;
+
+pub use metrics::{error_metrics, ErrorMetrics};
+
+/// Median and spread of a series of timings, in milliseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timing {
+    /// Median.
+    pub median: f64,
+    /// 10th percentile.
+    pub p10: f64,
+    /// 90th percentile.
+    pub p90: f64,
+}
+
+impl Timing {
+    /// From samples (sorted in place); all zero for an empty series.
+    pub fn of(samples: &mut [f64]) -> Timing {
+        if samples.is_empty() {
+            return Timing::default();
+        }
+        samples.sort_by(f64::total_cmp);
+        let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
+        Timing { median: at(0.5), p10: at(0.1), p90: at(0.9) }
+    }
+}
+
+/// One row of the report: one scene × one variant (or CPU peer).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Scene name.
+    pub scene: String,
+    /// Variant name, e.g. `exact`, `normal=oct16`, `cpu-f32-rayon`.
+    pub variant: String,
+    /// What runs it: `gpu` or `cpu`.
+    pub kind: &'static str,
+    /// G-buffer bytes per pixel (0 for CPU peers).
+    pub gbuffer_bytes_per_pixel: u32,
+    /// Lighting (shading) time: GPU timestamps, or CPU wall time for peers.
+    pub shade_ms: Timing,
+    /// G-buffer pass GPU time (GPU variants).
+    pub gbuffer_ms: Option<Timing>,
+    /// Whole-frame wall time (record, submit, wait).
+    pub frame_ms: Timing,
+    /// Error against the float64 reference on the exact geometry.
+    pub error: ErrorMetrics,
+}

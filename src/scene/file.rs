@@ -7,6 +7,7 @@ use std::path::Path;
 use serde_json::{Map, Value};
 
 use super::json::{index, key, Reader};
+use super::limits::MAX_RESOLUTION;
 use super::{ColorMaterial, ColorMaterialMode, MaterialFace};
 use crate::error::Result;
 use crate::lighting::{ColorControl, Fog, FogCoord, FogMode, Light, LightModel, Rgba};
@@ -192,6 +193,12 @@ fn resolution(r: &Reader, v: &Value) -> Result<[u32; 2]> {
     for (i, n) in [w, h].into_iter().enumerate() {
         if n == 0 {
             return Err(r.err(&index("resolution", i), "must be at least 1 pixel"));
+        }
+        if n > MAX_RESOLUTION {
+            return Err(r.err(
+                &index("resolution", i),
+                format!("{n} is above the limit of {MAX_RESOLUTION} pixels"),
+            ));
         }
     }
     Ok([w, h])

@@ -16,6 +16,7 @@ use glam::{DMat4, DQuat, DVec3};
 use super::gltf_lights::{self, GltfCamera, GltfLight};
 use super::gltf_materials;
 use super::gltf_mesh;
+use super::limits::{self, ReadError};
 use super::{Mesh, SceneMaterial, Texture};
 use crate::error::{Error, Result};
 
@@ -25,9 +26,6 @@ const SUPPORTED_REQUIRED: &[&str] = &[
     "KHR_materials_emissive_strength",
     "KHR_materials_specular",
 ];
-
-/// Deepest node hierarchy accepted (guards the recursion).
-const MAX_DEPTH: usize = 1024;
 
 /// Everything a glTF file contributes to a scene, before a scene file applies.
 #[derive(Clone, Debug)]
@@ -58,10 +56,25 @@ pub struct GltfScene {
 /// Loads a glTF file. It is not an error here for it to have no meshes (see
 /// [`GltfScene::meshes`]); [`super::from_gltf`] and [`super::load`] reject that.
 pub fn import(path: &Path) -> Result<GltfScene> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = match limits::read_capped(path, limits::MAX_GLTF_FILE_BYTES) {
+        Ok(b) => b,
+        Err(ReadError::Io(source)) => {
+            return Err(Error::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+        }
+        Err(ReadError::TooLarge { size }) => {
+            return Err(Error::scene(
+                path,
+                "(file)",
+                format!(
+                    "the glTF file {}",
+                    ReadError::describe(size, limits::MAX_GLTF_FILE_BYTES)
+                ),
+            ))
+        }
+    };
     let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| gltf_error(path, e))?;
     let doc = gltf.document;
     for ext in doc.extensions_required() {
@@ -96,11 +109,19 @@ pub fn import(path: &Path) -> Result<GltfScene> {
         default_material: doc.materials().len(),
         cache: HashMap::new(),
         on_path: vec![false; doc.nodes().len()],
+        visits: 0,
+        instances: Vec::new(),
+        vertices: 0,
+        indices: 0,
         out: &mut out,
         uses_default: false,
     };
     for node in roots {
-        walk.node(&node, DMat4::IDENTITY, 0)?;
+        walk.node(node, DMat4::IDENTITY, 0)?;
+    }
+    walk.check_declared_sizes()?;
+    for (node, mesh, world) in std::mem::take(&mut walk.instances) {
+        walk.mesh(&node, &mesh, world)?;
     }
     if walk.uses_default {
         out.materials.push(SceneMaterial {
@@ -150,6 +171,18 @@ fn load_buffers(
     let mut out = Vec::new();
     for buffer in doc.buffers() {
         let field = format!("buffers[{}]", buffer.index());
+        if buffer.length() as u64 > limits::MAX_BUFFER_BYTES {
+            return Err(Error::scene(
+                file,
+                format!("{field}.byteLength"),
+                format!(
+                    "{} is above the limit of {} ({})",
+                    buffer.length(),
+                    limits::MAX_BUFFER_BYTES,
+                    limits::human(limits::MAX_BUFFER_BYTES)
+                ),
+            ));
+        }
         let data = match buffer.source() {
             gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
                 Error::scene(
@@ -177,7 +210,8 @@ fn load_buffers(
 }
 
 /// Reads a glTF URI: a base64 `data:` URI (any MIME type), or a path relative
-/// to the glTF's folder (percent-encoded).
+/// to the glTF's folder (percent-encoded). Either may hold at most
+/// [`limits::MAX_BUFFER_BYTES`], checked before decoding or reading.
 pub(crate) fn read_uri(uri: &str, file: &Path, base: &Path, field: &str) -> Result<Vec<u8>> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, data) = rest.split_once(";base64,").ok_or_else(|| {
@@ -187,6 +221,19 @@ pub(crate) fn read_uri(uri: &str, file: &Path, base: &Path, field: &str) -> Resu
                 "data: URI without \";base64,\" is not supported",
             )
         })?;
+        // Three bytes per four digits; checked before decoding.
+        let decoded = data.len() as u64 / 4 * 3;
+        if decoded > limits::MAX_BUFFER_BYTES {
+            return Err(Error::scene(
+                file,
+                field,
+                format!(
+                    "the data: URI holds about {decoded} bytes, above the limit of {} ({})",
+                    limits::MAX_BUFFER_BYTES,
+                    limits::human(limits::MAX_BUFFER_BYTES)
+                ),
+            ));
+        }
         return base64_decode(data)
             .ok_or_else(|| Error::scene(file, field, "invalid base64 in data: URI"));
     }
@@ -210,8 +257,17 @@ pub(crate) fn read_uri(uri: &str, file: &Path, base: &Path, field: &str) -> Resu
 }
 
 fn read_file(p: &Path, file: &Path, field: &str) -> Result<Vec<u8>> {
-    std::fs::read(p)
-        .map_err(|e| Error::scene(file, field, format!("cannot read {}: {e}", p.display())))
+    limits::read_capped(p, limits::MAX_BUFFER_BYTES).map_err(|e| {
+        let reason = match e {
+            ReadError::Io(e) => format!("cannot read {}: {e}", p.display()),
+            ReadError::TooLarge { size } => format!(
+                "{} {}",
+                p.display(),
+                ReadError::describe(size, limits::MAX_BUFFER_BYTES)
+            ),
+        };
+        Error::scene(file, field, reason)
+    })
 }
 
 fn percent_decode(s: &str) -> Option<String> {
@@ -337,24 +393,58 @@ struct Walk<'a> {
     default_material: usize,
     cache: HashMap<(usize, usize), gltf_mesh::Primitive>,
     on_path: Vec<bool>,
+    /// Nodes with a mesh, with their world transforms, in traversal order.
+    instances: Vec<(gltf::Node<'a>, gltf::Mesh<'a>, DMat4)>,
+    /// Nodes visited so far (capped by [`limits::MAX_NODE_INSTANCES`]).
+    visits: usize,
+    /// Vertices and indices of the mesh instances so far (capped by
+    /// [`limits::MAX_VERTICES`] and [`limits::MAX_INDICES`]).
+    vertices: usize,
+    indices: usize,
     out: &'a mut GltfScene,
     uses_default: bool,
 }
 
-impl Walk<'_> {
-    fn node(&mut self, node: &gltf::Node, parent: DMat4, depth: usize) -> Result<()> {
+impl<'a> Walk<'a> {
+    /// Visits a node and its descendants: checks the hierarchy, records its
+    /// mesh (read later, see [`Walk::check_declared_sizes`]), camera and light.
+    fn node(&mut self, node: gltf::Node<'a>, parent: DMat4, depth: usize) -> Result<()> {
         let field = format!("nodes[{}]", node.index());
-        if self.on_path[node.index()] || depth > MAX_DEPTH {
+        let on_path = self.on_path.get_mut(node.index()).ok_or_else(|| {
+            Error::scene(self.file, &field, "is not a node of this file")
+        })?;
+        if *on_path {
             return Err(Error::scene(
                 self.file,
                 field,
-                "the node hierarchy has a cycle (or is deeper than 1024)",
+                "is its own ancestor: the node hierarchy has a cycle",
             ));
         }
-        self.on_path[node.index()] = true;
-        let world = parent * local_transform(node, self.file)?;
+        if depth >= limits::MAX_NODE_DEPTH {
+            return Err(Error::scene(
+                self.file,
+                field,
+                format!(
+                    "the node hierarchy has more than {} levels",
+                    limits::MAX_NODE_DEPTH
+                ),
+            ));
+        }
+        self.visits += 1;
+        if self.visits > limits::MAX_NODE_INSTANCES {
+            return Err(Error::scene(
+                self.file,
+                field,
+                format!(
+                    "the active scene instances more than {} nodes (nodes listed as children of several nodes multiply)",
+                    limits::MAX_NODE_INSTANCES
+                ),
+            ));
+        }
+        *on_path = true;
+        let world = parent * local_transform(&node, self.file)?;
         if let Some(mesh) = node.mesh() {
-            self.mesh(node, &mesh, world)?;
+            self.instances.push((node.clone(), mesh, world));
         }
         if let Some(camera) = node.camera() {
             let c = gltf_lights::camera(&camera, node.index(), world, self.file)?;
@@ -365,9 +455,39 @@ impl Walk<'_> {
             self.out.lights.push(l);
         }
         for child in node.children() {
-            self.node(&child, world, depth + 1)?;
+            self.node(child, world, depth + 1)?;
         }
         self.on_path[node.index()] = false;
+        Ok(())
+    }
+
+    /// The vertex and index counts the accessors declare, over all mesh
+    /// instances, against [`limits::MAX_VERTICES`] and [`limits::MAX_INDICES`],
+    /// before any accessor is read.
+    fn check_declared_sizes(&self) -> Result<()> {
+        let (mut vertices, mut indices) = (0usize, 0usize);
+        for (node, mesh, _) in &self.instances {
+            for prim in mesh.primitives() {
+                let (v, i) = gltf_mesh::declared_size(&prim);
+                vertices = vertices.saturating_add(v);
+                indices = indices.saturating_add(i);
+            }
+            let (what, n, cap) = if vertices > limits::MAX_VERTICES {
+                ("vertices", vertices, limits::MAX_VERTICES)
+            } else if indices > limits::MAX_INDICES {
+                ("triangle-list indices", indices, limits::MAX_INDICES)
+            } else {
+                continue;
+            };
+            return Err(Error::scene(
+                self.file,
+                format!("nodes[{}].mesh", node.index()),
+                format!(
+                    "the mesh instances up to this node declare {n} {what}, above the limit of {cap} for a file (meshes[{}] instanced once per node)",
+                    mesh.index()
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -384,6 +504,29 @@ impl Walk<'_> {
             let Some(p) = self.cache.get(&key) else {
                 continue;
             };
+            let field = || format!("nodes[{}].mesh", node.index());
+            self.vertices = self.vertices.saturating_add(p.positions.len());
+            if self.vertices > limits::MAX_VERTICES {
+                return Err(Error::scene(
+                    self.file,
+                    field(),
+                    format!(
+                        "the mesh instances hold more than {} vertices in all",
+                        limits::MAX_VERTICES
+                    ),
+                ));
+            }
+            self.indices = self.indices.saturating_add(p.indices.len());
+            if self.indices > limits::MAX_INDICES {
+                return Err(Error::scene(
+                    self.file,
+                    field(),
+                    format!(
+                        "the mesh instances hold more than {} indices in all",
+                        limits::MAX_INDICES
+                    ),
+                ));
+            }
             self.uses_default |= material.is_none();
             let name = format!(
                 "{} / {} / {}",

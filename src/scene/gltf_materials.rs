@@ -8,6 +8,7 @@ use serde_json::Value;
 
 use super::gltf_import::read_uri;
 use super::json::{key, Reader};
+use super::limits::{MAX_IMAGE_DECODE_BYTES, MAX_IMAGE_DIMENSION};
 use super::{SceneMaterial, Texture, Wrap};
 use crate::error::{Error, Result};
 use crate::lighting::Material;
@@ -190,12 +191,7 @@ fn texture(
         }
         gltf::image::Source::Uri { uri, .. } => read_uri(uri, file, base, &format!("{field}.uri"))?,
     };
-    let img = image::load_from_memory(&bytes)
-        .map_err(|e| Error::Image {
-            path: file.to_path_buf(),
-            reason: format!("{field}: {e}"),
-        })?
-        .to_rgba8();
+    let img = decode(&bytes, file, &field)?;
     let s = tex.sampler();
     use gltf::texture::{MagFilter, MinFilter, WrappingMode};
     let wrap = |w: WrappingMode| match w {
@@ -223,4 +219,34 @@ fn texture(
         },
         rgba8: img.into_raw(),
     })
+}
+
+/// Decodes an image to RGBA8 after checking the dimensions in its header
+/// against [`MAX_IMAGE_DIMENSION`]; the decoder itself runs under
+/// [`image::Limits`] too (dimensions and [`MAX_IMAGE_DECODE_BYTES`]).
+fn decode(bytes: &[u8], file: &Path, field: &str) -> Result<image::RgbaImage> {
+    let image_err = |e: image::ImageError| Error::Image {
+        path: file.to_path_buf(),
+        reason: format!("{field}: {e}"),
+    };
+    let reader = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| image_err(e.into()))
+    };
+    let (w, h) = reader()?.into_dimensions().map_err(image_err)?;
+    if w > MAX_IMAGE_DIMENSION || h > MAX_IMAGE_DIMENSION {
+        return Err(Error::scene(
+            file,
+            field,
+            format!("the image is {w}×{h}, above the limit of {MAX_IMAGE_DIMENSION}×{MAX_IMAGE_DIMENSION}"),
+        ));
+    }
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_DIMENSION);
+    limits.max_image_height = Some(MAX_IMAGE_DIMENSION);
+    limits.max_alloc = Some(MAX_IMAGE_DECODE_BYTES);
+    let mut r = reader()?;
+    r.limits(limits);
+    Ok(r.decode().map_err(image_err)?.to_rgba8())
 }

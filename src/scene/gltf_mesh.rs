@@ -7,6 +7,7 @@ use std::path::Path;
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::{Mode, Semantic};
 
+use super::limits::{MAX_INDICES, MAX_VERTICES};
 use crate::error::{Error, Result};
 
 /// Vertex arrays of one primitive, triangle list.
@@ -48,6 +49,16 @@ pub(crate) fn read(
             "missing: a primitive needs positions".into(),
         )
     })?;
+    let n = pos_acc.count();
+    if n > MAX_VERTICES {
+        return Err(err(
+            attr("POSITION"),
+            format!(
+                "accessors[{}] has {n} vertices, above the limit of {MAX_VERTICES}",
+                pos_acc.index()
+            ),
+        ));
+    }
     check(
         &pos_acc,
         buffers,
@@ -57,7 +68,6 @@ pub(crate) fn read(
         file,
         &attr("POSITION"),
     )?;
-    let n = pos_acc.count();
     let positions: Vec<[f32; 3]> = reader
         .read_positions()
         .ok_or_else(|| err(attr("POSITION"), "cannot read the accessor data".into()))?
@@ -143,6 +153,16 @@ pub(crate) fn read(
     let raw: Vec<u32> = match prim.indices() {
         Some(acc) => {
             let f = format!("{field}.indices");
+            if acc.count() > MAX_INDICES {
+                return Err(err(
+                    f,
+                    format!(
+                        "accessors[{}] has {} indices, above the limit of {MAX_INDICES}",
+                        acc.index(),
+                        acc.count()
+                    ),
+                ));
+            }
             let types = [DataType::U8, DataType::U16, DataType::U32];
             check(
                 &acc,
@@ -168,14 +188,34 @@ pub(crate) fn read(
         }
         None => (0..n as u32).collect(),
     };
-    let indices = to_list(mode, &raw).ok_or_else(|| {
-        let f = if prim.indices().is_some() {
+    // Strips and fans become lists of 3 (k - 2) indices; checked before converting.
+    let list_len = match mode {
+        Mode::Triangles => raw.len(),
+        _ => raw.len().saturating_sub(2).saturating_mul(3),
+    };
+    let list_field = || {
+        if prim.indices().is_some() {
             format!("{field}.indices")
         } else {
             attr("POSITION")
-        };
+        }
+    };
+    if list_len > MAX_INDICES {
+        return Err(err(
+            list_field(),
+            format!("the {mode:?} primitive becomes {list_len} triangle-list indices, above the limit of {MAX_INDICES}"),
+        ));
+    }
+    // Flat normals give every index its own vertex.
+    if normals.is_none() && list_len > MAX_VERTICES {
+        return Err(err(
+            list_field(),
+            format!("without NORMAL, flat shading gives {list_len} vertices, above the limit of {MAX_VERTICES}"),
+        ));
+    }
+    let indices = to_list(mode, &raw).ok_or_else(|| {
         err(
-            f,
+            list_field(),
             format!(
                 "{} vertices do not make whole {mode:?} triangles",
                 raw.len()
@@ -198,6 +238,24 @@ pub(crate) fn read(
             &indices,
         ),
     })
+}
+
+/// The (vertex, triangle-list index) counts a primitive declares, from the
+/// accessor counts alone (nothing is read): strips and fans count 3 (k − 2)
+/// indices, and without NORMAL every index gets its own vertex (flat normals).
+pub(crate) fn declared_size(prim: &gltf::Primitive) -> (usize, usize) {
+    let n = prim.get(&Semantic::Positions).map_or(0, |a| a.count());
+    let k = prim.indices().map_or(n, |a| a.count());
+    let list = match prim.mode() {
+        Mode::Triangles => k,
+        _ => k.saturating_sub(2).saturating_mul(3),
+    };
+    let vertices = if prim.get(&Semantic::Normals).is_some() {
+        n
+    } else {
+        list
+    };
+    (vertices, list)
 }
 
 /// Checks an accessor before reading it, so the reader can neither panic nor

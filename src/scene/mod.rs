@@ -13,6 +13,7 @@ pub mod gltf_lights;
 mod gltf_materials;
 mod gltf_mesh;
 mod json;
+pub mod limits;
 
 use std::path::{Path, PathBuf};
 
@@ -43,10 +44,7 @@ pub fn load(path: &Path) -> Result<Scene> {
 /// Like [`load`], with the resolution replaced by `overrides`; the camera's
 /// aspect follows the final resolution. An override of 0 is an error.
 pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = read_scene_text(path)?;
     let spec = file::parse(&text, path)?;
     let mut resolution = spec.resolution.unwrap_or(DEFAULT_RESOLUTION);
     for (i, (o, name)) in [(overrides.width, "width"), (overrides.height, "height")]
@@ -59,6 +57,16 @@ pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
                     path,
                     format!("resolution[{i}]"),
                     format!("the {name} override is 0; it must be at least 1 pixel"),
+                ))
+            }
+            Some(n) if n > limits::MAX_RESOLUTION => {
+                return Err(Error::scene(
+                    path,
+                    format!("resolution[{i}]"),
+                    format!(
+                        "the {name} override {n} is above the limit of {} pixels",
+                        limits::MAX_RESOLUTION
+                    ),
                 ))
             }
             Some(n) => resolution[i] = n,
@@ -82,6 +90,39 @@ pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
     assemble::scene(Some((path, &spec)), g, resolution)
 }
 
+/// The scene file's text, at most [`limits::MAX_SCENE_FILE_BYTES`] of UTF-8.
+fn read_scene_text(path: &Path) -> Result<String> {
+    let bytes = match limits::read_capped(path, limits::MAX_SCENE_FILE_BYTES) {
+        Ok(b) => b,
+        Err(limits::ReadError::Io(source)) => {
+            return Err(Error::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+        }
+        Err(limits::ReadError::TooLarge { size }) => {
+            return Err(Error::scene(
+                path,
+                "(file)",
+                format!(
+                    "the scene file {}",
+                    limits::ReadError::describe(size, limits::MAX_SCENE_FILE_BYTES)
+                ),
+            ))
+        }
+    };
+    String::from_utf8(bytes).map_err(|e| {
+        Error::scene(
+            path,
+            "(file)",
+            format!(
+                "is not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
+}
+
 /// A scene from a bare glTF file with every default: the glTF's first camera
 /// (else an automatic one), its KHR lights (else a head light), GL light model,
 /// no fog, black background. Fails when the glTF has nothing to render.
@@ -92,6 +133,16 @@ pub fn from_gltf(gltf_path: &Path, resolution: [u32; 2]) -> Result<Scene> {
                 gltf_path,
                 format!("resolution[{i}]"),
                 "must be at least 1 pixel",
+            ));
+        }
+        if *n > limits::MAX_RESOLUTION {
+            return Err(Error::scene(
+                gltf_path,
+                format!("resolution[{i}]"),
+                format!(
+                    "{n} is above the limit of {} pixels",
+                    limits::MAX_RESOLUTION
+                ),
             ));
         }
     }

@@ -483,7 +483,7 @@ impl<'a> Walk<'a> {
                 self.file,
                 format!("nodes[{}].mesh", node.index()),
                 format!(
-                    "the mesh instances up to this node declare {n} {what}, above the limit of {cap} for a file (meshes[{}] instanced once per node)",
+                    "with this instance of meshes[{}], the active scene's mesh instances declare {n} {what} in all, above the limit of {cap} per file",
                     mesh.index()
                 ),
             ));

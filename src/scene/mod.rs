@@ -75,16 +75,30 @@ pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
     }
     let dir = path.parent().unwrap_or(Path::new("."));
     let gltf_path = dir.join(&spec.gltf);
-    if let Err(e) = std::fs::metadata(&gltf_path) {
-        return Err(Error::scene(
-            path,
-            "gltf",
-            format!(
-                "cannot read the glTF file {:?} ({}): {e}",
-                spec.gltf,
-                gltf_path.display()
-            ),
-        ));
+    match std::fs::metadata(&gltf_path) {
+        Err(e) => {
+            return Err(Error::scene(
+                path,
+                "gltf",
+                format!(
+                    "cannot read the glTF file {:?} ({}): {e}",
+                    spec.gltf,
+                    gltf_path.display()
+                ),
+            ))
+        }
+        Ok(m) if !m.is_file() => {
+            return Err(Error::scene(
+                path,
+                "gltf",
+                format!(
+                    "{:?} ({}) is not a regular file",
+                    spec.gltf,
+                    gltf_path.display()
+                ),
+            ))
+        }
+        Ok(_) => {}
     }
     let g = gltf_import::import(&gltf_path)?;
     assemble::scene(Some((path, &spec)), g, resolution)

@@ -98,7 +98,10 @@ fn resolution_above_the_cap_in_a_scene_file_is_an_error() {
     let text = std::fs::read_to_string(&ok).unwrap();
     let spec = scene::file::parse(&text, &ok).expect("the cap itself is allowed");
     assert_eq!(spec.resolution, Some([max, max]));
-    let p = scene_file("res_big.json", &format!(", \"resolution\": [640, {}]", max + 1));
+    let p = scene_file(
+        "res_big.json",
+        &format!(", \"resolution\": [640, {}]", max + 1),
+    );
     let e = scene::load(&p).expect_err("16385 pixels must be refused");
     assert_names(e, "res_big.json", "resolution[1]", "limit");
 }
@@ -135,7 +138,12 @@ fn vertices_over_all_instances_above_the_cap_are_an_error_before_reading() {
     // 2^21 declared vertices on each of 9 nodes: 9 × 2^21 > 2^24; 8 would fit.
     let n = (limits::MAX_VERTICES / 8) as u64;
     let acc = vec![sparse(n, 5126, "VEC3", 1)];
-    let p = gltf_with_mesh("many_instances.gltf", r#"{"attributes": {"POSITION": 0}}"#, &acc, 9);
+    let p = gltf_with_mesh(
+        "many_instances.gltf",
+        r#"{"attributes": {"POSITION": 0}}"#,
+        &acc,
+        9,
+    );
     let e = scene::from_gltf(&p, [64, 64]).expect_err("over the vertex cap");
     assert_names(e, "many_instances.gltf", "nodes[8].mesh", "vertices");
 }
@@ -143,7 +151,12 @@ fn vertices_over_all_instances_above_the_cap_are_an_error_before_reading() {
 #[test]
 fn one_accessor_above_the_vertex_cap_is_an_error() {
     let acc = vec![sparse(limits::MAX_VERTICES as u64 + 1, 5126, "VEC3", 1)];
-    let p = gltf_with_mesh("big_position.gltf", r#"{"attributes": {"POSITION": 0}}"#, &acc, 1);
+    let p = gltf_with_mesh(
+        "big_position.gltf",
+        r#"{"attributes": {"POSITION": 0}}"#,
+        &acc,
+        1,
+    );
     let e = scene::from_gltf(&p, [64, 64]).expect_err("over the vertex cap");
     assert_names(e, "big_position.gltf", "nodes[0].mesh", "limit of 16777216");
 }
@@ -172,7 +185,12 @@ fn a_strip_that_expands_past_the_index_cap_is_an_error() {
     let prim = r#"{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2, "mode": 5}"#;
     let p = gltf_with_mesh("big_strip.gltf", prim, &acc, 1);
     let e = scene::from_gltf(&p, [64, 64]).expect_err("over the index cap");
-    assert_names(e, "big_strip.gltf", "nodes[0].mesh", "triangle-list indices");
+    assert_names(
+        e,
+        "big_strip.gltf",
+        "nodes[0].mesh",
+        "triangle-list indices",
+    );
 }
 
 // ---------------------------------------------------------------- buffers and files

@@ -75,8 +75,11 @@ pub fn import(path: &Path) -> Result<GltfScene> {
             ))
         }
     };
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| gltf_error(path, e))?;
-    let doc = gltf.document;
+    let gltf =
+        gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| gltf_error(path, e))?;
+    check_position_indices(gltf.document.as_json(), path)?;
+    let doc =
+        gltf::Document::from_json(gltf.document.into_json()).map_err(|e| gltf_error(path, e))?;
     for ext in doc.extensions_required() {
         if !SUPPORTED_REQUIRED.contains(&ext) {
             return Err(Error::scene(
@@ -133,6 +136,33 @@ pub fn import(path: &Path) -> Result<GltfScene> {
         });
     }
     Ok(out)
+}
+
+/// gltf-json 1.4's validation indexes `accessors` with each primitive's
+/// POSITION index before checking that index, and panics on one out of range;
+/// so that one is checked here, before validating.
+fn check_position_indices(root: &gltf::json::Root, file: &Path) -> Result<()> {
+    use gltf::json::mesh::Semantic;
+    use gltf::json::validation::Checked;
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let Some(index) = prim.attributes.get(&Checked::Valid(Semantic::Positions)) else {
+                continue;
+            };
+            if index.value() >= root.accessors.len() {
+                return Err(Error::scene(
+                    file,
+                    format!("meshes[{m}].primitives[{p}].attributes.POSITION"),
+                    format!(
+                        "accessor {} does not exist (the file has {} accessors)",
+                        index.value(),
+                        root.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn gltf_error(path: &Path, e: gltf::Error) -> Error {
@@ -410,9 +440,10 @@ impl<'a> Walk<'a> {
     /// mesh (read later, see [`Walk::check_declared_sizes`]), camera and light.
     fn node(&mut self, node: gltf::Node<'a>, parent: DMat4, depth: usize) -> Result<()> {
         let field = format!("nodes[{}]", node.index());
-        let on_path = self.on_path.get_mut(node.index()).ok_or_else(|| {
-            Error::scene(self.file, &field, "is not a node of this file")
-        })?;
+        let on_path = self
+            .on_path
+            .get_mut(node.index())
+            .ok_or_else(|| Error::scene(self.file, &field, "is not a node of this file"))?;
         if *on_path {
             return Err(Error::scene(
                 self.file,

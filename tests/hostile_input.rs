@@ -1,0 +1,602 @@
+//! Hostile input: random and mutated scene files and glTF files must load or
+//! fail with an error naming the file — never panic, hang or allocate without
+//! bound. A bounded proptest run (256 cases per property unless
+//! `PROPTEST_CASES` says otherwise; `PROPTEST_CASES=100000 cargo test --test
+//! hostile_input` runs longer). Every input that ever failed is kept in
+//! `tests/data/hostile/`, which `corpus_files_load_or_fail_cleanly` replays.
+//!
+//! Panics are caught per case (`catch_unwind`): the input is printed and
+//! written to `target/hostile-failure-<n>.<ext>`, and the case fails so that
+//! proptest shrinks it.
+
+use std::fmt::Write as _;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use deferlight::scene;
+use proptest::prelude::*;
+use proptest::sample::Index;
+use serde_json::Value;
+
+// ---------------------------------------------------------------- harness
+
+/// Cases per property: `PROPTEST_CASES`, else 256.
+fn config() -> ProptestConfig {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(256);
+    ProptestConfig {
+        cases,
+        // A shrink that needs more is reported unshrunk; the input is saved anyway.
+        max_shrink_iters: 512,
+        ..ProptestConfig::default()
+    }
+}
+
+/// A case slower than this is reported as a hang.
+const SLOW: Duration = Duration::from_secs(10);
+
+fn manifest() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn shared() -> PathBuf {
+    std::env::var_os("DEFERLIGHT_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| manifest().join("../shared"))
+}
+
+/// Where a case writes its input: one file per property (each runs on its own thread).
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("hostile");
+    std::fs::create_dir_all(&dir).expect("create the scratch folder");
+    dir.join(name)
+}
+
+static FAILURES: AtomicUsize = AtomicUsize::new(0);
+
+/// Writes `input` to `path`, runs `load` on it with panics caught, and checks
+/// that an error names `must_name` (a file name). A panic, a slow case or an
+/// error that names no file fails the case, after the input is saved.
+fn run_case(
+    path: &Path,
+    input: &[u8],
+    must_name: &[&str],
+    load: impl FnOnce(&Path) -> deferlight::Result<scene::Scene>,
+) -> Result<(), TestCaseError> {
+    std::fs::write(path, input).expect("write the case input");
+    let start = Instant::now();
+    let outcome = catch_unwind(AssertUnwindSafe(|| load(path)));
+    let elapsed = start.elapsed();
+    let problem = match &outcome {
+        Err(panic) => Some(format!("panicked: {}", panic_message(panic.as_ref()))),
+        Ok(_) if elapsed > SLOW => Some(format!("took {elapsed:?}")),
+        Ok(Err(e)) => {
+            let msg = e.to_string();
+            (!must_name.iter().any(|n| msg.contains(n)))
+                .then(|| format!("the error names none of {must_name:?}: {msg}"))
+        }
+        Ok(Ok(_)) => None,
+    };
+    match problem {
+        None => Ok(()),
+        Some(problem) => Err(TestCaseError::fail(save_failure(path, input, &problem))),
+    }
+}
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(non-string panic)".into())
+}
+
+/// Saves a failing input as `target/hostile-failure-<n>.<ext>` and prints it.
+fn save_failure(path: &Path, input: &[u8], problem: &str) -> String {
+    let n = FAILURES.fetch_add(1, Ordering::Relaxed);
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("bin");
+    let out = manifest()
+        .join("target")
+        .join(format!("hostile-failure-{n}.{ext}"));
+    let _ = std::fs::write(&out, input);
+    let shown = String::from_utf8_lossy(&input[..input.len().min(4000)]).into_owned();
+    let report = format!(
+        "{problem}\n  input saved to {}\n  input: {shown}",
+        out.display()
+    );
+    eprintln!("HOSTILE INPUT FAILURE: {report}");
+    report
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+// ---------------------------------------------------------------- seeds
+
+/// Valid scene files: `assets/tests/*.json` and `tests/data/scenes/*.json`,
+/// with `gltf` made absolute so the mutated copy can live elsewhere.
+fn scene_seeds() -> &'static [Value] {
+    static SEEDS: std::sync::OnceLock<Vec<Value>> = std::sync::OnceLock::new();
+    SEEDS.get_or_init(|| {
+        let mut out = Vec::new();
+        for dir in ["assets/tests", "tests/data/scenes"] {
+            for p in files_with(&manifest().join(dir), "json") {
+                let mut v: Value = read_json(&p);
+                let base = p.parent().expect("a parent folder");
+                if let Some(g) = v.get_mut("gltf") {
+                    let abs = base.join(g.as_str().expect("gltf is a string"));
+                    *g = Value::String(abs.to_string_lossy().into_owned());
+                }
+                out.push(v);
+            }
+        }
+        assert!(out.len() >= 5, "scene seeds are missing");
+        out
+    })
+}
+
+/// Valid glTF files: the fixtures, the assets and the shared samples, with
+/// relative buffer and image URIs made absolute.
+fn gltf_seeds() -> &'static [Value] {
+    static SEEDS: std::sync::OnceLock<Vec<Value>> = std::sync::OnceLock::new();
+    SEEDS.get_or_init(|| {
+        let mut paths = files_with(&manifest().join("tests/data/scenes"), "gltf");
+        paths.extend(files_with(&manifest().join("assets/tests"), "gltf"));
+        let samples = shared().join("gltf-samples");
+        if let Ok(dirs) = std::fs::read_dir(&samples) {
+            for d in dirs.flatten() {
+                paths.extend(files_with(&d.path(), "gltf"));
+            }
+        } else {
+            eprintln!("NOTE: no shared glTF samples at {}", samples.display());
+        }
+        paths.sort();
+        let mut out = Vec::new();
+        for p in paths {
+            // Only seeds that load: a mutation of a broken file says little.
+            if scene::from_gltf(&p, [64, 64]).is_err() {
+                continue;
+            }
+            let mut v = read_json(&p);
+            absolute_uris(&mut v, p.parent().expect("a parent folder"));
+            out.push(v);
+        }
+        assert!(out.len() >= 5, "glTF seeds are missing");
+        out
+    })
+}
+
+fn files_with(dir: &Path, ext: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|r| r.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    v.retain(|p| p.extension().is_some_and(|e| e == ext));
+    v.sort();
+    v
+}
+
+fn read_json(p: &Path) -> Value {
+    let text = std::fs::read_to_string(p).expect("read a seed");
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn absolute_uris(v: &mut Value, base: &Path) {
+    for list in ["buffers", "images"] {
+        let Some(items) = v.get_mut(list).and_then(Value::as_array_mut) else {
+            continue;
+        };
+        for item in items {
+            if let Some(Value::String(uri)) = item.get_mut("uri") {
+                if !uri.starts_with("data:") {
+                    *uri = base.join(&*uri).to_string_lossy().into_owned();
+                }
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------- mutations
+
+/// One edit of a JSON tree, applied to the node with a given preorder number.
+#[derive(Clone, Debug)]
+enum Edit {
+    /// Replace the node with raw JSON text (which may be invalid JSON).
+    Replace(String),
+    /// Remove the node (and its key).
+    Delete,
+    /// Objects: repeat the first key with this value. Others: replace.
+    DuplicateKey(String),
+    /// Objects: add this key. Arrays: append the value. Others: replace.
+    Insert(String, String),
+}
+
+/// Values that break assumptions: huge, negative, fractional and special
+/// numbers, numbers JSON cannot hold, wrong types, small indices (cycles,
+/// out of range), deep nesting and broken data URIs.
+fn hostile_value() -> impl Strategy<Value = String> {
+    let fixed = prop::sample::select(vec![
+        "0",
+        "1",
+        "2",
+        "3",
+        "-1",
+        "-0",
+        "0.5",
+        "-0.5",
+        "1e-310",
+        "255",
+        "256",
+        "65535",
+        "65536",
+        "16777216",
+        "16777217",
+        "67108865",
+        "2147483647",
+        "2147483648",
+        "4294967295",
+        "4294967296",
+        "1073741825",
+        "9007199254740993",
+        "18446744073709551615",
+        "18446744073709551616",
+        "-9223372036854775808",
+        "1e38",
+        "1e39",
+        "3.5e38",
+        "1e308",
+        "1e400",
+        "-1e400",
+        "NaN",
+        "Infinity",
+        "\"NaN\"",
+        "\"Infinity\"",
+        "\"-1e400\"",
+        "\"1e999\"",
+        "null",
+        "true",
+        "false",
+        "\"\"",
+        "\"x\"",
+        "[]",
+        "{}",
+        "[0]",
+        "[0, 0]",
+        "[1, 0]",
+        "[0, 1, 2]",
+        "[-1]",
+        "[1e400]",
+        "[null]",
+        "{\"a\": 1}",
+        "5120",
+        "5121",
+        "5122",
+        "5123",
+        "5125",
+        "5126",
+        "5124",
+        "34962",
+        "34963",
+        "\"SCALAR\"",
+        "\"VEC2\"",
+        "\"VEC3\"",
+        "\"VEC4\"",
+        "\"MAT4\"",
+        "\"data:application/octet-stream;base64,@@@@\"",
+        "\"data:application/octet-stream;base64,AAA\"",
+        "\"data:application/octet-stream;base64,====\"",
+        "\"data:;base64,\"",
+        "\"data:image/png;base64,iVBORw0KGgo=\"",
+        "\"data:text/plain,hello\"",
+        "\"missing.bin\"",
+        "\"../../../../etc/passwd\"",
+        "\"%zz\"",
+        "\"file:///dev/null\"",
+        "\"/\"",
+        "\".\"",
+        "\"KHR_unknown\"",
+        "\"\\u0000\"",
+        "\"\\ud800\"",
+    ])
+    .prop_map(str::to_string);
+    prop_oneof![
+        4 => fixed,
+        1 => any::<i64>().prop_map(|n| n.to_string()),
+        1 => any::<f64>().prop_map(|x| serde_json::Number::from_f64(x)
+            .map_or("0".into(), |n| n.to_string())),
+        1 => (0u32..400).prop_map(|d| "[".repeat(d as usize) + &"]".repeat(d as usize)),
+        1 => (0u32..400).prop_map(|d| "{\"a\":".repeat(d as usize) + "1" + &"}".repeat(d as usize)),
+        1 => "[a-z0-9_ ]{0,12}".prop_map(|s| format!("\"{s}\"")),
+        1 => prop::collection::vec(0u32..8, 0..6)
+            .prop_map(|v| serde_json::to_string(&v).unwrap_or_default()),
+    ]
+}
+
+/// Keys an unknown-key insertion uses: real keys at the wrong level, and junk.
+fn hostile_key() -> impl Strategy<Value = String> {
+    prop_oneof![
+        prop::sample::select(vec![
+            "gltf",
+            "lights",
+            "children",
+            "count",
+            "byteOffset",
+            "byteStride",
+            "sparse",
+            "indices",
+            "extensions",
+            "extras",
+            "uri",
+            "matrix",
+            "mesh",
+            "camera",
+            "scene",
+            "resolution",
+            "__proto__",
+            "",
+        ])
+        .prop_map(str::to_string),
+        "[a-zA-Z_]{1,10}",
+    ]
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        5 => hostile_value().prop_map(Edit::Replace),
+        2 => Just(Edit::Delete),
+        1 => hostile_value().prop_map(Edit::DuplicateKey),
+        2 => (hostile_key(), hostile_value()).prop_map(|(k, v)| Edit::Insert(k, v)),
+    ]
+}
+
+/// Up to four edits, each at a node picked by preorder position.
+fn edits() -> impl Strategy<Value = Vec<(Index, Edit)>> {
+    prop::collection::vec((any::<Index>(), edit()), 1..=4)
+}
+
+fn count_nodes(v: &Value) -> usize {
+    1 + match v {
+        Value::Array(a) => a.iter().map(count_nodes).sum(),
+        Value::Object(m) => m.values().map(count_nodes).sum(),
+        _ => 0,
+    }
+}
+
+/// Serializes `v` with `edits` applied (keyed by preorder node number).
+fn emit(v: &Value, edits: &[(usize, Edit)]) -> String {
+    let mut out = String::new();
+    let mut counter = 0;
+    emit_node(v, edits, &mut counter, &mut out);
+    out
+}
+
+fn emit_node(v: &Value, edits: &[(usize, Edit)], counter: &mut usize, out: &mut String) {
+    let me = *counter;
+    *counter += 1;
+    let edit = edits.iter().find(|(n, _)| *n == me).map(|(_, e)| e);
+    match edit {
+        Some(Edit::Replace(raw)) => out.push_str(raw),
+        // A deleted member is skipped by its container; a deleted root is nothing.
+        Some(Edit::Delete) => {}
+        Some(Edit::DuplicateKey(raw)) if v.is_object() => {
+            let first = v.as_object().and_then(|m| m.keys().next().cloned());
+            let key = first.unwrap_or_else(|| "x".into());
+            emit_container(v, edits, counter, out, Some((key, raw)), None);
+        }
+        Some(Edit::Insert(k, raw)) if v.is_object() => {
+            emit_container(v, edits, counter, out, Some((k.clone(), raw)), None);
+        }
+        Some(Edit::DuplicateKey(raw) | Edit::Insert(_, raw)) if v.is_array() => {
+            emit_container(v, edits, counter, out, None, Some(raw));
+        }
+        Some(Edit::DuplicateKey(raw) | Edit::Insert(_, raw)) => out.push_str(raw),
+        None => emit_container(v, edits, counter, out, None, None),
+    }
+}
+
+/// An object or array, children edited; `extra_key` adds a member to an
+/// object, `extra_elem` an element to an array.
+fn emit_container(
+    v: &Value,
+    edits: &[(usize, Edit)],
+    counter: &mut usize,
+    out: &mut String,
+    extra_key: Option<(String, &String)>,
+    extra_elem: Option<&String>,
+) {
+    let deleted = |n: usize| {
+        edits
+            .iter()
+            .any(|(k, e)| *k == n && matches!(e, Edit::Delete))
+    };
+    let mut parts: Vec<String> = Vec::new();
+    match v {
+        Value::Array(a) => {
+            for x in a {
+                let skip = deleted(*counter);
+                let mut s = String::new();
+                emit_node(x, edits, counter, &mut s);
+                if !skip {
+                    parts.push(s);
+                }
+            }
+            if let Some(raw) = extra_elem {
+                parts.push(raw.clone());
+            }
+            let _ = write!(out, "[{}]", parts.join(","));
+        }
+        Value::Object(m) => {
+            for (k, x) in m {
+                let skip = deleted(*counter);
+                let mut s = String::new();
+                emit_node(x, edits, counter, &mut s);
+                if !skip {
+                    parts.push(format!("{}:{s}", Value::String(k.clone())));
+                }
+            }
+            if let Some((k, raw)) = extra_key {
+                parts.push(format!("{}:{raw}", Value::String(k)));
+            }
+            let _ = write!(out, "{{{}}}", parts.join(","));
+        }
+        _ => out.push_str(&v.to_string()),
+    }
+}
+
+/// A seed picked by `seed`, edited by `edits`.
+fn mutate(seeds: &[Value], seed: Index, edits: &[(Index, Edit)]) -> String {
+    let v = seed.get(seeds);
+    let n = count_nodes(v);
+    let at: Vec<(usize, Edit)> = edits.iter().map(|(i, e)| (i.index(n), e.clone())).collect();
+    emit(v, &at)
+}
+
+// ---------------------------------------------------------------- scene files
+
+fn load_scene(p: &Path) -> deferlight::Result<scene::Scene> {
+    scene::load(p)
+}
+
+fn from_gltf(p: &Path) -> deferlight::Result<scene::Scene> {
+    scene::from_gltf(p, [64, 64])
+}
+
+/// The glTF file names a scene seed may legitimately blame instead of the
+/// scene file (an error inside the glTF it names, e.g. too many KHR lights).
+fn gltf_names() -> Vec<String> {
+    scene_seeds()
+        .iter()
+        .filter_map(|v| v.get("gltf")?.as_str().map(|s| file_name(Path::new(s))))
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn arbitrary_bytes_as_a_scene_file_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
+        let p = scratch("bytes_scene.json");
+        run_case(&p, &bytes, &["bytes_scene.json"], load_scene)?;
+    }
+
+    #[test]
+    fn arbitrary_text_as_a_scene_file_never_panics(
+        text in prop_oneof![
+            any::<String>(),
+            "[\\[\\]{}\":,0-9a-z. eE+-]{0,200}",
+            "[\\[\\]{}\":,0-9a-z. eE+-]{0,200}".prop_map(|s| format!("{{\"gltf\": \"x.gltf\", {s}")),
+        ]
+    ) {
+        let p = scratch("text_scene.json");
+        run_case(&p, text.as_bytes(), &["text_scene.json"], load_scene)?;
+    }
+
+    #[test]
+    fn mutated_scene_files_load_or_name_the_file(seed in any::<Index>(), edits in edits()) {
+        let text = mutate(scene_seeds(), seed, &edits);
+        let p = scratch("mutated_scene.json");
+        let names = gltf_names();
+        let mut must: Vec<&str> = vec!["mutated_scene.json"];
+        must.extend(names.iter().map(String::as_str));
+        run_case(&p, text.as_bytes(), &must, load_scene)?;
+    }
+
+    #[test]
+    fn truncated_scene_files_never_panic(seed in any::<Index>(), cut in any::<Index>()) {
+        let text = serde_json::to_string_pretty(seed.get(scene_seeds())).unwrap_or_default();
+        let bytes = &text.as_bytes()[..cut.index(text.len() + 1)];
+        let p = scratch("truncated_scene.json");
+        run_case(&p, bytes, &["truncated_scene.json"], load_scene)?;
+    }
+
+    #[test]
+    fn arbitrary_bytes_as_a_gltf_never_panic(
+        bytes in prop_oneof![
+            prop::collection::vec(any::<u8>(), 0..512),
+            // A GLB header (magic, version 2, length) before random chunks.
+            prop::collection::vec(any::<u8>(), 0..256).prop_map(|tail| {
+                let mut b = b"glTF".to_vec();
+                b.extend_from_slice(&2u32.to_le_bytes());
+                b.extend_from_slice(&((12 + tail.len()) as u32).to_le_bytes());
+                b.extend_from_slice(&tail);
+                b
+            }),
+        ]
+    ) {
+        let p = scratch("bytes.glb");
+        run_case(&p, &bytes, &["bytes.glb"], from_gltf)?;
+    }
+
+    #[test]
+    fn mutated_gltf_files_load_or_name_the_file(seed in any::<Index>(), edits in edits()) {
+        let text = mutate(gltf_seeds(), seed, &edits);
+        let p = scratch("mutated.gltf");
+        run_case(&p, text.as_bytes(), &["mutated.gltf"], from_gltf)?;
+    }
+
+    #[test]
+    fn truncated_gltf_files_never_panic(seed in any::<Index>(), cut in any::<Index>()) {
+        let text = serde_json::to_string(seed.get(gltf_seeds())).unwrap_or_default();
+        let bytes = &text.as_bytes()[..cut.index(text.len() + 1)];
+        let p = scratch("truncated.gltf");
+        run_case(&p, bytes, &["truncated.gltf"], from_gltf)?;
+    }
+}
+
+// ---------------------------------------------------------------- corpus
+
+/// Every file in `tests/data/hostile/` (inputs that once failed, and seeds)
+/// loads or fails with an error; none panics. `*.json` are scene files (their
+/// `gltf` paths are relative to that folder), the rest glTF files.
+#[test]
+fn corpus_files_load_or_fail_cleanly() {
+    let dir = manifest().join("tests/data/hostile");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/data/hostile exists")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_file() && !p.extension().is_some_and(|e| e == "md" || e == "bin"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "the corpus is empty");
+    let mut failures = Vec::new();
+    for p in &files {
+        let is_scene = p.extension().is_some_and(|e| e == "json");
+        let outcome = catch_unwind(|| {
+            if is_scene {
+                scene::load(p)
+            } else {
+                scene::from_gltf(p, [64, 64])
+            }
+        });
+        match outcome {
+            Err(panic) => failures.push(format!(
+                "{}: panicked: {}",
+                p.display(),
+                panic_message(panic.as_ref())
+            )),
+            Ok(Err(e)) => {
+                let msg = e.to_string();
+                println!("{}: {msg}", file_name(p));
+                if !msg.contains(&file_name(p)) && !msg.contains(".gltf") {
+                    failures.push(format!("{}: the error names no file: {msg}", p.display()));
+                }
+            }
+            Ok(Ok(_)) => println!("{}: loads", file_name(p)),
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn the_mutator_without_edits_reproduces_the_seed() {
+    for v in scene_seeds().iter().chain(gltf_seeds()) {
+        let back: Value = serde_json::from_str(&emit(v, &[])).expect("valid JSON");
+        assert_eq!(&back, v);
+    }
+}

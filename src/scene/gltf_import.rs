@@ -77,7 +77,7 @@ pub fn import(path: &Path) -> Result<GltfScene> {
     };
     let gltf =
         gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| gltf_error(path, e))?;
-    check_position_indices(gltf.document.as_json(), path)?;
+    precheck(gltf.document.as_json(), path)?;
     let doc =
         gltf::Document::from_json(gltf.document.into_json()).map_err(|e| gltf_error(path, e))?;
     for ext in doc.extensions_required() {
@@ -138,10 +138,13 @@ pub fn import(path: &Path) -> Result<GltfScene> {
     Ok(out)
 }
 
-/// gltf-json 1.4's validation indexes `accessors` with each primitive's
-/// POSITION index before checking that index, and panics on one out of range;
-/// so that one is checked here, before validating.
-fn check_position_indices(root: &gltf::json::Root, file: &Path) -> Result<()> {
+/// What the gltf crate (1.4) assumes without checking, and panics on:
+/// validation indexes `accessors` with each primitive's POSITION index before
+/// that index is checked; `Image::source` unwraps a `uri` or a `mimeType`
+/// (with a `bufferView`); `Camera::projection` unwraps the object its `type`
+/// names. So these are checked here, before validating.
+fn precheck(root: &gltf::json::Root, file: &Path) -> Result<()> {
+    use gltf::json::camera::Type;
     use gltf::json::mesh::Semantic;
     use gltf::json::validation::Checked;
     for (m, mesh) in root.meshes.iter().enumerate() {
@@ -160,6 +163,40 @@ fn check_position_indices(root: &gltf::json::Root, file: &Path) -> Result<()> {
                     ),
                 ));
             }
+        }
+    }
+    for (i, image) in root.images.iter().enumerate() {
+        let field = format!("images[{i}]");
+        match (&image.buffer_view, &image.uri, &image.mime_type) {
+            (None, None, _) => {
+                return Err(Error::scene(
+                    file,
+                    field,
+                    "has neither a uri nor a bufferView",
+                ))
+            }
+            (Some(_), _, None) => {
+                return Err(Error::scene(
+                    file,
+                    field + ".mimeType",
+                    "missing: an image in a bufferView needs one",
+                ))
+            }
+            _ => {}
+        }
+    }
+    for (i, camera) in root.cameras.iter().enumerate() {
+        let (name, present) = match camera.type_ {
+            Checked::Valid(Type::Perspective) => ("perspective", camera.perspective.is_some()),
+            Checked::Valid(Type::Orthographic) => ("orthographic", camera.orthographic.is_some()),
+            Checked::Invalid => continue,
+        };
+        if !present {
+            return Err(Error::scene(
+                file,
+                format!("cameras[{i}].{name}"),
+                format!("missing: the camera's type is \"{name}\""),
+            ));
         }
     }
     Ok(())

@@ -176,10 +176,10 @@ fn unknown_device_name_is_a_clear_error() {
 }
 
 #[test]
-fn resolution_beyond_the_device_limit_names_the_field() {
-    if !have_gpu() {
-        return;
-    }
+fn resolution_beyond_the_loader_limit_names_the_field() {
+    // Refused by the loader (scene::limits::MAX_RESOLUTION) before any device
+    // is opened, so no GPU is needed; the device limit is checked by the
+    // renderer for sizes under the cap.
     let o = deferlight(
         &[
             "render",
@@ -193,7 +193,11 @@ fn resolution_beyond_the_device_limit_names_the_field() {
     );
     assert_clean_failure(
         &o,
-        &["directional.json", "resolution", "exceeds the device limit"],
+        &[
+            "directional.json",
+            "resolution[0]",
+            "above the limit of 16384",
+        ],
     );
 }
 

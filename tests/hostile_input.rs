@@ -1,11 +1,12 @@
 //! Hostile input: random and mutated scene files and glTF files must load or
 //! fail with an error naming the file — never panic, hang or allocate without
-//! bound. A bounded proptest run (256 cases per property unless
+//! bound. A bounded proptest run (1000 cases per property unless
 //! `PROPTEST_CASES` says otherwise; `PROPTEST_CASES=100000 cargo test --test
 //! hostile_input` runs longer). Every input that ever failed is kept in
 //! `tests/data/hostile/`, which `corpus_files_load_or_fail_cleanly` replays.
 //!
-//! Panics are caught per case (`catch_unwind`): the input is printed and
+//! `HOSTILE_VERBOSE=1` prints each case's outcome (to judge what the
+//! mutations reach). Panics are caught per case (`catch_unwind`): the input is printed and
 //! written to `target/hostile-failure-<n>.<ext>`, and the case fails so that
 //! proptest shrinks it.
 
@@ -27,7 +28,7 @@ fn config() -> ProptestConfig {
     let cases = std::env::var("PROPTEST_CASES")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(256);
+        .unwrap_or(1000);
     ProptestConfig {
         cases,
         // A shrink that needs more is reported unshrunk; the input is saved anyway.
@@ -71,6 +72,14 @@ fn run_case(
     let start = Instant::now();
     let outcome = catch_unwind(AssertUnwindSafe(|| load(path)));
     let elapsed = start.elapsed();
+    if std::env::var_os("HOSTILE_VERBOSE").is_some() {
+        // For judging what the mutations reach: one line per case.
+        match &outcome {
+            Ok(Ok(_)) => eprintln!("OUTCOME {}: loads", file_name(path)),
+            Ok(Err(e)) => eprintln!("OUTCOME {}: {e}", file_name(path)),
+            Err(_) => eprintln!("OUTCOME {}: panic", file_name(path)),
+        }
+    }
     let problem = match &outcome {
         Err(panic) => Some(format!("panicked: {}", panic_message(panic.as_ref()))),
         Ok(_) if elapsed > SLOW => Some(format!("took {elapsed:?}")),
@@ -203,7 +212,7 @@ fn absolute_uris(v: &mut Value, base: &Path) {
 
 // ---------------------------------------------------------------- mutations
 
-/// One edit of a JSON tree, applied to the node with a given preorder number.
+/// One edit of a JSON tree.
 #[derive(Clone, Debug)]
 enum Edit {
     /// Replace the node with raw JSON text (which may be invalid JSON).
@@ -214,6 +223,10 @@ enum Edit {
     DuplicateKey(String),
     /// Objects: add this key. Arrays: append the value. Others: replace.
     Insert(String, String),
+    /// Replace a *number* (the target counts numbers only) with another
+    /// number: keeps the types right so the edit reaches the importer's own
+    /// checks (counts, offsets, strides, indices, children, component types).
+    Number(String),
 }
 
 /// Values that break assumptions: huge, negative, fractional and special
@@ -221,31 +234,11 @@ enum Edit {
 /// out of range), deep nesting and broken data URIs.
 fn hostile_value() -> impl Strategy<Value = String> {
     let fixed = prop::sample::select(vec![
-        "0",
-        "1",
-        "2",
-        "3",
         "-1",
         "-0",
         "0.5",
         "-0.5",
         "1e-310",
-        "255",
-        "256",
-        "65535",
-        "65536",
-        "16777216",
-        "16777217",
-        "67108865",
-        "2147483647",
-        "2147483648",
-        "4294967295",
-        "4294967296",
-        "1073741825",
-        "9007199254740993",
-        "18446744073709551615",
-        "18446744073709551616",
-        "-9223372036854775808",
         "1e38",
         "1e39",
         "3.5e38",
@@ -273,15 +266,6 @@ fn hostile_value() -> impl Strategy<Value = String> {
         "[1e400]",
         "[null]",
         "{\"a\": 1}",
-        "5120",
-        "5121",
-        "5122",
-        "5123",
-        "5125",
-        "5126",
-        "5124",
-        "34962",
-        "34963",
         "\"SCALAR\"",
         "\"VEC2\"",
         "\"VEC3\"",
@@ -305,15 +289,74 @@ fn hostile_value() -> impl Strategy<Value = String> {
     ])
     .prop_map(str::to_string);
     prop_oneof![
-        4 => fixed,
-        1 => any::<i64>().prop_map(|n| n.to_string()),
-        1 => any::<f64>().prop_map(|x| serde_json::Number::from_f64(x)
-            .map_or("0".into(), |n| n.to_string())),
+        3 => fixed,
+        3 => hostile_number(),
         1 => (0u32..400).prop_map(|d| "[".repeat(d as usize) + &"]".repeat(d as usize)),
         1 => (0u32..400).prop_map(|d| "{\"a\":".repeat(d as usize) + "1" + &"}".repeat(d as usize)),
         1 => "[a-z0-9_ ]{0,12}".prop_map(|s| format!("\"{s}\"")),
         1 => prop::collection::vec(0u32..8, 0..6)
             .prop_map(|v| serde_json::to_string(&v).unwrap_or_default()),
+    ]
+}
+
+/// Numbers: small indices (out of range, cycles), glTF enum values
+/// (component types, targets, modes), sizes just past the caps and the
+/// integer types, and arbitrary ones.
+fn hostile_number() -> impl Strategy<Value = String> {
+    let fixed = prop::sample::select(vec![
+        "0",
+        "1",
+        "2",
+        "3",
+        "4",
+        "5",
+        "6",
+        "7",
+        "8",
+        "9",
+        "12",
+        "16",
+        "255",
+        "256",
+        "65535",
+        "65536",
+        "16777216",
+        "16777217",
+        "67108865",
+        "2147483647",
+        "2147483648",
+        "4294967295",
+        "4294967296",
+        "1073741825",
+        "9007199254740993",
+        "18446744073709551615",
+        "18446744073709551616",
+        "-9223372036854775808",
+        "-1",
+        "0.5",
+        "1e38",
+        "5120",
+        "5121",
+        "5122",
+        "5123",
+        "5124",
+        "5125",
+        "5126",
+        "34962",
+        "34963",
+        "9728",
+        "9729",
+        "9984",
+        "10497",
+        "33071",
+        "33648",
+    ])
+    .prop_map(str::to_string);
+    prop_oneof![
+        4 => fixed,
+        1 => any::<i64>().prop_map(|n| n.to_string()),
+        1 => any::<f64>().prop_map(|x| serde_json::Number::from_f64(x)
+            .map_or("0".into(), |n| n.to_string())),
     ]
 }
 
@@ -337,6 +380,11 @@ fn hostile_key() -> impl Strategy<Value = String> {
             "camera",
             "scene",
             "resolution",
+            "bufferView",
+            "mimeType",
+            "min",
+            "max",
+            "normalized",
             "__proto__",
             "",
         ])
@@ -347,113 +395,153 @@ fn hostile_key() -> impl Strategy<Value = String> {
 
 fn edit() -> impl Strategy<Value = Edit> {
     prop_oneof![
-        5 => hostile_value().prop_map(Edit::Replace),
-        2 => Just(Edit::Delete),
+        4 => hostile_value().prop_map(Edit::Replace),
+        1 => Just(Edit::Delete),
         1 => hostile_value().prop_map(Edit::DuplicateKey),
-        2 => (hostile_key(), hostile_value()).prop_map(|(k, v)| Edit::Insert(k, v)),
+        1 => (hostile_key(), hostile_value()).prop_map(|(k, v)| Edit::Insert(k, v)),
+        6 => hostile_number().prop_map(Edit::Number),
     ]
 }
 
-/// Up to four edits, each at a node picked by preorder position.
+/// Up to four edits, each at a node picked by position (numbers only for
+/// [`Edit::Number`]).
 fn edits() -> impl Strategy<Value = Vec<(Index, Edit)>> {
     prop::collection::vec((any::<Index>(), edit()), 1..=4)
 }
 
-fn count_nodes(v: &Value) -> usize {
-    1 + match v {
-        Value::Array(a) => a.iter().map(count_nodes).sum(),
-        Value::Object(m) => m.values().map(count_nodes).sum(),
-        _ => 0,
-    }
-}
-
-/// Serializes `v` with `edits` applied (keyed by preorder node number).
-fn emit(v: &Value, edits: &[(usize, Edit)]) -> String {
-    let mut out = String::new();
-    let mut counter = 0;
-    emit_node(v, edits, &mut counter, &mut out);
-    out
-}
-
-fn emit_node(v: &Value, edits: &[(usize, Edit)], counter: &mut usize, out: &mut String) {
-    let me = *counter;
-    *counter += 1;
-    let edit = edits.iter().find(|(n, _)| *n == me).map(|(_, e)| e);
-    match edit {
-        Some(Edit::Replace(raw)) => out.push_str(raw),
-        // A deleted member is skipped by its container; a deleted root is nothing.
-        Some(Edit::Delete) => {}
-        Some(Edit::DuplicateKey(raw)) if v.is_object() => {
-            let first = v.as_object().and_then(|m| m.keys().next().cloned());
-            let key = first.unwrap_or_else(|| "x".into());
-            emit_container(v, edits, counter, out, Some((key, raw)), None);
-        }
-        Some(Edit::Insert(k, raw)) if v.is_object() => {
-            emit_container(v, edits, counter, out, Some((k.clone(), raw)), None);
-        }
-        Some(Edit::DuplicateKey(raw) | Edit::Insert(_, raw)) if v.is_array() => {
-            emit_container(v, edits, counter, out, None, Some(raw));
-        }
-        Some(Edit::DuplicateKey(raw) | Edit::Insert(_, raw)) => out.push_str(raw),
-        None => emit_container(v, edits, counter, out, None, None),
-    }
-}
-
-/// An object or array, children edited; `extra_key` adds a member to an
-/// object, `extra_elem` an element to an array.
-fn emit_container(
-    v: &Value,
-    edits: &[(usize, Edit)],
-    counter: &mut usize,
-    out: &mut String,
-    extra_key: Option<(String, &String)>,
-    extra_elem: Option<&String>,
-) {
-    let deleted = |n: usize| {
-        edits
-            .iter()
-            .any(|(k, e)| *k == n && matches!(e, Edit::Delete))
+/// (nodes, numbers) in a tree.
+fn count_nodes(v: &Value) -> (usize, usize) {
+    let (mut nodes, mut numbers) = (1, usize::from(v.is_number()));
+    let children: Vec<&Value> = match v {
+        Value::Array(a) => a.iter().collect(),
+        Value::Object(m) => m.values().collect(),
+        _ => Vec::new(),
     };
-    let mut parts: Vec<String> = Vec::new();
-    match v {
-        Value::Array(a) => {
-            for x in a {
-                let skip = deleted(*counter);
-                let mut s = String::new();
-                emit_node(x, edits, counter, &mut s);
-                if !skip {
-                    parts.push(s);
-                }
+    for c in children {
+        let (n, k) = count_nodes(c);
+        nodes += n;
+        numbers += k;
+    }
+    (nodes, numbers)
+}
+
+/// Serializes a tree with edits applied. Nodes are numbered in preorder
+/// (`node`), numbers separately (`number`), as they are emitted.
+#[derive(Default)]
+struct Emitter {
+    /// Edits by preorder node number.
+    at_node: Vec<(usize, Edit)>,
+    /// [`Edit::Number`] values by number position.
+    at_number: Vec<(usize, String)>,
+    node: usize,
+    number: usize,
+}
+
+impl Emitter {
+    fn emit(&mut self, v: &Value) -> String {
+        let mut out = String::new();
+        self.node(v, &mut out);
+        out
+    }
+
+    /// Whether the next node is deleted (its container then skips its key).
+    fn next_deleted(&self) -> bool {
+        self.at_node
+            .iter()
+            .any(|(k, e)| *k == self.node && matches!(e, Edit::Delete))
+    }
+
+    fn node(&mut self, v: &Value, out: &mut String) {
+        let me = self.node;
+        self.node += 1;
+        if v.is_number() {
+            let n = self.number;
+            self.number += 1;
+            if let Some((_, raw)) = self.at_number.iter().find(|(k, _)| *k == n) {
+                out.push_str(raw);
+                return;
             }
-            if let Some(raw) = extra_elem {
-                parts.push(raw.clone());
-            }
-            let _ = write!(out, "[{}]", parts.join(","));
         }
-        Value::Object(m) => {
-            for (k, x) in m {
-                let skip = deleted(*counter);
-                let mut s = String::new();
-                emit_node(x, edits, counter, &mut s);
-                if !skip {
-                    parts.push(format!("{}:{s}", Value::String(k.clone())));
-                }
+        let edit = self
+            .at_node
+            .iter()
+            .find(|(n, _)| *n == me)
+            .map(|(_, e)| e.clone());
+        match edit {
+            Some(Edit::Replace(raw)) => out.push_str(&raw),
+            // A deleted member is skipped by its container; a deleted root is nothing.
+            Some(Edit::Delete) => {}
+            Some(Edit::DuplicateKey(raw)) if v.is_object() => {
+                let first = v.as_object().and_then(|m| m.keys().next().cloned());
+                let key = first.unwrap_or_else(|| "x".into());
+                self.container(v, out, Some((key, raw)), None);
             }
-            if let Some((k, raw)) = extra_key {
-                parts.push(format!("{}:{raw}", Value::String(k)));
+            Some(Edit::Insert(k, raw)) if v.is_object() => {
+                self.container(v, out, Some((k, raw)), None)
             }
-            let _ = write!(out, "{{{}}}", parts.join(","));
+            Some(Edit::DuplicateKey(raw) | Edit::Insert(_, raw)) if v.is_array() => {
+                self.container(v, out, None, Some(raw))
+            }
+            Some(Edit::DuplicateKey(raw) | Edit::Insert(_, raw)) => out.push_str(&raw),
+            Some(Edit::Number(_)) | None => self.container(v, out, None, None),
         }
-        _ => out.push_str(&v.to_string()),
+    }
+
+    /// An object or array with its children emitted (a leaf as it is);
+    /// `extra_key` adds a member to an object, `extra_elem` an element to an array.
+    fn container(
+        &mut self,
+        v: &Value,
+        out: &mut String,
+        extra_key: Option<(String, String)>,
+        extra_elem: Option<String>,
+    ) {
+        let mut parts: Vec<String> = Vec::new();
+        match v {
+            Value::Array(a) => {
+                for x in a {
+                    let skip = self.next_deleted();
+                    let mut s = String::new();
+                    self.node(x, &mut s);
+                    if !skip {
+                        parts.push(s);
+                    }
+                }
+                parts.extend(extra_elem);
+                let _ = write!(out, "[{}]", parts.join(","));
+            }
+            Value::Object(m) => {
+                for (k, x) in m {
+                    let skip = self.next_deleted();
+                    let mut s = String::new();
+                    self.node(x, &mut s);
+                    if !skip {
+                        parts.push(format!("{}:{s}", Value::String(k.clone())));
+                    }
+                }
+                if let Some((k, raw)) = extra_key {
+                    parts.push(format!("{}:{raw}", Value::String(k)));
+                }
+                let _ = write!(out, "{{{}}}", parts.join(","));
+            }
+            leaf => out.push_str(&leaf.to_string()),
+        }
     }
 }
 
 /// A seed picked by `seed`, edited by `edits`.
 fn mutate(seeds: &[Value], seed: Index, edits: &[(Index, Edit)]) -> String {
     let v = seed.get(seeds);
-    let n = count_nodes(v);
-    let at: Vec<(usize, Edit)> = edits.iter().map(|(i, e)| (i.index(n), e.clone())).collect();
-    emit(v, &at)
+    let (nodes, numbers) = count_nodes(v);
+    let mut e = Emitter::default();
+    for (i, edit) in edits {
+        match edit {
+            Edit::Number(raw) if numbers > 0 => e.at_number.push((i.index(numbers), raw.clone())),
+            Edit::Number(_) => {}
+            other => e.at_node.push((i.index(nodes), other.clone())),
+        }
+    }
+    e.emit(v)
 }
 
 // ---------------------------------------------------------------- scene files
@@ -464,15 +552,6 @@ fn load_scene(p: &Path) -> deferlight::Result<scene::Scene> {
 
 fn from_gltf(p: &Path) -> deferlight::Result<scene::Scene> {
     scene::from_gltf(p, [64, 64])
-}
-
-/// The glTF file names a scene seed may legitimately blame instead of the
-/// scene file (an error inside the glTF it names, e.g. too many KHR lights).
-fn gltf_names() -> Vec<String> {
-    scene_seeds()
-        .iter()
-        .filter_map(|v| v.get("gltf")?.as_str().map(|s| file_name(Path::new(s))))
-        .collect()
 }
 
 proptest! {
@@ -500,10 +579,7 @@ proptest! {
     fn mutated_scene_files_load_or_name_the_file(seed in any::<Index>(), edits in edits()) {
         let text = mutate(scene_seeds(), seed, &edits);
         let p = scratch("mutated_scene.json");
-        let names = gltf_names();
-        let mut must: Vec<&str> = vec!["mutated_scene.json"];
-        must.extend(names.iter().map(String::as_str));
-        run_case(&p, text.as_bytes(), &must, load_scene)?;
+        run_case(&p, text.as_bytes(), &["mutated_scene.json"], load_scene)?;
     }
 
     #[test]
@@ -596,7 +672,7 @@ fn corpus_files_load_or_fail_cleanly() {
 #[test]
 fn the_mutator_without_edits_reproduces_the_seed() {
     for v in scene_seeds().iter().chain(gltf_seeds()) {
-        let back: Value = serde_json::from_str(&emit(v, &[])).expect("valid JSON");
+        let back: Value = serde_json::from_str(&Emitter::default().emit(v)).expect("valid JSON");
         assert_eq!(&back, v);
     }
 }

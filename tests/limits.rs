@@ -125,7 +125,7 @@ fn from_gltf_resolution_above_the_cap_is_an_error() {
 
 #[test]
 fn more_than_eight_lights_is_an_error() {
-    let lights = vec!["{}"; limits::MAX_LIGHTS + 1].join(", ");
+    let lights = ["{}"; limits::MAX_LIGHTS + 1].join(", ");
     let p = scene_file("nine_lights.json", &format!(", \"lights\": [{lights}]"));
     let e = scene::load(&p).expect_err("9 lights must be refused");
     assert_names(e, "nine_lights.json", "lights[8]", "at most 8");

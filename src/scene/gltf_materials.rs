@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-use super::gltf_import::read_uri;
+use super::gltf_uri::read_uri;
 use super::json::{key, Reader};
 use super::limits::{MAX_IMAGE_DECODE_BYTES, MAX_IMAGE_DIMENSION};
 use super::{SceneMaterial, Texture, Wrap};

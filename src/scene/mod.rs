@@ -12,6 +12,7 @@ pub mod gltf_import;
 pub mod gltf_lights;
 mod gltf_materials;
 mod gltf_mesh;
+mod gltf_uri;
 mod json;
 pub mod limits;
 

@@ -43,7 +43,8 @@ pub fn load(path: &Path) -> Result<Scene> {
 }
 
 /// Like [`load`], with the resolution replaced by `overrides`; the camera's
-/// aspect follows the final resolution. An override of 0 is an error.
+/// aspect follows the final resolution. An override of 0 or above
+/// [`limits::MAX_RESOLUTION`] is an error.
 pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
     let text = read_scene_text(path)?;
     let spec = file::parse(&text, path)?;
@@ -140,7 +141,8 @@ fn read_scene_text(path: &Path) -> Result<String> {
 
 /// A scene from a bare glTF file with every default: the glTF's first camera
 /// (else an automatic one), its KHR lights (else a head light), GL light model,
-/// no fog, black background. Fails when the glTF has nothing to render.
+/// no fog, black background. Fails when the glTF has nothing to render, or
+/// when a side of `resolution` is 0 or above [`limits::MAX_RESOLUTION`].
 pub fn from_gltf(gltf_path: &Path, resolution: [u32; 2]) -> Result<Scene> {
     for (i, n) in resolution.iter().enumerate() {
         if *n == 0 {

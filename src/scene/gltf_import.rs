@@ -16,6 +16,8 @@ use glam::{DMat4, DQuat, DVec3};
 use super::gltf_lights::{self, GltfCamera, GltfLight};
 use super::gltf_materials;
 use super::gltf_mesh;
+use super::gltf_uri::read_uri;
+use super::limits::{self, ReadError};
 use super::{Mesh, SceneMaterial, Texture};
 use crate::error::{Error, Result};
 
@@ -25,9 +27,6 @@ const SUPPORTED_REQUIRED: &[&str] = &[
     "KHR_materials_emissive_strength",
     "KHR_materials_specular",
 ];
-
-/// Deepest node hierarchy accepted (guards the recursion).
-const MAX_DEPTH: usize = 1024;
 
 /// Everything a glTF file contributes to a scene, before a scene file applies.
 #[derive(Clone, Debug)]
@@ -58,12 +57,30 @@ pub struct GltfScene {
 /// Loads a glTF file. It is not an error here for it to have no meshes (see
 /// [`GltfScene::meshes`]); [`super::from_gltf`] and [`super::load`] reject that.
 pub fn import(path: &Path) -> Result<GltfScene> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| gltf_error(path, e))?;
-    let doc = gltf.document;
+    let bytes = match limits::read_capped(path, limits::MAX_GLTF_FILE_BYTES) {
+        Ok(b) => b,
+        Err(ReadError::Io(source)) => {
+            return Err(Error::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+        }
+        Err(ReadError::TooLarge { size }) => {
+            return Err(Error::scene(
+                path,
+                "(file)",
+                format!(
+                    "the glTF file {}",
+                    ReadError::describe(size, limits::MAX_GLTF_FILE_BYTES)
+                ),
+            ))
+        }
+    };
+    let gltf =
+        gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| gltf_error(path, e))?;
+    precheck(gltf.document.as_json(), path)?;
+    let doc =
+        gltf::Document::from_json(gltf.document.into_json()).map_err(|e| gltf_error(path, e))?;
     for ext in doc.extensions_required() {
         if !SUPPORTED_REQUIRED.contains(&ext) {
             return Err(Error::scene(
@@ -96,11 +113,19 @@ pub fn import(path: &Path) -> Result<GltfScene> {
         default_material: doc.materials().len(),
         cache: HashMap::new(),
         on_path: vec![false; doc.nodes().len()],
+        visits: 0,
+        instances: Vec::new(),
+        vertices: 0,
+        indices: 0,
         out: &mut out,
         uses_default: false,
     };
     for node in roots {
-        walk.node(&node, DMat4::IDENTITY, 0)?;
+        walk.node(node, DMat4::IDENTITY, 0)?;
+    }
+    walk.check_declared_sizes()?;
+    for (node, mesh, world) in std::mem::take(&mut walk.instances) {
+        walk.mesh(&node, &mesh, world)?;
     }
     if walk.uses_default {
         out.materials.push(SceneMaterial {
@@ -112,6 +137,70 @@ pub fn import(path: &Path) -> Result<GltfScene> {
         });
     }
     Ok(out)
+}
+
+/// What the gltf crate (1.4) assumes without checking, and panics on:
+/// validation indexes `accessors` with each primitive's POSITION index before
+/// that index is checked; `Image::source` unwraps a `uri` or a `mimeType`
+/// (with a `bufferView`); `Camera::projection` unwraps the object its `type`
+/// names. So these are checked here, before validating.
+fn precheck(root: &gltf::json::Root, file: &Path) -> Result<()> {
+    use gltf::json::camera::Type;
+    use gltf::json::mesh::Semantic;
+    use gltf::json::validation::Checked;
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let Some(index) = prim.attributes.get(&Checked::Valid(Semantic::Positions)) else {
+                continue;
+            };
+            if index.value() >= root.accessors.len() {
+                return Err(Error::scene(
+                    file,
+                    format!("meshes[{m}].primitives[{p}].attributes.POSITION"),
+                    format!(
+                        "accessor {} does not exist (the file has {} accessors)",
+                        index.value(),
+                        root.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    for (i, image) in root.images.iter().enumerate() {
+        let field = format!("images[{i}]");
+        match (&image.buffer_view, &image.uri, &image.mime_type) {
+            (None, None, _) => {
+                return Err(Error::scene(
+                    file,
+                    field,
+                    "has neither a uri nor a bufferView",
+                ))
+            }
+            (Some(_), _, None) => {
+                return Err(Error::scene(
+                    file,
+                    field + ".mimeType",
+                    "missing: an image in a bufferView needs one",
+                ))
+            }
+            _ => {}
+        }
+    }
+    for (i, camera) in root.cameras.iter().enumerate() {
+        let (name, present) = match camera.type_ {
+            Checked::Valid(Type::Perspective) => ("perspective", camera.perspective.is_some()),
+            Checked::Valid(Type::Orthographic) => ("orthographic", camera.orthographic.is_some()),
+            Checked::Invalid => continue,
+        };
+        if !present {
+            return Err(Error::scene(
+                file,
+                format!("cameras[{i}].{name}"),
+                format!("missing: the camera's type is \"{name}\""),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn gltf_error(path: &Path, e: gltf::Error) -> Error {
@@ -150,6 +239,18 @@ fn load_buffers(
     let mut out = Vec::new();
     for buffer in doc.buffers() {
         let field = format!("buffers[{}]", buffer.index());
+        if buffer.length() as u64 > limits::MAX_BUFFER_BYTES {
+            return Err(Error::scene(
+                file,
+                format!("{field}.byteLength"),
+                format!(
+                    "{} is above the limit of {} ({})",
+                    buffer.length(),
+                    limits::MAX_BUFFER_BYTES,
+                    limits::human(limits::MAX_BUFFER_BYTES)
+                ),
+            ));
+        }
         let data = match buffer.source() {
             gltf::buffer::Source::Bin => blob.take().ok_or_else(|| {
                 Error::scene(
@@ -174,97 +275,6 @@ fn load_buffers(
         out.push(data);
     }
     Ok(out)
-}
-
-/// Reads a glTF URI: a base64 `data:` URI (any MIME type), or a path relative
-/// to the glTF's folder (percent-encoded).
-pub(crate) fn read_uri(uri: &str, file: &Path, base: &Path, field: &str) -> Result<Vec<u8>> {
-    if let Some(rest) = uri.strip_prefix("data:") {
-        let (_, data) = rest.split_once(";base64,").ok_or_else(|| {
-            Error::scene(
-                file,
-                field,
-                "data: URI without \";base64,\" is not supported",
-            )
-        })?;
-        return base64_decode(data)
-            .ok_or_else(|| Error::scene(file, field, "invalid base64 in data: URI"));
-    }
-    let rel = percent_decode(uri)
-        .ok_or_else(|| Error::scene(file, field, format!("invalid percent-encoding in {uri:?}")))?;
-    if let Some(rest) = rel.strip_prefix("file://") {
-        return read_file(Path::new(rest), file, field);
-    }
-    if rel
-        .split('/')
-        .next()
-        .is_some_and(|s| s.contains(':') && s.len() > 2)
-    {
-        return Err(Error::scene(
-            file,
-            field,
-            format!("unsupported URI scheme in {uri:?}"),
-        ));
-    }
-    read_file(&base.join(rel), file, field)
-}
-
-fn read_file(p: &Path, file: &Path, field: &str) -> Result<Vec<u8>> {
-    std::fs::read(p)
-        .map_err(|e| Error::scene(file, field, format!("cannot read {}: {e}", p.display())))
-}
-
-fn percent_decode(s: &str) -> Option<String> {
-    let b = s.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' {
-            let hex = b.get(i + 1..i + 3)?;
-            if !hex.iter().all(u8::is_ascii_hexdigit) {
-                return None;
-            }
-            let hex = std::str::from_utf8(hex).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(b[i]);
-            i += 1;
-        }
-    }
-    String::from_utf8(out).ok()
-}
-
-fn base64_decode(s: &str) -> Option<Vec<u8>> {
-    fn val(c: u8) -> Option<u32> {
-        Some(match c {
-            b'A'..=b'Z' => c - b'A',
-            b'a'..=b'z' => c - b'a' + 26,
-            b'0'..=b'9' => c - b'0' + 52,
-            b'+' | b'-' => 62,
-            b'/' | b'_' => 63,
-            _ => return None,
-        } as u32)
-    }
-    let digits: Vec<u8> = s.bytes().filter(|c| !c.is_ascii_whitespace()).collect();
-    let digits = match digits.iter().position(|&c| c == b'=') {
-        Some(p) if digits[p..].iter().all(|&c| c == b'=') && digits[p..].len() <= 2 => &digits[..p],
-        Some(_) => return None,
-        None => &digits[..],
-    };
-    if digits.len() % 4 == 1 {
-        return None;
-    }
-    let mut out = Vec::with_capacity(digits.len() * 3 / 4);
-    for chunk in digits.chunks(4) {
-        let mut acc = 0u32;
-        for (k, &c) in chunk.iter().enumerate() {
-            acc |= val(c)? << (18 - 6 * k);
-        }
-        let bytes = acc.to_be_bytes();
-        out.extend_from_slice(&bytes[1..chunk.len()]);
-    }
-    Some(out)
 }
 
 /// The root nodes to render: the default `scene`, else scene 0, else (a file
@@ -337,24 +347,59 @@ struct Walk<'a> {
     default_material: usize,
     cache: HashMap<(usize, usize), gltf_mesh::Primitive>,
     on_path: Vec<bool>,
+    /// Nodes with a mesh, with their world transforms, in traversal order.
+    instances: Vec<(gltf::Node<'a>, gltf::Mesh<'a>, DMat4)>,
+    /// Nodes visited so far (capped by [`limits::MAX_NODE_INSTANCES`]).
+    visits: usize,
+    /// Vertices and indices of the mesh instances so far (capped by
+    /// [`limits::MAX_VERTICES`] and [`limits::MAX_INDICES`]).
+    vertices: usize,
+    indices: usize,
     out: &'a mut GltfScene,
     uses_default: bool,
 }
 
-impl Walk<'_> {
-    fn node(&mut self, node: &gltf::Node, parent: DMat4, depth: usize) -> Result<()> {
+impl<'a> Walk<'a> {
+    /// Visits a node and its descendants: checks the hierarchy, records its
+    /// mesh (read later, see [`Walk::check_declared_sizes`]), camera and light.
+    fn node(&mut self, node: gltf::Node<'a>, parent: DMat4, depth: usize) -> Result<()> {
         let field = format!("nodes[{}]", node.index());
-        if self.on_path[node.index()] || depth > MAX_DEPTH {
+        let on_path = self
+            .on_path
+            .get_mut(node.index())
+            .ok_or_else(|| Error::scene(self.file, &field, "is not a node of this file"))?;
+        if *on_path {
             return Err(Error::scene(
                 self.file,
                 field,
-                "the node hierarchy has a cycle (or is deeper than 1024)",
+                "is its own ancestor: the node hierarchy has a cycle",
             ));
         }
-        self.on_path[node.index()] = true;
-        let world = parent * local_transform(node, self.file)?;
+        if depth >= limits::MAX_NODE_DEPTH {
+            return Err(Error::scene(
+                self.file,
+                field,
+                format!(
+                    "the node hierarchy has more than {} levels",
+                    limits::MAX_NODE_DEPTH
+                ),
+            ));
+        }
+        self.visits += 1;
+        if self.visits > limits::MAX_NODE_INSTANCES {
+            return Err(Error::scene(
+                self.file,
+                field,
+                format!(
+                    "the active scene instances more than {} nodes (nodes listed as children of several nodes multiply)",
+                    limits::MAX_NODE_INSTANCES
+                ),
+            ));
+        }
+        *on_path = true;
+        let world = parent * local_transform(&node, self.file)?;
         if let Some(mesh) = node.mesh() {
-            self.mesh(node, &mesh, world)?;
+            self.instances.push((node.clone(), mesh, world));
         }
         if let Some(camera) = node.camera() {
             let c = gltf_lights::camera(&camera, node.index(), world, self.file)?;
@@ -365,9 +410,39 @@ impl Walk<'_> {
             self.out.lights.push(l);
         }
         for child in node.children() {
-            self.node(&child, world, depth + 1)?;
+            self.node(child, world, depth + 1)?;
         }
         self.on_path[node.index()] = false;
+        Ok(())
+    }
+
+    /// The vertex and index counts the accessors declare, over all mesh
+    /// instances, against [`limits::MAX_VERTICES`] and [`limits::MAX_INDICES`],
+    /// before any accessor is read.
+    fn check_declared_sizes(&self) -> Result<()> {
+        let (mut vertices, mut indices) = (0usize, 0usize);
+        for (node, mesh, _) in &self.instances {
+            for prim in mesh.primitives() {
+                let (v, i) = gltf_mesh::declared_size(&prim);
+                vertices = vertices.saturating_add(v);
+                indices = indices.saturating_add(i);
+            }
+            let (what, n, cap) = if vertices > limits::MAX_VERTICES {
+                ("vertices", vertices, limits::MAX_VERTICES)
+            } else if indices > limits::MAX_INDICES {
+                ("triangle-list indices", indices, limits::MAX_INDICES)
+            } else {
+                continue;
+            };
+            return Err(Error::scene(
+                self.file,
+                format!("nodes[{}].mesh", node.index()),
+                format!(
+                    "with this instance of meshes[{}], the active scene's mesh instances declare {n} {what} in all, above the limit of {cap} per file",
+                    mesh.index()
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -384,6 +459,29 @@ impl Walk<'_> {
             let Some(p) = self.cache.get(&key) else {
                 continue;
             };
+            let field = || format!("nodes[{}].mesh", node.index());
+            self.vertices = self.vertices.saturating_add(p.positions.len());
+            if self.vertices > limits::MAX_VERTICES {
+                return Err(Error::scene(
+                    self.file,
+                    field(),
+                    format!(
+                        "the mesh instances hold more than {} vertices in all",
+                        limits::MAX_VERTICES
+                    ),
+                ));
+            }
+            self.indices = self.indices.saturating_add(p.indices.len());
+            if self.indices > limits::MAX_INDICES {
+                return Err(Error::scene(
+                    self.file,
+                    field(),
+                    format!(
+                        "the mesh instances hold more than {} indices in all",
+                        limits::MAX_INDICES
+                    ),
+                ));
+            }
             self.uses_default |= material.is_none();
             let name = format!(
                 "{} / {} / {}",
@@ -412,22 +510,5 @@ impl Walk<'_> {
             });
         }
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::{base64_decode, percent_decode};
-
-    #[test]
-    fn base64_and_percent_decoding() {
-        assert_eq!(base64_decode("aGVsbG8=").as_deref(), Some(&b"hello"[..]));
-        assert_eq!(base64_decode("aGVsbG8").as_deref(), Some(&b"hello"[..]));
-        assert_eq!(base64_decode("AAAA").as_deref(), Some(&[0u8, 0, 0][..]));
-        assert_eq!(base64_decode("a*=="), None);
-        assert_eq!(percent_decode("a%20b.bin").as_deref(), Some("a b.bin"));
-        assert_eq!(percent_decode("a%2"), None);
-        assert_eq!(percent_decode("%FF"), None);
-        assert_eq!(percent_decode("%+1"), None);
     }
 }

@@ -18,7 +18,9 @@ layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec4 v_color;
 layout(location = 3) in vec2 v_uv;
 
+#ifdef GB_POSITION
 layout(location = GB_POSITION) out vec4 o_position;
+#endif
 layout(location = GB_NORMAL) out vec4 o_normal;
 #ifdef GB_AMBIENT
 layout(location = GB_AMBIENT) out vec4 o_ambient;
@@ -35,6 +37,32 @@ layout(location = GB_EMISSION) out vec4 o_emission;
 #ifdef GB_TEXEL
 layout(location = GB_TEXEL) out vec4 o_texel;
 #endif
+#ifdef GB_CODE
+layout(location = GB_CODE) out float o_code;
+#endif
+#ifdef GB_SHININESS
+layout(location = GB_SHININESS) out float o_shininess;
+#endif
+
+// Writes position, facing/material code and normal in the variant's encoding.
+void write_geometry(uint code, float shininess) {
+#if POS_FMT == 0
+    o_position = vec4(v_position, float(code));
+#elif POS_FMT == 1
+    o_position = vec4(v_position, 0.0);
+#endif
+#ifdef GB_CODE
+    o_code = float(code);
+#endif
+#if NRM_FMT >= 2
+    o_normal = vec4(oct_encode(v_normal), 0.0, 0.0);
+#else
+    o_normal = vec4(v_normal, shininess);
+#endif
+#ifdef GB_SHININESS
+    o_shininess = shininess;
+#endif
+}
 
 void main() {
     bool back = !gl_FrontFacing;
@@ -42,8 +70,7 @@ void main() {
 #if MATERIAL_TABLE
     // Materials are uniform per mesh: store the index, the lighting pass looks
     // the coefficients up (and picks front or back itself).
-    o_position = vec4(v_position, float(facing + 4u * pc.draw.x));
-    o_normal = vec4(v_normal, 0.0);
+    write_geometry(facing + 4u * pc.draw.x, 0.0);
 #else
     // GL lights back faces with the front material unless two-sided lighting is on.
     bool use_back = back && g.flags.x != 0u;
@@ -64,8 +91,7 @@ void main() {
         if (mode == CM_EMISSION) m.emission = v_color;
     }
 
-    o_position = vec4(v_position, float(facing));
-    o_normal = vec4(v_normal, m.params.x);
+    write_geometry(facing, m.params.x);
 #ifdef GB_AMBIENT
     o_ambient = m.ambient;
 #endif

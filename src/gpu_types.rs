@@ -51,8 +51,10 @@ pub struct ShadeUniforms {
     pub globals: ShadeGlobals,
     /// The lights; `globals.model[0]` of them are used.
     pub lights: [GpuLight; crate::shader_defs::MAX_GL_LIGHTS as usize],
+    /// Clip to eye space (column-major), for positions rebuilt from depth.
+    pub inv_projection: [f32; 16],
 }
-const _: () = assert!(std::mem::size_of::<ShadeUniforms>() == 96 + 8 * 112);
+const _: () = assert!(std::mem::size_of::<ShadeUniforms>() == 96 + 8 * 112 + 64);
 
 /// One GL material face.
 #[repr(C)]

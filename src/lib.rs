@@ -22,6 +22,7 @@ pub mod scene;
 /// Constants shared with the shaders (passed to shaderc as macros).
 pub mod shader_defs;
 pub mod stability;
+pub mod variant;
 pub mod vk;
 
 pub use error::{Error, Result};

@@ -22,6 +22,9 @@ pub const BINDING_SHADE_OUTPUT: u32 = BINDING_SHADE_GBUFFER0 + 1;
 /// Lighting pass: the material table (a uniform texel buffer, RGBA32F) of
 /// pipelines that store a material index per pixel.
 pub const BINDING_SHADE_MATERIALS: u32 = BINDING_SHADE_OUTPUT + 1;
+/// Lighting pass: the depth buffer (sampled) of pipelines that rebuild
+/// positions from depth.
+pub const BINDING_SHADE_DEPTH: u32 = BINDING_SHADE_MATERIALS + 1;
 /// Texels per material pair in the table: front then back, five each
 /// (ambient, diffuse, specular, emission, (shininess, 0, 0, 0)).
 pub const MATERIAL_TABLE_TEXELS: u32 = 10;
@@ -50,6 +53,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_SHADE_GBUFFER0", BINDING_SHADE_GBUFFER0),
     ("BINDING_SHADE_OUTPUT", BINDING_SHADE_OUTPUT),
     ("BINDING_SHADE_MATERIALS", BINDING_SHADE_MATERIALS),
+    ("BINDING_SHADE_DEPTH", BINDING_SHADE_DEPTH),
     ("MATERIAL_TABLE_TEXELS", MATERIAL_TABLE_TEXELS),
     ("BINDING_GBUF_GLOBALS", BINDING_GBUF_GLOBALS),
     ("BINDING_GBUF_MATERIALS", BINDING_GBUF_MATERIALS),

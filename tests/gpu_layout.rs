@@ -118,6 +118,7 @@ fn light_and_globals_offsets_match_the_lighting_shader() {
         &[
             ("g", offset_of!(ShadeUniforms, globals)),
             ("lights", offset_of!(ShadeUniforms, lights)),
+            ("inv_projection", offset_of!(ShadeUniforms, inv_projection)),
         ],
     );
 }

@@ -66,6 +66,7 @@ fn upper_half_quad(ccw: bool, double_sided: bool, world: DMat4) -> Scene {
         }],
         textures: vec![],
         color_material: None,
+        variant: Default::default(),
     }
 }
 

@@ -92,6 +92,14 @@ float cos_pow(vec3 a, vec3 b, float e) {
     if (e <= 0.0) return 1.0;
     float c = dot(a, b);
     if (c <= 0.0) return 0.0;
+#if MATH_MODE == 1
+    // The usual shader form, on the clamped dot product.
+    return exp2(e * log2(min(c, 1.0)));
+#elif MATH_MODE == 2
+    // Schlick's rational approximation of x^e (Graphics Gems IV, 1994).
+    float x = min(c, 1.0);
+    return x / (e - e * x + x);
+#endif
     vec3 d = a - b;
     float t = 0.5 * dot(d, d);
     if (t >= 0.1) return pow(min(c, 1.0), e);

@@ -78,3 +78,34 @@ struct GbufGlobals {
 #define MATERIAL_TABLE 0
 #define F_TEXTURE 1
 #endif
+
+// Encodings (src/renderer/features.rs, Variant): position 0 f32, 1 f16 (+ a
+// code channel), 2 rebuilt from depth (+ a code channel); normal 0 f32, 1 f16,
+// 2 octahedral 2 x 16-bit unorm, 3 octahedral 2 x 8-bit unorm; materials as
+// 8-bit unorm colors when MAT_UNORM8 is 1; shininess in its own channel when
+// SEPARATE_SHININESS is 1; powers 0 exact, 1 exp2/log2, 2 Schlick.
+#ifndef POS_FMT
+#define POS_FMT 0
+#define NRM_FMT 0
+#define MAT_UNORM8 0
+#define SEPARATE_SHININESS 0
+#define MATH_MODE 0
+#endif
+
+// Octahedral normal encoding (Meyer et al. 2010) into [0, 1]^2.
+vec2 oct_encode(vec3 n) {
+    float s = abs(n.x) + abs(n.y) + abs(n.z);
+    if (s == 0.0) return vec2(0.5);  // a zero normal has no direction: +Z
+    n /= s;
+    vec2 e = n.z >= 0.0 ? n.xy : (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
+    return e * 0.5 + 0.5;
+}
+
+vec3 oct_decode(vec2 e) {
+    vec2 f = e * 2.0 - 1.0;
+    vec3 n = vec3(f, 1.0 - abs(f.x) - abs(f.y));
+    float t = max(-n.z, 0.0);
+    n.x += n.x >= 0.0 ? -t : t;
+    n.y += n.y >= 0.0 ? -t : t;
+    return n;
+}

@@ -6,6 +6,8 @@
 //! light count, light kinds and modes read from uniforms at run time.
 use std::fmt::Write as _;
 
+use ash::vk;
+
 use crate::lighting::{ColorControl, FogCoord, FogMode, Light, LightingParams};
 use crate::scene::{ColorMaterialMode, Scene};
 use crate::shader_defs::MAX_GL_LIGHTS;
@@ -27,6 +29,11 @@ pub enum Channel {
     Emission,
     /// Base color texel.
     Texel,
+    /// Facing code (plus 4 × material index) when the position is not stored
+    /// as float32 xyz + code.
+    Code,
+    /// Shininess, when neither the normal nor the material channels carry it.
+    Shininess,
 }
 
 impl Channel {
@@ -40,6 +47,8 @@ impl Channel {
             Channel::Specular => "specular",
             Channel::Emission => "emission",
             Channel::Texel => "texel",
+            Channel::Code => "code",
+            Channel::Shininess => "shininess",
         }
     }
 
@@ -52,9 +61,13 @@ impl Channel {
             Channel::Specular => "GB_SPECULAR",
             Channel::Emission => "GB_EMISSION",
             Channel::Texel => "GB_TEXEL",
+            Channel::Code => "GB_CODE",
+            Channel::Shininess => "GB_SHININESS",
         }
     }
 }
+
+pub use crate::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant};
 
 /// Every channel, in attachment order: the exact, general layout.
 pub const ALL_CHANNELS: [Channel; 7] = [
@@ -100,6 +113,8 @@ pub struct Features {
     /// Materials are uniform per mesh: the G-buffer stores a material index and
     /// the lighting pass reads the coefficients from a table.
     pub material_table: bool,
+    /// The G-buffer encodings and shader math.
+    pub variant: Variant,
 }
 
 impl Features {
@@ -117,7 +132,64 @@ impl Features {
             emission: true,
             texture: true,
             material_table: false,
+            variant: Variant::default(),
         }
+    }
+
+    /// This feature set with the encodings and math of `v`. A material table
+    /// is only possible where materials are uniform per mesh (then `Auto`
+    /// chooses it); an explicit per-pixel format turns it off.
+    pub fn with_variant(mut self, v: Variant) -> std::result::Result<Self, String> {
+        match v.material {
+            MaterialFormat::Auto => {}
+            MaterialFormat::F32 | MaterialFormat::Unorm8 => self.material_table = false,
+            MaterialFormat::Table if self.material_table => {}
+            MaterialFormat::Table => {
+                return Err("material=table needs materials that are uniform per mesh (no vertex colors under \
+                            color material) and a specialized pipeline"
+                    .into())
+            }
+        }
+        self.variant = v;
+        Ok(self)
+    }
+
+    /// Whether shininess needs its own channel: per-pixel materials whose
+    /// normal channel has no room (octahedral) or whose colors are 8-bit.
+    fn separate_shininess(&self) -> bool {
+        !self.material_table
+            && self.specular
+            && (matches!(self.variant.normal, NormalFormat::Oct16 | NormalFormat::Oct8)
+                || self.variant.material == MaterialFormat::Unorm8)
+    }
+
+    /// The Vulkan format of a channel under this variant.
+    pub fn format(&self, c: Channel) -> vk::Format {
+        let v = self.variant;
+        let color = if v.material == MaterialFormat::Unorm8 {
+            vk::Format::R8G8B8A8_UNORM
+        } else {
+            vk::Format::R32G32B32A32_SFLOAT
+        };
+        match c {
+            Channel::Position if v.position == PositionFormat::F16 => vk::Format::R16G16B16A16_SFLOAT,
+            Channel::Position => vk::Format::R32G32B32A32_SFLOAT,
+            Channel::Code => vk::Format::R32_SFLOAT,
+            Channel::Normal => match v.normal {
+                NormalFormat::F32 => vk::Format::R32G32B32A32_SFLOAT,
+                NormalFormat::F16 => vk::Format::R16G16B16A16_SFLOAT,
+                NormalFormat::Oct16 => vk::Format::R16G16_UNORM,
+                NormalFormat::Oct8 => vk::Format::R8G8_UNORM,
+            },
+            Channel::Shininess => vk::Format::R16_SFLOAT,
+            Channel::Ambient | Channel::Diffuse | Channel::Specular | Channel::Emission | Channel::Texel => color,
+        }
+    }
+
+    /// True when every channel is stored exactly (float32), so that a read-back
+    /// G-buffer can be unpacked into surface points.
+    pub fn exact_storage(&self) -> bool {
+        self.channels().iter().all(|c| self.format(*c) == vk::Format::R32G32B32A32_SFLOAT)
     }
 
     /// What `scene` uses.
@@ -167,12 +239,18 @@ impl Features {
                         .is_some_and(|x| x.base_color_texture.is_some())
             }),
             material_table: cm.is_none(),
+            variant: Variant::default(),
         }
     }
 
     /// The G-buffer channels this pipeline writes and reads, in attachment order.
     pub fn channels(&self) -> Vec<Channel> {
-        let mut c = vec![Channel::Position, Channel::Normal];
+        let mut c = match self.variant.position {
+            PositionFormat::F32 => vec![Channel::Position],
+            PositionFormat::F16 => vec![Channel::Position, Channel::Code],
+            PositionFormat::Depth => vec![Channel::Code],
+        };
+        c.push(Channel::Normal);
         if !self.material_table {
             if self.ambient {
                 c.push(Channel::Ambient);
@@ -185,15 +263,18 @@ impl Features {
                 c.push(Channel::Emission);
             }
         }
+        if self.separate_shininess() {
+            c.push(Channel::Shininess);
+        }
         if self.texture {
             c.push(Channel::Texel);
         }
         c
     }
 
-    /// Bytes per pixel of the color attachments (RGBA32F each).
+    /// Bytes per pixel of the color attachments.
     pub fn gbuffer_bytes_per_pixel(&self) -> u32 {
-        16 * self.channels().len() as u32
+        self.channels().iter().map(|c| format_bytes(self.format(*c))).sum()
     }
 
     /// The macros handed to shaderc for both passes.
@@ -206,6 +287,12 @@ impl Features {
             set(c.define(), i.to_string());
         }
         set("MATERIAL_TABLE", (self.material_table as u32).to_string());
+        let v = self.variant;
+        set("POS_FMT", (v.position as u32).to_string());
+        set("NRM_FMT", (v.normal as u32).to_string());
+        set("MAT_UNORM8", ((v.material == MaterialFormat::Unorm8) as u32).to_string());
+        set("SEPARATE_SHININESS", (self.separate_shininess() as u32).to_string());
+        set("MATH_MODE", (v.math as u32).to_string());
         set("F_TEXTURE", (self.texture as u32).to_string());
         if self.specialized {
             set("SPECIALIZED", "1".into());
@@ -347,15 +434,27 @@ impl Features {
                 "per-pixel coefficients in the G-buffer"
             }
         );
-        let names: Vec<&str> = self.channels().iter().map(|c| c.name()).collect();
+        let names: Vec<String> =
+            self.channels().iter().map(|c| format!("{} {:?}", c.name(), self.format(*c))).collect();
+        let _ = writeln!(s, "  encodings and math: {}", self.variant.name());
         let _ = writeln!(
             s,
-            "G-buffer: {} x RGBA32F ({}) = {} bytes per pixel (the general layout: 112)",
+            "G-buffer: {} attachments ({}) = {} bytes per pixel (the general layout: 112)",
             names.len(),
             names.join(", "),
             self.gbuffer_bytes_per_pixel()
         );
         s
+    }
+}
+
+fn format_bytes(f: vk::Format) -> u32 {
+    match f {
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        vk::Format::R16G16B16A16_SFLOAT => 8,
+        vk::Format::R8G8B8A8_UNORM | vk::Format::R16G16_UNORM | vk::Format::R32_SFLOAT => 4,
+        vk::Format::R8G8_UNORM | vk::Format::R16_SFLOAT => 2,
+        _ => 16,
     }
 }
 

@@ -12,28 +12,27 @@ use crate::lighting::LightingParams;
 use crate::vk::sync::{memory_barrier, transition, ImageTransition};
 use crate::vk::{Buffer, Context, Image};
 
-/// Records copies of `images` (RGBA32F, in `GENERAL`, last written by the
-/// compute or color attachment stage) into consecutive planes of `buffer`,
-/// then makes them visible to the host. The images are left in
+/// Records copies of `images` (RGBA32F; each with the layout it is in and
+/// the stage and access that last wrote it, e.g. `GENERAL` after a compute
+/// write or `SHADER_READ_ONLY_OPTIMAL` after sampling) into consecutive planes
+/// of `buffer`, then makes them visible to the host. The images are left in
 /// `TRANSFER_SRC_OPTIMAL`.
-pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, images: &[&Image], buffer: &Buffer) {
+pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, images: &[(&Image, vk::ImageLayout)], buffer: &Buffer) {
     let to_src: Vec<ImageTransition> = images
         .iter()
-        .map(|img| ImageTransition {
+        .map(|(img, layout)| ImageTransition {
             image: img.raw,
             aspect: vk::ImageAspectFlags::COLOR,
-            old_layout: vk::ImageLayout::GENERAL,
+            old_layout: *layout,
             new_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER
-                | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE
-                | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
             dst_stage: vk::PipelineStageFlags2::COPY,
             dst_access: vk::AccessFlags2::TRANSFER_READ,
         })
         .collect();
     transition(ctx, cmd, &to_src);
-    for (i, img) in images.iter().enumerate() {
+    for (i, (img, _)) in images.iter().enumerate() {
         let plane = img.extent.width as u64 * img.extent.height as u64 * 16;
         let region = vk::BufferImageCopy {
             buffer_offset: i as u64 * plane,
@@ -124,7 +123,7 @@ pub fn shade_gbuffer(
         ));
     }
     let features = super::features::Features::general();
-    let targets = Targets::new(ctx, extent, &data.channels)?;
+    let targets = Targets::new(ctx, extent, &features)?;
     let result = LightingPass::new(ctx, &features, &[]).and_then(|mut pass| {
         let r = shade_with(ctx, &mut pass, &targets, params, data);
         pass.destroy(ctx);
@@ -143,7 +142,7 @@ fn shade_with(
 ) -> Result<Vec<[f32; 4]>> {
     let extent = targets.extent;
     pass.bind_targets(ctx, targets)?;
-    pass.update(params, extent)?;
+    pass.update(params, extent, glam::Mat4::IDENTITY.to_cols_array())?;
     let upload_bytes: Vec<u8> = data
         .attachments
         .iter()
@@ -172,7 +171,7 @@ fn shade_with(
     let submitted = ctx.submit_and_wait(|cmd| {
         record_upload(ctx, cmd, &upload, targets);
         pass.record(ctx, cmd, extent);
-        record_readback(ctx, cmd, &[&targets.output], &readback);
+        record_readback(ctx, cmd, &[(&targets.output, vk::ImageLayout::GENERAL)], &readback);
         Ok(())
     });
     let result = submitted
@@ -259,11 +258,11 @@ fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets
             to(
                 img,
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                vk::ImageLayout::GENERAL,
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
                 copy_write,
                 (
                     vk::PipelineStageFlags2::COMPUTE_SHADER,
-                    vk::AccessFlags2::SHADER_STORAGE_READ,
+                    vk::AccessFlags2::SHADER_SAMPLED_READ,
                 ),
             )
         })

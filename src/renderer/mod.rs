@@ -32,7 +32,7 @@ use crate::scene::Scene;
 use crate::vk::sync::{transition, ImageTransition};
 use crate::vk::timing::Timestamps;
 use crate::vk::{Buffer, Context};
-use features::Features;
+use features::{Features, Variant};
 use gbuffer::GBufferPass;
 use shade::LightingPass;
 use targets::Targets;
@@ -101,6 +101,12 @@ impl<'a> Renderer<'a> {
 
     /// Like [`Renderer::new`], with the pipeline chosen.
     pub fn with_pipeline(ctx: &'a Context, scene: &Scene, kind: PipelineKind) -> Result<Self> {
+        Renderer::with_variant(ctx, scene, kind, Variant::default())
+    }
+
+    /// Like [`Renderer::with_pipeline`], with the G-buffer encodings and shader
+    /// math of `variant` (see [`features::Variant`]).
+    pub fn with_variant(ctx: &'a Context, scene: &Scene, kind: PipelineKind, variant: Variant) -> Result<Self> {
         let extent = vk::Extent2D {
             width: scene.resolution[0],
             height: scene.resolution[1],
@@ -110,7 +116,9 @@ impl<'a> Renderer<'a> {
         let features = match kind {
             PipelineKind::General => Features::general(),
             PipelineKind::Specialized => Features::of(scene),
-        };
+        }
+        .with_variant(variant)
+        .map_err(|reason| Error::scene(&scene.source, "gbuffer.material", reason))?;
         let mut r = Renderer {
             ctx,
             scene: scene.clone(),
@@ -120,8 +128,7 @@ impl<'a> Renderer<'a> {
             timestamps: None,
             features,
         };
-        let channels = r.features.channels();
-        r.targets = Some(Targets::new(ctx, extent, &channels).map_err(|e| match e {
+        r.targets = Some(Targets::new(ctx, extent, &r.features).map_err(|e| match e {
             // Out of memory for the targets: the resolution is what to change.
             Error::Allocation(reason) => Error::scene(&scene.source, "resolution", reason),
             e => e,
@@ -139,6 +146,13 @@ impl<'a> Renderer<'a> {
             .bind_targets(ctx, r.targets())?;
         r.timestamps = Timestamps::new(ctx, 2)?;
         Ok(r)
+    }
+
+    /// Clip to eye space for the lighting pass (positions rebuilt from depth),
+    /// inverted in float64.
+    fn inv_projection(&self, extent: vk::Extent2D) -> [f32; 16] {
+        let aspect = extent.width as f64 / extent.height as f64;
+        gbuffer::projection_matrix(&self.scene.camera.projection, aspect).inverse().as_mat4().to_cols_array()
     }
 
     /// Images read back: the output, plus the G-buffer attachments if asked.
@@ -182,8 +196,15 @@ impl<'a> Renderer<'a> {
         Ok(())
     }
 
-    /// Renders a frame and reads it back (blocking).
+    /// Renders a frame and reads it back (blocking). Reading the G-buffer back
+    /// needs float32 encodings (the exact variant).
     pub fn render(&mut self, options: RenderOptions) -> Result<Frame> {
+        if options.read_gbuffer && !self.features.exact_storage() {
+            return Err(Error::Invalid(format!(
+                "reading the G-buffer back needs the float32 encodings; this renderer uses {}",
+                self.features.variant.name()
+            )));
+        }
         let start = Instant::now();
         let ctx = self.ctx;
         let extent = self.targets().extent;
@@ -221,6 +242,7 @@ impl<'a> Renderer<'a> {
     ) -> Result<(Option<f64>, Option<f64>)> {
         let ctx = self.ctx;
         let extent = self.targets().extent;
+        let inv_projection = self.inv_projection(extent);
         self.gbuffer
             .as_mut()
             .expect("pass")
@@ -228,7 +250,7 @@ impl<'a> Renderer<'a> {
         self.shade
             .as_mut()
             .expect("pass")
-            .update(&self.scene.lighting, extent)?;
+            .update(&self.scene.lighting, extent, inv_projection)?;
         let (targets, gb, shade, ts) = (
             self.targets(),
             self.gbuffer.as_ref().expect("pass"),
@@ -247,7 +269,7 @@ impl<'a> Renderer<'a> {
             if let Some(ts) = ts {
                 ts.write(ctx, cmd, 0, true);
             }
-            transition(ctx, cmd, &gbuffer_to_general(targets));
+            transition(ctx, cmd, &gbuffer_to_sampled(targets));
             if let Some(ts) = ts {
                 ts.write(ctx, cmd, 1, false);
             }
@@ -256,9 +278,9 @@ impl<'a> Renderer<'a> {
                 ts.write(ctx, cmd, 1, true);
             }
             if let Some(readback) = readback {
-                let mut list = vec![&targets.output];
+                let mut list = vec![(&targets.output, vk::ImageLayout::GENERAL)];
                 if options.read_gbuffer {
-                    list.extend(targets.gbuffer.iter());
+                    list.extend(targets.gbuffer.iter().map(|g| (g, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)));
                 }
                 host::record_readback(ctx, cmd, &list, readback);
             }
@@ -358,7 +380,8 @@ fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
         aspect: vk::ImageAspectFlags::DEPTH,
         old_layout: vk::ImageLayout::UNDEFINED,
         new_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+        // The previous frame's depth test and (with positions from depth) its lighting pass.
+        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS | vk::PipelineStageFlags2::COMPUTE_SHADER,
         src_access: vk::AccessFlags2::NONE,
         dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
             | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
@@ -378,18 +401,30 @@ fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
     list
 }
 
-fn gbuffer_to_general(t: &Targets) -> Vec<ImageTransition> {
-    t.gbuffer
+fn gbuffer_to_sampled(t: &Targets) -> Vec<ImageTransition> {
+    let mut list: Vec<ImageTransition> = t
+        .gbuffer
         .iter()
         .map(|img| ImageTransition {
             image: img.raw,
             aspect: vk::ImageAspectFlags::COLOR,
             old_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            new_layout: vk::ImageLayout::GENERAL,
+            new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
             src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
             src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-            dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COPY,
-            dst_access: vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::TRANSFER_READ,
+            dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+            dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
         })
-        .collect()
+        .collect();
+    list.push(ImageTransition {
+        image: t.depth.raw,
+        aspect: vk::ImageAspectFlags::DEPTH,
+        old_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+        new_layout: vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+        src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+    });
+    list
 }

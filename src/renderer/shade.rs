@@ -2,9 +2,12 @@
 //! images, the lights and light model from a uniform buffer, and writes the lit
 //! color into the RGBA32F output image.
 //!
-//! Image layouts: every G-buffer attachment and the output must be in
-//! `GENERAL` when [`LightingPass::record`] runs; writes to them must be made
-//! visible to `COMPUTE_SHADER` reads beforehand.
+//! Image layouts: every G-buffer attachment must be in
+//! `SHADER_READ_ONLY_OPTIMAL` (it is sampled with `texelFetch`, which reads
+//! every format the variants use), the depth buffer (when positions are rebuilt
+//! from it) in `DEPTH_READ_ONLY_OPTIMAL`, and the output in `GENERAL` when
+//! [`LightingPass::record`] runs; writes to them must be made visible to
+//! `COMPUTE_SHADER` reads beforehand.
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
@@ -14,7 +17,7 @@ use crate::error::{Result, VkContext};
 use crate::gpu_types::{GpuLight, GpuMaterialPair, ShadeGlobals, ShadeUniforms};
 use crate::lighting::{ColorControl, FogCoord, FogMode, LightingParams};
 use crate::shader_defs::{
-    BINDING_SHADE_GBUFFER0, BINDING_SHADE_MATERIALS, BINDING_SHADE_OUTPUT, BINDING_SHADE_UNIFORMS,
+    BINDING_SHADE_DEPTH, BINDING_SHADE_GBUFFER0, BINDING_SHADE_MATERIALS, BINDING_SHADE_OUTPUT, BINDING_SHADE_UNIFORMS,
     MAX_GL_LIGHTS, SHADE_GROUP_X, SHADE_GROUP_Y,
 };
 use crate::vk::{shader_module, Buffer, Context};
@@ -29,7 +32,9 @@ pub struct LightingPass {
     uniforms: Option<Buffer>,
     table: Option<Buffer>,
     table_view: vk::BufferView,
+    sampler: vk::Sampler,
     channels: u32,
+    depth: bool,
 }
 
 impl LightingPass {
@@ -47,7 +52,9 @@ impl LightingPass {
             uniforms: None,
             table: None,
             table_view: vk::BufferView::null(),
+            sampler: vk::Sampler::null(),
             channels: features.channels().len() as u32,
+            depth: features.variant.position == super::features::PositionFormat::Depth,
         };
         match pass.build(ctx, features, materials) {
             Ok(()) => Ok(pass),
@@ -72,7 +79,7 @@ impl LightingPass {
             ),
             binding(
                 BINDING_SHADE_GBUFFER0,
-                vk::DescriptorType::STORAGE_IMAGE,
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                 self.channels,
             ),
             binding(BINDING_SHADE_OUTPUT, vk::DescriptorType::STORAGE_IMAGE, 1),
@@ -84,8 +91,21 @@ impl LightingPass {
                 1,
             ));
         }
+        if self.depth {
+            bindings.push(binding(BINDING_SHADE_DEPTH, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1));
+        }
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         let d = &ctx.device;
+        let sampler_info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE);
+        // SAFETY: valid device and create info.
+        self.sampler = unsafe { d.create_sampler(&sampler_info, None) }.vk("vkCreateSampler")?;
+        ctx.set_name(self.sampler, "shade.gbuffer_sampler");
         // SAFETY: valid device and create infos (for all unsafe calls below).
         self.set_layout = unsafe { d.create_descriptor_set_layout(&info, None) }
             .vk("vkCreateDescriptorSetLayout")?;
@@ -118,6 +138,10 @@ impl LightingPass {
             },
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_IMAGE,
+                descriptor_count: 1,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                 descriptor_count: self.channels + 1,
             },
             vk::DescriptorPoolSize {
@@ -207,20 +231,25 @@ impl LightingPass {
             .iter()
             .map(|img| vk::DescriptorImageInfo {
                 image_view: img.view,
-                image_layout: vk::ImageLayout::GENERAL,
-                ..Default::default()
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                sampler: self.sampler,
             })
             .collect();
+        let depth = [vk::DescriptorImageInfo {
+            image_view: targets.depth.view,
+            image_layout: vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL,
+            sampler: self.sampler,
+        }];
         let output = [vk::DescriptorImageInfo {
             image_view: targets.output.view,
             image_layout: vk::ImageLayout::GENERAL,
             ..Default::default()
         }];
-        let writes = [
+        let mut writes = vec![
             vk::WriteDescriptorSet::default()
                 .dst_set(self.set)
                 .dst_binding(BINDING_SHADE_GBUFFER0)
-                .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
                 .image_info(&gbuffer),
             vk::WriteDescriptorSet::default()
                 .dst_set(self.set)
@@ -228,6 +257,15 @@ impl LightingPass {
                 .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
                 .image_info(&output),
         ];
+        if self.depth {
+            writes.push(
+                vk::WriteDescriptorSet::default()
+                    .dst_set(self.set)
+                    .dst_binding(BINDING_SHADE_DEPTH)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(&depth),
+            );
+        }
         // SAFETY: the set is not in use by a pending submission (the renderer
         // waits for each frame).
         unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
@@ -235,8 +273,11 @@ impl LightingPass {
     }
 
     /// Writes the lights and light model for the next dispatch.
-    pub fn update(&mut self, params: &LightingParams, extent: vk::Extent2D) -> Result<()> {
-        let uniforms = shade_uniforms(params, extent)?;
+    /// `inv_projection` (clip to eye space, column-major) rebuilds positions
+    /// from depth.
+    pub fn update(&mut self, params: &LightingParams, extent: vk::Extent2D, inv_projection: [f32; 16]) -> Result<()> {
+        let mut uniforms = shade_uniforms(params, extent)?;
+        uniforms.inv_projection = inv_projection;
         self.uniforms
             .as_mut()
             .expect("created")
@@ -276,8 +317,11 @@ impl LightingPass {
             ctx.device
                 .destroy_descriptor_set_layout(self.set_layout, None);
         }
-        // SAFETY: no pending submission uses the view.
-        unsafe { ctx.device.destroy_buffer_view(self.table_view, None) };
+        // SAFETY: no pending submission uses the view or the sampler.
+        unsafe {
+            ctx.device.destroy_buffer_view(self.table_view, None);
+            ctx.device.destroy_sampler(self.sampler, None);
+        }
         for b in [self.uniforms, self.table].into_iter().flatten() {
             b.destroy(ctx);
         }

@@ -2,7 +2,7 @@
 //! the RGBA32F lighting output, all at one size.
 use ash::vk;
 
-use super::features::Channel;
+use super::features::{Channel, Features};
 use super::gbuffer_data::ATTACHMENTS;
 use crate::error::{Error, Result};
 use crate::vk::{Context, Image};
@@ -29,30 +29,29 @@ pub struct Targets {
 impl Targets {
     /// Creates the targets; fails with a clear error when the size exceeds the
     /// device's limits or a format is unsupported.
-    pub fn new(ctx: &Context, extent: vk::Extent2D, channels: &[Channel]) -> Result<Self> {
+    pub fn new(ctx: &Context, extent: vk::Extent2D, features: &Features) -> Result<Self> {
         check_limits(ctx)?;
         check_extent(ctx, extent)?;
-        check_format(
-            ctx,
-            COLOR_FORMAT,
-            vk::FormatFeatureFlags::COLOR_ATTACHMENT | vk::FormatFeatureFlags::STORAGE_IMAGE,
-        )?;
-        check_format(
-            ctx,
-            DEPTH_FORMAT,
-            vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT,
-        )?;
+        let channels = features.channels();
+        let sampled = vk::FormatFeatureFlags::SAMPLED_IMAGE;
+        for c in &channels {
+            check_format(ctx, features.format(*c), vk::FormatFeatureFlags::COLOR_ATTACHMENT | sampled)?;
+        }
+        check_format(ctx, COLOR_FORMAT, vk::FormatFeatureFlags::STORAGE_IMAGE)?;
+        check_format(ctx, DEPTH_FORMAT, vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT | sampled)?;
+        // The lighting pass samples the G-buffer (texelFetch): every format
+        // the variants use can be sampled, not all can be storage images.
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
-            | vk::ImageUsageFlags::STORAGE
+            | vk::ImageUsageFlags::SAMPLED
             | vk::ImageUsageFlags::TRANSFER_SRC
             | vk::ImageUsageFlags::TRANSFER_DST;
         let mut gbuffer = Vec::with_capacity(channels.len());
         let mut made = || -> Result<(Image, Image)> {
-            for c in channels {
+            for c in &channels {
                 gbuffer.push(Image::new(
                     ctx,
                     &format!("gbuffer.{}", c.name()),
-                    COLOR_FORMAT,
+                    features.format(*c),
                     extent,
                     usage,
                 )?);
@@ -62,7 +61,7 @@ impl Targets {
                 "gbuffer.depth",
                 DEPTH_FORMAT,
                 extent,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
             )?;
             let output = match Image::new(
                 ctx,
@@ -82,7 +81,7 @@ impl Targets {
         match made() {
             Ok((depth, output)) => Ok(Targets {
                 extent,
-                channels: channels.to_vec(),
+                channels,
                 gbuffer,
                 depth,
                 output,

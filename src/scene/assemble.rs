@@ -117,6 +117,7 @@ pub(crate) fn scene(
         materials,
         textures: g.textures,
         color_material: spec.and_then(|s| s.color_material),
+        variant: spec.map_or_else(Default::default, |s| s.variant),
     })
 }
 

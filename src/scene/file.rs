@@ -10,6 +10,7 @@ use super::json::{index, key, Reader};
 use super::limits::MAX_RESOLUTION;
 use super::{ColorMaterial, ColorMaterialMode, MaterialFace};
 use crate::error::Result;
+use crate::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant};
 use crate::lighting::{ColorControl, Fog, FogCoord, FogMode, Light, LightModel, Rgba};
 use crate::shader_defs::MAX_GL_LIGHTS;
 
@@ -24,6 +25,8 @@ const TOP_KEYS: &[&str] = &[
     "fog",
     "materials",
     "color_material",
+    "gbuffer",
+    "shader_math",
 ];
 
 /// The contents of a scene file, validated, GL defaults applied.
@@ -47,6 +50,8 @@ pub struct SceneFile {
     pub materials: Vec<(String, MaterialOverride)>,
     /// `color_material` (`None` when absent or null).
     pub color_material: Option<ColorMaterial>,
+    /// `gbuffer` encodings and `shader_math` (default: exact).
+    pub variant: Variant,
 }
 
 /// The `camera` entry.
@@ -178,7 +183,42 @@ pub fn parse(text: &str, file: &Path) -> Result<SceneFile> {
         color_material: get("color_material")
             .map(|v| color_material(&r, v))
             .transpose()?,
+        variant: variant(&r, get("gbuffer"), get("shader_math"))?,
     })
+}
+
+fn variant(r: &Reader, gbuffer: Option<&Value>, math: Option<&Value>) -> Result<Variant> {
+    let mut v = Variant::default();
+    if let Some(g) = gbuffer {
+        let m = r.object(g, "gbuffer", &["position", "normal", "material"])?;
+        if let Some(x) = m.get("position") {
+            let opts = [("f32", PositionFormat::F32), ("f16", PositionFormat::F16), ("depth", PositionFormat::Depth)];
+            v.position = r.choice(x, "gbuffer.position", &opts)?;
+        }
+        if let Some(x) = m.get("normal") {
+            let opts = [
+                ("f32", NormalFormat::F32),
+                ("f16", NormalFormat::F16),
+                ("oct16", NormalFormat::Oct16),
+                ("oct8", NormalFormat::Oct8),
+            ];
+            v.normal = r.choice(x, "gbuffer.normal", &opts)?;
+        }
+        if let Some(x) = m.get("material") {
+            let opts = [
+                ("auto", MaterialFormat::Auto),
+                ("f32", MaterialFormat::F32),
+                ("unorm8", MaterialFormat::Unorm8),
+                ("table", MaterialFormat::Table),
+            ];
+            v.material = r.choice(x, "gbuffer.material", &opts)?;
+        }
+    }
+    if let Some(x) = math {
+        let opts = [("exact", ShaderMath::Exact), ("exp2", ShaderMath::Exp2), ("schlick", ShaderMath::Schlick)];
+        v.math = r.choice(x, "shader_math", &opts)?;
+    }
+    Ok(v)
 }
 
 fn resolution(r: &Reader, v: &Value) -> Result<[u32; 2]> {

@@ -186,6 +186,8 @@ pub struct Scene {
     pub textures: Vec<Texture>,
     /// glColorMaterial, or `None` when color material is off.
     pub color_material: Option<ColorMaterial>,
+    /// G-buffer encodings and shader math (`gbuffer`, `shader_math`).
+    pub variant: crate::variant::Variant,
 }
 
 /// Camera: world-to-eye transform and projection.

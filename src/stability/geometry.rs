@@ -189,5 +189,6 @@ pub fn plane_and_sphere(
         materials: vec![material(shiny), material(matte)],
         textures: vec![],
         color_material: None,
+        variant: Default::default(),
     }
 }

@@ -18,6 +18,8 @@ pub mod error;
 pub mod gpu_types;
 pub mod lighting;
 pub mod renderer;
+/// Error against run time of every G-buffer and shader-math variant (`deferlight report`).
+pub mod report;
 pub mod scene;
 /// Constants shared with the shaders (passed to shaderc as macros).
 pub mod shader_defs;

@@ -30,7 +30,11 @@ impl Timing {
         }
         samples.sort_by(f64::total_cmp);
         let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
-        Timing { median: at(0.5), p10: at(0.1), p90: at(0.9) }
+        Timing {
+            median: at(0.5),
+            p10: at(0.1),
+            p90: at(0.9),
+        }
     }
 }
 

@@ -7,6 +7,7 @@
 //! pixel center, to float32 precision), so the error of a variant includes
 //! what its G-buffer encoding loses.
 
+pub mod cpu;
 pub mod metrics;
 
 pub use metrics::{error_metrics, ErrorMetrics};

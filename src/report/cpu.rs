@@ -1,0 +1,527 @@
+//! CPU peers of the lighting pass on a host G-buffer, for the report's "what
+//! would the CPU do" rows: the float64 reference per pixel, and an
+//! independent float32 implementation of `docs/lighting.md` (the fast CPU
+//! path a user could run instead of the GPU). Both run in parallel over rows
+//! with rayon. Also a wall-clock timing helper.
+//!
+//! Reads a [`GBufferData`] and [`LightingParams`]; touches no GPU state.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::lighting::reference::{self, MAX_ATTENUATION};
+use crate::lighting::{
+    ColorControl, Facing, Fog, FogCoord, FogMode, Light, LightingParams, SurfacePoint,
+};
+use crate::renderer::GBufferData;
+use crate::report::Timing;
+
+/// The float64 reference at every pixel (row-major, row 0 at the top); the
+/// background color where the G-buffer has no geometry.
+pub fn shade_f64(params: &LightingParams, g: &GBufferData) -> Vec<[f64; 4]> {
+    let background = reference::background(params);
+    per_pixel(g, background, |p| reference::shade(p, params))
+}
+
+/// An independent float32 evaluation of the lighting equation at every pixel
+/// (row-major), with the edge conventions of `docs/lighting.md`; the
+/// background color where the G-buffer has no geometry.
+///
+/// Scene-wide constants (light positions divided by `w`, unit spot
+/// directions, `cos(cutoff)`, `1 / (end − start)`) are prepared once in
+/// float64 and rounded, as the GPU path's host code does; per pixel it
+/// allocates nothing.
+pub fn shade_f32(params: &LightingParams, g: &GBufferData) -> Vec<[f32; 4]> {
+    let prepared = Prepared::new(params);
+    per_pixel(g, params.background, |p| prepared.shade(p))
+}
+
+/// Runs `shade` on every covered pixel of `g` in parallel over rows.
+fn per_pixel<T, F>(g: &GBufferData, background: [T; 4], shade: F) -> Vec<[T; 4]>
+where
+    T: Copy + Send + Sync,
+    F: Fn(&SurfacePoint) -> [T; 4] + Sync,
+{
+    let width = g.width as usize;
+    let n = width * g.height as usize;
+    let mut out = vec![background; n];
+    if n == 0 {
+        return out;
+    }
+    // A G-buffer whose planes are shorter than width × height (malformed)
+    // reads as background past their end instead of panicking.
+    let valid = g.attachments.iter().map(Vec::len).min().unwrap_or(0);
+    out.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+        for (x, px) in row.iter_mut().enumerate() {
+            let i = y * width + x;
+            if let Some(p) = (i < valid).then(|| g.point(i)).flatten() {
+                *px = shade(&p);
+            }
+        }
+    });
+    out
+}
+
+/// Median, 10th and 90th percentile of `runs` wall-clock timings of `f` in
+/// milliseconds, after `warmup` untimed calls. All zero when `runs == 0`.
+pub fn time_ms(runs: usize, warmup: usize, mut f: impl FnMut()) -> Timing {
+    for _ in 0..warmup {
+        f();
+    }
+    let mut samples: Vec<f64> = (0..runs)
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    Timing::of(&mut samples)
+}
+
+type V3 = [f32; 3];
+
+/// Colors are saturated at this magnitude before and after the light factor
+/// (as the shader does), so products that overflow float32 stay finite and
+/// `inf − inf = NaN` cannot happen; the output is clamped to [0, 1] anyway.
+const SATURATE: f32 = 1e37;
+
+/// One light's constants, computed once per frame.
+struct PreparedLight {
+    light: Light,
+    /// xyz / w for a positional light, xyz for a directional one.
+    position: V3,
+    directional: bool,
+    /// `unit(s_dl)`.
+    spot_direction: V3,
+    /// `None` for cutoff 180 (no cone).
+    cos_cutoff: Option<f32>,
+}
+
+/// Scene-wide constants of the float32 path.
+struct Prepared<'a> {
+    params: &'a LightingParams,
+    lights: Vec<PreparedLight>,
+    /// Linear fog's `1 / (end − start)`, in float64 then rounded.
+    fog_inv_range: f32,
+}
+
+impl<'a> Prepared<'a> {
+    fn new(params: &'a LightingParams) -> Self {
+        let lights = params.lights.iter().map(prepare_light).collect();
+        let fog_inv_range = params.fog.map_or(0.0, |f| {
+            (1.0 / (f64::from(f.end) - f64::from(f.start))) as f32
+        });
+        Prepared {
+            params,
+            lights,
+            fog_inv_range,
+        }
+    }
+
+    fn shade(&self, p: &SurfacePoint) -> [f32; 4] {
+        let model = &self.params.light_model;
+        let m = &p.material;
+        let mut n = unit(p.normal);
+        if p.facing == Facing::Back && model.two_side {
+            n = scale(n, -1.0);
+        }
+        let ve = if model.local_viewer {
+            unit(scale(p.position, -1.0))
+        } else {
+            [0.0, 0.0, 1.0]
+        };
+        let (mut primary, mut secondary) = ([0.0f32; 3], [0.0f32; 3]);
+        for l in &self.lights {
+            let (a, s) = self.light_terms(l, p, n, ve);
+            primary = saturate(add(primary, a));
+            secondary = saturate(add(secondary, s));
+        }
+        let base = add(rgb(m.emission), mul(rgb(m.ambient), rgb(model.ambient)));
+        let primary = saturate(add(base, primary));
+        let t = p.texel.map(clamp01);
+        let texel = [t[0], t[1], t[2]];
+        let mut color = match model.color_control {
+            ColorControl::Single => clamp3(mul(clamp3(add(primary, secondary)), texel)),
+            ColorControl::SeparateSpecular => {
+                clamp3(add(mul(clamp3(primary), texel), clamp3(secondary)))
+            }
+        };
+        if let Some(fog) = &self.params.fog {
+            let f = self.fog_factor(fog, p.position);
+            let fog_color = clamp3(rgb(fog.color));
+            color = add(scale(color, f), scale(fog_color, 1.0 - f));
+        }
+        let alpha = clamp01(m.diffuse[3]) * t[3];
+        [color[0], color[1], color[2], alpha]
+    }
+
+    /// `att · spot · (ambient + diffuse)` and `att · spot · specular`.
+    fn light_terms(&self, l: &PreparedLight, p: &SurfacePoint, n: V3, ve: V3) -> (V3, V3) {
+        let (vp, att) = if l.directional {
+            (unit(l.position), 1.0)
+        } else {
+            let to_light = sub(l.position, p.position);
+            (unit(to_light), attenuation(&l.light, length(to_light)))
+        };
+        let factor = att * spot(l, vp);
+        if factor == 0.0 {
+            return ([0.0; 3], [0.0; 3]);
+        }
+        let m = &p.material;
+        let n_dot_vp = dot(n, vp);
+        let ambient = mul(rgb(m.ambient), rgb(l.light.ambient));
+        let diffuse = scale(mul(rgb(m.diffuse), rgb(l.light.diffuse)), n_dot_vp.max(0.0));
+        let specular = if n_dot_vp > 0.0 {
+            let h = unit(add(vp, ve));
+            let power = pow_gl(dot(n, h).clamp(0.0, 1.0), m.shininess);
+            scale(mul(rgb(m.specular), rgb(l.light.specular)), power)
+        } else {
+            [0.0; 3]
+        };
+        let primary = scale(saturate(add(ambient, diffuse)), factor);
+        (
+            saturate(primary),
+            saturate(scale(saturate(specular), factor)),
+        )
+    }
+
+    fn fog_factor(&self, fog: &Fog, p: V3) -> f32 {
+        let z = match fog.coord {
+            FogCoord::EyeZ => p[2].abs(),
+            FogCoord::EyeDistance => length(p),
+        };
+        let f = match fog.mode {
+            FogMode::Linear if fog.start == fog.end => f32::from(u8::from(z <= fog.end)),
+            FogMode::Linear => (fog.end - z) * self.fog_inv_range,
+            FogMode::Exp => (-fog.density * z).exp(),
+            FogMode::Exp2 => {
+                let dz = fog.density * z;
+                (-dz * dz).exp()
+            }
+        };
+        clamp01(f)
+    }
+}
+
+fn prepare_light(light: &Light) -> PreparedLight {
+    let pos = light.position.map(f64::from);
+    let directional = light.is_directional();
+    let position = if directional {
+        [pos[0], pos[1], pos[2]].map(|c| c as f32)
+    } else {
+        [pos[0], pos[1], pos[2]].map(|c| (c / pos[3]) as f32)
+    };
+    let cutoff = f64::from(light.spot_cutoff);
+    // cos(90°) is exactly 0 (cos(π/2) rounds to 6e-17, which would move the
+    // boundary off the light's plane); computed in float64, then rounded.
+    let cos_cutoff = (cutoff != 180.0).then(|| {
+        if cutoff == 90.0 {
+            0.0
+        } else {
+            cutoff.to_radians().cos() as f32
+        }
+    });
+    PreparedLight {
+        light: *light,
+        position,
+        directional,
+        spot_direction: unit(light.spot_direction),
+        cos_cutoff,
+    }
+}
+
+/// 1 without a cone; 0 outside it (boundary inside); else `dot⁺ ^ s_rl`.
+fn spot(l: &PreparedLight, vp: V3) -> f32 {
+    let Some(cos_cutoff) = l.cos_cutoff else {
+        return 1.0;
+    };
+    let cos_spot = dot(scale(vp, -1.0), l.spot_direction);
+    if cos_spot < cos_cutoff {
+        return 0.0;
+    }
+    pow_gl(cos_spot.clamp(0.0, 1.0), l.light.spot_exponent)
+}
+
+/// `1 / (k0 + k1 d + k2 d²)`, capped at [`MAX_ATTENUATION`].
+fn attenuation(light: &Light, d: f32) -> f32 {
+    let [k0, k1, k2] = light.attenuation;
+    let denominator = k0 + k1 * d + k2 * d * d;
+    let cap = MAX_ATTENUATION as f32;
+    if denominator > 1.0 / cap {
+        1.0 / denominator
+    } else {
+        cap
+    }
+}
+
+/// `x ^ e` with `x ^ 0 = 1` (and negative exponents as 0).
+fn pow_gl(x: f32, e: f32) -> f32 {
+    if e <= 0.0 {
+        1.0
+    } else {
+        x.powf(e)
+    }
+}
+
+/// `v / |v|` after scaling by the largest component; zero for a vector whose
+/// components are all below the smallest normal float32 (`unit(0) = 0`).
+fn unit(v: V3) -> V3 {
+    let largest = v.iter().fold(0.0f32, |m, c| m.max(c.abs()));
+    if largest >= f32::MIN_POSITIVE {
+        let w = scale(v, 1.0 / largest);
+        scale(w, 1.0 / dot(w, w).sqrt())
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// `|v|`, scaled by the largest component so it neither overflows nor underflows.
+fn length(v: V3) -> f32 {
+    let largest = v.iter().fold(0.0f32, |m, c| m.max(c.abs()));
+    if largest >= f32::MIN_POSITIVE {
+        let w = scale(v, 1.0 / largest);
+        largest * dot(w, w).sqrt()
+    } else {
+        0.0
+    }
+}
+
+fn rgb(c: [f32; 4]) -> V3 {
+    [c[0], c[1], c[2]]
+}
+
+fn clamp01(x: f32) -> f32 {
+    x.clamp(0.0, 1.0)
+}
+
+fn clamp3(c: V3) -> V3 {
+    c.map(clamp01)
+}
+
+fn saturate(c: V3) -> V3 {
+    c.map(|x| x.clamp(-SATURATE, SATURATE))
+}
+
+fn dot(a: V3, b: V3) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn mul(a: V3, b: V3) -> V3 {
+    [a[0] * b[0], a[1] * b[1], a[2] * b[2]]
+}
+
+fn scale(v: V3, s: f32) -> V3 {
+    [v[0] * s, v[1] * s, v[2] * s]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lighting::{ColorControl, Fog, FogCoord, FogMode, LightModel, Material};
+
+    /// A 64-bit LCG (Knuth's MMIX constants); the top 24 bits as a float.
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self) -> f32 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+        fn range(&mut self, lo: f32, hi: f32) -> f32 {
+            lo + (hi - lo) * self.next()
+        }
+        fn color(&mut self, lo: f32, hi: f32) -> [f32; 4] {
+            [(); 4].map(|_| self.range(lo, hi))
+        }
+        fn vec3(&mut self, r: f32) -> [f32; 3] {
+            [(); 3].map(|_| self.range(-r, r))
+        }
+        fn pick(&mut self, n: usize) -> usize {
+            ((self.next() * n as f32) as usize).min(n - 1)
+        }
+    }
+
+    fn random_light(r: &mut Lcg) -> Light {
+        let kind = r.pick(3);
+        let w = if kind == 0 { 0.0 } else { r.range(0.5, 2.0) };
+        let p = r.vec3(10.0);
+        Light {
+            ambient: r.color(-0.2, 0.5),
+            diffuse: r.color(-0.2, 1.2),
+            specular: r.color(0.0, 1.0),
+            position: [p[0], p[1], p[2], w],
+            spot_direction: r.vec3(1.0),
+            spot_exponent: if r.pick(2) == 0 {
+                0.0
+            } else {
+                r.range(0.0, 128.0)
+            },
+            spot_cutoff: match r.pick(4) {
+                0 => 90.0,
+                1 => r.range(5.0, 89.0),
+                _ => 180.0,
+            },
+            attenuation: [r.range(0.2, 1.0), r.range(0.0, 0.2), r.range(0.0, 0.05)],
+        }
+    }
+
+    fn random_params(r: &mut Lcg) -> LightingParams {
+        let fog = match r.pick(4) {
+            0 => None,
+            m => Some(Fog {
+                mode: [FogMode::Linear, FogMode::Exp, FogMode::Exp2][m - 1],
+                start: r.range(0.0, 5.0),
+                end: r.range(6.0, 30.0),
+                density: r.range(0.0, 0.2),
+                color: r.color(-0.5, 1.5),
+                coord: [FogCoord::EyeZ, FogCoord::EyeDistance][r.pick(2)],
+            }),
+        };
+        LightingParams {
+            lights: (0..1 + r.pick(8)).map(|_| random_light(r)).collect(),
+            light_model: LightModel {
+                ambient: r.color(0.0, 0.5),
+                local_viewer: r.pick(2) == 0,
+                two_side: r.pick(2) == 0,
+                color_control: [ColorControl::Single, ColorControl::SeparateSpecular][r.pick(2)],
+            },
+            fog,
+            background: r.color(0.0, 1.0),
+        }
+    }
+
+    fn random_point(r: &mut Lcg) -> Option<SurfacePoint> {
+        if r.pick(8) == 0 {
+            return None;
+        }
+        let p = r.vec3(10.0);
+        Some(SurfacePoint {
+            position: [p[0], p[1], r.range(-25.0, -0.5)],
+            normal: if r.pick(50) == 0 {
+                [0.0; 3]
+            } else {
+                r.vec3(1.0)
+            },
+            facing: [Facing::Front, Facing::Back][r.pick(2)],
+            material: Material {
+                ambient: r.color(0.0, 1.0),
+                diffuse: r.color(0.0, 1.0),
+                specular: r.color(0.0, 1.0),
+                emission: r.color(0.0, 0.3),
+                shininess: if r.pick(4) == 0 {
+                    0.0
+                } else {
+                    r.range(0.0, 128.0)
+                },
+            },
+            texel: r.color(0.0, 1.0),
+        })
+    }
+
+    #[test]
+    fn f32_peer_matches_the_reference_on_random_points() {
+        let mut r = Lcg(0x5eed);
+        let (w, h) = (32u32, 32u32);
+        let mut worst = 0.0f64;
+        for _ in 0..40 {
+            let params = random_params(&mut r);
+            let points: Vec<_> = (0..w * h).map(|_| random_point(&mut r)).collect();
+            let g = GBufferData::from_points(w, h, &points);
+            let fast = shade_f32(&params, &g);
+            let exact = shade_f64(&params, &g);
+            for (i, p) in points.iter().enumerate() {
+                let want = match p {
+                    Some(p) => reference::shade(p, &params),
+                    None => reference::background(&params),
+                };
+                assert_eq!(exact[i], want, "shade_f64 is the reference, pixel {i}");
+                for c in 0..4 {
+                    worst = worst.max((f64::from(fast[i][c]) - want[c]).abs());
+                }
+            }
+        }
+        println!("shade_f32 max abs error against the reference: {worst:e}");
+        assert!(worst < 1e-4, "max error {worst:e}");
+    }
+
+    #[test]
+    fn edge_conventions_match_the_reference() {
+        let mut light = Light::gl_default(0);
+        light.position = [0.0, 0.0, -2.0, 1.0]; // exactly at the point
+        light.attenuation = [0.0, 1.0, 0.0]; // d = 0: att capped at 1e30
+        light.ambient = [0.5, 0.0, -0.5, 1.0];
+        let mut spot = Light::gl_default(0);
+        spot.position = [0.0, 0.0, 0.0, 1.0];
+        spot.spot_direction = [1.0, 0.0, 0.0]; // point on the cone's 90° plane
+        spot.spot_cutoff = 90.0;
+        let params = LightingParams {
+            lights: vec![light, spot],
+            fog: Some(Fog {
+                mode: FogMode::Linear,
+                start: 3.0,
+                end: 3.0, // step fog
+                ..Fog::default()
+            }),
+            ..LightingParams::default()
+        };
+        let mut p = SurfacePoint {
+            position: [0.0, 0.0, -2.0],
+            normal: [1e-39, 0.0, 0.0], // subnormal: unit(n) = 0
+            facing: Facing::Front,
+            material: Material::default(),
+            texel: [2.0, 0.5, -1.0, 0.5],
+        };
+        let g = GBufferData::from_points(1, 1, &[Some(p)]);
+        let (fast, want) = (shade_f32(&params, &g)[0], reference::shade(&p, &params));
+        assert!(fast.iter().all(|c| c.is_finite()));
+        for c in 0..4 {
+            assert!(
+                (f64::from(fast[c]) - want[c]).abs() < 1e-6,
+                "{fast:?} {want:?}"
+            );
+        }
+        p.normal = [0.0, 0.0, 1.0];
+        let g = GBufferData::from_points(1, 1, &[Some(p)]);
+        let (fast, want) = (shade_f32(&params, &g)[0], reference::shade(&p, &params));
+        for c in 0..4 {
+            assert!(
+                (f64::from(fast[c]) - want[c]).abs() < 1e-6,
+                "{fast:?} {want:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn empty_and_malformed_gbuffers_do_not_panic() {
+        let params = LightingParams::default();
+        let empty = GBufferData::from_points(0, 0, &[]);
+        assert!(shade_f32(&params, &empty).is_empty());
+        let mut short = GBufferData::from_points(2, 2, &[None; 4]);
+        short.attachments[0].truncate(1);
+        assert_eq!(shade_f64(&params, &short).len(), 4);
+        short.channels.clear();
+        short.attachments.clear();
+        assert_eq!(shade_f32(&params, &short), vec![params.background; 4]);
+    }
+
+    #[test]
+    fn time_ms_reports_ordered_percentiles() {
+        let mut calls = 0;
+        let t = time_ms(5, 2, || calls += 1);
+        assert_eq!(calls, 7);
+        assert!(t.p10 <= t.median && t.median <= t.p90);
+        assert_eq!(time_ms(0, 0, || {}), Timing::default());
+    }
+}

@@ -9,6 +9,7 @@
 
 pub mod cpu;
 pub mod metrics;
+pub mod plot;
 
 pub use metrics::{error_metrics, ErrorMetrics};
 

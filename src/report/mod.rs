@@ -7,7 +7,10 @@
 //! pixel center, to float32 precision), so the error of a variant includes
 //! what its G-buffer encoding loses.
 
+pub mod cpu;
 pub mod metrics;
+pub mod plot;
+pub mod table;
 
 pub use metrics::{error_metrics, ErrorMetrics};
 
@@ -30,7 +33,11 @@ impl Timing {
         }
         samples.sort_by(f64::total_cmp);
         let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
-        Timing { median: at(0.5), p10: at(0.1), p90: at(0.9) }
+        Timing {
+            median: at(0.5),
+            p10: at(0.1),
+            p90: at(0.9),
+        }
     }
 }
 

@@ -75,16 +75,28 @@ impl Variant {
         let mut parts = Vec::new();
         let d = Variant::default();
         if self.position != d.position {
-            parts.push(format!("position={}", format!("{:?}", self.position).to_lowercase()));
+            parts.push(format!(
+                "position={}",
+                format!("{:?}", self.position).to_lowercase()
+            ));
         }
         if self.normal != d.normal {
-            parts.push(format!("normal={}", format!("{:?}", self.normal).to_lowercase()));
+            parts.push(format!(
+                "normal={}",
+                format!("{:?}", self.normal).to_lowercase()
+            ));
         }
         if self.material != d.material {
-            parts.push(format!("material={}", format!("{:?}", self.material).to_lowercase()));
+            parts.push(format!(
+                "material={}",
+                format!("{:?}", self.material).to_lowercase()
+            ));
         }
         if self.math != d.math {
-            parts.push(format!("math={}", format!("{:?}", self.math).to_lowercase()));
+            parts.push(format!(
+                "math={}",
+                format!("{:?}", self.math).to_lowercase()
+            ));
         }
         if parts.is_empty() {
             "exact".into()
@@ -93,4 +105,3 @@ impl Variant {
         }
     }
 }
-

@@ -159,12 +159,22 @@ fn mirrored_transform_keeps_front_faces_front() {
 
 #[test]
 fn resolution_beyond_the_device_limit_names_the_field() {
-    common::with_gpu("resolution_beyond_the_device_limit_names_the_field", |ctx| {
-        let mut scene = upper_half_quad(true, false, DMat4::IDENTITY);
-        let limit = ctx.properties.limits.max_image_dimension2_d;
-        scene.resolution = [limit + 1, 16];
-        let err = Renderer::new(ctx, &scene).err().expect("a resolution above the device limit must fail").to_string();
-        println!("{err}");
-        assert!(err.contains("raster_conventions") && err.contains("resolution") && err.contains("exceeds the device limit"));
-    });
+    common::with_gpu(
+        "resolution_beyond_the_device_limit_names_the_field",
+        |ctx| {
+            let mut scene = upper_half_quad(true, false, DMat4::IDENTITY);
+            let limit = ctx.properties.limits.max_image_dimension2_d;
+            scene.resolution = [limit + 1, 16];
+            let err = Renderer::new(ctx, &scene)
+                .err()
+                .expect("a resolution above the device limit must fail")
+                .to_string();
+            println!("{err}");
+            assert!(
+                err.contains("raster_conventions")
+                    && err.contains("resolution")
+                    && err.contains("exceeds the device limit")
+            );
+        },
+    );
 }

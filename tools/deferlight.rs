@@ -32,6 +32,33 @@ enum Command {
     Stability(StabilityArgs),
     /// Benchmark the lighting pass, general against specialized pipeline.
     Bench(BenchArgs),
+    /// Error against run time of every G-buffer and shader-math variant (and
+    /// CPU peers), as a Markdown table, a CSV and a plot per scene.
+    Report(ReportArgs),
+}
+
+#[derive(clap::Args)]
+struct ReportArgs {
+    /// Scene files (default: assets/default.json and assets/bench/*.json).
+    scenes: Vec<PathBuf>,
+    /// Width (default 1920).
+    #[arg(long, default_value_t = 1920)]
+    width: u32,
+    /// Height (default 1080).
+    #[arg(long, default_value_t = 1080)]
+    height: u32,
+    /// Timed runs per variant (at least 20 for the published tables).
+    #[arg(long, default_value_t = 20)]
+    runs: usize,
+    /// Untimed runs first.
+    #[arg(long, default_value_t = 2)]
+    warmup: usize,
+    /// Output folder for report.md, report.csv and <scene>.png.
+    #[arg(long, default_value = "report")]
+    out: PathBuf,
+    /// Use the first Vulkan device whose name contains this.
+    #[arg(long)]
+    device: Option<String>,
 }
 
 #[derive(clap::Args)]
@@ -133,6 +160,7 @@ fn main() {
         Command::Render(args) => render(args),
         Command::Stability(args) => stability(args),
         Command::Bench(args) => bench(args),
+        Command::Report(args) => report(args),
     };
     if let Err(e) = result {
         eprintln!("deferlight: error: {e:#}");
@@ -250,6 +278,77 @@ fn bench(args: BenchArgs) -> Result<()> {
         std::fs::write(p, deferlight::bench::csv(&rows))
             .with_context(|| format!("writing {}", p.display()))?;
     }
+    Ok(())
+}
+
+fn report(args: ReportArgs) -> Result<()> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scenes = if args.scenes.is_empty() {
+        let mut v = vec![root.join("assets/default.json")];
+        let mut bench: Vec<PathBuf> = std::fs::read_dir(root.join("assets/bench"))
+            .with_context(|| "reading assets/bench")?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "json"))
+            .collect();
+        bench.sort();
+        v.extend(bench);
+        v
+    } else {
+        args.scenes.clone()
+    };
+    if args.runs < 20 {
+        eprintln!(
+            "deferlight: note: {} runs per variant; the published tables use at least 20",
+            args.runs
+        );
+    }
+    let mut options = ContextOptions::from_env();
+    if args.device.is_some() {
+        options.device_name = args.device.clone();
+    }
+    let ctx = Context::new(&options)?;
+    let device = ctx.device_name();
+    println!("device: {device}");
+    let variants = deferlight::report::run::default_variants();
+    let bar =
+        deferlight::report::table::progress((scenes.len() * (variants.len() + 2)) as u64, "report");
+    let overrides = LoadOverrides {
+        width: Some(args.width),
+        height: Some(args.height),
+    };
+    let mut rows = Vec::new();
+    for path in &scenes {
+        let scene = scene::load_with(path, &overrides)?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let r = deferlight::report::run::run_scene(
+            &ctx,
+            &name,
+            &scene,
+            &variants,
+            args.runs,
+            args.warmup,
+            |v| {
+                bar.set_message(format!("{name}: {v}"));
+                bar.inc(1);
+            },
+        )?;
+        rows.extend(r);
+    }
+    bar.finish_and_clear();
+    deferlight::report::run::write(&args.out, &rows, &device)?;
+    for r in &rows {
+        println!(
+            "{:24} {:58} {:>4} B/px  shade {:9.2} ms  max abs {:.2e}  PSNR {:6.1} dB  8-bit differ {:6.3}%",
+            r.scene, r.variant, r.gbuffer_bytes_per_pixel, r.shade_ms.median, r.error.max_abs, r.error.psnr_db, r.error.pct_8bit_differ
+        );
+    }
+    println!(
+        "wrote {}/report.md, report.csv and one plot per scene",
+        args.out.display()
+    );
     Ok(())
 }
 

@@ -144,11 +144,11 @@ impl Features {
             MaterialFormat::Auto => {}
             MaterialFormat::F32 | MaterialFormat::Unorm8 => self.material_table = false,
             MaterialFormat::Table if self.material_table => {}
-            MaterialFormat::Table => {
-                return Err("material=table needs materials that are uniform per mesh (no vertex colors under \
+            MaterialFormat::Table => return Err(
+                "material=table needs materials that are uniform per mesh (no vertex colors under \
                             color material) and a specialized pipeline"
-                    .into())
-            }
+                    .into(),
+            ),
         }
         self.variant = v;
         Ok(self)
@@ -159,8 +159,10 @@ impl Features {
     fn separate_shininess(&self) -> bool {
         !self.material_table
             && self.specular
-            && (matches!(self.variant.normal, NormalFormat::Oct16 | NormalFormat::Oct8)
-                || self.variant.material == MaterialFormat::Unorm8)
+            && (matches!(
+                self.variant.normal,
+                NormalFormat::Oct16 | NormalFormat::Oct8
+            ) || self.variant.material == MaterialFormat::Unorm8)
     }
 
     /// The Vulkan format of a channel under this variant.
@@ -172,7 +174,9 @@ impl Features {
             vk::Format::R32G32B32A32_SFLOAT
         };
         match c {
-            Channel::Position if v.position == PositionFormat::F16 => vk::Format::R16G16B16A16_SFLOAT,
+            Channel::Position if v.position == PositionFormat::F16 => {
+                vk::Format::R16G16B16A16_SFLOAT
+            }
             Channel::Position => vk::Format::R32G32B32A32_SFLOAT,
             Channel::Code => vk::Format::R32_SFLOAT,
             Channel::Normal => match v.normal {
@@ -182,14 +186,20 @@ impl Features {
                 NormalFormat::Oct8 => vk::Format::R8G8_UNORM,
             },
             Channel::Shininess => vk::Format::R16_SFLOAT,
-            Channel::Ambient | Channel::Diffuse | Channel::Specular | Channel::Emission | Channel::Texel => color,
+            Channel::Ambient
+            | Channel::Diffuse
+            | Channel::Specular
+            | Channel::Emission
+            | Channel::Texel => color,
         }
     }
 
     /// True when every channel is stored exactly (float32), so that a read-back
     /// G-buffer can be unpacked into surface points.
     pub fn exact_storage(&self) -> bool {
-        self.channels().iter().all(|c| self.format(*c) == vk::Format::R32G32B32A32_SFLOAT)
+        self.channels()
+            .iter()
+            .all(|c| self.format(*c) == vk::Format::R32G32B32A32_SFLOAT)
     }
 
     /// What `scene` uses.
@@ -274,7 +284,10 @@ impl Features {
 
     /// Bytes per pixel of the color attachments.
     pub fn gbuffer_bytes_per_pixel(&self) -> u32 {
-        self.channels().iter().map(|c| format_bytes(self.format(*c))).sum()
+        self.channels()
+            .iter()
+            .map(|c| format_bytes(self.format(*c)))
+            .sum()
     }
 
     /// The macros handed to shaderc for both passes.
@@ -290,8 +303,14 @@ impl Features {
         let v = self.variant;
         set("POS_FMT", (v.position as u32).to_string());
         set("NRM_FMT", (v.normal as u32).to_string());
-        set("MAT_UNORM8", ((v.material == MaterialFormat::Unorm8) as u32).to_string());
-        set("SEPARATE_SHININESS", (self.separate_shininess() as u32).to_string());
+        set(
+            "MAT_UNORM8",
+            ((v.material == MaterialFormat::Unorm8) as u32).to_string(),
+        );
+        set(
+            "SEPARATE_SHININESS",
+            (self.separate_shininess() as u32).to_string(),
+        );
         set("MATH_MODE", (v.math as u32).to_string());
         set("F_TEXTURE", (self.texture as u32).to_string());
         if self.specialized {
@@ -434,8 +453,11 @@ impl Features {
                 "per-pixel coefficients in the G-buffer"
             }
         );
-        let names: Vec<String> =
-            self.channels().iter().map(|c| format!("{} {:?}", c.name(), self.format(*c))).collect();
+        let names: Vec<String> = self
+            .channels()
+            .iter()
+            .map(|c| format!("{} {:?}", c.name(), self.format(*c)))
+            .collect();
         let _ = writeln!(s, "  encodings and math: {}", self.variant.name());
         let _ = writeln!(
             s,

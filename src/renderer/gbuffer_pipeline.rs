@@ -4,7 +4,7 @@
 use ash::vk;
 
 use super::features::Features;
-use super::targets::{COLOR_FORMAT, DEPTH_FORMAT};
+use super::targets::DEPTH_FORMAT;
 use crate::error::{Result, VkContext};
 use crate::gpu_types::{DrawConstants, Vertex};
 use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE};
@@ -94,7 +94,7 @@ pub fn create_pipeline(
         }
     };
     let pipeline =
-        build_graphics_pipeline(ctx, parts.layout, vert, frag, features.channels().len());
+        build_graphics_pipeline(ctx, parts.layout, vert, frag, &features.channels().iter().map(|c| features.format(*c)).collect::<Vec<_>>());
     unsafe {
         d.destroy_shader_module(vert, None);
         d.destroy_shader_module(frag, None);
@@ -109,7 +109,7 @@ fn build_graphics_pipeline(
     layout: vk::PipelineLayout,
     vert: vk::ShaderModule,
     frag: vk::ShaderModule,
-    attachments: usize,
+    formats: &[vk::Format],
 ) -> Result<vk::Pipeline> {
     let stages = [
         vk::PipelineShaderStageCreateInfo::default()
@@ -157,7 +157,7 @@ fn build_graphics_pipeline(
         .depth_compare_op(vk::CompareOp::LESS);
     let blend_one = vk::PipelineColorBlendAttachmentState::default()
         .color_write_mask(vk::ColorComponentFlags::RGBA);
-    let blends = vec![blend_one; attachments];
+    let blends = vec![blend_one; formats.len()];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blends);
     let dynamic = [
         vk::DynamicState::VIEWPORT,
@@ -166,9 +166,8 @@ fn build_graphics_pipeline(
         vk::DynamicState::FRONT_FACE,
     ];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
-    let formats = vec![COLOR_FORMAT; attachments];
     let mut rendering = vk::PipelineRenderingCreateInfo::default()
-        .color_attachment_formats(&formats)
+        .color_attachment_formats(formats)
         .depth_attachment_format(DEPTH_FORMAT);
     let info = vk::GraphicsPipelineCreateInfo::default()
         .stages(&stages)

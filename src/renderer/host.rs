@@ -17,7 +17,12 @@ use crate::vk::{Buffer, Context, Image};
 /// write or `SHADER_READ_ONLY_OPTIMAL` after sampling) into consecutive planes
 /// of `buffer`, then makes them visible to the host. The images are left in
 /// `TRANSFER_SRC_OPTIMAL`.
-pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, images: &[(&Image, vk::ImageLayout)], buffer: &Buffer) {
+pub fn record_readback(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    images: &[(&Image, vk::ImageLayout)],
+    buffer: &Buffer,
+) {
     let to_src: Vec<ImageTransition> = images
         .iter()
         .map(|(img, layout)| ImageTransition {
@@ -25,8 +30,10 @@ pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, images: &[(&Image,
             aspect: vk::ImageAspectFlags::COLOR,
             old_layout: *layout,
             new_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER
+                | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE
+                | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
             dst_stage: vk::PipelineStageFlags2::COPY,
             dst_access: vk::AccessFlags2::TRANSFER_READ,
         })
@@ -171,7 +178,12 @@ fn shade_with(
     let submitted = ctx.submit_and_wait(|cmd| {
         record_upload(ctx, cmd, &upload, targets);
         pass.record(ctx, cmd, extent);
-        record_readback(ctx, cmd, &[(&targets.output, vk::ImageLayout::GENERAL)], &readback);
+        record_readback(
+            ctx,
+            cmd,
+            &[(&targets.output, vk::ImageLayout::GENERAL)],
+            &readback,
+        );
         Ok(())
     });
     let result = submitted

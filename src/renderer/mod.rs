@@ -106,7 +106,12 @@ impl<'a> Renderer<'a> {
 
     /// Like [`Renderer::with_pipeline`], with the G-buffer encodings and shader
     /// math of `variant` (see [`features::Variant`]).
-    pub fn with_variant(ctx: &'a Context, scene: &Scene, kind: PipelineKind, variant: Variant) -> Result<Self> {
+    pub fn with_variant(
+        ctx: &'a Context,
+        scene: &Scene,
+        kind: PipelineKind,
+        variant: Variant,
+    ) -> Result<Self> {
         let extent = vk::Extent2D {
             width: scene.resolution[0],
             height: scene.resolution[1],
@@ -152,7 +157,10 @@ impl<'a> Renderer<'a> {
     /// inverted in float64.
     fn inv_projection(&self, extent: vk::Extent2D) -> [f32; 16] {
         let aspect = extent.width as f64 / extent.height as f64;
-        gbuffer::projection_matrix(&self.scene.camera.projection, aspect).inverse().as_mat4().to_cols_array()
+        gbuffer::projection_matrix(&self.scene.camera.projection, aspect)
+            .inverse()
+            .as_mat4()
+            .to_cols_array()
     }
 
     /// Images read back: the output, plus the G-buffer attachments if asked.
@@ -280,7 +288,12 @@ impl<'a> Renderer<'a> {
             if let Some(readback) = readback {
                 let mut list = vec![(&targets.output, vk::ImageLayout::GENERAL)];
                 if options.read_gbuffer {
-                    list.extend(targets.gbuffer.iter().map(|g| (g, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)));
+                    list.extend(
+                        targets
+                            .gbuffer
+                            .iter()
+                            .map(|g| (g, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)),
+                    );
                 }
                 host::record_readback(ctx, cmd, &list, readback);
             }
@@ -381,7 +394,8 @@ fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
         old_layout: vk::ImageLayout::UNDEFINED,
         new_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
         // The previous frame's depth test and (with positions from depth) its lighting pass.
-        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS | vk::PipelineStageFlags2::COMPUTE_SHADER,
+        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS
+            | vk::PipelineStageFlags2::COMPUTE_SHADER,
         src_access: vk::AccessFlags2::NONE,
         dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
             | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,

@@ -17,8 +17,8 @@ use crate::error::{Result, VkContext};
 use crate::gpu_types::{GpuLight, GpuMaterialPair, ShadeGlobals, ShadeUniforms};
 use crate::lighting::{ColorControl, FogCoord, FogMode, LightingParams};
 use crate::shader_defs::{
-    BINDING_SHADE_DEPTH, BINDING_SHADE_GBUFFER0, BINDING_SHADE_MATERIALS, BINDING_SHADE_OUTPUT, BINDING_SHADE_UNIFORMS,
-    MAX_GL_LIGHTS, SHADE_GROUP_X, SHADE_GROUP_Y,
+    BINDING_SHADE_DEPTH, BINDING_SHADE_GBUFFER0, BINDING_SHADE_MATERIALS, BINDING_SHADE_OUTPUT,
+    BINDING_SHADE_UNIFORMS, MAX_GL_LIGHTS, SHADE_GROUP_X, SHADE_GROUP_Y,
 };
 use crate::vk::{shader_module, Buffer, Context};
 
@@ -92,7 +92,11 @@ impl LightingPass {
             ));
         }
         if self.depth {
-            bindings.push(binding(BINDING_SHADE_DEPTH, vk::DescriptorType::COMBINED_IMAGE_SAMPLER, 1));
+            bindings.push(binding(
+                BINDING_SHADE_DEPTH,
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                1,
+            ));
         }
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         let d = &ctx.device;
@@ -275,7 +279,12 @@ impl LightingPass {
     /// Writes the lights and light model for the next dispatch.
     /// `inv_projection` (clip to eye space, column-major) rebuilds positions
     /// from depth.
-    pub fn update(&mut self, params: &LightingParams, extent: vk::Extent2D, inv_projection: [f32; 16]) -> Result<()> {
+    pub fn update(
+        &mut self,
+        params: &LightingParams,
+        extent: vk::Extent2D,
+        inv_projection: [f32; 16],
+    ) -> Result<()> {
         let mut uniforms = shade_uniforms(params, extent)?;
         uniforms.inv_projection = inv_projection;
         self.uniforms

@@ -35,10 +35,18 @@ impl Targets {
         let channels = features.channels();
         let sampled = vk::FormatFeatureFlags::SAMPLED_IMAGE;
         for c in &channels {
-            check_format(ctx, features.format(*c), vk::FormatFeatureFlags::COLOR_ATTACHMENT | sampled)?;
+            check_format(
+                ctx,
+                features.format(*c),
+                vk::FormatFeatureFlags::COLOR_ATTACHMENT | sampled,
+            )?;
         }
         check_format(ctx, COLOR_FORMAT, vk::FormatFeatureFlags::STORAGE_IMAGE)?;
-        check_format(ctx, DEPTH_FORMAT, vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT | sampled)?;
+        check_format(
+            ctx,
+            DEPTH_FORMAT,
+            vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT | sampled,
+        )?;
         // The lighting pass samples the G-buffer (texelFetch): every format
         // the variants use can be sampled, not all can be storage images.
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT

@@ -10,6 +10,7 @@
 pub mod cpu;
 pub mod metrics;
 pub mod plot;
+pub mod run;
 pub mod table;
 
 pub use metrics::{error_metrics, ErrorMetrics};

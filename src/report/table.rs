@@ -10,11 +10,12 @@ use super::plot::{front_of, ranked_error, EIGHT_BIT_STEP};
 use super::{Row, Timing};
 
 /// The recommended row of one scene's rows: the fastest GPU row on the
-/// Pareto front whose error is invisible in 8 bits (`pct_8bit_differ == 0`,
-/// `max_abs < 1/255`, no non-finite pixel). `None` when no row qualifies.
-///
-/// Note `pct_8bit_differ == 0` is strict: on a large frame even a 1e-7 error
-/// flips the rounding of the few pixels that sit on a 8-bit step.
+/// Pareto front whose error is invisible in 8 bits: `max_abs` at most half
+/// an 8-bit step (0.5/255), so a pixel's 8-bit value moves by at most one
+/// level and only where it sits on a rounding boundary, and no non-finite
+/// pixel. `None` when no row qualifies. (Requiring no pixel to change at all
+/// would exclude even the exact variant on a large frame: a 1e-7 error flips
+/// the rounding of the few pixels that sit exactly on a step.)
 pub fn recommended(rows: &[Row]) -> Option<usize> {
     let all: Vec<usize> = (0..rows.len()).collect();
     recommended_of(rows, &all)
@@ -25,7 +26,7 @@ fn recommended_of(rows: &[Row], group: &[usize]) -> Option<usize> {
     let keys: Vec<(f64, f64)> = group.iter().map(|&i| key(&rows[i])).collect();
     front_of(&keys).into_iter().map(|k| group[k]).find(|&i| {
         let r = &rows[i];
-        r.kind == "gpu" && r.error.pct_8bit_differ == 0.0 && ranked_error(r) < EIGHT_BIT_STEP
+        r.kind == "gpu" && ranked_error(r) <= 0.5 * EIGHT_BIT_STEP
     })
 }
 
@@ -112,7 +113,7 @@ pub fn markdown(rows: &[Row]) -> String {
         "\nErrors are against the float64 reference over pixels with geometry. \
          ✓: on the scene's Pareto front (shading time against max abs error). \
          rec.: recommended, the fastest GPU variant on the front whose error is \
-         invisible in 8 bits (no pixel differs, max abs < 1/255).\n",
+         invisible in 8 bits (max abs at most half an 8-bit step, 0.5/255).\n",
     );
     for group in scenes(rows) {
         let scene = cell(&rows[group[0]].scene);
@@ -280,7 +281,7 @@ mod tests {
         let rows = two_scenes();
         assert_eq!(recommended(&rows[..5]), Some(1));
         let mut rows5 = rows[..5].to_vec();
-        rows5[1].error.pct_8bit_differ = 0.01; // one pixel flips: not invisible
+        rows5[1].error.max_abs = 3e-3; // above half an 8-bit step: visible
         assert_eq!(recommended(&rows5), Some(0));
         // Without a trustworthy `exact`, `slow` is no longer dominated.
         rows5[0].error.non_finite = 1;

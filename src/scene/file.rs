@@ -10,9 +10,9 @@ use super::json::{index, key, Reader};
 use super::limits::MAX_RESOLUTION;
 use super::{ColorMaterial, ColorMaterialMode, MaterialFace};
 use crate::error::Result;
-use crate::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant};
 use crate::lighting::{ColorControl, Fog, FogCoord, FogMode, Light, LightModel, Rgba};
 use crate::shader_defs::MAX_GL_LIGHTS;
+use crate::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant};
 
 /// The scene file's top-level keys.
 const TOP_KEYS: &[&str] = &[
@@ -192,7 +192,11 @@ fn variant(r: &Reader, gbuffer: Option<&Value>, math: Option<&Value>) -> Result<
     if let Some(g) = gbuffer {
         let m = r.object(g, "gbuffer", &["position", "normal", "material"])?;
         if let Some(x) = m.get("position") {
-            let opts = [("f32", PositionFormat::F32), ("f16", PositionFormat::F16), ("depth", PositionFormat::Depth)];
+            let opts = [
+                ("f32", PositionFormat::F32),
+                ("f16", PositionFormat::F16),
+                ("depth", PositionFormat::Depth),
+            ];
             v.position = r.choice(x, "gbuffer.position", &opts)?;
         }
         if let Some(x) = m.get("normal") {
@@ -215,7 +219,11 @@ fn variant(r: &Reader, gbuffer: Option<&Value>, math: Option<&Value>) -> Result<
         }
     }
     if let Some(x) = math {
-        let opts = [("exact", ShaderMath::Exact), ("exp2", ShaderMath::Exp2), ("schlick", ShaderMath::Schlick)];
+        let opts = [
+            ("exact", ShaderMath::Exact),
+            ("exp2", ShaderMath::Exp2),
+            ("schlick", ShaderMath::Schlick),
+        ];
         v.math = r.choice(x, "shader_math", &opts)?;
     }
     Ok(v)

@@ -1,0 +1,217 @@
+//! Runs the report: every variant on a scene, timed with timestamps, its
+//! frame compared with the float64 reference on the exact geometry, plus the
+//! CPU peers on the same G-buffer.
+use std::path::Path;
+
+use super::cpu::{shade_f32, shade_f64, time_ms};
+use super::{error_metrics, Row, Timing};
+use crate::error::{Error, Result};
+use crate::renderer::features::{
+    MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant,
+};
+use crate::renderer::{PipelineKind, RenderOptions, Renderer};
+use crate::scene::Scene;
+use crate::vk::Context;
+
+/// The variants the report measures: the exact one, each axis alone, and two
+/// combinations (compact, smallest).
+pub fn default_variants() -> Vec<Variant> {
+    let v = Variant::default();
+    vec![
+        v,
+        Variant {
+            position: PositionFormat::F16,
+            ..v
+        },
+        Variant {
+            position: PositionFormat::Depth,
+            ..v
+        },
+        Variant {
+            normal: NormalFormat::F16,
+            ..v
+        },
+        Variant {
+            normal: NormalFormat::Oct16,
+            ..v
+        },
+        Variant {
+            normal: NormalFormat::Oct8,
+            ..v
+        },
+        Variant {
+            material: MaterialFormat::F32,
+            ..v
+        },
+        Variant {
+            material: MaterialFormat::Unorm8,
+            ..v
+        },
+        Variant {
+            math: ShaderMath::Exp2,
+            ..v
+        },
+        Variant {
+            math: ShaderMath::Schlick,
+            ..v
+        },
+        Variant {
+            position: PositionFormat::Depth,
+            normal: NormalFormat::Oct16,
+            material: MaterialFormat::Unorm8,
+            math: ShaderMath::Exp2,
+        },
+        Variant {
+            position: PositionFormat::Depth,
+            normal: NormalFormat::Oct8,
+            material: MaterialFormat::Unorm8,
+            math: ShaderMath::Schlick,
+        },
+    ]
+}
+
+/// Everything measured on one scene. `progress` is called after each variant.
+pub fn run_scene(
+    ctx: &Context,
+    name: &str,
+    scene: &Scene,
+    variants: &[Variant],
+    runs: usize,
+    warmup: usize,
+    mut progress: impl FnMut(&str),
+) -> Result<Vec<Row>> {
+    // The exact geometry: the float32 G-buffer of the exact variant.
+    let mut exact =
+        Renderer::with_variant(ctx, scene, PipelineKind::Specialized, Variant::default())?;
+    let frame = exact.render(RenderOptions { read_gbuffer: true })?;
+    drop(exact);
+    let g = frame
+        .gbuffer
+        .ok_or_else(|| Error::Invalid("no G-buffer read back".into()))?;
+    let lit: Vec<bool> = (0..frame.pixels.len())
+        .map(|i| g.point(i).is_some())
+        .collect();
+    let reference = shade_f64(&scene.lighting, &g);
+    let mut rows = Vec::new();
+    for v in variants {
+        // A variant the scene cannot use (a material table for per-pixel
+        // materials) is left out of its rows.
+        if crate::renderer::features::Features::of(scene)
+            .with_variant(*v)
+            .is_err()
+        {
+            continue;
+        }
+        let mut r = Renderer::with_variant(ctx, scene, PipelineKind::Specialized, *v)?;
+        for _ in 0..warmup {
+            r.render_timed()?;
+        }
+        let (mut shade, mut gbuf, mut frame_ms) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..runs {
+            let t = r.render_timed()?;
+            shade.extend(t.shade_ms);
+            gbuf.extend(t.gbuffer_ms);
+            frame_ms.push(t.frame_ms);
+        }
+        let pixels = r.render(RenderOptions::default())?.pixels;
+        rows.push(Row {
+            scene: name.into(),
+            variant: v.name(),
+            kind: "gpu",
+            gbuffer_bytes_per_pixel: r.features().gbuffer_bytes_per_pixel(),
+            shade_ms: Timing::of(&mut shade),
+            gbuffer_ms: Some(Timing::of(&mut gbuf)),
+            frame_ms: Timing::of(&mut frame_ms),
+            error: error_metrics(&pixels, &reference, &lit),
+        });
+        progress(&v.name());
+    }
+    let cpu_runs = runs.clamp(1, 5);
+    let f32_pixels = shade_f32(&scene.lighting, &g);
+    let f32_time = time_ms(cpu_runs, 1, || {
+        std::hint::black_box(shade_f32(&scene.lighting, &g));
+    });
+    let f64_time = time_ms(cpu_runs, 1, || {
+        std::hint::black_box(shade_f64(&scene.lighting, &g));
+    });
+    let f64_pixels: Vec<[f32; 4]> = reference.iter().map(|p| p.map(|c| c as f32)).collect();
+    for (variant, time, pixels) in [
+        ("cpu-f32-rayon", f32_time, f32_pixels),
+        ("cpu-f64-reference", f64_time, f64_pixels),
+    ] {
+        rows.push(Row {
+            scene: name.into(),
+            variant: variant.into(),
+            kind: "cpu",
+            gbuffer_bytes_per_pixel: 0,
+            shade_ms: time,
+            gbuffer_ms: None,
+            frame_ms: time,
+            error: error_metrics(&pixels, &reference, &lit),
+        });
+        progress(variant);
+    }
+    Ok(rows)
+}
+
+/// Writes `report.md`, `report.csv` and one `<scene>.png` plot per scene into `dir`.
+pub fn write(dir: &Path, rows: &[Row], device: &str) -> Result<()> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| Error::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let md = format!("Device: {device}.\n\n{}", super::table::markdown(rows));
+    let p = dir.join("report.md");
+    std::fs::write(&p, md).map_err(io(&p))?;
+    let p = dir.join("report.csv");
+    std::fs::write(&p, super::table::csv(rows)).map_err(io(&p))?;
+    let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
+    scenes.dedup();
+    for scene in scenes {
+        let of: Vec<Row> = rows.iter().filter(|r| r.scene == scene).cloned().collect();
+        super::plot::plot_scene(&dir.join(format!("{scene}.png")), scene, &of)?;
+    }
+    Ok(())
+}
+
+/// The documented bound on a variant's max abs error against the float64
+/// reference on the exact geometry (per channel of the float output), on the
+/// test scenes: the exact variant's 1e-5 plus what each non-exact axis may add.
+/// Each axis's share comes from what its encoding loses (measured on the test
+/// scenes, with margin):
+///
+/// | axis | adds | why |
+/// |---|---|---|
+/// | position f16 | 0.25 | 11-bit mantissas move points by ~1e-3 of their distance: spot cone edges and attenuation shift |
+/// | position from depth | 1e-4 | 24-bit depth precision through the inverse projection |
+/// | normal f16 | 2e-3 | 11-bit normal components, amplified by shininess |
+/// | normal oct16 | 1/255 | 16-bit octahedral quantization (≈ 3e-5 rad) |
+/// | normal oct8 | 0.05 | 8-bit octahedral quantization (≈ 1e-2 rad), amplified by shininess |
+/// | material unorm8 | 1/128 | colors rounded to 8 bits (and clamped to [0, 1]), shininess to float16 |
+/// | math exp2 | 1e-5 | `log2` of a dot product near 1 keeps its absolute rounding |
+/// | math Schlick | 0.5 | a rational approximation that is far from `x^n` at large `n` |
+pub fn documented_bound(v: &Variant) -> f64 {
+    let mut b = 1e-5;
+    b += match v.position {
+        PositionFormat::F32 => 0.0,
+        PositionFormat::F16 => 0.25,
+        PositionFormat::Depth => 1e-4,
+    };
+    b += match v.normal {
+        NormalFormat::F32 => 0.0,
+        NormalFormat::F16 => 2e-3,
+        NormalFormat::Oct16 => 1.0 / 255.0,
+        NormalFormat::Oct8 => 0.05,
+    };
+    b += match v.material {
+        MaterialFormat::Auto | MaterialFormat::F32 | MaterialFormat::Table => 0.0,
+        MaterialFormat::Unorm8 => 1.0 / 128.0,
+    };
+    b += match v.math {
+        ShaderMath::Exact => 0.0,
+        ShaderMath::Exp2 => 1e-5,
+        ShaderMath::Schlick => 0.5,
+    };
+    b
+}

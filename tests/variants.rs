@@ -1,0 +1,137 @@
+//! Every G-buffer and shader-math variant of the report, on every test scene
+//! (small), stays within its documented bound against the float64 reference on
+//! the exact geometry (`report::run::documented_bound`); the CPU float32 peer
+//! within 1e-5. And the report itself runs at a tiny resolution and writes a
+//! CSV whose columns parse, a Markdown table and a plot per scene.
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use deferlight::report::run::{default_variants, documented_bound, run_scene, write};
+use deferlight::scene::{self, LoadOverrides};
+
+fn test_scenes() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tests");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_variant_stays_within_its_documented_bound() {
+    let variants = default_variants();
+    let small = LoadOverrides {
+        width: Some(64),
+        height: Some(48),
+    };
+    common::with_gpu("every_variant_stays_within_its_documented_bound", |ctx| {
+        let mut failures = Vec::new();
+        let mut rows = Vec::new();
+        for path in test_scenes() {
+            let scene = scene::load_with(&path, &small).unwrap();
+            let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+            rows.extend(
+                run_scene(ctx, &name, &scene, &variants, 1, 0, |_| {}).expect("report rows"),
+            );
+        }
+        for v in &variants {
+            let worst = rows
+                .iter()
+                .filter(|r| r.variant == v.name())
+                .max_by(|a, b| a.error.max_abs.total_cmp(&b.error.max_abs))
+                .expect("rows for every variant");
+            let bound = documented_bound(v);
+            println!(
+                "{:60} max abs {:.2e} ({}) bound {:.2e}",
+                v.name(),
+                worst.error.max_abs,
+                worst.scene,
+                bound
+            );
+            if worst.error.max_abs > bound || rows.iter().any(|r| r.error.non_finite > 0) {
+                failures.push(format!(
+                    "{}: {:.3e} > {bound:.3e} on {}",
+                    v.name(),
+                    worst.error.max_abs,
+                    worst.scene
+                ));
+            }
+        }
+        for r in rows.iter().filter(|r| r.variant == "cpu-f32-rayon") {
+            if r.error.max_abs > 1e-5 {
+                failures.push(format!(
+                    "cpu-f32-rayon: {:.3e} on {}",
+                    r.error.max_abs, r.scene
+                ));
+            }
+        }
+        assert!(failures.is_empty(), "{failures:#?}");
+    });
+}
+
+#[test]
+fn the_report_runs_at_a_tiny_resolution_and_its_csv_parses() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tiny = LoadOverrides {
+        width: Some(32),
+        height: Some(24),
+    };
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report");
+    common::with_gpu(
+        "the_report_runs_at_a_tiny_resolution_and_its_csv_parses",
+        |ctx| {
+            let mut rows = Vec::new();
+            for s in ["assets/default.json", "assets/bench/one_directional.json"] {
+                let scene = scene::load_with(&root.join(s), &tiny).unwrap();
+                let name = Path::new(s)
+                    .file_stem()
+                    .unwrap()
+                    .to_string_lossy()
+                    .into_owned();
+                rows.extend(
+                    run_scene(ctx, &name, &scene, &default_variants(), 2, 1, |_| {}).unwrap(),
+                );
+            }
+            write(&out, &rows, &ctx.device_name()).expect("report written");
+        },
+    );
+    let csv = std::fs::read_to_string(out.join("report.csv")).expect("report.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in [
+        "scene",
+        "variant",
+        "gbuffer_bytes_per_pixel",
+        "shade_ms_median",
+        "max_abs_error",
+        "rmse",
+        "psnr_db",
+        "pct_8bit_differ",
+    ] {
+        assert!(header.contains(&col), "report.csv lacks {col}: {header:?}");
+    }
+    let mut count = 0;
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "{line}");
+        for (name, cell) in header.iter().zip(&cells) {
+            if !["scene", "variant", "kind"].contains(name) {
+                cell.parse::<f64>()
+                    .unwrap_or_else(|_| panic!("{name} = {cell:?} is not a number"));
+            }
+        }
+        count += 1;
+    }
+    assert!(count >= 2 * 12, "one row per scene × variant, {count} rows");
+    assert!(std::fs::read_to_string(out.join("report.md"))
+        .unwrap()
+        .contains("| default |"));
+    for s in ["default.png", "one_directional.png"] {
+        let img = image::open(out.join(s)).unwrap_or_else(|e| panic!("{s}: {e}"));
+        assert!(img.width() > 100 && img.height() > 100);
+    }
+}

@@ -13,7 +13,8 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 min_rust="1.87"
 
-packages=(mesa-vulkan-drivers libvulkan-dev vulkan-validationlayers libshaderc-dev glslang-dev spirv-tools)
+# fonts-dejavu-core: the labels of `deferlight report`'s plots.
+packages=(mesa-vulkan-drivers libvulkan-dev vulkan-validationlayers libshaderc-dev glslang-dev spirv-tools fonts-dejavu-core)
 command -v c++ >/dev/null 2>&1 || packages+=(g++)
 
 rust_ok() {

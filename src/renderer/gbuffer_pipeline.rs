@@ -93,8 +93,17 @@ pub fn create_pipeline(
             return Err(e);
         }
     };
-    let pipeline =
-        build_graphics_pipeline(ctx, parts.layout, vert, frag, &features.channels().iter().map(|c| features.format(*c)).collect::<Vec<_>>());
+    let pipeline = build_graphics_pipeline(
+        ctx,
+        parts.layout,
+        vert,
+        frag,
+        &features
+            .channels()
+            .iter()
+            .map(|c| features.format(*c))
+            .collect::<Vec<_>>(),
+    );
     unsafe {
         d.destroy_shader_module(vert, None);
         d.destroy_shader_module(frag, None);

@@ -46,10 +46,8 @@ layout(location = GB_SHININESS) out float o_shininess;
 
 // Writes position, facing/material code and normal in the variant's encoding.
 void write_geometry(uint code, float shininess) {
-#if POS_FMT == 0
+#if POS_FMT <= 1
     o_position = vec4(v_position, float(code));
-#elif POS_FMT == 1
-    o_position = vec4(v_position, 0.0);
 #endif
 #ifdef GB_CODE
     o_code = float(code);

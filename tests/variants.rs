@@ -135,3 +135,73 @@ fn the_report_runs_at_a_tiny_resolution_and_its_csv_parses() {
         assert!(img.width() > 100 && img.height() > 100);
     }
 }
+
+#[test]
+fn the_scene_file_selects_encodings_and_names_bad_ones() {
+    use deferlight::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath};
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("variants");
+    std::fs::create_dir_all(&dir).unwrap();
+    let gltf = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tests/plane_sphere.gltf");
+    let write = |name: &str, extra: &str| {
+        let p = dir.join(name);
+        let text = format!(
+            "{{\"gltf\": {}, {extra}}}",
+            serde_json::to_string(&gltf).unwrap()
+        );
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let ok = write(
+        "ok.json",
+        r#""gbuffer": {"position": "depth", "normal": "oct16", "material": "unorm8"}, "shader_math": "exp2""#,
+    );
+    let v = scene::load(&ok).unwrap().variant;
+    assert_eq!(
+        (v.position, v.normal, v.material, v.math),
+        (
+            PositionFormat::Depth,
+            NormalFormat::Oct16,
+            MaterialFormat::Unorm8,
+            ShaderMath::Exp2
+        )
+    );
+    for (name, extra, field) in [
+        (
+            "bad_normal.json",
+            r#""gbuffer": {"normal": "oct12"}"#,
+            "gbuffer.normal",
+        ),
+        ("bad_key.json", r#""gbuffer": {"depth": "f32"}"#, "gbuffer"),
+        ("bad_math.json", r#""shader_math": 3"#, "shader_math"),
+    ] {
+        let msg = scene::load(&write(name, extra))
+            .expect_err("invalid")
+            .to_string();
+        println!("{msg}");
+        assert!(msg.contains(name) && msg.contains(field), "{msg}");
+    }
+}
+
+#[test]
+fn a_material_table_is_refused_where_materials_vary_per_pixel() {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tests/color_material_diffuse.json");
+    let mut scene = scene::load(&path).unwrap();
+    scene.variant.material = deferlight::variant::MaterialFormat::Table;
+    common::with_gpu(
+        "a_material_table_is_refused_where_materials_vary_per_pixel",
+        |ctx| {
+            let kind = deferlight::renderer::PipelineKind::Specialized;
+            let err =
+                deferlight::renderer::Renderer::with_variant(ctx, &scene, kind, scene.variant)
+                    .err()
+                    .expect("vertex colors under color material need per-pixel materials")
+                    .to_string();
+            println!("{err}");
+            assert!(
+                err.contains("color_material_diffuse.json") && err.contains("gbuffer"),
+                "{err}"
+            );
+        },
+    );
+}

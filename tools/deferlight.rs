@@ -10,6 +10,7 @@ use anyhow::{bail, Context as _, Result};
 use clap::{Parser, Subcommand};
 use deferlight::renderer::{check, output, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::{self, LoadOverrides};
+use deferlight::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant};
 use deferlight::vk::{Context, ContextOptions, Validation};
 
 #[derive(Parser)]
@@ -137,6 +138,53 @@ struct RenderArgs {
     /// Print the feature set, what was left out and why, and the G-buffer layout.
     #[arg(long)]
     explain: bool,
+    /// G-buffer position encoding (overrides the scene file's `gbuffer.position`).
+    #[arg(long, value_parser = ["f32", "f16", "depth"])]
+    position: Option<String>,
+    /// G-buffer normal encoding (overrides `gbuffer.normal`).
+    #[arg(long, value_parser = ["f32", "f16", "oct16", "oct8"])]
+    normal: Option<String>,
+    /// G-buffer material encoding (overrides `gbuffer.material`).
+    #[arg(long, value_parser = ["auto", "f32", "unorm8", "table"])]
+    material: Option<String>,
+    /// How powers are evaluated (overrides `shader_math`).
+    #[arg(long, value_parser = ["exact", "exp2", "schlick"])]
+    math: Option<String>,
+}
+
+/// The scene's variant with the command line's overrides.
+fn variant_of(args: &RenderArgs, mut v: Variant) -> Variant {
+    if let Some(p) = args.position.as_deref() {
+        v.position = match p {
+            "f16" => PositionFormat::F16,
+            "depth" => PositionFormat::Depth,
+            _ => PositionFormat::F32,
+        };
+    }
+    if let Some(n) = args.normal.as_deref() {
+        v.normal = match n {
+            "f16" => NormalFormat::F16,
+            "oct16" => NormalFormat::Oct16,
+            "oct8" => NormalFormat::Oct8,
+            _ => NormalFormat::F32,
+        };
+    }
+    if let Some(m) = args.material.as_deref() {
+        v.material = match m {
+            "f32" => MaterialFormat::F32,
+            "unorm8" => MaterialFormat::Unorm8,
+            "table" => MaterialFormat::Table,
+            _ => MaterialFormat::Auto,
+        };
+    }
+    if let Some(m) = args.math.as_deref() {
+        v.math = match m {
+            "exp2" => ShaderMath::Exp2,
+            "schlick" => ShaderMath::Schlick,
+            _ => ShaderMath::Exact,
+        };
+    }
+    v
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -405,9 +453,14 @@ fn render(args: RenderArgs) -> Result<()> {
         scene.lighting.lights.len()
     );
     {
-        let mut renderer = Renderer::with_pipeline(&ctx, &scene, args.pipeline.into())?;
+        let variant = variant_of(&args, scene.variant);
+        let mut renderer = Renderer::with_variant(&ctx, &scene, args.pipeline.into(), variant)?;
         if args.explain {
             print!("{}", renderer.features().explain());
+        }
+        let exact = renderer.features().exact_storage();
+        if (args.dump_gbuffer || args.check) && !exact {
+            bail!("--dump-gbuffer and --check read the G-buffer back, which needs the float32 encodings (not {})", variant.name());
         }
         let want_gbuffer = args.dump_gbuffer || args.check;
         let frame = renderer.render(RenderOptions {

@@ -79,8 +79,8 @@ struct GbufGlobals {
 #define F_TEXTURE 1
 #endif
 
-// Encodings (src/renderer/features.rs, Variant): position 0 f32, 1 f16 (+ a
-// code channel), 2 rebuilt from depth (+ a code channel); normal 0 f32, 1 f16,
+// Encodings (src/renderer/features.rs, Variant): position 0 f32, 1 f16 (both
+// with the code in w), 2 rebuilt from depth (+ a code channel); normal 0 f32, 1 f16,
 // 2 octahedral 2 x 16-bit unorm, 3 octahedral 2 x 8-bit unorm; materials as
 // 8-bit unorm colors when MAT_UNORM8 is 1; shininess in its own channel when
 // SEPARATE_SHININESS is 1; powers 0 exact, 1 exp2/log2, 2 Schlick.

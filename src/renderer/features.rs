@@ -29,8 +29,8 @@ pub enum Channel {
     Emission,
     /// Base color texel.
     Texel,
-    /// Facing code (plus 4 × material index) when the position is not stored
-    /// as float32 xyz + code.
+    /// Facing code (plus 4 × material index) when positions are rebuilt from
+    /// depth (otherwise the position's w carries it).
     Code,
     /// Shininess, when neither the normal nor the material channels carry it.
     Shininess,
@@ -154,6 +154,23 @@ impl Features {
         Ok(self)
     }
 
+    /// Like [`Features::with_variant`], also checking what depends on the
+    /// scene's size: a float16 position carries the material index of a table
+    /// in its w, exact up to 511.
+    pub fn with_variant_for(
+        self,
+        v: Variant,
+        materials: usize,
+    ) -> std::result::Result<Self, String> {
+        let f = self.with_variant(v)?;
+        if f.material_table && f.variant.position == PositionFormat::F16 && materials > 511 {
+            return Err(format!(
+                "position=f16 with a material table holds at most 511 materials; the scene has {materials}"
+            ));
+        }
+        Ok(f)
+    }
+
     /// Whether shininess needs its own channel: per-pixel materials whose
     /// normal channel has no room (octahedral) or whose colors are 8-bit.
     fn separate_shininess(&self) -> bool {
@@ -257,7 +274,9 @@ impl Features {
     pub fn channels(&self) -> Vec<Channel> {
         let mut c = match self.variant.position {
             PositionFormat::F32 => vec![Channel::Position],
-            PositionFormat::F16 => vec![Channel::Position, Channel::Code],
+            // The code (facing + 4 × material index) fits float16's w exactly
+            // up to 2048 (`with_variant` checks the table size).
+            PositionFormat::F16 => vec![Channel::Position],
             PositionFormat::Depth => vec![Channel::Code],
         };
         c.push(Channel::Normal);

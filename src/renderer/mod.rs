@@ -122,8 +122,8 @@ impl<'a> Renderer<'a> {
             PipelineKind::General => Features::general(),
             PipelineKind::Specialized => Features::of(scene),
         }
-        .with_variant(variant)
-        .map_err(|reason| Error::scene(&scene.source, "gbuffer.material", reason))?;
+        .with_variant_for(variant, scene.materials.len())
+        .map_err(|reason| Error::scene(&scene.source, "gbuffer", reason))?;
         let mut r = Renderer {
             ctx,
             scene: scene.clone(),

@@ -33,6 +33,13 @@ impl Targets {
         check_limits(ctx)?;
         check_extent(ctx, extent)?;
         let channels = features.channels();
+        let max = ctx.properties.limits.max_color_attachments;
+        if channels.len() as u32 > max {
+            return Err(Error::MissingFeature(format!(
+                "maxColorAttachments >= {} for this G-buffer layout (the device has {max})",
+                channels.len()
+            )));
+        }
         let sampled = vk::FormatFeatureFlags::SAMPLED_IMAGE;
         for c in &channels {
             check_format(

@@ -3,7 +3,9 @@
 //! the file, or checks the specific error for files with nothing to render.
 //! The sample folder missing is a failure, not a skip.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::PathBuf;
 
 use deferlight::lighting::Light;
 use deferlight::scene::{self, Mesh, Projection, Scene, Wrap};
@@ -12,16 +14,7 @@ use glam::{DVec3, DVec4};
 const RES: [u32; 2] = [640, 480];
 
 fn sample(rel: &str) -> PathBuf {
-    let dir = std::env::var_os("DEFERLIGHT_SHARED_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"))
-        .join("gltf-samples");
-    assert!(
-        dir.is_dir(),
-        "the glTF sample files are missing: expected the folder {} (the shared/gltf-samples folder next to the crate)",
-        dir.display()
-    );
-    dir.join(rel)
+    common::gltf_sample(rel)
 }
 
 fn load(rel: &str) -> Scene {

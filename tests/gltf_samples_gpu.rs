@@ -11,16 +11,7 @@ use deferlight::renderer::{check, RenderOptions, Renderer};
 use deferlight::scene;
 
 fn sample(rel: &str) -> PathBuf {
-    let dir = std::env::var_os("DEFERLIGHT_SHARED_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"))
-        .join("gltf-samples");
-    assert!(
-        dir.is_dir(),
-        "the glTF sample files are missing: expected {}",
-        dir.display()
-    );
-    dir.join(rel)
+    common::gltf_sample(rel)
 }
 
 fn renders(rel: &str) {

@@ -21,6 +21,7 @@ use proptest::prelude::*;
 use proptest::sample::Index;
 use serde_json::Value;
 
+mod common;
 #[path = "hostile/mutate.rs"]
 mod mutate;
 
@@ -48,9 +49,7 @@ fn manifest() -> &'static Path {
 }
 
 fn shared() -> PathBuf {
-    std::env::var_os("DEFERLIGHT_SHARED_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| manifest().join("../shared"))
+    common::shared_dir()
 }
 
 /// Where a case writes its input: one file per property (each runs on its own thread).

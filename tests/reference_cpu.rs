@@ -9,8 +9,9 @@
 //! exact comparison feeds the reference the normal the same way
 //! ([`Normals::AsGiven`] when `normalize` is false), and a second comparison
 //! bounds what renormalizing costs against the vectors.
-#[path = "common/mesa.rs"]
-mod mesa;
+mod common;
+
+use common::mesa;
 
 use deferlight::lighting::reference::{shade, shade_with, Normals};
 use mesa::MesaCase;

@@ -2,6 +2,8 @@
 //! the field; valid input gets GL defaults, eye-space lights and material
 //! overrides exactly as `docs/scene-format.md` says.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use deferlight::lighting::{ColorControl, FogCoord, FogMode, Light, LightModel, Material};
@@ -17,16 +19,7 @@ fn data(name: &str) -> PathBuf {
 }
 
 fn sample(rel: &str) -> PathBuf {
-    let dir = std::env::var_os("DEFERLIGHT_SHARED_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"))
-        .join("gltf-samples");
-    assert!(
-        dir.is_dir(),
-        "the glTF sample files are missing: expected {}",
-        dir.display()
-    );
-    dir.join(rel)
+    common::gltf_sample(rel)
 }
 
 /// Writes a scene file `NAME.json` into the test temp folder. `@quad`,

@@ -40,10 +40,7 @@ fn scenes() -> Vec<(String, Scene)> {
         "default.json".into(),
         scene::load_with(&root().join("assets/default.json"), &small).unwrap(),
     ));
-    let shared = std::env::var_os("DEFERLIGHT_SHARED_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("../shared"))
-        .join("gltf-samples");
+    let shared = common::shared_dir().join("gltf-samples");
     for sample in [
         "Box/Box.gltf",
         "BoxVertexColors/BoxVertexColors.gltf",

@@ -217,11 +217,7 @@ fn main() {
 }
 
 fn stability(args: StabilityArgs) -> Result<()> {
-    let mut options = ContextOptions::from_env();
-    if args.device.is_some() {
-        options.device_name = args.device.clone();
-    }
-    let ctx = Context::new(&options)?;
+    let ctx = context(&args.device, false)?;
     println!("device: {}", ctx.device_name());
     let mut results = Vec::new();
     for case in deferlight::stability::catalogue() {
@@ -276,22 +272,11 @@ fn bench(args: BenchArgs) -> Result<()> {
         bail!("--runs must be at least 20 for a meaningful median");
     }
     let scenes = if args.scenes.is_empty() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bench");
-        let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
-            .with_context(|| format!("reading {}", dir.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "json"))
-            .collect();
-        v.sort();
-        v
+        json_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bench"))?
     } else {
         args.scenes.clone()
     };
-    let mut options = ContextOptions::from_env();
-    if args.device.is_some() {
-        options.device_name = args.device.clone();
-    }
-    let ctx = Context::new(&options)?;
+    let ctx = context(&args.device, false)?;
     let device = ctx.device_name();
     println!("device: {device}");
     let overrides = LoadOverrides {
@@ -333,13 +318,7 @@ fn report(args: ReportArgs) -> Result<()> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let scenes = if args.scenes.is_empty() {
         let mut v = vec![root.join("assets/default.json")];
-        let mut bench: Vec<PathBuf> = std::fs::read_dir(root.join("assets/bench"))
-            .with_context(|| "reading assets/bench")?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "json"))
-            .collect();
-        bench.sort();
-        v.extend(bench);
+        v.extend(json_files(&root.join("assets/bench"))?);
         v
     } else {
         args.scenes.clone()
@@ -350,11 +329,7 @@ fn report(args: ReportArgs) -> Result<()> {
             args.runs
         );
     }
-    let mut options = ContextOptions::from_env();
-    if args.device.is_some() {
-        options.device_name = args.device.clone();
-    }
-    let ctx = Context::new(&options)?;
+    let ctx = context(&args.device, false)?;
     let device = ctx.device_name();
     println!("device: {device}");
     let variants = deferlight::report::run::default_variants();
@@ -400,6 +375,29 @@ fn report(args: ReportArgs) -> Result<()> {
     Ok(())
 }
 
+/// A context from the environment, with `--device` taking precedence.
+fn context(device: &Option<String>, validation: bool) -> Result<Context> {
+    let mut options = ContextOptions::from_env();
+    if device.is_some() {
+        options.device_name = device.clone();
+    }
+    if validation {
+        options.validation = Validation::Required;
+    }
+    Ok(Context::new(&options)?)
+}
+
+/// The `.json` files of a folder, sorted.
+fn json_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
 fn default_scene() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("assets")
@@ -427,14 +425,7 @@ fn render(args: RenderArgs) -> Result<()> {
     } else {
         scene::load_with(&path, &overrides)?
     };
-    let mut options = ContextOptions::from_env();
-    if args.device.is_some() {
-        options.device_name = args.device.clone();
-    }
-    if args.validation {
-        options.validation = Validation::Required;
-    }
-    let ctx = Context::new(&options)?;
+    let ctx = context(&args.device, args.validation)?;
     println!(
         "device: {}{}",
         ctx.device_name(),

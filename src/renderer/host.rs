@@ -40,17 +40,7 @@ pub fn record_readback(
         .collect();
     transition(ctx, cmd, &to_src);
     for (i, (img, _)) in images.iter().enumerate() {
-        let plane = img.extent.width as u64 * img.extent.height as u64 * 16;
-        let region = vk::BufferImageCopy {
-            buffer_offset: i as u64 * plane,
-            image_subresource: color_layers(),
-            image_extent: vk::Extent3D {
-                width: img.extent.width,
-                height: img.extent.height,
-                depth: 1,
-            },
-            ..Default::default()
-        };
+        let region = plane_region(i, img);
         // SAFETY: `cmd` is recording; the buffer holds every plane.
         unsafe {
             ctx.device.cmd_copy_image_to_buffer(
@@ -97,6 +87,21 @@ pub fn split_planes(
                 .collect()
         })
         .collect())
+}
+
+/// The copy of RGBA32F image `img` to or from plane `i` of a buffer of such planes.
+fn plane_region(i: usize, img: &Image) -> vk::BufferImageCopy {
+    let plane = img.extent.width as u64 * img.extent.height as u64 * 16;
+    vk::BufferImageCopy {
+        buffer_offset: i as u64 * plane,
+        image_subresource: color_layers(),
+        image_extent: vk::Extent3D {
+            width: img.extent.width,
+            height: img.extent.height,
+            depth: 1,
+        },
+        ..Default::default()
+    }
 }
 
 fn color_layers() -> vk::ImageSubresourceLayers {
@@ -240,18 +245,8 @@ fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets
         )))
         .collect();
     transition(ctx, cmd, &before);
-    let plane = targets.extent.width as u64 * targets.extent.height as u64 * 16;
     for (i, img) in targets.gbuffer.iter().enumerate() {
-        let region = vk::BufferImageCopy {
-            buffer_offset: i as u64 * plane,
-            image_subresource: color_layers(),
-            image_extent: vk::Extent3D {
-                width: img.extent.width,
-                height: img.extent.height,
-                depth: 1,
-            },
-            ..Default::default()
-        };
+        let region = plane_region(i, img);
         // SAFETY: `cmd` is recording; the buffer holds every plane.
         unsafe {
             ctx.device.cmd_copy_buffer_to_image(

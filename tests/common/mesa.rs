@@ -45,10 +45,7 @@ pub struct MesaCase {
 /// The vector folder: `$DEFERLIGHT_SHARED_DIR/mesa-vectors`, by default
 /// `<crate>/../shared/mesa-vectors`.
 pub fn vectors_dir() -> PathBuf {
-    std::env::var_os("DEFERLIGHT_SHARED_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"))
-        .join("mesa-vectors")
+    super::shared_dir().join("mesa-vectors")
 }
 
 /// Every case in the vector folder, sorted by file name. Panics with a clear

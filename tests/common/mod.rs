@@ -5,6 +5,8 @@
 
 pub mod mesa;
 
+use std::path::{Path, PathBuf};
+
 use deferlight::vk::{Context, ContextOptions, Validation};
 
 /// True when a missing GPU must fail the test instead of skipping it.
@@ -65,4 +67,23 @@ pub fn max_abs_diff(a: &[[f32; 4]], b: &[[f64; 4]]) -> (f64, usize) {
         }
     }
     worst
+}
+
+/// The shared reference data next to the checkout (`../shared`), or where
+/// `DEFERLIGHT_SHARED_DIR` points.
+pub fn shared_dir() -> PathBuf {
+    std::env::var_os("DEFERLIGHT_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"))
+}
+
+/// A real glTF file of `shared/gltf-samples`; a missing folder fails the test.
+pub fn gltf_sample(rel: &str) -> PathBuf {
+    let dir = shared_dir().join("gltf-samples");
+    assert!(
+        dir.is_dir(),
+        "the glTF sample files are missing: expected the folder {}",
+        dir.display()
+    );
+    dir.join(rel)
 }

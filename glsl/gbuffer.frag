@@ -54,6 +54,12 @@ void write_geometry(uint code, float shininess) {
 #endif
 #if NRM_FMT >= 2
     o_normal = vec4(oct_encode(v_normal), 0.0, 0.0);
+#elif NRM_FMT == 1
+    // Normalized before storing: the interpolated normal grows with the
+    // transform's scale squared and would overflow float16 (zero stays zero).
+    vec3 a = abs(v_normal);
+    float m = max(a.x, max(a.y, a.z));
+    o_normal = vec4(m > 0.0 ? normalize(v_normal / m) : vec3(0.0), shininess);
 #else
     o_normal = vec4(v_normal, shininess);
 #endif

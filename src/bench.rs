@@ -7,28 +7,8 @@ use crate::renderer::{PipelineKind, Renderer};
 use crate::scene::Scene;
 use crate::vk::Context;
 
-/// Median and spread of one series of timings, in milliseconds.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Stats {
-    /// Median.
-    pub median: f64,
-    /// 10th percentile.
-    pub p10: f64,
-    /// 90th percentile.
-    pub p90: f64,
-}
-
-impl Stats {
-    fn of(samples: &mut [f64]) -> Stats {
-        samples.sort_by(f64::total_cmp);
-        let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
-        Stats {
-            median: at(0.5),
-            p10: at(0.1),
-            p90: at(0.9),
-        }
-    }
-}
+/// Median and spread of one series of timings (the report's type).
+pub use crate::report::Timing as Stats;
 
 /// One scene's result.
 #[derive(Clone, Debug, PartialEq)]

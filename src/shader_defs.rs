@@ -13,7 +13,7 @@ pub const GBUFFER_COLOR_ATTACHMENTS: u32 = 7;
 
 /// Lighting pass: descriptor binding of the uniform block (globals + lights).
 pub const BINDING_SHADE_UNIFORMS: u32 = 0;
-/// Lighting pass: the G-buffer storage images (an array of
+/// Lighting pass: the G-buffer, sampled (an array of combined image samplers,
 /// `GBUFFER_COLOR_ATTACHMENTS` at one binding).
 pub const BINDING_SHADE_GBUFFER0: u32 = 1;
 /// Lighting pass: output storage image binding.

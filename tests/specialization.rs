@@ -153,3 +153,94 @@ fn a_specialized_renderer_refuses_lighting_it_was_not_built_for() {
         },
     );
 }
+
+#[test]
+fn a_specialized_renderer_refuses_terms_it_compiled_out() {
+    // directional.json's materials have ambient and specular colors; take its
+    // lights' ambient and specular away, then try to add them back, and flip two_side.
+    let mut s = scene::load(&root().join("assets/tests/directional.json")).unwrap();
+    s.lighting.light_model.ambient = [0.0, 0.0, 0.0, 1.0];
+    for l in &mut s.lighting.lights {
+        l.ambient = [0.0, 0.0, 0.0, 1.0];
+        l.specular = [0.0, 0.0, 0.0, 1.0];
+    }
+    let f = Features::of(&s);
+    assert!(!f.ambient && !f.specular, "both terms are left out");
+    common::with_gpu(
+        "a_specialized_renderer_refuses_terms_it_compiled_out",
+        |ctx| {
+            let mut r = Renderer::new(ctx, &s).unwrap();
+            let base = s.lighting.clone();
+            let mut ambient = base.clone();
+            ambient.light_model.ambient = [0.2, 0.2, 0.2, 1.0];
+            assert!(
+                r.set_lighting(ambient).is_err(),
+                "scene ambient was compiled out"
+            );
+            let mut specular = base.clone();
+            specular.lights[0].specular = [1.0; 4];
+            assert!(
+                r.set_lighting(specular).is_err(),
+                "specular was compiled out"
+            );
+            let mut two_side = base.clone();
+            two_side.light_model.two_side = !two_side.light_model.two_side;
+            assert!(
+                r.set_lighting(two_side).is_err(),
+                "the raster pass picks materials by two_side"
+            );
+            r.set_lighting(base).expect("the same features");
+        },
+    );
+}
+
+#[test]
+fn specialized_equals_general_for_every_encoding() {
+    use deferlight::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant};
+    let compact = Variant {
+        position: PositionFormat::Depth,
+        normal: NormalFormat::Oct16,
+        material: MaterialFormat::Unorm8,
+        math: ShaderMath::Exp2,
+    };
+    let half = Variant {
+        position: PositionFormat::F16,
+        normal: NormalFormat::F16,
+        material: MaterialFormat::F32,
+        math: ShaderMath::Schlick,
+    };
+    let oct8 = Variant {
+        normal: NormalFormat::Oct8,
+        ..Variant::default()
+    };
+    let wanted = [
+        "spot.json",
+        "eight_lights.json",
+        "textured.json",
+        "two_side_on.json",
+        "default.json",
+    ];
+    let scenes: Vec<(String, Scene)> = scenes()
+        .into_iter()
+        .filter(|(n, _)| wanted.contains(&n.as_str()))
+        .collect();
+    assert_eq!(scenes.len(), wanted.len());
+    common::with_gpu("specialized_equals_general_for_every_encoding", |ctx| {
+        for (name, scene) in &scenes {
+            for v in [compact, half, oct8] {
+                let mut g = Renderer::with_variant(ctx, scene, PipelineKind::General, v).unwrap();
+                let mut s =
+                    Renderer::with_variant(ctx, scene, PipelineKind::Specialized, v).unwrap();
+                let a = g.render(RenderOptions::default()).unwrap().pixels;
+                let b = s.render(RenderOptions::default()).unwrap().pixels;
+                let worst = a
+                    .iter()
+                    .zip(&b)
+                    .flat_map(|(x, y)| (0..4).map(move |c| (x[c] as f64 - y[c] as f64).abs()))
+                    .fold(0.0, f64::max);
+                println!("{name:24} {:60} max diff {worst:.2e}", v.name());
+                assert!(worst <= TOLERANCE, "{name} {}: {worst:.3e}", v.name());
+            }
+        }
+    });
+}

@@ -5,6 +5,7 @@
 //! All positions and directions here are in **eye space** (camera at the
 //! origin looking down -Z). Colors are linear RGBA.
 
+pub mod cutoff;
 pub mod reference;
 
 /// RGBA color, linear.

@@ -115,6 +115,13 @@ pub struct Features {
     pub material_table: bool,
     /// The G-buffer encodings and shader math.
     pub variant: Variant,
+    /// The light model's `two_side` the pipeline was built for (the raster
+    /// pass picks back materials by it).
+    pub two_side_requested: bool,
+    /// Some material (or color material) has a nonzero ambient color.
+    pub material_ambient: bool,
+    /// Some material (or color material) has a nonzero specular color.
+    pub material_specular: bool,
 }
 
 impl Features {
@@ -133,6 +140,9 @@ impl Features {
             texture: true,
             material_table: false,
             variant: Variant::default(),
+            two_side_requested: true,
+            material_ambient: true,
+            material_specular: true,
         }
     }
 
@@ -156,16 +166,16 @@ impl Features {
 
     /// Like [`Features::with_variant`], also checking what depends on the
     /// scene's size: a float16 position carries the material index of a table
-    /// in its w, exact up to 511.
+    /// in its w, exact for up to 512 materials.
     pub fn with_variant_for(
         self,
         v: Variant,
         materials: usize,
     ) -> std::result::Result<Self, String> {
         let f = self.with_variant(v)?;
-        if f.material_table && f.variant.position == PositionFormat::F16 && materials > 511 {
+        if f.material_table && f.variant.position == PositionFormat::F16 && materials > 512 {
             return Err(format!(
-                "position=f16 with a material table holds at most 511 materials; the scene has {materials}"
+                "position=f16 with a material table holds at most 512 materials; the scene has {materials}"
             ));
         }
         Ok(f)
@@ -223,7 +233,6 @@ impl Features {
     pub fn of(scene: &Scene) -> Self {
         let l = &scene.lighting;
         let faces = || scene.materials.iter().flat_map(|m| [&m.front, &m.back]);
-        let rgb_nonzero = |c: &[f32; 4]| c[..3].iter().any(|v| *v != 0.0);
         let used_mesh = |mesh: &crate::scene::Mesh| !mesh.indices.is_empty();
         let cm = scene.color_material.filter(|_| {
             scene
@@ -232,19 +241,16 @@ impl Features {
                 .any(|m| used_mesh(m) && m.colors.is_some())
         });
         let cm_sets = |modes: &[ColorMaterialMode]| cm.is_some_and(|c| modes.contains(&c.mode));
-        let back_faces = scene.materials.iter().any(|m| m.double_sided)
-            || scene
-                .meshes
-                .iter()
-                .any(|m| glam::DMat3::from_mat4(m.world).determinant() == 0.0);
-        let any_light = |f: &dyn Fn(&Light) -> bool| l.lights.iter().any(f);
-        let ambient_in =
-            any_light(&|x| rgb_nonzero(&x.ambient)) || rgb_nonzero(&l.light_model.ambient);
+        // Single-sided materials cull back faces, whatever the transforms.
+        let back_faces = scene.materials.iter().any(|m| m.double_sided);
+        let ambient_in = ambient_in(l);
         let ambient_cm = cm_sets(&[
             ColorMaterialMode::Ambient,
             ColorMaterialMode::AmbientAndDiffuse,
         ]);
         let specular_cm = cm_sets(&[ColorMaterialMode::Specular]);
+        let material_ambient = ambient_cm || faces().any(|m| rgb_nonzero(&m.ambient));
+        let material_specular = specular_cm || faces().any(|m| rgb_nonzero(&m.specular));
         Features {
             specialized: true,
             light_kinds: l.lights.iter().map(light_kind).collect(),
@@ -252,9 +258,8 @@ impl Features {
             two_side: l.light_model.two_side && back_faces,
             separate_specular: l.light_model.color_control == ColorControl::SeparateSpecular,
             fog: l.fog.map(|f| (f.mode, f.coord)),
-            ambient: ambient_in && (ambient_cm || faces().any(|m| rgb_nonzero(&m.ambient))),
-            specular: any_light(&|x| rgb_nonzero(&x.specular))
-                && (specular_cm || faces().any(|m| rgb_nonzero(&m.specular))),
+            ambient: ambient_in && material_ambient,
+            specular: light_specular(l) && material_specular,
             emission: cm_sets(&[ColorMaterialMode::Emission])
                 || faces().any(|m| rgb_nonzero(&m.emission)),
             texture: scene.meshes.iter().any(|m| {
@@ -267,6 +272,9 @@ impl Features {
             }),
             material_table: cm.is_none(),
             variant: Variant::default(),
+            two_side_requested: l.light_model.two_side,
+            material_ambient,
+            material_specular,
         }
     }
 
@@ -382,10 +390,17 @@ impl Features {
         }
         let kinds: Vec<u32> = lighting.lights.iter().map(light_kind).collect();
         let lm = &lighting.light_model;
+        // A term compiled out must stay zero: no new ambient or specular light
+        // where materials have those colors.
+        let ambient_ok = self.ambient || !self.material_ambient || !ambient_in(lighting);
+        let specular_ok = self.specular || !self.material_specular || !light_specular(lighting);
         kinds == self.light_kinds
             && lm.local_viewer == self.local_viewer
+            && lm.two_side == self.two_side_requested
             && (lm.color_control == ColorControl::SeparateSpecular) == self.separate_specular
             && lighting.fog.map(|f| (f.mode, f.coord)) == self.fog
+            && ambient_ok
+            && specular_ok
     }
 
     /// A human-readable account: what is in, what was left out and why, and
@@ -497,6 +512,20 @@ fn format_bytes(f: vk::Format) -> u32 {
         vk::Format::R8G8_UNORM | vk::Format::R16_SFLOAT => 2,
         _ => 16,
     }
+}
+
+fn rgb_nonzero(c: &[f32; 4]) -> bool {
+    c[..3].iter().any(|v| *v != 0.0)
+}
+
+/// Some light or the scene has a nonzero ambient color.
+fn ambient_in(l: &LightingParams) -> bool {
+    l.lights.iter().any(|x| rgb_nonzero(&x.ambient)) || rgb_nonzero(&l.light_model.ambient)
+}
+
+/// Some light has a nonzero specular color.
+fn light_specular(l: &LightingParams) -> bool {
+    l.lights.iter().any(|x| rgb_nonzero(&x.specular))
 }
 
 fn light_kind(l: &Light) -> u32 {

@@ -1,5 +1,5 @@
 //! The G-buffer pass: a depth-tested raster pipeline (dynamic rendering) that
-//! writes the exact G-buffer (seven RGBA32F attachments, layout in
+//! writes the G-buffer of a pipeline's layout (the exact one: seven RGBA32F attachments, layout in
 //! `glsl/shared/types.glsl`) for every mesh of a scene.
 //!
 //! Resources: one vertex and index buffer per mesh, the material table (storage
@@ -221,7 +221,8 @@ impl GBufferPass {
                 return Err(e);
             }
         };
-        let det = DMat3::from_mat4(mesh.world).determinant();
+        // The winding the rasterizer sees: a mirroring camera view flips it too.
+        let det = DMat3::from_mat4(scene.camera.view * mesh.world).determinant();
         let double_sided = material.map(|m| m.double_sided).unwrap_or(false);
         let white = self.white.as_ref().expect("created before meshes").set;
         Ok(GpuMesh {
@@ -296,7 +297,7 @@ impl GBufferPass {
 
     /// Records the raster pass. The G-buffer attachments must be in
     /// `COLOR_ATTACHMENT_OPTIMAL` and the depth image in
-    /// `DEPTH_ATTACHMENT_OPTIMAL`; all are cleared (position.w = 0 marks background).
+    /// `ATTACHMENT_OPTIMAL`; all are cleared (position.w = 0 marks background).
     pub fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, targets: &super::targets::Targets) {
         let extent = targets.extent;
         let colors: Vec<vk::RenderingAttachmentInfo> = targets
@@ -315,7 +316,7 @@ impl GBufferPass {
             .collect();
         let depth = vk::RenderingAttachmentInfo::default()
             .image_view(targets.depth.view)
-            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .image_layout(vk::ImageLayout::ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             // Stored: positions may be rebuilt from depth in the lighting pass.
             .store_op(vk::AttachmentStoreOp::STORE)

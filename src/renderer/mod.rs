@@ -99,9 +99,10 @@ impl<'a> Renderer<'a> {
         Renderer::with_pipeline(ctx, scene, PipelineKind::Specialized)
     }
 
-    /// Like [`Renderer::new`], with the pipeline chosen.
+    /// Like [`Renderer::new`], with the pipeline chosen. The scene's own
+    /// variant (its `gbuffer` and `shader_math` keys) applies.
     pub fn with_pipeline(ctx: &'a Context, scene: &Scene, kind: PipelineKind) -> Result<Self> {
-        Renderer::with_variant(ctx, scene, kind, Variant::default())
+        Renderer::with_variant(ctx, scene, kind, scene.variant)
     }
 
     /// Like [`Renderer::with_pipeline`], with the G-buffer encodings and shader
@@ -392,7 +393,7 @@ fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
         image: t.depth.raw,
         aspect: vk::ImageAspectFlags::DEPTH,
         old_layout: vk::ImageLayout::UNDEFINED,
-        new_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+        new_layout: vk::ImageLayout::ATTACHMENT_OPTIMAL,
         // The previous frame's depth test and (with positions from depth) its lighting pass.
         src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS
             | vk::PipelineStageFlags2::COMPUTE_SHADER,
@@ -433,8 +434,8 @@ fn gbuffer_to_sampled(t: &Targets) -> Vec<ImageTransition> {
     list.push(ImageTransition {
         image: t.depth.raw,
         aspect: vk::ImageAspectFlags::DEPTH,
-        old_layout: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-        new_layout: vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL,
+        old_layout: vk::ImageLayout::ATTACHMENT_OPTIMAL,
+        new_layout: vk::ImageLayout::READ_ONLY_OPTIMAL,
         src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
         src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
         dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,

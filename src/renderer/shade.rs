@@ -5,7 +5,7 @@
 //! Image layouts: every G-buffer attachment must be in
 //! `SHADER_READ_ONLY_OPTIMAL` (it is sampled with `texelFetch`, which reads
 //! every format the variants use), the depth buffer (when positions are rebuilt
-//! from it) in `DEPTH_READ_ONLY_OPTIMAL`, and the output in `GENERAL` when
+//! from it) in `READ_ONLY_OPTIMAL`, and the output in `GENERAL` when
 //! [`LightingPass::record`] runs; writes to them must be made visible to
 //! `COMPUTE_SHADER` reads beforehand.
 use ash::vk;
@@ -193,6 +193,15 @@ impl LightingPass {
         } else {
             materials
         };
+        let texels = materials.len() as u64 * crate::shader_defs::MATERIAL_TABLE_TEXELS as u64;
+        let max = ctx.properties.limits.max_texel_buffer_elements as u64;
+        if texels > max {
+            return Err(crate::Error::MissingFeature(format!(
+                "maxTexelBufferElements >= {texels} for a table of {} materials (the device has {max}); \
+                 use per-pixel materials (gbuffer.material f32)",
+                materials.len()
+            )));
+        }
         let usage = vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER;
         let table = Buffer::device_local(
             ctx,
@@ -241,7 +250,7 @@ impl LightingPass {
             .collect();
         let depth = [vk::DescriptorImageInfo {
             image_view: targets.depth.view,
-            image_layout: vk::ImageLayout::DEPTH_READ_ONLY_OPTIMAL,
+            image_layout: vk::ImageLayout::READ_ONLY_OPTIMAL,
             sampler: self.sampler,
         }];
         let output = [vk::DescriptorImageInfo {

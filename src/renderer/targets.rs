@@ -1,9 +1,9 @@
-//! Render targets: the seven RGBA32F G-buffer attachments, the depth buffer and
+//! Render targets: the G-buffer attachments of a pipeline's layout (formats
+//! per channel, see `features`), the depth buffer and
 //! the RGBA32F lighting output, all at one size.
 use ash::vk;
 
 use super::features::{Channel, Features};
-use super::gbuffer_data::ATTACHMENTS;
 use crate::error::{Error, Result};
 use crate::vk::{Context, Image};
 
@@ -30,16 +30,9 @@ impl Targets {
     /// Creates the targets; fails with a clear error when the size exceeds the
     /// device's limits or a format is unsupported.
     pub fn new(ctx: &Context, extent: vk::Extent2D, features: &Features) -> Result<Self> {
-        check_limits(ctx)?;
-        check_extent(ctx, extent)?;
         let channels = features.channels();
-        let max = ctx.properties.limits.max_color_attachments;
-        if channels.len() as u32 > max {
-            return Err(Error::MissingFeature(format!(
-                "maxColorAttachments >= {} for this G-buffer layout (the device has {max})",
-                channels.len()
-            )));
-        }
+        check_limits(ctx, channels.len() as u32)?;
+        check_extent(ctx, extent)?;
         let sampled = vk::FormatFeatureFlags::SAMPLED_IMAGE;
         for c in &channels {
             check_format(
@@ -142,35 +135,34 @@ pub fn check_extent(ctx: &Context, extent: vk::Extent2D) -> Result<()> {
     Ok(())
 }
 
-/// Rejects a device whose limits are below what the passes use (Vulkan only
-/// guarantees 4 color attachments and 4 storage images per stage).
-pub fn check_limits(ctx: &Context) -> Result<()> {
+/// Rejects a device whose limits are below what a pipeline with `channels`
+/// G-buffer attachments uses (Vulkan only guarantees 4 color attachments).
+pub fn check_limits(ctx: &Context, channels: u32) -> Result<()> {
     let l = &ctx.properties.limits;
-    let n = ATTACHMENTS as u32;
     let push = std::mem::size_of::<crate::gpu_types::DrawConstants>() as u32;
     let needs = [
-        ("maxColorAttachments", l.max_color_attachments, n),
+        ("maxColorAttachments", l.max_color_attachments, channels),
         (
             "maxFragmentOutputAttachments",
             l.max_fragment_output_attachments,
-            n,
+            channels,
         ),
         // The fragment stage writes the attachments and reads the material buffer.
         (
             "maxFragmentCombinedOutputResources",
             l.max_fragment_combined_output_resources,
-            n + 1,
+            channels + 1,
         ),
-        // The lighting pass binds the G-buffer and the output as storage images.
+        // The lighting pass samples the G-buffer (and maybe the depth buffer).
         (
-            "maxPerStageDescriptorStorageImages",
-            l.max_per_stage_descriptor_storage_images,
-            n + 1,
+            "maxPerStageDescriptorSamplers",
+            l.max_per_stage_descriptor_samplers,
+            channels + 1,
         ),
         (
-            "maxDescriptorSetStorageImages",
-            l.max_descriptor_set_storage_images,
-            n + 1,
+            "maxPerStageDescriptorSampledImages",
+            l.max_per_stage_descriptor_sampled_images,
+            channels + 1,
         ),
         ("maxPushConstantsSize", l.max_push_constants_size, push),
     ];

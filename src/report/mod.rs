@@ -34,8 +34,11 @@ impl Timing {
         }
         samples.sort_by(f64::total_cmp);
         let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize];
+        let n = samples.len();
+        // The middle value, or the mean of the two middle values.
+        let median = (samples[(n - 1) / 2] + samples[n / 2]) / 2.0;
         Timing {
-            median: at(0.5),
+            median,
             p10: at(0.1),
             p90: at(0.9),
         }

@@ -184,7 +184,7 @@ pub fn write(dir: &Path, rows: &[Row], device: &str) -> Result<()> {
 /// | axis | adds | why |
 /// |---|---|---|
 /// | position f16 | 0.25 | 11-bit mantissas move points by ~1e-3 of their distance: spot cone edges and attenuation shift |
-/// | position from depth | 1e-4 | 24-bit depth precision through the inverse projection |
+/// | position from depth | 1e-4 | the 32-bit float depth buffer's precision through the inverse projection |
 /// | normal f16 | 2e-3 | 11-bit normal components, amplified by shininess |
 /// | normal oct16 | 1/255 | 16-bit octahedral quantization (≈ 3e-5 rad) |
 /// | normal oct8 | 0.05 | 8-bit octahedral quantization (≈ 1e-2 rad), amplified by shininess |

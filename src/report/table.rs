@@ -9,8 +9,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use super::plot::{front_of, ranked_error, EIGHT_BIT_STEP};
 use super::{Row, Timing};
 
-/// The recommended row of one scene's rows: the fastest GPU row on the
-/// Pareto front whose error is invisible in 8 bits: `max_abs` at most half
+/// The recommended row of one scene's rows: the fastest GPU row on the GPU
+/// rows' Pareto front whose error is invisible in 8 bits: `max_abs` at most half
 /// an 8-bit step (0.5/255), so a pixel's 8-bit value moves by at most one
 /// level and only where it sits on a rounding boundary, and no non-finite
 /// pixel. `None` when no row qualifies. (Requiring no pixel to change at all
@@ -23,11 +23,18 @@ pub fn recommended(rows: &[Row]) -> Option<usize> {
 
 /// [`recommended`] among `rows[group]` (one scene); an index into `rows`.
 fn recommended_of(rows: &[Row], group: &[usize]) -> Option<usize> {
-    let keys: Vec<(f64, f64)> = group.iter().map(|&i| key(&rows[i])).collect();
-    front_of(&keys).into_iter().map(|k| group[k]).find(|&i| {
-        let r = &rows[i];
-        r.kind == "gpu" && ranked_error(r) <= 0.5 * EIGHT_BIT_STEP
-    })
+    // The front among GPU rows only: CPU wall times are not comparable with
+    // GPU timestamps, so a CPU peer must not push a GPU variant off it.
+    let gpu: Vec<usize> = group
+        .iter()
+        .copied()
+        .filter(|&i| rows[i].kind == "gpu")
+        .collect();
+    let keys: Vec<(f64, f64)> = gpu.iter().map(|&i| key(&rows[i])).collect();
+    front_of(&keys)
+        .into_iter()
+        .map(|k| gpu[k])
+        .find(|&i| ranked_error(&rows[i]) <= 0.5 * EIGHT_BIT_STEP)
 }
 
 fn key(r: &Row) -> (f64, f64) {
@@ -112,7 +119,7 @@ pub fn markdown(rows: &[Row]) -> String {
     s.push_str(
         "\nErrors are against the float64 reference over pixels with geometry. \
          ✓: on the scene's Pareto front (shading time against max abs error). \
-         rec.: recommended, the fastest GPU variant on the front whose error is \
+         rec.: recommended, the fastest GPU variant on the GPU variants' front whose error is \
          invisible in 8 bits (max abs at most half an 8-bit step, 0.5/255).\n",
     );
     for group in scenes(rows) {
@@ -288,7 +295,8 @@ mod tests {
         assert_eq!(recommended(&rows5), Some(3));
         rows5[3].error.max_abs = 0.01;
         assert_eq!(recommended(&rows5), None);
-        assert_eq!(recommended(&rows[5..]), None, "GPU row is off the front");
+        // CPU rows do not compete: the GPU row is on the GPU rows' front.
+        assert_eq!(recommended(&rows[5..]), Some(0));
         assert_eq!(recommended(&[]), None);
     }
 
@@ -349,7 +357,7 @@ mod tests {
         assert!(table[3].ends_with("| ✓ rec. |"), "{}", table[3]);
         assert!(table[5].ends_with("|  |"), "dominated: {}", table[5]);
         assert!(md.contains("- s: recommended `fast`"));
-        assert!(md.contains("- other, with comma: no GPU variant"));
+        assert!(md.contains("- other, with comma: recommended `exact`"));
     }
 
     #[test]

@@ -105,3 +105,35 @@ impl Variant {
         }
     }
 }
+
+/// The names of the position encodings, as the scene file and the CLI spell them.
+pub const POSITION_NAMES: [(&str, PositionFormat); 3] = [
+    ("f32", PositionFormat::F32),
+    ("f16", PositionFormat::F16),
+    ("depth", PositionFormat::Depth),
+];
+/// The names of the normal encodings.
+pub const NORMAL_NAMES: [(&str, NormalFormat); 4] = [
+    ("f32", NormalFormat::F32),
+    ("f16", NormalFormat::F16),
+    ("oct16", NormalFormat::Oct16),
+    ("oct8", NormalFormat::Oct8),
+];
+/// The names of the material encodings.
+pub const MATERIAL_NAMES: [(&str, MaterialFormat); 4] = [
+    ("auto", MaterialFormat::Auto),
+    ("f32", MaterialFormat::F32),
+    ("unorm8", MaterialFormat::Unorm8),
+    ("table", MaterialFormat::Table),
+];
+/// The names of the shader-math modes.
+pub const MATH_NAMES: [(&str, ShaderMath); 3] = [
+    ("exact", ShaderMath::Exact),
+    ("exp2", ShaderMath::Exp2),
+    ("schlick", ShaderMath::Schlick),
+];
+
+/// The value named `name` in `table`.
+pub fn by_name<T: Copy>(table: &[(&str, T)], name: &str) -> Option<T> {
+    table.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+}

@@ -10,7 +10,9 @@ use anyhow::{bail, Context as _, Result};
 use clap::{Parser, Subcommand};
 use deferlight::renderer::{check, output, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::{self, LoadOverrides};
-use deferlight::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant};
+use deferlight::variant::{
+    by_name, Variant, MATERIAL_NAMES, MATH_NAMES, NORMAL_NAMES, POSITION_NAMES,
+};
 use deferlight::vk::{Context, ContextOptions, Validation};
 
 #[derive(Parser)]
@@ -152,37 +154,32 @@ struct RenderArgs {
     math: Option<String>,
 }
 
-/// The scene's variant with the command line's overrides.
+/// The scene's variant with the command line's overrides (clap has checked
+/// the names against the same tables).
 fn variant_of(args: &RenderArgs, mut v: Variant) -> Variant {
-    if let Some(p) = args.position.as_deref() {
-        v.position = match p {
-            "f16" => PositionFormat::F16,
-            "depth" => PositionFormat::Depth,
-            _ => PositionFormat::F32,
-        };
+    if let Some(p) = args
+        .position
+        .as_deref()
+        .and_then(|n| by_name(&POSITION_NAMES, n))
+    {
+        v.position = p;
     }
-    if let Some(n) = args.normal.as_deref() {
-        v.normal = match n {
-            "f16" => NormalFormat::F16,
-            "oct16" => NormalFormat::Oct16,
-            "oct8" => NormalFormat::Oct8,
-            _ => NormalFormat::F32,
-        };
+    if let Some(n) = args
+        .normal
+        .as_deref()
+        .and_then(|n| by_name(&NORMAL_NAMES, n))
+    {
+        v.normal = n;
     }
-    if let Some(m) = args.material.as_deref() {
-        v.material = match m {
-            "f32" => MaterialFormat::F32,
-            "unorm8" => MaterialFormat::Unorm8,
-            "table" => MaterialFormat::Table,
-            _ => MaterialFormat::Auto,
-        };
+    if let Some(m) = args
+        .material
+        .as_deref()
+        .and_then(|n| by_name(&MATERIAL_NAMES, n))
+    {
+        v.material = m;
     }
-    if let Some(m) = args.math.as_deref() {
-        v.math = match m {
-            "exp2" => ShaderMath::Exp2,
-            "schlick" => ShaderMath::Schlick,
-            _ => ShaderMath::Exact,
-        };
+    if let Some(m) = args.math.as_deref().and_then(|n| by_name(&MATH_NAMES, n)) {
+        v.math = m;
     }
     v
 }

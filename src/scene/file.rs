@@ -12,7 +12,7 @@ use super::{ColorMaterial, ColorMaterialMode, MaterialFace};
 use crate::error::Result;
 use crate::lighting::{ColorControl, Fog, FogCoord, FogMode, Light, LightModel, Rgba};
 use crate::shader_defs::MAX_GL_LIGHTS;
-use crate::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant};
+use crate::variant::{Variant, MATERIAL_NAMES, MATH_NAMES, NORMAL_NAMES, POSITION_NAMES};
 
 /// The scene file's top-level keys.
 const TOP_KEYS: &[&str] = &[
@@ -192,39 +192,17 @@ fn variant(r: &Reader, gbuffer: Option<&Value>, math: Option<&Value>) -> Result<
     if let Some(g) = gbuffer {
         let m = r.object(g, "gbuffer", &["position", "normal", "material"])?;
         if let Some(x) = m.get("position") {
-            let opts = [
-                ("f32", PositionFormat::F32),
-                ("f16", PositionFormat::F16),
-                ("depth", PositionFormat::Depth),
-            ];
-            v.position = r.choice(x, "gbuffer.position", &opts)?;
+            v.position = r.choice(x, "gbuffer.position", &POSITION_NAMES)?;
         }
         if let Some(x) = m.get("normal") {
-            let opts = [
-                ("f32", NormalFormat::F32),
-                ("f16", NormalFormat::F16),
-                ("oct16", NormalFormat::Oct16),
-                ("oct8", NormalFormat::Oct8),
-            ];
-            v.normal = r.choice(x, "gbuffer.normal", &opts)?;
+            v.normal = r.choice(x, "gbuffer.normal", &NORMAL_NAMES)?;
         }
         if let Some(x) = m.get("material") {
-            let opts = [
-                ("auto", MaterialFormat::Auto),
-                ("f32", MaterialFormat::F32),
-                ("unorm8", MaterialFormat::Unorm8),
-                ("table", MaterialFormat::Table),
-            ];
-            v.material = r.choice(x, "gbuffer.material", &opts)?;
+            v.material = r.choice(x, "gbuffer.material", &MATERIAL_NAMES)?;
         }
     }
     if let Some(x) = math {
-        let opts = [
-            ("exact", ShaderMath::Exact),
-            ("exp2", ShaderMath::Exp2),
-            ("schlick", ShaderMath::Schlick),
-        ];
-        v.math = r.choice(x, "shader_math", &opts)?;
+        v.math = r.choice(x, "shader_math", &MATH_NAMES)?;
     }
     Ok(v)
 }

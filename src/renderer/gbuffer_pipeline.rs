@@ -193,7 +193,7 @@ fn build_graphics_pipeline(
     // SAFETY: every pointer in `info` lives until the call returns.
     let pipelines = unsafe {
         ctx.device
-            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+            .create_graphics_pipelines(ctx.pipeline_cache, &[info], None)
     }
     .map_err(|(_, r)| r)
     .vk("vkCreateGraphicsPipelines")?;

@@ -128,10 +128,9 @@ impl LightingPass {
         let pinfo = vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(self.layout);
-        let pipeline =
-            unsafe { d.create_compute_pipelines(vk::PipelineCache::null(), &[pinfo], None) }
-                .map_err(|(_, r)| r)
-                .vk("vkCreateComputePipelines");
+        let pipeline = unsafe { d.create_compute_pipelines(ctx.pipeline_cache, &[pinfo], None) }
+            .map_err(|(_, r)| r)
+            .vk("vkCreateComputePipelines");
         unsafe { d.destroy_shader_module(module, None) };
         self.pipeline = pipeline?[0];
         ctx.set_name(self.pipeline, "shade.comp");

@@ -17,6 +17,10 @@ const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 pub const ENV_DEVICE: &str = "DEFERLIGHT_DEVICE";
 /// Environment variable: `1` enables the Khronos validation layer when installed.
 pub const ENV_VALIDATION: &str = "DEFERLIGHT_VALIDATION";
+/// Environment variable: a file for the Vulkan pipeline cache, read at start
+/// (when it exists; the driver ignores data from another device) and written
+/// when the context ends.
+pub const ENV_PIPELINE_CACHE: &str = "DEFERLIGHT_PIPELINE_CACHE";
 
 /// Whether to load the validation layer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,6 +78,9 @@ pub struct Context {
     pub timestamp_valid_bits: u32,
     pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
     pub(crate) command_pool: vk::CommandPool,
+    /// The pipeline cache every pipeline of this context is created with.
+    pub pipeline_cache: vk::PipelineCache,
+    cache_file: Option<std::path::PathBuf>,
     debug_utils: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     debug_device: Option<ash::ext::debug_utils::Device>,
     log: Box<ValidationLog>,
@@ -171,6 +178,24 @@ impl Context {
         };
         let debug_device =
             validation_on.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
+        let cache_file = std::env::var_os(ENV_PIPELINE_CACHE).map(std::path::PathBuf::from);
+        let initial = cache_file
+            .as_ref()
+            .and_then(|p| std::fs::read(p).ok())
+            .unwrap_or_default();
+        // SAFETY: valid device; the initial data lives until the call returns.
+        // Data the driver does not accept leaves an empty cache.
+        let pipeline_cache = unsafe {
+            device
+                .create_pipeline_cache(
+                    &vk::PipelineCacheCreateInfo::default().initial_data(&initial),
+                    None,
+                )
+                .or_else(|_| {
+                    device.create_pipeline_cache(&vk::PipelineCacheCreateInfo::default(), None)
+                })
+        }
+        .unwrap_or(vk::PipelineCache::null());
         partial.instance = None;
         partial.debug = None;
         Ok(Context {
@@ -184,6 +209,8 @@ impl Context {
             timestamp_valid_bits,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             command_pool,
+            pipeline_cache,
+            cache_file,
             debug_utils,
             debug_device,
             log,
@@ -288,6 +315,14 @@ impl Drop for Context {
         // (owners borrow the context, so they are gone before it).
         unsafe {
             let _ = self.device.device_wait_idle();
+            if let Some(path) = &self.cache_file {
+                if let Ok(data) = self.device.get_pipeline_cache_data(self.pipeline_cache) {
+                    // Best effort: a cache that cannot be written only costs compile time.
+                    let _ = std::fs::write(path, data);
+                }
+            }
+            self.device
+                .destroy_pipeline_cache(self.pipeline_cache, None);
             self.device.destroy_command_pool(self.command_pool, None);
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);

@@ -8,7 +8,9 @@ mod memory;
 pub mod sync;
 pub mod timing;
 
-pub use context::{Context, ContextOptions, Validation, ENV_DEVICE, ENV_VALIDATION};
+pub use context::{
+    Context, ContextOptions, Validation, ENV_DEVICE, ENV_PIPELINE_CACHE, ENV_VALIDATION,
+};
 pub use debug::ValidationLog;
 pub use memory::{aspect_of, full_range, Buffer, Image};
 

@@ -283,10 +283,7 @@ fn bench(args: BenchArgs) -> Result<()> {
     let mut rows = Vec::new();
     for path in &scenes {
         let scene = scene::load_with(path, &overrides)?;
-        let name = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let name = scene_name(path);
         let r = deferlight::bench::run_scene(&ctx, &name, &scene, args.warmup, args.runs)?;
         println!(
             "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)",
@@ -339,10 +336,7 @@ fn report(args: ReportArgs) -> Result<()> {
     let mut rows = Vec::new();
     for path in &scenes {
         let scene = scene::load_with(path, &overrides)?;
-        let name = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let name = scene_name(path);
         let r = deferlight::report::run::run_scene(
             &ctx,
             &name,
@@ -382,6 +376,13 @@ fn context(device: &Option<String>, validation: bool) -> Result<Context> {
         options.validation = Validation::Required;
     }
     Ok(Context::new(&options)?)
+}
+
+/// A scene's name in tables and plot file names: its file stem.
+fn scene_name(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// The `.json` files of a folder, sorted.

@@ -267,25 +267,23 @@ impl<'a> Renderer<'a> {
             &self.timestamps,
         );
         ctx.submit_and_wait(|cmd| {
+            // Timestamps around each pass, when the queue has them.
+            let stamp = |pass: u32, end: bool| {
+                if let Some(ts) = ts {
+                    ts.write(ctx, cmd, pass, end);
+                }
+            };
             if let Some(ts) = ts {
                 ts.reset(ctx, cmd);
             }
             transition(ctx, cmd, &begin_frame_transitions(targets));
-            if let Some(ts) = ts {
-                ts.write(ctx, cmd, 0, false);
-            }
+            stamp(0, false);
             gb.record(ctx, cmd, targets);
-            if let Some(ts) = ts {
-                ts.write(ctx, cmd, 0, true);
-            }
+            stamp(0, true);
             transition(ctx, cmd, &gbuffer_to_sampled(targets));
-            if let Some(ts) = ts {
-                ts.write(ctx, cmd, 1, false);
-            }
+            stamp(1, false);
             shade.record(ctx, cmd, extent);
-            if let Some(ts) = ts {
-                ts.write(ctx, cmd, 1, true);
-            }
+            stamp(1, true);
             if let Some(readback) = readback {
                 let mut list = vec![(&targets.output, vk::ImageLayout::GENERAL)];
                 if options.read_gbuffer {

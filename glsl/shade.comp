@@ -2,23 +2,20 @@
 // Lighting pass: one invocation per pixel; reads the G-buffer, writes the lit
 // color (RGBA32F). Background pixels get the background color. The G-buffer
 // layout and, in specialized variants, the features are compile-time defines
-// (src/renderer/features.rs).
+// (src/renderer/features.rs). MANY_LIGHTS selects GL mode (0), many lights
+// by brute force (1) or tiled, after cull.comp (2).
 #extension GL_EXT_control_flow_attributes : enable
 #include "shared/types.glsl"
 
+#if MANY_LIGHTS == 2
+// One workgroup per tile: the culling pass's light mask of the tile is loaded
+// into shared memory once, and every pixel loops over it.
+layout(local_size_x = TILE_SIZE, local_size_y = TILE_SIZE) in;
+#else
 layout(local_size_x = SHADE_GROUP_X, local_size_y = SHADE_GROUP_Y) in;
-
-layout(set = 0, binding = BINDING_SHADE_UNIFORMS, std140) uniform Uniforms {
-    ShadeGlobals g;
-    GpuLight lights[MAX_GL_LIGHTS];
-    mat4 inv_projection;  // clip to eye space, for positions rebuilt from depth
-};
-// Sampled with texelFetch: exact for float formats, and it reads every format
-// the encodings use (not all of them can be storage images).
-layout(set = 0, binding = BINDING_SHADE_GBUFFER0) uniform sampler2D gbuffer[GBUFFER_CHANNELS];
-#if POS_FMT == 2
-layout(set = 0, binding = BINDING_SHADE_DEPTH) uniform sampler2D depth_buffer;
 #endif
+
+#include "include/gbuffer_read.glsl"
 layout(set = 0, binding = BINDING_SHADE_OUTPUT, rgba32f) writeonly uniform image2D result;
 
 #include "include/lighting.glsl"
@@ -26,31 +23,56 @@ layout(set = 0, binding = BINDING_SHADE_OUTPUT, rgba32f) writeonly uniform image
 #include "include/material.glsl"
 #endif
 
-vec4 fetch(int channel, ivec2 px) {
-    return texelFetch(gbuffer[channel], px, 0);
+#if MANY_LIGHTS == 2
+// Per tile: g.many.y mask words (bit i: light i reaches the tile), then
+// g.many.w summary words (bit w: mask word w is nonzero), from cull.comp.
+layout(set = 0, binding = BINDING_SHADE_TILES, std430) readonly buffer TileMasks {
+    uint tile_words[];
+};
+shared uint tile_mask[MANY_MASK_WORDS];
+shared uint tile_summary[MANY_SUMMARY_WORDS];
+
+// Every invocation of the workgroup calls this (it has a barrier).
+void load_tile_lists() {
+    uint tile = gl_WorkGroupID.y * g.many.z + gl_WorkGroupID.x;
+    uint base = tile * (g.many.y + g.many.w);
+    const uint n = TILE_SIZE * TILE_SIZE;
+    for (uint w = gl_LocalInvocationIndex; w < g.many.y; w += n) tile_mask[w] = tile_words[base + w];
+    for (uint w = gl_LocalInvocationIndex; w < g.many.w; w += n) tile_summary[w] = tile_words[base + g.many.y + w];
+    memoryBarrierShared();
+    barrier();
 }
 
-// Eye-space position of pixel px in the variant's encoding.
-vec3 surface_position(ivec2 px) {
-#if POS_FMT == 2
-    // Pixel center to NDC (row 0 is the top: y = +1), depth as stored.
-    vec2 size = vec2(g.fog_mode.zw);
-    vec2 ndc = vec2(2.0 * (float(px.x) + 0.5) / size.x - 1.0, 1.0 - 2.0 * (float(px.y) + 0.5) / size.y);
-    vec4 eye = inv_projection * vec4(ndc, texelFetch(depth_buffer, px, 0).x, 1.0);
-    return eye.xyz / eye.w;
-#else
-    return fetch(GB_POSITION, px).xyz;
-#endif
+// light_surface over the tile's lights, in ascending index order like the
+// brute-force loop, so the two sum the same terms in the same order.
+vec4 light_surface_tiled(Surface s) {
+    vec3 primary = unlit_primary(s);
+    vec3 secondary = vec3(0.0);
+    vec3 VE = to_viewer(s);
+    for (uint sw = 0u; sw < g.many.w; ++sw) {
+        uint summary = tile_summary[sw];
+        while (summary != 0u) {
+            uint w = sw * 32u + uint(findLSB(summary));
+            summary &= summary - 1u;
+            uint bits = tile_mask[w];
+            while (bits != 0u) {
+                uint i = w * 32u + uint(findLSB(bits));
+                bits &= bits - 1u;
+                add_light(i, s, VE, primary, secondary);
+            }
+        }
+    }
+    return combine_color(s, primary, secondary);
 }
+#endif
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (px.x >= int(g.fog_mode.z) || px.y >= int(g.fog_mode.w)) return;
-#ifdef GB_CODE
-    uint code = uint(fetch(GB_CODE, px).x);
-#else
-    uint code = uint(fetch(GB_POSITION, px).w);
+#if MANY_LIGHTS == 2
+    load_tile_lists();
 #endif
+    if (px.x >= int(g.fog_mode.z) || px.y >= int(g.fog_mode.w)) return;
+    uint code = pixel_code(px);
     uint facing = code & 3u;
     if (facing == FACING_BACKGROUND) {
         imageStore(result, px, g.background);
@@ -97,6 +119,10 @@ void main() {
 #else
     s.texel = vec4(1.0);
 #endif
+#if MANY_LIGHTS == 2
+    vec4 color = light_surface_tiled(s);
+#else
     vec4 color = light_surface(s);
+#endif
     imageStore(result, px, apply_fog(color, s.P));
 }

@@ -40,8 +40,11 @@ pub struct ShadeGlobals {
     pub model: [u32; 4],
     /// fog mode, fog coordinate, width, height.
     pub fog_mode: [u32; 4],
+    /// Many-light mode: light count, mask words per tile, tiles across,
+    /// summary words per tile.
+    pub many: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<ShadeGlobals>() == 96);
+const _: () = assert!(std::mem::size_of::<ShadeGlobals>() == 112);
 
 /// The lighting pass's uniform block.
 #[repr(C)]
@@ -54,7 +57,7 @@ pub struct ShadeUniforms {
     /// Clip to eye space (column-major), for positions rebuilt from depth.
     pub inv_projection: [f32; 16],
 }
-const _: () = assert!(std::mem::size_of::<ShadeUniforms>() == 96 + 8 * 112 + 64);
+const _: () = assert!(std::mem::size_of::<ShadeUniforms>() == 112 + 8 * 112 + 64);
 
 /// One GL material face.
 #[repr(C)]

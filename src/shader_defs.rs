@@ -8,6 +8,10 @@ pub const SHADE_GROUP_X: u32 = 8;
 pub const SHADE_GROUP_Y: u32 = 8;
 /// Number of lights in GL mode (GL_LIGHT0..7).
 pub const MAX_GL_LIGHTS: u32 = 8;
+/// Most lights in many-light mode.
+pub const MAX_MANY_LIGHTS: u32 = 1 << 17;
+/// Tile side of the tiled many-light pass, in pixels (one workgroup per tile).
+pub const TILE_SIZE: u32 = 16;
 /// Number of color attachments of the exact (32-bit float) G-buffer.
 pub const GBUFFER_COLOR_ATTACHMENTS: u32 = 7;
 
@@ -25,6 +29,14 @@ pub const BINDING_SHADE_MATERIALS: u32 = BINDING_SHADE_OUTPUT + 1;
 /// Lighting pass: the depth buffer (sampled) of pipelines that rebuild
 /// positions from depth.
 pub const BINDING_SHADE_DEPTH: u32 = BINDING_SHADE_MATERIALS + 1;
+/// Lighting pass, many-light mode: the lights (a uniform texel buffer,
+/// RGBA32F, `LIGHT_TEXELS` texels per light).
+pub const BINDING_SHADE_LIGHTS: u32 = BINDING_SHADE_DEPTH + 1;
+/// Lighting and culling passes, tiled mode: the per-tile light masks (a
+/// storage buffer).
+pub const BINDING_SHADE_TILES: u32 = BINDING_SHADE_LIGHTS + 1;
+/// Texels per light in many-light mode (the seven vec4 of `GpuLight`).
+pub const LIGHT_TEXELS: u32 = 7;
 /// Texels per material pair in the table: front then back, five each
 /// (ambient, diffuse, specular, emission, (shininess, 0, 0, 0)).
 pub const MATERIAL_TABLE_TEXELS: u32 = 10;
@@ -48,6 +60,11 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SHADE_GROUP_X", SHADE_GROUP_X),
     ("SHADE_GROUP_Y", SHADE_GROUP_Y),
     ("MAX_GL_LIGHTS", MAX_GL_LIGHTS),
+    ("MAX_MANY_LIGHTS", MAX_MANY_LIGHTS),
+    ("TILE_SIZE", TILE_SIZE),
+    ("BINDING_SHADE_LIGHTS", BINDING_SHADE_LIGHTS),
+    ("BINDING_SHADE_TILES", BINDING_SHADE_TILES),
+    ("LIGHT_TEXELS", LIGHT_TEXELS),
     ("GBUFFER_COLOR_ATTACHMENTS", GBUFFER_COLOR_ATTACHMENTS),
     ("BINDING_SHADE_UNIFORMS", BINDING_SHADE_UNIFORMS),
     ("BINDING_SHADE_GBUFFER0", BINDING_SHADE_GBUFFER0),

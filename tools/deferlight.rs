@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
 use clap::{Parser, Subcommand};
+use deferlight::lighting::Culling;
 use deferlight::renderer::{check, output, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::{self, LoadOverrides};
 use deferlight::variant::{
@@ -137,6 +138,21 @@ struct RenderArgs {
     /// G-buffer layout that follows; `general`: every feature, decided at run time.
     #[arg(long, value_enum, default_value_t = Pipeline::Specialized)]
     pipeline: Pipeline,
+    /// Many-light mode: `tiled` culling or `brute` force (overrides the
+    /// scene's `many_lights.culling`).
+    #[arg(long, value_enum)]
+    culling: Option<CullingArg>,
+    /// Many-light mode: the cut-off threshold ε (overrides
+    /// `many_lights.epsilon`; 0: no cut-off).
+    #[arg(long)]
+    epsilon: Option<f64>,
+    /// Write a Chrome trace-event file of the passes (chrome://tracing, Perfetto).
+    #[arg(long)]
+    trace: Option<PathBuf>,
+    /// Render this many frames (the trace holds them all; the printed pass
+    /// times are the last frame's).
+    #[arg(long, default_value_t = 1)]
+    frames: usize,
     /// Print the feature set, what was left out and why, and the G-buffer layout.
     #[arg(long)]
     explain: bool,
@@ -195,6 +211,21 @@ impl From<Pipeline> for PipelineKind {
         match p {
             Pipeline::General => PipelineKind::General,
             Pipeline::Specialized => PipelineKind::Specialized,
+        }
+    }
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum CullingArg {
+    Tiled,
+    Brute,
+}
+
+impl From<CullingArg> for Culling {
+    fn from(c: CullingArg) -> Self {
+        match c {
+            CullingArg::Tiled => Culling::Tiled,
+            CullingArg::Brute => Culling::Brute,
         }
     }
 }
@@ -423,6 +454,27 @@ fn render(args: RenderArgs) -> Result<()> {
     } else {
         scene::load_with(&path, &overrides)?
     };
+    let mut scene = scene;
+    if args.culling.is_some() || args.epsilon.is_some() {
+        let Some(m) = scene.many_lights.as_mut() else {
+            bail!(
+                "--culling and --epsilon apply to many-light mode; {} has no \"many_lights\"",
+                path.display()
+            );
+        };
+        if let Some(c) = args.culling {
+            m.culling = c.into();
+        }
+        if let Some(e) = args.epsilon {
+            if !(0.0..1.0).contains(&e) {
+                bail!("--epsilon {e} is outside [0, 1)");
+            }
+            m.epsilon = e;
+        }
+    }
+    if args.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
     let ctx = context(&args.device, args.validation)?;
     println!(
         "device: {}{}",
@@ -452,15 +504,35 @@ fn render(args: RenderArgs) -> Result<()> {
             bail!("--dump-gbuffer and --check read the G-buffer back, which needs the float32 encodings (not {})", variant.name());
         }
         let want_gbuffer = args.dump_gbuffer || args.check;
+        let mut timings = Vec::new();
+        for _ in 1..args.frames {
+            timings.push(renderer.render_timed()?);
+        }
         let frame = renderer.render(RenderOptions {
             read_gbuffer: want_gbuffer,
         })?;
+        timings.push(frame.timings);
         let ms = |v: Option<f64>| {
             v.map(|v| format!("{v:.3} ms"))
                 .unwrap_or_else(|| "n/a".into())
         };
         println!("gbuffer pass: {}", ms(frame.timings.gbuffer_ms));
+        if frame.timings.cull_ms.is_some() {
+            println!("culling pass: {}", ms(frame.timings.cull_ms));
+        }
         println!("lighting pass: {}", ms(frame.timings.shade_ms));
+        if let Some(m) = scene.many_lights {
+            println!(
+                "many-light mode: {:?} culling, cut-off epsilon {}",
+                m.culling, m.epsilon
+            );
+        }
+        if let Some(p) = &args.trace {
+            let label = format!("deferlight {} on {}", path.display(), ctx.device_name());
+            std::fs::write(p, deferlight::trace::chrome_trace(&label, &timings))
+                .with_context(|| format!("writing {}", p.display()))?;
+            println!("wrote {} ({} frames)", p.display(), timings.len());
+        }
         println!(
             "frame (record, submit, wait, read back): {:.3} ms",
             frame.timings.frame_ms
@@ -475,7 +547,7 @@ fn render(args: RenderArgs) -> Result<()> {
                 }
             }
             if args.check {
-                let reference = check::reference_image(&scene.lighting, g);
+                let reference = check::reference_for(&scene, g);
                 let stats = check::compare(&frame.pixels, &reference, g);
                 println!(
                     "float64 reference: max abs error {:.3e} over {} lit pixels, {} non-finite",

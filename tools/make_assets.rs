@@ -12,6 +12,8 @@ mod default_scene;
 mod gltf;
 #[path = "make_assets/json.rs"]
 mod json;
+#[path = "make_assets/many_scenes.rs"]
+mod many_scenes;
 #[path = "make_assets/mesh.rs"]
 mod mesh;
 #[path = "make_assets/scene.rs"]
@@ -45,6 +47,7 @@ fn main() -> Result<()> {
     let bench = args.out.join("bench");
     std::fs::create_dir_all(&bench)?;
     bench_scenes::write(&bench)?;
+    many_scenes::write(&args.out)?;
     eprintln!("wrote {}", args.out.display());
     Ok(())
 }

@@ -1,7 +1,8 @@
 // The OpenGL fixed-function lighting equation, per pixel, as docs/lighting.md
 // states it (which follows the project's LIGHTING.md). One function per term
 // group; shade.comp is a thin loop around `light_surface`. The includer
-// declares the uniforms `g` (ShadeGlobals) and `lights[MAX_GL_LIGHTS]`
+// declares the uniforms `g` (ShadeGlobals) and `lights[MAX_GL_LIGHTS]` (GL
+// mode) or the texel buffer `light_texels` (many-light mode)
 // (aggregates from uniform blocks are not passed by value: SPIR-V copies of
 // explicitly laid out structs trip the optimizer).
 //
@@ -11,13 +12,37 @@
 //    before a power, so rounding above 1 cannot amplify;
 //  - the spot cone includes its boundary (cos >= cos(cutoff)).
 
+// Light fields. GL mode: the uniform array `lights`. Many-light mode: the
+// uniform texel buffer `light_texels`, LIGHT_TEXELS RGBA32F texels per light
+// holding GpuLight's members in order (one of lavapipe's fast paths).
+#if MANY_LIGHTS
+#define LIGHT_TEXEL(i, k) texelFetch(light_texels, int(i) * int(LIGHT_TEXELS) + (k))
+#define L_AMBIENT(i) LIGHT_TEXEL(i, 0)
+#define L_DIFFUSE(i) LIGHT_TEXEL(i, 1)
+#define L_SPECULAR(i) LIGHT_TEXEL(i, 2)
+#define L_POSITION(i) LIGHT_TEXEL(i, 3)
+#define L_SPOT_DIRECTION(i) LIGHT_TEXEL(i, 4)
+#define L_ATTENUATION(i) LIGHT_TEXEL(i, 5)
+#define L_SPOT(i) LIGHT_TEXEL(i, 6)
+#else
+#define L_AMBIENT(i) lights[i].ambient
+#define L_DIFFUSE(i) lights[i].diffuse
+#define L_SPECULAR(i) lights[i].specular
+#define L_POSITION(i) lights[i].position
+#define L_SPOT_DIRECTION(i) lights[i].spot_direction
+#define L_ATTENUATION(i) lights[i].attenuation
+#define L_SPOT(i) lights[i].spot
+#endif
+
 // Features: compile-time constants in a specialized variant (the driver's
 // compiler then drops what a scene does not use), uniforms in the general one.
 #ifdef SPECIALIZED
+#if !MANY_LIGHTS
 #define LIGHT_COUNT SPEC_LIGHT_COUNT
 #define IS_POSITIONAL(i) (((SPEC_POSITIONAL_MASK >> (i)) & 1u) != 0u)
 #define IS_SPOT(i) (((SPEC_SPOT_MASK >> (i)) & 1u) != 0u)
 #define IS_ATTENUATED(i) (((SPEC_ATTENUATED_MASK >> (i)) & 1u) != 0u)
+#endif
 #define LOCAL_VIEWER (SPEC_LOCAL_VIEWER != 0)
 #define TWO_SIDE (SPEC_TWO_SIDE != 0)
 #define SEPARATE_SPECULAR (SPEC_SEPARATE_SPECULAR != 0)
@@ -27,10 +52,12 @@
 #define HAS_SPECULAR (SPEC_SPECULAR != 0)
 #define HAS_EMISSION (SPEC_EMISSION != 0)
 #else
+#if !MANY_LIGHTS
 #define LIGHT_COUNT g.model.x
 #define IS_POSITIONAL(i) (lights[i].position.w != 0.0)
 #define IS_SPOT(i) (lights[i].spot.x != 0.0)
 #define IS_ATTENUATED(i) true
+#endif
 #define LOCAL_VIEWER (g.model.y != 0u)
 #define TWO_SIDE (g.model.z != 0u)
 #define SEPARATE_SPECULAR (g.model.w != 0u)
@@ -39,6 +66,22 @@
 #define HAS_AMBIENT true
 #define HAS_SPECULAR true
 #define HAS_EMISSION true
+#endif
+
+// Many-light mode: the count comes from the uniforms; light kinds are read
+// per light, except that a specialized variant compiles in the kinds every
+// light has (SPEC_KINDS_ALL) or none has (bits missing from SPEC_KINDS_ANY).
+// Kind bits: 1 positional, 2 spot, 4 attenuated.
+#if MANY_LIGHTS
+#define LIGHT_COUNT g.many.x
+#ifdef SPECIALIZED
+#define KIND_BIT(bit, test) (((SPEC_KINDS_ALL & (bit)) != 0u) || (((SPEC_KINDS_ANY & (bit)) != 0u) && (test)))
+#else
+#define KIND_BIT(bit, test) (test)
+#endif
+#define IS_POSITIONAL(i) KIND_BIT(1u, L_POSITION(i).w != 0.0)
+#define IS_SPOT(i) KIND_BIT(2u, L_SPOT(i).x != 0.0)
+#define IS_ATTENUATED(i) KIND_BIT(4u, true)
 #endif
 
 struct Surface {
@@ -118,14 +161,14 @@ vec3 color_mul(vec3 a, vec3 b) {
 float light_factor(uint i, vec3 P, out vec3 VP) {
     float att = 1.0;
     if (!IS_POSITIONAL(i)) {
-        VP = unit_or_zero(lights[i].position.xyz);
+        VP = unit_or_zero(L_POSITION(i).xyz);
     } else {
         // The host divides by w in float64 and sends w = 1.
-        vec3 to_light = lights[i].position.xyz - P;
+        vec3 to_light = L_POSITION(i).xyz - P;
         VP = unit_or_zero(to_light);
         if (IS_ATTENUATED(i)) {
             float d = safe_length(to_light);
-            vec3 k = lights[i].attenuation.xyz;
+            vec3 k = L_ATTENUATION(i).xyz;
             float denominator = k.x + k.y * d + k.z * d * d;
             // Capped where the denominator vanishes (k0 = 0 at d = 0), so that
             // att * 0 stays 0 instead of NaN; the clamped color is 1 there anyway.
@@ -135,8 +178,8 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
     float spot = 1.0;
     if (IS_SPOT(i)) {
         vec3 to_point = -VP;
-        vec3 axis = lights[i].spot_direction.xyz;
-        float cos_cutoff = lights[i].spot_direction.w;
+        vec3 axis = L_SPOT_DIRECTION(i).xyz;
+        float cos_cutoff = L_SPOT_DIRECTION(i).w;
         float c = dot(to_point, axis);
         // Inside the cone: angle <= cutoff, boundary included. Below 45 degrees
         // the test uses sin^2 of the angle (|to_point x axis|^2), which float32
@@ -144,37 +187,53 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
         bool inside;
         if (cos_cutoff > 0.70710678) {
             vec3 x = cross(to_point, axis);
-            inside = c > 0.0 && dot(x, x) <= lights[i].spot.y;
+            inside = c > 0.0 && dot(x, x) <= L_SPOT(i).y;
         } else {
             inside = c >= cos_cutoff;
         }
-        spot = inside ? cos_pow(to_point, axis, lights[i].attenuation.w) : 0.0;
+        spot = inside ? cos_pow(to_point, axis, L_ATTENUATION(i).w) : 0.0;
     }
     return att * spot;
 }
 
-// The lit color of one covered pixel (before fog), per LIGHTING.md.
-vec4 light_surface(Surface s) {
+// Adds light i's terms at s to primary and secondary. VE: the direction to
+// the viewer.
+void add_light(uint i, Surface s, vec3 VE, inout vec3 primary, inout vec3 secondary) {
+#if MANY_LIGHTS
+    // The cut-off (docs/lighting.md, "Many-light mode"): a positional light is
+    // left out beyond its cut-off radius (+inf: never). Tiled and brute force
+    // make this same test per pixel, so they apply the same lights.
+    if (IS_POSITIONAL(i) && safe_length(L_POSITION(i).xyz - s.P) > L_SPOT(i).z) return;
+#endif
+    vec3 VP;
+    float k = light_factor(i, s.P, VP);
+    float ndl = dot(s.n, VP);
+    vec3 lit = max(ndl, 0.0) * color_mul(s.diffuse.rgb, L_DIFFUSE(i).rgb);
+    if (HAS_AMBIENT) lit += color_mul(s.ambient.rgb, L_AMBIENT(i).rgb);
+    // k is at most 1e30, the colors at most 2e37: the products may reach
+    // inf, so saturate them before summing over lights.
+    primary += clamp(k * lit, -COLOR_RANGE, COLOR_RANGE);
+    if (HAS_SPECULAR) {
+        vec3 h = unit_or_zero(VP + VE);
+        float f = ndl > 0.0 ? 1.0 : 0.0;
+        vec3 specular = f * cos_pow(s.n, h, s.shininess) * color_mul(s.specular.rgb, L_SPECULAR(i).rgb);
+        secondary += clamp(k * specular, -COLOR_RANGE, COLOR_RANGE);
+    }
+}
+
+// Emission plus the scene ambient term: where the primary color starts.
+vec3 unlit_primary(Surface s) {
     vec3 primary = HAS_EMISSION ? s.emission.rgb : vec3(0.0);
     if (HAS_AMBIENT) primary += color_mul(s.ambient.rgb, g.scene_ambient.rgb);
-    vec3 secondary = vec3(0.0);
-    vec3 VE = LOCAL_VIEWER ? unit_or_zero(-s.P) : vec3(0.0, 0.0, 1.0);
-    [[unroll]] for (uint i = 0u; i < LIGHT_COUNT; ++i) {
-        vec3 VP;
-        float k = light_factor(i, s.P, VP);
-        float ndl = dot(s.n, VP);
-        vec3 lit = max(ndl, 0.0) * color_mul(s.diffuse.rgb, lights[i].diffuse.rgb);
-        if (HAS_AMBIENT) lit += color_mul(s.ambient.rgb, lights[i].ambient.rgb);
-        // k is at most 1e30, the colors at most 2e37: the products may reach
-        // inf, so saturate them before summing over lights.
-        primary += clamp(k * lit, -COLOR_RANGE, COLOR_RANGE);
-        if (HAS_SPECULAR) {
-            vec3 h = unit_or_zero(VP + VE);
-            float f = ndl > 0.0 ? 1.0 : 0.0;
-            vec3 specular = f * cos_pow(s.n, h, s.shininess) * color_mul(s.specular.rgb, lights[i].specular.rgb);
-            secondary += clamp(k * specular, -COLOR_RANGE, COLOR_RANGE);
-        }
-    }
+    return primary;
+}
+
+vec3 to_viewer(Surface s) {
+    return LOCAL_VIEWER ? unit_or_zero(-s.P) : vec3(0.0, 0.0, 1.0);
+}
+
+// Clamping, texturing and the color sum of the summed terms.
+vec4 combine_color(Surface s, vec3 primary, vec3 secondary) {
     vec3 rgb;
     if (!SEPARATE_SPECULAR) {
         rgb = clamp(clamp(primary + secondary, 0.0, 1.0) * s.texel.rgb, 0.0, 1.0);
@@ -182,6 +241,22 @@ vec4 light_surface(Surface s) {
         rgb = clamp(clamp(primary, 0.0, 1.0) * s.texel.rgb + clamp(secondary, 0.0, 1.0), 0.0, 1.0);
     }
     return vec4(rgb, clamp(s.diffuse.a, 0.0, 1.0) * s.texel.a);
+}
+
+// The lit color of one covered pixel (before fog), per LIGHTING.md, with
+// every light (GL mode: the eight slots; many-light brute force: all of them).
+vec4 light_surface(Surface s) {
+    vec3 primary = unlit_primary(s);
+    vec3 secondary = vec3(0.0);
+    vec3 VE = to_viewer(s);
+#if MANY_LIGHTS
+    for (uint i = 0u; i < LIGHT_COUNT; ++i) {
+#else
+    [[unroll]] for (uint i = 0u; i < LIGHT_COUNT; ++i) {
+#endif
+        add_light(i, s, VE, primary, secondary);
+    }
+    return combine_color(s, primary, secondary);
 }
 
 // Fog (GL 2.1 section 3.10), applied to the clamped color; alpha is unchanged.

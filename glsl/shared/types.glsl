@@ -11,7 +11,8 @@ struct GpuLight {
     vec4 position;        // eye space; w == 0: directional, xyz towards the light
     vec4 spot_direction;  // xyz: unit spot direction; w: cos(cutoff) (computed in f64)
     vec4 attenuation;     // x, y, z: k0, k1, k2; w: spot exponent
-    vec4 spot;            // x: 1 for a spot light (cutoff != 180); y: sin^2(cutoff) (f64)
+    vec4 spot;            // x: 1 for a spot light (cutoff != 180); y: sin^2(cutoff) (f64);
+                          // z: cut-off radius in many-light mode (+inf: never culled)
 };
 
 struct ShadeGlobals {
@@ -21,6 +22,7 @@ struct ShadeGlobals {
     vec4 fog_params;      // start, end, density, 1 / (end - start) (computed in f64)
     uvec4 model;          // light count, local viewer, two side, color control (0 single, 1 separate)
     uvec4 fog_mode;       // x: 0 none, 1 linear, 2 exp, 3 exp2; y: 0 eye_z, 1 eye distance; z, w: width, height
+    uvec4 many;           // many-light mode: x: light count, y: mask words per tile, z: tiles across, w: summary words per tile
 };
 
 // One GL material face.
@@ -84,6 +86,18 @@ struct GbufGlobals {
 // 2 octahedral 2 x 16-bit unorm, 3 octahedral 2 x 8-bit unorm; materials as
 // 8-bit unorm colors when MAT_UNORM8 is 1; shininess in its own channel when
 // SEPARATE_SHININESS is 1; powers 0 exact, 1 exp2/log2, 2 Schlick.
+// Light mode: 0 GL (eight uniform slots), 1 many lights by brute force,
+// 2 many lights with tiled culling.
+#ifndef MANY_LIGHTS
+#define MANY_LIGHTS 0
+#endif
+// Tiled mode's shared-memory light mask: words per tile, and summary words
+// (one bit per mask word). The host sizes them for the scene's light count.
+#ifndef MANY_MASK_WORDS
+#define MANY_MASK_WORDS (MAX_MANY_LIGHTS / 32u)
+#define MANY_SUMMARY_WORDS (MAX_MANY_LIGHTS / 1024u)
+#endif
+
 #ifndef POS_FMT
 #define POS_FMT 0
 #define NRM_FMT 0

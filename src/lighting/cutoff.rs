@@ -18,13 +18,15 @@ pub enum Reach {
     Radius(f64),
 }
 
-/// The largest color component the light can contribute with (ambient,
-/// diffuse or specular, by magnitude: dark lights count too).
+/// The largest contribution the light can make to one color channel, per
+/// unit of attenuation × spot, for materials whose coefficients are at most 1
+/// in magnitude: the largest channel of `|ambient| + |diffuse| + |specular|`
+/// (dark lights count by magnitude). Its three terms can add up at one point,
+/// so a bound on any one of them alone would not bound the light.
 pub fn max_color(l: &Light) -> f64 {
-    [l.ambient, l.diffuse, l.specular]
-        .iter()
-        .flat_map(|c| c[..3].iter())
-        .fold(0.0f64, |m, v| m.max(f64::from(*v).abs()))
+    (0..3)
+        .map(|c| [l.ambient[c], l.diffuse[c], l.specular[c]].iter().map(|v| f64::from(*v).abs()).sum::<f64>())
+        .fold(0.0f64, f64::max)
 }
 
 /// The cut-off of `l` at threshold `epsilon` (> 0), in float64. Solves
@@ -41,6 +43,42 @@ pub fn reach(l: &Light, epsilon: f64) -> Reach {
     }
     let d = 2.0 * excess / (k1 + (k1 * k1 + 4.0 * k2 * excess).sqrt());
     Reach::Radius(d)
+}
+
+impl Reach {
+    /// The radius as a number: infinite when unbounded.
+    pub fn radius(self) -> f64 {
+        match self {
+            Reach::Unbounded => f64::INFINITY,
+            Reach::Radius(d) => d,
+        }
+    }
+}
+
+/// The cut-off radius of every light at `epsilon`, in float64 (infinite for
+/// lights that are never culled). `epsilon = 0` culls nothing.
+pub fn radii(lights: &[Light], epsilon: f64) -> Vec<f64> {
+    lights
+        .iter()
+        .map(|l| {
+            if epsilon > 0.0 {
+                reach(l, epsilon).radius()
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect()
+}
+
+/// A float64 radius as the float32 the GPU compares with: rounded up, so the
+/// GPU never culls a point the float64 radius keeps.
+pub fn radius_f32(r: f64) -> f32 {
+    let f = r as f32;
+    if (f as f64) < r {
+        f.next_up()
+    } else {
+        f
+    }
 }
 
 #[cfg(test)]

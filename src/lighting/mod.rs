@@ -208,3 +208,37 @@ pub struct SurfacePoint {
     /// Base color texel (GL_MODULATE); (1,1,1,1) for untextured surfaces.
     pub texel: Rgba,
 }
+
+/// How the many-light lighting pass finds the lights of a pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Culling {
+    /// Per 16×16 tile, a culling pass keeps the lights whose cut-off sphere
+    /// (and spot cone) reaches the tile's bounding box; pixels loop over those.
+    #[default]
+    Tiled,
+    /// Every light for every pixel (with the same per-pixel cut-off): the
+    /// reference path.
+    Brute,
+}
+
+/// Many-light mode: any number of lights, read from a buffer instead of GL's
+/// eight uniform slots, each culled beyond its cut-off radius
+/// ([`cutoff::reach`]). Same light parameters and equation as GL mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ManyLights {
+    /// Cut-off threshold ε: a positional light is left out where
+    /// `att × spot × max color` ([`cutoff::max_color`]) is below it. 0 culls
+    /// nothing.
+    pub epsilon: f64,
+    /// Tiled culling or brute force.
+    pub culling: Culling,
+}
+
+impl Default for ManyLights {
+    fn default() -> Self {
+        ManyLights {
+            epsilon: cutoff::DEFAULT_EPSILON,
+            culling: Culling::Tiled,
+        }
+    }
+}

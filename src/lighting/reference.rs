@@ -78,10 +78,34 @@ pub fn shade(point: &SurfacePoint, params: &LightingParams) -> [f64; 4] {
 
 /// [`shade`] with a choice of normal treatment.
 pub fn shade_with(point: &SurfacePoint, params: &LightingParams, normals: Normals) -> [f64; 4] {
+    shade_lights(point, params, normals, |_, _| true)
+}
+
+/// [`shade`] in many-light mode: positional light `i` is left out where the
+/// point is farther than `radii[i]` from it (its cut-off radius,
+/// [`super::cutoff::reach`]; infinite for lights that are never culled).
+/// Directional lights always apply.
+pub fn shade_cut(point: &SurfacePoint, params: &LightingParams, radii: &[f64]) -> [f64; 4] {
+    shade_lights(point, params, Normals::Renormalize, |i, d| {
+        d.is_none_or(|d| d <= radii.get(i).copied().unwrap_or(f64::INFINITY))
+    })
+}
+
+/// The lit color with the lights `keep(index, distance)` accepts (distance
+/// `None` for a directional light).
+fn shade_lights(
+    point: &SurfacePoint,
+    params: &LightingParams,
+    normals: Normals,
+    keep: impl Fn(usize, Option<f64>) -> bool,
+) -> [f64; 4] {
     let geometry = geometry(point, params, normals);
     let m = &point.material;
     let mut terms = LightTerms::default();
-    for light in &params.lights {
+    for (i, light) in params.lights.iter().enumerate() {
+        if !keep(i, direction_to_light(light, geometry.position).1) {
+            continue;
+        }
         let t = light_contribution(light, &geometry, point);
         terms.primary = add(terms.primary, t.primary);
         terms.secondary = add(terms.secondary, t.secondary);

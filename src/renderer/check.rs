@@ -28,6 +28,33 @@ pub fn reference_image(params: &LightingParams, g: &GBufferData) -> Vec<[f64; 4]
         .collect()
 }
 
+/// The reference color of every pixel of `g` in many-light mode: positional
+/// light `i` left out beyond `radii[i]` ([`reference::shade_cut`]).
+pub fn reference_image_cut(
+    params: &LightingParams,
+    radii: &[f64],
+    g: &GBufferData,
+) -> Vec<[f64; 4]> {
+    (0..g.width as usize * g.height as usize)
+        .map(|i| match g.point(i) {
+            Some(p) => reference::shade_cut(&p, params, radii),
+            None => params.background.map(f64::from),
+        })
+        .collect()
+}
+
+/// The reference image of a scene's frame: with the cut-off of its
+/// many-light mode, if any.
+pub fn reference_for(scene: &crate::scene::Scene, g: &GBufferData) -> Vec<[f64; 4]> {
+    match scene.many_lights {
+        Some(m) => {
+            let radii = crate::lighting::cutoff::radii(&scene.lighting.lights, m.epsilon);
+            reference_image_cut(&scene.lighting, &radii, g)
+        }
+        None => reference_image(&scene.lighting, g),
+    }
+}
+
 /// Compares GPU pixels with reference pixels.
 pub fn compare(pixels: &[[f32; 4]], reference: &[[f64; 4]], g: &GBufferData) -> ErrorStats {
     let mut s = ErrorStats {

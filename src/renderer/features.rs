@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 
 use ash::vk;
 
-use crate::lighting::{ColorControl, FogCoord, FogMode, Light, LightingParams};
+use crate::lighting::{ColorControl, Culling, FogCoord, FogMode, Light, LightingParams};
 use crate::scene::{ColorMaterialMode, Scene};
 use crate::shader_defs::MAX_GL_LIGHTS;
 
@@ -122,6 +122,11 @@ pub struct Features {
     pub material_ambient: bool,
     /// Some material (or color material) has a nonzero specular color.
     pub material_specular: bool,
+    /// Many-light mode and its culling (`None`: GL mode, at most 8 lights).
+    pub many: Option<Culling>,
+    /// Many-light mode: the most lights the compiled pass holds (the tiled
+    /// pass sizes its shared-memory mask by it).
+    pub many_capacity: u32,
 }
 
 impl Features {
@@ -143,7 +148,20 @@ impl Features {
             two_side_requested: true,
             material_ambient: true,
             material_specular: true,
+            many: None,
+            many_capacity: 0,
         }
+    }
+
+    /// This feature set in many-light mode with `culling`, for `lights`
+    /// lights (room is made for up to the next power of two, at least 256,
+    /// so that [`crate::renderer::Renderer::set_lighting`] can add some).
+    pub fn with_many(mut self, culling: Culling, lights: usize) -> Self {
+        self.many = Some(culling);
+        self.many_capacity = (lights.max(256) as u32)
+            .next_power_of_two()
+            .min(crate::shader_defs::MAX_MANY_LIGHTS);
+        self
     }
 
     /// This feature set with the encodings and math of `v`. A material table
@@ -275,6 +293,8 @@ impl Features {
             two_side_requested: l.light_model.two_side,
             material_ambient,
             material_specular,
+            many: None,
+            many_capacity: 0,
         }
     }
 
@@ -340,12 +360,29 @@ impl Features {
         );
         set("MATH_MODE", (v.math as u32).to_string());
         set("F_TEXTURE", (self.texture as u32).to_string());
+        let mode = match self.many {
+            None => 0,
+            Some(Culling::Brute) => 1,
+            Some(Culling::Tiled) => 2,
+        };
+        set("MANY_LIGHTS", mode.to_string());
+        if self.many.is_some() {
+            let words = self.many_capacity.div_ceil(32);
+            set("MANY_MASK_WORDS", format!("{words}u"));
+            set("MANY_SUMMARY_WORDS", format!("{}u", words.div_ceil(32)));
+        }
+        if self.specialized && self.many.is_some() {
+            let (any, all) = kinds_any_all(&self.light_kinds);
+            set("SPEC_KINDS_ANY", format!("{any}u"));
+            set("SPEC_KINDS_ALL", format!("{all}u"));
+        }
         if self.specialized {
             set("SPECIALIZED", "1".into());
             set("SPEC_LIGHT_COUNT", self.light_kinds.len().to_string());
             let kinds = |bit: u32| {
                 self.light_kinds
                     .iter()
+                    .take(MAX_GL_LIGHTS as usize)
                     .enumerate()
                     .fold(0u32, |m, (i, k)| m | (((k & bit) != 0) as u32) << i)
             };
@@ -385,16 +422,26 @@ impl Features {
     /// Checks that this (specialized) feature set can render `lighting`, e.g.
     /// after [`crate::renderer::Renderer::set_lighting`] changed the lights.
     pub fn supports(&self, lighting: &LightingParams) -> bool {
-        if !self.specialized {
-            return lighting.lights.len() <= MAX_GL_LIGHTS as usize;
-        }
         let kinds: Vec<u32> = lighting.lights.iter().map(light_kind).collect();
+        let kinds_ok = match self.many {
+            None => kinds == self.light_kinds,
+            Some(_) if lighting.lights.len() > self.many_capacity as usize => return false,
+            Some(_) => {
+                // Kinds compiled as "every light" or "no light" must stay so.
+                let (any, all) = kinds_any_all(&kinds);
+                let (c_any, c_all) = kinds_any_all(&self.light_kinds);
+                any & !c_any == 0 && c_all & !all == 0
+            }
+        };
+        if !self.specialized {
+            return self.many.is_some() || lighting.lights.len() <= MAX_GL_LIGHTS as usize;
+        }
         let lm = &lighting.light_model;
         // A term compiled out must stay zero: no new ambient or specular light
         // where materials have those colors.
         let ambient_ok = self.ambient || !self.material_ambient || !ambient_in(lighting);
         let specular_ok = self.specular || !self.material_specular || !light_specular(lighting);
-        kinds == self.light_kinds
+        kinds_ok
             && lm.local_viewer == self.local_viewer
             && lm.two_side == self.two_side_requested
             && (lm.color_control == ColorControl::SeparateSpecular) == self.separate_specular
@@ -416,16 +463,37 @@ impl Features {
             let _ = writeln!(s, "pipeline: specialized for this scene");
             let n = self.light_kinds.len();
             let count = |bit: u32| self.light_kinds.iter().filter(|k| *k & bit != 0).count();
-            let _ = writeln!(
-                s,
-                "  lights: {n} ({} directional, {} positional, {} spot, {} with attenuation other than 1); \
-                 {} unused light slots left out",
-                n - count(KIND_POSITIONAL),
-                count(KIND_POSITIONAL),
-                count(KIND_SPOT),
-                count(KIND_ATTENUATED),
-                MAX_GL_LIGHTS as usize - n
-            );
+            if self.many.is_some() {
+                let (any, all) = kinds_any_all(&self.light_kinds);
+                let kind = |bit: u32, name: &str| {
+                    if all & bit != 0 {
+                        format!("every light {name} (compiled in)")
+                    } else if any & bit != 0 {
+                        format!("{} {name}, tested per light", count(bit))
+                    } else {
+                        format!("no light {name} (left out)")
+                    }
+                };
+                let _ = writeln!(
+                    s,
+                    "  lights: {n} in a texel buffer (room for {}); {}; {}; {}",
+                    self.many_capacity,
+                    kind(KIND_POSITIONAL, "positional"),
+                    kind(KIND_SPOT, "spot"),
+                    kind(KIND_ATTENUATED, "attenuated")
+                );
+            } else {
+                let _ = writeln!(
+                    s,
+                    "  lights: {n} ({} directional, {} positional, {} spot, {} with attenuation other than 1); \
+                     {} unused light slots left out",
+                    n - count(KIND_POSITIONAL),
+                    count(KIND_POSITIONAL),
+                    count(KIND_SPOT),
+                    count(KIND_ATTENUATED),
+                    MAX_GL_LIGHTS as usize - n
+                );
+            }
             let onoff = |b: bool| if b { "on" } else { "off" };
             let _ = writeln!(s, "  local viewer: {}", onoff(self.local_viewer));
             let _ = writeln!(
@@ -469,6 +537,18 @@ impl Features {
                 }
             );
         }
+        let _ = writeln!(
+            s,
+            "  light mode: {}",
+            match self.many {
+                None => "GL (8 uniform light slots)".to_string(),
+                Some(Culling::Brute) => "many lights, brute force (every light per pixel, cut off per pixel)".into(),
+                Some(Culling::Tiled) => format!(
+                    "many lights, tiled: a culling pass per {0}x{0} tile, then each pixel loops over its tile's lights",
+                    crate::shader_defs::TILE_SIZE
+                ),
+            }
+        );
         let _ = writeln!(
             s,
             "  texture: {}",
@@ -526,6 +606,17 @@ fn ambient_in(l: &LightingParams) -> bool {
 /// Some light has a nonzero specular color.
 fn light_specular(l: &LightingParams) -> bool {
     l.lights.iter().any(|x| rgb_nonzero(&x.specular))
+}
+
+/// The kind bits some light has (OR) and every light has (AND; 0 without lights).
+fn kinds_any_all(kinds: &[u32]) -> (u32, u32) {
+    let any = kinds.iter().fold(0, |m, k| m | k);
+    let all = if kinds.is_empty() {
+        0
+    } else {
+        kinds.iter().fold(!0, |m, k| m & k)
+    };
+    (any, all)
 }
 
 fn light_kind(l: &Light) -> u32 {

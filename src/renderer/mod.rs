@@ -42,11 +42,20 @@ use targets::Targets;
 pub struct PassTimings {
     /// G-buffer raster pass, milliseconds (None without timestamp support).
     pub gbuffer_ms: Option<f64>,
+    /// Culling pass of tiled many-light mode, milliseconds (None in the
+    /// other modes, or without timestamp support).
+    pub cull_ms: Option<f64>,
     /// Lighting pass, milliseconds.
     pub shade_ms: Option<f64>,
+    /// Start and end of the passes that ran (G-buffer, culling, lighting), in
+    /// GPU milliseconds after the G-buffer pass started: for traces.
+    pub spans: [Option<(f64, f64)>; 3],
     /// Record + submit + wait + read back, milliseconds of wall time.
     pub frame_ms: f64,
 }
+
+/// Names of the passes of [`PassTimings::spans`].
+pub const PASS_NAMES: [&str; 3] = ["gbuffer", "cull", "shade"];
 
 /// One rendered frame, read back to the host.
 #[derive(Clone, Debug)]
@@ -125,6 +134,10 @@ impl<'a> Renderer<'a> {
         }
         .with_variant_for(variant, scene.materials.len())
         .map_err(|reason| Error::scene(&scene.source, "gbuffer", reason))?;
+        let features = match scene.many_lights {
+            Some(m) => features.with_many(m.culling, scene.lighting.lights.len()),
+            None => features,
+        };
         let mut r = Renderer {
             ctx,
             scene: scene.clone(),
@@ -150,7 +163,7 @@ impl<'a> Renderer<'a> {
             .as_ref()
             .expect("just created")
             .bind_targets(ctx, r.targets())?;
-        r.timestamps = Timestamps::new(ctx, 2)?;
+        r.timestamps = Timestamps::new(ctx, 3)?;
         Ok(r)
     }
 
@@ -234,12 +247,89 @@ impl<'a> Renderer<'a> {
     /// timings (for benchmarks).
     pub fn render_timed(&mut self) -> Result<PassTimings> {
         let start = Instant::now();
-        let (gbuffer_ms, shade_ms) = self.record_and_submit(None, RenderOptions::default())?;
-        Ok(PassTimings {
-            gbuffer_ms,
-            shade_ms,
-            frame_ms: start.elapsed().as_secs_f64() * 1e3,
-        })
+        let mut t = self.record_and_submit(None, RenderOptions::default())?;
+        t.frame_ms = start.elapsed().as_secs_f64() * 1e3;
+        Ok(t)
+    }
+
+    /// Changes the many-light cut-off threshold ε for later frames (0: no
+    /// cut-off). An error in GL mode, or for ε outside [0, 1).
+    pub fn set_epsilon(&mut self, epsilon: f64) -> Result<()> {
+        let Some(m) = self.scene.many_lights.as_mut() else {
+            return Err(Error::Invalid(
+                "the cut-off threshold applies to many-light mode only".into(),
+            ));
+        };
+        if !(0.0..1.0).contains(&epsilon) {
+            return Err(Error::Invalid(format!(
+                "epsilon {epsilon} is outside [0, 1)"
+            )));
+        }
+        m.epsilon = epsilon;
+        Ok(())
+    }
+
+    /// Tiled many-light mode: after a frame, the number of lights in each
+    /// tile's list (row-major tiles of [`crate::shader_defs::TILE_SIZE`]
+    /// pixels), read back from the culling pass's masks. `None` in the other modes.
+    pub fn tile_light_counts(&self) -> Result<Option<Vec<u32>>> {
+        let Some((masks, stride)) = self.shade.as_ref().and_then(|s| s.tile_masks()) else {
+            return Ok(None);
+        };
+        let ctx = self.ctx;
+        let extent = self.targets().extent;
+        let tiles = extent.width.div_ceil(crate::shader_defs::TILE_SIZE) as u64
+            * extent.height.div_ceil(crate::shader_defs::TILE_SIZE) as u64;
+        let bytes = tiles * stride as u64 * 4;
+        let readback = Buffer::new(
+            ctx,
+            "cull.readback",
+            bytes.max(4),
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let copied = ctx.submit_and_wait(|cmd| {
+            crate::vk::sync::memory_barrier(
+                ctx,
+                cmd,
+                (
+                    vk::PipelineStageFlags2::COMPUTE_SHADER,
+                    vk::AccessFlags2::SHADER_STORAGE_WRITE,
+                ),
+                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ),
+            );
+            let region = vk::BufferCopy {
+                src_offset: 0,
+                dst_offset: 0,
+                size: bytes.max(4).min(masks.size),
+            };
+            // SAFETY: both buffers are large enough and not in use elsewhere.
+            unsafe {
+                ctx.device
+                    .cmd_copy_buffer(cmd, masks.raw, readback.raw, &[region])
+            };
+            crate::vk::sync::memory_barrier(
+                ctx,
+                cmd,
+                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
+                (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+            );
+            Ok(())
+        });
+        let result = copied.and_then(|_| readback.read()).map(|bytes| {
+            let words: Vec<u32> = bytes
+                .chunks_exact(4)
+                .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect();
+            let mask_words = self.scene.lighting.lights.len().div_ceil(32);
+            words
+                .chunks(stride as usize)
+                .take(tiles as usize)
+                .map(|t| t[..mask_words].iter().map(|w| w.count_ones()).sum())
+                .collect()
+        });
+        readback.destroy(ctx);
+        result.map(Some)
     }
 
     /// Records and submits one frame (reading back into `readback` if given)
@@ -248,7 +338,7 @@ impl<'a> Renderer<'a> {
         &mut self,
         readback: Option<&Buffer>,
         options: RenderOptions,
-    ) -> Result<(Option<f64>, Option<f64>)> {
+    ) -> Result<PassTimings> {
         let ctx = self.ctx;
         let extent = self.targets().extent;
         let inv_projection = self.inv_projection(extent);
@@ -259,7 +349,13 @@ impl<'a> Renderer<'a> {
         self.shade
             .as_mut()
             .expect("pass")
-            .update(&self.scene.lighting, extent, inv_projection)?;
+            .update(
+                ctx,
+                &self.scene.lighting,
+                self.scene.many_lights.map_or(0.0, |m| m.epsilon),
+                extent,
+                inv_projection,
+            )?;
         let (targets, gb, shade, ts) = (
             self.targets(),
             self.gbuffer.as_ref().expect("pass"),
@@ -281,9 +377,14 @@ impl<'a> Renderer<'a> {
             gb.record(ctx, cmd, targets);
             stamp(0, true);
             transition(ctx, cmd, &gbuffer_to_sampled(targets));
+            // Written in every mode (an empty span without culling), so that
+            // every query of the pool is available.
             stamp(1, false);
-            shade.record(ctx, cmd, extent);
+            shade.record_cull(ctx, cmd, extent);
             stamp(1, true);
+            stamp(2, false);
+            shade.record(ctx, cmd, extent);
+            stamp(2, true);
             if let Some(readback) = readback {
                 let mut list = vec![(&targets.output, vk::ImageLayout::GENERAL)];
                 if options.read_gbuffer {
@@ -298,13 +399,19 @@ impl<'a> Renderer<'a> {
             }
             Ok(())
         })?;
-        match &self.timestamps {
-            Some(ts) => {
-                let ms = ts.read_ms(ctx)?;
-                Ok((Some(ms[0]), Some(ms[1])))
+        let mut t = PassTimings::default();
+        if let Some(ts) = &self.timestamps {
+            let spans = ts.read_spans(ctx)?;
+            let ran = [true, shade.has_cull(), true];
+            for (k, (span, ran)) in spans.iter().zip(ran).enumerate() {
+                if ran {
+                    t.spans[k] = Some(*span);
+                }
             }
-            None => Ok((None, None)),
+            let ms = |k: usize| t.spans[k].map(|(a, b)| b - a);
+            (t.gbuffer_ms, t.cull_ms, t.shade_ms) = (ms(0), ms(1), ms(2));
         }
+        Ok(t)
     }
 
     fn render_into(
@@ -314,7 +421,7 @@ impl<'a> Renderer<'a> {
         start: Instant,
     ) -> Result<Frame> {
         let extent = self.targets().extent;
-        let (gbuffer_ms, shade_ms) = self.record_and_submit(Some(readback), options)?;
+        let mut timings = self.record_and_submit(Some(readback), options)?;
         let mut planes = host::split_planes(readback, extent, self.planes(options))?;
         let pixels = planes.remove(0);
         let table = self
@@ -341,10 +448,9 @@ impl<'a> Renderer<'a> {
             height: extent.height,
             pixels,
             gbuffer,
-            timings: PassTimings {
-                gbuffer_ms,
-                shade_ms,
-                frame_ms: start.elapsed().as_secs_f64() * 1e3,
+            timings: {
+                timings.frame_ms = start.elapsed().as_secs_f64() * 1e3;
+                timings
             },
         })
     }

@@ -1,13 +1,18 @@
-//! The lighting pass: a compute pipeline that reads the G-buffer as storage
-//! images, the lights and light model from a uniform buffer, and writes the lit
-//! color into the RGBA32F output image.
+//! The lighting pass: a compute pipeline that reads the G-buffer (sampled),
+//! the lights and light model from a uniform buffer (GL mode) or the lights
+//! from a uniform texel buffer (many-light mode), and writes the lit color into
+//! the RGBA32F output image. Tiled many-light mode adds a culling pass
+//! (`glsl/cull.comp`) that writes each tile's light mask into a storage
+//! buffer, read by the lighting pass; both share one descriptor set.
 //!
 //! Image layouts: every G-buffer attachment must be in
 //! `SHADER_READ_ONLY_OPTIMAL` (it is sampled with `texelFetch`, which reads
 //! every format the variants use), the depth buffer (when positions are rebuilt
 //! from it) in `READ_ONLY_OPTIMAL`, and the output in `GENERAL` when
 //! [`LightingPass::record`] runs; writes to them must be made visible to
-//! `COMPUTE_SHADER` reads beforehand.
+//! `COMPUTE_SHADER` reads beforehand. [`LightingPass::record_cull`] records the
+//! culling pass and the barrier that makes its masks visible to the lighting
+//! pass; it records nothing outside tiled mode.
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
@@ -15,11 +20,13 @@ use super::features::Features;
 use super::targets::Targets;
 use crate::error::{Result, VkContext};
 use crate::gpu_types::{GpuLight, GpuMaterialPair, ShadeGlobals, ShadeUniforms};
-use crate::lighting::{ColorControl, FogCoord, FogMode, LightingParams};
+use crate::lighting::{cutoff, ColorControl, Culling, FogCoord, FogMode, Light, LightingParams};
 use crate::shader_defs::{
-    BINDING_SHADE_DEPTH, BINDING_SHADE_GBUFFER0, BINDING_SHADE_MATERIALS, BINDING_SHADE_OUTPUT,
-    BINDING_SHADE_UNIFORMS, MAX_GL_LIGHTS, SHADE_GROUP_X, SHADE_GROUP_Y,
+    BINDING_SHADE_DEPTH, BINDING_SHADE_GBUFFER0, BINDING_SHADE_LIGHTS, BINDING_SHADE_MATERIALS,
+    BINDING_SHADE_OUTPUT, BINDING_SHADE_TILES, BINDING_SHADE_UNIFORMS, LIGHT_TEXELS,
+    MAX_GL_LIGHTS, SHADE_GROUP_X, SHADE_GROUP_Y, TILE_SIZE,
 };
+use crate::vk::sync::memory_barrier;
 use crate::vk::{shader_module, Buffer, Context};
 
 /// The compute lighting pass.
@@ -35,6 +42,17 @@ pub struct LightingPass {
     sampler: vk::Sampler,
     channels: u32,
     depth: bool,
+    many: Option<Culling>,
+    /// Many-light mode: the light texel buffer (room for `capacity` lights).
+    light_buffer: Option<Buffer>,
+    light_view: vk::BufferView,
+    capacity: u32,
+    /// Tiled mode: the culling pipeline and the tile masks.
+    cull_pipeline: vk::Pipeline,
+    tiles: Option<Buffer>,
+    /// Lights and extent of the last [`LightingPass::update`].
+    lights: u32,
+    extent: vk::Extent2D,
 }
 
 impl LightingPass {
@@ -55,6 +73,14 @@ impl LightingPass {
             sampler: vk::Sampler::null(),
             channels: features.channels().len() as u32,
             depth: features.variant.position == super::features::PositionFormat::Depth,
+            many: features.many,
+            light_buffer: None,
+            light_view: vk::BufferView::null(),
+            capacity: features.many_capacity,
+            cull_pipeline: vk::Pipeline::null(),
+            tiles: None,
+            lights: 0,
+            extent: vk::Extent2D::default(),
         };
         match pass.build(ctx, features, materials) {
             Ok(()) => Ok(pass),
@@ -98,6 +124,29 @@ impl LightingPass {
                 1,
             ));
         }
+        if self.many.is_some() {
+            bindings.push(binding(
+                BINDING_SHADE_LIGHTS,
+                vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+                1,
+            ));
+        }
+        if self.many == Some(Culling::Tiled) {
+            bindings.push(binding(
+                BINDING_SHADE_TILES,
+                vk::DescriptorType::STORAGE_BUFFER,
+                1,
+            ));
+            let words = features.many_capacity.div_ceil(32);
+            let shared = 4 * (words + words.div_ceil(32) + 6) as u64;
+            let max = ctx.properties.limits.max_compute_shared_memory_size as u64;
+            if shared > max {
+                return Err(crate::Error::MissingFeature(format!(
+                    "{shared} bytes of compute shared memory for the tile masks of {} lights (the device has {max})",
+                    features.many_capacity
+                )));
+            }
+        }
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         let d = &ctx.device;
         let sampler_info = vk::SamplerCreateInfo::default()
@@ -119,21 +168,11 @@ impl LightingPass {
         self.layout =
             unsafe { d.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
         ctx.set_name(self.layout, "shade.layout");
-        let spirv = super::shaders::compile("shade.comp", &features.defines())?;
-        let module = shader_module(ctx, "shade.comp", &spirv)?;
-        let stage = vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::COMPUTE)
-            .module(module)
-            .name(c"main");
-        let pinfo = vk::ComputePipelineCreateInfo::default()
-            .stage(stage)
-            .layout(self.layout);
-        let pipeline = unsafe { d.create_compute_pipelines(ctx.pipeline_cache, &[pinfo], None) }
-            .map_err(|(_, r)| r)
-            .vk("vkCreateComputePipelines");
-        unsafe { d.destroy_shader_module(module, None) };
-        self.pipeline = pipeline?[0];
-        ctx.set_name(self.pipeline, "shade.comp");
+        let defines = features.defines();
+        self.pipeline = compute_pipeline(ctx, "shade.comp", &defines, self.layout)?;
+        if self.many == Some(Culling::Tiled) {
+            self.cull_pipeline = compute_pipeline(ctx, "cull.comp", &defines, self.layout)?;
+        }
         let sizes = [
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::UNIFORM_BUFFER,
@@ -149,6 +188,10 @@ impl LightingPass {
             },
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+                descriptor_count: 2,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
                 descriptor_count: 1,
             },
         ];
@@ -180,6 +223,93 @@ impl LightingPass {
         if features.material_table {
             self.build_table(ctx, materials)?;
         }
+        if self.many.is_some() {
+            self.build_light_buffer(ctx)?;
+        }
+        Ok(())
+    }
+
+    /// The many-light mode's light buffer: a uniform texel buffer (RGBA32F,
+    /// [`LIGHT_TEXELS`] per light), written by the host each frame. Texel
+    /// buffers are one of lavapipe's fast paths for per-light data.
+    fn build_light_buffer(&mut self, ctx: &Context) -> Result<()> {
+        let texels = self.capacity as u64 * LIGHT_TEXELS as u64;
+        let max = ctx.properties.limits.max_texel_buffer_elements as u64;
+        if texels > max {
+            return Err(crate::Error::MissingFeature(format!(
+                "maxTexelBufferElements >= {texels} for {} lights (the device has {max})",
+                self.capacity
+            )));
+        }
+        let buffer = Buffer::new(
+            ctx,
+            "shade.lights",
+            texels * 16,
+            vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let info = vk::BufferViewCreateInfo::default()
+            .buffer(buffer.raw)
+            .format(vk::Format::R32G32B32A32_SFLOAT)
+            .offset(0)
+            .range(vk::WHOLE_SIZE);
+        self.light_buffer = Some(buffer);
+        // SAFETY: the buffer was created with UNIFORM_TEXEL_BUFFER usage.
+        self.light_view =
+            unsafe { ctx.device.create_buffer_view(&info, None) }.vk("vkCreateBufferView")?;
+        ctx.set_name(self.light_view, "shade.lights");
+        let views = [self.light_view];
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(BINDING_SHADE_LIGHTS)
+            .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+            .texel_buffer_view(&views);
+        // SAFETY: the set is not in use yet.
+        unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
+        Ok(())
+    }
+
+    /// Tiled mode: makes the tile-mask buffer hold `bytes` (replacing a
+    /// smaller one; the caller has waited for the frames that used it).
+    fn ensure_tiles(&mut self, ctx: &Context, bytes: u64) -> Result<()> {
+        if self.tiles.as_ref().is_some_and(|t| t.size >= bytes) {
+            return Ok(());
+        }
+        let max = ctx.properties.limits.max_storage_buffer_range as u64;
+        if bytes > max {
+            return Err(crate::Error::MissingFeature(format!(
+                "the tile light masks need {} MiB for {} lights at {}x{} (maxStorageBufferRange is {} MiB); \
+                 use fewer lights, a lower resolution or brute-force culling",
+                bytes.div_ceil(1 << 20),
+                self.lights,
+                self.extent.width,
+                self.extent.height,
+                max >> 20
+            )));
+        }
+        if let Some(old) = self.tiles.take() {
+            old.destroy(ctx);
+        }
+        let tiles = Buffer::new(
+            ctx,
+            "cull.tile_masks",
+            bytes.max(4),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::GpuOnly,
+        )?;
+        let info = [vk::DescriptorBufferInfo {
+            buffer: tiles.raw,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
+        self.tiles = Some(tiles);
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.set)
+            .dst_binding(BINDING_SHADE_TILES)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .buffer_info(&info);
+        // SAFETY: no pending submission uses the set (the renderer waits for each frame).
+        unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
         Ok(())
     }
 
@@ -286,14 +416,48 @@ impl LightingPass {
 
     /// Writes the lights and light model for the next dispatch.
     /// `inv_projection` (clip to eye space, column-major) rebuilds positions
-    /// from depth.
+    /// from depth. In many-light mode, `epsilon` is the cut-off threshold
+    /// ([`crate::lighting::ManyLights::epsilon`]; GL mode ignores it).
     pub fn update(
         &mut self,
+        ctx: &Context,
         params: &LightingParams,
+        epsilon: f64,
         extent: vk::Extent2D,
         inv_projection: [f32; 16],
     ) -> Result<()> {
-        let mut uniforms = shade_uniforms(params, extent)?;
+        let mut uniforms = match self.many {
+            None => shade_uniforms(params, extent)?,
+            Some(_) => {
+                let n = params.lights.len();
+                if n > self.capacity as usize {
+                    return Err(crate::Error::Invalid(format!(
+                        "{n} lights given; this lighting pass was built for at most {}",
+                        self.capacity
+                    )));
+                }
+                let lights = many_lights(&params.lights, epsilon)?;
+                self.light_buffer
+                    .as_mut()
+                    .expect("created in many-light mode")
+                    .write(0, bytemuck::cast_slice(&lights))?;
+                let mut u = ShadeUniforms {
+                    globals: globals(params, extent),
+                    ..Default::default()
+                };
+                let words = (n as u32).div_ceil(32);
+                let summary = words.div_ceil(32);
+                u.globals.many = [n as u32, words, extent.width.div_ceil(TILE_SIZE), summary];
+                self.lights = n as u32;
+                self.extent = extent;
+                if self.many == Some(Culling::Tiled) {
+                    let tiles = extent.width.div_ceil(TILE_SIZE) as u64
+                        * extent.height.div_ceil(TILE_SIZE) as u64;
+                    self.ensure_tiles(ctx, tiles * (words + summary) as u64 * 4)?;
+                }
+                u
+            }
+        };
         uniforms.inv_projection = inv_projection;
         self.uniforms
             .as_mut()
@@ -301,8 +465,72 @@ impl LightingPass {
             .write(0, bytemuck::bytes_of(&uniforms))
     }
 
-    /// Records the dispatch (one invocation per pixel).
+    /// Tiled many-light mode: records the culling pass (one workgroup per
+    /// tile) and the barrier before the lighting pass reads its masks.
+    /// Records nothing in the other modes. Call [`LightingPass::update`] first.
+    pub fn record_cull(&self, ctx: &Context, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
+        if self.many != Some(Culling::Tiled) {
+            return;
+        }
+        // The previous frame's lighting pass read the masks this pass overwrites.
+        memory_barrier(
+            ctx,
+            cmd,
+            (
+                vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::AccessFlags2::NONE,
+            ),
+            (
+                vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_WRITE,
+            ),
+        );
+        // SAFETY: `cmd` is recording outside a render pass; the set matches the layout.
+        unsafe {
+            ctx.device
+                .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.cull_pipeline);
+            ctx.device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                self.layout,
+                0,
+                &[self.set],
+                &[],
+            );
+            ctx.device.cmd_dispatch(
+                cmd,
+                extent.width.div_ceil(TILE_SIZE),
+                extent.height.div_ceil(TILE_SIZE),
+                1,
+            );
+        }
+        memory_barrier(
+            ctx,
+            cmd,
+            (
+                vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_WRITE,
+            ),
+            (
+                vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_READ,
+            ),
+        );
+    }
+
+    /// Whether this pass has a culling pass ([`LightingPass::record_cull`]).
+    pub fn has_cull(&self) -> bool {
+        self.many == Some(Culling::Tiled)
+    }
+
+    /// Records the dispatch (one invocation per pixel; one workgroup per tile
+    /// in tiled mode).
     pub fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
+        let group = if self.has_cull() {
+            (TILE_SIZE, TILE_SIZE)
+        } else {
+            (SHADE_GROUP_X, SHADE_GROUP_Y)
+        };
         // SAFETY: `cmd` is recording outside a render pass; the set matches the layout.
         unsafe {
             ctx.device
@@ -317,11 +545,18 @@ impl LightingPass {
             );
             ctx.device.cmd_dispatch(
                 cmd,
-                extent.width.div_ceil(SHADE_GROUP_X),
-                extent.height.div_ceil(SHADE_GROUP_Y),
+                extent.width.div_ceil(group.0),
+                extent.height.div_ceil(group.1),
                 1,
             );
         }
+    }
+
+    /// Tiled mode: the tile-mask buffer (for read-back in tests and
+    /// statistics), and its words per tile (mask, then summary).
+    pub fn tile_masks(&self) -> Option<(&Buffer, u32)> {
+        let words = self.lights.div_ceil(32);
+        self.tiles.as_ref().map(|t| (t, words + words.div_ceil(32)))
     }
 
     /// Destroys the pipeline, descriptors and uniform buffer (also of a partly built pass).
@@ -329,6 +564,7 @@ impl LightingPass {
         // SAFETY: no pending submission uses these objects.
         unsafe {
             ctx.device.destroy_pipeline(self.pipeline, None);
+            ctx.device.destroy_pipeline(self.cull_pipeline, None);
             ctx.device.destroy_pipeline_layout(self.layout, None);
             ctx.device.destroy_descriptor_pool(self.pool, None);
             ctx.device
@@ -337,9 +573,13 @@ impl LightingPass {
         // SAFETY: no pending submission uses the view or the sampler.
         unsafe {
             ctx.device.destroy_buffer_view(self.table_view, None);
+            ctx.device.destroy_buffer_view(self.light_view, None);
             ctx.device.destroy_sampler(self.sampler, None);
         }
-        for b in [self.uniforms, self.table].into_iter().flatten() {
+        for b in [self.uniforms, self.table, self.light_buffer, self.tiles]
+            .into_iter()
+            .flatten()
+        {
             b.destroy(ctx);
         }
     }
@@ -357,8 +597,102 @@ fn binding(
         .stage_flags(vk::ShaderStageFlags::COMPUTE)
 }
 
-/// Prepares the uniform block: values that need more than float32 (the cosine
-/// of the cutoff, the unit spot direction, 1/(end-start)) are computed in float64.
+/// Creates a compute pipeline from `file` with `defines`.
+fn compute_pipeline(
+    ctx: &Context,
+    file: &str,
+    defines: &[(String, String)],
+    layout: vk::PipelineLayout,
+) -> Result<vk::Pipeline> {
+    let spirv = super::shaders::compile(file, defines)?;
+    let module = shader_module(ctx, file, &spirv)?;
+    let stage = vk::PipelineShaderStageCreateInfo::default()
+        .stage(vk::ShaderStageFlags::COMPUTE)
+        .module(module)
+        .name(c"main");
+    let info = vk::ComputePipelineCreateInfo::default()
+        .stage(stage)
+        .layout(layout);
+    // SAFETY: valid device, module and layout.
+    let pipeline = unsafe {
+        ctx.device
+            .create_compute_pipelines(ctx.pipeline_cache, &[info], None)
+    }
+    .map_err(|(_, r)| r)
+    .vk("vkCreateComputePipelines");
+    // SAFETY: the module is no longer needed once the pipeline exists.
+    unsafe { ctx.device.destroy_shader_module(module, None) };
+    let pipeline = pipeline?[0];
+    ctx.set_name(pipeline, file);
+    Ok(pipeline)
+}
+
+/// Light `i` as the shaders read it: values that need more than float32 (the
+/// cosine of the cutoff, the unit spot direction, xyz / w) computed in float64.
+/// `radius` is the many-light cut-off radius (stored in `spot.z`).
+fn gpu_light(i: usize, l: &Light, radius: f32) -> Result<GpuLight> {
+    // Positional lights: xyz / w in float64, so a tiny or huge w cannot
+    // overflow in the shader; the shader then sees w = 1.
+    let position = if l.is_directional() {
+        l.position
+    } else {
+        let w = l.position[3] as f64;
+        let p = [0, 1, 2].map(|k| (l.position[k] as f64 / w) as f32);
+        if p.iter().any(|c| !c.is_finite()) {
+            return Err(crate::Error::Invalid(format!(
+                "lights[{i}].position: xyz / w = ({}, {}, {}) / {w} does not fit float32",
+                l.position[0], l.position[1], l.position[2]
+            )));
+        }
+        [p[0], p[1], p[2], 1.0]
+    };
+    let is_spot = l.spot_cutoff != 180.0;
+    let d = l.spot_direction.map(f64::from);
+    let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let dir = if len > 0.0 {
+        d.map(|c| (c / len) as f32)
+    } else {
+        [0.0; 3]
+    };
+    // cos(90°) is exactly 0 (float64 cos(π/2) is 6e-17, which would move
+    // the cone's boundary off the light's plane).
+    let cutoff = (l.spot_cutoff as f64).to_radians();
+    let cos_cutoff = if l.spot_cutoff == 90.0 {
+        0.0
+    } else {
+        cutoff.cos() as f32
+    };
+    let sin2_cutoff = (cutoff.sin() * cutoff.sin()) as f32;
+    Ok(GpuLight {
+        ambient: l.ambient,
+        diffuse: l.diffuse,
+        specular: l.specular,
+        position,
+        spot_direction: [dir[0], dir[1], dir[2], cos_cutoff],
+        attenuation: [
+            l.attenuation[0],
+            l.attenuation[1],
+            l.attenuation[2],
+            l.spot_exponent,
+        ],
+        spot: [is_spot as u32 as f32, sin2_cutoff, radius, 0.0],
+    })
+}
+
+/// The many-light mode's light buffer contents: every light with its cut-off
+/// radius at `epsilon` (float64, rounded up to float32; +inf where the light
+/// is never culled).
+pub fn many_lights(lights: &[Light], epsilon: f64) -> Result<Vec<GpuLight>> {
+    let radii = cutoff::radii(lights, epsilon);
+    lights
+        .iter()
+        .zip(radii)
+        .enumerate()
+        .map(|(i, (l, r))| gpu_light(i, l, cutoff::radius_f32(r)))
+        .collect()
+}
+
+/// Prepares the uniform block of GL mode (at most [`MAX_GL_LIGHTS`] lights).
 pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<ShadeUniforms> {
     if params.lights.len() > MAX_GL_LIGHTS as usize {
         return Err(crate::Error::Invalid(format!(
@@ -368,53 +702,14 @@ pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<S
     }
     let mut u = ShadeUniforms::default();
     for (i, (slot, l)) in u.lights.iter_mut().zip(&params.lights).enumerate() {
-        // Positional lights: xyz / w in float64, so a tiny or huge w cannot
-        // overflow in the shader; the shader then sees w = 1.
-        let position = if l.is_directional() {
-            l.position
-        } else {
-            let w = l.position[3] as f64;
-            let p = [0, 1, 2].map(|k| (l.position[k] as f64 / w) as f32);
-            if p.iter().any(|c| !c.is_finite()) {
-                return Err(crate::Error::Invalid(format!(
-                    "lights[{i}].position: xyz / w = ({}, {}, {}) / {w} does not fit float32",
-                    l.position[0], l.position[1], l.position[2]
-                )));
-            }
-            [p[0], p[1], p[2], 1.0]
-        };
-        let is_spot = l.spot_cutoff != 180.0;
-        let d = l.spot_direction.map(f64::from);
-        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        let dir = if len > 0.0 {
-            d.map(|c| (c / len) as f32)
-        } else {
-            [0.0; 3]
-        };
-        // cos(90°) is exactly 0 (float64 cos(π/2) is 6e-17, which would move
-        // the cone's boundary off the light's plane).
-        let cutoff = (l.spot_cutoff as f64).to_radians();
-        let cos_cutoff = if l.spot_cutoff == 90.0 {
-            0.0
-        } else {
-            cutoff.cos() as f32
-        };
-        let sin2_cutoff = (cutoff.sin() * cutoff.sin()) as f32;
-        *slot = GpuLight {
-            ambient: l.ambient,
-            diffuse: l.diffuse,
-            specular: l.specular,
-            position,
-            spot_direction: [dir[0], dir[1], dir[2], cos_cutoff],
-            attenuation: [
-                l.attenuation[0],
-                l.attenuation[1],
-                l.attenuation[2],
-                l.spot_exponent,
-            ],
-            spot: [is_spot as u32 as f32, sin2_cutoff, 0.0, 0.0],
-        };
+        *slot = gpu_light(i, l, f32::INFINITY)?;
     }
+    u.globals = globals(params, extent);
+    Ok(u)
+}
+
+/// The scene-wide uniforms (1/(end − start) of fog in float64).
+fn globals(params: &LightingParams, extent: vk::Extent2D) -> ShadeGlobals {
     let m = &params.light_model;
     let (fog_color, fog_params, fog_mode) = match &params.fog {
         None => ([0.0; 4], [0.0; 4], [0u32, 0]),
@@ -438,7 +733,7 @@ pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<S
             )
         }
     };
-    u.globals = ShadeGlobals {
+    ShadeGlobals {
         scene_ambient: m.ambient,
         background: params.background,
         fog_color,
@@ -450,6 +745,6 @@ pub fn shade_uniforms(params: &LightingParams, extent: vk::Extent2D) -> Result<S
             (m.color_control == ColorControl::SeparateSpecular) as u32,
         ],
         fog_mode: [fog_mode[0], fog_mode[1], extent.width, extent.height],
-    };
-    Ok(u)
+        many: [0; 4],
+    }
 }

@@ -16,6 +16,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("gbuffer.vert", include_str!("../../glsl/gbuffer.vert")),
     ("gbuffer.frag", include_str!("../../glsl/gbuffer.frag")),
     ("shade.comp", include_str!("../../glsl/shade.comp")),
+    ("cull.comp", include_str!("../../glsl/cull.comp")),
     (
         "shared/types.glsl",
         include_str!("../../glsl/shared/types.glsl"),
@@ -23,6 +24,10 @@ const SOURCES: &[(&str, &str)] = &[
     (
         "include/lighting.glsl",
         include_str!("../../glsl/include/lighting.glsl"),
+    ),
+    (
+        "include/gbuffer_read.glsl",
+        include_str!("../../glsl/include/gbuffer_read.glsl"),
     ),
     (
         "include/material.glsl",

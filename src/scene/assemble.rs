@@ -55,10 +55,23 @@ pub(crate) fn scene(
     require_meshes(&g)?;
     let spec = file.map(|(_, s)| s);
     let camera = camera(file, spec.and_then(|s| s.camera), &g, resolution)?;
-    let lights = match (file, spec.and_then(|s| s.lights.as_deref())) {
-        (Some((path, _)), Some(list)) => file_lights(list, camera.view, path)?,
-        _ => gltf_lights(&g, camera.view)?,
+    let many = spec.and_then(|s| s.many_lights.as_ref());
+    let mut lights = match (file, spec.and_then(|s| s.lights.as_deref())) {
+        (Some((path, _)), Some(list)) => {
+            let labeled = list
+                .iter()
+                .enumerate()
+                .map(|(i, l)| (format!("lights[{i}]"), l));
+            file_lights(labeled, camera.view, path)?
+        }
+        // Generated lights replace the glTF's (and the default head light).
+        (Some(_), None) if many.is_some_and(|m| !m.generated.is_empty()) => Vec::new(),
+        _ => gltf_lights(&g, camera.view, many.is_some())?,
     };
+    if let (Some((path, _)), Some(m)) = (file, many) {
+        let labeled = m.generated.iter().map(|(label, l)| (label.clone(), l));
+        lights.extend(file_lights(labeled, camera.view, path)?);
+    }
     let mut materials = g.materials;
     if let Some((path, s)) = file {
         for (name, o) in &s.materials {
@@ -118,6 +131,7 @@ pub(crate) fn scene(
         textures: g.textures,
         color_material: spec.and_then(|s| s.color_material),
         variant: spec.map_or_else(Default::default, |s| s.variant),
+        many_lights: many.map(|m| m.config),
     })
 }
 
@@ -291,14 +305,19 @@ fn fit_f32<const N: usize>(v: [f64; N], file: &Path, field: &str) -> Result<[f32
     Ok(out)
 }
 
-fn file_lights(list: &[LightSpec], view: DMat4, path: &Path) -> Result<Vec<Light>> {
-    let mut out = Vec::with_capacity(list.len());
-    for (i, s) in list.iter().enumerate() {
+/// The lights in eye space; each comes with its field path for messages.
+fn file_lights<'s>(
+    list: impl Iterator<Item = (String, &'s LightSpec)>,
+    view: DMat4,
+    path: &Path,
+) -> Result<Vec<Light>> {
+    let mut out = Vec::new();
+    for (label, s) in list {
         let mut l = s.light;
         if s.space == LightSpace::World {
             let (p, d) = to_eye(DVec4::from(s.position), DVec3::from(s.spot_direction), view);
-            l.position = fit_f32(p, path, &format!("lights[{i}].position"))?;
-            l.spot_direction = fit_f32(d, path, &format!("lights[{i}].spot_direction"))?;
+            l.position = fit_f32(p, path, &format!("{label}.position"))?;
+            l.spot_direction = fit_f32(d, path, &format!("{label}.spot_direction"))?;
         }
         out.push(l);
     }
@@ -306,18 +325,24 @@ fn file_lights(list: &[LightSpec], view: DMat4, path: &Path) -> Result<Vec<Light
 }
 
 /// KHR_lights_punctual lights in eye space, else one GL default head light.
-fn gltf_lights(g: &GltfScene, view: DMat4) -> Result<Vec<Light>> {
+fn gltf_lights(g: &GltfScene, view: DMat4, many: bool) -> Result<Vec<Light>> {
     if g.lights.is_empty() {
         return Ok(vec![Light::gl_default(0)]);
     }
-    if g.lights.len() > MAX_GL_LIGHTS as usize {
+    let max = if many {
+        crate::scene::limits::MAX_LIGHTS_MANY
+    } else {
+        MAX_GL_LIGHTS as usize
+    };
+    if g.lights.len() > max {
         return Err(Error::scene(
             &g.path,
             "extensions.KHR_lights_punctual",
             format!(
-                "{} lights are on nodes of {}, GL mode has at most {MAX_GL_LIGHTS} (list the lights in a scene file instead)",
+                "{} lights are on nodes of {}, at most {max} are supported{}",
                 g.lights.len(),
-                g.scene_label
+                g.scene_label,
+                if many { "" } else { " in GL mode (a scene file with \"many_lights\" takes more)" }
             ),
         ));
     }

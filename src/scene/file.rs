@@ -27,6 +27,7 @@ const TOP_KEYS: &[&str] = &[
     "color_material",
     "gbuffer",
     "shader_math",
+    "many_lights",
 ];
 
 /// The contents of a scene file, validated, GL defaults applied.
@@ -52,6 +53,8 @@ pub struct SceneFile {
     pub color_material: Option<ColorMaterial>,
     /// `gbuffer` encodings and `shader_math` (default: exact).
     pub variant: Variant,
+    /// `many_lights` (`None`: GL mode).
+    pub many_lights: Option<super::many::ManySpec>,
 }
 
 /// The `camera` entry.
@@ -162,6 +165,9 @@ pub fn parse(text: &str, file: &Path) -> Result<SceneFile> {
     if gltf.is_empty() {
         return Err(r.err("gltf", "is empty"));
     }
+    let many = get("many_lights").is_some();
+    let lights = get("lights").map(|v| lights(&r, v, many)).transpose()?;
+    let explicit = lights.as_ref().map_or(0, |l| l.len());
     Ok(SceneFile {
         gltf,
         resolution: get("resolution").map(|v| resolution(&r, v)).transpose()?,
@@ -174,7 +180,7 @@ pub fn parse(text: &str, file: &Path) -> Result<SceneFile> {
             Some(v) => light_model(&r, v)?,
             None => LightModel::default(),
         },
-        lights: get("lights").map(|v| lights(&r, v)).transpose()?,
+        lights,
         fog: get("fog").map(|v| fog(&r, v)).transpose()?,
         materials: match get("materials") {
             Some(v) => materials(&r, v)?,
@@ -184,6 +190,9 @@ pub fn parse(text: &str, file: &Path) -> Result<SceneFile> {
             .map(|v| color_material(&r, v))
             .transpose()?,
         variant: variant(&r, get("gbuffer"), get("shader_math"))?,
+        many_lights: get("many_lights")
+            .map(|v| super::many::parse(&r, v, explicit))
+            .transpose()?,
     })
 }
 
@@ -339,17 +348,27 @@ fn light_model(r: &Reader, v: &Value) -> Result<LightModel> {
     Ok(lm)
 }
 
-fn lights(r: &Reader, v: &Value) -> Result<Vec<LightSpec>> {
+fn lights(r: &Reader, v: &Value, many: bool) -> Result<Vec<LightSpec>> {
     let a = v
         .as_array()
         .ok_or_else(|| r.err("lights", "expected an array of light objects"))?;
-    if a.len() > MAX_GL_LIGHTS as usize {
+    let max = if many {
+        super::limits::MAX_LIGHTS_MANY
+    } else {
+        MAX_GL_LIGHTS as usize
+    };
+    if a.len() > max {
         return Err(r.err(
-            &index("lights", MAX_GL_LIGHTS as usize),
-            format!(
-                "too many lights: {} given, GL mode has at most {MAX_GL_LIGHTS}",
-                a.len()
-            ),
+            &index("lights", max),
+            if many {
+                format!("too many lights: {} given, many-light mode has at most {max}", a.len())
+            } else {
+                format!(
+                    "too many lights: {} given, GL mode has at most {MAX_GL_LIGHTS} \
+                     (add \"many_lights\": {{}} for many-light mode)",
+                    a.len()
+                )
+            },
         ));
     }
     a.iter()

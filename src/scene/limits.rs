@@ -18,6 +18,11 @@ pub const MAX_RESOLUTION: u32 = 16384;
 /// Most lights in a scene (GL's `GL_MAX_LIGHTS` as this renderer implements it).
 pub const MAX_LIGHTS: usize = MAX_GL_LIGHTS as usize;
 
+/// Most lights in many-light mode (`many_lights`: explicit and generated
+/// together): 2^17. The tiled lighting pass keeps a bit per light per tile in
+/// compute shared memory (16 KiB at this count).
+pub const MAX_LIGHTS_MANY: usize = crate::shader_defs::MAX_MANY_LIGHTS as usize;
+
 /// Most vertices in one glTF file's meshes, all instances together (also the
 /// most any one accessor may declare, and the most a de-indexed primitive
 /// with flat normals may produce): 2^24.

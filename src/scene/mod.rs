@@ -15,6 +15,7 @@ mod gltf_mesh;
 mod gltf_uri;
 mod json;
 pub mod limits;
+pub mod many;
 
 use std::path::{Path, PathBuf};
 
@@ -188,6 +189,9 @@ pub struct Scene {
     pub color_material: Option<ColorMaterial>,
     /// G-buffer encodings and shader math (`gbuffer`, `shader_math`).
     pub variant: crate::variant::Variant,
+    /// Many-light mode (`many_lights`): any number of lights, culled beyond
+    /// their cut-off radius. `None`: GL mode, at most 8 lights.
+    pub many_lights: Option<crate::lighting::ManyLights>,
 }
 
 /// Camera: world-to-eye transform and projection.

@@ -190,5 +190,6 @@ pub fn plane_and_sphere(
         textures: vec![],
         color_material: None,
         variant: Default::default(),
+        many_lights: None,
     }
 }

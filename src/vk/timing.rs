@@ -71,6 +71,25 @@ impl Timestamps {
             .collect())
     }
 
+    /// Start and end of each pass in milliseconds after the first pass's
+    /// start, after the submission completed (for traces).
+    pub fn read_spans(&self, ctx: &Context) -> Result<Vec<(f64, f64)>> {
+        let mut data = vec![0u64; (self.passes * 2) as usize];
+        // SAFETY: as in `read_ms`.
+        unsafe {
+            ctx.device.get_query_pool_results(
+                self.pool,
+                0,
+                &mut data,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+        }
+        .vk("vkGetQueryPoolResults")?;
+        let origin = data[0];
+        let ms = |t: u64| t.saturating_sub(origin) as f64 * self.period_ns / 1e6;
+        Ok(data.chunks(2).map(|p| (ms(p[0]), ms(p[1]))).collect())
+    }
+
     /// Destroys the pool.
     pub fn destroy(self, ctx: &Context) {
         // SAFETY: no submission using the pool is pending.

@@ -149,6 +149,8 @@ pub struct SceneFile {
     pub materials: Vec<(String, J)>,
     /// glColorMaterial (face, mode).
     pub color_material: Option<(&'static str, &'static str)>,
+    /// `many_lights` (an object in the scene-file format): many-light mode.
+    pub many_lights: Option<J>,
 }
 
 impl SceneFile {
@@ -167,6 +169,7 @@ impl SceneFile {
             fog: None,
             materials: Vec::new(),
             color_material: None,
+            many_lights: None,
         }
     }
 
@@ -201,8 +204,8 @@ impl SceneFile {
     /// Writes the scene file (asserting the limits the loader enforces).
     pub fn write(&self, path: &Path) -> Result<()> {
         assert!(
-            self.lights.len() <= 8,
-            "{}: more than 8 lights",
+            self.lights.len() <= 8 || self.many_lights.is_some(),
+            "{}: more than 8 lights in GL mode",
             path.display()
         );
         let mut j = J::obj()
@@ -226,6 +229,9 @@ impl SceneFile {
                 "color_material",
                 J::obj().with("face", face).with("mode", mode),
             );
+        }
+        if let Some(m) = &self.many_lights {
+            j.set("many_lights", m.clone());
         }
         std::fs::write(path, j.pretty())?;
         Ok(())

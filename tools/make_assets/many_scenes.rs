@@ -1,0 +1,148 @@
+//! Many-light scenes: the demo `many_lights.json` (a floor and a grid of
+//! spheres under 4096 colored point lights, with `many_lights.gltf`), the
+//! light-count benchmark scene `bench/many_lights.json` (the same stage under
+//! 65536 lights from the same random stream, so its first 4096 lights are the
+//! demo's) and the small test scene `tests/many_lights.json` (points, spots
+//! and a directional light together).
+
+use crate::gltf::Material;
+use crate::json::J;
+use crate::mesh::{plane, uv_sphere};
+use crate::scene::{grey, Camera, Light, SceneFile, Stage};
+use anyhow::Result;
+use glam::{DQuat, DVec3};
+use std::path::Path;
+
+/// Half the floor's side.
+const HALF: f64 = 12.0;
+
+fn stage() -> Stage {
+    let mut s = Stage::default();
+    let floor = s.shape(
+        "floor",
+        plane([2.0 * HALF, 2.0 * HALF], [24, 24], [1.0, 1.0]).without_uvs(),
+        false,
+    );
+    let ball = s.shape("ball", uv_sphere(24, 12).without_uvs(), true);
+    let fm = s.material(Material::matte("Floor", [0.75, 0.75, 0.75, 1.0]).shiny(0.4, 24.0));
+    let bm = s.material(Material::matte("Ball", [0.9, 0.9, 0.9, 1.0]).shiny(0.6, 48.0));
+    s.place("floor", floor, fm, DVec3::ZERO, DQuat::IDENTITY, 1.0);
+    for i in 0..8 {
+        for j in 0..8 {
+            let x = -HALF + 1.5 + 3.0 * i as f64;
+            let z = -HALF + 1.5 + 3.0 * j as f64;
+            s.place(
+                &format!("ball {i} {j}"),
+                ball,
+                bm,
+                DVec3::new(x, 0.6, z),
+                DQuat::IDENTITY,
+                0.6,
+            );
+        }
+    }
+    s
+}
+
+const PALETTE: [[f64; 3]; 6] = [
+    [1.0, 0.25, 0.2],
+    [0.25, 1.0, 0.3],
+    [0.3, 0.45, 1.0],
+    [1.0, 0.85, 0.25],
+    [0.9, 0.3, 1.0],
+    [0.25, 0.95, 1.0],
+];
+
+fn generator(count: u32) -> J {
+    J::obj()
+        .with("layout", "random")
+        .with("count", count)
+        .with("seed", 2026u32)
+        .with(
+            "box",
+            J::obj()
+                .with("min", [-HALF, 0.15, -HALF])
+                .with("max", [HALF, 0.9, HALF]),
+        )
+        .with("palette", J::Arr(PALETTE.iter().map(|c| J::from(*c)).collect()))
+        .with("intensity", 1.0)
+        .with("range", 1.5)
+}
+
+fn many_scene(count: u32, resolution: [u32; 2]) -> SceneFile {
+    let camera = Camera {
+        eye: [0.0, 9.0, 13.0],
+        target: [0.0, 0.0, 0.5],
+        yfov_deg: 55.0,
+        znear: 0.1,
+        zfar: 60.0,
+    };
+    let mut s = SceneFile::new("many_lights.gltf", resolution, camera);
+    s.ambient = Some([0.02, 0.02, 0.02, 1.0]);
+    s.lights = vec![Light::directional([-0.3, 1.0, 0.5]).colors(
+        grey(0.0),
+        [0.06, 0.06, 0.08, 1.0],
+        grey(0.0),
+    )];
+    s.many_lights = Some(
+        J::obj()
+            .with("culling", "tiled")
+            .with("generate", J::Arr(vec![generator(count)])),
+    );
+    s
+}
+
+/// A small scene for the tests: 300 random point lights, three spot lights
+/// (narrow and wide cones) and one directional light on the plane and sphere.
+fn test_scene() -> SceneFile {
+    let camera = Camera {
+        eye: [0.0, 5.0, 6.0],
+        target: [0.0, 0.4, 0.0],
+        yfov_deg: 50.0,
+        znear: 0.1,
+        zfar: 40.0,
+    };
+    let mut s = SceneFile::new("plane_sphere.gltf", [96, 64], camera);
+    s.ambient = Some([0.05, 0.05, 0.05, 1.0]);
+    s.lights = vec![
+        Light::directional([0.2, 1.0, 0.3]).colors(grey(0.02), grey(0.15), grey(0.1)),
+        Light::point([0.0, 3.0, 0.0], [1.0, 0.1, 0.3])
+            .spot([0.0, -1.0, 0.0], 4.0, 12.0)
+            .colors(grey(0.0), [0.9, 0.9, 0.4, 1.0], grey(0.5)),
+        Light::point([-3.0, 2.0, 2.0], [1.0, 0.0, 0.4])
+            .spot([1.0, -0.8, -0.5], 2.0, 40.0)
+            .colors(grey(0.0), [0.3, 0.8, 0.9, 1.0], grey(0.3)),
+        Light::point([2.5, 0.5, -1.0], [0.5, 0.5, 0.5])
+            .spot([-1.0, 0.0, 0.3], 0.0, 90.0)
+            .colors(grey(0.01), [0.8, 0.3, 0.8, 1.0], grey(0.3)),
+    ];
+    s.many_lights = Some(
+        J::obj().with("culling", "tiled").with(
+            "generate",
+            J::Arr(vec![J::obj()
+                .with("layout", "random")
+                .with("count", 300u32)
+                .with("seed", 7u32)
+                .with(
+                    "box",
+                    J::obj()
+                        .with("min", [-5.0, 0.1, -5.0])
+                        .with("max", [5.0, 2.5, 5.0]),
+                )
+                .with("palette", J::Arr(PALETTE.iter().map(|c| J::from(*c)).collect()))
+                .with("intensity", 0.8)
+                .with("range", 1.2)]),
+        ),
+    );
+    s
+}
+
+/// Writes the glTF and the three scenes under `out` (`out/tests`, `out/bench` exist).
+pub fn write(out: &Path) -> Result<()> {
+    stage().write(out, "many_lights")?;
+    many_scene(4096, [1280, 720]).write(&out.join("many_lights.json"))?;
+    let mut bench = many_scene(65536, [640, 360]);
+    bench.gltf = "../many_lights.gltf".into();
+    bench.write(&out.join("bench/many_lights.json"))?;
+    test_scene().write(&out.join("tests/many_lights.json"))
+}

@@ -55,10 +55,17 @@ vec4 light_surface_tiled(Surface s) {
             uint w = sw * 32u + uint(findLSB(summary));
             summary &= summary - 1u;
             uint bits = tile_mask[w];
+            // Up to four lights per iteration, so that even a tile reached by
+            // every light stays under llvmpipe's 65535-iteration loop guard
+            // (see light_surface).
             while (bits != 0u) {
-                uint i = w * 32u + uint(findLSB(bits));
-                bits &= bits - 1u;
-                add_light(i, s, VE, primary, secondary);
+                [[unroll]] for (uint k = 0u; k < 4u; ++k) {
+                    if (bits != 0u) {
+                        uint i = w * 32u + uint(findLSB(bits));
+                        bits &= bits - 1u;
+                        add_light(i, s, VE, primary, secondary);
+                    }
+                }
             }
         }
     }

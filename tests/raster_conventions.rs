@@ -67,6 +67,7 @@ fn upper_half_quad(ccw: bool, double_sided: bool, world: DMat4) -> Scene {
         textures: vec![],
         color_material: None,
         variant: Default::default(),
+        many_lights: None,
     }
 }
 

@@ -294,7 +294,8 @@ impl LightingPass {
             ctx,
             "cull.tile_masks",
             bytes.max(4),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            // TRANSFER_SRC: Renderer::tile_light_counts reads the masks back.
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::GpuOnly,
         )?;
         let info = [vk::DescriptorBufferInfo {

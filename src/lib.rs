@@ -24,6 +24,7 @@ pub mod scene;
 /// Constants shared with the shaders (passed to shaderc as macros).
 pub mod shader_defs;
 pub mod stability;
+pub mod sweep;
 pub mod trace;
 pub mod variant;
 pub mod vk;

@@ -67,14 +67,31 @@ struct ReportArgs {
 
 #[derive(clap::Args)]
 struct BenchArgs {
-    /// Scene files (default: assets/bench/*.json).
+    /// Scene files (default: the GL-mode scenes of assets/bench). A
+    /// many-light scene (with "many_lights", e.g. assets/bench/many_lights.json)
+    /// runs the light-count sweep instead: its first N lights for each
+    /// --lights count, brute force and tiled, at 640x360 and 1280x720.
     scenes: Vec<PathBuf>,
-    /// Timed runs per pipeline and scene.
-    #[arg(long, default_value_t = 25)]
-    runs: usize,
+    /// Timed runs per point (default 25 for the specialization benchmark, 10
+    /// for the light-count sweep).
+    #[arg(long)]
+    runs: Option<usize>,
     /// Untimed runs first (lavapipe compiles shaders at the first dispatch).
     #[arg(long, default_value_t = 3)]
     warmup: usize,
+    /// Light-count sweep: the light counts.
+    #[arg(long, value_delimiter = ',', default_values_t = [8, 64, 256, 1024, 4096, 16384, 65536])]
+    lights: Vec<usize>,
+    /// Light-count sweep: the culling modes.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [CullingArg::Brute, CullingArg::Tiled])]
+    mode: Vec<CullingArg>,
+    /// Light-count sweep: brute force stops at the first count whose frame
+    /// takes longer than this many seconds.
+    #[arg(long, default_value_t = 20.0)]
+    brute_limit_s: f64,
+    /// Light-count sweep: write the plot (time against lights, log-log) as PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
     /// Override the scenes' width.
     #[arg(long)]
     width: Option<u32>,
@@ -215,7 +232,7 @@ impl From<Pipeline> for PipelineKind {
     }
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
 enum CullingArg {
     Tiled,
     Brute,
@@ -296,26 +313,38 @@ fn stability(args: StabilityArgs) -> Result<()> {
 }
 
 fn bench(args: BenchArgs) -> Result<()> {
-    if args.runs < 20 {
-        bail!("--runs must be at least 20 for a meaningful median");
-    }
-    let scenes = if args.scenes.is_empty() {
-        json_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bench"))?
-    } else {
-        args.scenes.clone()
-    };
-    let ctx = context(&args.device, false)?;
-    let device = ctx.device_name();
-    println!("device: {device}");
     let overrides = LoadOverrides {
         width: args.width,
         height: args.height,
     };
-    let mut rows = Vec::new();
+    let explicit = !args.scenes.is_empty();
+    let scenes = if explicit {
+        args.scenes.clone()
+    } else {
+        json_files(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bench"))?
+    };
+    let mut loaded = Vec::new();
     for path in &scenes {
         let scene = scene::load_with(path, &overrides)?;
+        if scene.many_lights.is_some() {
+            if explicit {
+                return light_sweep(&args, path, scene);
+            }
+            continue; // the default run is the specialization benchmark
+        }
+        loaded.push((path, scene));
+    }
+    let runs = args.runs.unwrap_or(25);
+    if runs < 20 {
+        bail!("--runs must be at least 20 for a meaningful median");
+    }
+    let ctx = context(&args.device, false)?;
+    let device = ctx.device_name();
+    println!("device: {device}");
+    let mut rows = Vec::new();
+    for (path, scene) in loaded {
         let name = scene_name(path);
-        let r = deferlight::bench::run_scene(&ctx, &name, &scene, args.warmup, args.runs)?;
+        let r = deferlight::bench::run_scene(&ctx, &name, &scene, args.warmup, runs)?;
         println!(
             "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)",
             r.resolution[0],
@@ -335,6 +364,75 @@ fn bench(args: BenchArgs) -> Result<()> {
     if let Some(p) = &args.csv {
         std::fs::write(p, deferlight::bench::csv(&rows))
             .with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
+}
+
+/// `deferlight bench MANY_LIGHT_SCENE`: the light-count sweep.
+fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()> {
+    use deferlight::sweep;
+    let runs = args.runs.unwrap_or(10);
+    if runs < 10 {
+        bail!("--runs must be at least 10 for the light-count sweep");
+    }
+    let resolutions = match (args.width, args.height) {
+        (None, None) => vec![[640, 360], [1280, 720]],
+        _ => vec![scene.resolution],
+    };
+    let mut modes: Vec<Culling> = Vec::new();
+    // Brute force first: each tiled frame is compared with it.
+    for m in [CullingArg::Brute, CullingArg::Tiled] {
+        if args.mode.contains(&m) {
+            modes.push(m.into());
+        }
+    }
+    let options = sweep::SweepOptions {
+        counts: args.lights.clone(),
+        modes,
+        resolutions,
+        runs,
+        warmup: args.warmup,
+        brute_limit_ms: args.brute_limit_s * 1e3,
+    };
+    let ctx = context(&args.device, false)?;
+    let device = ctx.device_name();
+    println!("device: {device}");
+    println!("scene: {} ({} lights)", path.display(), scene.lighting.lights.len());
+    let steps = options.resolutions.len() * options.counts.len() * options.modes.len();
+    let bar = deferlight::report::table::progress(steps as u64, "light-count sweep");
+    let rows = sweep::run(&ctx, &scene, &options, |what| {
+        bar.set_message(what.to_string());
+        bar.inc(1);
+    });
+    bar.finish_and_clear();
+    let rows = rows?;
+    for r in &rows {
+        println!(
+            "{:5} {:>5}x{:<4} {:6} lights  cull {:>9} ms  shade {:9.2} ms  total {:9.2} ms{}{}",
+            format!("{:?}", r.mode).to_lowercase(),
+            r.width,
+            r.height,
+            r.lights,
+            r.cull_ms.map_or("-".into(), |c| format!("{:.2}", c.median)),
+            r.shade_ms.median,
+            r.total_ms.median,
+            r.max_abs_error_vs_brute
+                .map_or(String::new(), |e| format!("  vs brute {e:.1e}")),
+            if r.over_limit { "  (over the limit: brute force stops here)" } else { "" }
+        );
+    }
+    let md = sweep::markdown(&rows, &device, options.brute_limit_ms);
+    print!("{md}");
+    if let Some(p) = &args.markdown {
+        std::fs::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.csv {
+        std::fs::write(p, sweep::csv(&rows)).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.plot {
+        let title = format!("{}: many-light passes against light count", scene_name(path));
+        sweep::plot(p, &rows, &title)?;
+        println!("wrote {}", p.display());
     }
     Ok(())
 }

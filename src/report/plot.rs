@@ -99,7 +99,7 @@ pub fn plot_scene(path: &Path, scene: &str, rows: &[Row]) -> Result<()> {
 
 /// Registers DejaVu Sans as plotters' `sans-serif` once per process; false
 /// when the file is missing or not a font.
-fn font_loaded() -> bool {
+pub(crate) fn font_loaded() -> bool {
     static LOADED: OnceLock<bool> = OnceLock::new();
     *LOADED.get_or_init(|| {
         let Ok(bytes) = std::fs::read(FONT_PATH) else {

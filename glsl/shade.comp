@@ -31,44 +31,78 @@ layout(set = 0, binding = BINDING_SHADE_TILES, std430) readonly buffer TileMasks
 };
 shared uint tile_mask[MANY_MASK_WORDS];
 shared uint tile_summary[MANY_SUMMARY_WORDS];
+shared uint tile_count;  // lights in the tile's list
 
 // Every invocation of the workgroup calls this (it has a barrier).
 void load_tile_lists() {
     uint tile = gl_WorkGroupID.y * g.many.z + gl_WorkGroupID.x;
     uint base = tile * (g.many.y + g.many.w);
     const uint n = TILE_SIZE * TILE_SIZE;
-    for (uint w = gl_LocalInvocationIndex; w < g.many.y; w += n) tile_mask[w] = tile_words[base + w];
+    if (gl_LocalInvocationIndex == 0u) tile_count = 0u;
+    memoryBarrierShared();
+    barrier();
+    uint count = 0u;
+    for (uint w = gl_LocalInvocationIndex; w < g.many.y; w += n) {
+        uint bits = tile_words[base + w];
+        tile_mask[w] = bits;
+        count += uint(bitCount(bits));
+    }
+    if (count != 0u) atomicAdd(tile_count, count);
     for (uint w = gl_LocalInvocationIndex; w < g.many.w; w += n) tile_summary[w] = tile_words[base + g.many.y + w];
     memoryBarrierShared();
     barrier();
 }
 
-// light_surface over the tile's lights, in ascending index order like the
-// brute-force loop, so the two sum the same terms in the same order.
-vec4 light_surface_tiled(Surface s) {
-    vec3 primary = unlit_primary(s);
-    vec3 secondary = vec3(0.0);
-    vec3 VE = to_viewer(s);
+// The tile's lights in ascending order. `quad`: four lights per iteration.
+void add_tile_lights(bool quad, Surface s, vec3 VE, inout vec3 primary, inout vec3 secondary) {
     for (uint sw = 0u; sw < g.many.w; ++sw) {
         uint summary = tile_summary[sw];
         while (summary != 0u) {
             uint w = sw * 32u + uint(findLSB(summary));
             summary &= summary - 1u;
             uint bits = tile_mask[w];
-            // Up to four lights per iteration, so that even a tile reached by
-            // every light stays under llvmpipe's 65535-iteration loop guard
-            // (see light_surface).
-            while (bits != 0u) {
-                [[unroll]] for (uint k = 0u; k < 4u; ++k) {
-                    if (bits != 0u) {
-                        uint i = w * 32u + uint(findLSB(bits));
-                        bits &= bits - 1u;
-                        add_light(i, s, VE, primary, secondary);
+#if MANY_QUAD
+            if (!quad) {
+                while (bits != 0u) {
+                    uint i = w * 32u + uint(findLSB(bits));
+                    bits &= bits - 1u;
+                    add_light(i, s, VE, primary, secondary);
+                }
+            } else {
+                while (bits != 0u) {
+                    [[unroll]] for (uint k = 0u; k < 4u; ++k) {
+                        if (bits != 0u) {
+                            uint i = w * 32u + uint(findLSB(bits));
+                            bits &= bits - 1u;
+                            add_light(i, s, VE, primary, secondary);
+                        }
                     }
                 }
             }
+#else
+            while (bits != 0u) {
+                uint i = w * 32u + uint(findLSB(bits));
+                bits &= bits - 1u;
+                add_light(i, s, VE, primary, secondary);
+            }
+#endif
         }
     }
+}
+
+// light_surface over the tile's lights, in ascending index order like the
+// brute-force loop, so the two sum the same terms in the same order.
+// llvmpipe ends a shader's loops after 65535 iterations in all (see
+// light_surface): the loop costs the summary words, the nonzero mask words
+// and the lights, so a tile with more than TILE_QUAD_THRESHOLD lights takes
+// four per iteration. That variant slows every tile down on lavapipe (2.5x
+// measured, even unused), so it is compiled in only where the pass holds
+// more lights than the threshold (MANY_QUAD, set by the host).
+vec4 light_surface_tiled(Surface s) {
+    vec3 primary = unlit_primary(s);
+    vec3 secondary = vec3(0.0);
+    vec3 VE = to_viewer(s);
+    add_tile_lights(tile_count > TILE_QUAD_THRESHOLD, s, VE, primary, secondary);
     return combine_color(s, primary, secondary);
 }
 #endif

@@ -12,6 +12,10 @@ pub const MAX_GL_LIGHTS: u32 = 8;
 pub const MAX_MANY_LIGHTS: u32 = 1 << 17;
 /// Tile side of the tiled many-light pass, in pixels (one workgroup per tile).
 pub const TILE_SIZE: u32 = 16;
+/// Tiled lighting pass: a tile with more lights than this walks its list
+/// four lights per loop iteration (llvmpipe ends a shader's loops after 65535
+/// iterations in all); compiled in only for passes built for more lights.
+pub const TILE_QUAD_THRESHOLD: u32 = 1 << 15;
 /// Number of color attachments of the exact (32-bit float) G-buffer.
 pub const GBUFFER_COLOR_ATTACHMENTS: u32 = 7;
 
@@ -62,6 +66,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("MAX_GL_LIGHTS", MAX_GL_LIGHTS),
     ("MAX_MANY_LIGHTS", MAX_MANY_LIGHTS),
     ("TILE_SIZE", TILE_SIZE),
+    ("TILE_QUAD_THRESHOLD", TILE_QUAD_THRESHOLD),
     ("BINDING_SHADE_LIGHTS", BINDING_SHADE_LIGHTS),
     ("BINDING_SHADE_TILES", BINDING_SHADE_TILES),
     ("LIGHT_TEXELS", LIGHT_TEXELS),

@@ -36,6 +36,11 @@ pub struct SweepOptions {
     pub warmup: usize,
     /// Brute force stops after the first count whose frame takes longer.
     pub brute_limit_ms: f64,
+    /// Keep the lights per tile about constant: at N lights every cut-off
+    /// radius is scaled by `sqrt(counts[0] / N)` (k1 and k2 rescaled so the
+    /// radius scales exactly), so that N × radius², and with the thin light
+    /// box the lights per tile, stay about the same while N grows.
+    pub constant_tile_load: bool,
 }
 
 impl Default for SweepOptions {
@@ -47,6 +52,7 @@ impl Default for SweepOptions {
             runs: 10,
             warmup: 1,
             brute_limit_ms: 20_000.0,
+            constant_tile_load: false,
         }
     }
 }
@@ -127,6 +133,12 @@ pub fn run(
                 let mut s = scene.clone();
                 s.resolution = [width, height];
                 s.lighting.lights.truncate(n);
+                if options.constant_tile_load {
+                    let scale = (options.counts[0] as f64 / n as f64).sqrt();
+                    for l in &mut s.lighting.lights {
+                        scale_radius(l, scale);
+                    }
+                }
                 s.many_lights = Some(crate::lighting::ManyLights {
                     culling: mode,
                     ..many
@@ -168,6 +180,16 @@ pub fn run(
         }
     }
     Ok(rows)
+}
+
+/// Scales the cut-off radius of `l` by `s` at every ε: `k2 r² + k1 r + k0 =
+/// c/ε` still holds at `s r` with `k1 / s` and `k2 / s²`.
+fn scale_radius(l: &mut crate::lighting::Light, s: f64) {
+    if l.is_directional() {
+        return;
+    }
+    l.attenuation[1] = (f64::from(l.attenuation[1]) / s) as f32;
+    l.attenuation[2] = (f64::from(l.attenuation[2]) / (s * s)) as f32;
 }
 
 fn passes_ms(t: &PassTimings) -> Result<f64> {

@@ -228,3 +228,106 @@ fn missing_scene_file_names_the_file() {
     );
     assert_clean_failure(&o, &["no/such/scene.json"]);
 }
+
+#[test]
+fn many_light_render_traces_its_passes() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = out_dir("cli-many");
+    let trace = dir.join("trace.json");
+    let _ = std::fs::remove_file(&trace);
+    let out = dir.join("many.png");
+    let o = deferlight(
+        &[
+            "render",
+            "assets/tests/many_lights.json",
+            "-o",
+            out.to_str().unwrap(),
+            "--validation",
+            "--check",
+            "--frames",
+            "2",
+            "--trace",
+            trace.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let t = text(&o);
+    assert!(o.status.success(), "render failed:\n{t}");
+    for w in ["culling pass:", "lighting pass:", "Tiled culling", "float64 reference: max abs error"] {
+        assert!(t.contains(w), "output lacks {w:?}:\n{t}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&trace).unwrap()).expect("trace is JSON");
+    let names: Vec<&str> = v["traceEvents"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["ph"] == "X")
+        .map(|e| e["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names.iter().filter(|n| **n == "cull").count(), 2, "{names:?}");
+    // Brute force has no culling pass; --epsilon outside [0, 1) is refused.
+    let o = deferlight(
+        &["render", "assets/tests/many_lights.json", "-o", out.to_str().unwrap(), "--culling", "brute"],
+        &[],
+    );
+    let t = text(&o);
+    assert!(o.status.success() && !t.contains("culling pass:"), "{t}");
+    let o = deferlight(
+        &["render", "assets/tests/many_lights.json", "-o", out.to_str().unwrap(), "--epsilon", "2"],
+        &[],
+    );
+    assert_clean_failure(&o, &["--epsilon"]);
+    let o = deferlight(
+        &["render", "assets/tests/directional.json", "-o", out.to_str().unwrap(), "--culling", "brute"],
+        &[],
+    );
+    assert_clean_failure(&o, &["many_lights"]);
+}
+
+#[test]
+fn light_count_sweep_writes_csv_and_plot() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = out_dir("cli-sweep");
+    let (csv, plot) = (dir.join("sweep.csv"), dir.join("sweep.png"));
+    let o = deferlight(
+        &[
+            "bench",
+            "assets/bench/many_lights.json",
+            "--lights",
+            "8,300",
+            "--width",
+            "64",
+            "--height",
+            "36",
+            "--runs",
+            "10",
+            "--csv",
+            csv.to_str().unwrap(),
+            "--plot",
+            plot.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let t = text(&o);
+    assert!(o.status.success(), "bench failed:\n{t}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for c in ["lights", "mode", "width", "height", "cull_ms_median", "shade_ms_median", "total_ms_median", "max_abs_error_vs_brute"] {
+        assert!(header.contains(&c), "CSV lacks {c}: {header:?}");
+    }
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4, "2 counts x 2 modes: {rows:?}");
+    let err = header.iter().position(|c| *c == "max_abs_error_vs_brute").unwrap();
+    for r in rows.iter().filter(|r| r[1] == "tiled") {
+        let e: f64 = r[err].parse().expect("tiled rows compare with brute force");
+        assert!(e <= 1e-6, "tiled vs brute {e}");
+    }
+    let img = image::open(&plot).expect("plot PNG");
+    assert!(img.width() > 100);
+}

@@ -173,6 +173,26 @@ fn sixty_five_thousand_lights_tiled_equals_brute_force() {
 }
 
 #[test]
+fn a_tile_reached_by_every_one_of_65537_lights_loses_none() {
+    // epsilon 0: no cut-off, so every light is in every tile's list: more
+    // loop iterations than llvmpipe's 65535 unless the tiled loop takes four
+    // lights per iteration, as it does past TILE_QUAD_THRESHOLD.
+    with_gpu("many_lights_full_tiles", |ctx| {
+        let mut scene = load("bench/many_lights.json", Some([32, 18]));
+        let tiled = render(ctx, &with_culling(&scene, Culling::Tiled, Some(0.0)), PipelineKind::Specialized);
+        let brute = render(ctx, &with_culling(&scene, Culling::Brute, Some(0.0)), PipelineKind::Specialized);
+        let d = diff(&tiled.pixels, &brute.pixels);
+        let g = tiled.gbuffer.as_ref().expect("G-buffer");
+        let stats = check::compare(&tiled.pixels, &check::reference_image(&scene.lighting, g), g);
+        eprintln!("65537 lights in every tile, 32x18: tiled vs brute {d:.3e}, vs float64 {:.3e}", stats.max_abs);
+        assert!(d <= 1e-6, "tiled differs from brute force by {d}");
+        // Every pixel sums 65537 float32 terms here (no cut-off): rounding
+        // accumulates past the 1e-5 of the cut scenes.
+        assert!(stats.max_abs <= 1e-4 && stats.non_finite == 0, "{stats:?}");
+    });
+}
+
+#[test]
 fn tile_lists_hold_only_the_lights_that_reach_them() {
     with_gpu("many_lights_tile_lists", |ctx| {
         let scene = load("tests/many_lights.json", None);

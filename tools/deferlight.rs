@@ -89,6 +89,10 @@ struct BenchArgs {
     /// takes longer than this many seconds.
     #[arg(long, default_value_t = 20.0)]
     brute_limit_s: f64,
+    /// Light-count sweep: scale every cut-off radius by sqrt(first count / N)
+    /// so that the lights per tile stay about constant while N grows.
+    #[arg(long)]
+    constant_tile_load: bool,
     /// Light-count sweep: write the plot (time against lights, log-log) as PNG.
     #[arg(long)]
     plot: Option<PathBuf>,
@@ -393,6 +397,7 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
         runs,
         warmup: args.warmup,
         brute_limit_ms: args.brute_limit_s * 1e3,
+        constant_tile_load: args.constant_tile_load,
     };
     let ctx = context(&args.device, false)?;
     let device = ctx.device_name();
@@ -430,7 +435,11 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
         std::fs::write(p, sweep::csv(&rows)).with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.plot {
-        let title = format!("{}: many-light passes against light count", scene_name(path));
+        let title = format!(
+            "{}: many-light passes against light count{}",
+            scene_name(path),
+            if args.constant_tile_load { " (constant lights per tile)" } else { "" }
+        );
         sweep::plot(p, &rows, &title)?;
         println!("wrote {}", p.display());
     }

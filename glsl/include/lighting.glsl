@@ -250,10 +250,9 @@ vec4 light_surface(Surface s) {
     vec3 secondary = vec3(0.0);
     vec3 VE = to_viewer(s);
 #if MANY_LIGHTS
-    // Four lights per iteration: llvmpipe ends a loop after 65535 iterations
-    // (counting those of the loops inside it; its guard against endless
-    // loops), which would silently drop the lights beyond. MAX_MANY_LIGHTS / 4
-    // stays below that.
+    // Four lights per iteration: llvmpipe ends a shader's loops after 65535
+    // iterations in all (its guard against endless loops), which would
+    // silently drop the lights beyond; MAX_MANY_LIGHTS / 4 stays below it.
     for (uint block = 0u; block < LIGHT_COUNT; block += 4u) {
         [[unroll]] for (uint k = 0u; k < 4u; ++k) {
             if (block + k < LIGHT_COUNT) add_light(block + k, s, VE, primary, secondary);

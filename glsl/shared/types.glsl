@@ -96,6 +96,7 @@ struct GbufGlobals {
 #ifndef MANY_MASK_WORDS
 #define MANY_MASK_WORDS (MAX_MANY_LIGHTS / 32u)
 #define MANY_SUMMARY_WORDS (MAX_MANY_LIGHTS / 1024u)
+#define MANY_QUAD 1
 #endif
 
 #ifndef POS_FMT

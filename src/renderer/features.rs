@@ -370,6 +370,8 @@ impl Features {
             let words = self.many_capacity.div_ceil(32);
             set("MANY_MASK_WORDS", format!("{words}u"));
             set("MANY_SUMMARY_WORDS", format!("{}u", words.div_ceil(32)));
+            let quad = self.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD;
+            set("MANY_QUAD", (quad as u32).to_string());
         }
         if self.specialized && self.many.is_some() {
             let (any, all) = kinds_any_all(&self.light_kinds);

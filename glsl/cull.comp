@@ -47,7 +47,7 @@ bool light_reaches(uint i, vec3 lo, vec3 hi) {
         vec3 d = max(max(lo - pos, pos - hi), vec3(0.0));
         if (safe_length(d) > sp.z * (1.0 + 1e-5)) return false;
     }
-    if (IS_SPOT(i)) {
+    if (IS_SPOT(i) && (uint(sp.w) & LIGHT_CONE) != 0u) {
         // Cone against the box's bounding sphere (a cone narrower than 89
         // degrees; wider ones are only tested by the sphere): the sphere is
         // outside the cone when its center is farther than its radius from

@@ -19,10 +19,16 @@ pub struct GpuLight {
     pub spot_direction: [f32; 4],
     /// k0, k1, k2, spot exponent.
     pub attenuation: [f32; 4],
-    /// x: 1 for a spot light (cutoff != 180); y: sin²(cutoff).
+    /// x: 1 for a spot or Warn light (a directional factor applies);
+    /// y: sin²(cutoff); z: many-light cut-off radius; w: flags (1 cone,
+    /// 2 clamped attenuation, 4 flaps).
     pub spot: [f32; 4],
+    /// Warn flaps: world-space lower corner (−inf: open side).
+    pub flap_min: [f32; 4],
+    /// Warn flaps: world-space upper corner (+inf: open side).
+    pub flap_max: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuLight>() == 112);
+const _: () = assert!(std::mem::size_of::<GpuLight>() == 144);
 
 /// Scene-wide inputs of the lighting pass.
 #[repr(C)]
@@ -43,8 +49,10 @@ pub struct ShadeGlobals {
     /// Many-light mode: light count, mask words per tile, tiles across,
     /// summary words per tile.
     pub many: [u32; 4],
+    /// x: specular model (0 Blinn, 1 Phong).
+    pub ext: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<ShadeGlobals>() == 112);
+const _: () = assert!(std::mem::size_of::<ShadeGlobals>() == 128);
 
 /// The lighting pass's uniform block.
 #[repr(C)]
@@ -56,8 +64,10 @@ pub struct ShadeUniforms {
     pub lights: [GpuLight; crate::shader_defs::MAX_GL_LIGHTS as usize],
     /// Clip to eye space (column-major), for positions rebuilt from depth.
     pub inv_projection: [f32; 16],
+    /// Eye to world space (column-major), for Warn flaps.
+    pub eye_to_world: [f32; 16],
 }
-const _: () = assert!(std::mem::size_of::<ShadeUniforms>() == 112 + 8 * 112 + 64);
+const _: () = assert!(std::mem::size_of::<ShadeUniforms>() == 128 + 8 * 144 + 2 * 64);
 
 /// One GL material face.
 #[repr(C)]

@@ -16,6 +16,7 @@
 pub mod bench;
 pub mod error;
 pub mod gpu_types;
+pub mod labels;
 pub mod lighting;
 pub mod renderer;
 /// Error against run time of every G-buffer and shader-math variant (`deferlight report`).

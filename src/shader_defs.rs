@@ -39,8 +39,8 @@ pub const BINDING_SHADE_LIGHTS: u32 = BINDING_SHADE_DEPTH + 1;
 /// Lighting and culling passes, tiled mode: the per-tile light masks (a
 /// storage buffer).
 pub const BINDING_SHADE_TILES: u32 = BINDING_SHADE_LIGHTS + 1;
-/// Texels per light in many-light mode (the seven vec4 of `GpuLight`).
-pub const LIGHT_TEXELS: u32 = 7;
+/// Texels per light in many-light mode (the nine vec4 of `GpuLight`).
+pub const LIGHT_TEXELS: u32 = 9;
 /// Texels per material pair in the table: front then back, five each
 /// (ambient, diffuse, specular, emission, (shininess, 0, 0, 0)).
 pub const MATERIAL_TABLE_TEXELS: u32 = 10;

@@ -175,7 +175,15 @@ pub fn run(
                         (e, mean)
                     }
                 };
-                rows.push(row(n, mode, [width, height], &samples, error, tile_mean, over)?);
+                rows.push(row(
+                    n,
+                    mode,
+                    [width, height],
+                    &samples,
+                    error,
+                    tile_mean,
+                    over,
+                )?);
             }
         }
     }
@@ -261,7 +269,8 @@ pub fn csv(rows: &[SweepRow]) -> String {
             r.total_ms.median,
             r.total_ms.p10,
             r.total_ms.p90,
-            r.max_abs_error_vs_brute.map_or(String::new(), |e| format!("{e:.3e}")),
+            r.max_abs_error_vs_brute
+                .map_or(String::new(), |e| format!("{e:.3e}")),
             opt(r.tile_lights_mean, 1),
             r.over_limit
         );
@@ -280,14 +289,21 @@ pub fn markdown(rows: &[SweepRow], device: &str, limit_ms: f64) -> String {
     let mut stopped_note = Vec::new();
     for t in rows.iter().filter(|r| r.mode == Culling::Tiled) {
         let brute = rows.iter().find(|b| {
-            b.mode == Culling::Brute && b.lights == t.lights && b.width == t.width && b.height == t.height
+            b.mode == Culling::Brute
+                && b.lights == t.lights
+                && b.width == t.width
+                && b.height == t.height
         });
         let (bt, speed) = match brute {
             Some(b) => (
                 format!(
                     "{:.1}{}",
                     b.total_ms.median,
-                    if b.over_limit { " (1 frame, over the limit)" } else { "" }
+                    if b.over_limit {
+                        " (1 frame, over the limit)"
+                    } else {
+                        ""
+                    }
                 ),
                 format!("{:.1}×", b.total_ms.median / t.total_ms.median),
             ),
@@ -314,7 +330,8 @@ pub fn markdown(rows: &[SweepRow], device: &str, limit_ms: f64) -> String {
             t.shade_ms.median,
             speed,
             opt(t.tile_lights_mean, 1),
-            t.max_abs_error_vs_brute.map_or("–".into(), |e| format!("{e:.1e}")),
+            t.max_abs_error_vs_brute
+                .map_or("–".into(), |e| format!("{e:.1e}")),
         );
     }
     if !stopped_note.is_empty() {
@@ -332,8 +349,14 @@ pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
         path: path.to_path_buf(),
         reason,
     };
-    draw(&mut buf, (w, h), rows, title, crate::report::plot::font_loaded())
-        .map_err(|e| fail(e.to_string()))?;
+    draw(
+        &mut buf,
+        (w, h),
+        rows,
+        title,
+        crate::report::plot::font_loaded(),
+    )
+    .map_err(|e| fail(e.to_string()))?;
     let img = image::RgbImage::from_raw(w, h, buf)
         .ok_or_else(|| fail("plot buffer has the wrong size".into()))?;
     img.save_with_format(path, image::ImageFormat::Png)
@@ -342,7 +365,13 @@ pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
 
 type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
-fn draw(buf: &mut [u8], size: (u32, u32), rows: &[SweepRow], title: &str, text: bool) -> DrawResult {
+fn draw(
+    buf: &mut [u8],
+    size: (u32, u32),
+    rows: &[SweepRow],
+    title: &str,
+    text: bool,
+) -> DrawResult {
     let root = BitMapBackend::with_buffer(buf, size).into_drawing_area();
     root.fill(&WHITE)?;
     let xs = rows.iter().map(|r| r.lights as f64);
@@ -403,7 +432,9 @@ fn draw(buf: &mut [u8], size: (u32, u32), rows: &[SweepRow], title: &str, text: 
         let line = chart.draw_series(LineSeries::new(pts.clone(), style))?;
         if text {
             line.label(format!("{} {}x{}", name(*mode), res[0], res[1]))
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3)));
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3))
+                });
         }
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
     }

@@ -15,9 +15,7 @@ const HOST_TID: u32 = 2;
 /// end: frame k starts where frame k − 1's wall time ended. `label` names the
 /// process (e.g. the scene and device).
 pub fn chrome_trace(label: &str, frames: &[PassTimings]) -> String {
-    let meta = |tid: u32, name: &str| {
-        json!({"name": "thread_name", "ph": "M", "pid": PID, "tid": tid, "args": {"name": name}})
-    };
+    let meta = |tid: u32, name: &str| json!({"name": "thread_name", "ph": "M", "pid": PID, "tid": tid, "args": {"name": name}});
     let mut events: Vec<Value> = vec![
         json!({"name": "process_name", "ph": "M", "pid": PID, "tid": GPU_TID, "args": {"name": label}}),
         meta(GPU_TID, "GPU (timestamp queries)"),

@@ -255,7 +255,12 @@ fn many_light_render_traces_its_passes() {
     );
     let t = text(&o);
     assert!(o.status.success(), "render failed:\n{t}");
-    for w in ["culling pass:", "lighting pass:", "Tiled culling", "float64 reference: max abs error"] {
+    for w in [
+        "culling pass:",
+        "lighting pass:",
+        "Tiled culling",
+        "float64 reference: max abs error",
+    ] {
         assert!(t.contains(w), "output lacks {w:?}:\n{t}");
     }
     let v: serde_json::Value =
@@ -267,21 +272,46 @@ fn many_light_render_traces_its_passes() {
         .filter(|e| e["ph"] == "X")
         .map(|e| e["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names.iter().filter(|n| **n == "cull").count(), 2, "{names:?}");
+    assert_eq!(
+        names.iter().filter(|n| **n == "cull").count(),
+        2,
+        "{names:?}"
+    );
     // Brute force has no culling pass; --epsilon outside [0, 1) is refused.
     let o = deferlight(
-        &["render", "assets/tests/many_lights.json", "-o", out.to_str().unwrap(), "--culling", "brute"],
+        &[
+            "render",
+            "assets/tests/many_lights.json",
+            "-o",
+            out.to_str().unwrap(),
+            "--culling",
+            "brute",
+        ],
         &[],
     );
     let t = text(&o);
     assert!(o.status.success() && !t.contains("culling pass:"), "{t}");
     let o = deferlight(
-        &["render", "assets/tests/many_lights.json", "-o", out.to_str().unwrap(), "--epsilon", "2"],
+        &[
+            "render",
+            "assets/tests/many_lights.json",
+            "-o",
+            out.to_str().unwrap(),
+            "--epsilon",
+            "2",
+        ],
         &[],
     );
     assert_clean_failure(&o, &["--epsilon"]);
     let o = deferlight(
-        &["render", "assets/tests/directional.json", "-o", out.to_str().unwrap(), "--culling", "brute"],
+        &[
+            "render",
+            "assets/tests/directional.json",
+            "-o",
+            out.to_str().unwrap(),
+            "--culling",
+            "brute",
+        ],
         &[],
     );
     assert_clean_failure(&o, &["many_lights"]);
@@ -318,12 +348,24 @@ fn light_count_sweep_writes_csv_and_plot() {
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    for c in ["lights", "mode", "width", "height", "cull_ms_median", "shade_ms_median", "total_ms_median", "max_abs_error_vs_brute"] {
+    for c in [
+        "lights",
+        "mode",
+        "width",
+        "height",
+        "cull_ms_median",
+        "shade_ms_median",
+        "total_ms_median",
+        "max_abs_error_vs_brute",
+    ] {
         assert!(header.contains(&c), "CSV lacks {c}: {header:?}");
     }
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 4, "2 counts x 2 modes: {rows:?}");
-    let err = header.iter().position(|c| *c == "max_abs_error_vs_brute").unwrap();
+    let err = header
+        .iter()
+        .position(|c| *c == "max_abs_error_vs_brute")
+        .unwrap();
     for r in rows.iter().filter(|r| r[1] == "tiled") {
         let e: f64 = r[err].parse().expect("tiled rows compare with brute force");
         assert!(e <= 1e-6, "tiled vs brute {e}");

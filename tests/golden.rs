@@ -1,7 +1,9 @@
-//! Golden image of the default scene at 320×180: the 8-bit render must match
-//! `tests/golden/default_320x180.png` (regenerate with
-//! `deferlight render --width 320 --height 180 -o tests/golden/default_320x180.png`
-//! after an intended change, and say why in the commit). Tolerance: at most
+//! Golden images: the default scene at 320×180 must match
+//! `tests/golden/default_320x180.png`, and the lecture notes' figures
+//! (`assets/figures/*.json`) at 400×200 `tests/golden/<figure>_400x200.png`
+//! (regenerate with e.g. `deferlight render --width 320 --height 180 -o
+//! tests/golden/default_320x180.png` after an intended change, and say why in
+//! the commit). Tolerance: at most
 //! 0.5% of pixels may differ by more than 2/255 in any channel (rasterization
 //! and transcendental functions differ slightly between drivers). On failure,
 //! `-actual` and `-diff` images are written next to the golden one.
@@ -17,18 +19,41 @@ const MAX_SHARE: f64 = 0.005;
 
 #[test]
 fn default_scene_matches_its_golden_image() {
+    matches_golden("assets/default.json", "default", [320, 180]);
+}
+
+#[test]
+fn attenuation_grid_figure_matches_its_golden_image() {
+    matches_golden(
+        "assets/figures/attenuation_grid.json",
+        "attenuation_grid",
+        [400, 200],
+    );
+}
+
+#[test]
+fn phong_grid_figure_matches_its_golden_image() {
+    matches_golden("assets/figures/phong_grid.json", "phong_grid", [400, 200]);
+}
+
+#[test]
+fn warn_figure_matches_its_golden_image() {
+    matches_golden("assets/figures/warn.json", "warn", [400, 200]);
+}
+
+fn matches_golden(scene_file: &str, stem: &str, [w, h]: [u32; 2]) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let golden_path = root.join("tests/golden/default_320x180.png");
+    let name = format!("{stem}_{w}x{h}");
+    let golden_path = root.join(format!("tests/golden/{name}.png"));
     let golden = image::open(&golden_path)
         .unwrap_or_else(|e| panic!("{}: {e}", golden_path.display()))
         .to_rgba8();
     let overrides = LoadOverrides {
-        width: Some(320),
-        height: Some(180),
+        width: Some(w),
+        height: Some(h),
     };
-    let scene =
-        scene::load_with(&root.join("assets/default.json"), &overrides).expect("default scene");
-    common::with_gpu("default_scene_matches_its_golden_image", |ctx| {
+    let scene = scene::load_with(&root.join(scene_file), &overrides).expect("scene");
+    common::with_gpu(&format!("{name} matches its golden image"), |ctx| {
         let mut r = Renderer::new(ctx, &scene).expect("renderer");
         let frame = r.render(RenderOptions::default()).expect("frame");
         let actual: Vec<u8> = frame
@@ -58,7 +83,7 @@ fn default_scene_matches_its_golden_image() {
         println!("golden: {off} pixels ({:.3}%) differ by more than {LEVELS}/255; largest difference {worst}/255", share * 100.0);
         if share > MAX_SHARE {
             let save = |suffix: &str, bytes: Vec<u8>| {
-                let p = golden_path.with_file_name(format!("default_320x180-{suffix}.png"));
+                let p = golden_path.with_file_name(format!("{name}-{suffix}.png"));
                 image::RgbaImage::from_raw(frame.width, frame.height, bytes)
                     .unwrap()
                     .save(&p)

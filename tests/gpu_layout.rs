@@ -98,6 +98,8 @@ fn light_and_globals_offsets_match_the_lighting_shader() {
             ("spot_direction", offset_of!(GpuLight, spot_direction)),
             ("attenuation", offset_of!(GpuLight, attenuation)),
             ("spot", offset_of!(GpuLight, spot)),
+            ("flap_min", offset_of!(GpuLight, flap_min)),
+            ("flap_max", offset_of!(GpuLight, flap_max)),
         ],
     );
     check(
@@ -110,6 +112,8 @@ fn light_and_globals_offsets_match_the_lighting_shader() {
             ("fog_params", offset_of!(ShadeGlobals, fog_params)),
             ("model", offset_of!(ShadeGlobals, model)),
             ("fog_mode", offset_of!(ShadeGlobals, fog_mode)),
+            ("many", offset_of!(ShadeGlobals, many)),
+            ("ext", offset_of!(ShadeGlobals, ext)),
         ],
     );
     check(
@@ -119,6 +123,7 @@ fn light_and_globals_offsets_match_the_lighting_shader() {
             ("g", offset_of!(ShadeUniforms, globals)),
             ("lights", offset_of!(ShadeUniforms, lights)),
             ("inv_projection", offset_of!(ShadeUniforms, inv_projection)),
+            ("eye_to_world", offset_of!(ShadeUniforms, eye_to_world)),
         ],
     );
 }

@@ -11,7 +11,9 @@ use deferlight::renderer::{check, Frame, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::{self, LoadOverrides, Scene};
 
 fn asset(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets").join(rel)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets")
+        .join(rel)
 }
 
 fn load(rel: &str, size: Option<[u32; 2]>) -> Scene {
@@ -50,7 +52,9 @@ fn error_vs_cut_reference(scene: &Scene, frame: &Frame) -> (f64, f64, usize) {
     let reference = check::reference_for(scene, g);
     let (mut worst, mut excess, mut boundary) = (0.0f64, 0.0f64, 0);
     for (i, (p, r)) in frame.pixels.iter().zip(&reference).enumerate() {
-        let e = (0..4).map(|c| (p[c] as f64 - r[c]).abs()).fold(0.0, f64::max);
+        let e = (0..4)
+            .map(|c| (p[c] as f64 - r[c]).abs())
+            .fold(0.0, f64::max);
         assert!(e.is_finite(), "pixel {i} is not finite");
         worst = worst.max(e);
         let near = g.point(i).map_or(0, |pt| {
@@ -82,9 +86,21 @@ fn tiled_equals_brute_force_and_both_match_the_float64_reference() {
     with_gpu("many_lights_tiled_vs_brute", |ctx| {
         let scene = load("tests/many_lights.json", None);
         assert_eq!(scene.lighting.lights.len(), 304);
-        let tiled = render(ctx, &with_culling(&scene, Culling::Tiled, None), PipelineKind::Specialized);
-        let brute = render(ctx, &with_culling(&scene, Culling::Brute, None), PipelineKind::Specialized);
-        let general = render(ctx, &with_culling(&scene, Culling::Tiled, None), PipelineKind::General);
+        let tiled = render(
+            ctx,
+            &with_culling(&scene, Culling::Tiled, None),
+            PipelineKind::Specialized,
+        );
+        let brute = render(
+            ctx,
+            &with_culling(&scene, Culling::Brute, None),
+            PipelineKind::Specialized,
+        );
+        let general = render(
+            ctx,
+            &with_culling(&scene, Culling::Tiled, None),
+            PipelineKind::General,
+        );
         let d = diff(&tiled.pixels, &brute.pixels);
         let dg = diff(&tiled.pixels, &general.pixels);
         let g = tiled.gbuffer.as_ref().expect("G-buffer");
@@ -108,13 +124,25 @@ fn the_cut_off_costs_at_most_epsilon_per_culled_light() {
         let scene = load("tests/many_lights.json", None);
         let eps = scene.many_lights.expect("many").epsilon;
         assert_eq!(eps, cutoff::DEFAULT_EPSILON);
-        let cut = render(ctx, &with_culling(&scene, Culling::Brute, None), PipelineKind::Specialized);
-        let uncut = render(ctx, &with_culling(&scene, Culling::Brute, Some(0.0)), PipelineKind::Specialized);
+        let cut = render(
+            ctx,
+            &with_culling(&scene, Culling::Brute, None),
+            PipelineKind::Specialized,
+        );
+        let uncut = render(
+            ctx,
+            &with_culling(&scene, Culling::Brute, Some(0.0)),
+            PipelineKind::Specialized,
+        );
         let g = uncut.gbuffer.as_ref().expect("G-buffer");
         // Uncut GPU against the uncut float64 reference: the many-light pass itself.
         let full = check::reference_image(&scene.lighting, g);
         let accuracy = check::compare(&uncut.pixels, &full, g);
-        assert!(accuracy.max_abs <= 1e-5, "uncut vs reference {:?}", accuracy);
+        assert!(
+            accuracy.max_abs <= 1e-5,
+            "uncut vs reference {:?}",
+            accuracy
+        );
         let radii = cutoff::radii(&scene.lighting.lights, eps);
         let (mut worst_ratio, mut culled_pixels, mut changed) = (0.0f64, 0, 0);
         for i in 0..cut.pixels.len() {
@@ -150,7 +178,10 @@ fn the_cut_off_costs_at_most_epsilon_per_culled_light() {
              worst change / (eps x culled lights) = {worst_ratio:.3}; uncut vs float64 {:.3e}",
             accuracy.max_abs
         );
-        assert!(culled_pixels > 3000 && changed > 100, "the test must exercise the cut-off");
+        assert!(
+            culled_pixels > 3000 && changed > 100,
+            "the test must exercise the cut-off"
+        );
     });
 }
 
@@ -159,8 +190,16 @@ fn sixty_five_thousand_lights_tiled_equals_brute_force() {
     with_gpu("many_lights_65536", |ctx| {
         let scene = load("bench/many_lights.json", Some([64, 36]));
         assert_eq!(scene.lighting.lights.len(), 65537);
-        let tiled = render(ctx, &with_culling(&scene, Culling::Tiled, None), PipelineKind::Specialized);
-        let brute = render(ctx, &with_culling(&scene, Culling::Brute, None), PipelineKind::Specialized);
+        let tiled = render(
+            ctx,
+            &with_culling(&scene, Culling::Tiled, None),
+            PipelineKind::Specialized,
+        );
+        let brute = render(
+            ctx,
+            &with_culling(&scene, Culling::Brute, None),
+            PipelineKind::Specialized,
+        );
         let d = diff(&tiled.pixels, &brute.pixels);
         let (worst, excess, boundary) = error_vs_cut_reference(&scene, &tiled);
         eprintln!(
@@ -168,7 +207,10 @@ fn sixty_five_thousand_lights_tiled_equals_brute_force() {
              {excess:.3e} beyond the allowance for {boundary} pixels with a light at its cut-off boundary"
         );
         assert!(d <= 1e-6, "tiled differs from brute force by {d}");
-        assert!(excess <= 1e-5, "vs the float64 reference: {excess} beyond the boundary allowance");
+        assert!(
+            excess <= 1e-5,
+            "vs the float64 reference: {excess} beyond the boundary allowance"
+        );
     });
 }
 
@@ -178,13 +220,28 @@ fn a_tile_reached_by_every_one_of_65537_lights_loses_none() {
     // loop iterations than llvmpipe's 65535 unless the tiled loop takes four
     // lights per iteration, as it does past TILE_QUAD_THRESHOLD.
     with_gpu("many_lights_full_tiles", |ctx| {
-        let mut scene = load("bench/many_lights.json", Some([32, 18]));
-        let tiled = render(ctx, &with_culling(&scene, Culling::Tiled, Some(0.0)), PipelineKind::Specialized);
-        let brute = render(ctx, &with_culling(&scene, Culling::Brute, Some(0.0)), PipelineKind::Specialized);
+        let scene = load("bench/many_lights.json", Some([32, 18]));
+        let tiled = render(
+            ctx,
+            &with_culling(&scene, Culling::Tiled, Some(0.0)),
+            PipelineKind::Specialized,
+        );
+        let brute = render(
+            ctx,
+            &with_culling(&scene, Culling::Brute, Some(0.0)),
+            PipelineKind::Specialized,
+        );
         let d = diff(&tiled.pixels, &brute.pixels);
         let g = tiled.gbuffer.as_ref().expect("G-buffer");
-        let stats = check::compare(&tiled.pixels, &check::reference_image(&scene.lighting, g), g);
-        eprintln!("65537 lights in every tile, 32x18: tiled vs brute {d:.3e}, vs float64 {:.3e}", stats.max_abs);
+        let stats = check::compare(
+            &tiled.pixels,
+            &check::reference_image(&scene.lighting, g),
+            g,
+        );
+        eprintln!(
+            "65537 lights in every tile, 32x18: tiled vs brute {d:.3e}, vs float64 {:.3e}",
+            stats.max_abs
+        );
         assert!(d <= 1e-6, "tiled differs from brute force by {d}");
         // Every pixel sums 65537 float32 terms here (no cut-off): rounding
         // accumulates past the 1e-5 of the cut scenes.
@@ -208,7 +265,8 @@ fn tile_lists_hold_only_the_lights_that_reach_them() {
         assert!(counts.iter().all(|c| *c < n / 2), "{counts:?}");
         assert!(counts.iter().any(|c| *c > 1), "{counts:?}");
         // Brute force has no culling pass.
-        let mut b = Renderer::new(ctx, &with_culling(&scene, Culling::Brute, None)).expect("renderer");
+        let mut b =
+            Renderer::new(ctx, &with_culling(&scene, Culling::Brute, None)).expect("renderer");
         let tb = b.render_timed().expect("frame");
         assert!(tb.cull_ms.is_none() && tb.spans[1].is_none());
         assert!(b.tile_light_counts().expect("ok").is_none());
@@ -224,7 +282,8 @@ fn changing_lights_and_epsilon_between_frames() {
         // Fewer lights of the same kinds: allowed, and equal to a fresh renderer.
         let mut fewer = scene.clone();
         fewer.lighting.lights.truncate(150);
-        r.set_lighting(fewer.lighting.clone()).expect("fewer lights");
+        r.set_lighting(fewer.lighting.clone())
+            .expect("fewer lights");
         r.set_epsilon(1.0 / 128.0).expect("epsilon");
         let a = r.render(RenderOptions::default()).expect("frame");
         fewer.many_lights.as_mut().expect("many").epsilon = 1.0 / 128.0;
@@ -249,7 +308,11 @@ fn the_trace_file_has_every_pass_of_every_frame() {
         let v: serde_json::Value = serde_json::from_str(&text).expect("JSON");
         let events = v["traceEvents"].as_array().expect("traceEvents");
         let complete: Vec<_> = events.iter().filter(|e| e["ph"] == "X").collect();
-        assert_eq!(complete.len(), 3 * 4, "a frame event and three passes per frame");
+        assert_eq!(
+            complete.len(),
+            3 * 4,
+            "a frame event and three passes per frame"
+        );
         for e in &complete {
             for key in ["name", "ts", "dur", "pid", "tid"] {
                 assert!(!e[key].is_null(), "{key} missing in {e}");
@@ -337,4 +400,3 @@ fn scene_file_errors_name_the_field() {
     assert_eq!(s.lighting.lights, again.lighting.lights);
     std::fs::remove_dir_all(&dir).ok();
 }
-

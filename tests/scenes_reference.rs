@@ -30,7 +30,7 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
         .map_err(|e| format!("render: {e}"))?;
     let g = frame.gbuffer.as_ref().expect("asked for the G-buffer");
     gbuffer_materials_come_from_the_scene(&scene, g)?;
-    let reference = check::reference_image(&scene.lighting, g);
+    let reference = check::reference_for(&scene, g);
     let s = check::compare(&frame.pixels, &reference, g);
     let line = format!(
         "max abs {:.2e} over {} lit of {} pixels (worst at pixel {}: gpu {:?} vs ref {:?})",

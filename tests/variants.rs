@@ -33,6 +33,11 @@ fn every_variant_stays_within_its_documented_bound() {
         let mut rows = Vec::new();
         for path in test_scenes() {
             let scene = scene::load_with(&path, &small).unwrap();
+            if scene.many_lights.is_some() {
+                // The report covers GL mode (tests/many_lights.rs covers the rest).
+                assert!(run_scene(ctx, "many", &scene, &variants, 1, 0, |_| {}).is_err());
+                continue;
+            }
             let name = path.file_stem().unwrap().to_string_lossy().into_owned();
             rows.extend(
                 run_scene(ctx, &name, &scene, &variants, 1, 0, |_| {}).expect("report rows"),

@@ -167,6 +167,11 @@ struct RenderArgs {
     /// `many_lights.epsilon`; 0: no cut-off).
     #[arg(long)]
     epsilon: Option<f64>,
+    /// Draw text labels at world positions onto the PNG (a labels file:
+    /// {"labels": [{"at": [x, y, z], "text": "..."}]}), e.g. the parameters
+    /// under the spheres of assets/figures/*.json.
+    #[arg(long)]
+    labels: Option<PathBuf>,
     /// Write a Chrome trace-event file of the passes (chrome://tracing, Perfetto).
     #[arg(long)]
     trace: Option<PathBuf>,
@@ -402,7 +407,11 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
     let ctx = context(&args.device, false)?;
     let device = ctx.device_name();
     println!("device: {device}");
-    println!("scene: {} ({} lights)", path.display(), scene.lighting.lights.len());
+    println!(
+        "scene: {} ({} lights)",
+        path.display(),
+        scene.lighting.lights.len()
+    );
     let steps = options.resolutions.len() * options.counts.len() * options.modes.len();
     let bar = deferlight::report::table::progress(steps as u64, "light-count sweep");
     let rows = sweep::run(&ctx, &scene, &options, |what| {
@@ -423,7 +432,11 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
             r.total_ms.median,
             r.max_abs_error_vs_brute
                 .map_or(String::new(), |e| format!("  vs brute {e:.1e}")),
-            if r.over_limit { "  (over the limit: brute force stops here)" } else { "" }
+            if r.over_limit {
+                "  (over the limit: brute force stops here)"
+            } else {
+                ""
+            }
         );
     }
     let md = sweep::markdown(&rows, &device, options.brute_limit_ms);
@@ -438,7 +451,11 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
         let title = format!(
             "{}: many-light passes against light count{}",
             scene_name(path),
-            if args.constant_tile_load { " (constant lights per tile)" } else { "" }
+            if args.constant_tile_load {
+                " (constant lights per tile)"
+            } else {
+                ""
+            }
         );
         sweep::plot(p, &rows, &title)?;
         println!("wrote {}", p.display());
@@ -582,6 +599,15 @@ fn render(args: RenderArgs) -> Result<()> {
     if args.frames == 0 {
         bail!("--frames must be at least 1");
     }
+    let labels = match &args.labels {
+        Some(p) => {
+            if output::OutputFormat::from_path(&args.output)? != output::OutputFormat::Png {
+                bail!("--labels draws onto an 8-bit image: the output must be .png");
+            }
+            Some(deferlight::labels::load(p)?)
+        }
+        None => None,
+    };
     let ctx = context(&args.device, args.validation)?;
     println!(
         "device: {}{}",
@@ -644,8 +670,22 @@ fn render(args: RenderArgs) -> Result<()> {
             "frame (record, submit, wait, read back): {:.3} ms",
             frame.timings.frame_ms
         );
-        output::save(&args.output, frame.width, frame.height, &frame.pixels)
-            .with_context(|| format!("writing {}", args.output.display()))?;
+        match &labels {
+            None => output::save(&args.output, frame.width, frame.height, &frame.pixels)
+                .with_context(|| format!("writing {}", args.output.display()))?,
+            Some(labels) => {
+                let mut rgba: Vec<u8> = frame
+                    .pixels
+                    .iter()
+                    .flat_map(|p| p.map(output::to_u8))
+                    .collect();
+                deferlight::labels::draw(&mut rgba, &scene, labels)?;
+                image::RgbaImage::from_raw(frame.width, frame.height, rgba)
+                    .context("image size")?
+                    .save_with_format(&args.output, image::ImageFormat::Png)
+                    .with_context(|| format!("writing {}", args.output.display()))?;
+            }
+        }
         println!("wrote {}", args.output.display());
         if let Some(g) = &frame.gbuffer {
             if args.dump_gbuffer {

@@ -8,6 +8,8 @@
 mod bench_scenes;
 #[path = "make_assets/default_scene.rs"]
 mod default_scene;
+#[path = "make_assets/figures.rs"]
+mod figures;
 #[path = "make_assets/gltf.rs"]
 mod gltf;
 #[path = "make_assets/json.rs"]
@@ -48,6 +50,9 @@ fn main() -> Result<()> {
     std::fs::create_dir_all(&bench)?;
     bench_scenes::write(&bench)?;
     many_scenes::write(&args.out)?;
+    let figures = args.out.join("figures");
+    std::fs::create_dir_all(&figures)?;
+    figures::write(&figures)?;
     eprintln!("wrote {}", args.out.display());
     Ok(())
 }

@@ -6,6 +6,7 @@ layout(set = 0, binding = BINDING_SHADE_UNIFORMS, std140) uniform Uniforms {
     ShadeGlobals g;
     GpuLight lights[MAX_GL_LIGHTS];
     mat4 inv_projection;  // clip to eye space, for positions rebuilt from depth
+    mat4 eye_to_world;    // for Warn flaps (world coordinates)
 };
 // Sampled with texelFetch: exact for float formats, and it reads every format
 // the encodings use (not all of them can be storage images).

@@ -24,6 +24,8 @@
 #define L_SPOT_DIRECTION(i) LIGHT_TEXEL(i, 4)
 #define L_ATTENUATION(i) LIGHT_TEXEL(i, 5)
 #define L_SPOT(i) LIGHT_TEXEL(i, 6)
+#define L_FLAP_MIN(i) LIGHT_TEXEL(i, 7)
+#define L_FLAP_MAX(i) LIGHT_TEXEL(i, 8)
 #else
 #define L_AMBIENT(i) lights[i].ambient
 #define L_DIFFUSE(i) lights[i].diffuse
@@ -32,6 +34,8 @@
 #define L_SPOT_DIRECTION(i) lights[i].spot_direction
 #define L_ATTENUATION(i) lights[i].attenuation
 #define L_SPOT(i) lights[i].spot
+#define L_FLAP_MIN(i) lights[i].flap_min
+#define L_FLAP_MAX(i) lights[i].flap_max
 #endif
 
 // Features: compile-time constants in a specialized variant (the driver's
@@ -51,6 +55,10 @@
 #define HAS_AMBIENT (SPEC_AMBIENT != 0)
 #define HAS_SPECULAR (SPEC_SPECULAR != 0)
 #define HAS_EMISSION (SPEC_EMISSION != 0)
+#define HAS_ATT_CLAMP (SPEC_ATT_CLAMP != 0)
+#define HAS_FLAPS (SPEC_FLAPS != 0)
+#define HAS_CONELESS (SPEC_CONELESS != 0)
+#define SPECULAR_PHONG (SPEC_PHONG != 0)
 #else
 #if !MANY_LIGHTS
 #define LIGHT_COUNT g.model.x
@@ -66,6 +74,10 @@
 #define HAS_AMBIENT true
 #define HAS_SPECULAR true
 #define HAS_EMISSION true
+#define HAS_ATT_CLAMP true
+#define HAS_FLAPS true
+#define HAS_CONELESS true
+#define SPECULAR_PHONG (g.ext.x != 0u)
 #endif
 
 // Many-light mode: the count comes from the uniforms; light kinds are read
@@ -173,10 +185,14 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
             // Capped where the denominator vanishes (k0 = 0 at d = 0), so that
             // att * 0 stays 0 instead of NaN; the clamped color is 1 there anyway.
             att = denominator > MIN_ATTENUATION_DENOMINATOR ? 1.0 / denominator : 1.0 / MIN_ATTENUATION_DENOMINATOR;
+            // The lecture notes' clamped attenuation.
+            if (HAS_ATT_CLAMP && (uint(L_SPOT(i).w) & LIGHT_CLAMP) != 0u) att = min(att, 1.0);
         }
     }
     float spot = 1.0;
     if (IS_SPOT(i)) {
+        // GL spot lights and Warn lights: dot+(-VP, L')^p inside the cone (a
+        // Warn light may have none).
         vec3 to_point = -VP;
         vec3 axis = L_SPOT_DIRECTION(i).xyz;
         float cos_cutoff = L_SPOT_DIRECTION(i).w;
@@ -184,14 +200,21 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
         // Inside the cone: angle <= cutoff, boundary included. Below 45 degrees
         // the test uses sin^2 of the angle (|to_point x axis|^2), which float32
         // resolves to about 1e-7 rad; cos(angle) near 1 only to about 3e-4 rad.
-        bool inside;
-        if (cos_cutoff > 0.70710678) {
-            vec3 x = cross(to_point, axis);
-            inside = c > 0.0 && dot(x, x) <= L_SPOT(i).y;
-        } else {
-            inside = c >= cos_cutoff;
+        bool inside = true;
+        if (!HAS_CONELESS || (uint(L_SPOT(i).w) & LIGHT_CONE) != 0u) {
+            if (cos_cutoff > 0.70710678) {
+                vec3 x = cross(to_point, axis);
+                inside = c > 0.0 && dot(x, x) <= L_SPOT(i).y;
+            } else {
+                inside = c >= cos_cutoff;
+            }
         }
         spot = inside ? cos_pow(to_point, axis, L_ATTENUATION(i).w) : 0.0;
+    }
+    // Warn flaps: nothing outside the light's world-space box (boundary included).
+    if (HAS_FLAPS && (uint(L_SPOT(i).w) & LIGHT_FLAPS) != 0u) {
+        vec3 W = (eye_to_world * vec4(P, 1.0)).xyz;
+        if (any(lessThan(W, L_FLAP_MIN(i).xyz)) || any(greaterThan(W, L_FLAP_MAX(i).xyz))) spot = 0.0;
     }
     return att * spot;
 }
@@ -214,9 +237,11 @@ void add_light(uint i, Surface s, vec3 VE, inout vec3 primary, inout vec3 second
     // inf, so saturate them before summing over lights.
     primary += clamp(k * lit, -COLOR_RANGE, COLOR_RANGE);
     if (HAS_SPECULAR) {
-        vec3 h = unit_or_zero(VP + VE);
         float f = ndl > 0.0 ? 1.0 : 0.0;
-        vec3 specular = f * cos_pow(s.n, h, s.shininess) * color_mul(s.specular.rgb, L_SPECULAR(i).rgb);
+        // GL's half vector, or the notes' reflection vector R = 2 (n.VP) n - VP.
+        float power = SPECULAR_PHONG ? cos_pow(2.0 * ndl * s.n - VP, VE, s.shininess)
+                                     : cos_pow(s.n, unit_or_zero(VP + VE), s.shininess);
+        vec3 specular = f * power * color_mul(s.specular.rgb, L_SPECULAR(i).rgb);
         secondary += clamp(k * specular, -COLOR_RANGE, COLOR_RANGE);
     }
 }
@@ -273,6 +298,11 @@ vec4 apply_fog(vec4 color, vec3 P) {
     float f;
     if (FOG_MODE == FOG_LINEAR) {
         f = (g.fog_params.y - z) * g.fog_params.w;
+    } else if (FOG_MODE == FOG_DEPTH_CUE) {
+        // Depth cueing (lecture notes): fog_params = (z_b, s_b,
+        // (s_f - s_b) / (z_f - z_b) in float64, s_f).
+        float s0 = g.fog_params.y + (z - g.fog_params.x) * g.fog_params.z;
+        f = clamp(s0, min(g.fog_params.y, g.fog_params.w), max(g.fog_params.y, g.fog_params.w));
     } else if (FOG_MODE == FOG_EXP) {
         f = exp(-g.fog_params.z * z);
     } else {

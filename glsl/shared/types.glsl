@@ -11,9 +11,17 @@ struct GpuLight {
     vec4 position;        // eye space; w == 0: directional, xyz towards the light
     vec4 spot_direction;  // xyz: unit spot direction; w: cos(cutoff) (computed in f64)
     vec4 attenuation;     // x, y, z: k0, k1, k2; w: spot exponent
-    vec4 spot;            // x: 1 for a spot light (cutoff != 180); y: sin^2(cutoff) (f64);
-                          // z: cut-off radius in many-light mode (+inf: never culled)
+    vec4 spot;            // x: 1 for a spot or Warn light (a directional factor applies);
+                          // y: sin^2(cutoff) (f64); z: cut-off radius in many-light mode
+                          // (+inf: never culled); w: flags LIGHT_CONE | LIGHT_CLAMP | LIGHT_FLAPS
+    vec4 flap_min;        // Warn flaps, world space (-inf: open side)
+    vec4 flap_max;        // (+inf: open side)
 };
+
+// GpuLight.spot.w flags.
+#define LIGHT_CONE 1u
+#define LIGHT_CLAMP 2u
+#define LIGHT_FLAPS 4u
 
 struct ShadeGlobals {
     vec4 scene_ambient;
@@ -23,6 +31,7 @@ struct ShadeGlobals {
     uvec4 model;          // light count, local viewer, two side, color control (0 single, 1 separate)
     uvec4 fog_mode;       // x: 0 none, 1 linear, 2 exp, 3 exp2; y: 0 eye_z, 1 eye distance; z, w: width, height
     uvec4 many;           // many-light mode: x: light count, y: mask words per tile, z: tiles across, w: summary words per tile
+    uvec4 ext;            // x: specular model (0 Blinn half vector, 1 Phong reflection vector)
 };
 
 // One GL material face.
@@ -58,6 +67,7 @@ struct GbufGlobals {
 #define FOG_LINEAR 1u
 #define FOG_EXP 2u
 #define FOG_EXP2 3u
+#define FOG_DEPTH_CUE 4u
 
 // G-buffer attachments. The host passes the layout of a pipeline variant as
 // GBUFFER_CHANNELS and one GB_<CHANNEL> index per channel it has (see

@@ -25,7 +25,12 @@ pub enum Reach {
 /// so a bound on any one of them alone would not bound the light.
 pub fn max_color(l: &Light) -> f64 {
     (0..3)
-        .map(|c| [l.ambient[c], l.diffuse[c], l.specular[c]].iter().map(|v| f64::from(*v).abs()).sum::<f64>())
+        .map(|c| {
+            [l.ambient[c], l.diffuse[c], l.specular[c]]
+                .iter()
+                .map(|v| f64::from(*v).abs())
+                .sum::<f64>()
+        })
         .fold(0.0f64, f64::max)
 }
 

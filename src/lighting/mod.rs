@@ -31,6 +31,33 @@ pub struct Light {
     pub spot_cutoff: f32,
     /// GL_CONSTANT/LINEAR/QUADRATIC_ATTENUATION: [k0, k1, k2], all >= 0.
     pub attenuation: [f32; 3],
+    /// The lecture notes' clamped attenuation `min(1, 1/(k0 + k1 d + k2 d²))`
+    /// (off: GL's).
+    pub attenuation_clamp: bool,
+    /// A Warn light (lecture notes): its direction is `spot_direction`, and
+    /// `spot_cutoff` stays 180 (the Warn cone replaces GL's).
+    pub warn: Option<Warn>,
+}
+
+/// The Warn model's light restrictions (lecture notes; `LIGHTING.md`,
+/// "Extensions"): `I_L = I_L' · dot⁺(−VP, L')^p`, nothing outside the cone,
+/// nothing outside the flaps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Warn {
+    /// Concentration exponent p (≥ 0).
+    pub exponent: f32,
+    /// Cone: the cutoff angle δ in degrees, in [0, 90]; `None`: no cone.
+    pub cone_deg: Option<f32>,
+    /// Flaps: per world axis x, y, z, the `[min, max]` the lit point must lie
+    /// in (boundary included); an infinite side is open, `None` an open axis.
+    pub flaps: [Option<[f32; 2]>; 3],
+}
+
+impl Warn {
+    /// Whether some flap restricts the light.
+    pub fn has_flaps(&self) -> bool {
+        self.flaps.iter().any(|f| f.is_some())
+    }
 }
 
 impl Light {
@@ -46,6 +73,8 @@ impl Light {
             spot_exponent: 0.0,
             spot_cutoff: 180.0,
             attenuation: [1.0, 0.0, 0.0],
+            attenuation_clamp: false,
+            warn: None,
         }
     }
 
@@ -93,6 +122,17 @@ pub enum ColorControl {
     SeparateSpecular,
 }
 
+/// Which vector the specular term measures against the normal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum SpecularModel {
+    /// GL's (Blinn's) half vector: `dot⁺(n, unit(VP + VE))^s`.
+    #[default]
+    Blinn,
+    /// The lecture notes' reflection vector: `dot⁺(R, VE)^s` with
+    /// `R = 2 dot(n, VP) n − VP`.
+    Phong,
+}
+
 /// The light model (`glLightModel`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightModel {
@@ -104,6 +144,8 @@ pub struct LightModel {
     pub two_side: bool,
     /// GL_LIGHT_MODEL_COLOR_CONTROL.
     pub color_control: ColorControl,
+    /// The specular model (the scene file's top-level `specular_model`).
+    pub specular_model: SpecularModel,
 }
 
 impl Default for LightModel {
@@ -113,6 +155,7 @@ impl Default for LightModel {
             local_viewer: false,
             two_side: false,
             color_control: ColorControl::Single,
+            specular_model: SpecularModel::Blinn,
         }
     }
 }
@@ -126,6 +169,10 @@ pub enum FogMode {
     Exp,
     /// `f = exp(-(density z)^2)`.
     Exp2,
+    /// Depth cueing (lecture notes): `f = s_b + (z − z_b)(s_f − s_b)/(z_f − z_b)`
+    /// clamped to `[min(s_f, s_b), max(s_f, s_b)]`, with `z_f = start`,
+    /// `z_b = end`, `s_f = front_scale`, `s_b = back_scale`.
+    DepthCue,
 }
 
 /// Which distance feeds the fog equation.
@@ -153,6 +200,10 @@ pub struct Fog {
     pub color: Rgba,
     /// Fog coordinate.
     pub coord: FogCoord,
+    /// Depth cueing: the scale at the front plane (`start`).
+    pub front_scale: f32,
+    /// Depth cueing: the scale at the back plane (`end`).
+    pub back_scale: f32,
 }
 
 impl Default for Fog {
@@ -165,6 +216,8 @@ impl Default for Fog {
             density: 1.0,
             color: [0.0, 0.0, 0.0, 0.0],
             coord: FogCoord::EyeZ,
+            front_scale: 1.0,
+            back_scale: 0.0,
         }
     }
 }
@@ -180,6 +233,9 @@ pub struct LightingParams {
     pub fog: Option<Fog>,
     /// Color of pixels with no geometry.
     pub background: Rgba,
+    /// Eye to world space (the inverse view), for Warn flaps, which are
+    /// given in world coordinates; `None`: eye space is world space.
+    pub eye_to_world: Option<glam::DMat4>,
 }
 
 /// Facing of the visible surface at a pixel.

@@ -15,7 +15,10 @@
 //! - Attenuation is 1 for directional lights; it is capped at
 //!   [`MAX_ATTENUATION`] so a zero denominator cannot make `inf · 0`.
 
-use super::{ColorControl, Facing, Fog, FogCoord, FogMode, Light, LightingParams, SurfacePoint};
+use super::{
+    ColorControl, Facing, Fog, FogCoord, FogMode, Light, LightingParams, SpecularModel,
+    SurfacePoint,
+};
 
 /// A 3-vector in float64.
 pub type Vec3 = [f64; 3];
@@ -51,6 +54,10 @@ pub struct Geometry {
     pub normal: Vec3,
     /// Direction to the viewer `VE`: `(0, 0, 1)`, or `unit(-P)` for a local viewer.
     pub to_viewer: Vec3,
+    /// `P` in world coordinates (for Warn flaps).
+    pub world: Vec3,
+    /// The specular model.
+    pub specular_model: SpecularModel,
 }
 
 /// How [`shade`] treats the stored normal.
@@ -153,10 +160,16 @@ pub fn geometry(point: &SurfacePoint, params: &LightingParams, normals: Normals)
     } else {
         [0.0, 0.0, 1.0]
     };
+    let world = match params.eye_to_world {
+        Some(m) => m.transform_point3(glam::DVec3::from(position)).to_array(),
+        None => position,
+    };
     Geometry {
         position,
         normal,
         to_viewer,
+        world,
+        specular_model: params.light_model.specular_model,
     }
 }
 
@@ -165,13 +178,20 @@ pub fn geometry(point: &SurfacePoint, params: &LightingParams, normals: Normals)
 pub fn light_contribution(light: &Light, g: &Geometry, point: &SurfacePoint) -> LightTerms {
     let m = &point.material;
     let (vp, distance) = direction_to_light(light, g.position);
-    let factor = attenuation(light, distance) * spot(light, vp);
+    let factor = attenuation(light, distance) * spot(light, vp) * flaps(light, g.world);
     let n_dot_vp = dot(g.normal, vp);
     let ambient = mul(rgb(m.ambient), rgb(light.ambient));
     let diffuse = scale(mul(rgb(m.diffuse), rgb(light.diffuse)), n_dot_vp.max(0.0));
     let specular = if n_dot_vp > 0.0 {
-        let h = unit(add(vp, g.to_viewer));
-        let power = pow_gl(dot_plus(g.normal, h), f64::from(m.shininess));
+        // GL's half vector, or the notes' reflection vector R = 2 (n·VP) n − VP.
+        let cos = match g.specular_model {
+            SpecularModel::Blinn => dot_plus(g.normal, unit(add(vp, g.to_viewer))),
+            SpecularModel::Phong => {
+                let r = sub(scale(g.normal, 2.0 * n_dot_vp), vp);
+                dot_plus(r, g.to_viewer)
+            }
+        };
+        let power = pow_gl(cos, f64::from(m.shininess));
         scale(mul(rgb(m.specular), rgb(light.specular)), power)
     } else {
         [0.0; 3]
@@ -200,17 +220,46 @@ pub fn attenuation(light: &Light, distance: Option<f64>) -> f64 {
     let Some(d) = distance else { return 1.0 };
     let [k0, k1, k2] = light.attenuation.map(f64::from);
     let denominator = k0 + k1 * d + k2 * d * d;
-    if denominator > 1.0 / MAX_ATTENUATION {
+    let att = if denominator > 1.0 / MAX_ATTENUATION {
         1.0 / denominator
     } else {
         MAX_ATTENUATION
+    };
+    if light.attenuation_clamp {
+        att.min(1.0)
+    } else {
+        att
     }
+}
+
+/// Warn flaps: 0 when the world-space point lies outside the light's flap
+/// box (its boundary included), else 1 (also for lights without flaps).
+pub fn flaps(light: &Light, world: Vec3) -> f64 {
+    let Some(w) = &light.warn else { return 1.0 };
+    for (k, f) in w.flaps.iter().enumerate() {
+        if let Some([lo, hi]) = f {
+            if world[k] < f64::from(*lo) || world[k] > f64::from(*hi) {
+                return 0.0;
+            }
+        }
+    }
+    1.0
 }
 
 /// The spot factor for a light whose direction from the point is `vp`:
 /// 1 for cutoff 180; 0 when `dot(-VP, unit(s_dl)) < cos(cutoff)`;
 /// otherwise `dot⁺(-VP, unit(s_dl)) ^ s_rl`. Applies to directional lights too.
 pub fn spot(light: &Light, vp: Vec3) -> f64 {
+    if let Some(w) = &light.warn {
+        // Warn: dot⁺(−VP, L')^p inside the optional cone (boundary included).
+        let c = dot(scale(vp, -1.0), unit(light.spot_direction.map(f64::from)));
+        if let Some(d) = w.cone_deg {
+            if c < cos_degrees(f64::from(d)) {
+                return 0.0;
+            }
+        }
+        return pow_gl(c.clamp(0.0, 1.0), f64::from(w.exponent));
+    }
     let cutoff = f64::from(light.spot_cutoff);
     if cutoff == 180.0 {
         return 1.0;
@@ -263,6 +312,11 @@ pub fn fog_factor(fog: &Fog, p: Vec3) -> f64 {
         FogMode::Linear => (end - z) / (end - start),
         FogMode::Exp => (-density * z).exp(),
         FogMode::Exp2 => (-(density * z) * (density * z)).exp(),
+        FogMode::DepthCue => {
+            let (sf, sb) = (f64::from(fog.front_scale), f64::from(fog.back_scale));
+            let s0 = sb + (z - end) * (sf - sb) / (start - end);
+            return s0.clamp(sf.min(sb), sf.max(sb));
+        }
     };
     clamp01(f)
 }

@@ -29,6 +29,7 @@ fn specular_only(s: f32) -> Material {
 /// No scene ambient, no fog, the given lights.
 fn scene(lights: Vec<Light>) -> LightingParams {
     LightingParams {
+        eye_to_world: None,
         lights,
         light_model: LightModel {
             ambient: [0.0, 0.0, 0.0, 1.0],
@@ -307,6 +308,8 @@ fn texel_alpha_multiplies_the_clamped_diffuse_alpha() {
 
 fn fog(mode: FogMode, coord: FogCoord) -> Fog {
     Fog {
+        back_scale: 0.0,
+        front_scale: 1.0,
         mode,
         start: 2.0,
         end: 12.0,
@@ -429,6 +432,8 @@ fn random_light(r: &mut Lcg) -> Light {
         position[3] = 0.0;
     }
     Light {
+        attenuation_clamp: false,
+        warn: None,
         ambient: r.vec(),
         diffuse: r.vec(),
         specular: r.vec(),
@@ -443,6 +448,8 @@ fn random_light(r: &mut Lcg) -> Light {
 fn random_params(r: &mut Lcg) -> LightingParams {
     let modes = [FogMode::Linear, FogMode::Exp, FogMode::Exp2];
     let fog = (r.below(2) == 0).then(|| Fog {
+        back_scale: 0.0,
+        front_scale: 1.0,
         mode: modes[r.below(3) as usize],
         start: r.finite(),
         end: r.finite(),
@@ -455,8 +462,10 @@ fn random_params(r: &mut Lcg) -> LightingParams {
         },
     });
     LightingParams {
+        eye_to_world: None,
         lights: (0..r.below(10)).map(|_| random_light(r)).collect(),
         light_model: LightModel {
+            specular_model: Default::default(),
             ambient: r.vec(),
             local_viewer: r.below(2) == 0,
             two_side: r.below(2) == 0,

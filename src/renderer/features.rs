@@ -8,7 +8,9 @@ use std::fmt::Write as _;
 
 use ash::vk;
 
-use crate::lighting::{ColorControl, Culling, FogCoord, FogMode, Light, LightingParams};
+use crate::lighting::{
+    ColorControl, Culling, FogCoord, FogMode, Light, LightingParams, SpecularModel,
+};
 use crate::scene::{ColorMaterialMode, Scene};
 use crate::shader_defs::MAX_GL_LIGHTS;
 
@@ -122,6 +124,14 @@ pub struct Features {
     pub material_ambient: bool,
     /// Some material (or color material) has a nonzero specular color.
     pub material_specular: bool,
+    /// Some light has the lecture notes' clamped attenuation.
+    pub att_clamp: bool,
+    /// Some Warn light has flaps.
+    pub flaps: bool,
+    /// Some Warn light has no cone.
+    pub coneless: bool,
+    /// The specular model (specialized: compiled in; general: a uniform).
+    pub specular_model: SpecularModel,
     /// Many-light mode and its culling (`None`: GL mode, at most 8 lights).
     pub many: Option<Culling>,
     /// Many-light mode: the most lights the compiled pass holds (the tiled
@@ -148,6 +158,10 @@ impl Features {
             two_side_requested: true,
             material_ambient: true,
             material_specular: true,
+            att_clamp: true,
+            flaps: true,
+            coneless: true,
+            specular_model: SpecularModel::Blinn,
             many: None,
             many_capacity: 0,
         }
@@ -293,6 +307,16 @@ impl Features {
             two_side_requested: l.light_model.two_side,
             material_ambient,
             material_specular,
+            att_clamp: l.lights.iter().any(|x| x.attenuation_clamp),
+            flaps: l
+                .lights
+                .iter()
+                .any(|x| x.warn.is_some_and(|w| w.has_flaps())),
+            coneless: l
+                .lights
+                .iter()
+                .any(|x| x.warn.is_some_and(|w| w.cone_deg.is_none())),
+            specular_model: l.light_model.specular_model,
             many: None,
             many_capacity: 0,
         }
@@ -408,11 +432,19 @@ impl Features {
                 Some(FogMode::Linear) => 1,
                 Some(FogMode::Exp) => 2,
                 Some(FogMode::Exp2) => 3,
+                Some(FogMode::DepthCue) => 4,
             };
             set("SPEC_FOG_MODE", format!("{fog}u"));
             set(
                 "SPEC_FOG_COORD",
                 (self.fog.is_some_and(|f| f.1 == FogCoord::EyeDistance) as u32).to_string(),
+            );
+            set("SPEC_ATT_CLAMP", (self.att_clamp as u32).to_string());
+            set("SPEC_FLAPS", (self.flaps as u32).to_string());
+            set("SPEC_CONELESS", (self.coneless as u32).to_string());
+            set(
+                "SPEC_PHONG",
+                ((self.specular_model == SpecularModel::Phong) as u32).to_string(),
             );
             set("SPEC_AMBIENT", (self.ambient as u32).to_string());
             set("SPEC_SPECULAR", (self.specular as u32).to_string());
@@ -443,7 +475,15 @@ impl Features {
         // where materials have those colors.
         let ambient_ok = self.ambient || !self.material_ambient || !ambient_in(lighting);
         let specular_ok = self.specular || !self.material_specular || !light_specular(lighting);
+        // The notes' extensions: what a light uses must be compiled in.
+        let extensions_ok = lighting.lights.iter().all(|x| {
+            (!x.attenuation_clamp || self.att_clamp)
+                && x.warn.is_none_or(|w| {
+                    (!w.has_flaps() || self.flaps) && (w.cone_deg.is_some() || self.coneless)
+                })
+        }) && lm.specular_model == self.specular_model;
         kinds_ok
+            && extensions_ok
             && lm.local_viewer == self.local_viewer
             && lm.two_side == self.two_side_requested
             && (lm.color_control == ColorControl::SeparateSpecular) == self.separate_specular
@@ -504,6 +544,21 @@ impl Features {
                 onoff(self.two_side)
             );
             let _ = writeln!(s, "  separate specular: {}", onoff(self.separate_specular));
+            let _ = writeln!(
+                s,
+                "  specular model: {} (compiled in)",
+                match self.specular_model {
+                    SpecularModel::Blinn => "blinn (GL's half vector)",
+                    SpecularModel::Phong => "phong (the notes' reflection vector)",
+                }
+            );
+            let _ = writeln!(
+                s,
+                "  lecture-note extensions: clamped attenuation {}, Warn flaps {}, Warn lights without a cone {}",
+                onoff(self.att_clamp),
+                onoff(self.flaps),
+                onoff(self.coneless)
+            );
             let _ = writeln!(
                 s,
                 "  fog: {}",
@@ -629,7 +684,8 @@ fn light_kind(l: &Light) -> u32 {
             k |= KIND_ATTENUATED;
         }
     }
-    if l.spot_cutoff != 180.0 {
+    // A Warn light takes the spot path (its factor and optional cone).
+    if l.spot_cutoff != 180.0 || l.warn.is_some() {
         k |= KIND_SPOT;
     }
     k

@@ -154,7 +154,13 @@ fn shade_with(
 ) -> Result<Vec<[f32; 4]>> {
     let extent = targets.extent;
     pass.bind_targets(ctx, targets)?;
-    pass.update(ctx, params, 0.0, extent, glam::Mat4::IDENTITY.to_cols_array())?;
+    pass.update(
+        ctx,
+        params,
+        0.0,
+        extent,
+        glam::Mat4::IDENTITY.to_cols_array(),
+    )?;
     let upload_bytes: Vec<u8> = data
         .attachments
         .iter()

@@ -296,7 +296,10 @@ impl<'a> Renderer<'a> {
                     vk::PipelineStageFlags2::COMPUTE_SHADER,
                     vk::AccessFlags2::SHADER_STORAGE_WRITE,
                 ),
-                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ),
+                (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::TRANSFER_READ,
+                ),
             );
             let region = vk::BufferCopy {
                 src_offset: 0,
@@ -311,7 +314,10 @@ impl<'a> Renderer<'a> {
             crate::vk::sync::memory_barrier(
                 ctx,
                 cmd,
-                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
+                (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::TRANSFER_WRITE,
+                ),
                 (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
             );
             Ok(())
@@ -346,16 +352,13 @@ impl<'a> Renderer<'a> {
             .as_mut()
             .expect("pass")
             .update(&self.scene, extent)?;
-        self.shade
-            .as_mut()
-            .expect("pass")
-            .update(
-                ctx,
-                &self.scene.lighting,
-                self.scene.many_lights.map_or(0.0, |m| m.epsilon),
-                extent,
-                inv_projection,
-            )?;
+        self.shade.as_mut().expect("pass").update(
+            ctx,
+            &self.scene.lighting,
+            self.scene.many_lights.map_or(0.0, |m| m.epsilon),
+            extent,
+            inv_projection,
+        )?;
         let (targets, gb, shade, ts) = (
             self.targets(),
             self.gbuffer.as_ref().expect("pass"),

@@ -23,8 +23,8 @@ use crate::gpu_types::{GpuLight, GpuMaterialPair, ShadeGlobals, ShadeUniforms};
 use crate::lighting::{cutoff, ColorControl, Culling, FogCoord, FogMode, Light, LightingParams};
 use crate::shader_defs::{
     BINDING_SHADE_DEPTH, BINDING_SHADE_GBUFFER0, BINDING_SHADE_LIGHTS, BINDING_SHADE_MATERIALS,
-    BINDING_SHADE_OUTPUT, BINDING_SHADE_TILES, BINDING_SHADE_UNIFORMS, LIGHT_TEXELS,
-    MAX_GL_LIGHTS, SHADE_GROUP_X, SHADE_GROUP_Y, TILE_SIZE,
+    BINDING_SHADE_OUTPUT, BINDING_SHADE_TILES, BINDING_SHADE_UNIFORMS, LIGHT_TEXELS, MAX_GL_LIGHTS,
+    SHADE_GROUP_X, SHADE_GROUP_Y, TILE_SIZE,
 };
 use crate::vk::sync::memory_barrier;
 use crate::vk::{shader_module, Buffer, Context};
@@ -460,6 +460,11 @@ impl LightingPass {
             }
         };
         uniforms.inv_projection = inv_projection;
+        uniforms.eye_to_world = params
+            .eye_to_world
+            .unwrap_or(glam::DMat4::IDENTITY)
+            .as_mat4()
+            .to_cols_array();
         self.uniforms
             .as_mut()
             .expect("created")
@@ -647,7 +652,19 @@ fn gpu_light(i: usize, l: &Light, radius: f32) -> Result<GpuLight> {
         }
         [p[0], p[1], p[2], 1.0]
     };
-    let is_spot = l.spot_cutoff != 180.0;
+    // GL spot: its cone and exponent. Warn: its exponent, optional cone and flaps.
+    let (is_spot, cone_deg, exponent) = match &l.warn {
+        Some(w) => (true, w.cone_deg.unwrap_or(180.0), w.exponent),
+        None => (l.spot_cutoff != 180.0, l.spot_cutoff, l.spot_exponent),
+    };
+    let has_cone = is_spot && cone_deg != 180.0;
+    let has_flaps = l.warn.is_some_and(|w| w.has_flaps());
+    let flags = has_cone as u32 | (l.attenuation_clamp as u32) << 1 | (has_flaps as u32) << 2;
+    let flap = |k: usize, side: usize| match l.warn.and_then(|w| w.flaps[k]) {
+        Some(f) => f[side],
+        None if side == 0 => f32::NEG_INFINITY,
+        None => f32::INFINITY,
+    };
     let d = l.spot_direction.map(f64::from);
     let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
     let dir = if len > 0.0 {
@@ -657,8 +674,8 @@ fn gpu_light(i: usize, l: &Light, radius: f32) -> Result<GpuLight> {
     };
     // cos(90°) is exactly 0 (float64 cos(π/2) is 6e-17, which would move
     // the cone's boundary off the light's plane).
-    let cutoff = (l.spot_cutoff as f64).to_radians();
-    let cos_cutoff = if l.spot_cutoff == 90.0 {
+    let cutoff = (cone_deg as f64).to_radians();
+    let cos_cutoff = if cone_deg == 90.0 {
         0.0
     } else {
         cutoff.cos() as f32
@@ -674,9 +691,11 @@ fn gpu_light(i: usize, l: &Light, radius: f32) -> Result<GpuLight> {
             l.attenuation[0],
             l.attenuation[1],
             l.attenuation[2],
-            l.spot_exponent,
+            exponent,
         ],
-        spot: [is_spot as u32 as f32, sin2_cutoff, radius, 0.0],
+        spot: [is_spot as u32 as f32, sin2_cutoff, radius, flags as f32],
+        flap_min: [flap(0, 0), flap(1, 0), flap(2, 0), 0.0],
+        flap_max: [flap(0, 1), flap(1, 1), flap(2, 1), 0.0],
     })
 }
 
@@ -720,6 +739,7 @@ fn globals(params: &LightingParams, extent: vk::Extent2D) -> ShadeGlobals {
                 FogMode::Linear => 1,
                 FogMode::Exp => 2,
                 FogMode::Exp2 => 3,
+                FogMode::DepthCue => 4,
             };
             let coord = match f.coord {
                 FogCoord::EyeZ => 0,
@@ -727,11 +747,15 @@ fn globals(params: &LightingParams, extent: vk::Extent2D) -> ShadeGlobals {
             };
             // GL clamps the fog color to [0, 1] when it is specified.
             let color = f.color.map(|c| c.clamp(0.0, 1.0));
-            (
-                color,
-                [f.start, f.end, f.density, inv_range as f32],
-                [mode, coord],
-            )
+            let params = if f.mode == FogMode::DepthCue {
+                // z_b, s_b, (s_f − s_b) / (z_f − z_b), s_f.
+                let (sf, sb) = (f.front_scale as f64, f.back_scale as f64);
+                let slope = (sf - sb) / (f.start as f64 - f.end as f64);
+                [f.end, f.back_scale, slope as f32, f.front_scale]
+            } else {
+                [f.start, f.end, f.density, inv_range as f32]
+            };
+            (color, params, [mode, coord])
         }
     };
     ShadeGlobals {
@@ -747,5 +771,11 @@ fn globals(params: &LightingParams, extent: vk::Extent2D) -> ShadeGlobals {
         ],
         fog_mode: [fog_mode[0], fog_mode[1], extent.width, extent.height],
         many: [0; 4],
+        ext: [
+            (m.specular_model == crate::lighting::SpecularModel::Phong) as u32,
+            0,
+            0,
+            0,
+        ],
     }
 }

@@ -12,7 +12,8 @@ use rayon::prelude::*;
 
 use crate::lighting::reference::{self, MAX_ATTENUATION};
 use crate::lighting::{
-    ColorControl, Facing, Fog, FogCoord, FogMode, Light, LightingParams, SurfacePoint,
+    ColorControl, Facing, Fog, FogCoord, FogMode, Light, LightingParams, SpecularModel,
+    SurfacePoint,
 };
 use crate::renderer::GBufferData;
 use crate::report::Timing;
@@ -96,6 +97,8 @@ struct PreparedLight {
     spot_direction: V3,
     /// `None` for cutoff 180 (no cone).
     cos_cutoff: Option<f32>,
+    /// The direction factor's exponent (GL spot or Warn); `None`: no factor.
+    exponent: Option<f32>,
 }
 
 /// Scene-wide constants of the float32 path.
@@ -104,6 +107,8 @@ struct Prepared<'a> {
     lights: Vec<PreparedLight>,
     /// Linear fog's `1 / (end − start)`, in float64 then rounded.
     fog_inv_range: f32,
+    /// Eye to world (Warn flaps), rounded to float32 rows.
+    eye_to_world: [[f32; 4]; 3],
 }
 
 impl<'a> Prepared<'a> {
@@ -112,10 +117,16 @@ impl<'a> Prepared<'a> {
         let fog_inv_range = params.fog.map_or(0.0, |f| {
             (1.0 / (f64::from(f.end) - f64::from(f.start))) as f32
         });
+        let m = params
+            .eye_to_world
+            .unwrap_or(glam::DMat4::IDENTITY)
+            .as_mat4();
+        let row = |k: usize| m.row(k).to_array();
         Prepared {
             params,
             lights,
             fog_inv_range,
+            eye_to_world: [row(0), row(1), row(2)],
         }
     }
 
@@ -164,7 +175,7 @@ impl<'a> Prepared<'a> {
             let to_light = sub(l.position, p.position);
             (unit(to_light), attenuation(&l.light, length(to_light)))
         };
-        let factor = att * spot(l, vp);
+        let factor = att * spot(l, vp) * self.flaps(l, p.position);
         if factor == 0.0 {
             return ([0.0; 3], [0.0; 3]);
         }
@@ -173,8 +184,11 @@ impl<'a> Prepared<'a> {
         let ambient = mul(rgb(m.ambient), rgb(l.light.ambient));
         let diffuse = scale(mul(rgb(m.diffuse), rgb(l.light.diffuse)), n_dot_vp.max(0.0));
         let specular = if n_dot_vp > 0.0 {
-            let h = unit(add(vp, ve));
-            let power = pow_gl(dot(n, h).clamp(0.0, 1.0), m.shininess);
+            let cos = match self.params.light_model.specular_model {
+                SpecularModel::Blinn => dot(n, unit(add(vp, ve))),
+                SpecularModel::Phong => dot(sub(scale(n, 2.0 * n_dot_vp), vp), ve),
+            };
+            let power = pow_gl(cos.clamp(0.0, 1.0), m.shininess);
             scale(mul(rgb(m.specular), rgb(l.light.specular)), power)
         } else {
             [0.0; 3]
@@ -184,6 +198,21 @@ impl<'a> Prepared<'a> {
             saturate(primary),
             saturate(scale(saturate(specular), factor)),
         )
+    }
+
+    /// Warn flaps: 0 outside the light's world-space box, else 1.
+    fn flaps(&self, l: &PreparedLight, p: V3) -> f32 {
+        let Some(w) = l.light.warn.filter(|w| w.has_flaps()) else {
+            return 1.0;
+        };
+        for (k, f) in w.flaps.iter().enumerate() {
+            let r = self.eye_to_world[k];
+            let x = r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + r[3];
+            if f.is_some_and(|[lo, hi]| x < lo || x > hi) {
+                return 0.0;
+            }
+        }
+        1.0
     }
 
     fn fog_factor(&self, fog: &Fog, p: V3) -> f32 {
@@ -199,6 +228,11 @@ impl<'a> Prepared<'a> {
                 let dz = fog.density * z;
                 (-dz * dz).exp()
             }
+            FogMode::DepthCue => {
+                let (sf, sb) = (fog.front_scale, fog.back_scale);
+                let s0 = sb + (z - fog.end) * (sf - sb) / (fog.start - fog.end);
+                return s0.clamp(sf.min(sb), sf.max(sb));
+            }
         };
         clamp01(f)
     }
@@ -212,7 +246,13 @@ fn prepare_light(light: &Light) -> PreparedLight {
     } else {
         [pos[0], pos[1], pos[2]].map(|c| (c / pos[3]) as f32)
     };
-    let cutoff = f64::from(light.spot_cutoff);
+    let (cutoff, exponent) = match &light.warn {
+        Some(w) => (w.cone_deg.map_or(180.0, f64::from), Some(w.exponent)),
+        None if light.spot_cutoff != 180.0 => {
+            (f64::from(light.spot_cutoff), Some(light.spot_exponent))
+        }
+        None => (180.0, None),
+    };
     // cos(90°) is exactly 0 (cos(π/2) rounds to 6e-17, which would move the
     // boundary off the light's plane); computed in float64, then rounded.
     let cos_cutoff = (cutoff != 180.0).then(|| {
@@ -228,19 +268,20 @@ fn prepare_light(light: &Light) -> PreparedLight {
         directional,
         spot_direction: unit(light.spot_direction),
         cos_cutoff,
+        exponent,
     }
 }
 
 /// 1 without a cone; 0 outside it (boundary inside); else `dot⁺ ^ s_rl`.
 fn spot(l: &PreparedLight, vp: V3) -> f32 {
-    let Some(cos_cutoff) = l.cos_cutoff else {
+    let Some(exponent) = l.exponent else {
         return 1.0;
     };
     let cos_spot = dot(scale(vp, -1.0), l.spot_direction);
-    if cos_spot < cos_cutoff {
+    if l.cos_cutoff.is_some_and(|c| cos_spot < c) {
         return 0.0;
     }
-    pow_gl(cos_spot.clamp(0.0, 1.0), l.light.spot_exponent)
+    pow_gl(cos_spot.clamp(0.0, 1.0), exponent)
 }
 
 /// `1 / (k0 + k1 d + k2 d²)`, capped at [`MAX_ATTENUATION`].
@@ -248,10 +289,15 @@ fn attenuation(light: &Light, d: f32) -> f32 {
     let [k0, k1, k2] = light.attenuation;
     let denominator = k0 + k1 * d + k2 * d * d;
     let cap = MAX_ATTENUATION as f32;
-    if denominator > 1.0 / cap {
+    let att = if denominator > 1.0 / cap {
         1.0 / denominator
     } else {
         cap
+    };
+    if light.attenuation_clamp {
+        att.min(1.0)
+    } else {
+        att
     }
 }
 
@@ -374,6 +420,8 @@ mod tests {
                 _ => 180.0,
             },
             attenuation: [r.range(0.2, 1.0), r.range(0.0, 0.2), r.range(0.0, 0.05)],
+            attenuation_clamp: false,
+            warn: None,
         }
     }
 
@@ -387,15 +435,18 @@ mod tests {
                 density: r.range(0.0, 0.2),
                 color: r.color(-0.5, 1.5),
                 coord: [FogCoord::EyeZ, FogCoord::EyeDistance][r.pick(2)],
+                ..Fog::default()
             }),
         };
         LightingParams {
+            eye_to_world: None,
             lights: (0..1 + r.pick(8)).map(|_| random_light(r)).collect(),
             light_model: LightModel {
                 ambient: r.color(0.0, 0.5),
                 local_viewer: r.pick(2) == 0,
                 two_side: r.pick(2) == 0,
                 color_control: [ColorControl::Single, ColorControl::SeparateSpecular][r.pick(2)],
+                ..Default::default()
             },
             fog,
             background: r.color(0.0, 1.0),

@@ -80,6 +80,15 @@ pub fn run_scene(
     warmup: usize,
     mut progress: impl FnMut(&str),
 ) -> Result<Vec<Row>> {
+    if scene.many_lights.is_some() {
+        // The CPU peers and the reference here have no cut-off; the many-light
+        // path has its own benchmark (`deferlight bench` on the scene).
+        return Err(Error::scene(
+            &scene.source,
+            "many_lights",
+            "the error-against-run-time report covers GL mode; run `deferlight bench` on a many-light scene",
+        ));
+    }
     // The exact geometry: the float32 G-buffer of the exact variant.
     let mut exact =
         Renderer::with_variant(ctx, scene, PipelineKind::Specialized, Variant::default())?;

@@ -125,6 +125,7 @@ pub(crate) fn scene(
             light_model: spec.map_or(LightModel::default(), |s| s.light_model),
             fog: spec.and_then(|s| s.fog),
             background: spec.map_or([0.0, 0.0, 0.0, 1.0], |s| s.background),
+            eye_to_world: Some(camera.view.inverse()),
         },
         meshes: g.meshes,
         materials,
@@ -342,7 +343,11 @@ fn gltf_lights(g: &GltfScene, view: DMat4, many: bool) -> Result<Vec<Light>> {
                 "{} lights are on nodes of {}, at most {max} are supported{}",
                 g.lights.len(),
                 g.scene_label,
-                if many { "" } else { " in GL mode (a scene file with \"many_lights\" takes more)" }
+                if many {
+                    ""
+                } else {
+                    " in GL mode (a scene file with \"many_lights\" takes more)"
+                }
             ),
         ));
     }

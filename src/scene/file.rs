@@ -28,6 +28,8 @@ const TOP_KEYS: &[&str] = &[
     "gbuffer",
     "shader_math",
     "many_lights",
+    "specular_model",
+    "depth_cue",
 ];
 
 /// The contents of a scene file, validated, GL defaults applied.
@@ -176,12 +178,28 @@ pub fn parse(text: &str, file: &Path) -> Result<SceneFile> {
             None => [0.0, 0.0, 0.0, 1.0],
         },
         camera: get("camera").map(|v| camera(&r, v)).transpose()?,
-        light_model: match get("light_model") {
-            Some(v) => light_model(&r, v)?,
-            None => LightModel::default(),
+        light_model: {
+            let mut lm = match get("light_model") {
+                Some(v) => light_model(&r, v)?,
+                None => LightModel::default(),
+            };
+            if let Some(v) = get("specular_model") {
+                lm.specular_model = super::extensions::specular_model(&r, v)?;
+            }
+            lm
         },
         lights,
-        fog: get("fog").map(|v| fog(&r, v)).transpose()?,
+        fog: match (get("fog"), get("depth_cue")) {
+            (Some(_), Some(_)) => {
+                return Err(r.err(
+                    "depth_cue",
+                    "not together with fog (depth cueing replaces it; give one of the two)",
+                ))
+            }
+            (Some(v), None) => Some(fog(&r, v)?),
+            (None, Some(v)) => Some(super::extensions::depth_cue(&r, v)?),
+            (None, None) => None,
+        },
         materials: match get("materials") {
             Some(v) => materials(&r, v)?,
             None => Vec::new(),
@@ -361,7 +379,10 @@ fn lights(r: &Reader, v: &Value, many: bool) -> Result<Vec<LightSpec>> {
         return Err(r.err(
             &index("lights", max),
             if many {
-                format!("too many lights: {} given, many-light mode has at most {max}", a.len())
+                format!(
+                    "too many lights: {} given, many-light mode has at most {max}",
+                    a.len()
+                )
             } else {
                 format!(
                     "too many lights: {} given, GL mode has at most {MAX_GL_LIGHTS} \
@@ -387,6 +408,8 @@ const LIGHT_KEYS: &[&str] = &[
     "spot_exponent",
     "spot_cutoff",
     "attenuation",
+    "attenuation_clamp",
+    "warn",
 ];
 
 fn light(r: &Reader, v: &Value, i: usize, path: &str) -> Result<LightSpec> {
@@ -452,10 +475,16 @@ fn light(r: &Reader, v: &Value, i: usize, path: &str) -> Result<LightSpec> {
             "all three coefficients are 0 on a positional light (position w != 0): 1/0 attenuation",
         ));
     }
-    if l.spot_cutoff != 180.0 && spot_direction.iter().all(|x| *x == 0.0) {
+    if let Some(v) = m.get("attenuation_clamp") {
+        l.attenuation_clamp = r.bool(v, &p("attenuation_clamp"))?;
+    }
+    if let Some(v) = m.get("warn").filter(|v| !v.is_null()) {
+        l.warn = Some(super::extensions::warn(r, v, &p("warn"), m)?);
+    }
+    if (l.spot_cutoff != 180.0 || l.warn.is_some()) && spot_direction.iter().all(|x| *x == 0.0) {
         return Err(r.err(
             &p("spot_direction"),
-            "is zero-length on a spot light (spot_cutoff != 180)",
+            "is zero-length on a spot or Warn light (its direction)",
         ));
     }
     l.position = position.map(|x| x as f32);

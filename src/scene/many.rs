@@ -151,9 +151,12 @@ fn generate(
             ),
         ));
     }
-    let b = m
-        .get("box")
-        .ok_or_else(|| r.err(&p("box"), "missing: {\"min\": [x, y, z], \"max\": [x, y, z]}, world space"))?;
+    let b = m.get("box").ok_or_else(|| {
+        r.err(
+            &p("box"),
+            "missing: {\"min\": [x, y, z], \"max\": [x, y, z]}, world space",
+        )
+    })?;
     let bm = r.object(b, &p("box"), &["min", "max"])?;
     let corner = |k: &str| -> Result<[f64; 3]> {
         let f = key(&p("box"), k);
@@ -176,7 +179,10 @@ fn generate(
         None => vec![[1.0; 3]],
         Some(v) => {
             let a = v.as_array().filter(|a| !a.is_empty()).ok_or_else(|| {
-                r.err(&p("palette"), "expected a non-empty array of [r, g, b] colors")
+                r.err(
+                    &p("palette"),
+                    "expected a non-empty array of [r, g, b] colors",
+                )
             })?;
             a.iter()
                 .enumerate()
@@ -196,15 +202,11 @@ fn generate(
         None => true,
     };
     let falloff = match (m.get("attenuation"), m.get("range")) {
-        (Some(_), Some(_)) => {
-            return Err(r.err(&p("range"), "give attenuation or range, not both"))
-        }
-        (None, None) => {
-            return Err(r.err(
-                &p("range"),
-                "missing: the cut-off radius (range) or the coefficients [k0, k1, k2] (attenuation)",
-            ))
-        }
+        (Some(_), Some(_)) => return Err(r.err(&p("range"), "give attenuation or range, not both")),
+        (None, None) => return Err(r.err(
+            &p("range"),
+            "missing: the cut-off radius (range) or the coefficients [k0, k1, k2] (attenuation)",
+        )),
         (Some(v), None) => {
             let a = r.vec3(v, &p("attenuation"))?;
             for (k, x) in a.iter().enumerate() {
@@ -213,7 +215,10 @@ fn generate(
                 }
             }
             if a == [0.0; 3] {
-                return Err(r.err(&p("attenuation"), "all three coefficients are 0: 1/0 attenuation"));
+                return Err(r.err(
+                    &p("attenuation"),
+                    "all three coefficients are 0: 1/0 attenuation",
+                ));
             }
             Falloff::Coefficients(a.map(|x| x as f32))
         }

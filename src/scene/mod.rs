@@ -7,6 +7,7 @@
 //! lighting parameters with every light already in **eye space**.
 
 mod assemble;
+mod extensions;
 pub mod file;
 pub mod gltf_import;
 pub mod gltf_lights;

@@ -174,6 +174,7 @@ pub fn plane_and_sphere(
             },
         },
         lighting: LightingParams {
+            eye_to_world: None,
             lights,
             light_model: crate::lighting::LightModel {
                 local_viewer: true,

@@ -85,6 +85,7 @@ fn convert(file: &str, root: &Value) -> MesaCase {
     let input = &root["input"];
     let light_model = light_model(&input["light_model"]);
     let params = LightingParams {
+        eye_to_world: None,
         lights: lights(&input["lights"]),
         light_model,
         fog: fog(&input["fog"]),
@@ -114,6 +115,8 @@ fn lights(v: &Value) -> Vec<Light> {
         }
         let d = Light::gl_default(i);
         out.push(Light {
+            attenuation_clamp: false,
+            warn: None,
             ambient: vec_or(&l["ambient"], d.ambient),
             diffuse: vec_or(&l["diffuse"], d.diffuse),
             specular: vec_or(&l["specular"], d.specular),
@@ -139,6 +142,7 @@ fn light_model(v: &Value) -> LightModel {
         Some(other) => panic!("light_model.color_control: unknown value {other:?}"),
     };
     LightModel {
+        specular_model: Default::default(),
         ambient: vec_or(&v["ambient"], d.ambient),
         local_viewer: v["local_viewer"].as_bool().unwrap_or(d.local_viewer),
         two_side: v["two_side"].as_bool().unwrap_or(d.two_side),
@@ -165,6 +169,8 @@ fn fog(v: &Value) -> Option<Fog> {
         Some(other) => panic!("fog.coord: unknown value {other:?}"),
     };
     Some(Fog {
+        back_scale: 0.0,
+        front_scale: 1.0,
         mode,
         start: num_or(&v["start"], d.start),
         end: num_or(&v["end"], d.end),

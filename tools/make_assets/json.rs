@@ -10,6 +10,7 @@ use std::fmt::Write;
 /// A JSON value whose objects keep insertion order.
 #[derive(Clone, Debug)]
 pub enum J {
+    Null,
     Bool(bool),
     /// A number, already formatted.
     Num(String),
@@ -54,6 +55,7 @@ impl J {
     fn write(&self, out: &mut String, depth: usize) {
         let pad = "  ".repeat(depth + 1);
         match self {
+            J::Null => out.push_str("null"),
             J::Bool(b) => write!(out, "{b}").unwrap(),
             J::Num(n) => out.push_str(n),
             J::Str(s) => write_str(out, s),

@@ -64,7 +64,10 @@ fn generator(count: u32) -> J {
                 .with("min", [-HALF, 0.15, -HALF])
                 .with("max", [HALF, 0.9, HALF]),
         )
-        .with("palette", J::Arr(PALETTE.iter().map(|c| J::from(*c)).collect()))
+        .with(
+            "palette",
+            J::Arr(PALETTE.iter().map(|c| J::from(*c)).collect()),
+        )
         .with("intensity", 1.0)
         .with("range", 1.5)
 }
@@ -116,10 +119,9 @@ fn test_scene() -> SceneFile {
             .spot([-1.0, 0.0, 0.3], 0.0, 90.0)
             .colors(grey(0.01), [0.8, 0.3, 0.8, 1.0], grey(0.3)),
     ];
-    s.many_lights = Some(
-        J::obj().with("culling", "tiled").with(
-            "generate",
-            J::Arr(vec![J::obj()
+    s.many_lights = Some(J::obj().with("culling", "tiled").with(
+        "generate",
+        J::Arr(vec![J::obj()
                 .with("layout", "random")
                 .with("count", 300u32)
                 .with("seed", 7u32)
@@ -132,8 +134,7 @@ fn test_scene() -> SceneFile {
                 .with("palette", J::Arr(PALETTE.iter().map(|c| J::from(*c)).collect()))
                 .with("intensity", 0.8)
                 .with("range", 1.2)]),
-        ),
-    );
+    ));
     s
 }
 

@@ -46,6 +46,10 @@ pub struct Light {
     /// (direction, exponent, cutoff in degrees).
     pub spot: Option<([f64; 3], f64, f64)>,
     pub attenuation: Option<[f64; 3]>,
+    /// The notes' clamped attenuation.
+    pub attenuation_clamp: bool,
+    /// A Warn light: (direction, its `warn` object).
+    pub warn: Option<([f64; 3], J)>,
 }
 
 impl Light {
@@ -82,6 +86,18 @@ impl Light {
         self
     }
 
+    /// Makes it a Warn light along `direction` (`warn`: the scene-file object).
+    pub fn warn(mut self, direction: [f64; 3], warn: J) -> Light {
+        self.warn = Some((direction, warn));
+        self
+    }
+
+    /// Clamps its attenuation at 1 (the notes' form).
+    pub fn clamped(mut self) -> Light {
+        self.attenuation_clamp = true;
+        self
+    }
+
     /// Position and spot direction are in eye space.
     pub fn in_eye(mut self) -> Light {
         self.eye_space = true;
@@ -107,6 +123,12 @@ impl Light {
         }
         if let Some(k) = self.attenuation {
             j.set("attenuation", k);
+        }
+        if self.attenuation_clamp {
+            j.set("attenuation_clamp", true);
+        }
+        if let Some((dir, w)) = &self.warn {
+            j.set("spot_direction", *dir).set("warn", w.clone());
         }
         j
     }
@@ -151,6 +173,10 @@ pub struct SceneFile {
     pub color_material: Option<(&'static str, &'static str)>,
     /// `many_lights` (an object in the scene-file format): many-light mode.
     pub many_lights: Option<J>,
+    /// `specular_model` (`None`: left out, GL's blinn).
+    pub specular_model: Option<&'static str>,
+    /// `depth_cue` (an object in the scene-file format).
+    pub depth_cue: Option<J>,
 }
 
 impl SceneFile {
@@ -170,6 +196,8 @@ impl SceneFile {
             materials: Vec::new(),
             color_material: None,
             many_lights: None,
+            specular_model: None,
+            depth_cue: None,
         }
     }
 
@@ -232,6 +260,12 @@ impl SceneFile {
         }
         if let Some(m) = &self.many_lights {
             j.set("many_lights", m.clone());
+        }
+        if let Some(m) = self.specular_model {
+            j.set("specular_model", m);
+        }
+        if let Some(d) = &self.depth_cue {
+            j.set("depth_cue", d.clone());
         }
         std::fs::write(path, j.pretty())?;
         Ok(())

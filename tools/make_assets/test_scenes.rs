@@ -49,6 +49,11 @@ pub fn write(dir: &Path) -> Result<()> {
         ("fog_exp", fog(Fog::Exp { density: 0.12 }, true)),
         ("fog_exp2", fog(Fog::Exp2 { density: 0.09 }, false)),
         ("eight_lights", eight_lights()),
+        ("warn_cone_flaps", warn_cone_flaps()),
+        ("warn_no_cone", warn_no_cone()),
+        ("attenuation_clamped", attenuation_clamped()),
+        ("phong_specular", phong_specular()),
+        ("depth_cue", depth_cue()),
     ];
     for (name, scene) in scenes {
         scene.write(&dir.join(format!("{name}.json")))?;
@@ -315,5 +320,91 @@ fn eight_lights() -> SceneFile {
     ];
     let glow = J::obj().with("emission", [0.15, 0.05, 0.2, 1.0]);
     s.materials = vec![("Sphere".into(), glow)];
+    s
+}
+
+/// The lecture notes' Warn light: a 30° cone, exponent 6, flaps on x (both
+/// sides) and z (one side), over the plane and sphere.
+fn warn_cone_flaps() -> SceneFile {
+    let mut s = plane_sphere(cam_top());
+    s.ambient = Some(grey(0.05));
+    let flaps = J::obj()
+        .with("x", J::Arr(vec![J::from(-1.5), J::from(1.2)]))
+        .with("z", J::Arr(vec![J::Null, J::from(0.8)]));
+    s.lights = vec![Light::point([0.3, 3.0, 0.2], [1.0, 0.0, 0.02])
+        .warn(
+            [-0.1, -1.0, -0.1],
+            J::obj()
+                .with("exponent", 6.0)
+                .with("cone_deg", 30.0)
+                .with("flaps", flaps),
+        )
+        .colors(grey(0.0), [1.0, 0.9, 0.7, 1.0], grey(0.8))];
+    s
+}
+
+/// A Warn light without a cone (exponent 2: the light falls off with the
+/// angle everywhere) and a y flap that cuts the sphere.
+fn warn_no_cone() -> SceneFile {
+    let mut s = plane_sphere(cam_top());
+    s.ambient = Some(grey(0.05));
+    let flaps = J::obj().with("y", J::Arr(vec![J::Null, J::from(1.3)]));
+    s.lights = vec![Light::point([-1.0, 2.5, 1.5], [1.0, 0.1, 0.0])
+        .warn(
+            [0.4, -1.0, -0.6],
+            J::obj().with("exponent", 2.0).with("flaps", flaps),
+        )
+        .colors(grey(0.02), [0.7, 0.9, 1.0, 1.0], grey(0.6))];
+    s
+}
+
+/// Clamped attenuation: k0 = 0, so 1/(k1 d + k2 d²) exceeds 1 near the
+/// light, where the clamp holds it at 1.
+fn attenuation_clamped() -> SceneFile {
+    let mut s = plane_sphere(cam_top());
+    s.ambient = Some(grey(0.05));
+    s.lights = vec![
+        Light::point([0.8, 1.2, 0.8], [0.0, 0.5, 0.5])
+            .clamped()
+            .colors(grey(0.05), [0.8, 0.5, 0.3, 1.0], grey(0.6)),
+        Light::point([-1.5, 0.6, -0.5], [0.0, 0.0, 1.5]).colors(
+            grey(0.0),
+            [0.3, 0.5, 0.9, 1.0],
+            grey(0.4),
+        ),
+    ];
+    s
+}
+
+/// The reflection-vector (Phong) specular model, with a local viewer.
+fn phong_specular() -> SceneFile {
+    let mut s = plane_sphere(cam_top());
+    s.specular_model = Some("phong");
+    s.local_viewer = true;
+    s.lights = vec![
+        Light::directional([-0.4, 0.8, 0.45]).colors(grey(0.05), [0.9, 0.9, 0.85, 1.0], grey(1.0)),
+        Light::point([1.5, 1.5, 1.0], [1.0, 0.0, 0.1]).colors(grey(0.0), grey(0.4), grey(0.8)),
+    ];
+    s
+}
+
+/// Depth cueing between a front plane at 3 and a back plane at 9 (eye
+/// distance), scales 0.9 and 0.2.
+fn depth_cue() -> SceneFile {
+    let mut s = plane_sphere(cam_top());
+    s.lights = vec![Light::directional([-0.4, 0.8, 0.45]).colors(
+        grey(0.05),
+        [0.9, 0.9, 0.85, 1.0],
+        grey(1.0),
+    )];
+    s.depth_cue = Some(
+        J::obj()
+            .with("front", 3.0)
+            .with("back", 9.0)
+            .with("front_scale", 0.9)
+            .with("back_scale", 0.2)
+            .with("color", [0.3, 0.35, 0.5, 1.0])
+            .with("coord", "eye_distance"),
+    );
     s
 }

@@ -85,6 +85,9 @@ pub struct Context {
     debug_device: Option<ash::ext::debug_utils::Device>,
     log: Box<ValidationLog>,
     validation_on: bool,
+    /// False for [`Context::from_external`]: the device and instance are the
+    /// caller's, and are not destroyed here.
+    owns_device: bool,
     /// One command pool and queue without a lock: submissions must come from
     /// one thread at a time, so the context is `Send` but not `Sync`.
     _not_sync: std::marker::PhantomData<std::cell::Cell<()>>,
@@ -144,58 +147,16 @@ impl Context {
         let device = create_device(&instance, physical_device, queue_family)?;
         // SAFETY: the family was created with one queue.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
-        let allocator = Allocator::new(&AllocatorCreateDesc {
-            instance: instance.clone(),
-            device: device.clone(),
-            physical_device,
-            debug_settings: Default::default(),
-            buffer_device_address: false,
-            allocation_sizes: Default::default(),
-        });
-        let allocator = match allocator {
-            Ok(a) => a,
+        let objects = match DeviceObjects::new(&instance, &device, physical_device, queue_family) {
+            Ok(o) => o,
             Err(e) => {
-                // SAFETY: the device has no child objects yet.
+                // SAFETY: the device has no child objects left.
                 unsafe { device.destroy_device(None) };
-                return Err(Error::Allocation(e.to_string()));
-            }
-        };
-        let pool_info = vk::CommandPoolCreateInfo::default()
-            .queue_family_index(queue_family)
-            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY: valid device and family index.
-        let command_pool = match unsafe { device.create_command_pool(&pool_info, None) } {
-            Ok(p) => p,
-            Err(result) => {
-                drop(allocator);
-                // SAFETY: no child objects left.
-                unsafe { device.destroy_device(None) };
-                return Err(Error::Vulkan {
-                    call: "vkCreateCommandPool",
-                    result,
-                });
+                return Err(e);
             }
         };
         let debug_device =
             validation_on.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
-        let cache_file = std::env::var_os(ENV_PIPELINE_CACHE).map(std::path::PathBuf::from);
-        let initial = cache_file
-            .as_ref()
-            .and_then(|p| std::fs::read(p).ok())
-            .unwrap_or_default();
-        // SAFETY: valid device; the initial data lives until the call returns.
-        // Data the driver does not accept leaves an empty cache.
-        let pipeline_cache = unsafe {
-            device
-                .create_pipeline_cache(
-                    &vk::PipelineCacheCreateInfo::default().initial_data(&initial),
-                    None,
-                )
-                .or_else(|_| {
-                    device.create_pipeline_cache(&vk::PipelineCacheCreateInfo::default(), None)
-                })
-        }
-        .unwrap_or(vk::PipelineCache::null());
         partial.instance = None;
         partial.debug = None;
         Ok(Context {
@@ -207,14 +168,78 @@ impl Context {
             queue_family,
             properties,
             timestamp_valid_bits,
-            allocator: ManuallyDrop::new(Mutex::new(allocator)),
-            command_pool,
-            pipeline_cache,
-            cache_file,
+            allocator: ManuallyDrop::new(Mutex::new(objects.allocator)),
+            command_pool: objects.command_pool,
+            pipeline_cache: objects.pipeline_cache,
+            cache_file: objects.cache_file,
             debug_utils,
             debug_device,
             log,
             validation_on,
+            owns_device: true,
+            _not_sync: std::marker::PhantomData,
+        })
+    }
+
+    /// A context on a device the caller created and keeps (an engine's): it
+    /// creates only its own allocator, command pool and pipeline cache, and
+    /// never destroys the device or the instance (drop the context first).
+    ///
+    /// The device must be Vulkan 1.3 with the features of
+    /// [`required_vulkan13_features`] enabled, and `queue` must belong to
+    /// `queue_family`, which must support graphics and compute. The crate
+    /// installs no debug messenger on the caller's instance: validation
+    /// messages go wherever the caller's own messenger sends them.
+    pub fn from_external(external: ExternalDevice) -> Result<Self> {
+        let ExternalDevice {
+            entry,
+            instance,
+            physical_device,
+            device,
+            queue,
+            queue_family,
+        } = external;
+        // SAFETY: the caller's valid instance and physical device.
+        let properties = unsafe { instance.get_physical_device_properties(physical_device) };
+        if properties.api_version < vk::API_VERSION_1_3 {
+            return Err(Error::MissingFeature("a Vulkan 1.3 device".into()));
+        }
+        // SAFETY: as above.
+        let families =
+            unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
+        let family = families.get(queue_family as usize).ok_or_else(|| {
+            Error::Invalid(format!(
+                "queue family {queue_family} does not exist ({} families)",
+                families.len()
+            ))
+        })?;
+        let want = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;
+        if !family.queue_flags.contains(want) {
+            return Err(Error::MissingFeature(format!(
+                "graphics and compute on queue family {queue_family}"
+            )));
+        }
+        check_vulkan13_features(&instance, physical_device)?;
+        let timestamp_valid_bits = family.timestamp_valid_bits;
+        let objects = DeviceObjects::new(&instance, &device, physical_device, queue_family)?;
+        Ok(Context {
+            entry,
+            instance,
+            physical_device,
+            device,
+            queue,
+            queue_family,
+            properties,
+            timestamp_valid_bits,
+            allocator: ManuallyDrop::new(Mutex::new(objects.allocator)),
+            command_pool: objects.command_pool,
+            pipeline_cache: objects.pipeline_cache,
+            cache_file: objects.cache_file,
+            debug_utils: None,
+            debug_device: None,
+            log: Box::default(),
+            validation_on: false,
+            owns_device: false,
             _not_sync: std::marker::PhantomData,
         })
     }
@@ -325,6 +350,10 @@ impl Drop for Context {
                 .destroy_pipeline_cache(self.pipeline_cache, None);
             self.device.destroy_command_pool(self.command_pool, None);
             ManuallyDrop::drop(&mut self.allocator);
+            if !self.owns_device {
+                // The caller's device and instance: theirs to destroy.
+                return;
+            }
             self.device.destroy_device(None);
             if let Some((loader, messenger)) = self.debug_utils.take() {
                 loader.destroy_debug_utils_messenger(messenger, None);
@@ -492,33 +521,119 @@ fn pick_device(instance: &ash::Instance, wanted: Option<&str>) -> Result<Picked>
     }
 }
 
+/// The caller's Vulkan objects for [`Context::from_external`]. The crate
+/// uses them and never destroys them.
+pub struct ExternalDevice {
+    /// The loader entry points the instance was created with.
+    pub entry: ash::Entry,
+    /// The caller's instance (Vulkan 1.3).
+    pub instance: ash::Instance,
+    /// The physical device of `device`.
+    pub physical_device: vk::PhysicalDevice,
+    /// The caller's device, created with [`required_vulkan13_features`].
+    pub device: ash::Device,
+    /// A queue of `queue_family` (graphics and compute) the crate may submit to.
+    pub queue: vk::Queue,
+    /// Its family index.
+    pub queue_family: u32,
+}
+
+/// The Vulkan 1.3 features a device must have enabled for this crate (chain
+/// it into `VkDeviceCreateInfo`): dynamic rendering (the G-buffer pass),
+/// synchronization2 (every barrier) and maintenance4 (shaderc's SPIR-V 1.6
+/// compute shaders declare `LocalSizeId`). No device extensions are needed.
+pub fn required_vulkan13_features() -> vk::PhysicalDeviceVulkan13Features<'static> {
+    vk::PhysicalDeviceVulkan13Features::default()
+        .dynamic_rendering(true)
+        .synchronization2(true)
+        .maintenance4(true)
+}
+
+/// Device extensions this crate needs beyond Vulkan 1.3: none.
+pub const REQUIRED_DEVICE_EXTENSIONS: &[&std::ffi::CStr] = &[];
+
+/// Checks that `pd` supports [`required_vulkan13_features`].
+fn check_vulkan13_features(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Result<()> {
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+    // SAFETY: valid physical device; the chain lives on this stack frame.
+    unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+    for (have, name) in [
+        (f13.dynamic_rendering, "dynamicRendering (Vulkan 1.3)"),
+        (f13.synchronization2, "synchronization2 (Vulkan 1.3)"),
+        (f13.maintenance4, "maintenance4 (Vulkan 1.3)"),
+    ] {
+        if have == vk::FALSE {
+            return Err(Error::MissingFeature(name.into()));
+        }
+    }
+    Ok(())
+}
+
+/// What a context creates on its device, whoever owns the device.
+struct DeviceObjects {
+    allocator: Allocator,
+    command_pool: vk::CommandPool,
+    pipeline_cache: vk::PipelineCache,
+    cache_file: Option<std::path::PathBuf>,
+}
+
+impl DeviceObjects {
+    fn new(
+        instance: &ash::Instance,
+        device: &ash::Device,
+        physical_device: vk::PhysicalDevice,
+        queue_family: u32,
+    ) -> Result<Self> {
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })
+        .map_err(|e| Error::Allocation(e.to_string()))?;
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid device and family index.
+        let command_pool =
+            unsafe { device.create_command_pool(&pool_info, None) }.vk("vkCreateCommandPool")?;
+        let cache_file = std::env::var_os(ENV_PIPELINE_CACHE).map(std::path::PathBuf::from);
+        let initial = cache_file
+            .as_ref()
+            .and_then(|p| std::fs::read(p).ok())
+            .unwrap_or_default();
+        // SAFETY: valid device; the initial data lives until the call returns.
+        // Data the driver does not accept leaves an empty cache.
+        let pipeline_cache = unsafe {
+            device
+                .create_pipeline_cache(
+                    &vk::PipelineCacheCreateInfo::default().initial_data(&initial),
+                    None,
+                )
+                .or_else(|_| {
+                    device.create_pipeline_cache(&vk::PipelineCacheCreateInfo::default(), None)
+                })
+        }
+        .unwrap_or(vk::PipelineCache::null());
+        Ok(DeviceObjects {
+            allocator,
+            command_pool,
+            pipeline_cache,
+            cache_file,
+        })
+    }
+}
+
 fn create_device(
     instance: &ash::Instance,
     pd: vk::PhysicalDevice,
     family: u32,
 ) -> Result<ash::Device> {
-    let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
-    let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
-    // SAFETY: valid physical device; the chain lives on this stack frame.
-    unsafe { instance.get_physical_device_features2(pd, &mut f2) };
-    if f13.dynamic_rendering == vk::FALSE {
-        return Err(Error::MissingFeature(
-            "dynamicRendering (Vulkan 1.3)".into(),
-        ));
-    }
-    if f13.synchronization2 == vk::FALSE {
-        return Err(Error::MissingFeature(
-            "synchronization2 (Vulkan 1.3)".into(),
-        ));
-    }
-    // shaderc targets SPIR-V 1.6, whose compute shaders declare LocalSizeId.
-    if f13.maintenance4 == vk::FALSE {
-        return Err(Error::MissingFeature("maintenance4 (Vulkan 1.3)".into()));
-    }
-    let mut enable13 = vk::PhysicalDeviceVulkan13Features::default()
-        .dynamic_rendering(true)
-        .synchronization2(true)
-        .maintenance4(true);
+    check_vulkan13_features(instance, pd)?;
+    let mut enable13 = required_vulkan13_features();
     let priorities = [1.0f32];
     let queues = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(family)

@@ -9,7 +9,8 @@ pub mod sync;
 pub mod timing;
 
 pub use context::{
-    Context, ContextOptions, Validation, ENV_DEVICE, ENV_PIPELINE_CACHE, ENV_VALIDATION,
+    required_vulkan13_features, Context, ContextOptions, ExternalDevice, Validation, ENV_DEVICE,
+    ENV_PIPELINE_CACHE, ENV_VALIDATION, REQUIRED_DEVICE_EXTENSIONS,
 };
 pub use debug::ValidationLog;
 pub use memory::{aspect_of, full_range, Buffer, Image};

@@ -55,9 +55,12 @@ bool light_reaches(uint i, vec3 lo, vec3 hi) {
         vec4 sd = L_SPOT_DIRECTION(i);
         float cos_cutoff = sd.w;
         if (cos_cutoff > 0.0175) {
-            vec3 V = 0.5 * (lo + hi) - pos;
+            // The radius is measured from the rounded centre, so that it
+            // covers the box whatever the rounding of the centre.
+            vec3 c = 0.5 * (lo + hi);
+            vec3 V = c - pos;
             float len = safe_length(V);
-            float rho = 0.5 * safe_length(hi - lo) * 1.001 + 1e-5 * len;
+            float rho = safe_length(max(hi - c, c - lo)) * 1.001 + 1e-5 * len;
             float along = dot(V, sd.xyz);
             float across = safe_length(cross(V, sd.xyz));
             float sin_cutoff = sqrt(sp.y);

@@ -4,12 +4,16 @@
 //! eye-space positions, normals and material coefficients; a GLSL compute pass
 //! lights every pixel with the OpenGL fixed-function lighting model (eight
 //! lights, light model, two-sided materials, color material, fog), as defined
-//! in `docs/lighting.md`.
+//! in `docs/lighting.md`, plus the lecture notes' models (Warn lights,
+//! clamped attenuation, reflection-vector Phong, depth cueing) and a
+//! many-light mode with tiled culling (`docs/many-lights.md`).
 //!
 //! - [`scene`]: scene file + glTF → CPU structs.
 //! - [`lighting`]: the model's types and the float64 CPU reference.
 //! - [`vk`]: a thin ash layer (context, validation, memory, images).
-//! - [`renderer`]: the G-buffer pass and the lighting pass.
+//! - [`renderer`]: the G-buffer pass, the culling and lighting passes.
+//! - [`sweep`], [`trace`], [`labels`]: the light-count benchmark, Chrome
+//!   trace files of the pass timestamps, text labels on figures.
 #![warn(missing_docs)]
 
 /// The specialization benchmark (`deferlight bench`).

@@ -85,7 +85,7 @@ fn diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
 fn tiled_equals_brute_force_and_both_match_the_float64_reference() {
     with_gpu("many_lights_tiled_vs_brute", |ctx| {
         let scene = load("tests/many_lights.json", None);
-        assert_eq!(scene.lighting.lights.len(), 304);
+        assert_eq!(scene.lighting.lights.len(), 307);
         let tiled = render(
             ctx,
             &with_culling(&scene, Culling::Tiled, None),
@@ -107,7 +107,7 @@ fn tiled_equals_brute_force_and_both_match_the_float64_reference() {
         let reference = check::reference_for(&scene, g);
         let stats = check::compare(&tiled.pixels, &reference, g);
         eprintln!(
-            "304 lights, 96x64: tiled vs brute {d:.3e}, specialized vs general {dg:.3e}, \
+            "307 lights, 96x64: tiled vs brute {d:.3e}, specialized vs general {dg:.3e}, \
              tiled vs float64 reference (same cut-off) {:.3e} over {} lit pixels",
             stats.max_abs, stats.covered
         );

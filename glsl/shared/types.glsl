@@ -27,7 +27,8 @@ struct ShadeGlobals {
     vec4 scene_ambient;
     vec4 background;
     vec4 fog_color;
-    vec4 fog_params;      // start, end, density, 1 / (end - start) (computed in f64)
+    vec4 fog_params;      // start, end, density, 1 / (end - start) (computed in f64);
+                          // depth cue: z_b, s_b, (s_f - s_b) / (z_f - z_b) (f64), s_f
     uvec4 model;          // light count, local viewer, two side, color control (0 single, 1 separate)
     uvec4 fog_mode;       // x: 0 none, 1 linear, 2 exp, 3 exp2; y: 0 eye_z, 1 eye distance; z, w: width, height
     uvec4 many;           // many-light mode: x: light count, y: mask words per tile, z: tiles across, w: summary words per tile

@@ -47,6 +47,10 @@ pub fn reach(l: &Light, epsilon: f64) -> Reach {
         return Reach::Radius(0.0);
     }
     let d = 2.0 * excess / (k1 + (k1 * k1 + 4.0 * k2 * excess).sqrt());
+    if !d.is_finite() {
+        // ε so small that c/ε overflows: no finite radius; never culled.
+        return Reach::Unbounded;
+    }
     Reach::Radius(d)
 }
 

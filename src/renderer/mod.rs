@@ -273,13 +273,12 @@ impl<'a> Renderer<'a> {
     /// tile's list (row-major tiles of [`crate::shader_defs::TILE_SIZE`]
     /// pixels), read back from the culling pass's masks. `None` in the other modes.
     pub fn tile_light_counts(&self) -> Result<Option<Vec<u32>>> {
-        let Some((masks, stride)) = self.shade.as_ref().and_then(|s| s.tile_masks()) else {
+        let Some(layout) = self.shade.as_ref().and_then(|s| s.tile_masks()) else {
             return Ok(None);
         };
+        let (masks, stride, tiles) = (layout.buffer, layout.stride, layout.tiles);
+        let mask_words = layout.mask_words as usize;
         let ctx = self.ctx;
-        let extent = self.targets().extent;
-        let tiles = extent.width.div_ceil(crate::shader_defs::TILE_SIZE) as u64
-            * extent.height.div_ceil(crate::shader_defs::TILE_SIZE) as u64;
         let bytes = tiles * stride as u64 * 4;
         let readback = Buffer::new(
             ctx,
@@ -327,7 +326,6 @@ impl<'a> Renderer<'a> {
                 .chunks_exact(4)
                 .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
                 .collect();
-            let mask_words = self.scene.lighting.lights.len().div_ceil(32);
             words
                 .chunks(stride as usize)
                 .take(tiles as usize)

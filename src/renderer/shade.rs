@@ -29,6 +29,18 @@ use crate::shader_defs::{
 use crate::vk::sync::memory_barrier;
 use crate::vk::{shader_module, Buffer, Context};
 
+/// The tile masks of the last frame (see [`LightingPass::tile_masks`]).
+pub struct TileMasks<'a> {
+    /// The storage buffer.
+    pub buffer: &'a Buffer,
+    /// Mask words per tile (one bit per light).
+    pub mask_words: u32,
+    /// Words per tile: the mask, then the summary words.
+    pub stride: u32,
+    /// Tiles, row-major.
+    pub tiles: u64,
+}
+
 /// The compute lighting pass.
 pub struct LightingPass {
     set_layout: vk::DescriptorSetLayout,
@@ -362,29 +374,53 @@ impl LightingPass {
 
     /// Points the descriptor set at `targets` (call again after a resize).
     pub fn bind_targets(&self, ctx: &Context, targets: &Targets) -> Result<()> {
-        if targets.gbuffer.len() as u32 != self.channels {
+        let views: Vec<vk::ImageView> = targets.gbuffer.iter().map(|i| i.view).collect();
+        self.bind_views(ctx, &views, Some(targets.depth.view), targets.output.view)
+    }
+
+    /// Points the descriptor set at image views the caller owns: one view per
+    /// G-buffer channel of the pass's layout ([`Features::channels`], in
+    /// order, in the formats of [`Features::format`]; for
+    /// [`Features::general`] the seven RGBA32F channels of the exact layout),
+    /// the depth buffer when positions are rebuilt from depth, and an RGBA32F
+    /// storage image for the result. Layouts when the pass runs: G-buffer
+    /// `SHADER_READ_ONLY_OPTIMAL`, depth `READ_ONLY_OPTIMAL`, output
+    /// `GENERAL` (see the module docs). Call it while no submitted frame uses
+    /// the set.
+    pub fn bind_views(
+        &self,
+        ctx: &Context,
+        gbuffer: &[vk::ImageView],
+        depth: Option<vk::ImageView>,
+        output: vk::ImageView,
+    ) -> Result<()> {
+        if gbuffer.len() as u32 != self.channels {
             return Err(crate::Error::Invalid(format!(
-                "the lighting pass reads {} G-buffer attachments, the targets have {}",
+                "the lighting pass reads {} G-buffer attachments, {} views were given",
                 self.channels,
-                targets.gbuffer.len()
+                gbuffer.len()
             )));
         }
-        let gbuffer: Vec<vk::DescriptorImageInfo> = targets
-            .gbuffer
+        if self.depth && depth.is_none() {
+            return Err(crate::Error::Invalid(
+                "this lighting pass rebuilds positions from depth: a depth view is needed".into(),
+            ));
+        }
+        let gbuffer: Vec<vk::DescriptorImageInfo> = gbuffer
             .iter()
-            .map(|img| vk::DescriptorImageInfo {
-                image_view: img.view,
+            .map(|view| vk::DescriptorImageInfo {
+                image_view: *view,
                 image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
                 sampler: self.sampler,
             })
             .collect();
         let depth = [vk::DescriptorImageInfo {
-            image_view: targets.depth.view,
+            image_view: depth.unwrap_or(vk::ImageView::null()),
             image_layout: vk::ImageLayout::READ_ONLY_OPTIMAL,
             sampler: self.sampler,
         }];
         let output = [vk::DescriptorImageInfo {
-            image_view: targets.output.view,
+            image_view: output,
             image_layout: vk::ImageLayout::GENERAL,
             ..Default::default()
         }];
@@ -409,8 +445,8 @@ impl LightingPass {
                     .image_info(&depth),
             );
         }
-        // SAFETY: the set is not in use by a pending submission (the renderer
-        // waits for each frame).
+        // SAFETY: the set is not in use by a pending submission (the caller's
+        // contract; the renderer waits for each frame).
         unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
         Ok(())
     }
@@ -478,13 +514,14 @@ impl LightingPass {
         if self.many != Some(Culling::Tiled) {
             return;
         }
-        // The previous frame's lighting pass read the masks this pass overwrites.
+        // The previous frame's culling pass wrote, and its lighting pass read,
+        // the masks this pass overwrites.
         memory_barrier(
             ctx,
             cmd,
             (
                 vk::PipelineStageFlags2::COMPUTE_SHADER,
-                vk::AccessFlags2::NONE,
+                vk::AccessFlags2::SHADER_STORAGE_WRITE,
             ),
             (
                 vk::PipelineStageFlags2::COMPUTE_SHADER,
@@ -558,11 +595,17 @@ impl LightingPass {
         }
     }
 
-    /// Tiled mode: the tile-mask buffer (for read-back in tests and
-    /// statistics), and its words per tile (mask, then summary).
-    pub fn tile_masks(&self) -> Option<(&Buffer, u32)> {
-        let words = self.lights.div_ceil(32);
-        self.tiles.as_ref().map(|t| (t, words + words.div_ceil(32)))
+    /// Tiled mode: the tile-mask buffer as the last [`LightingPass::update`]
+    /// laid it out (for read-back in tests and statistics).
+    pub fn tile_masks(&self) -> Option<TileMasks<'_>> {
+        let mask_words = self.lights.div_ceil(32);
+        self.tiles.as_ref().map(|buffer| TileMasks {
+            buffer,
+            mask_words,
+            stride: mask_words + mask_words.div_ceil(32),
+            tiles: self.extent.width.div_ceil(TILE_SIZE) as u64
+                * self.extent.height.div_ceil(TILE_SIZE) as u64,
+        })
     }
 
     /// Destroys the pipeline, descriptors and uniform buffer (also of a partly built pass).

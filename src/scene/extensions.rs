@@ -124,6 +124,15 @@ pub(crate) fn depth_cue(r: &Reader, v: &Value) -> Result<Fog> {
         back_scale: scale("back_scale", 0.0)?,
         ..Fog::default()
     };
+    // The shader's slope (s_f − s_b)/(z_f − z_b) in float32.
+    let slope =
+        (f64::from(f.front_scale) - f64::from(f.back_scale)) / (f64::from(front) - f64::from(back));
+    if !(slope as f32).is_finite() {
+        return Err(r.err(
+            &p("back"),
+            format!("is too close to depth_cue.front ({front}): the slope does not fit float32"),
+        ));
+    }
     if let Some(v) = m.get("color") {
         f.color = r.color(v, &p("color"))?;
     }

@@ -266,7 +266,19 @@ fn generate(
         };
         l.attenuation = match falloff {
             Falloff::Coefficients(k) => k,
-            Falloff::Range(d) => range_attenuation(&l, d, epsilon),
+            Falloff::Range(d) => {
+                let k = range_attenuation(&l, d, epsilon);
+                if !k[2].is_finite() || (k[2] == 0.0 && cutoff::max_color(&l) > epsilon) {
+                    return Err(r.err(
+                        &p("range"),
+                        format!(
+                            "range {d} at epsilon {epsilon} needs k2 = (c/ε − 1)/range² beyond float32 \
+                             for light {i} (color {c:?})"
+                        ),
+                    ));
+                }
+                k
+            }
         };
         let label = format!("{path} (light {i})");
         let spec = LightSpec {

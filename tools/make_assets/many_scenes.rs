@@ -2,8 +2,8 @@
 //! spheres under 4096 colored point lights, with `many_lights.gltf`), the
 //! light-count benchmark scene `bench/many_lights.json` (the same stage under
 //! 65536 lights from the same random stream, so its first 4096 lights are the
-//! demo's) and the small test scene `tests/many_lights.json` (points, spots
-//! and a directional light together).
+//! demo's) and the small test scene `tests/many_lights.json` (points, spots,
+//! Warn lights and a directional light together).
 
 use crate::gltf::Material;
 use crate::json::J;
@@ -95,8 +95,10 @@ fn many_scene(count: u32, resolution: [u32; 2]) -> SceneFile {
     s
 }
 
-/// A small scene for the tests: 300 random point lights, three spot lights
-/// (narrow and wide cones) and one directional light on the plane and sphere.
+/// A small scene for the tests: 300 random point lights, four spot lights
+/// (12°, 40°, 60° and 90° cones), two Warn lights (a 50° cone with flaps;
+/// no cone, clamped attenuation) and one directional light on the plane and
+/// sphere.
 fn test_scene() -> SceneFile {
     let camera = Camera {
         eye: [0.0, 5.0, 6.0],
@@ -118,6 +120,23 @@ fn test_scene() -> SceneFile {
         Light::point([2.5, 0.5, -1.0], [0.5, 0.5, 0.5])
             .spot([-1.0, 0.0, 0.3], 0.0, 90.0)
             .colors(grey(0.01), [0.8, 0.3, 0.8, 1.0], grey(0.3)),
+        Light::point([1.5, 2.5, 1.5], [1.0, 0.0, 0.5])
+            .spot([-0.5, -1.0, -0.5], 3.0, 60.0)
+            .colors(grey(0.0), [0.5, 0.7, 0.3, 1.0], grey(0.3)),
+        // Warn lights: a cone with flaps, and one without a cone.
+        Light::point([-1.5, 2.5, -1.0], [1.0, 0.0, 0.4])
+            .warn(
+                [0.3, -1.0, 0.2],
+                J::obj().with("exponent", 2.0).with("cone_deg", 50.0).with(
+                    "flaps",
+                    J::obj().with("x", J::Arr(vec![J::from(-2.5), J::from(0.5)])),
+                ),
+            )
+            .colors(grey(0.0), [0.9, 0.5, 0.2, 1.0], grey(0.4)),
+        Light::point([0.5, 1.5, 2.5], [1.0, 0.0, 0.6])
+            .clamped()
+            .warn([0.0, -0.6, -1.0], J::obj().with("exponent", 1.5))
+            .colors(grey(0.0), [0.3, 0.5, 0.9, 1.0], grey(0.3)),
     ];
     s.many_lights = Some(J::obj().with("culling", "tiled").with(
         "generate",

@@ -341,15 +341,10 @@ pub fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<
     let extent = vk::Extent2D { width, height };
     lighting
         .bind_views(ctx, &views, None, output.view)
-        .and_then(|_| {
-            lighting.update(
-                ctx,
-                &params,
-                0.0,
-                extent,
-                glam::Mat4::IDENTITY.to_cols_array(),
-            )
-        })
+        .map_err(|e| e.to_string())?;
+    let identity = glam::Mat4::IDENTITY.to_cols_array();
+    lighting
+        .update(ctx, 0, &params, 0.0, extent, identity)
         .map_err(|e| e.to_string())?;
     let planes = 8u64;
     let plane_bytes = width as u64 * height as u64 * 16;
@@ -547,8 +542,8 @@ pub fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<
             &vk::DependencyInfo::default().image_memory_barriers(&to_sampled),
         );
         // deferlight records into the engine's command buffer.
-        lighting.record_cull(ctx, cmd, extent);
-        lighting.record(ctx, cmd, extent);
+        lighting.record_cull(ctx, cmd, 0, extent);
+        lighting.record(ctx, cmd, 0, extent);
         let transfer = vk::PipelineStageFlags2::COPY;
         let mut to_src = vec![barrier(
             output.image,

@@ -34,8 +34,9 @@ struct GpuMesh {
 pub struct GBufferPass {
     pipeline: PipelineParts,
     pool: vk::DescriptorPool,
-    globals_set: vk::DescriptorSet,
-    globals: Option<Buffer>,
+    /// Per frame in flight: the globals uniform buffer and its set.
+    globals_sets: Vec<vk::DescriptorSet>,
+    globals: Vec<Buffer>,
     materials: Option<Buffer>,
     textures: Vec<GpuTexture>,
     white: Option<GpuTexture>,
@@ -44,19 +45,20 @@ pub struct GBufferPass {
 
 impl GBufferPass {
     /// Uploads the scene's meshes (device-local), materials and textures and
-    /// builds the pipeline.
-    pub fn new(ctx: &Context, scene: &Scene, features: &Features) -> Result<Self> {
+    /// builds the pipeline, with per-frame uniforms for `frames` frames in
+    /// flight (at least 1).
+    pub fn new(ctx: &Context, scene: &Scene, features: &Features, frames: usize) -> Result<Self> {
         let mut pass = GBufferPass {
             pipeline: PipelineParts::default(),
             pool: vk::DescriptorPool::null(),
-            globals_set: vk::DescriptorSet::null(),
-            globals: None,
+            globals_sets: Vec::new(),
+            globals: Vec::new(),
             materials: None,
             textures: Vec::new(),
             white: None,
             meshes: Vec::new(),
         };
-        match pass.build(ctx, scene, features) {
+        match pass.build(ctx, scene, features, frames.max(1) as u32) {
             Ok(()) => Ok(pass),
             Err(e) => {
                 pass.destroy(ctx);
@@ -65,16 +67,22 @@ impl GBufferPass {
         }
     }
 
-    fn build(&mut self, ctx: &Context, scene: &Scene, features: &Features) -> Result<()> {
+    fn build(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        features: &Features,
+        frames: u32,
+    ) -> Result<()> {
         create_pipeline(ctx, &mut self.pipeline, features)?;
-        let set_count = 2 + scene.textures.len() as u32;
+        let set_count = frames + 1 + scene.textures.len() as u32;
         let size = |ty, descriptor_count| vk::DescriptorPoolSize {
             ty,
             descriptor_count,
         };
         let sizes = [
-            size(vk::DescriptorType::UNIFORM_BUFFER, 1),
-            size(vk::DescriptorType::STORAGE_BUFFER, 1),
+            size(vk::DescriptorType::UNIFORM_BUFFER, frames),
+            size(vk::DescriptorType::STORAGE_BUFFER, frames),
             size(vk::DescriptorType::COMBINED_IMAGE_SAMPLER, set_count),
         ];
         let pool_info = vk::DescriptorPoolCreateInfo::default()
@@ -86,13 +94,15 @@ impl GBufferPass {
         ctx.set_name(self.pool, "gbuffer.descriptors");
         let globals_size = std::mem::size_of::<GbufGlobals>() as u64;
         let usage = vk::BufferUsageFlags::UNIFORM_BUFFER;
-        self.globals = Some(Buffer::new(
-            ctx,
-            "gbuffer.globals",
-            globals_size,
-            usage,
-            MemoryLocation::CpuToGpu,
-        )?);
+        for k in 0..frames {
+            self.globals.push(Buffer::new(
+                ctx,
+                &format!("gbuffer.globals[{k}]"),
+                globals_size,
+                usage,
+                MemoryLocation::CpuToGpu,
+            )?);
+        }
         let mut pairs: Vec<GpuMaterialPair> = scene
             .materials
             .iter()
@@ -111,8 +121,11 @@ impl GBufferPass {
             bytes,
             vk::BufferUsageFlags::STORAGE_BUFFER,
         )?);
-        self.globals_set = self.allocate_set(ctx, 0)?;
-        self.write_globals_set(ctx);
+        for k in 0..frames as usize {
+            let set = self.allocate_set(ctx, 0)?;
+            self.globals_sets.push(set);
+            self.write_globals_set(ctx, k);
+        }
         self.white = Some(GpuTexture::white(ctx)?);
         let set = self.allocate_set(ctx, 1)?;
         self.white.as_mut().expect("just created").bind(ctx, set);
@@ -141,23 +154,25 @@ impl GBufferPass {
         )
     }
 
-    fn write_globals_set(&self, ctx: &Context) {
-        let info = |b: &Option<Buffer>| {
+    fn write_globals_set(&self, ctx: &Context, slot: usize) {
+        let info = |b: &Buffer| {
             [vk::DescriptorBufferInfo {
-                buffer: b.as_ref().expect("created").raw,
+                buffer: b.raw,
                 offset: 0,
                 range: vk::WHOLE_SIZE,
             }]
         };
-        let (g, m) = (info(&self.globals), info(&self.materials));
+        let g = info(&self.globals[slot]);
+        let m = info(self.materials.as_ref().expect("created"));
+        let set = self.globals_sets[slot];
         let writes = [
             vk::WriteDescriptorSet::default()
-                .dst_set(self.globals_set)
+                .dst_set(set)
                 .dst_binding(BINDING_GBUF_GLOBALS)
                 .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
                 .buffer_info(&g),
             vk::WriteDescriptorSet::default()
-                .dst_set(self.globals_set)
+                .dst_set(set)
                 .dst_binding(BINDING_GBUF_MATERIALS)
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .buffer_info(&m),
@@ -257,8 +272,9 @@ impl GBufferPass {
         })
     }
 
-    /// Writes the per-frame uniforms and draw constants for `scene`'s camera.
-    pub fn update(&mut self, scene: &Scene, extent: vk::Extent2D) -> Result<()> {
+    /// Writes frame slot `slot`'s uniforms and the draw constants for
+    /// `scene`'s camera (the slot's previous frame must have completed).
+    pub fn update(&mut self, slot: usize, scene: &Scene, extent: vk::Extent2D) -> Result<()> {
         let aspect = extent.width as f64 / extent.height as f64;
         let projection = projection_matrix(&scene.camera.projection, aspect);
         let cm = scene.color_material;
@@ -283,10 +299,7 @@ impl GBufferPass {
                 .unwrap_or(0),
             ],
         };
-        self.globals
-            .as_mut()
-            .expect("created")
-            .write(0, bytemuck::bytes_of(&globals))?;
+        self.globals[slot].write(0, bytemuck::bytes_of(&globals))?;
         for (gpu, mesh) in self.meshes.iter_mut().zip(&scene.meshes) {
             let model_view = scene.camera.view * mesh.world;
             gpu.constants.model_view = model_view.as_mat4().to_cols_array();
@@ -298,7 +311,13 @@ impl GBufferPass {
     /// Records the raster pass. The G-buffer attachments must be in
     /// `COLOR_ATTACHMENT_OPTIMAL` and the depth image in
     /// `ATTACHMENT_OPTIMAL`; all are cleared (position.w = 0 marks background).
-    pub fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, targets: &super::targets::Targets) {
+    pub fn record(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        slot: usize,
+        targets: &super::targets::Targets,
+    ) {
         let extent = targets.extent;
         let colors: Vec<vk::RenderingAttachmentInfo> = targets
             .gbuffer
@@ -358,7 +377,7 @@ impl GBufferPass {
                 vk::PipelineBindPoint::GRAPHICS,
                 self.pipeline.layout,
                 0,
-                &[self.globals_set],
+                &[self.globals_sets[slot]],
                 &[],
             );
             for mesh in &self.meshes {
@@ -399,7 +418,7 @@ impl GBufferPass {
         for t in self.textures {
             t.destroy(ctx);
         }
-        for b in [self.globals, self.materials].into_iter().flatten() {
+        for b in self.globals.into_iter().chain(self.materials) {
             b.destroy(ctx);
         }
         if let Some(w) = self.white {

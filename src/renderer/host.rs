@@ -156,6 +156,7 @@ fn shade_with(
     pass.bind_targets(ctx, targets)?;
     pass.update(
         ctx,
+        0,
         params,
         0.0,
         extent,
@@ -188,7 +189,7 @@ fn shade_with(
     };
     let submitted = ctx.submit_and_wait(|cmd| {
         record_upload(ctx, cmd, &upload, targets);
-        pass.record(ctx, cmd, extent);
+        pass.record(ctx, cmd, 0, extent);
         record_readback(
             ctx,
             cmd,

@@ -99,6 +99,37 @@ pub struct Renderer<'a> {
     shade: Option<LightingPass>,
     timestamps: Option<Timestamps>,
     features: Features,
+    /// Frame slots for [`Renderer::record`] (frames in flight).
+    frames: usize,
+    /// Frames recorded so far by [`Renderer::record`].
+    recorded: u64,
+    /// Resources replaced while recorded frames may still use them, with the
+    /// count of frames recorded when they were replaced.
+    retired: Vec<(u64, Retired)>,
+}
+
+/// A resource waiting for the frames that may use it.
+enum Retired {
+    Targets(Targets),
+    Buffer(Buffer),
+}
+
+impl Retired {
+    fn destroy(self, ctx: &Context) {
+        match self {
+            Retired::Targets(t) => t.destroy(ctx),
+            Retired::Buffer(b) => b.destroy(ctx),
+        }
+    }
+}
+
+/// What [`Renderer::record`] needs per frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameInputs {
+    /// The frame's slot, `0..frames in flight`, round-robin (frame k uses
+    /// slot k mod frames): the caller has waited for the previous frame
+    /// recorded with this slot (e.g. on its fence).
+    pub slot: usize,
 }
 
 impl<'a> Renderer<'a> {
@@ -122,6 +153,23 @@ impl<'a> Renderer<'a> {
         kind: PipelineKind,
         variant: Variant,
     ) -> Result<Self> {
+        Renderer::with_frames_in_flight(ctx, scene, kind, variant, 1)
+    }
+
+    /// Like [`Renderer::with_variant`], with per-frame uniforms and light
+    /// buffers for `frames` frames in flight, for [`Renderer::record`].
+    pub fn with_frames_in_flight(
+        ctx: &'a Context,
+        scene: &Scene,
+        kind: PipelineKind,
+        variant: Variant,
+        frames: usize,
+    ) -> Result<Self> {
+        if frames == 0 || frames > 16 {
+            return Err(Error::Invalid(format!(
+                "{frames} frames in flight; 1 to 16 are supported"
+            )));
+        }
         let extent = vk::Extent2D {
             width: scene.resolution[0],
             height: scene.resolution[1],
@@ -146,23 +194,25 @@ impl<'a> Renderer<'a> {
             shade: None,
             timestamps: None,
             features,
+            frames,
+            recorded: 0,
+            retired: Vec::new(),
         };
         r.targets = Some(Targets::new(ctx, extent, &r.features).map_err(|e| match e {
             // Out of memory for the targets: the resolution is what to change.
             Error::Allocation(reason) => Error::scene(&scene.source, "resolution", reason),
             e => e,
         })?);
-        r.gbuffer = Some(GBufferPass::new(ctx, scene, &r.features)?);
+        r.gbuffer = Some(GBufferPass::new(ctx, scene, &r.features, frames)?);
         let table = if r.features.material_table {
             gbuffer::material_pairs(scene)
         } else {
             Vec::new()
         };
-        r.shade = Some(LightingPass::new(ctx, &r.features, &table)?);
-        r.shade
-            .as_ref()
-            .expect("just created")
-            .bind_targets(ctx, r.targets())?;
+        let mut shade = LightingPass::with_frames(ctx, &r.features, &table, frames)?;
+        let bound = shade.bind_targets(ctx, r.targets());
+        r.shade = Some(shade);
+        bound?;
         r.timestamps = Timestamps::new(ctx, 3)?;
         Ok(r)
     }
@@ -344,14 +394,24 @@ impl<'a> Renderer<'a> {
         options: RenderOptions,
     ) -> Result<PassTimings> {
         let ctx = self.ctx;
+        if self.recorded > 0 {
+            // Frames recorded by `record` may still use slot 0.
+            // SAFETY: waiting only.
+            unsafe { ctx.device.device_wait_idle() }.map_err(|result| Error::Vulkan {
+                call: "vkDeviceWaitIdle",
+                result,
+            })?;
+            self.free_retired(u64::MAX);
+        }
         let extent = self.targets().extent;
         let inv_projection = self.inv_projection(extent);
         self.gbuffer
             .as_mut()
             .expect("pass")
-            .update(&self.scene, extent)?;
+            .update(0, &self.scene, extent)?;
         self.shade.as_mut().expect("pass").update(
             ctx,
+            0,
             &self.scene.lighting,
             self.scene.many_lights.map_or(0.0, |m| m.epsilon),
             extent,
@@ -375,16 +435,16 @@ impl<'a> Renderer<'a> {
             }
             transition(ctx, cmd, &begin_frame_transitions(targets));
             stamp(0, false);
-            gb.record(ctx, cmd, targets);
+            gb.record(ctx, cmd, 0, targets);
             stamp(0, true);
             transition(ctx, cmd, &gbuffer_to_sampled(targets));
             // Written in every mode (an empty span without culling), so that
             // every query of the pool is available.
             stamp(1, false);
-            shade.record_cull(ctx, cmd, extent);
+            shade.record_cull(ctx, cmd, 0, extent);
             stamp(1, true);
             stamp(2, false);
-            shade.record(ctx, cmd, extent);
+            shade.record(ctx, cmd, 0, extent);
             stamp(2, true);
             if let Some(readback) = readback {
                 let mut list = vec![(&targets.output, vk::ImageLayout::GENERAL)];
@@ -400,10 +460,15 @@ impl<'a> Renderer<'a> {
             }
             Ok(())
         })?;
+        let has_cull = shade.has_cull();
+        // The frame has completed: buffers the pass replaced are unused.
+        for b in self.shade.as_mut().expect("pass").take_retired() {
+            b.destroy(ctx);
+        }
         let mut t = PassTimings::default();
         if let Some(ts) = &self.timestamps {
             let spans = ts.read_spans(ctx)?;
-            let ran = [true, shade.has_cull(), true];
+            let ran = [true, has_cull, true];
             for (k, (span, ran)) in spans.iter().zip(ran).enumerate() {
                 if ran {
                     t.spans[k] = Some(*span);
@@ -413,6 +478,104 @@ impl<'a> Renderer<'a> {
             (t.gbuffer_ms, t.cull_ms, t.shade_ms) = (ms(0), ms(1), ms(2));
         }
         Ok(t)
+    }
+
+    /// Records the frame — G-buffer pass, culling pass (tiled mode),
+    /// lighting pass — into the caller's command buffer `cmd` (recording,
+    /// outside a render pass), with no submit and no wait, for frame slot
+    /// `inputs.slot` of the frames in flight this renderer was built for
+    /// ([`Renderer::with_frames_in_flight`]). The caller submits `cmd`, and
+    /// waits for it before it records the same slot again.
+    ///
+    /// On entry the targets' layouts do not matter (their contents are
+    /// discarded); earlier commands on the same queue that use them are
+    /// ordered before by the frame's first barrier (all commands). On exit:
+    /// the G-buffer attachments in `SHADER_READ_ONLY_OPTIMAL`, the depth
+    /// image in `READ_ONLY_OPTIMAL`, and the output ([`Renderer::output`])
+    /// in `GENERAL`, written by `COMPUTE_SHADER` with `SHADER_STORAGE_WRITE`:
+    /// a reader needs a barrier from there. No timestamps are written.
+    pub fn record(&mut self, cmd: vk::CommandBuffer, inputs: &FrameInputs) -> Result<()> {
+        let expected = (self.recorded % self.frames as u64) as usize;
+        if inputs.slot != expected {
+            return Err(Error::Invalid(format!(
+                "frame slot {}: slots go round-robin (this frame's is {expected} of {} frames in flight)",
+                inputs.slot, self.frames
+            )));
+        }
+        let ctx = self.ctx;
+        // Frames 0..done have completed (the caller waited for this slot's
+        // previous frame, and slots go round-robin): what was retired before
+        // frame `done` was recorded is unused.
+        let done = self.recorded.saturating_sub(self.frames as u64 - 1);
+        self.free_retired(done);
+        let extent = self.targets().extent;
+        let inv_projection = self.inv_projection(extent);
+        let slot = inputs.slot;
+        self.gbuffer
+            .as_mut()
+            .expect("pass")
+            .update(slot, &self.scene, extent)?;
+        let shade = self.shade.as_mut().expect("pass");
+        shade.update(
+            ctx,
+            slot,
+            &self.scene.lighting,
+            self.scene.many_lights.map_or(0.0, |m| m.epsilon),
+            extent,
+            inv_projection,
+        )?;
+        let recorded = self.recorded;
+        for b in shade.take_retired() {
+            self.retired.push((recorded, Retired::Buffer(b)));
+        }
+        let (targets, gb, shade) = (
+            self.targets(),
+            self.gbuffer.as_ref().expect("pass"),
+            self.shade.as_ref().expect("pass"),
+        );
+        transition(ctx, cmd, &begin_frame_transitions(targets));
+        gb.record(ctx, cmd, slot, targets);
+        transition(ctx, cmd, &gbuffer_to_sampled(targets));
+        shade.record_cull(ctx, cmd, slot, extent);
+        shade.record(ctx, cmd, slot, extent);
+        self.recorded += 1;
+        Ok(())
+    }
+
+    /// Resizes the targets for later frames. The old targets stay alive
+    /// until every frame recorded before has completed (one full round of
+    /// frame slots), so frames in flight keep theirs.
+    pub fn resize(&mut self, width: u32, height: u32) -> Result<()> {
+        let extent = vk::Extent2D { width, height };
+        targets::check_extent(self.ctx, extent)?;
+        let new = Targets::new(self.ctx, extent, &self.features)?;
+        let shade = self.shade.as_mut().expect("pass");
+        if let Err(e) = shade.bind_targets(self.ctx, &new) {
+            new.destroy(self.ctx);
+            return Err(e);
+        }
+        let old = self.targets.replace(new).expect("targets");
+        self.retired.push((self.recorded, Retired::Targets(old)));
+        self.scene.resolution = [width, height];
+        Ok(())
+    }
+
+    /// The output image (RGBA32F, `GENERAL` after a frame; see
+    /// [`Renderer::record`]).
+    pub fn output(&self) -> &crate::vk::Image {
+        &self.targets().output
+    }
+
+    /// Frees what was retired when at most `done` frames had been recorded
+    /// (frames `0..done` have completed).
+    fn free_retired(&mut self, done: u64) {
+        let (free, keep): (Vec<_>, Vec<_>) = std::mem::take(&mut self.retired)
+            .into_iter()
+            .partition(|(at, _)| *at <= done);
+        self.retired = keep;
+        for (_, r) in free {
+            r.destroy(self.ctx);
+        }
     }
 
     fn render_into(
@@ -463,6 +626,7 @@ impl Drop for Renderer<'_> {
         unsafe {
             let _ = self.ctx.device.device_wait_idle();
         }
+        self.free_retired(u64::MAX);
         if let Some(t) = self.timestamps.take() {
             t.destroy(self.ctx);
         }

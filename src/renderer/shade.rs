@@ -47,17 +47,19 @@ pub struct LightingPass {
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
     pool: vk::DescriptorPool,
-    set: vk::DescriptorSet,
-    uniforms: Option<Buffer>,
+    /// Per frame in flight: a descriptor set, its uniform buffer and (in
+    /// many-light mode) its light buffer and view.
+    sets: Vec<vk::DescriptorSet>,
+    uniforms: Vec<Buffer>,
     table: Option<Buffer>,
     table_view: vk::BufferView,
     sampler: vk::Sampler,
     channels: u32,
     depth: bool,
     many: Option<Culling>,
-    /// Many-light mode: the light texel buffer (room for `capacity` lights).
-    light_buffer: Option<Buffer>,
-    light_view: vk::BufferView,
+    /// Many-light mode: the light texel buffers (room for `capacity` lights).
+    light_buffers: Vec<Buffer>,
+    light_views: Vec<vk::BufferView>,
     capacity: u32,
     /// Tiled mode: the culling pipeline and the tile masks.
     cull_pipeline: vk::Pipeline,
@@ -65,6 +67,15 @@ pub struct LightingPass {
     /// Lights and extent of the last [`LightingPass::update`].
     lights: u32,
     extent: vk::Extent2D,
+    /// Buffers replaced while earlier frames may still use them.
+    retired: Vec<Buffer>,
+    /// The views of the last [`LightingPass::bind_views`]: G-buffer, depth, output.
+    views: Option<(Vec<vk::ImageView>, Option<vk::ImageView>, vk::ImageView)>,
+    /// Per slot: its set still points at older views / an older tile buffer.
+    /// Sets are rewritten only in [`LightingPass::update`] of their own
+    /// slot, when the slot's previous frame has completed.
+    views_stale: Vec<bool>,
+    tiles_stale: Vec<bool>,
 }
 
 impl LightingPass {
@@ -73,28 +84,44 @@ impl LightingPass {
     /// material table, `materials` fills it. A failure half way destroys what
     /// was built.
     pub fn new(ctx: &Context, features: &Features, materials: &[GpuMaterialPair]) -> Result<Self> {
+        LightingPass::with_frames(ctx, features, materials, 1)
+    }
+
+    /// Like [`LightingPass::new`], with per-frame uniforms (and light
+    /// buffers) for `frames` frames in flight: [`LightingPass::update`] and
+    /// the `record` calls take the frame's slot, `0..frames`.
+    pub fn with_frames(
+        ctx: &Context,
+        features: &Features,
+        materials: &[GpuMaterialPair],
+        frames: usize,
+    ) -> Result<Self> {
         let mut pass = LightingPass {
             set_layout: vk::DescriptorSetLayout::null(),
             layout: vk::PipelineLayout::null(),
             pipeline: vk::Pipeline::null(),
             pool: vk::DescriptorPool::null(),
-            set: vk::DescriptorSet::null(),
-            uniforms: None,
+            sets: Vec::new(),
+            uniforms: Vec::new(),
             table: None,
             table_view: vk::BufferView::null(),
             sampler: vk::Sampler::null(),
             channels: features.channels().len() as u32,
             depth: features.variant.position == super::features::PositionFormat::Depth,
             many: features.many,
-            light_buffer: None,
-            light_view: vk::BufferView::null(),
+            light_buffers: Vec::new(),
+            light_views: Vec::new(),
             capacity: features.many_capacity,
             cull_pipeline: vk::Pipeline::null(),
             tiles: None,
             lights: 0,
             extent: vk::Extent2D::default(),
+            retired: Vec::new(),
+            views: None,
+            views_stale: Vec::new(),
+            tiles_stale: Vec::new(),
         };
-        match pass.build(ctx, features, materials) {
+        match pass.build(ctx, features, materials, frames.max(1) as u32) {
             Ok(()) => Ok(pass),
             Err(e) => {
                 pass.destroy(ctx);
@@ -108,6 +135,7 @@ impl LightingPass {
         ctx: &Context,
         features: &Features,
         materials: &[GpuMaterialPair],
+        frames: u32,
     ) -> Result<()> {
         let mut bindings = vec![
             binding(
@@ -185,53 +213,49 @@ impl LightingPass {
         if self.many == Some(Culling::Tiled) {
             self.cull_pipeline = compute_pipeline(ctx, "cull.comp", &defines, self.layout)?;
         }
+        let size = |ty, n: u32| vk::DescriptorPoolSize {
+            ty,
+            descriptor_count: n * frames,
+        };
         let sizes = [
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_BUFFER,
-                descriptor_count: 1,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::STORAGE_IMAGE,
-                descriptor_count: 1,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: self.channels + 1,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
-                descriptor_count: 2,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::STORAGE_BUFFER,
-                descriptor_count: 1,
-            },
+            size(vk::DescriptorType::UNIFORM_BUFFER, 1),
+            size(vk::DescriptorType::STORAGE_IMAGE, 1),
+            size(
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                self.channels + 1,
+            ),
+            size(vk::DescriptorType::UNIFORM_TEXEL_BUFFER, 2),
+            size(vk::DescriptorType::STORAGE_BUFFER, 1),
         ];
         let pool_info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(1)
+            .max_sets(frames)
             .pool_sizes(&sizes);
         self.pool =
             unsafe { d.create_descriptor_pool(&pool_info, None) }.vk("vkCreateDescriptorPool")?;
         ctx.set_name(self.pool, "shade.descriptors");
+        let all_layouts = vec![self.set_layout; frames as usize];
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(self.pool)
-            .set_layouts(&set_layouts);
-        self.set = unsafe { d.allocate_descriptor_sets(&alloc) }.vk("vkAllocateDescriptorSets")?[0];
+            .set_layouts(&all_layouts);
+        self.sets = unsafe { d.allocate_descriptor_sets(&alloc) }.vk("vkAllocateDescriptorSets")?;
         let size = std::mem::size_of::<ShadeUniforms>() as u64;
         let usage = vk::BufferUsageFlags::UNIFORM_BUFFER;
-        let uniforms = Buffer::new(ctx, "shade.uniforms", size, usage, MemoryLocation::CpuToGpu)?;
-        let buffer_info = [vk::DescriptorBufferInfo {
-            buffer: uniforms.raw,
-            offset: 0,
-            range: vk::WHOLE_SIZE,
-        }];
-        self.uniforms = Some(uniforms);
-        let write = vk::WriteDescriptorSet::default()
-            .dst_set(self.set)
-            .dst_binding(BINDING_SHADE_UNIFORMS)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .buffer_info(&buffer_info);
-        unsafe { d.update_descriptor_sets(&[write], &[]) };
+        for (k, set) in self.sets.iter().enumerate() {
+            let name = format!("shade.uniforms[{k}]");
+            let uniforms = Buffer::new(ctx, &name, size, usage, MemoryLocation::CpuToGpu)?;
+            let buffer_info = [vk::DescriptorBufferInfo {
+                buffer: uniforms.raw,
+                offset: 0,
+                range: vk::WHOLE_SIZE,
+            }];
+            self.uniforms.push(uniforms);
+            let write = vk::WriteDescriptorSet::default()
+                .dst_set(*set)
+                .dst_binding(BINDING_SHADE_UNIFORMS)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .buffer_info(&buffer_info);
+            unsafe { d.update_descriptor_sets(&[write], &[]) };
+        }
         if features.material_table {
             self.build_table(ctx, materials)?;
         }
@@ -253,36 +277,40 @@ impl LightingPass {
                 self.capacity
             )));
         }
-        let buffer = Buffer::new(
-            ctx,
-            "shade.lights",
-            texels * 16,
-            vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
-            MemoryLocation::CpuToGpu,
-        )?;
-        let info = vk::BufferViewCreateInfo::default()
-            .buffer(buffer.raw)
-            .format(vk::Format::R32G32B32A32_SFLOAT)
-            .offset(0)
-            .range(vk::WHOLE_SIZE);
-        self.light_buffer = Some(buffer);
-        // SAFETY: the buffer was created with UNIFORM_TEXEL_BUFFER usage.
-        self.light_view =
-            unsafe { ctx.device.create_buffer_view(&info, None) }.vk("vkCreateBufferView")?;
-        ctx.set_name(self.light_view, "shade.lights");
-        let views = [self.light_view];
-        let write = vk::WriteDescriptorSet::default()
-            .dst_set(self.set)
-            .dst_binding(BINDING_SHADE_LIGHTS)
-            .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
-            .texel_buffer_view(&views);
-        // SAFETY: the set is not in use yet.
-        unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
+        for (k, set) in self.sets.clone().iter().enumerate() {
+            let buffer = Buffer::new(
+                ctx,
+                &format!("shade.lights[{k}]"),
+                texels * 16,
+                vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?;
+            let info = vk::BufferViewCreateInfo::default()
+                .buffer(buffer.raw)
+                .format(vk::Format::R32G32B32A32_SFLOAT)
+                .offset(0)
+                .range(vk::WHOLE_SIZE);
+            self.light_buffers.push(buffer);
+            // SAFETY: the buffer was created with UNIFORM_TEXEL_BUFFER usage.
+            let view =
+                unsafe { ctx.device.create_buffer_view(&info, None) }.vk("vkCreateBufferView")?;
+            self.light_views.push(view);
+            ctx.set_name(view, "shade.lights");
+            let views = [view];
+            let write = vk::WriteDescriptorSet::default()
+                .dst_set(*set)
+                .dst_binding(BINDING_SHADE_LIGHTS)
+                .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+                .texel_buffer_view(&views);
+            // SAFETY: the set is not in use yet.
+            unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
+        }
         Ok(())
     }
 
-    /// Tiled mode: makes the tile-mask buffer hold `bytes` (replacing a
-    /// smaller one; the caller has waited for the frames that used it).
+    /// Tiled mode: makes the tile-mask buffer hold `bytes`. A smaller one is
+    /// retired (frames recorded before may still use it), and every slot's
+    /// set is repointed at its slot's next `update`.
     fn ensure_tiles(&mut self, ctx: &Context, bytes: u64) -> Result<()> {
         if self.tiles.as_ref().is_some_and(|t| t.size >= bytes) {
             return Ok(());
@@ -300,7 +328,9 @@ impl LightingPass {
             )));
         }
         if let Some(old) = self.tiles.take() {
-            old.destroy(ctx);
+            // Frames recorded before may still read it: freed by the owner
+            // once they completed (LightingPass::take_retired).
+            self.retired.push(old);
         }
         let tiles = Buffer::new(
             ctx,
@@ -310,19 +340,8 @@ impl LightingPass {
             vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::GpuOnly,
         )?;
-        let info = [vk::DescriptorBufferInfo {
-            buffer: tiles.raw,
-            offset: 0,
-            range: vk::WHOLE_SIZE,
-        }];
         self.tiles = Some(tiles);
-        let write = vk::WriteDescriptorSet::default()
-            .dst_set(self.set)
-            .dst_binding(BINDING_SHADE_TILES)
-            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-            .buffer_info(&info);
-        // SAFETY: no pending submission uses the set (the renderer waits for each frame).
-        unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
+        self.tiles_stale = vec![true; self.sets.len()];
         Ok(())
     }
 
@@ -362,18 +381,20 @@ impl LightingPass {
             unsafe { ctx.device.create_buffer_view(&info, None) }.vk("vkCreateBufferView")?;
         ctx.set_name(self.table_view, "shade.materials");
         let views = [self.table_view];
-        let write = vk::WriteDescriptorSet::default()
-            .dst_set(self.set)
-            .dst_binding(BINDING_SHADE_MATERIALS)
-            .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
-            .texel_buffer_view(&views);
-        // SAFETY: the set is not in use yet.
-        unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
+        for set in &self.sets {
+            let write = vk::WriteDescriptorSet::default()
+                .dst_set(*set)
+                .dst_binding(BINDING_SHADE_MATERIALS)
+                .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+                .texel_buffer_view(&views);
+            // SAFETY: the set is not in use yet.
+            unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
+        }
         Ok(())
     }
 
     /// Points the descriptor set at `targets` (call again after a resize).
-    pub fn bind_targets(&self, ctx: &Context, targets: &Targets) -> Result<()> {
+    pub fn bind_targets(&mut self, ctx: &Context, targets: &Targets) -> Result<()> {
         let views: Vec<vk::ImageView> = targets.gbuffer.iter().map(|i| i.view).collect();
         self.bind_views(ctx, &views, Some(targets.depth.view), targets.output.view)
     }
@@ -385,11 +406,12 @@ impl LightingPass {
     /// the depth buffer when positions are rebuilt from depth, and an RGBA32F
     /// storage image for the result. Layouts when the pass runs: G-buffer
     /// `SHADER_READ_ONLY_OPTIMAL`, depth `READ_ONLY_OPTIMAL`, output
-    /// `GENERAL` (see the module docs). Call it while no submitted frame uses
-    /// the set.
+    /// `GENERAL` (see the module docs). Each frame slot's set is repointed at
+    /// the slot's next [`LightingPass::update`], so frames in flight keep
+    /// the views they were recorded with.
     pub fn bind_views(
-        &self,
-        ctx: &Context,
+        &mut self,
+        _ctx: &Context,
         gbuffer: &[vk::ImageView],
         depth: Option<vk::ImageView>,
         output: vk::ImageView,
@@ -406,58 +428,57 @@ impl LightingPass {
                 "this lighting pass rebuilds positions from depth: a depth view is needed".into(),
             ));
         }
-        let gbuffer: Vec<vk::DescriptorImageInfo> = gbuffer
-            .iter()
-            .map(|view| vk::DescriptorImageInfo {
-                image_view: *view,
-                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                sampler: self.sampler,
-            })
-            .collect();
-        let depth = [vk::DescriptorImageInfo {
-            image_view: depth.unwrap_or(vk::ImageView::null()),
-            image_layout: vk::ImageLayout::READ_ONLY_OPTIMAL,
-            sampler: self.sampler,
-        }];
-        let output = [vk::DescriptorImageInfo {
-            image_view: output,
-            image_layout: vk::ImageLayout::GENERAL,
-            ..Default::default()
-        }];
-        let mut writes = vec![
-            vk::WriteDescriptorSet::default()
-                .dst_set(self.set)
-                .dst_binding(BINDING_SHADE_GBUFFER0)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&gbuffer),
-            vk::WriteDescriptorSet::default()
-                .dst_set(self.set)
-                .dst_binding(BINDING_SHADE_OUTPUT)
-                .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
-                .image_info(&output),
-        ];
-        if self.depth {
-            writes.push(
-                vk::WriteDescriptorSet::default()
-                    .dst_set(self.set)
-                    .dst_binding(BINDING_SHADE_DEPTH)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(&depth),
-            );
-        }
-        // SAFETY: the set is not in use by a pending submission (the caller's
-        // contract; the renderer waits for each frame).
-        unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
+        self.views = Some((gbuffer.to_vec(), depth, output));
+        self.views_stale = vec![true; self.sets.len()];
         Ok(())
     }
 
-    /// Writes the lights and light model for the next dispatch.
-    /// `inv_projection` (clip to eye space, column-major) rebuilds positions
+    /// Rewrites slot `slot`'s set where it points at replaced views or tile
+    /// buffer (its previous frame has completed).
+    fn flush(&mut self, ctx: &Context, slot: usize) {
+        let set = self.sets[slot];
+        if self.views_stale.get(slot).copied().unwrap_or(false) {
+            if let Some((gbuffer, depth, output)) = &self.views {
+                write_views(ctx, set, self.sampler, self.depth, gbuffer, *depth, *output);
+            }
+            self.views_stale[slot] = false;
+        }
+        if self.tiles_stale.get(slot).copied().unwrap_or(false) {
+            if let Some(tiles) = &self.tiles {
+                let info = [vk::DescriptorBufferInfo {
+                    buffer: tiles.raw,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }];
+                let write = vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(BINDING_SHADE_TILES)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(&info);
+                // SAFETY: the slot's previous frame has completed.
+                unsafe { ctx.device.update_descriptor_sets(&[write], &[]) };
+            }
+            self.tiles_stale[slot] = false;
+        }
+    }
+
+    /// Buffers this pass replaced (tile masks after a resize or more
+    /// lights). The owner frees them once every frame recorded before has
+    /// completed.
+    pub fn take_retired(&mut self) -> Vec<Buffer> {
+        std::mem::take(&mut self.retired)
+    }
+
+    /// Writes the lights and light model for the next dispatch of frame slot
+    /// `slot` (whose previous frame must have completed), and points the
+    /// slot's set at the current views. `inv_projection` (clip to eye space,
+    /// column-major) rebuilds positions
     /// from depth. In many-light mode, `epsilon` is the cut-off threshold
     /// ([`crate::lighting::ManyLights::epsilon`]; GL mode ignores it).
     pub fn update(
         &mut self,
         ctx: &Context,
+        slot: usize,
         params: &LightingParams,
         epsilon: f64,
         extent: vk::Extent2D,
@@ -474,10 +495,7 @@ impl LightingPass {
                     )));
                 }
                 let lights = many_lights(&params.lights, epsilon)?;
-                self.light_buffer
-                    .as_mut()
-                    .expect("created in many-light mode")
-                    .write(0, bytemuck::cast_slice(&lights))?;
+                self.light_buffers[slot].write(0, bytemuck::cast_slice(&lights))?;
                 let mut u = ShadeUniforms {
                     globals: globals(params, extent),
                     ..Default::default()
@@ -501,16 +519,25 @@ impl LightingPass {
             .unwrap_or(glam::DMat4::IDENTITY)
             .as_mat4()
             .to_cols_array();
-        self.uniforms
-            .as_mut()
-            .expect("created")
-            .write(0, bytemuck::bytes_of(&uniforms))
+        self.flush(ctx, slot);
+        self.uniforms[slot].write(0, bytemuck::bytes_of(&uniforms))
+    }
+
+    /// Frame slots (frames in flight) this pass was built for.
+    pub fn frames(&self) -> usize {
+        self.sets.len()
     }
 
     /// Tiled many-light mode: records the culling pass (one workgroup per
     /// tile) and the barrier before the lighting pass reads its masks.
     /// Records nothing in the other modes. Call [`LightingPass::update`] first.
-    pub fn record_cull(&self, ctx: &Context, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
+    pub fn record_cull(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        slot: usize,
+        extent: vk::Extent2D,
+    ) {
         if self.many != Some(Culling::Tiled) {
             return;
         }
@@ -537,7 +564,7 @@ impl LightingPass {
                 vk::PipelineBindPoint::COMPUTE,
                 self.layout,
                 0,
-                &[self.set],
+                &[self.sets[slot]],
                 &[],
             );
             ctx.device.cmd_dispatch(
@@ -568,7 +595,7 @@ impl LightingPass {
 
     /// Records the dispatch (one invocation per pixel; one workgroup per tile
     /// in tiled mode).
-    pub fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, extent: vk::Extent2D) {
+    pub fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, slot: usize, extent: vk::Extent2D) {
         let group = if self.has_cull() {
             (TILE_SIZE, TILE_SIZE)
         } else {
@@ -583,7 +610,7 @@ impl LightingPass {
                 vk::PipelineBindPoint::COMPUTE,
                 self.layout,
                 0,
-                &[self.set],
+                &[self.sets[slot]],
                 &[],
             );
             ctx.device.cmd_dispatch(
@@ -622,12 +649,17 @@ impl LightingPass {
         // SAFETY: no pending submission uses the view or the sampler.
         unsafe {
             ctx.device.destroy_buffer_view(self.table_view, None);
-            ctx.device.destroy_buffer_view(self.light_view, None);
+            for v in &self.light_views {
+                ctx.device.destroy_buffer_view(*v, None);
+            }
             ctx.device.destroy_sampler(self.sampler, None);
         }
-        for b in [self.uniforms, self.table, self.light_buffer, self.tiles]
+        for b in self
+            .uniforms
             .into_iter()
-            .flatten()
+            .chain(self.light_buffers)
+            .chain(self.retired)
+            .chain([self.table, self.tiles].into_iter().flatten())
         {
             b.destroy(ctx);
         }
@@ -644,6 +676,59 @@ fn binding(
         .descriptor_type(ty)
         .descriptor_count(count)
         .stage_flags(vk::ShaderStageFlags::COMPUTE)
+}
+
+/// Points `set` at the G-buffer, depth and output views.
+fn write_views(
+    ctx: &Context,
+    set: vk::DescriptorSet,
+    sampler: vk::Sampler,
+    rebuilds_depth: bool,
+    gbuffer: &[vk::ImageView],
+    depth: Option<vk::ImageView>,
+    output: vk::ImageView,
+) {
+    let gbuffer: Vec<vk::DescriptorImageInfo> = gbuffer
+        .iter()
+        .map(|view| vk::DescriptorImageInfo {
+            image_view: *view,
+            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            sampler,
+        })
+        .collect();
+    let depth = [vk::DescriptorImageInfo {
+        image_view: depth.unwrap_or(vk::ImageView::null()),
+        image_layout: vk::ImageLayout::READ_ONLY_OPTIMAL,
+        sampler,
+    }];
+    let output = [vk::DescriptorImageInfo {
+        image_view: output,
+        image_layout: vk::ImageLayout::GENERAL,
+        ..Default::default()
+    }];
+    let mut writes = vec![
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(BINDING_SHADE_GBUFFER0)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&gbuffer),
+        vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(BINDING_SHADE_OUTPUT)
+            .descriptor_type(vk::DescriptorType::STORAGE_IMAGE)
+            .image_info(&output),
+    ];
+    if rebuilds_depth {
+        writes.push(
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(BINDING_SHADE_DEPTH)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&depth),
+        );
+    }
+    // SAFETY: the set is not in use by a pending submission.
+    unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
 }
 
 /// Creates a compute pipeline from `file` with `defines`.

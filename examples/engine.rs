@@ -1,6 +1,6 @@
 //! An engine's integration, written as an engine would: it creates its own
-//! Vulkan instance (with the validation layer and its own messenger) and
-//! device, writes its own G-buffer with its own compute pass (a ray-cast
+//! Vulkan instance (with the validation layer and its own messenger), device
+//! and memory allocator (which deferlight shares), writes its own G-buffer with its own compute pass (a ray-cast
 //! sphere into seven RGBA32F images in deferlight's exact layout), and hands
 //! the images to `deferlight::renderer::shade::LightingPass`, which records
 //! the fixed-function lighting into the engine's command buffer. The engine
@@ -11,7 +11,7 @@
 #![allow(clippy::missing_safety_doc)]
 
 use std::ffi::{c_void, CStr};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use ash::vk;
 use deferlight::lighting::{Light, LightModel, LightingParams};
@@ -30,6 +30,8 @@ pub struct Engine {
     pub device: ash::Device,
     pub queue: vk::Queue,
     pub family: u32,
+    /// The engine's memory allocator, which deferlight shares.
+    pub allocator: Option<Arc<Mutex<gpu_allocator::vulkan::Allocator>>>,
 }
 
 unsafe extern "system" fn collect(
@@ -137,6 +139,16 @@ impl Engine {
             .map_err(|e| format!("vkCreateDevice: {e}"))?;
         // SAFETY: one queue in that family.
         let queue = unsafe { device.get_device_queue(family, 0) };
+        let allocator =
+            gpu_allocator::vulkan::Allocator::new(&gpu_allocator::vulkan::AllocatorCreateDesc {
+                instance: instance.clone(),
+                device: device.clone(),
+                physical_device,
+                debug_settings: Default::default(),
+                buffer_device_address: false,
+                allocation_sizes: Default::default(),
+            })
+            .map_err(|e| format!("allocator: {e}"))?;
         Ok(Engine {
             entry,
             instance,
@@ -145,6 +157,7 @@ impl Engine {
             device,
             queue,
             family,
+            allocator: Some(Arc::new(Mutex::new(allocator))),
         })
     }
 
@@ -157,6 +170,7 @@ impl Engine {
             device: self.device.clone(),
             queue: self.queue,
             queue_family: self.family,
+            allocator: self.allocator.clone(),
         }
     }
 
@@ -177,7 +191,12 @@ impl Engine {
     }
 
     /// Tears down what the engine created (after deferlight's context is gone).
-    pub fn destroy(self) {
+    pub fn destroy(mut self) {
+        // The allocator frees its memory blocks before the device goes
+        // (deferlight's context, which shared it, is gone by now).
+        if let Some(a) = self.allocator.take() {
+            drop(Arc::into_inner(a).expect("deferlight released the allocator"));
+        }
         // SAFETY: reverse creation order; nothing uses them any more.
         unsafe {
             self.device.destroy_device(None);

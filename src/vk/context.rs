@@ -3,7 +3,7 @@
 //! command pool for one-shot submissions. Headless: no surface, no swapchain.
 use std::ffi::{c_char, CStr, CString};
 use std::mem::ManuallyDrop;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
@@ -76,7 +76,7 @@ pub struct Context {
     pub properties: vk::PhysicalDeviceProperties,
     /// Valid bits of timestamps on the queue family (0: no timestamps).
     pub timestamp_valid_bits: u32,
-    pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub(crate) allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
     pub(crate) command_pool: vk::CommandPool,
     /// The pipeline cache every pipeline of this context is created with.
     pub pipeline_cache: vk::PipelineCache,
@@ -168,7 +168,7 @@ impl Context {
             queue_family,
             properties,
             timestamp_valid_bits,
-            allocator: ManuallyDrop::new(Mutex::new(objects.allocator)),
+            allocator: ManuallyDrop::new(objects.allocator),
             command_pool: objects.command_pool,
             pipeline_cache: objects.pipeline_cache,
             cache_file: objects.cache_file,
@@ -182,8 +182,9 @@ impl Context {
     }
 
     /// A context on a device the caller created and keeps (an engine's): it
-    /// creates only its own allocator, command pool and pipeline cache, and
-    /// never destroys the device or the instance (drop the context first).
+    /// creates only its own command pool and pipeline cache, and its own
+    /// allocator unless `external.allocator` shares the caller's, and never
+    /// destroys the device or the instance (drop the context first).
     ///
     /// The device must be Vulkan 1.3 with the features of
     /// [`required_vulkan13_features`] enabled, and `queue` must belong to
@@ -198,6 +199,7 @@ impl Context {
             device,
             queue,
             queue_family,
+            allocator,
         } = external;
         // SAFETY: the caller's valid instance and physical device.
         let properties = unsafe { instance.get_physical_device_properties(physical_device) };
@@ -221,7 +223,13 @@ impl Context {
         }
         check_vulkan13_features(&instance, physical_device)?;
         let timestamp_valid_bits = family.timestamp_valid_bits;
-        let objects = DeviceObjects::new(&instance, &device, physical_device, queue_family)?;
+        let objects = DeviceObjects::with_allocator(
+            &instance,
+            &device,
+            physical_device,
+            queue_family,
+            allocator,
+        )?;
         Ok(Context {
             entry,
             instance,
@@ -231,7 +239,7 @@ impl Context {
             queue_family,
             properties,
             timestamp_valid_bits,
-            allocator: ManuallyDrop::new(Mutex::new(objects.allocator)),
+            allocator: ManuallyDrop::new(objects.allocator),
             command_pool: objects.command_pool,
             pipeline_cache: objects.pipeline_cache,
             cache_file: objects.cache_file,
@@ -536,6 +544,10 @@ pub struct ExternalDevice {
     pub queue: vk::Queue,
     /// Its family index.
     pub queue_family: u32,
+    /// The caller's gpu-allocator `Allocator` for this device, shared (the
+    /// crate allocates its buffers and images from it); `None`: the crate
+    /// creates its own.
+    pub allocator: Option<Arc<Mutex<Allocator>>>,
 }
 
 /// The Vulkan 1.3 features a device must have enabled for this crate (chain
@@ -572,7 +584,7 @@ fn check_vulkan13_features(instance: &ash::Instance, pd: vk::PhysicalDevice) -> 
 
 /// What a context creates on its device, whoever owns the device.
 struct DeviceObjects {
-    allocator: Allocator,
+    allocator: Arc<Mutex<Allocator>>,
     command_pool: vk::CommandPool,
     pipeline_cache: vk::PipelineCache,
     cache_file: Option<std::path::PathBuf>,
@@ -585,15 +597,30 @@ impl DeviceObjects {
         physical_device: vk::PhysicalDevice,
         queue_family: u32,
     ) -> Result<Self> {
-        let allocator = Allocator::new(&AllocatorCreateDesc {
-            instance: instance.clone(),
-            device: device.clone(),
-            physical_device,
-            debug_settings: Default::default(),
-            buffer_device_address: false,
-            allocation_sizes: Default::default(),
-        })
-        .map_err(|e| Error::Allocation(e.to_string()))?;
+        DeviceObjects::with_allocator(instance, device, physical_device, queue_family, None)
+    }
+
+    fn with_allocator(
+        instance: &ash::Instance,
+        device: &ash::Device,
+        physical_device: vk::PhysicalDevice,
+        queue_family: u32,
+        allocator: Option<Arc<Mutex<Allocator>>>,
+    ) -> Result<Self> {
+        let allocator = match allocator {
+            Some(a) => a,
+            None => Arc::new(Mutex::new(
+                Allocator::new(&AllocatorCreateDesc {
+                    instance: instance.clone(),
+                    device: device.clone(),
+                    physical_device,
+                    debug_settings: Default::default(),
+                    buffer_device_address: false,
+                    allocation_sizes: Default::default(),
+                })
+                .map_err(|e| Error::Allocation(e.to_string()))?,
+            )),
+        };
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);

@@ -368,7 +368,9 @@ pub fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<
     let planes = 8u64;
     let plane_bytes = width as u64 * height as u64 * 16;
     // SAFETY: valid device and create infos; the objects are destroyed below.
-    let result = unsafe {
+    // A closure, so that the lighting pass and the images are destroyed on
+    // every path.
+    let result = (|| unsafe {
         let module = d
             .create_shader_module(
                 &vk::ShaderModuleCreateInfo::default().code(spirv.as_binary()),
@@ -673,7 +675,7 @@ pub fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<
                 stats.max_abs
             },
         })
-    };
+    })();
     lighting.destroy(ctx);
     // SAFETY: the frame completed; nothing uses the images any more.
     unsafe {

@@ -17,8 +17,13 @@ use gpu_allocator::MemoryLocation;
 const FRAMES: usize = 2;
 
 /// Frame k's lights: light 0's diffuse scaled, so every frame differs.
+/// In many-light mode frames 0–2 have 250 lights and later ones all, so the
+/// tile-mask buffer grows while a frame is pending.
 fn lighting_for(scene: &Scene, k: usize) -> deferlight::lighting::LightingParams {
     let mut l = scene.lighting.clone();
+    if scene.many_lights.is_some() && k < 3 {
+        l.lights.truncate(250);
+    }
     let s = 0.4 + 0.15 * k as f32;
     for c in 0..3 {
         l.lights[0].diffuse[c] *= s;
@@ -26,11 +31,12 @@ fn lighting_for(scene: &Scene, k: usize) -> deferlight::lighting::LightingParams
     l
 }
 
+/// The size grows between frames 1 and 2 (more tiles, more tile masks).
 fn size_for(k: usize) -> [u32; 2] {
     if k < 2 {
         [96, 64]
     } else {
-        [80, 48]
+        [128, 80]
     }
 }
 
@@ -75,7 +81,7 @@ fn run(ctx: &Context, scene: &Scene) {
             .expect("fence")
         })
         .collect();
-    let max = 96 * 64 * 16;
+    let max = 128 * 80 * 16;
     let readback: Vec<Buffer> = (0..FRAMES)
         .map(|k| {
             Buffer::new(

@@ -401,8 +401,9 @@ impl<'a> Renderer<'a> {
                 call: "vkDeviceWaitIdle",
                 result,
             })?;
-            self.free_retired(u64::MAX);
         }
+        // Blocking frames have completed; recorded ones too, after the wait.
+        self.free_retired(u64::MAX);
         let extent = self.targets().extent;
         let inv_projection = self.inv_projection(extent);
         self.gbuffer
@@ -651,8 +652,9 @@ fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
             aspect: vk::ImageAspectFlags::COLOR,
             old_layout: vk::ImageLayout::UNDEFINED,
             new_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            // The previous frame's lighting pass and read-back used these images.
-            src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::COPY,
+            // Whatever used these images before (the previous frame's lighting
+            // pass, a caller's read-back or blit) finishes first.
+            src_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
             src_access: vk::AccessFlags2::NONE,
             dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
             dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
@@ -663,10 +665,10 @@ fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
         aspect: vk::ImageAspectFlags::DEPTH,
         old_layout: vk::ImageLayout::UNDEFINED,
         new_layout: vk::ImageLayout::ATTACHMENT_OPTIMAL,
-        // The previous frame's depth test and (with positions from depth) its lighting pass.
-        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS
-            | vk::PipelineStageFlags2::COMPUTE_SHADER,
-        src_access: vk::AccessFlags2::NONE,
+        // The previous frame's depth test and (with positions from depth) its
+        // lighting pass, or any use by the caller.
+        src_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+        src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
         dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
             | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
         dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
@@ -677,8 +679,10 @@ fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
         aspect: vk::ImageAspectFlags::COLOR,
         old_layout: vk::ImageLayout::UNDEFINED,
         new_layout: vk::ImageLayout::GENERAL,
-        src_stage: vk::PipelineStageFlags2::COPY,
-        src_access: vk::AccessFlags2::NONE,
+        // The previous frame's lighting pass wrote it (write after write); a
+        // caller may have read it in any stage.
+        src_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+        src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
         dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
         dst_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
     });

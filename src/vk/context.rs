@@ -186,9 +186,13 @@ impl Context {
     /// allocator unless `external.allocator` shares the caller's, and never
     /// destroys the device or the instance (drop the context first).
     ///
-    /// The device must be Vulkan 1.3 with the features of
+    /// The instance must have been created with API version 1.3 (this is
+    /// not checkable here), the device with the features of
     /// [`required_vulkan13_features`] enabled, and `queue` must belong to
-    /// `queue_family`, which must support graphics and compute. The crate
+    /// `queue_family`, which must support graphics and compute. The queue is
+    /// shared with the caller without a lock: submissions to it (the
+    /// caller's and the crate's blocking `render`) must come from one thread
+    /// at a time. The crate
     /// installs no debug messenger on the caller's instance: validation
     /// messages go wherever the caller's own messenger sends them.
     pub fn from_external(external: ExternalDevice) -> Result<Self> {

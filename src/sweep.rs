@@ -16,6 +16,7 @@ use plotters::prelude::*;
 use crate::error::{Error, Result};
 use crate::lighting::Culling;
 use crate::renderer::{PassTimings, PipelineKind, RenderOptions, Renderer};
+use crate::report::plot::DrawResult;
 use crate::report::Timing;
 use crate::scene::Scene;
 use crate::vk::Context;
@@ -343,27 +344,11 @@ pub fn markdown(rows: &[SweepRow], device: &str, limit_ms: f64) -> String {
 /// Plots total time against light count, log–log, one line per mode and
 /// resolution, to a PNG.
 pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
-    let (w, h) = (900u32, 600u32);
-    let mut buf = vec![255u8; w as usize * h as usize * 3];
-    let fail = |reason: String| Error::Image {
-        path: path.to_path_buf(),
-        reason,
-    };
-    draw(
-        &mut buf,
-        (w, h),
-        rows,
-        title,
-        crate::report::plot::font_loaded(),
-    )
-    .map_err(|e| fail(e.to_string()))?;
-    let img = image::RgbImage::from_raw(w, h, buf)
-        .ok_or_else(|| fail("plot buffer has the wrong size".into()))?;
-    img.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| fail(e.to_string()))
+    let size = (900u32, 600u32);
+    crate::report::plot::write_png(path, size, |buf| {
+        draw(buf, size, rows, title, crate::report::plot::font_loaded())
+    })
 }
-
-type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
 fn draw(
     buf: &mut [u8],

@@ -58,22 +58,32 @@ fn error_vs_cut_reference(scene: &Scene, frame: &Frame) -> (f64, f64, usize) {
         assert!(e.is_finite(), "pixel {i} is not finite");
         worst = worst.max(e);
         let near = g.point(i).map_or(0, |pt| {
-            scene
-                .lighting
-                .lights
-                .iter()
-                .zip(&radii)
-                .filter(|(l, r)| {
-                    reference::direction_to_light(l, pt.position.map(f64::from))
-                        .1
-                        .is_some_and(|d| (d - **r).abs() <= 1e-6 * **r)
-                })
-                .count()
+            positional_lights_where(scene, &radii, &pt, |d, r| (d - r).abs() <= 1e-6 * r)
         });
         boundary += (near > 0) as usize;
         excess = excess.max(e - m.epsilon * near as f64);
     }
     (worst, excess, boundary)
+}
+
+/// How many positional lights satisfy `test(distance to p, cut-off radius)`.
+fn positional_lights_where(
+    scene: &Scene,
+    radii: &[f64],
+    p: &deferlight::lighting::SurfacePoint,
+    test: impl Fn(f64, f64) -> bool,
+) -> usize {
+    scene
+        .lighting
+        .lights
+        .iter()
+        .zip(radii)
+        .filter(|(l, r)| {
+            reference::direction_to_light(l, p.position.map(f64::from))
+                .1
+                .is_some_and(|d| test(d, **r))
+        })
+        .count()
 }
 
 fn diff(a: &[[f32; 4]], b: &[[f32; 4]]) -> f64 {
@@ -148,17 +158,7 @@ fn the_cut_off_costs_at_most_epsilon_per_culled_light() {
         for i in 0..cut.pixels.len() {
             let Some(p) = g.point(i) else { continue };
             // Lights culled at this pixel (near-boundary ones counted too).
-            let culled = scene
-                .lighting
-                .lights
-                .iter()
-                .zip(&radii)
-                .filter(|(l, r)| {
-                    reference::direction_to_light(l, p.position.map(f64::from))
-                        .1
-                        .is_some_and(|d| d > **r * (1.0 - 1e-6))
-                })
-                .count();
+            let culled = positional_lights_where(&scene, &radii, &p, |d, r| d > r * (1.0 - 1e-6));
             let d = (0..4)
                 .map(|c| (cut.pixels[i][c] - uncut.pixels[i][c]).abs() as f64)
                 .fold(0.0, f64::max);

@@ -250,25 +250,17 @@ pub fn flaps(light: &Light, world: Vec3) -> f64 {
 /// 1 for cutoff 180; 0 when `dot(-VP, unit(s_dl)) < cos(cutoff)`;
 /// otherwise `dot⁺(-VP, unit(s_dl)) ^ s_rl`. Applies to directional lights too.
 pub fn spot(light: &Light, vp: Vec3) -> f64 {
-    if let Some(w) = &light.warn {
-        // Warn: dot⁺(−VP, L')^p inside the optional cone (boundary included).
-        let c = dot(scale(vp, -1.0), unit(light.spot_direction.map(f64::from)));
-        if let Some(d) = w.cone_deg {
-            if c < cos_degrees(f64::from(d)) {
-                return 0.0;
-            }
-        }
-        return pow_gl(c.clamp(0.0, 1.0), f64::from(w.exponent));
-    }
-    let cutoff = f64::from(light.spot_cutoff);
-    if cutoff == 180.0 {
-        return 1.0;
-    }
+    // GL spot: its cutoff and exponent. Warn: its exponent and optional cone.
+    let (cone_deg, exponent) = match &light.warn {
+        Some(w) => (w.cone_deg, w.exponent),
+        None if light.spot_cutoff == 180.0 => return 1.0,
+        None => (Some(light.spot_cutoff), light.spot_exponent),
+    };
     let cos_spot = dot(scale(vp, -1.0), unit(light.spot_direction.map(f64::from)));
-    if cos_spot < cos_degrees(cutoff) {
+    if cone_deg.is_some_and(|d| cos_spot < cos_degrees(f64::from(d))) {
         return 0.0;
     }
-    pow_gl(cos_spot.clamp(0.0, 1.0), f64::from(light.spot_exponent))
+    pow_gl(cos_spot.clamp(0.0, 1.0), f64::from(exponent))
 }
 
 /// `cos` of an angle in degrees, exact at 90 (where `cos(π/2)` in floating

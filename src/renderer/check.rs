@@ -20,9 +20,18 @@ pub struct ErrorStats {
 
 /// The reference color of every pixel of `g`.
 pub fn reference_image(params: &LightingParams, g: &GBufferData) -> Vec<[f64; 4]> {
+    per_pixel(params, g, |p| reference::shade(p, params))
+}
+
+/// `shade` at every covered pixel of `g`, the background elsewhere.
+fn per_pixel(
+    params: &LightingParams,
+    g: &GBufferData,
+    shade: impl Fn(&crate::lighting::SurfacePoint) -> [f64; 4],
+) -> Vec<[f64; 4]> {
     (0..g.width as usize * g.height as usize)
         .map(|i| match g.point(i) {
-            Some(p) => reference::shade(&p, params),
+            Some(p) => shade(&p),
             None => params.background.map(f64::from),
         })
         .collect()
@@ -35,12 +44,7 @@ pub fn reference_image_cut(
     radii: &[f64],
     g: &GBufferData,
 ) -> Vec<[f64; 4]> {
-    (0..g.width as usize * g.height as usize)
-        .map(|i| match g.point(i) {
-            Some(p) => reference::shade_cut(&p, params, radii),
-            None => params.background.map(f64::from),
-        })
-        .collect()
+    per_pixel(params, g, |p| reference::shade_cut(p, params, radii))
 }
 
 /// The reference image of a scene's frame: with the cut-off of its

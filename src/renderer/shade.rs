@@ -555,25 +555,14 @@ impl LightingPass {
                 vk::AccessFlags2::SHADER_STORAGE_WRITE,
             ),
         );
-        // SAFETY: `cmd` is recording outside a render pass; the set matches the layout.
-        unsafe {
-            ctx.device
-                .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.cull_pipeline);
-            ctx.device.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                self.layout,
-                0,
-                &[self.sets[slot]],
-                &[],
-            );
-            ctx.device.cmd_dispatch(
-                cmd,
-                extent.width.div_ceil(TILE_SIZE),
-                extent.height.div_ceil(TILE_SIZE),
-                1,
-            );
-        }
+        self.dispatch(
+            ctx,
+            cmd,
+            self.cull_pipeline,
+            slot,
+            extent,
+            (TILE_SIZE, TILE_SIZE),
+        );
         memory_barrier(
             ctx,
             cmd,
@@ -601,10 +590,24 @@ impl LightingPass {
         } else {
             (SHADE_GROUP_X, SHADE_GROUP_Y)
         };
+        self.dispatch(ctx, cmd, self.pipeline, slot, extent, group);
+    }
+
+    /// Binds `pipeline` with slot `slot`'s set and dispatches one workgroup
+    /// per `group` pixels of `extent`.
+    fn dispatch(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        pipeline: vk::Pipeline,
+        slot: usize,
+        extent: vk::Extent2D,
+        group: (u32, u32),
+    ) {
         // SAFETY: `cmd` is recording outside a render pass; the set matches the layout.
         unsafe {
             ctx.device
-                .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.pipeline);
+                .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
             ctx.device.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::COMPUTE,

@@ -84,13 +84,22 @@ pub(crate) fn front_of(keys: &[(f64, f64)]) -> Vec<usize> {
 /// Rows with a non-finite time are left out; rows with non-finite error are
 /// drawn on the top edge, labelled so. Works for no rows at all (empty axes).
 pub fn plot_scene(path: &Path, scene: &str, rows: &[Row]) -> Result<()> {
-    let (w, h) = PLOT_SIZE;
+    write_png(path, PLOT_SIZE, |buf| draw(buf, scene, rows, font_loaded()))
+}
+
+/// Draws into a white RGB buffer of `size` with `draw` and writes it as a PNG
+/// (errors name `path`).
+pub(crate) fn write_png(
+    path: &Path,
+    (w, h): (u32, u32),
+    draw: impl FnOnce(&mut [u8]) -> DrawResult,
+) -> Result<()> {
     let mut buf = vec![255u8; w as usize * h as usize * 3];
     let fail = |reason: String| Error::Image {
         path: path.to_path_buf(),
         reason,
     };
-    draw(&mut buf, scene, rows, font_loaded()).map_err(|e| fail(e.to_string()))?;
+    draw(&mut buf).map_err(|e| fail(e.to_string()))?;
     let img = image::RgbImage::from_raw(w, h, buf)
         .ok_or_else(|| fail("plot buffer has the wrong size".into()))?;
     img.save_with_format(path, image::ImageFormat::Png)
@@ -122,7 +131,7 @@ struct Point {
     key: (f64, f64),
 }
 
-type DrawResult = std::result::Result<(), Box<dyn StdError>>;
+pub(crate) type DrawResult = std::result::Result<(), Box<dyn StdError>>;
 
 /// The points (floors applied, non-finite errors at `top`) and axis ranges.
 fn layout(rows: &[Row]) -> (Vec<Point>, (f64, f64), (f64, f64)) {

@@ -33,8 +33,7 @@ const ROW: f64 = 0.55;
 const RES: [u32; 2] = [800, 400];
 
 fn num(x: f64) -> String {
-    let s = format!("{x}");
-    s
+    format!("{x}")
 }
 
 fn label(at: DVec3, text: String) -> J {

@@ -1,4 +1,4 @@
-//! One test per real glTF file in `../shared/gltf-samples` (read in place):
+//! One test per real glTF file in `tests/data/external/gltf-samples` (read in place):
 //! each loads through `scene::from_gltf` and checks facts computed by hand from
 //! the file, or checks the specific error for files with nothing to render.
 //! The sample folder missing is a failure, not a skip.

@@ -1,4 +1,4 @@
-//! Every real glTF file in `../shared/gltf-samples` through the whole pipeline
+//! Every real glTF file in `tests/data/external/gltf-samples` through the whole pipeline
 //! (default camera and head light, 96×72) with the validation layer on: it
 //! renders with geometry in view, no non-finite pixel, and within 1e-4 of the
 //! float64 reference — or, for the files that hold no geometry, gives the clear

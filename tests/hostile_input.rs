@@ -152,7 +152,7 @@ fn scene_seeds() -> &'static [Value] {
     })
 }
 
-/// Valid glTF files: the fixtures, the assets and the shared samples, with
+/// Valid glTF files: the fixtures, the assets and the external samples, with
 /// relative buffer and image URIs made absolute.
 fn gltf_seeds() -> &'static [Value] {
     static SEEDS: std::sync::OnceLock<Vec<Value>> = std::sync::OnceLock::new();
@@ -160,12 +160,11 @@ fn gltf_seeds() -> &'static [Value] {
         let mut paths = files_with(&manifest().join("tests/data/scenes"), "gltf");
         paths.extend(files_with(&manifest().join("assets/tests"), "gltf"));
         let samples = shared().join("gltf-samples");
-        if let Ok(dirs) = std::fs::read_dir(&samples) {
-            for d in dirs.flatten() {
-                paths.extend(files_with(&d.path(), "gltf"));
-            }
-        } else {
-            eprintln!("NOTE: no shared glTF samples at {}", samples.display());
+        let dirs = std::fs::read_dir(&samples).unwrap_or_else(|e| {
+            panic!("the glTF sample files are missing at {}: {e}", samples.display())
+        });
+        for d in dirs.flatten() {
+            paths.extend(files_with(&d.path(), "gltf"));
         }
         paths.sort();
         let mut out = Vec::new();

@@ -1,4 +1,4 @@
-//! The Mesa test vectors (`../shared/mesa-vectors/*.json`) as lighting inputs.
+//! The Mesa test vectors (`tests/data/external/mesa-vectors/*.json`) as lighting inputs.
 //!
 //! Each file holds one case: a light setup, surface points, the color a
 //! float64 evaluation of `LIGHTING.md` gives (`expected_spec_float64`, the
@@ -42,8 +42,8 @@ pub struct MesaCase {
     pub mesa: Vec<[f64; 4]>,
 }
 
-/// The vector folder: `$DEFERLIGHT_SHARED_DIR/mesa-vectors`, by default
-/// `<crate>/../shared/mesa-vectors`.
+/// The vector folder: `$DEFERLIGHT_SHARED_DIR/mesa-vectors`, by default the
+/// vendored `tests/data/external/mesa-vectors`.
 pub fn vectors_dir() -> PathBuf {
     super::shared_dir().join("mesa-vectors")
 }

@@ -69,15 +69,17 @@ pub fn max_abs_diff(a: &[[f32; 4]], b: &[[f64; 4]]) -> (f64, usize) {
     worst
 }
 
-/// The shared reference data next to the checkout (`../shared`), or where
-/// `DEFERLIGHT_SHARED_DIR` points.
+/// The external reference data (Mesa vectors, glTF samples written by other
+/// tools): the copy vendored in `tests/data/external`, or wherever
+/// `DEFERLIGHT_SHARED_DIR` points (a folder with the same `mesa-vectors/` and
+/// `gltf-samples/` layout). Missing data fails the test that reads it.
 pub fn shared_dir() -> PathBuf {
     std::env::var_os("DEFERLIGHT_SHARED_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared"))
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/external"))
 }
 
-/// A real glTF file of `shared/gltf-samples`; a missing folder fails the test.
+/// A real glTF file of the external `gltf-samples`; a missing folder fails the test.
 pub fn gltf_sample(rel: &str) -> PathBuf {
     let dir = shared_dir().join("gltf-samples");
     assert!(

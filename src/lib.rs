@@ -12,24 +12,20 @@
 //! - [`lighting`]: the model's types and the float64 CPU reference.
 //! - [`vk`]: a thin ash layer (context, validation, memory, images).
 //! - [`renderer`]: the G-buffer pass, the culling and lighting passes.
-//! - [`sweep`], [`trace`], [`labels`]: the light-count benchmark, Chrome
-//!   trace files of the pass timestamps, text labels on figures.
+//! - [`trace`]: Chrome trace files of the pass timestamps.
+//!
+//! The measurement lab (report, stability catalogue, benchmarks, plots) and
+//! the command-line program live in the `deferlight-cli` package under
+//! `tools/`: this library compiles only what rendering needs.
 #![warn(missing_docs)]
 
-/// The specialization benchmark (`deferlight bench`).
-pub mod bench;
 pub mod error;
 pub mod gpu_types;
-pub mod labels;
 pub mod lighting;
 pub mod renderer;
-/// Error against run time of every G-buffer and shader-math variant (`deferlight report`).
-pub mod report;
 pub mod scene;
 /// Constants shared with the shaders (passed to shaderc as macros).
 pub mod shader_defs;
-pub mod stability;
-pub mod sweep;
 pub mod trace;
 pub mod variant;
 pub mod vk;

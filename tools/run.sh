@@ -60,7 +60,7 @@ case "$job" in
         # A GPU test that finds no device fails instead of skipping.
         export REQUIRE_GPU=1
         cd "$root"
-        exec cargo test --no-fail-fast "$@"
+        exec cargo test --workspace --no-fail-fast "$@"
         ;;
     *)
         echo "usage: tools/run.sh render [ARGS...] | tools/run.sh test [ARGS...]" >&2

@@ -76,7 +76,18 @@ pub fn max_abs_diff(a: &[[f32; 4]], b: &[[f64; 4]]) -> (f64, usize) {
 pub fn shared_dir() -> PathBuf {
     std::env::var_os("DEFERLIGHT_SHARED_DIR")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/external"))
+        .unwrap_or_else(|| repo_root().join("tests/data/external"))
+}
+
+/// The repository's top folder (the library's package), also for the tests
+/// of the `tools/` package that share this module.
+pub fn repo_root() -> PathBuf {
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    manifest
+        .ancestors()
+        .find(|p| p.join("glsl").is_dir() && p.join("assets").is_dir())
+        .unwrap_or(manifest)
+        .to_path_buf()
 }
 
 /// A real glTF file of the external `gltf-samples`; a missing folder fails the test.

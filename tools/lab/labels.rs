@@ -12,8 +12,8 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::error::{Error, Result};
-use crate::scene::Scene;
+use deferlight::error::{Error, Result};
+use deferlight::scene::Scene;
 
 /// One label.
 #[derive(Clone, Debug, PartialEq)]
@@ -70,7 +70,7 @@ pub fn load(path: &Path) -> Result<Vec<Label>> {
 /// in `scene`'s camera, or `None` behind the camera.
 pub fn project(scene: &Scene, at: [f64; 3]) -> Option<(f64, f64)> {
     let [w, h] = scene.resolution.map(f64::from);
-    let p = crate::renderer::gbuffer::projection_matrix(&scene.camera.projection, w / h);
+    let p = deferlight::renderer::gbuffer::projection_matrix(&scene.camera.projection, w / h);
     let clip = p * scene.camera.view * glam::DVec4::new(at[0], at[1], at[2], 1.0);
     if clip.w <= 0.0 {
         return None;

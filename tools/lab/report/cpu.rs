@@ -10,13 +10,13 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::lighting::reference::{self, MAX_ATTENUATION};
-use crate::lighting::{
+use crate::report::Timing;
+use deferlight::lighting::reference::{self, MAX_ATTENUATION};
+use deferlight::lighting::{
     ColorControl, Facing, Fog, FogCoord, FogMode, Light, LightingParams, SpecularModel,
     SurfacePoint,
 };
-use crate::renderer::GBufferData;
-use crate::report::Timing;
+use deferlight::renderer::GBufferData;
 
 /// The float64 reference at every pixel (row-major, row 0 at the top); the
 /// background color where the G-buffer has no geometry.
@@ -372,7 +372,7 @@ fn scale(v: V3, s: f32) -> V3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lighting::{ColorControl, Fog, FogCoord, FogMode, LightModel, Material};
+    use deferlight::lighting::{ColorControl, Fog, FogCoord, FogMode, LightModel, Material};
 
     /// A 64-bit LCG (Knuth's MMIX constants); the top 24 bits as a float.
     struct Lcg(u64);

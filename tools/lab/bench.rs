@@ -2,10 +2,10 @@
 //! queries) of the all-features pipeline against the specialized one, median
 //! of many runs after warm-up, the two interleaved run by run so that machine
 //! noise hits both alike.
-use crate::error::{Error, Result};
-use crate::renderer::{PipelineKind, Renderer};
-use crate::scene::Scene;
-use crate::vk::Context;
+use deferlight::error::{Error, Result};
+use deferlight::renderer::{PipelineKind, Renderer};
+use deferlight::scene::Scene;
+use deferlight::vk::Context;
 
 /// Median and spread of one series of timings (the report's type).
 pub use crate::report::Timing as Stats;
@@ -107,26 +107,35 @@ pub fn markdown(rows: &[BenchRow], device: &str) -> String {
 
 /// The results as CSV.
 pub fn csv(rows: &[BenchRow]) -> String {
-    let mut s = String::from(
-        "scene,width,height,lights,gbuffer_bytes_general,gbuffer_bytes_specialized,shade_ms_general_median,\
-         shade_ms_specialized_median,shade_speedup,gbuffer_ms_general_median,gbuffer_ms_specialized_median,runs\n",
-    );
-    for r in rows {
-        s.push_str(&format!(
-            "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{}\n",
-            r.scene,
-            r.resolution[0],
-            r.resolution[1],
-            r.lights,
-            r.bytes_per_pixel.0,
-            r.bytes_per_pixel.1,
-            r.shade.0.median,
-            r.shade.1.median,
-            r.shade_speedup(),
-            r.gbuffer.0.median,
-            r.gbuffer.1.median,
-            r.runs
-        ));
-    }
-    s
+    let header = [
+        "scene",
+        "width",
+        "height",
+        "lights",
+        "gbuffer_bytes_general",
+        "gbuffer_bytes_specialized",
+        "shade_ms_general_median",
+        "shade_ms_specialized_median",
+        "shade_speedup",
+        "gbuffer_ms_general_median",
+        "gbuffer_ms_specialized_median",
+        "runs",
+    ];
+    let records = rows.iter().map(|r| {
+        vec![
+            r.scene.clone(),
+            r.resolution[0].to_string(),
+            r.resolution[1].to_string(),
+            r.lights.to_string(),
+            r.bytes_per_pixel.0.to_string(),
+            r.bytes_per_pixel.1.to_string(),
+            format!("{:.3}", r.shade.0.median),
+            format!("{:.3}", r.shade.1.median),
+            format!("{:.3}", r.shade_speedup()),
+            format!("{:.3}", r.gbuffer.0.median),
+            format!("{:.3}", r.gbuffer.1.median),
+            r.runs.to_string(),
+        ]
+    });
+    crate::csv_out::to_csv(&header, records)
 }

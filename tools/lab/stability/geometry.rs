@@ -3,8 +3,8 @@
 //! the world origin and at any scale.
 use glam::{DMat4, DVec3, DVec4};
 
-use crate::lighting::{Light, LightingParams, Material};
-use crate::scene::{Camera, Mesh, Projection, Scene, SceneMaterial};
+use deferlight::lighting::{Light, LightingParams, Material};
+use deferlight::scene::{Camera, Mesh, Projection, Scene, SceneMaterial};
 
 /// Size of the scene cases' images.
 pub const SIZE: [u32; 2] = [48, 36];
@@ -176,7 +176,7 @@ pub fn plane_and_sphere(
         lighting: LightingParams {
             eye_to_world: None,
             lights,
-            light_model: crate::lighting::LightModel {
+            light_model: deferlight::lighting::LightModel {
                 local_viewer: true,
                 ..Default::default()
             },

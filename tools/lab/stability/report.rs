@@ -26,22 +26,29 @@ pub fn markdown(results: &[CaseResult]) -> String {
 
 /// CSV with a header row, one row per case.
 pub fn csv(results: &[CaseResult]) -> String {
-    let mut s = String::from(
-        "case,pixels,max_abs_error,max_float_ulps,max_u8_diff,non_finite,bound,twin_max_abs,pass\n",
-    );
-    for r in results {
-        s.push_str(&format!(
-            "{},{},{:e},{},{},{},{:e},{},{}\n",
-            r.name,
-            r.pixels,
-            r.max_abs,
-            r.max_float_ulps,
-            r.max_u8_diff,
-            r.non_finite,
-            r.bound,
+    let header = [
+        "case",
+        "pixels",
+        "max_abs_error",
+        "max_float_ulps",
+        "max_u8_diff",
+        "non_finite",
+        "bound",
+        "twin_max_abs",
+        "pass",
+    ];
+    let records = results.iter().map(|r| {
+        vec![
+            r.name.clone(),
+            r.pixels.to_string(),
+            format!("{:e}", r.max_abs),
+            r.max_float_ulps.to_string(),
+            r.max_u8_diff.to_string(),
+            r.non_finite.to_string(),
+            format!("{:e}", r.bound),
             r.twin_max_abs.map(|t| format!("{t:e}")).unwrap_or_default(),
-            r.passed()
-        ));
-    }
-    s
+            r.passed().to_string(),
+        ]
+    });
+    crate::csv_out::to_csv(&header, records)
 }

@@ -1,5 +1,6 @@
 //! `DEFERLIGHT_PIPELINE_CACHE`: the Vulkan pipeline cache is written to the
 //! file when the context ends and read back by the next run, validation clean.
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::process::Command;
@@ -9,7 +10,7 @@ fn the_pipeline_cache_file_is_written_and_read_back() {
     if common::with_gpu("pipeline cache: device probe", |_| ()).is_none() {
         return;
     }
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = &common::repo_root();
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("pipeline_cache");
     std::fs::create_dir_all(&dir).unwrap();
     let cache = dir.join("pipelines.bin");

@@ -2,9 +2,10 @@
 //! a test: the GPU result within the case's bound of the float64 reference (and
 //! of its untransformed twin, for translation and scale cases), and no NaN or
 //! infinite pixel anywhere.
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
-use deferlight::stability::{catalogue, run_case};
+use deferlight_lab::stability::{catalogue, run_case};
 
 fn check(name: &str) {
     let case = catalogue()

@@ -13,13 +13,13 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::error::{Error, Result};
-use crate::lighting::Culling;
-use crate::renderer::{PassTimings, PipelineKind, RenderOptions, Renderer};
 use crate::report::plot::DrawResult;
 use crate::report::Timing;
-use crate::scene::Scene;
-use crate::vk::Context;
+use deferlight::error::{Error, Result};
+use deferlight::lighting::Culling;
+use deferlight::renderer::{PassTimings, PipelineKind, RenderOptions, Renderer};
+use deferlight::scene::Scene;
+use deferlight::vk::Context;
 
 /// What to sweep.
 #[derive(Clone, Debug)]
@@ -140,7 +140,7 @@ pub fn run(
                         scale_radius(l, scale);
                     }
                 }
-                s.many_lights = Some(crate::lighting::ManyLights {
+                s.many_lights = Some(deferlight::lighting::ManyLights {
                     culling: mode,
                     ..many
                 });
@@ -193,7 +193,7 @@ pub fn run(
 
 /// Scales the cut-off radius of `l` by `s` at every ε: `k2 r² + k1 r + k0 =
 /// c/ε` still holds at `s r` with `k1 / s` and `k2 / s²`.
-fn scale_radius(l: &mut crate::lighting::Light, s: f64) {
+fn scale_radius(l: &mut deferlight::lighting::Light, s: f64) {
     if l.is_directional() {
         return;
     }
@@ -251,32 +251,42 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 
 /// The rows as CSV.
 pub fn csv(rows: &[SweepRow]) -> String {
-    let mut s = String::from(
-        "lights,mode,width,height,runs,cull_ms_median,shade_ms_median,gbuffer_ms_median,\
-         total_ms_median,total_ms_p10,total_ms_p90,max_abs_error_vs_brute,tile_lights_mean,over_limit\n",
-    );
-    for r in rows {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{}",
-            r.lights,
-            name(r.mode),
-            r.width,
-            r.height,
-            r.runs,
+    let header = [
+        "lights",
+        "mode",
+        "width",
+        "height",
+        "runs",
+        "cull_ms_median",
+        "shade_ms_median",
+        "gbuffer_ms_median",
+        "total_ms_median",
+        "total_ms_p10",
+        "total_ms_p90",
+        "max_abs_error_vs_brute",
+        "tile_lights_mean",
+        "over_limit",
+    ];
+    let records = rows.iter().map(|r| {
+        vec![
+            r.lights.to_string(),
+            name(r.mode).to_string(),
+            r.width.to_string(),
+            r.height.to_string(),
+            r.runs.to_string(),
             opt(r.cull_ms.map(|t| t.median), 3),
-            r.shade_ms.median,
-            r.gbuffer_ms.median,
-            r.total_ms.median,
-            r.total_ms.p10,
-            r.total_ms.p90,
+            format!("{:.3}", r.shade_ms.median),
+            format!("{:.3}", r.gbuffer_ms.median),
+            format!("{:.3}", r.total_ms.median),
+            format!("{:.3}", r.total_ms.p10),
+            format!("{:.3}", r.total_ms.p90),
             r.max_abs_error_vs_brute
                 .map_or(String::new(), |e| format!("{e:.3e}")),
             opt(r.tile_lights_mean, 1),
-            r.over_limit
-        );
-    }
-    s
+            r.over_limit.to_string(),
+        ]
+    });
+    crate::csv_out::to_csv(&header, records)
 }
 
 /// A Markdown table: per resolution and light count, brute force against

@@ -6,7 +6,7 @@ use glam::DVec3;
 
 use super::geometry::plane_and_sphere;
 use super::{Case, Group, Input};
-use crate::lighting::{
+use deferlight::lighting::{
     ColorControl, Facing, Fog, FogCoord, FogMode, Light, LightModel, LightingParams, Material,
     SurfacePoint,
 };

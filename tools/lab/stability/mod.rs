@@ -16,12 +16,12 @@ mod report;
 pub use cases::catalogue;
 pub use report::{csv, markdown};
 
-use crate::error::Result;
-use crate::lighting::{reference, LightingParams, SurfacePoint};
-use crate::renderer::output::to_u8;
-use crate::renderer::{check, shade_gbuffer, GBufferData, RenderOptions, Renderer};
-use crate::scene::Scene;
-use crate::vk::Context;
+use deferlight::error::Result;
+use deferlight::lighting::{reference, LightingParams, SurfacePoint};
+use deferlight::renderer::output::to_u8;
+use deferlight::renderer::{check, shade_gbuffer, GBufferData, RenderOptions, Renderer};
+use deferlight::scene::Scene;
+use deferlight::vk::Context;
 
 /// What a case feeds the GPU.
 pub enum Input {

@@ -2,7 +2,7 @@
 //! the pixels with geometry only (background pixels are a copy of a constant
 //! and would dilute every average).
 
-use crate::renderer::output::to_u8;
+use deferlight::renderer::output::to_u8;
 
 /// Error of a frame against the float64 reference, over lit pixels.
 ///

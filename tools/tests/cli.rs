@@ -2,13 +2,14 @@
 //! validation layer on, prints the device and pass times, and turns bad
 //! requests (no device, unknown device, oversized resolution, bad output name,
 //! missing scene) into one clear error line with a non-zero exit, never a panic.
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    common::repo_root()
 }
 
 fn deferlight(args: &[&str], envs: &[(&str, &str)]) -> Output {
@@ -372,4 +373,125 @@ fn light_count_sweep_writes_csv_and_plot() {
     }
     let img = image::open(&plot).expect("plot PNG");
     assert!(img.width() > 100);
+}
+
+/// An installed binary has no source tree: a copy of the binary, run from an
+/// empty folder, renders the built-in default scene, pixel for pixel what
+/// `assets/default.json` renders.
+#[test]
+fn binary_renders_the_default_scene_from_an_empty_directory() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = out_dir("installed");
+    let empty = dir.join("empty");
+    let _ = std::fs::remove_dir_all(&empty);
+    std::fs::create_dir_all(&empty).unwrap();
+    let bin = dir.join("deferlight");
+    std::fs::copy(env!("CARGO_BIN_EXE_deferlight"), &bin).unwrap();
+    let size = ["--width", "96", "--height", "54"];
+    let o = Command::new(&bin)
+        .args(["render", "-o", "built-in.exr"])
+        .args(size)
+        .current_dir(&empty)
+        .output()
+        .unwrap();
+    let t = text(&o);
+    assert!(
+        o.status.success(),
+        "render from an empty folder failed:\n{t}"
+    );
+    assert!(t.contains("scene: assets/default.json (built in)"), "{t}");
+    let shipped = dir.join("shipped.exr");
+    let o = deferlight(
+        &[
+            &[
+                "render",
+                "assets/default.json",
+                "-o",
+                shipped.to_str().unwrap(),
+            ][..],
+            &size[..],
+        ]
+        .concat(),
+        &[],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let a = image::open(empty.join("built-in.exr"))
+        .unwrap()
+        .to_rgba32f();
+    let b = image::open(&shipped).unwrap().to_rgba32f();
+    assert!(
+        a.as_raw() == b.as_raw(),
+        "the built-in default scene renders differently"
+    );
+}
+
+/// `report` without scene arguments runs the default scene and the GL-mode
+/// scenes of assets/bench (not the many-light scene, which it refuses), and
+/// a run count below the published one is a warning, not an error.
+#[test]
+fn report_without_scenes_runs_the_shipped_gl_scenes() {
+    if !have_gpu() {
+        return;
+    }
+    let out = out_dir("report-default");
+    let o = deferlight(
+        &[
+            "report",
+            "--runs",
+            "1",
+            "--warmup",
+            "0",
+            "--width",
+            "32",
+            "--height",
+            "18",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let t = text(&o);
+    assert!(o.status.success(), "report failed:\n{t}");
+    assert!(t.contains("warning: 1 timed run(s) per variant"), "{t}");
+    let csv = std::fs::read_to_string(out.join("report.csv")).unwrap();
+    let mut scenes: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').next())
+        .collect();
+    scenes.dedup();
+    assert_eq!(
+        scenes,
+        [
+            "default",
+            "eight_point_attenuated",
+            "eight_spot_fog",
+            "one_directional"
+        ]
+    );
+}
+
+/// `bench --runs 3` runs (with a warning); `--runs 0` is refused.
+#[test]
+fn bench_accepts_a_few_runs_with_a_warning() {
+    if !have_gpu() {
+        return;
+    }
+    let scene = "assets/bench/one_directional.json";
+    let size = ["--width", "32", "--height", "18", "--warmup", "0"];
+    let o = deferlight(
+        &[&["bench", scene, "--runs", "3"][..], &size[..]].concat(),
+        &[],
+    );
+    let t = text(&o);
+    assert!(o.status.success(), "bench --runs 3 failed:\n{t}");
+    assert!(t.contains("warning: 3 timed run(s)"), "{t}");
+    assert!(t.contains("one_directional"), "{t}");
+    let o = deferlight(
+        &[&["bench", scene, "--runs", "0"][..], &size[..]].concat(),
+        &[],
+    );
+    assert_clean_failure(&o, &["--runs must be at least 1"]);
 }

@@ -15,7 +15,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::Row;
-use crate::error::{Error, Result};
+use deferlight::error::{Error, Result};
 
 /// Plot size in pixels.
 pub const PLOT_SIZE: (u32, u32) = (900, 600);
@@ -432,9 +432,26 @@ pub(crate) mod tests {
         }
     }
 
-    /// Renders the sample plot to `$DEFERLIGHT_PLOT_SAMPLE` for a look.
+    /// The sample plot carries its text (title, axes, point labels): drawn
+    /// with the font it differs from the same plot drawn without. Also
+    /// written to `$DEFERLIGHT_PLOT_SAMPLE`, when set, for a look.
     #[test]
-    fn sample_plot_for_inspection() {
+    fn sample_plot_draws_its_labels() {
+        assert!(
+            font_loaded(),
+            "the plot font {FONT_PATH} is missing (Debian package fonts-dejavu-core)"
+        );
+        let (w, h) = PLOT_SIZE;
+        let mut with_text = vec![0u8; w as usize * h as usize * 3];
+        let mut without = with_text.clone();
+        draw(&mut with_text, "sample scene", &sample_rows(), true).unwrap();
+        draw(&mut without, "sample scene", &sample_rows(), false).unwrap();
+        let differ = with_text
+            .iter()
+            .zip(&without)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(differ > 1000, "only {differ} bytes of text were drawn");
         if let Some(path) = std::env::var_os("DEFERLIGHT_PLOT_SAMPLE") {
             plot_scene(Path::new(&path), "sample scene", &sample_rows()).unwrap();
         }

@@ -5,13 +5,13 @@ use std::path::Path;
 
 use super::cpu::{shade_f32, shade_f64, time_ms};
 use super::{error_metrics, Row, Timing};
-use crate::error::{Error, Result};
-use crate::renderer::features::{
+use deferlight::error::{Error, Result};
+use deferlight::renderer::features::{
     MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant,
 };
-use crate::renderer::{PipelineKind, RenderOptions, Renderer};
-use crate::scene::Scene;
-use crate::vk::Context;
+use deferlight::renderer::{PipelineKind, RenderOptions, Renderer};
+use deferlight::scene::Scene;
+use deferlight::vk::Context;
 
 /// The variants the report measures: the exact one, each axis alone, and two
 /// combinations (compact, smallest).
@@ -105,7 +105,7 @@ pub fn run_scene(
     for v in variants {
         // A variant the scene cannot use (a material table for per-pixel
         // materials) is left out of its rows.
-        if crate::renderer::features::Features::of(scene)
+        if deferlight::renderer::features::Features::of(scene)
             .with_variant(*v)
             .is_err()
         {

@@ -3,15 +3,16 @@
 //! the exact geometry (`report::run::documented_bound`); the CPU float32 peer
 //! within 1e-5. And the report itself runs at a tiny resolution and writes a
 //! CSV whose columns parse, a Markdown table and a plot per scene.
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use std::path::{Path, PathBuf};
 
-use deferlight::report::run::{default_variants, documented_bound, run_scene, write};
 use deferlight::scene::{self, LoadOverrides};
+use deferlight_lab::report::run::{default_variants, documented_bound, run_scene, write};
 
 fn test_scenes() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tests");
+    let dir = common::repo_root().join("assets/tests");
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -80,7 +81,7 @@ fn every_variant_stays_within_its_documented_bound() {
 
 #[test]
 fn the_report_runs_at_a_tiny_resolution_and_its_csv_parses() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = common::repo_root();
     let tiny = LoadOverrides {
         width: Some(32),
         height: Some(24),
@@ -146,7 +147,7 @@ fn the_scene_file_selects_encodings_and_names_bad_ones() {
     use deferlight::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath};
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("variants");
     std::fs::create_dir_all(&dir).unwrap();
-    let gltf = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tests/plane_sphere.gltf");
+    let gltf = common::repo_root().join("assets/tests/plane_sphere.gltf");
     let write = |name: &str, extra: &str| {
         let p = dir.join(name);
         let text = format!(
@@ -189,8 +190,7 @@ fn the_scene_file_selects_encodings_and_names_bad_ones() {
 
 #[test]
 fn a_material_table_is_refused_where_materials_vary_per_pixel() {
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tests/color_material_diffuse.json");
+    let path = common::repo_root().join("assets/tests/color_material_diffuse.json");
     let mut scene = scene::load(&path).unwrap();
     scene.variant.material = deferlight::variant::MaterialFormat::Table;
     common::with_gpu(

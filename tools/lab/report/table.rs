@@ -134,32 +134,50 @@ pub fn markdown(rows: &[Row]) -> String {
 }
 
 /// CSV header; one line per row follows in [`csv`].
-pub const CSV_HEADER: &str = "scene,variant,kind,gbuffer_bytes_per_pixel,\
-shade_ms_median,shade_ms_p10,shade_ms_p90,gbuffer_ms_median,gbuffer_ms_p10,gbuffer_ms_p90,\
-frame_ms_median,frame_ms_p10,frame_ms_p90,lit_pixels,max_abs_error,rmse,psnr_db,\
-p999_abs_error,pct_8bit_differ,non_finite,pareto,recommended";
+pub const CSV_HEADER: [&str; 22] = [
+    "scene",
+    "variant",
+    "kind",
+    "gbuffer_bytes_per_pixel",
+    "shade_ms_median",
+    "shade_ms_p10",
+    "shade_ms_p90",
+    "gbuffer_ms_median",
+    "gbuffer_ms_p10",
+    "gbuffer_ms_p90",
+    "frame_ms_median",
+    "frame_ms_p10",
+    "frame_ms_p90",
+    "lit_pixels",
+    "max_abs_error",
+    "rmse",
+    "psnr_db",
+    "p999_abs_error",
+    "pct_8bit_differ",
+    "non_finite",
+    "pareto",
+    "recommended",
+];
 
 /// The report as CSV: [`CSV_HEADER`], then one line per row. Numbers are
 /// written in full precision (`inf` for an infinite PSNR, `nan` for a
 /// G-buffer time a CPU peer does not have); `pareto` and `recommended` are 0
-/// or 1 per scene. Text fields are quoted when they hold a comma or quote.
+/// or 1 per scene. Text fields are quoted when they hold a comma, quote or
+/// line break.
 pub fn csv(rows: &[Row]) -> String {
-    let mut s = format!("{CSV_HEADER}\n");
     let marks = marks(rows);
-    for (r, m) in rows.iter().zip(&marks) {
+    let records = rows.iter().zip(&marks).map(|(r, m)| {
         let g = r.gbuffer_ms.unwrap_or(Timing {
             median: f64::NAN,
             p10: f64::NAN,
             p90: f64::NAN,
         });
         let e = &r.error;
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            csv_field(&r.scene),
-            csv_field(&r.variant),
-            csv_field(r.kind),
-            r.gbuffer_bytes_per_pixel,
+        vec![
+            r.scene.clone(),
+            r.variant.clone(),
+            r.kind.to_string(),
+            r.gbuffer_bytes_per_pixel.to_string(),
             num(r.shade_ms.median),
             num(r.shade_ms.p10),
             num(r.shade_ms.p90),
@@ -169,19 +187,22 @@ pub fn csv(rows: &[Row]) -> String {
             num(r.frame_ms.median),
             num(r.frame_ms.p10),
             num(r.frame_ms.p90),
-            e.lit_pixels,
+            e.lit_pixels.to_string(),
             num(e.max_abs),
             num(e.rmse),
             num(e.psnr_db),
             num(e.p999_abs),
             num(e.pct_8bit_differ),
-            e.non_finite,
-            u8::from(m.pareto),
-            u8::from(m.recommended),
-        );
-    }
-    s
+            e.non_finite.to_string(),
+            u8::from(m.pareto).to_string(),
+            u8::from(m.recommended).to_string(),
+        ]
+    });
+    crate::csv_out::to_csv(&CSV_HEADER, records)
 }
+
+/// The progress bars' layout (indicatif template syntax).
+const PROGRESS_TEMPLATE: &str = "{msg} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})";
 
 /// A progress bar of `len` steps labelled `what`, drawn on stderr; indicatif
 /// hides it when stderr is not a terminal (CI logs, redirected output).
@@ -189,9 +210,7 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
     let bar = ProgressBar::new(len).with_message(what.to_string());
     // The template is a constant; should it ever fail to parse, keep
     // indicatif's default style rather than failing a sweep.
-    if let Ok(style) =
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})")
-    {
+    if let Ok(style) = ProgressStyle::with_template(PROGRESS_TEMPLATE) {
         bar.set_style(style.progress_chars("=> "));
     }
     bar
@@ -202,14 +221,6 @@ fn num(x: f64) -> String {
         "nan".into()
     } else {
         x.to_string()
-    }
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
     }
 }
 
@@ -362,7 +373,7 @@ mod tests {
 
     #[test]
     fn empty_and_nan_rows_do_not_panic() {
-        assert_eq!(csv(&[]), format!("{CSV_HEADER}\n"));
+        assert_eq!(csv(&[]), format!("{}\n", CSV_HEADER.join(",")));
         assert_eq!(
             markdown(&[]).lines().filter(|l| l.starts_with('|')).count(),
             2
@@ -375,11 +386,9 @@ mod tests {
     }
 
     #[test]
-    fn progress_bar_counts_steps() {
-        let bar = progress(3, "shading");
-        bar.inc(2);
-        assert_eq!(bar.position(), 2);
-        assert_eq!(bar.length(), Some(3));
-        bar.finish_and_clear();
+    fn progress_template_parses() {
+        // `progress` falls back to indicatif's default look when its own
+        // template is invalid; this keeps the template valid.
+        assert!(ProgressStyle::with_template(PROGRESS_TEMPLATE).is_ok());
     }
 }

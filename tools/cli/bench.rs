@@ -1,0 +1,193 @@
+//! `deferlight bench`: the specialization benchmark (general against
+//! specialized pipeline) on GL-mode scenes, or the light-count sweep on a
+//! many-light scene.
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, Result};
+use deferlight::lighting::Culling;
+use deferlight::scene::{self, LoadOverrides};
+
+use crate::common::{bench_scenes, check_runs, context, scene_name, CullingArg};
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Scene files (default: the GL-mode scenes of assets/bench). A
+    /// many-light scene (with "many_lights", e.g. assets/bench/many_lights.json)
+    /// runs the light-count sweep instead: its first N lights for each
+    /// --lights count, brute force and tiled, at 640x360 and 1280x720.
+    pub scenes: Vec<PathBuf>,
+    /// Timed runs per point (default 25 for the specialization benchmark, 10
+    /// for the light-count sweep).
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// Untimed runs first (lavapipe compiles shaders at the first dispatch).
+    #[arg(long, default_value_t = 3)]
+    pub warmup: usize,
+    /// Light-count sweep: the light counts.
+    #[arg(long, value_delimiter = ',', default_values_t = [8, 64, 256, 1024, 4096, 16384, 65536])]
+    pub lights: Vec<usize>,
+    /// Light-count sweep: the culling modes.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [CullingArg::Brute, CullingArg::Tiled])]
+    pub mode: Vec<CullingArg>,
+    /// Light-count sweep: brute force stops at the first count whose frame
+    /// takes longer than this many seconds.
+    #[arg(long, default_value_t = 20.0)]
+    pub brute_limit_s: f64,
+    /// Light-count sweep: scale every cut-off radius by sqrt(first count / N)
+    /// so that the lights per tile stay about constant while N grows.
+    #[arg(long)]
+    pub constant_tile_load: bool,
+    /// Light-count sweep: write the plot (time against lights, log-log) as PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Override the scenes' width.
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Override the scenes' height.
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Also write the table as Markdown.
+    #[arg(long)]
+    pub markdown: Option<PathBuf>,
+    /// Also write the table as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Use the first Vulkan device whose name contains this.
+    #[arg(long)]
+    pub device: Option<String>,
+}
+
+/// Runs the benchmark the scenes call for.
+pub fn run(args: BenchArgs) -> Result<()> {
+    let overrides = LoadOverrides {
+        width: args.width,
+        height: args.height,
+    };
+    let loaded = if args.scenes.is_empty() {
+        bench_scenes(&overrides)?
+    } else {
+        let mut loaded = Vec::new();
+        for path in &args.scenes {
+            let scene = scene::load_with(path, &overrides)?;
+            if scene.many_lights.is_some() {
+                return light_sweep(&args, path, scene);
+            }
+            loaded.push((path.clone(), scene));
+        }
+        loaded
+    };
+    let runs = args.runs.unwrap_or(25);
+    check_runs(runs, 20, "pipeline and scene")?;
+    let ctx = context(&args.device, false)?;
+    let device = ctx.device_name();
+    println!("device: {device}");
+    let mut rows = Vec::new();
+    for (path, scene) in loaded {
+        let name = scene_name(&path);
+        let r = deferlight_lab::bench::run_scene(&ctx, &name, &scene, args.warmup, runs)?;
+        println!(
+            "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)",
+            r.resolution[0],
+            r.resolution[1],
+            r.bytes_per_pixel.0,
+            r.bytes_per_pixel.1,
+            r.shade.0.median,
+            r.shade.1.median,
+            r.shade_speedup()
+        );
+        rows.push(r);
+    }
+    if let Some(p) = &args.markdown {
+        std::fs::write(p, deferlight_lab::bench::markdown(&rows, &device))
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.csv {
+        std::fs::write(p, deferlight_lab::bench::csv(&rows))
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
+}
+
+/// `deferlight bench MANY_LIGHT_SCENE`: the light-count sweep.
+fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()> {
+    use deferlight_lab::sweep;
+    let runs = args.runs.unwrap_or(10);
+    check_runs(runs, 10, "light count and mode")?;
+    let resolutions = match (args.width, args.height) {
+        (None, None) => vec![[640, 360], [1280, 720]],
+        _ => vec![scene.resolution],
+    };
+    let mut modes: Vec<Culling> = Vec::new();
+    // Brute force first: each tiled frame is compared with it.
+    for m in [CullingArg::Brute, CullingArg::Tiled] {
+        if args.mode.contains(&m) {
+            modes.push(m.into());
+        }
+    }
+    let options = sweep::SweepOptions {
+        counts: args.lights.clone(),
+        modes,
+        resolutions,
+        runs,
+        warmup: args.warmup,
+        brute_limit_ms: args.brute_limit_s * 1e3,
+        constant_tile_load: args.constant_tile_load,
+    };
+    let ctx = context(&args.device, false)?;
+    let device = ctx.device_name();
+    println!("device: {device}");
+    println!(
+        "scene: {} ({} lights)",
+        path.display(),
+        scene.lighting.lights.len()
+    );
+    let steps = options.resolutions.len() * options.counts.len() * options.modes.len();
+    let bar = deferlight_lab::report::table::progress(steps as u64, "light-count sweep");
+    let rows = sweep::run(&ctx, &scene, &options, |what| {
+        bar.set_message(what.to_string());
+        bar.inc(1);
+    });
+    bar.finish_and_clear();
+    let rows = rows?;
+    for r in &rows {
+        println!(
+            "{:5} {:>5}x{:<4} {:6} lights  cull {:>9} ms  shade {:9.2} ms  total {:9.2} ms{}{}",
+            format!("{:?}", r.mode).to_lowercase(),
+            r.width,
+            r.height,
+            r.lights,
+            r.cull_ms.map_or("-".into(), |c| format!("{:.2}", c.median)),
+            r.shade_ms.median,
+            r.total_ms.median,
+            r.max_abs_error_vs_brute
+                .map_or(String::new(), |e| format!("  vs brute {e:.1e}")),
+            if r.over_limit {
+                "  (over the limit: brute force stops here)"
+            } else {
+                ""
+            }
+        );
+    }
+    let md = sweep::markdown(&rows, &device, options.brute_limit_ms);
+    print!("{md}");
+    if let Some(p) = &args.markdown {
+        std::fs::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.csv {
+        std::fs::write(p, sweep::csv(&rows)).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.plot {
+        let title = format!(
+            "{}: many-light passes against light count{}",
+            scene_name(path),
+            if args.constant_tile_load {
+                " (constant lights per tile)"
+            } else {
+                ""
+            }
+        );
+        sweep::plot(p, &rows, &title)?;
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,55 @@
+//! `deferlight`: render a scene file headlessly with the deferred pipeline,
+//! and run the measurement lab (stability catalogue, benchmarks, report).
+//! One file per subcommand: [`render`], [`stability`], [`bench`], [`report`];
+//! [`common`] holds what they share.
+//!
+//! ```text
+//! deferlight render [SCENE.json | MODEL.gltf] [-o out.png|out.exr] ...
+//! deferlight stability | bench | report ...
+//! ```
+mod bench;
+mod common;
+mod render;
+mod report;
+mod stability;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "deferlight",
+    version,
+    about = "Headless deferred renderer with OpenGL fixed-function lighting on Vulkan"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene file (default: the shipped default scene) to PNG or EXR.
+    Render(render::RenderArgs),
+    /// Run the numerical-stability catalogue against the float64 reference;
+    /// exits non-zero if any case misses its bound or produces a non-finite pixel.
+    Stability(stability::StabilityArgs),
+    /// Benchmark the lighting pass, general against specialized pipeline.
+    Bench(bench::BenchArgs),
+    /// Error against run time of every G-buffer and shader-math variant (and
+    /// CPU peers), as a Markdown table, a CSV and a plot per scene.
+    Report(report::ReportArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => render::run(args),
+        Command::Stability(args) => stability::run(args),
+        Command::Bench(args) => bench::run(args),
+        Command::Report(args) => report::run(args),
+    };
+    if let Err(e) = result {
+        eprintln!("deferlight: error: {e:#}");
+        std::process::exit(1);
+    }
+}

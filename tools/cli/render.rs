@@ -1,0 +1,341 @@
+//! `deferlight render`: one scene (a scene file, a bare glTF file, or the
+//! built-in default scene) to PNG or EXR, with the checks and dumps around it.
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context as _, Result};
+use deferlight::renderer::{check, output, PipelineKind, RenderOptions, Renderer};
+use deferlight::scene::{self, LoadOverrides, Scene};
+use deferlight::variant::{
+    by_name, Variant, MATERIAL_NAMES, MATH_NAMES, NORMAL_NAMES, POSITION_NAMES,
+};
+
+use crate::common::{context, CullingArg};
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// Scene file (JSON), or a bare .gltf/.glb (default camera and lights);
+    /// without it, assets/default.json.
+    pub scene: Option<PathBuf>,
+    /// Output image: .png (8-bit) or .exr (32-bit float).
+    #[arg(short, long, default_value = "deferlight.png")]
+    pub output: PathBuf,
+    /// Output width in pixels (overrides the scene's resolution).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Output height in pixels (overrides the scene's resolution).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Use the first Vulkan device whose name contains this.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Enable the Khronos validation layer (fails if it is not installed).
+    #[arg(long)]
+    pub validation: bool,
+    /// Also write the G-buffer as <output>.gbuffer.<attachment>.exr.
+    #[arg(long)]
+    pub dump_gbuffer: bool,
+    /// Compare the frame with the float64 CPU reference and print the error.
+    #[arg(long)]
+    pub check: bool,
+    /// `specialized` (default): only what the scene uses, compiled in, and the
+    /// G-buffer layout that follows; `general`: every feature, decided at run time.
+    #[arg(long, value_enum, default_value_t = Pipeline::Specialized)]
+    pub pipeline: Pipeline,
+    /// Many-light mode: `tiled` culling or `brute` force (overrides the
+    /// scene's `many_lights.culling`).
+    #[arg(long, value_enum)]
+    pub culling: Option<CullingArg>,
+    /// Many-light mode: the cut-off threshold ε (overrides
+    /// `many_lights.epsilon`; 0: no cut-off).
+    #[arg(long)]
+    pub epsilon: Option<f64>,
+    /// Draw text labels at world positions onto the PNG (a labels file:
+    /// {"labels": [{"at": [x, y, z], "text": "..."}]}), e.g. the parameters
+    /// under the spheres of assets/figures/*.json.
+    #[arg(long)]
+    pub labels: Option<PathBuf>,
+    /// Write a Chrome trace-event file of the passes (chrome://tracing, Perfetto).
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Render this many frames (the trace holds them all; the printed pass
+    /// times are the last frame's).
+    #[arg(long, default_value_t = 1)]
+    pub frames: usize,
+    /// Print the feature set, what was left out and why, and the G-buffer layout.
+    #[arg(long)]
+    pub explain: bool,
+    /// G-buffer position encoding (overrides the scene file's `gbuffer.position`).
+    #[arg(long, value_parser = ["f32", "f16", "depth"])]
+    pub position: Option<String>,
+    /// G-buffer normal encoding (overrides `gbuffer.normal`).
+    #[arg(long, value_parser = ["f32", "f16", "oct16", "oct8"])]
+    pub normal: Option<String>,
+    /// G-buffer material encoding (overrides `gbuffer.material`).
+    #[arg(long, value_parser = ["auto", "f32", "unorm8", "table"])]
+    pub material: Option<String>,
+    /// How powers are evaluated (overrides `shader_math`).
+    #[arg(long, value_parser = ["exact", "exp2", "schlick"])]
+    pub math: Option<String>,
+}
+
+/// The scene's variant with the command line's overrides (clap has checked
+/// the names against the same tables).
+fn variant_of(args: &RenderArgs, mut v: Variant) -> Variant {
+    if let Some(p) = args
+        .position
+        .as_deref()
+        .and_then(|n| by_name(&POSITION_NAMES, n))
+    {
+        v.position = p;
+    }
+    if let Some(n) = args
+        .normal
+        .as_deref()
+        .and_then(|n| by_name(&NORMAL_NAMES, n))
+    {
+        v.normal = n;
+    }
+    if let Some(m) = args
+        .material
+        .as_deref()
+        .and_then(|n| by_name(&MATERIAL_NAMES, n))
+    {
+        v.material = m;
+    }
+    if let Some(m) = args.math.as_deref().and_then(|n| by_name(&MATH_NAMES, n)) {
+        v.math = m;
+    }
+    v
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum Pipeline {
+    General,
+    Specialized,
+}
+
+impl From<Pipeline> for PipelineKind {
+    fn from(p: Pipeline) -> Self {
+        match p {
+            Pipeline::General => PipelineKind::General,
+            Pipeline::Specialized => PipelineKind::Specialized,
+        }
+    }
+}
+
+/// The default scene, built into the binary so that an installed `deferlight`
+/// renders it from any directory: `assets/default.json` and the files it
+/// names, written to a temporary folder only while the scene loads.
+const DEFAULT_SCENE: [(&str, &[u8]); 4] = [
+    ("default.json", include_bytes!("../../assets/default.json")),
+    ("default.gltf", include_bytes!("../../assets/default.gltf")),
+    ("default.bin", include_bytes!("../../assets/default.bin")),
+    ("checker.png", include_bytes!("../../assets/checker.png")),
+];
+
+/// How the default scene is named in the output.
+const DEFAULT_SCENE_NAME: &str = "assets/default.json (built in)";
+
+/// Loads the built-in default scene.
+fn load_default(overrides: &LoadOverrides) -> Result<Scene> {
+    let dir = std::env::temp_dir().join(format!("deferlight-default-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let written: Result<()> = DEFAULT_SCENE.iter().try_for_each(|(name, bytes)| {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))
+    });
+    let scene = written.and_then(|()| Ok(scene::load_with(&dir.join("default.json"), overrides)?));
+    // The scene holds everything it read; the folder is not needed after.
+    let _ = std::fs::remove_dir_all(&dir);
+    scene
+}
+
+/// The scene the arguments name (or the default scene) and its name for the output.
+fn load(args: &RenderArgs) -> Result<(String, Scene)> {
+    let overrides = LoadOverrides {
+        width: args.width,
+        height: args.height,
+    };
+    let Some(path) = &args.scene else {
+        return Ok((DEFAULT_SCENE_NAME.into(), load_default(&overrides)?));
+    };
+    let is_gltf = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
+    let scene = if is_gltf {
+        let res = [
+            args.width.unwrap_or(scene::DEFAULT_RESOLUTION[0]),
+            args.height.unwrap_or(scene::DEFAULT_RESOLUTION[1]),
+        ];
+        scene::from_gltf(path, res)?
+    } else {
+        scene::load_with(path, &overrides)?
+    };
+    Ok((path.display().to_string(), scene))
+}
+
+/// `--culling` and `--epsilon`, which apply to many-light scenes only.
+fn apply_many_light_args(args: &RenderArgs, name: &str, scene: &mut Scene) -> Result<()> {
+    if args.culling.is_none() && args.epsilon.is_none() {
+        return Ok(());
+    }
+    let Some(m) = scene.many_lights.as_mut() else {
+        bail!("--culling and --epsilon apply to many-light mode; {name} has no \"many_lights\"");
+    };
+    if let Some(c) = args.culling {
+        m.culling = c.into();
+    }
+    if let Some(e) = args.epsilon {
+        if !(0.0..1.0).contains(&e) {
+            bail!("--epsilon {e} is outside [0, 1)");
+        }
+        m.epsilon = e;
+    }
+    Ok(())
+}
+
+/// Renders the scene and writes the image.
+pub fn run(args: RenderArgs) -> Result<()> {
+    // Fail before any GPU work on an output name we cannot write.
+    let format = output::OutputFormat::from_path(&args.output)?;
+    let (name, mut scene) = load(&args)?;
+    apply_many_light_args(&args, &name, &mut scene)?;
+    if args.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let labels = match &args.labels {
+        Some(p) => {
+            if format != output::OutputFormat::Png {
+                bail!("--labels draws onto an 8-bit image: the output must be .png");
+            }
+            Some(deferlight_lab::labels::load(p)?)
+        }
+        None => None,
+    };
+    let ctx = context(&args.device, args.validation)?;
+    println!(
+        "device: {}{}",
+        ctx.device_name(),
+        if ctx.validation_enabled() {
+            " (validation on)"
+        } else {
+            ""
+        }
+    );
+    let log = ctx.validation_log();
+    let [w, h] = scene.resolution;
+    println!(
+        "scene: {name} ({w}x{h}, {} meshes, {} lights)",
+        scene.meshes.len(),
+        scene.lighting.lights.len()
+    );
+    render_frames(&args, &ctx, &name, &scene, labels.as_deref())?;
+    drop(ctx);
+    if !log.is_empty() {
+        bail!("{} validation message(s) (printed above)", log.len());
+    }
+    Ok(())
+}
+
+/// Builds the renderer, renders `--frames` frames and writes what was asked for.
+fn render_frames(
+    args: &RenderArgs,
+    ctx: &deferlight::vk::Context,
+    name: &str,
+    scene: &Scene,
+    labels: Option<&[deferlight_lab::labels::Label]>,
+) -> Result<()> {
+    let variant = variant_of(args, scene.variant);
+    let mut renderer = Renderer::with_variant(ctx, scene, args.pipeline.into(), variant)?;
+    if args.explain {
+        print!("{}", renderer.features().explain());
+    }
+    let exact = renderer.features().exact_storage();
+    if (args.dump_gbuffer || args.check) && !exact {
+        bail!("--dump-gbuffer and --check read the G-buffer back, which needs the float32 encodings (not {})", variant.name());
+    }
+    let want_gbuffer = args.dump_gbuffer || args.check;
+    let mut timings = Vec::new();
+    for _ in 1..args.frames {
+        timings.push(renderer.render_timed()?);
+    }
+    let frame = renderer.render(RenderOptions {
+        read_gbuffer: want_gbuffer,
+    })?;
+    timings.push(frame.timings);
+    print_timings(&frame.timings, scene);
+    if let Some(p) = &args.trace {
+        let label = format!("deferlight {name} on {}", ctx.device_name());
+        std::fs::write(p, deferlight::trace::chrome_trace(&label, &timings))
+            .with_context(|| format!("writing {}", p.display()))?;
+        println!("wrote {} ({} frames)", p.display(), timings.len());
+    }
+    println!(
+        "frame (record, submit, wait, read back): {:.3} ms",
+        frame.timings.frame_ms
+    );
+    write_image(&args.output, &frame, scene, labels)?;
+    if let Some(g) = &frame.gbuffer {
+        if args.dump_gbuffer {
+            for f in output::save_gbuffer(&args.output, g)? {
+                println!("wrote {}", f.display());
+            }
+        }
+        if args.check {
+            let reference = check::reference_for(scene, g);
+            let stats = check::compare(&frame.pixels, &reference, g);
+            println!(
+                "float64 reference: max abs error {:.3e} over {} lit pixels, {} non-finite",
+                stats.max_abs, stats.covered, stats.non_finite
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The pass times of the last frame, and the many-light settings.
+fn print_timings(t: &deferlight::renderer::PassTimings, scene: &Scene) {
+    let ms = |v: Option<f64>| {
+        v.map(|v| format!("{v:.3} ms"))
+            .unwrap_or_else(|| "n/a".into())
+    };
+    println!("gbuffer pass: {}", ms(t.gbuffer_ms));
+    if t.cull_ms.is_some() {
+        println!("culling pass: {}", ms(t.cull_ms));
+    }
+    println!("lighting pass: {}", ms(t.shade_ms));
+    if let Some(m) = scene.many_lights {
+        println!(
+            "many-light mode: {:?} culling, cut-off epsilon {}",
+            m.culling, m.epsilon
+        );
+    }
+}
+
+/// The frame as PNG or EXR, with the labels drawn on when there are any.
+fn write_image(
+    out: &Path,
+    frame: &deferlight::renderer::Frame,
+    scene: &Scene,
+    labels: Option<&[deferlight_lab::labels::Label]>,
+) -> Result<()> {
+    match labels {
+        None => output::save(out, frame.width, frame.height, &frame.pixels)
+            .with_context(|| format!("writing {}", out.display()))?,
+        Some(labels) => {
+            let mut rgba: Vec<u8> = frame
+                .pixels
+                .iter()
+                .flat_map(|p| p.map(output::to_u8))
+                .collect();
+            deferlight_lab::labels::draw(&mut rgba, scene, labels)?;
+            image::RgbaImage::from_raw(frame.width, frame.height, rgba)
+                .context("image size")?
+                .save_with_format(out, image::ImageFormat::Png)
+                .with_context(|| format!("writing {}", out.display()))?;
+        }
+    }
+    println!("wrote {}", out.display());
+    Ok(())
+}

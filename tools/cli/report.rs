@@ -1,0 +1,93 @@
+//! `deferlight report`: error against run time of every G-buffer and
+//! shader-math variant and the CPU peers, per scene.
+use std::path::PathBuf;
+
+use anyhow::Result;
+use deferlight::scene::{self, LoadOverrides};
+
+use crate::common::{assets_dir, bench_scenes, check_runs, context, scene_name};
+
+#[derive(clap::Args)]
+pub struct ReportArgs {
+    /// Scene files (default: assets/default.json and assets/bench/*.json).
+    pub scenes: Vec<PathBuf>,
+    /// Width (default 1920).
+    #[arg(long, default_value_t = 1920)]
+    pub width: u32,
+    /// Height (default 1080).
+    #[arg(long, default_value_t = 1080)]
+    pub height: u32,
+    /// Timed runs per variant (at least 20 for the published tables).
+    #[arg(long, default_value_t = 20)]
+    pub runs: usize,
+    /// Untimed runs first.
+    #[arg(long, default_value_t = 2)]
+    pub warmup: usize,
+    /// Output folder for report.md, report.csv and <scene>.png.
+    #[arg(long, default_value = "report")]
+    pub out: PathBuf,
+    /// Use the first Vulkan device whose name contains this.
+    #[arg(long)]
+    pub device: Option<String>,
+}
+
+/// Measures every variant on every scene and writes the report.
+pub fn run(args: ReportArgs) -> Result<()> {
+    let overrides = LoadOverrides {
+        width: Some(args.width),
+        height: Some(args.height),
+    };
+    // Without scene arguments: the default scene and the GL-mode benchmark
+    // scenes (many-light scenes have their own sweep, `deferlight bench`).
+    let scenes = if args.scenes.is_empty() {
+        let default = assets_dir().join("default.json");
+        let mut v = vec![(default.clone(), scene::load_with(&default, &overrides)?)];
+        v.extend(bench_scenes(&overrides)?);
+        v
+    } else {
+        let mut v = Vec::new();
+        for path in &args.scenes {
+            v.push((path.clone(), scene::load_with(path, &overrides)?));
+        }
+        v
+    };
+    check_runs(args.runs, 20, "variant")?;
+    let ctx = context(&args.device, false)?;
+    let device = ctx.device_name();
+    println!("device: {device}");
+    let variants = deferlight_lab::report::run::default_variants();
+    let bar = deferlight_lab::report::table::progress(
+        (scenes.len() * (variants.len() + 2)) as u64,
+        "report",
+    );
+    let mut rows = Vec::new();
+    for (path, scene) in &scenes {
+        let name = scene_name(path);
+        let r = deferlight_lab::report::run::run_scene(
+            &ctx,
+            &name,
+            scene,
+            &variants,
+            args.runs,
+            args.warmup,
+            |v| {
+                bar.set_message(format!("{name}: {v}"));
+                bar.inc(1);
+            },
+        )?;
+        rows.extend(r);
+    }
+    bar.finish_and_clear();
+    deferlight_lab::report::run::write(&args.out, &rows, &device)?;
+    for r in &rows {
+        println!(
+            "{:24} {:58} {:>4} B/px  shade {:9.2} ms  max abs {:.2e}  PSNR {:6.1} dB  8-bit differ {:6.3}%",
+            r.scene, r.variant, r.gbuffer_bytes_per_pixel, r.shade_ms.median, r.error.max_abs, r.error.psnr_db, r.error.pct_8bit_differ
+        );
+    }
+    println!(
+        "wrote {}/report.md, report.csv and one plot per scene",
+        args.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,75 @@
+//! `deferlight stability`: the catalogue of extreme inputs through the GPU
+//! against the float64 reference.
+use std::path::PathBuf;
+
+use anyhow::{bail, Context as _, Result};
+
+use crate::common::context;
+
+#[derive(clap::Args)]
+pub struct StabilityArgs {
+    /// Also write the table as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Also write the table as Markdown.
+    #[arg(long)]
+    pub markdown: Option<PathBuf>,
+    /// Use the first Vulkan device whose name contains this.
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Run only the cases whose name contains this.
+    #[arg(long)]
+    pub only: Option<String>,
+}
+
+/// Runs the catalogue; fails if a case misses its bound.
+pub fn run(args: StabilityArgs) -> Result<()> {
+    let ctx = context(&args.device, false)?;
+    println!("device: {}", ctx.device_name());
+    let mut results = Vec::new();
+    for case in deferlight_lab::stability::catalogue() {
+        if args.only.as_deref().is_some_and(|o| !case.name.contains(o)) {
+            continue;
+        }
+        let r = deferlight_lab::stability::run_case(&ctx, &case)?;
+        println!(
+            "{:22} max abs {:9.2e}  float ulps {:>10}  8-bit {:>3}  non-finite {}  bound {:.0e}  {}",
+            r.name,
+            r.max_abs,
+            r.max_float_ulps,
+            r.max_u8_diff,
+            r.non_finite,
+            r.bound,
+            if r.passed() { "pass" } else { "FAIL" }
+        );
+        if let (false, Some((at, gpu, want))) = (r.passed(), r.worst) {
+            println!("    worst at point {at}: gpu {gpu:?}, reference {want:?}");
+        }
+        results.push(r);
+    }
+    if let Some(p) = &args.csv {
+        std::fs::write(p, deferlight_lab::stability::csv(&results))
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &args.markdown {
+        std::fs::write(p, deferlight_lab::stability::markdown(&results))
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    let failed: Vec<&str> = results
+        .iter()
+        .filter(|r| !r.passed())
+        .map(|r| r.name.as_str())
+        .collect();
+    if !failed.is_empty() {
+        bail!(
+            "{} case(s) missed their bound: {}",
+            failed.len(),
+            failed.join(", ")
+        );
+    }
+    println!(
+        "all {} cases within their bounds, no non-finite pixel",
+        results.len()
+    );
+    Ok(())
+}

@@ -1,0 +1,23 @@
+//! # deferlight-lab
+//!
+//! The measurement lab around the `deferlight` library: what the `deferlight`
+//! command-line program runs besides rendering. It uses the library's public
+//! API only, and engines that link `deferlight` compile none of it.
+//!
+//! - [`report`]: error against run time of every G-buffer and shader-math
+//!   variant, with CPU peers, tables and plots (`deferlight report`).
+//! - [`stability`]: the catalogue of extreme inputs against the float64
+//!   reference (`deferlight stability`).
+//! - [`bench`]: the specialization benchmark (`deferlight bench`).
+//! - [`sweep`]: the many-light light-count sweep (`deferlight bench
+//!   MANY_LIGHT_SCENE`).
+//! - [`labels`]: text labels at world points on figures (`render --labels`).
+#![warn(missing_docs)]
+
+pub mod bench;
+pub mod csv_out;
+pub mod labels;
+/// Error against run time of every G-buffer and shader-math variant (`deferlight report`).
+pub mod report;
+pub mod stability;
+pub mod sweep;

@@ -2,7 +2,7 @@
 //! small test scenes) and the glTF files, buffers and PNGs they use.
 //! Deterministic: a rerun rewrites byte-identical files.
 //!
-//! Usage: `cargo run --bin make-assets [-- --out assets]`
+//! Usage: `cargo run -p deferlight-cli --bin make-assets [-- --out assets]`
 
 #[path = "make_assets/bench_scenes.rs"]
 mod bench_scenes;

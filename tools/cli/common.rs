@@ -44,21 +44,27 @@ pub fn assets_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
 }
 
+/// A shipped scene file or folder of the source tree's `assets/` (`rel`),
+/// or a clear error when an installed binary no longer has the tree.
+pub fn shipped(rel: &str) -> Result<PathBuf> {
+    let p = assets_dir().join(rel);
+    if !p.exists() {
+        bail!(
+            "the shipped scenes are not at {} (the source tree's assets/{rel}, absent from an \
+             installed binary): pass the scene files to measure",
+            p.display()
+        );
+    }
+    Ok(p)
+}
+
 /// The GL-mode scenes of the source tree's `assets/bench`, loaded with
 /// `overrides`, sorted by file name: what `bench` and `report` run without
 /// scene arguments. Many-light scenes are left out (they have a benchmark of
 /// their own: `deferlight bench assets/bench/many_lights.json`).
 pub fn bench_scenes(overrides: &LoadOverrides) -> Result<Vec<(PathBuf, Scene)>> {
-    let dir = assets_dir().join("bench");
-    if !dir.is_dir() {
-        bail!(
-            "the shipped benchmark scenes are not at {} (that is the source tree's assets/bench, \
-             absent from an installed binary): pass the scene files to measure",
-            dir.display()
-        );
-    }
     let mut out = Vec::new();
-    for path in json_files(&dir)? {
+    for path in json_files(&shipped("bench")?)? {
         let scene = scene::load_with(&path, overrides)?;
         if scene.many_lights.is_none() {
             out.push((path, scene));

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use deferlight::scene::{self, LoadOverrides};
 
-use crate::common::{assets_dir, bench_scenes, check_runs, context, scene_name};
+use crate::common::{bench_scenes, check_runs, context, scene_name, shipped};
 
 #[derive(clap::Args)]
 pub struct ReportArgs {
@@ -40,7 +40,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
     // Without scene arguments: the default scene and the GL-mode benchmark
     // scenes (many-light scenes have their own sweep, `deferlight bench`).
     let scenes = if args.scenes.is_empty() {
-        let default = assets_dir().join("default.json");
+        let default = shipped("default.json")?;
         let mut v = vec![(default.clone(), scene::load_with(&default, &overrides)?)];
         v.extend(bench_scenes(&overrides)?);
         v

@@ -76,57 +76,35 @@ fn read_file(p: &Path, file: &Path, field: &str) -> Result<Vec<u8>> {
     })
 }
 
+/// Percent-decoding of a relative URI (RFC 3986): every `%` must start a
+/// two-digit hex escape (`a%2` is refused, not passed through), and the
+/// result must be UTF-8.
 fn percent_decode(s: &str) -> Option<String> {
     let b = s.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' {
-            let hex = b.get(i + 1..i + 3)?;
-            if !hex.iter().all(u8::is_ascii_hexdigit) {
-                return None;
-            }
-            let hex = std::str::from_utf8(hex).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(b[i]);
-            i += 1;
-        }
-    }
-    String::from_utf8(out).ok()
-}
-
-fn base64_decode(s: &str) -> Option<Vec<u8>> {
-    fn val(c: u8) -> Option<u32> {
-        Some(match c {
-            b'A'..=b'Z' => c - b'A',
-            b'a'..=b'z' => c - b'a' + 26,
-            b'0'..=b'9' => c - b'0' + 52,
-            b'+' | b'-' => 62,
-            b'/' | b'_' => 63,
-            _ => return None,
-        } as u32)
-    }
-    let digits: Vec<u8> = s.bytes().filter(|c| !c.is_ascii_whitespace()).collect();
-    let digits = match digits.iter().position(|&c| c == b'=') {
-        Some(p) if digits[p..].iter().all(|&c| c == b'=') && digits[p..].len() <= 2 => &digits[..p],
-        Some(_) => return None,
-        None => &digits[..],
-    };
-    if digits.len() % 4 == 1 {
+    let escapes_ok = b
+        .iter()
+        .enumerate()
+        .filter(|(_, &c)| c == b'%')
+        .all(|(i, _)| {
+            b.get(i + 1..i + 3)
+                .is_some_and(|h| h.iter().all(u8::is_ascii_hexdigit))
+        });
+    if !escapes_ok {
         return None;
     }
-    let mut out = Vec::with_capacity(digits.len() * 3 / 4);
-    for chunk in digits.chunks(4) {
-        let mut acc = 0u32;
-        for (k, &c) in chunk.iter().enumerate() {
-            acc |= val(c)? << (18 - 6 * k);
-        }
-        let bytes = acc.to_be_bytes();
-        out.extend_from_slice(&bytes[1..chunk.len()]);
-    }
-    Some(out)
+    let decoded = percent_encoding::percent_decode_str(s).decode_utf8().ok()?;
+    Some(decoded.into_owned())
+}
+
+/// The base64 of a `data:` URI: RFC 2397 data URLs (which the glTF spec
+/// names) use the MIME base64 of RFC 2045, that is the standard alphabet of
+/// RFC 4648 section 4 (`+`, `/`). The URL-safe alphabet (`-`, `_`, section
+/// 5) is refused. Whitespace (MIME line breaks) is skipped, padding is
+/// optional and non-zero trailing bits are accepted, as before.
+fn base64_decode(s: &str) -> Option<Vec<u8>> {
+    let digits: Vec<u8> = s.bytes().filter(|c| !c.is_ascii_whitespace()).collect();
+    let config = base64::STANDARD.decode_allow_trailing_bits(true);
+    base64::decode_config(digits, config).ok()
 }
 
 #[cfg(test)]
@@ -155,9 +133,22 @@ mod tests {
         assert_eq!(base64_decode("aGVsbG8").as_deref(), Some(&b"hello"[..]));
         assert_eq!(base64_decode("AAAA").as_deref(), Some(&[0u8, 0, 0][..]));
         assert_eq!(base64_decode("a*=="), None);
+        assert_eq!(base64_decode("aGVs\nbG8=").as_deref(), Some(&b"hello"[..]));
+        assert_eq!(base64_decode("+/8=").as_deref(), Some(&[0xfbu8, 0xff][..]));
         assert_eq!(percent_decode("a%20b.bin").as_deref(), Some("a b.bin"));
         assert_eq!(percent_decode("a%2"), None);
         assert_eq!(percent_decode("%FF"), None);
         assert_eq!(percent_decode("%+1"), None);
+        assert_eq!(
+            percent_decode("%E2%82%AC.bin").as_deref(),
+            Some("\u{20ac}.bin")
+        );
+    }
+
+    #[test]
+    fn url_safe_base64_is_refused() {
+        // "+/8=" in the URL-safe alphabet (RFC 4648 section 5): not RFC 2397's.
+        assert_eq!(base64_decode("-_8="), None);
+        assert_eq!(base64_decode("aGVsbG8_"), None);
     }
 }

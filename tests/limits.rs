@@ -96,7 +96,7 @@ fn resolution_above_the_cap_in_a_scene_file_is_an_error() {
     let max = limits::MAX_RESOLUTION;
     let ok = scene_file("res_max.json", &format!(", \"resolution\": [{max}, {max}]"));
     let text = std::fs::read_to_string(&ok).unwrap();
-    let spec = scene::file::parse(&text, &ok).expect("the cap itself is allowed");
+    let spec = scene::parse_file(&text, &ok).expect("the cap itself is allowed");
     assert_eq!(spec.resolution, Some([max, max]));
     let p = scene_file(
         "res_big.json",

@@ -45,17 +45,23 @@ fn ok(name: &str, json: &str) -> Scene {
     scene::load(&path).unwrap_or_else(|e| panic!("{name} should load: {e}"))
 }
 
-/// Loads a bad scene and checks the message names the file and the field.
+/// Loads a bad scene and checks that the error names the file and exactly
+/// `field` (not merely a message that contains it somewhere, e.g. in the
+/// file's path).
 fn bad(name: &str, json: &str, field: &str) -> String {
     let path = write(name, json);
     let e = scene::load(&path).expect_err("invalid input must be rejected");
     let msg = e.to_string();
     println!("{msg}");
-    assert!(
-        msg.contains(&format!("{name}.json")),
-        "file not named: {msg}"
-    );
-    assert!(msg.contains(field), "field {field} not named: {msg}");
+    match &e {
+        deferlight::Error::Scene {
+            file, field: got, ..
+        } => {
+            assert_eq!(file, &path, "wrong file: {msg}");
+            assert_eq!(got, field, "wrong field: {msg}");
+        }
+        other => panic!("expected a scene error naming {field}, got: {other}"),
+    }
     msg
 }
 

@@ -1,4 +1,5 @@
-//! Combines a [`SceneFile`] (or none: all defaults) with a [`GltfScene`] into a
+//! Combines a [`SceneFile`] and its generated lights (or none: all defaults)
+//! with a [`GltfScene`] into a
 //! [`Scene`]: resolves the camera, moves every light to eye space, applies the
 //! material overrides. Rules in `docs/scene-format.md`.
 
@@ -45,14 +46,22 @@ pub(crate) fn require_meshes(g: &GltfScene) -> Result<()> {
     })
 }
 
-/// Builds the scene. `file` is the scene file and its contents, or `None` for
-/// a bare glTF with all defaults.
-pub(crate) fn scene(
-    file: Option<(&Path, &SceneFile)>,
-    g: GltfScene,
-    resolution: [u32; 2],
-) -> Result<Scene> {
+/// A validated scene file with its generated lights.
+pub(crate) struct FileInput<'a> {
+    /// The scene file (for messages).
+    pub path: &'a Path,
+    /// Its contents.
+    pub spec: &'a SceneFile,
+    /// The many-light generators' lights, each with its label.
+    pub generated: &'a [(String, LightSpec)],
+}
+
+/// Builds the scene. `input` is the scene file and its contents, or `None`
+/// for a bare glTF with all defaults.
+pub(crate) fn scene(input: Option<FileInput>, g: GltfScene, resolution: [u32; 2]) -> Result<Scene> {
     require_meshes(&g)?;
+    let file = input.as_ref().map(|f| (f.path, f.spec));
+    let generated = input.as_ref().map_or(&[][..], |f| f.generated);
     let spec = file.map(|(_, s)| s);
     let camera = camera(file, spec.and_then(|s| s.camera), &g, resolution)?;
     let many = spec.and_then(|s| s.many_lights.as_ref());
@@ -65,11 +74,11 @@ pub(crate) fn scene(
             file_lights(labeled, camera.view, path)?
         }
         // Generated lights replace the glTF's (and the default head light).
-        (Some(_), None) if many.is_some_and(|m| !m.generated.is_empty()) => Vec::new(),
+        (Some(_), None) if !generated.is_empty() => Vec::new(),
         _ => gltf_lights(&g, camera.view, many.is_some())?,
     };
-    if let (Some((path, _)), Some(m)) = (file, many) {
-        let labeled = m.generated.iter().map(|(label, l)| (label.clone(), l));
+    if let Some((path, _)) = file {
+        let labeled = generated.iter().map(|(label, l)| (label.clone(), l));
         lights.extend(file_lights(labeled, camera.view, path)?);
     }
     let mut materials = g.materials;
@@ -97,7 +106,7 @@ pub(crate) fn scene(
                 };
                 return Err(Error::scene(
                     path,
-                    super::json::key("materials", name),
+                    super::validate::key("materials", name),
                     format!(
                         "no glTF material named {name:?} in {gltf_name} (materials are: {listed})"
                     ),

@@ -4,11 +4,12 @@
 use std::collections::HashMap;
 use std::path::Path;
 
+use serde::Deserialize;
 use serde_json::Value;
 
 use super::gltf_uri::read_uri;
-use super::json::{key, Reader};
 use super::limits::{MAX_IMAGE_DECODE_BYTES, MAX_IMAGE_DIMENSION};
+use super::validate::{key, Check};
 use super::{SceneMaterial, Texture, Wrap};
 use crate::error::{Error, Result};
 use crate::lighting::Material;
@@ -151,15 +152,22 @@ fn extras(raw: &str, mat: &mut Material, file: &Path, field: &str) -> Result<()>
     let Some(obj) = v.as_object() else {
         return Ok(());
     };
-    let r = Reader { file };
+    let c = Check { file };
+    let numbers = |s: &Value, p: &str| -> Result<Vec<f64>> {
+        Vec::<f64>::deserialize(s).map_err(|e| c.err(p, format!("expected numbers: {e}")))
+    };
     if let Some(s) = obj.get("specular") {
-        mat.specular = r.color(s, &key(field, "specular"))?;
+        let p = key(field, "specular");
+        mat.specular = c.color(&numbers(s, &p)?, &p)?;
     }
     if let Some(s) = obj.get("shininess") {
         let p = key(field, "shininess");
-        let x = r.f32(s, &p)?;
+        let x = s
+            .as_f64()
+            .ok_or_else(|| c.err(&p, format!("expected a number, found {s}")))?;
+        let x = c.f32(x, &p)?;
         if x < 0.0 {
-            return Err(r.err(&p, format!("{x} is negative")));
+            return Err(c.err(&p, format!("{x} is negative")));
         }
         mat.shininess = x;
     }

@@ -1,22 +1,26 @@
 //! Scene loading: the JSON scene file ([`mod@file`]) and the glTF it names
 //! ([`gltf_import`]) become plain CPU structs ([`Scene`]). No Vulkan here.
 //!
+//! The scene file flows one way: [`format`] parses the text into serde types,
+//! `validate` checks them into a [`file::SceneFile`], `generate` expands the
+//! many-light generators, and `assemble` combines the result with the glTF.
+//!
 //! Reads: the scene file, the glTF file and its buffers/images.
 //! Produces: meshes in world space with their node transforms, GL materials
 //! (front and back) after overrides, textures as RGBA8, the camera, and the
 //! lighting parameters with every light already in **eye space**.
 
 mod assemble;
-mod extensions;
 pub mod file;
+pub mod format;
+mod generate;
 pub mod gltf_import;
 pub mod gltf_lights;
 mod gltf_materials;
 mod gltf_mesh;
 mod gltf_uri;
-mod json;
 pub mod limits;
-pub mod many;
+mod validate;
 
 use std::path::{Path, PathBuf};
 
@@ -49,7 +53,11 @@ pub fn load(path: &Path) -> Result<Scene> {
 /// [`limits::MAX_RESOLUTION`] is an error.
 pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
     let text = read_scene_text(path)?;
-    let spec = file::parse(&text, path)?;
+    let spec = parse_file(&text, path)?;
+    let generated = match &spec.many_lights {
+        Some(m) => generate::expand(path, m)?,
+        None => Vec::new(),
+    };
     let mut resolution = spec.resolution.unwrap_or(DEFAULT_RESOLUTION);
     for (i, (o, name)) in [(overrides.width, "width"), (overrides.height, "height")]
         .into_iter()
@@ -105,7 +113,19 @@ pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
         Ok(_) => {}
     }
     let g = gltf_import::import(&gltf_path)?;
-    assemble::scene(Some((path, &spec)), g, resolution)
+    let file = assemble::FileInput {
+        path,
+        spec: &spec,
+        generated: &generated,
+    };
+    assemble::scene(Some(file), g, resolution)
+}
+
+/// Parses and validates a scene file's text (see `docs/scene-format.md`);
+/// `file` is used in messages only. Generators are not expanded yet.
+pub fn parse_file(text: &str, file: &Path) -> Result<file::SceneFile> {
+    let doc = format::parse(text, file)?;
+    validate::scene(&doc, file)
 }
 
 /// The scene file's text, at most [`limits::MAX_SCENE_FILE_BYTES`] of UTF-8.

@@ -765,3 +765,68 @@ fn broken_gltf_data_is_rejected_with_its_gltf_path() {
         .to_string();
     assert!(msg.contains("resolution[0]"), "{msg}");
 }
+
+// ---------------------------------------------------------------- format
+
+#[test]
+fn shipped_scene_files_are_written_back_byte_identical() {
+    // The asset generator writes scene files through `format::to_json`: every
+    // shipped scene must read back and write out as the same text.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let mut dirs = vec![root];
+    let mut checked = 0;
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap().flatten() {
+            let p = entry.path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if name.ends_with(".json") && !name.ends_with(".labels.json") {
+                let text = std::fs::read_to_string(&p).unwrap();
+                let doc = scene::format::parse(&text, &p).unwrap();
+                assert_eq!(scene::format::to_json(&doc), text, "{}", p.display());
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 20, "only {checked} scene files under assets/");
+}
+
+#[test]
+fn null_is_absent_for_every_optional_key() {
+    let with_nulls = ok(
+        "nulls",
+        r#"{"gltf": @quad, "lights": [{"space": null, "diffuse": null, "position": null,
+            "spot_cutoff": null, "spot_exponent": null, "attenuation": null,
+            "attenuation_clamp": null, "warn": null}],
+            "camera": {"eye": null, "znear": null}, "fog": null,
+            "light_model": {"ambient": null, "two_side": null}}"#,
+    );
+    let plain = ok(
+        "no_nulls",
+        r#"{"gltf": @quad, "lights": [{}], "camera": {}, "light_model": {}}"#,
+    );
+    assert_eq!(with_nulls.lighting.lights, plain.lighting.lights);
+    assert_eq!(with_nulls.lighting.light_model, plain.lighting.light_model);
+    assert_eq!(with_nulls.camera, plain.camera);
+    // A Warn light's spot keys given as null are absent too.
+    ok(
+        "warn_null_spot",
+        r#"{"gltf": @quad, "lights": [{"position": [0, 1, 0, 1], "spot_cutoff": null,
+            "warn": {"exponent": 1, "cone_deg": null, "flaps": {"x": [null, 1], "y": null}}}]}"#,
+    );
+}
+
+#[test]
+fn a_key_given_twice_is_an_error() {
+    bad(
+        "dup_light_key",
+        r#"{"gltf": @quad, "lights": [{"spot_cutoff": 10, "spot_cutoff": 20}]}"#,
+        "lights[0].spot_cutoff",
+    );
+    bad(
+        "dup_material",
+        r#"{"gltf": @quad, "materials": {"Floor": {}, "Floor": {"shininess": 1}}}"#,
+        "materials.Floor",
+    );
+}

@@ -4,11 +4,13 @@
 //! (back faces) is lit with a back material. Units: 1 = the notes' d_L = 1.
 
 use crate::gltf::{Material, LINEAR, REPEAT};
-use crate::json::J;
 use crate::mesh::{cuboid, half_cylinder, plane, rot_y, uv_sphere};
-use crate::scene::{grey, min_angle_to, sphere_span_deg, Camera, Fog, Light, SceneFile, Stage};
+use crate::scene::{
+    grey, min_angle_to, nums, sphere_span_deg, Camera, Fog, Light, SceneFile, Stage,
+};
 use crate::textures;
 use anyhow::Result;
+use deferlight::scene::format::{FaceDoc, MaterialDoc};
 use glam::{DQuat, DVec3};
 use std::path::Path;
 
@@ -79,10 +81,16 @@ pub fn write(dir: &Path) -> Result<()> {
         sky,
         false,
     ));
-    let inside = J::obj()
-        .with("ambient", [0.85, 0.2, 0.3, 1.0])
-        .with("diffuse", [0.85, 0.2, 0.3, 1.0]);
-    s.materials = vec![("Shell".into(), J::obj().with("back", inside))];
+    let inside = FaceDoc {
+        ambient: nums([0.85, 0.2, 0.3, 1.0]),
+        diffuse: nums([0.85, 0.2, 0.3, 1.0]),
+        ..FaceDoc::default()
+    };
+    let inside = MaterialDoc {
+        back: Some(inside),
+        ..MaterialDoc::default()
+    };
+    s.materials = vec![("Shell".into(), inside)];
     s.color_material = Some(("front_and_back", "ambient_and_diffuse"));
     s.write(&dir.join("default.json"))
 }

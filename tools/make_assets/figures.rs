@@ -15,8 +15,9 @@
 use crate::gltf::Material;
 use crate::json::J;
 use crate::mesh::{plane, uv_sphere};
-use crate::scene::{grey, Camera, Light, SceneFile, Stage};
+use crate::scene::{flap, grey, nums, Camera, Light, SceneFile, Stage};
 use anyhow::Result;
+use deferlight::scene::format::{FlapsDoc, MaterialDoc, WarnDoc};
 use glam::{DQuat, DVec3};
 use std::path::Path;
 
@@ -79,16 +80,20 @@ fn attenuation_grid(dir: &Path) -> Result<()> {
             let first = apex + ROW_DIR * D_L[0] - DVec3::Y * (R + 0.1);
             labels.push(label(first - DVec3::X * 0.35, "d_L =".into()));
         }
-        let flaps = J::obj().with(
-            "y",
-            J::Arr(vec![J::from(y - ROW / 2.0), J::from(y + ROW / 2.0)]),
-        );
+        let flaps = FlapsDoc {
+            y: flap(Some(y - ROW / 2.0), Some(y + ROW / 2.0)),
+            ..FlapsDoc::default()
+        };
         lights.push(
             Light::point(apex.to_array(), *k)
                 .clamped()
                 .warn(
                     ROW_DIR.to_array(),
-                    J::obj().with("exponent", 0.0).with("flaps", flaps),
+                    WarnDoc {
+                        exponent: Some(0.0),
+                        cone_deg: None,
+                        flaps: Some(flaps),
+                    },
                 )
                 .colors(grey(0.0), grey(1.0), grey(0.0)),
         );
@@ -110,10 +115,12 @@ fn attenuation_grid(dir: &Path) -> Result<()> {
     s.lights = lights;
     s.materials = vec![(
         "Attenuation".into(),
-        J::obj()
-            .with("ambient", [0.1, 0.1, 0.1, 1.0])
-            .with("diffuse", [0.75, 0.72, 0.6, 1.0])
-            .with("specular", [0.0, 0.0, 0.0, 1.0]),
+        MaterialDoc {
+            ambient: nums([0.1, 0.1, 0.1, 1.0]),
+            diffuse: nums([0.75, 0.72, 0.6, 1.0]),
+            specular: nums([0.0, 0.0, 0.0, 1.0]),
+            ..MaterialDoc::default()
+        },
     )];
     s.write(&dir.join("attenuation_grid.json"))?;
     labels_file(&dir.join("attenuation_grid.labels.json"), labels)
@@ -134,11 +141,13 @@ fn phong_grid(dir: &Path) -> Result<()> {
             stage.place(&format!("r{i} c{j}"), sphere, m, at, DQuat::IDENTITY, R);
             overrides.push((
                 name,
-                J::obj()
-                    .with("ambient", [0.1, 0.02, 0.02, 1.0])
-                    .with("diffuse", [0.7, 0.15, 0.1, 1.0])
-                    .with("specular", [*ks, *ks, *ks, 1.0])
-                    .with("shininess", *n),
+                MaterialDoc {
+                    ambient: nums([0.1, 0.02, 0.02, 1.0]),
+                    diffuse: nums([0.7, 0.15, 0.1, 1.0]),
+                    specular: nums([*ks, *ks, *ks, 1.0]),
+                    shininess: Some(*n),
+                    ..MaterialDoc::default()
+                },
             ));
             if i == KS.len() - 1 {
                 labels.push(label(
@@ -191,13 +200,16 @@ fn warn_scene(dir: &Path) -> Result<()> {
         );
     }
     stage.write(dir, "warn")?;
-    let flaps = J::obj()
-        .with("x", J::Arr(vec![J::Null, J::from(1.5)]))
-        .with("z", J::Arr(vec![J::from(-1.0), J::Null]));
-    let warn = J::obj()
-        .with("exponent", 4.0)
-        .with("cone_deg", 35.0)
-        .with("flaps", flaps);
+    let flaps = FlapsDoc {
+        x: flap(None, Some(1.5)),
+        y: None,
+        z: flap(Some(-1.0), None),
+    };
+    let warn = WarnDoc {
+        exponent: Some(4.0),
+        cone_deg: Some(35.0),
+        flaps: Some(flaps),
+    };
     let mut s = SceneFile::new(
         "warn.gltf",
         RES,

@@ -1,16 +1,17 @@
-//! A tiny ordered JSON value and pretty printer.
+//! A tiny ordered JSON value and pretty printer for the glTF files and the
+//! figures' label files (scene files are written through the library's
+//! scene-format types instead).
 //!
-//! `serde_json` without `preserve_order` sorts object keys; the scene files are
-//! the public format and read best in a fixed, logical key order, so they are
-//! written with this instead. Numbers are kept as their final text, so every
-//! run writes byte-identical files.
+//! `serde_json` without `preserve_order` sorts object keys; these files read
+//! best in a fixed, logical key order, so they are written with this
+//! instead. Numbers are kept as their final text, so every run writes
+//! byte-identical files.
 
 use std::fmt::Write;
 
 /// A JSON value whose objects keep insertion order.
 #[derive(Clone, Debug)]
 pub enum J {
-    Null,
     Bool(bool),
     /// A number, already formatted.
     Num(String),
@@ -55,7 +56,6 @@ impl J {
     fn write(&self, out: &mut String, depth: usize) {
         let pad = "  ".repeat(depth + 1);
         match self {
-            J::Null => out.push_str("null"),
             J::Bool(b) => write!(out, "{b}").unwrap(),
             J::Num(n) => out.push_str(n),
             J::Str(s) => write_str(out, s),

@@ -6,10 +6,10 @@
 //! Warn lights and a directional light together).
 
 use crate::gltf::Material;
-use crate::json::J;
 use crate::mesh::{plane, uv_sphere};
-use crate::scene::{grey, Camera, Light, SceneFile, Stage};
+use crate::scene::{flap, grey, named, nums, Camera, Light, SceneFile, Stage};
 use anyhow::Result;
+use deferlight::scene::format::{BoxDoc, FlapsDoc, GeneratorDoc, ManyDoc, WarnDoc};
 use glam::{DQuat, DVec3};
 use std::path::Path;
 
@@ -53,23 +53,36 @@ const PALETTE: [[f64; 3]; 6] = [
     [0.25, 0.95, 1.0],
 ];
 
-fn generator(count: u32) -> J {
-    J::obj()
-        .with("layout", "random")
-        .with("count", count)
-        .with("seed", 2026u32)
-        .with(
-            "box",
-            J::obj()
-                .with("min", [-HALF, 0.15, -HALF])
-                .with("max", [HALF, 0.9, HALF]),
-        )
-        .with(
-            "palette",
-            J::Arr(PALETTE.iter().map(|c| J::from(*c)).collect()),
-        )
-        .with("intensity", 1.0)
-        .with("range", 1.5)
+/// A random generator of `count` lights in `min..max`.
+fn random(count: u32, seed: u32, min: [f64; 3], max: [f64; 3]) -> GeneratorDoc {
+    GeneratorDoc {
+        layout: Some(named("random")),
+        count: Some(f64::from(count)),
+        seed: Some(f64::from(seed)),
+        bounds: Some(BoxDoc {
+            min: nums(min),
+            max: nums(max),
+        }),
+        palette: Some(PALETTE.iter().map(|c| c.to_vec()).collect()),
+        ..GeneratorDoc::default()
+    }
+}
+
+fn generator(count: u32) -> GeneratorDoc {
+    GeneratorDoc {
+        intensity: Some(1.0),
+        range: Some(1.5),
+        ..random(count, 2026, [-HALF, 0.15, -HALF], [HALF, 0.9, HALF])
+    }
+}
+
+/// `many_lights` with tiled culling and one generator.
+fn tiled(generator: GeneratorDoc) -> ManyDoc {
+    ManyDoc {
+        epsilon: None,
+        culling: Some(named("tiled")),
+        generate: Some(vec![generator]),
+    }
 }
 
 fn many_scene(count: u32, resolution: [u32; 2]) -> SceneFile {
@@ -87,11 +100,7 @@ fn many_scene(count: u32, resolution: [u32; 2]) -> SceneFile {
         [0.06, 0.06, 0.08, 1.0],
         grey(0.0),
     )];
-    s.many_lights = Some(
-        J::obj()
-            .with("culling", "tiled")
-            .with("generate", J::Arr(vec![generator(count)])),
-    );
+    s.many_lights = Some(tiled(generator(count)));
     s
 }
 
@@ -127,33 +136,32 @@ fn test_scene() -> SceneFile {
         Light::point([-1.5, 2.5, -1.0], [1.0, 0.0, 0.4])
             .warn(
                 [0.3, -1.0, 0.2],
-                J::obj().with("exponent", 2.0).with("cone_deg", 50.0).with(
-                    "flaps",
-                    J::obj().with("x", J::Arr(vec![J::from(-2.5), J::from(0.5)])),
-                ),
+                WarnDoc {
+                    exponent: Some(2.0),
+                    cone_deg: Some(50.0),
+                    flaps: Some(FlapsDoc {
+                        x: flap(Some(-2.5), Some(0.5)),
+                        ..FlapsDoc::default()
+                    }),
+                },
             )
             .colors(grey(0.0), [0.9, 0.5, 0.2, 1.0], grey(0.4)),
         Light::point([0.5, 1.5, 2.5], [1.0, 0.0, 0.6])
             .clamped()
-            .warn([0.0, -0.6, -1.0], J::obj().with("exponent", 1.5))
+            .warn(
+                [0.0, -0.6, -1.0],
+                WarnDoc {
+                    exponent: Some(1.5),
+                    ..WarnDoc::default()
+                },
+            )
             .colors(grey(0.0), [0.3, 0.5, 0.9, 1.0], grey(0.3)),
     ];
-    s.many_lights = Some(J::obj().with("culling", "tiled").with(
-        "generate",
-        J::Arr(vec![J::obj()
-                .with("layout", "random")
-                .with("count", 300u32)
-                .with("seed", 7u32)
-                .with(
-                    "box",
-                    J::obj()
-                        .with("min", [-5.0, 0.1, -5.0])
-                        .with("max", [5.0, 2.5, 5.0]),
-                )
-                .with("palette", J::Arr(PALETTE.iter().map(|c| J::from(*c)).collect()))
-                .with("intensity", 0.8)
-                .with("range", 1.2)]),
-    ));
+    s.many_lights = Some(tiled(GeneratorDoc {
+        intensity: Some(0.8),
+        range: Some(1.2),
+        ..random(300, 7, [-5.0, 0.1, -5.0], [5.0, 2.5, 5.0])
+    }));
     s
 }
 

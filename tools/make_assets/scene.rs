@@ -1,13 +1,35 @@
-//! Scene files (the public JSON format, written in a fixed key order) and a
-//! [`Stage`]: a glTF under construction that also remembers where every object
-//! went, so the generator can check light cones against the geometry.
+//! Scene files, written through the library's scene-format types
+//! (`deferlight::scene::format`, the same definition the loader parses), and
+//! a [`Stage`]: a glTF under construction that also remembers where every
+//! object went, so the generator can check light cones against the geometry.
 
 use crate::gltf::{Geometry, Gltf, Material};
-use crate::json::J;
 use crate::mesh::Mesh;
 use anyhow::Result;
+use deferlight::scene::format::{
+    self, CameraDoc, CameraObject, ColorMaterialDoc, DepthCueDoc, FogDoc, LightDoc, LightModelDoc,
+    ManyDoc, MaterialDoc, Materials, SceneDoc, WarnDoc,
+};
 use glam::{DQuat, DVec3};
+use serde::de::DeserializeOwned;
 use std::path::Path;
+
+/// A color (or any vector) as the format's number array.
+pub fn nums<const N: usize>(v: [f64; N]) -> Option<Vec<f64>> {
+    Some(v.to_vec())
+}
+
+/// A `warn.flaps` side pair, `None` for an open side.
+pub fn flap(min: Option<f64>, max: Option<f64>) -> Option<Vec<Option<f64>>> {
+    Some(vec![min, max])
+}
+
+/// The format's value named `name` (`"phong"`, `"front_and_back"`, ...): the
+/// names are defined once, by the format's serde types.
+pub fn named<T: DeserializeOwned>(name: &str) -> T {
+    serde_json::from_value(serde_json::Value::String(name.to_string()))
+        .unwrap_or_else(|e| panic!("{name:?} is not a name of the scene format: {e}"))
+}
 
 /// An opaque RGBA grey.
 pub fn grey(x: f64) -> [f64; 4] {
@@ -24,14 +46,16 @@ pub struct Camera {
 }
 
 impl Camera {
-    fn json(&self) -> J {
-        J::obj()
-            .with("eye", self.eye)
-            .with("target", self.target)
-            .with("up", [0.0, 1.0, 0.0])
-            .with("yfov_deg", self.yfov_deg)
-            .with("znear", self.znear)
-            .with("zfar", self.zfar)
+    fn doc(&self) -> CameraDoc {
+        CameraDoc::Object(CameraObject {
+            eye: nums(self.eye),
+            target: nums(self.target),
+            up: nums([0.0, 1.0, 0.0]),
+            yfov_deg: Some(self.yfov_deg),
+            znear: Some(self.znear),
+            zfar: Some(self.zfar),
+            gltf_index: None,
+        })
     }
 }
 
@@ -49,7 +73,7 @@ pub struct Light {
     /// The notes' clamped attenuation.
     pub attenuation_clamp: bool,
     /// A Warn light: (direction, its `warn` object).
-    pub warn: Option<([f64; 3], J)>,
+    pub warn: Option<([f64; 3], WarnDoc)>,
 }
 
 impl Light {
@@ -87,7 +111,7 @@ impl Light {
     }
 
     /// Makes it a Warn light along `direction` (`warn`: the scene-file object).
-    pub fn warn(mut self, direction: [f64; 3], warn: J) -> Light {
+    pub fn warn(mut self, direction: [f64; 3], warn: WarnDoc) -> Light {
         self.warn = Some((direction, warn));
         self
     }
@@ -104,33 +128,21 @@ impl Light {
         self
     }
 
-    fn json(&self) -> J {
-        let mut j = J::obj().with("space", if self.eye_space { "eye" } else { "world" });
-        for (key, value) in [
-            ("ambient", self.ambient),
-            ("diffuse", self.diffuse),
-            ("specular", self.specular),
-        ] {
-            if let Some(c) = value {
-                j.set(key, c);
-            }
+    fn doc(&self) -> LightDoc {
+        let direction = self.spot.map(|s| s.0).or(self.warn.as_ref().map(|w| w.0));
+        LightDoc {
+            space: Some(named(if self.eye_space { "eye" } else { "world" })),
+            ambient: self.ambient.and_then(nums),
+            diffuse: self.diffuse.and_then(nums),
+            specular: self.specular.and_then(nums),
+            position: nums(self.position),
+            spot_direction: direction.and_then(nums),
+            spot_exponent: self.spot.map(|s| s.1),
+            spot_cutoff: self.spot.map(|s| s.2),
+            attenuation: self.attenuation.and_then(nums),
+            attenuation_clamp: self.attenuation_clamp.then_some(true),
+            warn: self.warn.as_ref().map(|w| w.1.clone()),
         }
-        j.set("position", self.position);
-        if let Some((dir, exponent, cutoff)) = self.spot {
-            j.set("spot_direction", dir)
-                .set("spot_exponent", exponent)
-                .set("spot_cutoff", cutoff);
-        }
-        if let Some(k) = self.attenuation {
-            j.set("attenuation", k);
-        }
-        if self.attenuation_clamp {
-            j.set("attenuation_clamp", true);
-        }
-        if let Some((dir, w)) = &self.warn {
-            j.set("spot_direction", *dir).set("warn", w.clone());
-        }
-        j
     }
 
     /// World-space apex, unit axis and cutoff of a world-space spot light.
@@ -167,16 +179,16 @@ pub struct SceneFile {
     pub lights: Vec<Light>,
     /// Fog, its color and whether the coordinate is the eye distance.
     pub fog: Option<(Fog, [f64; 4], bool)>,
-    /// Material overrides by name (objects in the scene-file format).
-    pub materials: Vec<(String, J)>,
+    /// Material overrides by name.
+    pub materials: Vec<(String, MaterialDoc)>,
     /// glColorMaterial (face, mode).
     pub color_material: Option<(&'static str, &'static str)>,
-    /// `many_lights` (an object in the scene-file format): many-light mode.
-    pub many_lights: Option<J>,
+    /// `many_lights`: many-light mode.
+    pub many_lights: Option<ManyDoc>,
     /// `specular_model` (`None`: left out, GL's blinn).
     pub specular_model: Option<&'static str>,
-    /// `depth_cue` (an object in the scene-file format).
-    pub depth_cue: Option<J>,
+    /// `depth_cue`.
+    pub depth_cue: Option<DepthCueDoc>,
 }
 
 impl SceneFile {
@@ -201,32 +213,34 @@ impl SceneFile {
         }
     }
 
-    fn light_model(&self) -> J {
-        let mut j = J::obj();
-        if let Some(a) = self.ambient {
-            j.set("ambient", a);
-        }
+    fn light_model(&self) -> LightModelDoc {
         let control = if self.separate_specular {
             "separate_specular"
         } else {
             "single"
         };
-        j.with("local_viewer", self.local_viewer)
-            .with("two_side", self.two_side)
-            .with("color_control", control)
+        LightModelDoc {
+            ambient: self.ambient.and_then(nums),
+            local_viewer: Some(self.local_viewer),
+            two_side: Some(self.two_side),
+            color_control: Some(named(control)),
+        }
     }
 
-    fn fog_json(fog: &Fog, color: [f64; 4], distance: bool) -> J {
-        let j = match *fog {
-            Fog::Linear { start, end } => J::obj()
-                .with("mode", "linear")
-                .with("start", start)
-                .with("end", end),
-            Fog::Exp { density } => J::obj().with("mode", "exp").with("density", density),
-            Fog::Exp2 { density } => J::obj().with("mode", "exp2").with("density", density),
+    fn fog_doc(fog: &Fog, color: [f64; 4], distance: bool) -> FogDoc {
+        let (mode, start, end, density) = match *fog {
+            Fog::Linear { start, end } => ("linear", Some(start), Some(end), None),
+            Fog::Exp { density } => ("exp", None, None, Some(density)),
+            Fog::Exp2 { density } => ("exp2", None, None, Some(density)),
         };
-        j.with("color", color)
-            .with("coord", if distance { "eye_distance" } else { "eye_z" })
+        FogDoc {
+            mode: Some(named(mode)),
+            start,
+            end,
+            density,
+            color: nums(color),
+            coord: Some(named(if distance { "eye_distance" } else { "eye_z" })),
+        }
     }
 
     /// Writes the scene file (asserting the limits the loader enforces).
@@ -236,38 +250,29 @@ impl SceneFile {
             "{}: more than 8 lights in GL mode",
             path.display()
         );
-        let mut j = J::obj()
-            .with("gltf", self.gltf.as_str())
-            .with("resolution", self.resolution)
-            .with("background", self.background)
-            .with("camera", self.camera.json())
-            .with("light_model", self.light_model())
-            .with(
-                "lights",
-                J::Arr(self.lights.iter().map(Light::json).collect()),
-            );
-        if let Some((fog, color, distance)) = &self.fog {
-            j.set("fog", Self::fog_json(fog, *color, *distance));
-        }
-        if !self.materials.is_empty() {
-            j.set("materials", J::Obj(self.materials.clone()));
-        }
-        if let Some((face, mode)) = self.color_material {
-            j.set(
-                "color_material",
-                J::obj().with("face", face).with("mode", mode),
-            );
-        }
-        if let Some(m) = &self.many_lights {
-            j.set("many_lights", m.clone());
-        }
-        if let Some(m) = self.specular_model {
-            j.set("specular_model", m);
-        }
-        if let Some(d) = &self.depth_cue {
-            j.set("depth_cue", d.clone());
-        }
-        std::fs::write(path, j.pretty())?;
+        let doc = SceneDoc {
+            gltf: Some(self.gltf.clone()),
+            resolution: nums(self.resolution.map(f64::from)),
+            background: nums(self.background),
+            camera: Some(self.camera.doc()),
+            light_model: Some(self.light_model()),
+            lights: Some(self.lights.iter().map(Light::doc).collect()),
+            fog: self
+                .fog
+                .as_ref()
+                .map(|(fog, color, distance)| Self::fog_doc(fog, *color, *distance)),
+            materials: (!self.materials.is_empty()).then(|| Materials(self.materials.clone())),
+            color_material: self.color_material.map(|(face, mode)| ColorMaterialDoc {
+                face: Some(named(face)),
+                mode: Some(named(mode)),
+            }),
+            many_lights: self.many_lights.clone(),
+            specular_model: self.specular_model.map(named),
+            depth_cue: self.depth_cue.clone(),
+            gbuffer: None,
+            shader_math: None,
+        };
+        std::fs::write(path, format::to_json(&doc))?;
         Ok(())
     }
 }

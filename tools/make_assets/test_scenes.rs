@@ -1,9 +1,9 @@
 //! The small test scenes in `assets/tests/` (96×72): each isolates a few
 //! terms of the model, with geometry over most of the image.
 
-use crate::json::J;
-use crate::scene::{grey, Camera, Fog, Light, SceneFile};
+use crate::scene::{flap, grey, named, nums, Camera, Fog, Light, SceneFile};
 use anyhow::Result;
+use deferlight::scene::format::{DepthCueDoc, FaceDoc, FlapsDoc, MaterialDoc, WarnDoc};
 use std::path::Path;
 
 const RES: [u32; 2] = [96, 72];
@@ -140,7 +140,11 @@ fn local_viewer(on: bool) -> SceneFile {
         Light::directional([0.0, 0.6, -1.0]).colors(grey(0.0), grey(0.6), grey(1.0)),
         Light::point([1.5, 1.0, 1.5], [1.0, 0.0, 0.1]).colors(grey(0.0), grey(0.4), grey(0.8)),
     ];
-    let shiny = J::obj().with("specular", grey(1.0)).with("shininess", 40.0);
+    let shiny = MaterialDoc {
+        specular: nums(grey(1.0)),
+        shininess: Some(40.0),
+        ..MaterialDoc::default()
+    };
     s.materials = vec![("Plane".into(), shiny)];
     s
 }
@@ -161,12 +165,18 @@ fn two_side(on: bool) -> SceneFile {
         Light::point([-0.2, 1.3, 0.4], [1.0, 0.3, 0.15]).colors(grey(0.05), grey(1.0), grey(1.0)),
         Light::directional([1.0, 0.3, 0.2]).colors(grey(0.0), [0.6, 0.6, 0.7, 1.0], grey(0.5)),
     ];
-    let back = J::obj()
-        .with("ambient", [0.9, 0.35, 0.2, 1.0])
-        .with("diffuse", [0.9, 0.35, 0.2, 1.0])
-        .with("specular", [0.3, 0.3, 0.3, 1.0])
-        .with("shininess", 8.0);
-    s.materials = vec![("Box".into(), J::obj().with("back", back))];
+    let back = FaceDoc {
+        ambient: nums([0.9, 0.35, 0.2, 1.0]),
+        diffuse: nums([0.9, 0.35, 0.2, 1.0]),
+        specular: nums([0.3, 0.3, 0.3, 1.0]),
+        shininess: Some(8.0),
+        ..FaceDoc::default()
+    };
+    let back = MaterialDoc {
+        back: Some(back),
+        ..MaterialDoc::default()
+    };
+    s.materials = vec![("Box".into(), back)];
     s
 }
 
@@ -194,7 +204,11 @@ fn separate_specular() -> SceneFile {
             grey(0.0),
         ),
     ];
-    let shiny = J::obj().with("specular", grey(1.0)).with("shininess", 25.0);
+    let shiny = MaterialDoc {
+        specular: nums(grey(1.0)),
+        shininess: Some(25.0),
+        ..MaterialDoc::default()
+    };
     s.materials = vec![("CheckerPlane".into(), shiny)];
     s
 }
@@ -251,11 +265,17 @@ fn color_material(mode: &'static str) -> SceneFile {
         "diffuse" => {
             s.color_material = Some(("back", mode));
             s.two_side = true;
-            let back = J::obj()
-                .with("ambient", grey(0.2))
-                .with("specular", grey(0.3))
-                .with("shininess", 10.0);
-            s.materials = vec![("ColorShell".into(), J::obj().with("back", back))];
+            let back = FaceDoc {
+                ambient: nums(grey(0.2)),
+                specular: nums(grey(0.3)),
+                shininess: Some(10.0),
+                ..FaceDoc::default()
+            };
+            let back = MaterialDoc {
+                back: Some(back),
+                ..MaterialDoc::default()
+            };
+            s.materials = vec![("ColorShell".into(), back)];
         }
         "specular" => {
             s.color_material = Some(("front", mode));
@@ -265,7 +285,10 @@ fn color_material(mode: &'static str) -> SceneFile {
                     grey(0.3),
                     grey(1.0),
                 ));
-            let sharp = J::obj().with("shininess", 30.0);
+            let sharp = MaterialDoc {
+                shininess: Some(30.0),
+                ..MaterialDoc::default()
+            };
             s.materials = vec![
                 ("ColorPlane".into(), sharp.clone()),
                 ("ColorShell".into(), sharp),
@@ -318,7 +341,10 @@ fn eight_lights() -> SceneFile {
             .spot([3.5, -2.5, 2.0], 20.0, 20.0)
             .colors(grey(0.0), [0.6, 0.5, 0.1, 1.0], grey(0.6)),
     ];
-    let glow = J::obj().with("emission", [0.15, 0.05, 0.2, 1.0]);
+    let glow = MaterialDoc {
+        emission: nums([0.15, 0.05, 0.2, 1.0]),
+        ..MaterialDoc::default()
+    };
     s.materials = vec![("Sphere".into(), glow)];
     s
 }
@@ -328,16 +354,19 @@ fn eight_lights() -> SceneFile {
 fn warn_cone_flaps() -> SceneFile {
     let mut s = plane_sphere(cam_top());
     s.ambient = Some(grey(0.05));
-    let flaps = J::obj()
-        .with("x", J::Arr(vec![J::from(-1.5), J::from(1.2)]))
-        .with("z", J::Arr(vec![J::Null, J::from(0.8)]));
+    let flaps = FlapsDoc {
+        x: flap(Some(-1.5), Some(1.2)),
+        z: flap(None, Some(0.8)),
+        ..FlapsDoc::default()
+    };
     s.lights = vec![Light::point([0.3, 3.0, 0.2], [1.0, 0.0, 0.02])
         .warn(
             [-0.1, -1.0, -0.1],
-            J::obj()
-                .with("exponent", 6.0)
-                .with("cone_deg", 30.0)
-                .with("flaps", flaps),
+            WarnDoc {
+                exponent: Some(6.0),
+                cone_deg: Some(30.0),
+                flaps: Some(flaps),
+            },
         )
         .colors(grey(0.0), [1.0, 0.9, 0.7, 1.0], grey(0.8))];
     s
@@ -348,11 +377,18 @@ fn warn_cone_flaps() -> SceneFile {
 fn warn_no_cone() -> SceneFile {
     let mut s = plane_sphere(cam_top());
     s.ambient = Some(grey(0.05));
-    let flaps = J::obj().with("y", J::Arr(vec![J::Null, J::from(1.3)]));
+    let flaps = FlapsDoc {
+        y: flap(None, Some(1.3)),
+        ..FlapsDoc::default()
+    };
     s.lights = vec![Light::point([-1.0, 2.5, 1.5], [1.0, 0.1, 0.0])
         .warn(
             [0.4, -1.0, -0.6],
-            J::obj().with("exponent", 2.0).with("flaps", flaps),
+            WarnDoc {
+                exponent: Some(2.0),
+                cone_deg: None,
+                flaps: Some(flaps),
+            },
         )
         .colors(grey(0.02), [0.7, 0.9, 1.0, 1.0], grey(0.6))];
     s
@@ -397,14 +433,13 @@ fn depth_cue() -> SceneFile {
         [0.9, 0.9, 0.85, 1.0],
         grey(1.0),
     )];
-    s.depth_cue = Some(
-        J::obj()
-            .with("front", 3.0)
-            .with("back", 9.0)
-            .with("front_scale", 0.9)
-            .with("back_scale", 0.2)
-            .with("color", [0.3, 0.35, 0.5, 1.0])
-            .with("coord", "eye_distance"),
-    );
+    s.depth_cue = Some(DepthCueDoc {
+        front: Some(3.0),
+        back: Some(9.0),
+        front_scale: Some(0.9),
+        back_scale: Some(0.2),
+        color: nums([0.3, 0.35, 0.5, 1.0]),
+        coord: Some(named("eye_distance")),
+    });
     s
 }

@@ -240,7 +240,7 @@ impl<'de> Deserialize<'de> for Materials {
                     let doc = map.next_value::<MaterialDoc>()?;
                     if out.iter().any(|(n, _)| *n == name) {
                         return Err(serde::de::Error::custom(format!(
-                            "the material name {name:?} is given twice"
+                            "duplicate field `{name}`"
                         )));
                     }
                     out.push((name, doc));
@@ -410,6 +410,17 @@ fn error(file: &Path, path: String, inner: serde_json::Error) -> Error {
         msg.truncate(i);
     }
     let mut field = if path == "." { String::new() } else { path };
+    // A key given twice is reported at its object: name the key itself.
+    if let Some(k) = msg
+        .strip_prefix("duplicate field \"")
+        .and_then(|rest| rest.split('"').next())
+    {
+        field = if field.is_empty() {
+            k.to_string()
+        } else {
+            format!("{field}.{k}")
+        };
+    }
     if field.is_empty() {
         field = "(syntax)".to_string();
     }

@@ -29,200 +29,20 @@ pub(crate) fn read(
     file: &Path,
     field: &str,
 ) -> Result<Primitive> {
-    let err = |f: String, reason: String| Error::scene(file, f, reason);
-    let mode = prim.mode();
-    if !matches!(
-        mode,
-        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-    ) {
-        return Err(err(
-            format!("{field}.mode"),
-            format!("{mode:?} primitives are not supported (only TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN)"),
-        ));
-    }
-    let attr = |name: &str| format!("{field}.attributes.{name}");
-    let reader = prim.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
-
-    let pos_acc = prim.get(&Semantic::Positions).ok_or_else(|| {
-        err(
-            attr("POSITION"),
-            "missing: a primitive needs positions".into(),
-        )
-    })?;
-    let n = pos_acc.count();
-    if n > MAX_VERTICES {
-        return Err(err(
-            attr("POSITION"),
-            format!(
-                "accessors[{}] has {n} vertices, above the limit of {MAX_VERTICES}",
-                pos_acc.index()
-            ),
-        ));
-    }
-    check(
-        &pos_acc,
+    let p = Prim {
+        prim,
         buffers,
-        &[Dimensions::Vec3],
-        &[DataType::F32],
-        false,
         file,
-        &attr("POSITION"),
-    )?;
-    let positions: Vec<[f32; 3]> = reader
-        .read_positions()
-        .ok_or_else(|| err(attr("POSITION"), "cannot read the accessor data".into()))?
-        .collect();
-    finite(&positions, file, &attr("POSITION"))?;
-
-    let normals = match prim.get(&Semantic::Normals) {
-        Some(acc) => {
-            check(
-                &acc,
-                buffers,
-                &[Dimensions::Vec3],
-                &[DataType::F32],
-                false,
-                file,
-                &attr("NORMAL"),
-            )?;
-            same_count(acc.count(), n, file, &attr("NORMAL"))?;
-            let v: Vec<[f32; 3]> = reader
-                .read_normals()
-                .ok_or_else(|| err(attr("NORMAL"), "cannot read the accessor data".into()))?
-                .collect();
-            finite(&v, file, &attr("NORMAL"))?;
-            if let Some(k) = v.iter().position(|x| x.iter().all(|c| *c == 0.0)) {
-                return Err(err(
-                    format!("{}[{k}]", attr("NORMAL")),
-                    "is the zero vector".into(),
-                ));
-            }
-            Some(v)
-        }
-        None => None,
+        field,
     };
-
-    let colors = match prim.get(&Semantic::Colors(0)) {
-        Some(acc) => {
-            let dims = [Dimensions::Vec3, Dimensions::Vec4];
-            let types = [DataType::F32, DataType::U8, DataType::U16];
-            check(&acc, buffers, &dims, &types, true, file, &attr("COLOR_0"))?;
-            same_count(acc.count(), n, file, &attr("COLOR_0"))?;
-            let v: Vec<[f32; 4]> = reader
-                .read_colors(0)
-                .ok_or_else(|| err(attr("COLOR_0"), "cannot read the accessor data".into()))?
-                .into_rgba_f32()
-                .collect();
-            finite(&v, file, &attr("COLOR_0"))?;
-            Some(v)
-        }
-        None => None,
-    };
-
-    let texcoords = match tex_coord {
-        Some(set) => {
-            let name = format!("TEXCOORD_{set}");
-            let acc = prim.get(&Semantic::TexCoords(set)).ok_or_else(|| {
-                err(
-                    attr(&name),
-                    "missing: the material's baseColorTexture uses this set".into(),
-                )
-            })?;
-            let types = [DataType::F32, DataType::U8, DataType::U16];
-            check(
-                &acc,
-                buffers,
-                &[Dimensions::Vec2],
-                &types,
-                true,
-                file,
-                &attr(&name),
-            )?;
-            same_count(acc.count(), n, file, &attr(&name))?;
-            let v: Vec<[f32; 2]> = reader
-                .read_tex_coords(set)
-                .ok_or_else(|| err(attr(&name), "cannot read the accessor data".into()))?
-                .into_f32()
-                .collect();
-            finite(&v, file, &attr(&name))?;
-            Some(v)
-        }
-        None => None,
-    };
-
-    let raw: Vec<u32> = match prim.indices() {
-        Some(acc) => {
-            let f = format!("{field}.indices");
-            if acc.count() > MAX_INDICES {
-                return Err(err(
-                    f,
-                    format!(
-                        "accessors[{}] has {} indices, above the limit of {MAX_INDICES}",
-                        acc.index(),
-                        acc.count()
-                    ),
-                ));
-            }
-            let types = [DataType::U8, DataType::U16, DataType::U32];
-            check(
-                &acc,
-                buffers,
-                &[Dimensions::Scalar],
-                &types,
-                false,
-                file,
-                &f,
-            )?;
-            let v: Vec<u32> = reader
-                .read_indices()
-                .ok_or_else(|| err(f.clone(), "cannot read the accessor data".into()))?
-                .into_u32()
-                .collect();
-            if let Some(k) = v.iter().position(|&i| i as usize >= n) {
-                return Err(err(
-                    format!("{f}[{k}]"),
-                    format!("{} is out of range ({n} vertices)", v[k]),
-                ));
-            }
-            v
-        }
-        None => (0..n as u32).collect(),
-    };
-    // Strips and fans become lists of 3 (k - 2) indices; checked before converting.
-    let list_len = match mode {
-        Mode::Triangles => raw.len(),
-        _ => raw.len().saturating_sub(2).saturating_mul(3),
-    };
-    let list_field = || {
-        if prim.indices().is_some() {
-            format!("{field}.indices")
-        } else {
-            attr("POSITION")
-        }
-    };
-    if list_len > MAX_INDICES {
-        return Err(err(
-            list_field(),
-            format!("the {mode:?} primitive becomes {list_len} triangle-list indices, above the limit of {MAX_INDICES}"),
-        ));
-    }
-    // Flat normals give every index its own vertex.
-    if normals.is_none() && list_len > MAX_VERTICES {
-        return Err(err(
-            list_field(),
-            format!("without NORMAL, flat shading gives {list_len} vertices, above the limit of {MAX_VERTICES}"),
-        ));
-    }
-    let indices = to_list(mode, &raw).ok_or_else(|| {
-        err(
-            list_field(),
-            format!(
-                "{} vertices do not make whole {mode:?} triangles",
-                raw.len()
-            ),
-        )
-    })?;
-
+    let mode = p.mode()?;
+    let positions = p.positions()?;
+    let n = positions.len();
+    let normals = p.normals(n)?;
+    let colors = p.colors(n)?;
+    let texcoords = tex_coord.map(|set| p.texcoords(set, n)).transpose()?;
+    let raw = p.indices(n)?;
+    let indices = p.triangle_list(mode, &raw, normals.is_none())?;
     Ok(match normals {
         Some(normals) => Primitive {
             positions,
@@ -240,8 +60,231 @@ pub(crate) fn read(
     })
 }
 
-/// The (vertex, triangle-list index) counts a primitive declares, from the
-/// accessor counts alone (nothing is read): strips and fans count 3 (k − 2)
+/// One primitive being read, with what every step's messages name.
+struct Prim<'a> {
+    prim: &'a gltf::Primitive<'a>,
+    buffers: &'a [Vec<u8>],
+    file: &'a Path,
+    /// `meshes[i].primitives[j]`.
+    field: &'a str,
+}
+
+impl<'a> Prim<'a> {
+    fn err(&self, f: String, reason: String) -> Error {
+        Error::scene(self.file, f, reason)
+    }
+
+    /// `meshes[i].primitives[j].attributes.NAME`.
+    fn attr(&self, name: &str) -> String {
+        format!("{}.attributes.{name}", self.field)
+    }
+
+    fn reader(
+        &self,
+    ) -> gltf::mesh::Reader<'a, 'a, impl Fn(gltf::Buffer<'a>) -> Option<&'a [u8]> + Clone> {
+        let buffers = self.buffers;
+        self.prim
+            .reader(move |b| buffers.get(b.index()).map(Vec::as_slice))
+    }
+
+    fn unreadable(&self, f: String) -> Error {
+        self.err(f, "cannot read the accessor data".into())
+    }
+
+    /// TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN.
+    fn mode(&self) -> Result<Mode> {
+        let mode = self.prim.mode();
+        if matches!(
+            mode,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
+            return Ok(mode);
+        }
+        Err(self.err(
+            format!("{}.mode", self.field),
+            format!("{mode:?} primitives are not supported (only TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN)"),
+        ))
+    }
+
+    /// POSITION: required, at most [`MAX_VERTICES`], finite.
+    fn positions(&self) -> Result<Vec<[f32; 3]>> {
+        let f = self.attr("POSITION");
+        let acc = self
+            .prim
+            .get(&Semantic::Positions)
+            .ok_or_else(|| self.err(f.clone(), "missing: a primitive needs positions".into()))?;
+        let n = acc.count();
+        if n > MAX_VERTICES {
+            return Err(self.err(
+                f,
+                format!(
+                    "accessors[{}] has {n} vertices, above the limit of {MAX_VERTICES}",
+                    acc.index()
+                ),
+            ));
+        }
+        let (dims, types) = (&[Dimensions::Vec3], &[DataType::F32]);
+        check(&acc, self.buffers, dims, types, false, self.file, &f)?;
+        let v: Vec<[f32; 3]> = self
+            .reader()
+            .read_positions()
+            .ok_or_else(|| self.unreadable(f.clone()))?
+            .collect();
+        finite(&v, self.file, &f)?;
+        Ok(v)
+    }
+
+    /// NORMAL, if present: `n` finite non-zero vectors.
+    fn normals(&self, n: usize) -> Result<Option<Vec<[f32; 3]>>> {
+        let Some(acc) = self.prim.get(&Semantic::Normals) else {
+            return Ok(None);
+        };
+        let f = self.attr("NORMAL");
+        let (dims, types) = (&[Dimensions::Vec3], &[DataType::F32]);
+        check(&acc, self.buffers, dims, types, false, self.file, &f)?;
+        same_count(acc.count(), n, self.file, &f)?;
+        let v: Vec<[f32; 3]> = self
+            .reader()
+            .read_normals()
+            .ok_or_else(|| self.unreadable(f.clone()))?
+            .collect();
+        finite(&v, self.file, &f)?;
+        if let Some(k) = v.iter().position(|x| x.iter().all(|c| *c == 0.0)) {
+            return Err(self.err(format!("{f}[{k}]"), "is the zero vector".into()));
+        }
+        Ok(Some(v))
+    }
+
+    /// COLOR_0, if present, as linear RGBA.
+    fn colors(&self, n: usize) -> Result<Option<Vec<[f32; 4]>>> {
+        let Some(acc) = self.prim.get(&Semantic::Colors(0)) else {
+            return Ok(None);
+        };
+        let f = self.attr("COLOR_0");
+        let dims = [Dimensions::Vec3, Dimensions::Vec4];
+        let types = [DataType::F32, DataType::U8, DataType::U16];
+        check(&acc, self.buffers, &dims, &types, true, self.file, &f)?;
+        same_count(acc.count(), n, self.file, &f)?;
+        let v: Vec<[f32; 4]> = self
+            .reader()
+            .read_colors(0)
+            .ok_or_else(|| self.unreadable(f.clone()))?
+            .into_rgba_f32()
+            .collect();
+        finite(&v, self.file, &f)?;
+        Ok(Some(v))
+    }
+
+    /// TEXCOORD_`set`, which the material's base color texture needs.
+    fn texcoords(&self, set: u32, n: usize) -> Result<Vec<[f32; 2]>> {
+        let f = self.attr(&format!("TEXCOORD_{set}"));
+        let acc = self.prim.get(&Semantic::TexCoords(set)).ok_or_else(|| {
+            self.err(
+                f.clone(),
+                "missing: the material's baseColorTexture uses this set".into(),
+            )
+        })?;
+        let types = [DataType::F32, DataType::U8, DataType::U16];
+        check(
+            &acc,
+            self.buffers,
+            &[Dimensions::Vec2],
+            &types,
+            true,
+            self.file,
+            &f,
+        )?;
+        same_count(acc.count(), n, self.file, &f)?;
+        let v: Vec<[f32; 2]> = self
+            .reader()
+            .read_tex_coords(set)
+            .ok_or_else(|| self.unreadable(f.clone()))?
+            .into_f32()
+            .collect();
+        finite(&v, self.file, &f)?;
+        Ok(v)
+    }
+
+    /// The indices as given (absent: 0..n), each below `n`.
+    fn indices(&self, n: usize) -> Result<Vec<u32>> {
+        let Some(acc) = self.prim.indices() else {
+            return Ok((0..n as u32).collect());
+        };
+        let f = format!("{}.indices", self.field);
+        if acc.count() > MAX_INDICES {
+            return Err(self.err(
+                f,
+                format!(
+                    "accessors[{}] has {} indices, above the limit of {MAX_INDICES}",
+                    acc.index(),
+                    acc.count()
+                ),
+            ));
+        }
+        let types = [DataType::U8, DataType::U16, DataType::U32];
+        check(
+            &acc,
+            self.buffers,
+            &[Dimensions::Scalar],
+            &types,
+            false,
+            self.file,
+            &f,
+        )?;
+        let v: Vec<u32> = self
+            .reader()
+            .read_indices()
+            .ok_or_else(|| self.unreadable(f.clone()))?
+            .into_u32()
+            .collect();
+        if let Some(k) = v.iter().position(|&i| i as usize >= n) {
+            return Err(self.err(
+                format!("{f}[{k}]"),
+                format!("{} is out of range ({n} vertices)", v[k]),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// Strips and fans become lists of 3 (k - 2) indices; the caps are
+    /// checked before converting (`flat`: no NORMAL, one vertex per index).
+    fn triangle_list(&self, mode: Mode, raw: &[u32], flat: bool) -> Result<Vec<u32>> {
+        let list_len = match mode {
+            Mode::Triangles => raw.len(),
+            _ => raw.len().saturating_sub(2).saturating_mul(3),
+        };
+        let list_field = || {
+            if self.prim.indices().is_some() {
+                format!("{}.indices", self.field)
+            } else {
+                self.attr("POSITION")
+            }
+        };
+        if list_len > MAX_INDICES {
+            return Err(self.err(
+                list_field(),
+                format!("the {mode:?} primitive becomes {list_len} triangle-list indices, above the limit of {MAX_INDICES}"),
+            ));
+        }
+        // Flat normals give every index its own vertex.
+        if flat && list_len > MAX_VERTICES {
+            return Err(self.err(
+                list_field(),
+                format!("without NORMAL, flat shading gives {list_len} vertices, above the limit of {MAX_VERTICES}"),
+            ));
+        }
+        to_list(mode, raw).ok_or_else(|| {
+            self.err(
+                list_field(),
+                format!(
+                    "{} vertices do not make whole {mode:?} triangles",
+                    raw.len()
+                ),
+            )
+        })
+    }
+}
+
 /// indices, and without NORMAL every index gets its own vertex (flat normals).
 pub(crate) fn declared_size(prim: &gltf::Primitive) -> (usize, usize) {
     let n = prim.get(&Semantic::Positions).map_or(0, |a| a.count());

@@ -1,7 +1,7 @@
 //! Scene loading: the JSON scene file ([`mod@file`]) and the glTF it names
 //! ([`gltf_import`]) become plain CPU structs ([`Scene`]). No Vulkan here.
 //!
-//! The scene file flows one way: [`format`] parses the text into serde types,
+//! The scene file flows one way: [`mod@format`] parses the text into serde types,
 //! `validate` checks them into a [`file::SceneFile`], `generate` expands the
 //! many-light generators, and `assemble` combines the result with the glTF.
 //!

@@ -45,17 +45,23 @@ fn ok(name: &str, json: &str) -> Scene {
     scene::load(&path).unwrap_or_else(|e| panic!("{name} should load: {e}"))
 }
 
-/// Loads a bad scene and checks the message names the file and the field.
+/// Loads a bad scene and checks that the error names the file and exactly
+/// `field` (not merely a message that contains it somewhere, e.g. in the
+/// file's path).
 fn bad(name: &str, json: &str, field: &str) -> String {
     let path = write(name, json);
     let e = scene::load(&path).expect_err("invalid input must be rejected");
     let msg = e.to_string();
     println!("{msg}");
-    assert!(
-        msg.contains(&format!("{name}.json")),
-        "file not named: {msg}"
-    );
-    assert!(msg.contains(field), "field {field} not named: {msg}");
+    match &e {
+        deferlight::Error::Scene {
+            file, field: got, ..
+        } => {
+            assert_eq!(file, &path, "wrong file: {msg}");
+            assert_eq!(got, field, "wrong field: {msg}");
+        }
+        other => panic!("expected a scene error naming {field}, got: {other}"),
+    }
     msg
 }
 
@@ -758,4 +764,69 @@ fn broken_gltf_data_is_rejected_with_its_gltf_path() {
         .unwrap_err()
         .to_string();
     assert!(msg.contains("resolution[0]"), "{msg}");
+}
+
+// ---------------------------------------------------------------- format
+
+#[test]
+fn shipped_scene_files_are_written_back_byte_identical() {
+    // The asset generator writes scene files through `format::to_json`: every
+    // shipped scene must read back and write out as the same text.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let mut dirs = vec![root];
+    let mut checked = 0;
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap().flatten() {
+            let p = entry.path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if name.ends_with(".json") && !name.ends_with(".labels.json") {
+                let text = std::fs::read_to_string(&p).unwrap();
+                let doc = scene::format::parse(&text, &p).unwrap();
+                assert_eq!(scene::format::to_json(&doc), text, "{}", p.display());
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 20, "only {checked} scene files under assets/");
+}
+
+#[test]
+fn null_is_absent_for_every_optional_key() {
+    let with_nulls = ok(
+        "nulls",
+        r#"{"gltf": @quad, "lights": [{"space": null, "diffuse": null, "position": null,
+            "spot_cutoff": null, "spot_exponent": null, "attenuation": null,
+            "attenuation_clamp": null, "warn": null}],
+            "camera": {"eye": null, "znear": null}, "fog": null,
+            "light_model": {"ambient": null, "two_side": null}}"#,
+    );
+    let plain = ok(
+        "no_nulls",
+        r#"{"gltf": @quad, "lights": [{}], "camera": {}, "light_model": {}}"#,
+    );
+    assert_eq!(with_nulls.lighting.lights, plain.lighting.lights);
+    assert_eq!(with_nulls.lighting.light_model, plain.lighting.light_model);
+    assert_eq!(with_nulls.camera, plain.camera);
+    // A Warn light's spot keys given as null are absent too.
+    ok(
+        "warn_null_spot",
+        r#"{"gltf": @quad, "lights": [{"position": [0, 1, 0, 1], "spot_cutoff": null,
+            "warn": {"exponent": 1, "cone_deg": null, "flaps": {"x": [null, 1], "y": null}}}]}"#,
+    );
+}
+
+#[test]
+fn a_key_given_twice_is_an_error() {
+    bad(
+        "dup_light_key",
+        r#"{"gltf": @quad, "lights": [{"spot_cutoff": 10, "spot_cutoff": 20}]}"#,
+        "lights[0].spot_cutoff",
+    );
+    bad(
+        "dup_material",
+        r#"{"gltf": @quad, "materials": {"Floor": {}, "Floor": {"shininess": 1}}}"#,
+        "materials.Floor",
+    );
 }

@@ -162,6 +162,54 @@ fn wrong_types_name_the_field() {
     );
 }
 
+/// serde's derived structs would also take an array filled in declaration
+/// order; the scene format has objects only, at every level.
+#[test]
+fn arrays_in_place_of_objects_are_refused() {
+    let cases = [
+        ("array_scene", r#"[@quad, [64, 32]]"#, "(top level)"),
+        (
+            "array_fog",
+            r#"{"gltf": @quad, "fog": ["linear", 1, 2]}"#,
+            "fog",
+        ),
+        (
+            "array_light",
+            r#"{"gltf": @quad, "lights": [["eye"]]}"#,
+            "lights[0]",
+        ),
+        (
+            "array_light_model",
+            r#"{"gltf": @quad, "light_model": [[0.2, 0.2, 0.2, 1]]}"#,
+            "light_model",
+        ),
+        (
+            "array_back",
+            r#"{"gltf": @quad, "materials": {"m": {"back": [[1, 0, 0, 1]]}}}"#,
+            "materials.m.back",
+        ),
+        (
+            "array_warn",
+            r#"{"gltf": @quad, "lights": [{"warn": [2]}]}"#,
+            "lights[0].warn",
+        ),
+        (
+            "array_box",
+            r#"{"gltf": @quad, "many_lights": {"generate": [{"layout": "random", "count": 5, "box": [[0, 0, 0], [1, 1, 1]]}]}}"#,
+            "many_lights.generate[0].box",
+        ),
+        (
+            "array_generator",
+            r#"{"gltf": @quad, "many_lights": {"generate": [["grid"]]}}"#,
+            "many_lights.generate[0]",
+        ),
+    ];
+    for (name, json, field) in cases {
+        let msg = bad(name, json, field);
+        assert!(msg.contains("expected an object"), "{msg}");
+    }
+}
+
 // ---------------------------------------------------------------- numbers
 
 #[test]

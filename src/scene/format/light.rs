@@ -41,7 +41,11 @@ pub struct LightDoc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub attenuation_clamp: Option<bool>,
     /// A Warn light.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::object::opt"
+    )]
     pub warn: Option<WarnDoc>,
 }
 
@@ -66,7 +70,11 @@ pub struct WarnDoc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cone_deg: Option<f64>,
     /// World-space flaps.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::object::opt"
+    )]
     pub flaps: Option<FlapsDoc>,
 }
 
@@ -96,7 +104,11 @@ pub struct ManyDoc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub culling: Option<CullingDoc>,
     /// Light generators.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::object::opt_vec"
+    )]
     pub generate: Option<Vec<GeneratorDoc>>,
 }
 
@@ -127,7 +139,12 @@ pub struct GeneratorDoc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<f64>,
     /// The world-space box (required).
-    #[serde(default, rename = "box", skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        rename = "box",
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::object::opt"
+    )]
     pub bounds: Option<BoxDoc>,
     /// Light colors.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -8,6 +8,7 @@
 //! other scene modules; the format is documented in `docs/scene-format.md`.
 
 mod light;
+mod object;
 mod write;
 
 use std::path::Path;
@@ -42,31 +43,59 @@ pub struct SceneDoc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub camera: Option<CameraDoc>,
     /// glLightModel.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "object::opt"
+    )]
     pub light_model: Option<LightModelDoc>,
     /// GL lights (`[]`: none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "object::opt_vec"
+    )]
     pub lights: Option<Vec<LightDoc>>,
     /// GL fog.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "object::opt"
+    )]
     pub fog: Option<FogDoc>,
     /// Material overrides by glTF material name, in file order.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub materials: Option<Materials>,
     /// glColorMaterial.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "object::opt"
+    )]
     pub color_material: Option<ColorMaterialDoc>,
     /// Many-light mode.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "object::opt"
+    )]
     pub many_lights: Option<ManyDoc>,
     /// `"blinn"` or `"phong"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub specular_model: Option<SpecularModelDoc>,
     /// The notes' depth cueing (instead of fog).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "object::opt"
+    )]
     pub depth_cue: Option<DepthCueDoc>,
     /// G-buffer encodings.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "object::opt"
+    )]
     pub gbuffer: Option<GbufferDoc>,
     /// Shader math variant (a name of `variant::MATH_NAMES`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -275,7 +304,11 @@ pub struct MaterialDoc {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub double_sided: Option<bool>,
     /// The back material's fields.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "object::opt"
+    )]
     pub back: Option<FaceDoc>,
 }
 
@@ -394,7 +427,7 @@ pub struct GbufferDoc {
 /// and column.
 pub fn parse(text: &str, file: &Path) -> Result<SceneDoc> {
     let mut de = serde_json::Deserializer::from_str(text);
-    let doc: SceneDoc = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+    let object::Obj::<SceneDoc>(doc) = serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
         error(file, path, e.into_inner())
     })?;
@@ -421,8 +454,10 @@ fn error(file: &Path, path: String, inner: serde_json::Error) -> Error {
             format!("{field}.{k}")
         };
     }
+    let data = inner.classify() == serde_json::error::Category::Data;
     if field.is_empty() {
-        field = "(syntax)".to_string();
+        // A value of the wrong shape for the whole file, or a syntax error.
+        field = if data { "(top level)" } else { "(syntax)" }.to_string();
     }
     let reason = match inner.classify() {
         serde_json::error::Category::Data => msg,

@@ -36,8 +36,8 @@ fn main() {
         );
         options.set_generate_debug_info();
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
-        for (name, value) in defs::SHADER_DEFINES {
-            options.add_macro_definition(name, Some(&value.to_string()));
+        for (name, value) in defs::shader_macros() {
+            options.add_macro_definition(name, Some(&value));
         }
         options.set_include_callback(|name, _ty, from, _depth| {
             let base = Path::new(from)

@@ -17,9 +17,9 @@ use ash::vk;
 use deferlight::lighting::{Light, LightModel, LightingParams};
 use deferlight::renderer::check;
 use deferlight::renderer::features::{Features, ALL_CHANNELS};
-use deferlight::renderer::shade::LightingPass;
+use deferlight::renderer::shade::{LightingPass, ShadeInputs};
 use deferlight::renderer::GBufferData;
-use deferlight::vk::{required_vulkan13_features, Context, ExternalDevice};
+use deferlight::vk::{required_vulkan13_features, Context, ExternalDevice, RetireQueue};
 
 /// The engine's own Vulkan objects.
 pub struct Engine {
@@ -358,13 +358,20 @@ pub fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<
         LightingPass::new(ctx, &Features::general(), &[]).map_err(|e| e.to_string())?;
     let views: Vec<vk::ImageView> = gbuffer.iter().map(|i| i.view).collect();
     let extent = vk::Extent2D { width, height };
-    lighting
-        .bind_views(ctx, &views, None, output.view)
-        .map_err(|e| e.to_string())?;
-    let identity = glam::Mat4::IDENTITY.to_cols_array();
-    lighting
-        .update(ctx, 0, &params, 0.0, extent, identity)
-        .map_err(|e| e.to_string())?;
+    // SAFETY: the views are the engine's, of sampled (G-buffer) and storage
+    // (output) images in the exact layout's formats; they are destroyed
+    // below, after the frame completed and the pass was destroyed.
+    unsafe { lighting.bind_views(&views, None, output.view) }.map_err(|e| e.to_string())?;
+    let inputs = ShadeInputs {
+        params: &params,
+        epsilon: 0.0,
+        extent,
+        inv_projection: glam::Mat4::IDENTITY.to_cols_array(),
+    };
+    // Where the pass puts what it replaces (nothing in GL mode).
+    let mut retired = RetireQueue::new();
+    // SAFETY: no frame was recorded with the pass yet; the views are alive.
+    unsafe { lighting.update(ctx, 0, &inputs, &mut retired, 0) }.map_err(|e| e.to_string())?;
     let planes = 8u64;
     let plane_bytes = width as u64 * height as u64 * 16;
     // SAFETY: valid device and create infos; the objects are destroyed below.
@@ -563,6 +570,10 @@ pub fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<
             &vk::DependencyInfo::default().image_memory_barriers(&to_sampled),
         );
         // deferlight records into the engine's command buffer.
+        // (Inside the closure's unsafe block.) `cmd` is recording outside a
+        // render pass; the barrier above put the G-buffer in
+        // SHADER_READ_ONLY_OPTIMAL and the output in GENERAL; the engine
+        // waits for the submission before destroying anything.
         lighting.record_cull(ctx, cmd, 0, extent);
         lighting.record(ctx, cmd, 0, extent);
         let transfer = vk::PipelineStageFlags2::COPY;
@@ -676,7 +687,9 @@ pub fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<
             },
         })
     })();
-    lighting.destroy(ctx);
+    retired.free_all(ctx);
+    // SAFETY: the frame completed (or was never submitted).
+    unsafe { lighting.destroy(ctx) };
     // SAFETY: the frame completed; nothing uses the images any more.
     unsafe {
         for i in gbuffer.iter().chain(std::iter::once(&output)) {
@@ -693,7 +706,12 @@ pub fn run(width: u32, height: u32) -> Result<(Report, Vec<String>), String> {
     let messages = Mutex::new(Vec::new());
     let engine = Engine::new(&messages)?;
     let report = {
-        let ctx = Context::from_external(engine.external()).map_err(|e| e.to_string())?;
+        // SAFETY: the engine's handles belong together (one instance, its
+        // physical device, a device created from it with the 1.3 features,
+        // a queue of that device's graphics + compute family); the engine
+        // outlives the context, which is dropped in this block; one thread.
+        let ctx =
+            unsafe { Context::from_external(engine.external()) }.map_err(|e| e.to_string())?;
         frame(&engine, &ctx, width, height)
     };
     engine.destroy();

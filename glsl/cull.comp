@@ -1,5 +1,5 @@
 #version 460
-// Culling pass of tiled many-light mode (MANY_LIGHTS == 2): one workgroup per
+// Culling pass of tiled many-light mode (MANY_LIGHTS_TILED): one workgroup per
 // TILE_SIZE x TILE_SIZE tile. It bounds the tile's covered pixels by an
 // eye-space box, tests every light against it (its cut-off sphere, and its
 // spot cone) and writes the tile's light mask for shade.comp: g.many.y words,
@@ -9,7 +9,7 @@
 // equals the brute-force one.
 #extension GL_EXT_control_flow_attributes : enable
 #ifndef MANY_LIGHTS
-#define MANY_LIGHTS 2
+#define MANY_LIGHTS MANY_LIGHTS_TILED
 #endif
 #include "shared/types.glsl"
 
@@ -22,8 +22,8 @@ layout(set = 0, binding = BINDING_SHADE_TILES, std430) writeonly buffer TileMask
     uint tile_words[];
 };
 
-shared uint box_min[3];
-shared uint box_max[3];
+shared uint box_min[CULL_BOX_WORDS];
+shared uint box_max[CULL_BOX_WORDS];
 shared uint summary[MANY_SUMMARY_WORDS];
 
 // A uint whose unsigned order is the float order (for atomicMin/atomicMax).
@@ -74,7 +74,7 @@ bool light_reaches(uint i, vec3 lo, vec3 hi) {
 void main() {
     const uint n = TILE_SIZE * TILE_SIZE;
     uint lid = gl_LocalInvocationIndex;
-    if (lid < 3u) {
+    if (lid < CULL_BOX_WORDS) {
         box_min[lid] = 0xFFFFFFFFu;
         box_max[lid] = 0u;
     }

@@ -86,6 +86,7 @@ void main() {
     }
 
     // glColorMaterial: the vertex color replaces one color of the faces it tracks.
+    // CM_FACE_BOTH tracks both faces.
     bool tracks = use_back ? g.flags.z != CM_FACE_FRONT : g.flags.z != CM_FACE_BACK;
     if (g.flags.y != 0u && pc.draw.y != 0u && tracks) {
         uint mode = g.flags.w;

@@ -2,12 +2,13 @@
 // Lighting pass: one invocation per pixel; reads the G-buffer, writes the lit
 // color (RGBA32F). Background pixels get the background color. The G-buffer
 // layout and, in specialized variants, the features are compile-time defines
-// (src/renderer/features.rs). MANY_LIGHTS selects GL mode (0), many lights
-// by brute force (1) or tiled, after cull.comp (2).
+// (src/renderer/features.rs). MANY_LIGHTS selects GL mode (MANY_LIGHTS_GL),
+// many lights by brute force (MANY_LIGHTS_BRUTE) or tiled, after cull.comp
+// (MANY_LIGHTS_TILED).
 #extension GL_EXT_control_flow_attributes : enable
 #include "shared/types.glsl"
 
-#if MANY_LIGHTS == 2
+#if MANY_LIGHTS == MANY_LIGHTS_TILED
 // One workgroup per tile: the culling pass's light mask of the tile is loaded
 // into shared memory once, and every pixel loops over it.
 layout(local_size_x = TILE_SIZE, local_size_y = TILE_SIZE) in;
@@ -23,7 +24,7 @@ layout(set = 0, binding = BINDING_SHADE_OUTPUT, rgba32f) writeonly uniform image
 #include "include/material.glsl"
 #endif
 
-#if MANY_LIGHTS == 2
+#if MANY_LIGHTS == MANY_LIGHTS_TILED
 // Per tile: g.many.y mask words (bit i: light i reaches the tile), then
 // g.many.w summary words (bit w: mask word w is nonzero), from cull.comp.
 layout(set = 0, binding = BINDING_SHADE_TILES, std430) readonly buffer TileMasks {
@@ -109,7 +110,7 @@ vec4 light_surface_tiled(Surface s) {
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-#if MANY_LIGHTS == 2
+#if MANY_LIGHTS == MANY_LIGHTS_TILED
     load_tile_lists();
 #endif
     if (px.x >= int(g.fog_mode.z) || px.y >= int(g.fog_mode.w)) return;
@@ -160,7 +161,7 @@ void main() {
 #else
     s.texel = vec4(1.0);
 #endif
-#if MANY_LIGHTS == 2
+#if MANY_LIGHTS == MANY_LIGHTS_TILED
     vec4 color = light_surface_tiled(s);
 #else
     vec4 color = light_surface(s);

@@ -1,6 +1,8 @@
 //! The crate's one error type. Variants are the things a caller can act on:
 //! a bad input file (with the file and the field), no usable Vulkan device, a
-//! failed Vulkan call, I/O and image encoding.
+//! failed Vulkan call or allocation, a shader that does not compile, a request
+//! the caller can change, I/O and image encoding. Broken internal invariants
+//! are panics, not variants.
 use std::path::PathBuf;
 
 use ash::vk;
@@ -53,12 +55,28 @@ pub enum Error {
         /// Its result code.
         result: vk::Result,
     },
-    /// GPU memory allocation failed.
-    #[error("GPU memory allocation failed: {0}")]
-    Allocation(String),
-    /// A request the renderer cannot honor (e.g. a resolution above the device limit).
+    /// GPU memory allocation failed (out of memory, or no memory type fits).
+    #[error("GPU memory allocation failed: {what}: {reason}")]
+    Allocation {
+        /// What was being allocated (the object's debug name).
+        what: String,
+        /// The allocator's reason.
+        reason: String,
+    },
+    /// A shader variant failed to compile at run time.
+    #[error("compiling glsl/{file}: {log}")]
+    ShaderCompile {
+        /// The shader, under `glsl/`.
+        file: String,
+        /// shaderc's log (file, line and message).
+        log: String,
+    },
+    /// A request the caller can change: a resolution above the device
+    /// limit, more lights than a pass was built for, lighting that a
+    /// specialized pipeline compiled out, a frame slot out of turn, a bad
+    /// argument.
     #[error("{0}")]
-    Invalid(String),
+    Request(String),
 }
 
 impl Error {

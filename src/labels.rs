@@ -103,13 +103,13 @@ pub fn draw(rgba: &mut [u8], scene: &Scene, labels: &[Label]) -> Result<()> {
             let front = ("sans-serif", size).into_font().color(&WHITE).pos(pos);
             for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
                 root.draw_text(&l.text, &shadow, (x + dx, y + dy))
-                    .map_err(|e| Error::Invalid(format!("drawing a label: {e}")))?;
+                    .map_err(|e| Error::Request(format!("drawing a label: {e}")))?;
             }
             root.draw_text(&l.text, &front, (x, y))
-                .map_err(|e| Error::Invalid(format!("drawing a label: {e}")))?;
+                .map_err(|e| Error::Request(format!("drawing a label: {e}")))?;
         }
         root.present()
-            .map_err(|e| Error::Invalid(format!("drawing labels: {e}")))?;
+            .map_err(|e| Error::Request(format!("drawing labels: {e}")))?;
     }
     for (p, c) in rgba.chunks_mut(4).zip(rgb.chunks(3)) {
         p[..3].copy_from_slice(c);

@@ -1,6 +1,8 @@
 // Constants that both Rust and GLSL need, defined once here. `build.rs`
-// `include!`s this file and passes every entry of `SHADER_DEFINES` to shaderc
-// as a macro, so the shaders never restate a number.
+// `include!`s this file and passes every entry of `shader_macros()` to
+// shaderc as a macro (so does the run-time compiler, `renderer::shaders`), so
+// the shaders never restate a number; `tests` below checks that no shader
+// defines one of these names itself and that every one is used.
 
 /// Compute workgroup width of the lighting pass.
 pub const SHADE_GROUP_X: u32 = 8;
@@ -59,7 +61,65 @@ pub const FACING_FRONT: u32 = 1;
 /// Facing code stored in the G-buffer: back face.
 pub const FACING_BACK: u32 = 2;
 
-/// Every (name, value) pair handed to shaderc as `#define NAME value`.
+/// Tiled culling pass: shared words per corner of a tile's eye-space box
+/// (one per axis; `cull.comp` keeps a min and a max corner).
+pub const CULL_BOX_WORDS: u32 = 3;
+
+/// `MANY_LIGHTS` (light mode of a pipeline variant): GL mode, eight uniform slots.
+pub const MANY_LIGHTS_GL: u32 = 0;
+/// `MANY_LIGHTS`: many lights, every light at every pixel.
+pub const MANY_LIGHTS_BRUTE: u32 = 1;
+/// `MANY_LIGHTS`: many lights with the tiled culling pass.
+pub const MANY_LIGHTS_TILED: u32 = 2;
+
+/// `GpuLight.spot.w` flag: the light has a cone.
+pub const LIGHT_CONE: u32 = 1;
+/// `GpuLight.spot.w` flag: the lecture notes' clamped attenuation.
+pub const LIGHT_CLAMP: u32 = 2;
+/// `GpuLight.spot.w` flag: Warn flaps bound the light.
+pub const LIGHT_FLAPS: u32 = 4;
+
+/// Light kind bit (specialization masks): positional (w != 0).
+pub const KIND_POSITIONAL: u32 = 1;
+/// Light kind bit: a spot or Warn light (a directional factor applies).
+pub const KIND_SPOT: u32 = 2;
+/// Light kind bit: positional with an attenuation other than (1, 0, 0).
+pub const KIND_ATTENUATED: u32 = 4;
+
+/// Fog mode code (`ShadeGlobals.fog_mode.x`, `SPEC_FOG_MODE`): no fog.
+pub const FOG_NONE: u32 = 0;
+/// Fog mode code: GL_LINEAR.
+pub const FOG_LINEAR: u32 = 1;
+/// Fog mode code: GL_EXP.
+pub const FOG_EXP: u32 = 2;
+/// Fog mode code: GL_EXP2.
+pub const FOG_EXP2: u32 = 3;
+/// Fog mode code: the lecture notes' depth cueing.
+pub const FOG_DEPTH_CUE: u32 = 4;
+/// Fog coordinate code (`ShadeGlobals.fog_mode.y`, `SPEC_FOG_COORD`): |z_eye|.
+pub const FOG_COORD_EYE_Z: u32 = 0;
+/// Fog coordinate code: the eye distance.
+pub const FOG_COORD_EYE_DISTANCE: u32 = 1;
+
+/// Color material mode (`GbufGlobals.flags.w`): GL_AMBIENT.
+pub const CM_AMBIENT: u32 = 0;
+/// Color material mode: GL_DIFFUSE.
+pub const CM_DIFFUSE: u32 = 1;
+/// Color material mode: GL_SPECULAR.
+pub const CM_SPECULAR: u32 = 2;
+/// Color material mode: GL_EMISSION.
+pub const CM_EMISSION: u32 = 3;
+/// Color material mode: GL_AMBIENT_AND_DIFFUSE.
+pub const CM_AMBIENT_AND_DIFFUSE: u32 = 4;
+/// Color material face (`GbufGlobals.flags.z`): GL_FRONT.
+pub const CM_FACE_FRONT: u32 = 0;
+/// Color material face: GL_BACK.
+pub const CM_FACE_BACK: u32 = 1;
+/// Color material face: GL_FRONT_AND_BACK.
+pub const CM_FACE_BOTH: u32 = 2;
+
+/// Every (name, value) pair handed to shaderc as `#define NAME value` (an
+/// int literal: sizes, binding numbers, and values `#if` tests).
 pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SHADE_GROUP_X", SHADE_GROUP_X),
     ("SHADE_GROUP_Y", SHADE_GROUP_Y),
@@ -83,4 +143,48 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("FACING_BACKGROUND", FACING_BACKGROUND),
     ("FACING_FRONT", FACING_FRONT),
     ("FACING_BACK", FACING_BACK),
+    ("MANY_LIGHTS_GL", MANY_LIGHTS_GL),
+    ("MANY_LIGHTS_BRUTE", MANY_LIGHTS_BRUTE),
+    ("MANY_LIGHTS_TILED", MANY_LIGHTS_TILED),
 ];
+
+/// Every (name, value) pair handed to shaderc as `#define NAME valueu` (a
+/// uint literal): codes and flags the shaders compare with uint fields.
+pub const SHADER_UINT_DEFINES: &[(&str, u32)] = &[
+    ("CULL_BOX_WORDS", CULL_BOX_WORDS),
+    ("LIGHT_CONE", LIGHT_CONE),
+    ("LIGHT_CLAMP", LIGHT_CLAMP),
+    ("LIGHT_FLAPS", LIGHT_FLAPS),
+    ("KIND_POSITIONAL", KIND_POSITIONAL),
+    ("KIND_SPOT", KIND_SPOT),
+    ("KIND_ATTENUATED", KIND_ATTENUATED),
+    ("FOG_NONE", FOG_NONE),
+    ("FOG_LINEAR", FOG_LINEAR),
+    ("FOG_EXP", FOG_EXP),
+    ("FOG_EXP2", FOG_EXP2),
+    ("FOG_DEPTH_CUE", FOG_DEPTH_CUE),
+    ("FOG_COORD_EYE_Z", FOG_COORD_EYE_Z),
+    ("FOG_COORD_EYE_DISTANCE", FOG_COORD_EYE_DISTANCE),
+    ("CM_AMBIENT", CM_AMBIENT),
+    ("CM_DIFFUSE", CM_DIFFUSE),
+    ("CM_SPECULAR", CM_SPECULAR),
+    ("CM_EMISSION", CM_EMISSION),
+    ("CM_AMBIENT_AND_DIFFUSE", CM_AMBIENT_AND_DIFFUSE),
+    ("CM_FACE_FRONT", CM_FACE_FRONT),
+    ("CM_FACE_BACK", CM_FACE_BACK),
+    ("CM_FACE_BOTH", CM_FACE_BOTH),
+];
+
+/// Every macro of [`SHADER_DEFINES`] and [`SHADER_UINT_DEFINES`] as
+/// (name, value text), in the form shaderc receives it.
+pub fn shader_macros() -> Vec<(&'static str, String)> {
+    let ints = SHADER_DEFINES.iter().map(|(n, v)| (*n, v.to_string()));
+    let uints = SHADER_UINT_DEFINES
+        .iter()
+        .map(|(n, v)| (*n, format!("{v}u")));
+    ints.chain(uints).collect()
+}
+
+#[cfg(test)]
+#[path = "shader_defs_tests.rs"]
+mod tests;

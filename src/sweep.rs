@@ -113,13 +113,13 @@ pub fn run(
     };
     let available = scene.lighting.lights.len();
     if let Some(n) = options.counts.iter().find(|n| **n > available || **n == 0) {
-        return Err(Error::Invalid(format!(
+        return Err(Error::Request(format!(
             "--lights {n}: the scene {} has {available} lights (counts are 1 to {available})",
             scene.source.display()
         )));
     }
     if options.runs == 0 {
-        return Err(Error::Invalid("--runs must be at least 1".into()));
+        return Err(Error::Request("--runs must be at least 1".into()));
     }
     let mut rows = Vec::new();
     for &[width, height] in &options.resolutions {

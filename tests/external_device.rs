@@ -62,8 +62,12 @@ fn an_engines_own_device_renders_the_same_pixels() {
         scenes.push(scene::load_with(&root.join(f), &small).expect("scene"));
     }
     let external: Vec<Vec<[f32; 4]>> = {
-        let ctx =
-            Context::from_external(engine.external()).expect("context on the engine's device");
+        // SAFETY: the engine's handles belong together (its instance,
+        // physical device, a device with the 1.3 features and a queue of its
+        // graphics + compute family); the engine outlives the context, which
+        // is dropped below; one thread submits.
+        let ctx = unsafe { Context::from_external(engine.external()) }
+            .expect("context on the engine's device");
         let out = scenes
             .iter()
             .map(|s| {

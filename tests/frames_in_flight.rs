@@ -128,7 +128,10 @@ fn run(ctx: &Context, scene: &Scene) {
             d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
                 .expect("begin");
         }
-        r.record(cmd, &FrameInputs { slot }).expect("record");
+        // SAFETY: `cmd` is recording; this slot's previous frame completed
+        // (its fence was waited for above); every frame is waited for before
+        // the renderer is dropped and the command buffers are freed.
+        unsafe { r.record(cmd, &FrameInputs { slot }) }.expect("record");
         // The caller reads the output back (GENERAL, written by the compute shader).
         deferlight::renderer::host::record_readback(
             ctx,
@@ -171,7 +174,8 @@ fn run(ctx: &Context, scene: &Scene) {
         .expect("blocking frame after recorded ones");
     // Slots go round-robin: after 5 frames the next is slot 1, so slot 0 is
     // refused (before anything is recorded).
-    assert!(r.record(cmds[0], &FrameInputs { slot: 0 }).is_err());
+    // SAFETY: the refused call records nothing (and every frame completed).
+    assert!(unsafe { r.record(cmds[0], &FrameInputs { slot: 0 }) }.is_err());
     drop(r);
     unsafe {
         for f in fences {

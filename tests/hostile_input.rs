@@ -161,7 +161,10 @@ fn gltf_seeds() -> &'static [Value] {
         paths.extend(files_with(&manifest().join("assets/tests"), "gltf"));
         let samples = shared().join("gltf-samples");
         let dirs = std::fs::read_dir(&samples).unwrap_or_else(|e| {
-            panic!("the glTF sample files are missing at {}: {e}", samples.display())
+            panic!(
+                "the glTF sample files are missing at {}: {e}",
+                samples.display()
+            )
         });
         for d in dirs.flatten() {
             paths.extend(files_with(&d.path(), "gltf"));

@@ -51,7 +51,7 @@
 #define TWO_SIDE (SPEC_TWO_SIDE != 0)
 #define SEPARATE_SPECULAR (SPEC_SEPARATE_SPECULAR != 0)
 #define FOG_MODE SPEC_FOG_MODE
-#define FOG_DISTANCE (SPEC_FOG_COORD != 0)
+#define FOG_DISTANCE (SPEC_FOG_COORD != FOG_COORD_EYE_Z)
 #define HAS_AMBIENT (SPEC_AMBIENT != 0)
 #define HAS_SPECULAR (SPEC_SPECULAR != 0)
 #define HAS_EMISSION (SPEC_EMISSION != 0)
@@ -70,7 +70,7 @@
 #define TWO_SIDE (g.model.z != 0u)
 #define SEPARATE_SPECULAR (g.model.w != 0u)
 #define FOG_MODE g.fog_mode.x
-#define FOG_DISTANCE (g.fog_mode.y != 0u)
+#define FOG_DISTANCE (g.fog_mode.y != FOG_COORD_EYE_Z)
 #define HAS_AMBIENT true
 #define HAS_SPECULAR true
 #define HAS_EMISSION true
@@ -83,7 +83,7 @@
 // Many-light mode: the count comes from the uniforms; light kinds are read
 // per light, except that a specialized variant compiles in the kinds every
 // light has (SPEC_KINDS_ALL) or none has (bits missing from SPEC_KINDS_ANY).
-// Kind bits: 1 positional, 2 spot, 4 attenuated.
+// Kind bits: KIND_POSITIONAL, KIND_SPOT, KIND_ATTENUATED (src/shader_defs.rs).
 #if MANY_LIGHTS
 #define LIGHT_COUNT g.many.x
 #ifdef SPECIALIZED
@@ -91,9 +91,9 @@
 #else
 #define KIND_BIT(bit, test) (test)
 #endif
-#define IS_POSITIONAL(i) KIND_BIT(1u, L_POSITION(i).w != 0.0)
-#define IS_SPOT(i) KIND_BIT(2u, L_SPOT(i).x != 0.0)
-#define IS_ATTENUATED(i) KIND_BIT(4u, true)
+#define IS_POSITIONAL(i) KIND_BIT(KIND_POSITIONAL, L_POSITION(i).w != 0.0)
+#define IS_SPOT(i) KIND_BIT(KIND_SPOT, L_SPOT(i).x != 0.0)
+#define IS_ATTENUATED(i) KIND_BIT(KIND_ATTENUATED, true)
 #endif
 
 struct Surface {
@@ -294,6 +294,7 @@ vec4 light_surface(Surface s) {
 // Fog (GL 2.1 section 3.10), applied to the clamped color; alpha is unchanged.
 vec4 apply_fog(vec4 color, vec3 P) {
     if (FOG_MODE == FOG_NONE) return color;
+    // FOG_COORD_EYE_DISTANCE or FOG_COORD_EYE_Z.
     float z = FOG_DISTANCE ? safe_length(P) : abs(P.z);
     float f;
     if (FOG_MODE == FOG_LINEAR) {
@@ -305,7 +306,7 @@ vec4 apply_fog(vec4 color, vec3 P) {
         f = clamp(s0, min(g.fog_params.y, g.fog_params.w), max(g.fog_params.y, g.fog_params.w));
     } else if (FOG_MODE == FOG_EXP) {
         f = exp(-g.fog_params.z * z);
-    } else {
+    } else {  // FOG_EXP2
         float t = g.fog_params.z * z;
         f = exp(-t * t);
     }

@@ -18,10 +18,7 @@ struct GpuLight {
     vec4 flap_max;        // (+inf: open side)
 };
 
-// GpuLight.spot.w flags.
-#define LIGHT_CONE 1u
-#define LIGHT_CLAMP 2u
-#define LIGHT_FLAPS 4u
+// GpuLight.spot.w flags: LIGHT_CONE, LIGHT_CLAMP, LIGHT_FLAPS (src/shader_defs.rs).
 
 struct ShadeGlobals {
     vec4 scene_ambient;
@@ -30,7 +27,7 @@ struct ShadeGlobals {
     vec4 fog_params;      // start, end, density, 1 / (end - start) (computed in f64);
                           // depth cue: z_b, s_b, (s_f - s_b) / (z_f - z_b) (f64), s_f
     uvec4 model;          // light count, local viewer, two side, color control (0 single, 1 separate)
-    uvec4 fog_mode;       // x: 0 none, 1 linear, 2 exp, 3 exp2; y: 0 eye_z, 1 eye distance; z, w: width, height
+    uvec4 fog_mode;       // x: FOG_NONE .. FOG_DEPTH_CUE; y: FOG_COORD_*; z, w: width, height
     uvec4 many;           // many-light mode: x: light count, y: mask words per tile, z: tiles across, w: summary words per tile
     uvec4 ext;            // x: specular model (0 Blinn half vector, 1 Phong reflection vector)
 };
@@ -51,24 +48,11 @@ struct GpuMaterialPair {
 
 struct GbufGlobals {
     mat4 projection;
-    uvec4 flags;          // x: two side, y: color material on, z: face (0 front, 1 back, 2 both), w: mode
+    uvec4 flags;          // x: two side, y: color material on, z: face (CM_FACE_*), w: mode (CM_*)
 };
 
-// Color material modes (GbufGlobals.flags.w).
-#define CM_AMBIENT 0u
-#define CM_DIFFUSE 1u
-#define CM_SPECULAR 2u
-#define CM_EMISSION 3u
-#define CM_AMBIENT_AND_DIFFUSE 4u
-#define CM_FACE_FRONT 0u
-#define CM_FACE_BACK 1u
-#define CM_FACE_BOTH 2u
-
-#define FOG_NONE 0u
-#define FOG_LINEAR 1u
-#define FOG_EXP 2u
-#define FOG_EXP2 3u
-#define FOG_DEPTH_CUE 4u
+// Color material modes and faces (CM_*) and fog codes (FOG_*) come from
+// src/shader_defs.rs.
 
 // G-buffer attachments. The host passes the layout of a pipeline variant as
 // GBUFFER_CHANNELS and one GB_<CHANNEL> index per channel it has (see
@@ -80,7 +64,7 @@ struct GbufGlobals {
 //   2: ambient   3: diffuse (alpha = output alpha)   4: specular   5: emission
 //   6: base color texel (1,1,1,1 when untextured)
 #ifndef GBUFFER_CHANNELS
-#define GBUFFER_CHANNELS 7
+#define GBUFFER_CHANNELS GBUFFER_COLOR_ATTACHMENTS
 #define GB_POSITION 0
 #define GB_NORMAL 1
 #define GB_AMBIENT 2
@@ -97,10 +81,10 @@ struct GbufGlobals {
 // 2 octahedral 2 x 16-bit unorm, 3 octahedral 2 x 8-bit unorm; materials as
 // 8-bit unorm colors when MAT_UNORM8 is 1; shininess in its own channel when
 // SEPARATE_SHININESS is 1; powers 0 exact, 1 exp2/log2, 2 Schlick.
-// Light mode: 0 GL (eight uniform slots), 1 many lights by brute force,
-// 2 many lights with tiled culling.
+// Light mode: MANY_LIGHTS_GL (eight uniform slots), MANY_LIGHTS_BRUTE (many
+// lights by brute force), MANY_LIGHTS_TILED (many lights with tiled culling).
 #ifndef MANY_LIGHTS
-#define MANY_LIGHTS 0
+#define MANY_LIGHTS MANY_LIGHTS_GL
 #endif
 // Tiled mode's shared-memory light mask: words per tile, and summary words
 // (one bit per mask word). The host sizes them for the scene's light count.

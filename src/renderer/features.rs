@@ -12,7 +12,7 @@ use crate::lighting::{
     ColorControl, Culling, FogCoord, FogMode, Light, LightingParams, SpecularModel,
 };
 use crate::scene::{ColorMaterialMode, Scene};
-use crate::shader_defs::MAX_GL_LIGHTS;
+use crate::shader_defs::{KIND_ATTENUATED, KIND_POSITIONAL, KIND_SPOT, MAX_GL_LIGHTS};
 
 /// One G-buffer channel (an RGBA32F attachment).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -81,11 +81,6 @@ pub const ALL_CHANNELS: [Channel; 7] = [
     Channel::Emission,
     Channel::Texel,
 ];
-
-/// Kind bits of one light, for the specialized shader.
-const KIND_POSITIONAL: u32 = 1;
-const KIND_SPOT: u32 = 2;
-const KIND_ATTENUATED: u32 = 4;
 
 /// The features a pipeline supports. [`Features::general`] has all of them;
 /// [`Features::of`] only what a scene uses.
@@ -384,11 +379,7 @@ impl Features {
         );
         set("MATH_MODE", (v.math as u32).to_string());
         set("F_TEXTURE", (self.texture as u32).to_string());
-        let mode = match self.many {
-            None => 0,
-            Some(Culling::Brute) => 1,
-            Some(Culling::Tiled) => 2,
-        };
+        let mode = super::pack::light_mode_code(self.many);
         set("MANY_LIGHTS", mode.to_string());
         if self.many.is_some() {
             let words = self.many_capacity.div_ceil(32);
@@ -427,18 +418,10 @@ impl Features {
                 "SPEC_SEPARATE_SPECULAR",
                 (self.separate_specular as u32).to_string(),
             );
-            let fog = match self.fog.map(|f| f.0) {
-                None => 0,
-                Some(FogMode::Linear) => 1,
-                Some(FogMode::Exp) => 2,
-                Some(FogMode::Exp2) => 3,
-                Some(FogMode::DepthCue) => 4,
-            };
+            let fog = super::pack::fog_mode_code(self.fog.map(|f| f.0));
             set("SPEC_FOG_MODE", format!("{fog}u"));
-            set(
-                "SPEC_FOG_COORD",
-                (self.fog.is_some_and(|f| f.1 == FogCoord::EyeDistance) as u32).to_string(),
-            );
+            let coord = super::pack::fog_coord_code(self.fog.map(|f| f.1));
+            set("SPEC_FOG_COORD", coord.to_string());
             set("SPEC_ATT_CLAMP", (self.att_clamp as u32).to_string());
             set("SPEC_FLAPS", (self.flaps as u32).to_string());
             set("SPEC_CONELESS", (self.coneless as u32).to_string());

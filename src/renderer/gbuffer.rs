@@ -11,15 +11,17 @@ use gpu_allocator::MemoryLocation;
 
 use super::features::Features;
 use super::gbuffer_pipeline::{create_pipeline, PipelineParts};
+use super::pack;
 use super::texture::GpuTexture;
 use crate::error::{Error, Result, VkContext};
-use crate::gpu_types::{DrawConstants, GbufGlobals, GpuMaterial, GpuMaterialPair, Vertex};
-use crate::lighting::Material;
-use crate::scene::{ColorMaterialMode, MaterialFace, Mesh, Projection, Scene};
+use crate::gpu_types::{DrawConstants, GbufGlobals, GpuMaterialPair, Vertex};
+use crate::scene::{Camera, ColorMaterial, Mesh, Projection, Scene};
 use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS};
 use crate::vk::{Buffer, Context};
 
 struct GpuMesh {
+    /// Model to world space (the draw constants follow the camera each frame).
+    world: DMat4,
     vertices: Buffer,
     indices: Buffer,
     index_count: u32,
@@ -103,17 +105,12 @@ impl GBufferPass {
                 MemoryLocation::CpuToGpu,
             )?);
         }
-        let mut pairs: Vec<GpuMaterialPair> = scene
-            .materials
-            .iter()
-            .map(|m| GpuMaterialPair {
-                front: gpu_material(&m.front),
-                back: gpu_material(&m.back),
-            })
-            .collect();
-        if pairs.is_empty() {
-            pairs.push(GpuMaterialPair::default());
-        }
+        let pairs = material_pairs(scene);
+        let pairs = if pairs.is_empty() {
+            vec![GpuMaterialPair::default()]
+        } else {
+            pairs
+        };
         let bytes = bytemuck::cast_slice(&pairs);
         self.materials = Some(Buffer::device_local(
             ctx,
@@ -241,6 +238,7 @@ impl GBufferPass {
         let double_sided = material.map(|m| m.double_sided).unwrap_or(false);
         let white = self.white.as_ref().expect("created before meshes").set;
         Ok(GpuMesh {
+            world: mesh.world,
             vertices: vb,
             indices: ib,
             index_count: mesh.indices.len() as u32,
@@ -273,35 +271,23 @@ impl GBufferPass {
     }
 
     /// Writes frame slot `slot`'s uniforms and the draw constants for
-    /// `scene`'s camera (the slot's previous frame must have completed).
-    pub fn update(&mut self, slot: usize, scene: &Scene, extent: vk::Extent2D) -> Result<()> {
+    /// `camera`, two-sided lighting and color material `cm` (the slot's
+    /// previous frame must have completed).
+    pub fn update(
+        &mut self,
+        slot: usize,
+        camera: &Camera,
+        two_side: bool,
+        cm: Option<ColorMaterial>,
+        extent: vk::Extent2D,
+    ) -> Result<()> {
         let aspect = extent.width as f64 / extent.height as f64;
-        let projection = projection_matrix(&scene.camera.projection, aspect);
-        let cm = scene.color_material;
-        let globals = GbufGlobals {
-            projection: projection.as_mat4().to_cols_array(),
-            flags: [
-                scene.lighting.light_model.two_side as u32,
-                cm.is_some() as u32,
-                cm.map(|c| match c.face {
-                    MaterialFace::Front => 0,
-                    MaterialFace::Back => 1,
-                    MaterialFace::FrontAndBack => 2,
-                })
-                .unwrap_or(0),
-                cm.map(|c| match c.mode {
-                    ColorMaterialMode::Ambient => 0,
-                    ColorMaterialMode::Diffuse => 1,
-                    ColorMaterialMode::Specular => 2,
-                    ColorMaterialMode::Emission => 3,
-                    ColorMaterialMode::AmbientAndDiffuse => 4,
-                })
-                .unwrap_or(0),
-            ],
-        };
+        let projection = projection_matrix(&camera.projection, aspect);
+        let projection = projection.as_mat4().to_cols_array();
+        let globals: GbufGlobals = pack::gbuffer_globals(projection, two_side, cm);
         self.globals[slot].write(0, bytemuck::bytes_of(&globals))?;
-        for (gpu, mesh) in self.meshes.iter_mut().zip(&scene.meshes) {
-            let model_view = scene.camera.view * mesh.world;
+        for gpu in self.meshes.iter_mut() {
+            let model_view = camera.view * gpu.world;
             gpu.constants.model_view = model_view.as_mat4().to_cols_array();
             gpu.constants.normal_matrix = normal_matrix(&model_view);
         }
@@ -430,26 +416,13 @@ impl GBufferPass {
     }
 }
 
-/// The scene's materials as the GPU reads them (front and back per material).
+/// The scene's materials as the GPU reads them (front and back per
+/// material; empty for a scene without materials).
 pub fn material_pairs(scene: &Scene) -> Vec<GpuMaterialPair> {
-    scene
-        .materials
-        .iter()
-        .map(|m| GpuMaterialPair {
-            front: gpu_material(&m.front),
-            back: gpu_material(&m.back),
-        })
-        .collect()
-}
-
-fn gpu_material(m: &Material) -> GpuMaterial {
-    GpuMaterial {
-        ambient: m.ambient,
-        diffuse: m.diffuse,
-        specular: m.specular,
-        emission: m.emission,
-        params: [m.shininess, 0.0, 0.0, 0.0],
+    if scene.materials.is_empty() {
+        return Vec::new();
     }
+    pack::material_table(scene.materials.iter().map(|m| (&m.front, &m.back)))
 }
 
 /// Eye to clip space for Vulkan (depth in [0, 1]); the image's Y flip is done

@@ -8,6 +8,8 @@ use super::targets::DEPTH_FORMAT;
 use crate::error::{Result, VkContext};
 use crate::gpu_types::{DrawConstants, Vertex};
 use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE};
+use crate::vk::descriptors::binding;
+use crate::vk::pipeline::{pipeline_layout, set_layout};
 use crate::vk::{shader_module, Context};
 
 /// The pipeline objects; each handle is null until created, so a partly built
@@ -44,41 +46,32 @@ pub fn create_pipeline(
 ) -> Result<()> {
     let d = &ctx.device;
     let frag_vert = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+    let frag = vk::ShaderStageFlags::FRAGMENT;
     let set0 = [
-        vk::DescriptorSetLayoutBinding::default()
-            .binding(BINDING_GBUF_GLOBALS)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(frag_vert),
-        vk::DescriptorSetLayoutBinding::default()
-            .binding(BINDING_GBUF_MATERIALS)
-            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+        binding(
+            BINDING_GBUF_GLOBALS,
+            vk::DescriptorType::UNIFORM_BUFFER,
+            1,
+            frag_vert,
+        ),
+        binding(
+            BINDING_GBUF_MATERIALS,
+            vk::DescriptorType::STORAGE_BUFFER,
+            1,
+            frag,
+        ),
     ];
-    let set1 = [vk::DescriptorSetLayoutBinding::default()
-        .binding(BINDING_GBUF_TEXTURE)
-        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-        .descriptor_count(1)
-        .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
-    // SAFETY: valid device and create infos (for every call in this function).
+    let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+    let set1 = [binding(BINDING_GBUF_TEXTURE, sampled, 1, frag)];
     for (k, bindings) in [&set0[..], &set1[..]].into_iter().enumerate() {
-        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(bindings);
-        parts.set_layouts[k] = unsafe { d.create_descriptor_set_layout(&info, None) }
-            .vk("vkCreateDescriptorSetLayout")?;
-        ctx.set_name(parts.set_layouts[k], &format!("gbuffer.set{k}"));
+        parts.set_layouts[k] = set_layout(ctx, &format!("gbuffer.set{k}"), bindings)?;
     }
     let push = [vk::PushConstantRange {
         stage_flags: frag_vert,
         offset: 0,
         size: std::mem::size_of::<DrawConstants>() as u32,
     }];
-    let layout_info = vk::PipelineLayoutCreateInfo::default()
-        .set_layouts(&parts.set_layouts)
-        .push_constant_ranges(&push);
-    parts.layout =
-        unsafe { d.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
-    ctx.set_name(parts.layout, "gbuffer.layout");
+    parts.layout = pipeline_layout(ctx, "gbuffer.layout", &parts.set_layouts, &push)?;
     let defines = features.defines();
     let vert = shader_module(
         ctx,
@@ -89,6 +82,7 @@ pub fn create_pipeline(
     let frag = match frag_spirv.and_then(|w| shader_module(ctx, "gbuffer.frag", &w)) {
         Ok(f) => f,
         Err(e) => {
+            // SAFETY: the module is unused.
             unsafe { d.destroy_shader_module(vert, None) };
             return Err(e);
         }
@@ -104,6 +98,7 @@ pub fn create_pipeline(
             .map(|c| features.format(*c))
             .collect::<Vec<_>>(),
     );
+    // SAFETY: the modules are no longer needed once the pipeline exists.
     unsafe {
         d.destroy_shader_module(vert, None);
         d.destroy_shader_module(frag, None);

@@ -5,12 +5,12 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::gbuffer_data::GBufferData;
-use super::shade::LightingPass;
+use super::shade::{LightingPass, ShadeInputs};
 use super::targets::Targets;
 use crate::error::{Error, Result};
 use crate::lighting::LightingParams;
 use crate::vk::sync::{memory_barrier, transition, ImageTransition};
-use crate::vk::{Buffer, Context, Image};
+use crate::vk::{Buffer, Context, Image, RetireQueue};
 
 /// Records copies of `images` (RGBA32F; each with the layout it is in and
 /// the stage and access that last wrote it, e.g. `GENERAL` after a compute
@@ -72,7 +72,7 @@ pub fn split_planes(
     let bytes = buffer.read()?;
     let n = extent.width as usize * extent.height as usize;
     if bytes.len() < count * n * 16 {
-        return Err(Error::Invalid("read-back buffer too small".into()));
+        return Err(Error::Request("read-back buffer too small".into()));
     }
     Ok((0..count)
         .map(|p| {
@@ -130,7 +130,7 @@ pub fn shade_gbuffer(
         || data.attachments.len() != data.channels.len()
         || data.attachments.iter().any(|a| a.len() != n)
     {
-        return Err(Error::Invalid(
+        return Err(Error::Request(
             "a host G-buffer uses the exact layout (GBufferData::from_points) and one value per pixel".into(),
         ));
     }
@@ -138,7 +138,8 @@ pub fn shade_gbuffer(
     let targets = Targets::new(ctx, extent, &features)?;
     let result = LightingPass::new(ctx, &features, &[]).and_then(|mut pass| {
         let r = shade_with(ctx, &mut pass, &targets, params, data);
-        pass.destroy(ctx);
+        // SAFETY: shade_with waited for its one submission.
+        unsafe { pass.destroy(ctx) };
         r
     });
     targets.destroy(ctx);
@@ -153,15 +154,17 @@ fn shade_with(
     data: &GBufferData,
 ) -> Result<Vec<[f32; 4]>> {
     let extent = targets.extent;
-    pass.bind_targets(ctx, targets)?;
-    pass.update(
-        ctx,
-        0,
+    pass.bind_targets(targets)?;
+    let inputs = ShadeInputs {
         params,
-        0.0,
+        epsilon: 0.0,
         extent,
-        glam::Mat4::IDENTITY.to_cols_array(),
-    )?;
+        inv_projection: glam::Mat4::IDENTITY.to_cols_array(),
+    };
+    // GL mode (the general pass) retires nothing.
+    let mut retire = RetireQueue::new();
+    // SAFETY: nothing was submitted with the pass yet; the targets outlive it.
+    unsafe { pass.update(ctx, 0, &inputs, &mut retire, 0) }?;
     let upload_bytes: Vec<u8> = data
         .attachments
         .iter()
@@ -189,7 +192,9 @@ fn shade_with(
     };
     let submitted = ctx.submit_and_wait(|cmd| {
         record_upload(ctx, cmd, &upload, targets);
-        pass.record(ctx, cmd, 0, extent);
+        // SAFETY: `cmd` is recording; the upload above left the G-buffer
+        // sampled and the output in GENERAL; the submission is waited for.
+        unsafe { pass.record(ctx, cmd, 0, extent) };
         record_readback(
             ctx,
             cmd,

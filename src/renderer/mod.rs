@@ -1,23 +1,32 @@
-//! The passes and the frame: render targets ([`targets`]), the G-buffer raster
-//! pass ([`gbuffer`]), the compute lighting pass ([`shade`]), host upload and
-//! read-back of the G-buffer ([`gbuffer_data`], [`host`]) and image output
-//! ([`output`]).
+//! The passes and the frame. Each stage lives in one module: render targets
+//! ([`targets`]), the G-buffer raster pass ([`gbuffer`]), the culling pass of
+//! tiled many-light mode ([`cull`]), the compute lighting pass ([`shade`]),
+//! the CPU packing of what they read ([`pack`]), the frame's command sequence
+//! (`frame`), host upload and read-back of the G-buffer ([`gbuffer_data`],
+//! [`host`]) and image output ([`output`]).
 //!
-//! Reads a [`Scene`] (CPU structs); owns every GPU resource it creates and frees
-//! them on drop. It borrows the [`Context`], which must outlive it.
+//! Reads a [`Scene`] (CPU structs) once, uploads it, and keeps only what later
+//! frames need ([`Renderer::lighting`], the camera, color material, material
+//! faces); owns every GPU resource it creates and frees them on drop, replaced
+//! ones through one [`RetireQueue`]. It borrows the [`Context`], which must
+//! outlive it.
 
 pub mod check;
+pub mod cull;
 pub mod features;
+mod frame;
 pub mod gbuffer;
 pub mod gbuffer_data;
 mod gbuffer_pipeline;
 pub mod host;
 pub mod output;
+pub mod pack;
 pub mod shade;
 pub mod shaders;
 pub mod targets;
 mod texture;
 
+use std::mem::ManuallyDrop;
 use std::time::Instant;
 
 use ash::vk;
@@ -27,14 +36,13 @@ pub use gbuffer_data::GBufferData;
 pub use host::shade_gbuffer;
 
 use crate::error::{Error, Result};
-use crate::lighting::LightingParams;
-use crate::scene::Scene;
-use crate::vk::sync::{transition, ImageTransition};
+use crate::lighting::{LightingParams, ManyLights, Material};
+use crate::scene::{Camera, ColorMaterial, Scene};
 use crate::vk::timing::Timestamps;
-use crate::vk::{Buffer, Context};
+use crate::vk::{Buffer, Context, RetireQueue};
 use features::{Features, Variant};
 use gbuffer::GBufferPass;
-use shade::LightingPass;
+use shade::{LightingPass, ShadeInputs};
 use targets::Targets;
 
 /// GPU time of each pass (timestamp queries) and the frame's wall time.
@@ -90,37 +98,103 @@ pub enum PipelineKind {
     Specialized,
 }
 
+/// What a renderer keeps of its scene after upload: what later frames,
+/// [`Renderer::set_lighting`], [`Renderer::set_epsilon`] and G-buffer
+/// read-back need (no vertex arrays, no texture pixels).
+struct SceneState {
+    camera: Camera,
+    lighting: LightingParams,
+    color_material: Option<ColorMaterial>,
+    many_lights: Option<ManyLights>,
+    /// Front and back of each material, with a material table (for
+    /// [`GBufferData::table`]); empty without.
+    material_faces: Vec<(Material, Material)>,
+}
+
+/// The GPU side of a renderer, built before the renderer exists.
+struct Passes {
+    targets: Targets,
+    gbuffer: GBufferPass,
+    shade: LightingPass,
+    timestamps: Option<Timestamps>,
+}
+
+impl Passes {
+    /// Builds the targets and passes for `scene` at `extent`; a failure
+    /// destroys what was built.
+    fn new(
+        ctx: &Context,
+        scene: &Scene,
+        features: &Features,
+        extent: vk::Extent2D,
+        frames: usize,
+    ) -> Result<Self> {
+        let targets = Targets::new(ctx, extent, features)?;
+        let gbuffer = match GBufferPass::new(ctx, scene, features, frames) {
+            Ok(g) => g,
+            Err(e) => {
+                targets.destroy(ctx);
+                return Err(e);
+            }
+        };
+        let table = if features.material_table {
+            gbuffer::material_pairs(scene)
+        } else {
+            Vec::new()
+        };
+        let shade = LightingPass::with_frames(ctx, features, &table, frames).and_then(|mut s| {
+            let bound = s.bind_targets(&targets);
+            let stamps = bound.and_then(|()| Timestamps::new(ctx, 3));
+            match stamps {
+                Ok(t) => Ok((s, t)),
+                Err(e) => {
+                    // SAFETY: nothing was submitted with the new pass.
+                    unsafe { s.destroy(ctx) };
+                    Err(e)
+                }
+            }
+        });
+        match shade {
+            Ok((shade, timestamps)) => Ok(Passes {
+                targets,
+                gbuffer,
+                shade,
+                timestamps,
+            }),
+            Err(e) => {
+                gbuffer.destroy(ctx);
+                targets.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    /// Destroys everything, in reverse order of creation (every frame has
+    /// completed).
+    fn destroy(self, ctx: &Context) {
+        if let Some(t) = self.timestamps {
+            t.destroy(ctx);
+        }
+        // SAFETY: the owner waited for the device.
+        unsafe { self.shade.destroy(ctx) };
+        self.gbuffer.destroy(ctx);
+        self.targets.destroy(ctx);
+    }
+}
+
 /// Renders one scene: uploads its geometry once, then renders frames.
 pub struct Renderer<'a> {
     ctx: &'a Context,
-    scene: Scene,
-    targets: Option<Targets>,
-    gbuffer: Option<GBufferPass>,
-    shade: Option<LightingPass>,
-    timestamps: Option<Timestamps>,
+    state: SceneState,
+    /// Destroyed once, in `Drop`.
+    passes: ManuallyDrop<Passes>,
     features: Features,
     /// Frame slots for [`Renderer::record`] (frames in flight).
     frames: usize,
     /// Frames recorded so far by [`Renderer::record`].
     recorded: u64,
-    /// Resources replaced while recorded frames may still use them, with the
-    /// count of frames recorded when they were replaced.
-    retired: Vec<(u64, Retired)>,
-}
-
-/// A resource waiting for the frames that may use it.
-enum Retired {
-    Targets(Targets),
-    Buffer(Buffer),
-}
-
-impl Retired {
-    fn destroy(self, ctx: &Context) {
-        match self {
-            Retired::Targets(t) => t.destroy(ctx),
-            Retired::Buffer(b) => b.destroy(ctx),
-        }
-    }
+    /// Resources replaced while recorded frames may still use them.
+    retired: RetireQueue,
 }
 
 /// What [`Renderer::record`] needs per frame.
@@ -166,7 +240,7 @@ impl<'a> Renderer<'a> {
         frames: usize,
     ) -> Result<Self> {
         if frames == 0 || frames > 16 {
-            return Err(Error::Invalid(format!(
+            return Err(Error::Request(format!(
                 "{frames} frames in flight; 1 to 16 are supported"
             )));
         }
@@ -186,42 +260,33 @@ impl<'a> Renderer<'a> {
             Some(m) => features.with_many(m.culling, scene.lighting.lights.len()),
             None => features,
         };
-        let mut r = Renderer {
+        let passes = Passes::new(ctx, scene, &features, extent, frames)?;
+        let material_faces = match features.material_table {
+            true => scene.materials.iter().map(|m| (m.front, m.back)).collect(),
+            false => Vec::new(),
+        };
+        Ok(Renderer {
             ctx,
-            scene: scene.clone(),
-            targets: None,
-            gbuffer: None,
-            shade: None,
-            timestamps: None,
+            state: SceneState {
+                camera: scene.camera,
+                lighting: scene.lighting.clone(),
+                color_material: scene.color_material,
+                many_lights: scene.many_lights,
+                material_faces,
+            },
+            passes: ManuallyDrop::new(passes),
             features,
             frames,
             recorded: 0,
-            retired: Vec::new(),
-        };
-        r.targets = Some(Targets::new(ctx, extent, &r.features).map_err(|e| match e {
-            // Out of memory for the targets: the resolution is what to change.
-            Error::Allocation(reason) => Error::scene(&scene.source, "resolution", reason),
-            e => e,
-        })?);
-        r.gbuffer = Some(GBufferPass::new(ctx, scene, &r.features, frames)?);
-        let table = if r.features.material_table {
-            gbuffer::material_pairs(scene)
-        } else {
-            Vec::new()
-        };
-        let mut shade = LightingPass::with_frames(ctx, &r.features, &table, frames)?;
-        let bound = shade.bind_targets(ctx, r.targets());
-        r.shade = Some(shade);
-        bound?;
-        r.timestamps = Timestamps::new(ctx, 3)?;
-        Ok(r)
+            retired: RetireQueue::new(),
+        })
     }
 
     /// Clip to eye space for the lighting pass (positions rebuilt from depth),
     /// inverted in float64.
     fn inv_projection(&self, extent: vk::Extent2D) -> [f32; 16] {
         let aspect = extent.width as f64 / extent.height as f64;
-        gbuffer::projection_matrix(&self.scene.camera.projection, aspect)
+        gbuffer::projection_matrix(&self.state.camera.projection, aspect)
             .inverse()
             .as_mat4()
             .to_cols_array()
@@ -241,15 +306,22 @@ impl<'a> Renderer<'a> {
         &self.features
     }
 
-    fn targets(&self) -> &Targets {
-        self.targets
-            .as_ref()
-            .expect("targets exist while the renderer lives")
+    /// The lighting later frames use (the scene's, or the last
+    /// [`Renderer::set_lighting`]).
+    pub fn lighting(&self) -> &LightingParams {
+        &self.state.lighting
     }
 
-    /// The scene being rendered.
-    pub fn scene(&self) -> &Scene {
-        &self.scene
+    /// The camera.
+    pub fn camera(&self) -> &Camera {
+        &self.state.camera
+    }
+
+    /// The targets' size, [width, height] (the scene's resolution or the last
+    /// [`Renderer::resize`]).
+    pub fn resolution(&self) -> [u32; 2] {
+        let e = self.passes.targets.extent;
+        [e.width, e.height]
     }
 
     /// Replaces the lights, light model, fog and background for later frames.
@@ -258,13 +330,13 @@ impl<'a> Renderer<'a> {
     /// anything else is an error, and nothing is changed.
     pub fn set_lighting(&mut self, lighting: LightingParams) -> Result<()> {
         if !self.features.supports(&lighting) {
-            return Err(Error::Invalid(
+            return Err(Error::Request(
                 "the new lighting uses features the specialized pipeline left out; \
                  create a new renderer (or use PipelineKind::General)"
                     .into(),
             ));
         }
-        self.scene.lighting = lighting;
+        self.state.lighting = lighting;
         Ok(())
     }
 
@@ -272,14 +344,14 @@ impl<'a> Renderer<'a> {
     /// needs float32 encodings (the exact variant).
     pub fn render(&mut self, options: RenderOptions) -> Result<Frame> {
         if options.read_gbuffer && !self.features.exact_storage() {
-            return Err(Error::Invalid(format!(
+            return Err(Error::Request(format!(
                 "reading the G-buffer back needs the float32 encodings; this renderer uses {}",
                 self.features.variant.name()
             )));
         }
         let start = Instant::now();
         let ctx = self.ctx;
-        let extent = self.targets().extent;
+        let extent = self.passes.targets.extent;
         let pixels = extent.width as u64 * extent.height as u64;
         let readback = Buffer::new(
             ctx,
@@ -305,13 +377,13 @@ impl<'a> Renderer<'a> {
     /// Changes the many-light cut-off threshold ε for later frames (0: no
     /// cut-off). An error in GL mode, or for ε outside [0, 1).
     pub fn set_epsilon(&mut self, epsilon: f64) -> Result<()> {
-        let Some(m) = self.scene.many_lights.as_mut() else {
-            return Err(Error::Invalid(
+        let Some(m) = self.state.many_lights.as_mut() else {
+            return Err(Error::Request(
                 "the cut-off threshold applies to many-light mode only".into(),
             ));
         };
         if !(0.0..1.0).contains(&epsilon) {
-            return Err(Error::Invalid(format!(
+            return Err(Error::Request(format!(
                 "epsilon {epsilon} is outside [0, 1)"
             )));
         }
@@ -323,67 +395,36 @@ impl<'a> Renderer<'a> {
     /// tile's list (row-major tiles of [`crate::shader_defs::TILE_SIZE`]
     /// pixels), read back from the culling pass's masks. `None` in the other modes.
     pub fn tile_light_counts(&self) -> Result<Option<Vec<u32>>> {
-        let Some(layout) = self.shade.as_ref().and_then(|s| s.tile_masks()) else {
-            return Ok(None);
+        match self.passes.shade.tile_masks() {
+            Some(masks) => cull::tile_light_counts(self.ctx, &masks).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// Writes frame slot `slot`'s uniforms for the current camera and
+    /// lighting (its previous frame has completed).
+    fn update_passes(&mut self, slot: usize) -> Result<()> {
+        let extent = self.passes.targets.extent;
+        let inputs = ShadeInputs {
+            params: &self.state.lighting,
+            epsilon: self.state.many_lights.map_or(0.0, |m| m.epsilon),
+            extent,
+            inv_projection: self.inv_projection(extent),
         };
-        let (masks, stride, tiles) = (layout.buffer, layout.stride, layout.tiles);
-        let mask_words = layout.mask_words as usize;
-        let ctx = self.ctx;
-        let bytes = tiles * stride as u64 * 4;
-        let readback = Buffer::new(
-            ctx,
-            "cull.readback",
-            bytes.max(4),
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
-        let copied = ctx.submit_and_wait(|cmd| {
-            crate::vk::sync::memory_barrier(
-                ctx,
-                cmd,
-                (
-                    vk::PipelineStageFlags2::COMPUTE_SHADER,
-                    vk::AccessFlags2::SHADER_STORAGE_WRITE,
-                ),
-                (
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_READ,
-                ),
-            );
-            let region = vk::BufferCopy {
-                src_offset: 0,
-                dst_offset: 0,
-                size: bytes.max(4).min(masks.size),
-            };
-            // SAFETY: both buffers are large enough and not in use elsewhere.
-            unsafe {
-                ctx.device
-                    .cmd_copy_buffer(cmd, masks.raw, readback.raw, &[region])
-            };
-            crate::vk::sync::memory_barrier(
-                ctx,
-                cmd,
-                (
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                ),
-                (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
-            );
-            Ok(())
-        });
-        let result = copied.and_then(|_| readback.read()).map(|bytes| {
-            let words: Vec<u32> = bytes
-                .chunks_exact(4)
-                .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                .collect();
-            words
-                .chunks(stride as usize)
-                .take(tiles as usize)
-                .map(|t| t[..mask_words].iter().map(|w| w.count_ones()).sum())
-                .collect()
-        });
-        readback.destroy(ctx);
-        result.map(Some)
+        let two_side = self.state.lighting.light_model.two_side;
+        let passes = &mut *self.passes;
+        let cm = self.state.color_material;
+        passes
+            .gbuffer
+            .update(slot, &self.state.camera, two_side, cm, extent)?;
+        // SAFETY: the callers (record_and_submit, record) ensure the slot's
+        // previous frame has completed; the bound views are the targets',
+        // alive (replaced ones wait in `retired`).
+        unsafe {
+            passes
+                .shade
+                .update(self.ctx, slot, &inputs, &mut self.retired, self.recorded)
+        }
     }
 
     /// Records and submits one frame (reading back into `readback` if given)
@@ -403,50 +444,15 @@ impl<'a> Renderer<'a> {
             })?;
         }
         // Blocking frames have completed; recorded ones too, after the wait.
-        self.free_retired(u64::MAX);
-        let extent = self.targets().extent;
-        let inv_projection = self.inv_projection(extent);
-        self.gbuffer
-            .as_mut()
-            .expect("pass")
-            .update(0, &self.scene, extent)?;
-        self.shade.as_mut().expect("pass").update(
-            ctx,
-            0,
-            &self.scene.lighting,
-            self.scene.many_lights.map_or(0.0, |m| m.epsilon),
-            extent,
-            inv_projection,
-        )?;
-        let (targets, gb, shade, ts) = (
-            self.targets(),
-            self.gbuffer.as_ref().expect("pass"),
-            self.shade.as_ref().expect("pass"),
-            &self.timestamps,
-        );
+        self.retired.free_all(ctx);
+        self.update_passes(0)?;
+        let p = &*self.passes;
+        let targets = &p.targets;
         ctx.submit_and_wait(|cmd| {
-            // Timestamps around each pass, when the queue has them.
-            let stamp = |pass: u32, end: bool| {
-                if let Some(ts) = ts {
-                    ts.write(ctx, cmd, pass, end);
-                }
-            };
-            if let Some(ts) = ts {
-                ts.reset(ctx, cmd);
-            }
-            transition(ctx, cmd, &begin_frame_transitions(targets));
-            stamp(0, false);
-            gb.record(ctx, cmd, 0, targets);
-            stamp(0, true);
-            transition(ctx, cmd, &gbuffer_to_sampled(targets));
-            // Written in every mode (an empty span without culling), so that
-            // every query of the pool is available.
-            stamp(1, false);
-            shade.record_cull(ctx, cmd, 0, extent);
-            stamp(1, true);
-            stamp(2, false);
-            shade.record(ctx, cmd, 0, extent);
-            stamp(2, true);
+            let passes = (&p.gbuffer, &p.shade);
+            // SAFETY: `cmd` is recording; both passes were updated for slot
+            // 0; the submission is waited for before anything changes.
+            unsafe { frame::record_frame(ctx, cmd, 0, targets, passes, p.timestamps.as_ref()) };
             if let Some(readback) = readback {
                 let mut list = vec![(&targets.output, vk::ImageLayout::GENERAL)];
                 if options.read_gbuffer {
@@ -461,15 +467,12 @@ impl<'a> Renderer<'a> {
             }
             Ok(())
         })?;
-        let has_cull = shade.has_cull();
-        // The frame has completed: buffers the pass replaced are unused.
-        for b in self.shade.as_mut().expect("pass").take_retired() {
-            b.destroy(ctx);
-        }
+        // The frame has completed: what it replaced is unused.
+        self.retired.free_all(ctx);
         let mut t = PassTimings::default();
-        if let Some(ts) = &self.timestamps {
+        if let Some(ts) = &self.passes.timestamps {
             let spans = ts.read_spans(ctx)?;
-            let ran = [true, has_cull, true];
+            let ran = [true, self.passes.shade.has_cull(), true];
             for (k, (span, ran)) in spans.iter().zip(ran).enumerate() {
                 if ran {
                     t.spans[k] = Some(*span);
@@ -482,11 +485,11 @@ impl<'a> Renderer<'a> {
     }
 
     /// Records the frame — G-buffer pass, culling pass (tiled mode),
-    /// lighting pass — into the caller's command buffer `cmd` (recording,
-    /// outside a render pass), with no submit and no wait, for frame slot
-    /// `inputs.slot` of the frames in flight this renderer was built for
-    /// ([`Renderer::with_frames_in_flight`]). The caller submits `cmd`, and
-    /// waits for it before it records the same slot again.
+    /// lighting pass — into the caller's command buffer `cmd`, with no
+    /// submit and no wait, for frame slot `inputs.slot` of the frames in
+    /// flight this renderer was built for
+    /// ([`Renderer::with_frames_in_flight`]). Slots must go round-robin
+    /// (checked: another slot is an error, and nothing is recorded).
     ///
     /// On entry the targets' layouts do not matter (their contents are
     /// discarded); earlier commands on the same queue that use them are
@@ -495,10 +498,22 @@ impl<'a> Renderer<'a> {
     /// image in `READ_ONLY_OPTIMAL`, and the output ([`Renderer::output`])
     /// in `GENERAL`, written by `COMPUTE_SHADER` with `SHADER_STORAGE_WRITE`:
     /// a reader needs a barrier from there. No timestamps are written.
-    pub fn record(&mut self, cmd: vk::CommandBuffer, inputs: &FrameInputs) -> Result<()> {
+    ///
+    /// # Safety
+    /// - `cmd` is a primary command buffer of this renderer's device, in the
+    ///   recording state, outside a render pass, and is submitted to the
+    ///   context's queue (or one ordered with it) before the next `record`
+    ///   or blocking render.
+    /// - The previous frame recorded with `inputs.slot` has completed on the
+    ///   GPU (the caller waited for its fence or timeline value): its
+    ///   uniform buffers and descriptor set are rewritten now.
+    /// - Every frame recorded with this renderer completes before the
+    ///   renderer is dropped (drop waits for the device, so a submitted
+    ///   frame is enough) and before `cmd` is freed or reset.
+    pub unsafe fn record(&mut self, cmd: vk::CommandBuffer, inputs: &FrameInputs) -> Result<()> {
         let expected = (self.recorded % self.frames as u64) as usize;
         if inputs.slot != expected {
-            return Err(Error::Invalid(format!(
+            return Err(Error::Request(format!(
                 "frame slot {}: slots go round-robin (this frame's is {expected} of {} frames in flight)",
                 inputs.slot, self.frames
             )));
@@ -508,37 +523,13 @@ impl<'a> Renderer<'a> {
         // previous frame, and slots go round-robin): what was retired before
         // frame `done` was recorded is unused.
         let done = self.recorded.saturating_sub(self.frames as u64 - 1);
-        self.free_retired(done);
-        let extent = self.targets().extent;
-        let inv_projection = self.inv_projection(extent);
+        self.retired.free_completed(ctx, done);
         let slot = inputs.slot;
-        self.gbuffer
-            .as_mut()
-            .expect("pass")
-            .update(slot, &self.scene, extent)?;
-        let shade = self.shade.as_mut().expect("pass");
-        shade.update(
-            ctx,
-            slot,
-            &self.scene.lighting,
-            self.scene.many_lights.map_or(0.0, |m| m.epsilon),
-            extent,
-            inv_projection,
-        )?;
-        let recorded = self.recorded;
-        for b in shade.take_retired() {
-            self.retired.push((recorded, Retired::Buffer(b)));
-        }
-        let (targets, gb, shade) = (
-            self.targets(),
-            self.gbuffer.as_ref().expect("pass"),
-            self.shade.as_ref().expect("pass"),
-        );
-        transition(ctx, cmd, &begin_frame_transitions(targets));
-        gb.record(ctx, cmd, slot, targets);
-        transition(ctx, cmd, &gbuffer_to_sampled(targets));
-        shade.record_cull(ctx, cmd, slot, extent);
-        shade.record(ctx, cmd, slot, extent);
+        self.update_passes(slot)?;
+        let p = &*self.passes;
+        // SAFETY: as this function's contract says; both passes were just
+        // updated for `slot`.
+        unsafe { frame::record_frame(ctx, cmd, slot, &p.targets, (&p.gbuffer, &p.shade), None) };
         self.recorded += 1;
         Ok(())
     }
@@ -550,33 +541,21 @@ impl<'a> Renderer<'a> {
         let extent = vk::Extent2D { width, height };
         targets::check_extent(self.ctx, extent)?;
         let new = Targets::new(self.ctx, extent, &self.features)?;
-        let shade = self.shade.as_mut().expect("pass");
-        if let Err(e) = shade.bind_targets(self.ctx, &new) {
+        if let Err(e) = self.passes.shade.bind_targets(&new) {
             new.destroy(self.ctx);
             return Err(e);
         }
-        let old = self.targets.replace(new).expect("targets");
-        self.retired.push((self.recorded, Retired::Targets(old)));
-        self.scene.resolution = [width, height];
+        let old = std::mem::replace(&mut self.passes.targets, new);
+        for image in old.into_images() {
+            self.retired.retire(self.recorded, image);
+        }
         Ok(())
     }
 
     /// The output image (RGBA32F, `GENERAL` after a frame; see
     /// [`Renderer::record`]).
     pub fn output(&self) -> &crate::vk::Image {
-        &self.targets().output
-    }
-
-    /// Frees what was retired when at most `done` frames had been recorded
-    /// (frames `0..done` have completed).
-    fn free_retired(&mut self, done: u64) {
-        let (free, keep): (Vec<_>, Vec<_>) = std::mem::take(&mut self.retired)
-            .into_iter()
-            .partition(|(at, _)| *at <= done);
-        self.retired = keep;
-        for (_, r) in free {
-            r.destroy(self.ctx);
-        }
+        &self.passes.targets.output
     }
 
     fn render_into(
@@ -585,7 +564,7 @@ impl<'a> Renderer<'a> {
         options: RenderOptions,
         start: Instant,
     ) -> Result<Frame> {
-        let extent = self.targets().extent;
+        let extent = self.passes.targets.extent;
         let mut timings = self.record_and_submit(Some(readback), options)?;
         let mut planes = host::split_planes(readback, extent, self.planes(options))?;
         let pixels = planes.remove(0);
@@ -593,12 +572,7 @@ impl<'a> Renderer<'a> {
             .features
             .material_table
             .then(|| gbuffer_data::MaterialTable {
-                faces: self
-                    .scene
-                    .materials
-                    .iter()
-                    .map(|m| (m.front, m.back))
-                    .collect(),
+                faces: self.state.material_faces.clone(),
                 two_side: self.features.two_side,
             });
         let gbuffer = options.read_gbuffer.then_some(GBufferData {
@@ -608,15 +582,13 @@ impl<'a> Renderer<'a> {
             attachments: planes,
             table,
         });
+        timings.frame_ms = start.elapsed().as_secs_f64() * 1e3;
         Ok(Frame {
             width: extent.width,
             height: extent.height,
             pixels,
             gbuffer,
-            timings: {
-                timings.frame_ms = start.elapsed().as_secs_f64() * 1e3;
-                timings
-            },
+            timings,
         })
     }
 }
@@ -627,92 +599,9 @@ impl Drop for Renderer<'_> {
         unsafe {
             let _ = self.ctx.device.device_wait_idle();
         }
-        self.free_retired(u64::MAX);
-        if let Some(t) = self.timestamps.take() {
-            t.destroy(self.ctx);
-        }
-        if let Some(s) = self.shade.take() {
-            s.destroy(self.ctx);
-        }
-        if let Some(g) = self.gbuffer.take() {
-            g.destroy(self.ctx);
-        }
-        if let Some(t) = self.targets.take() {
-            t.destroy(self.ctx);
-        }
+        self.retired.free_all(self.ctx);
+        // SAFETY: `passes` is taken once, here, and not used afterwards.
+        let passes = unsafe { ManuallyDrop::take(&mut self.passes) };
+        passes.destroy(self.ctx);
     }
-}
-
-fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
-    let mut list: Vec<ImageTransition> = t
-        .gbuffer
-        .iter()
-        .map(|img| ImageTransition {
-            image: img.raw,
-            aspect: vk::ImageAspectFlags::COLOR,
-            old_layout: vk::ImageLayout::UNDEFINED,
-            new_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            // Whatever used these images before (the previous frame's lighting
-            // pass, a caller's read-back or blit) finishes first.
-            src_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
-            src_access: vk::AccessFlags2::NONE,
-            dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-        })
-        .collect();
-    list.push(ImageTransition {
-        image: t.depth.raw,
-        aspect: vk::ImageAspectFlags::DEPTH,
-        old_layout: vk::ImageLayout::UNDEFINED,
-        new_layout: vk::ImageLayout::ATTACHMENT_OPTIMAL,
-        // The previous frame's depth test and (with positions from depth) its
-        // lighting pass, or any use by the caller.
-        src_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
-        src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-        dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-            | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-        dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
-            | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-    });
-    list.push(ImageTransition {
-        image: t.output.raw,
-        aspect: vk::ImageAspectFlags::COLOR,
-        old_layout: vk::ImageLayout::UNDEFINED,
-        new_layout: vk::ImageLayout::GENERAL,
-        // The previous frame's lighting pass wrote it (write after write); a
-        // caller may have read it in any stage.
-        src_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
-        src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
-        dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
-        dst_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
-    });
-    list
-}
-
-fn gbuffer_to_sampled(t: &Targets) -> Vec<ImageTransition> {
-    let mut list: Vec<ImageTransition> = t
-        .gbuffer
-        .iter()
-        .map(|img| ImageTransition {
-            image: img.raw,
-            aspect: vk::ImageAspectFlags::COLOR,
-            old_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-            src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-            dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
-            dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
-        })
-        .collect();
-    list.push(ImageTransition {
-        image: t.depth.raw,
-        aspect: vk::ImageAspectFlags::DEPTH,
-        old_layout: vk::ImageLayout::ATTACHMENT_OPTIMAL,
-        new_layout: vk::ImageLayout::READ_ONLY_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-        src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-        dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
-        dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
-    });
-    list
 }

@@ -47,7 +47,7 @@ pub fn save(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> Result
         reason: e.to_string(),
     };
     if pixels.len() as u64 != width as u64 * height as u64 {
-        return Err(Error::Invalid(format!(
+        return Err(Error::Request(format!(
             "{} pixels for a {width}x{height} image",
             pixels.len()
         )));

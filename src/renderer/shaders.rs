@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use std::sync::{Mutex, OnceLock};
 
 use crate::error::{Error, Result};
-use crate::shader_defs::SHADER_DEFINES;
+use crate::shader_defs::shader_macros;
 
 // Links glslang and SPIRV-Tools beside Debian's libshaderc (see build-support/).
 extern crate shaderc_link;
@@ -61,13 +61,17 @@ pub fn compile(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
 }
 
 fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
-    let fail = |m: String| Error::Invalid(format!("compiling glsl/{file}: {m}"));
-    let text = source(file).ok_or_else(|| fail("no such shader".into()))?;
+    let fail = |log: String| Error::ShaderCompile {
+        file: file.to_string(),
+        log,
+    };
+    // The crate compiles only the shaders it embeds (SOURCES).
+    let text = source(file).unwrap_or_else(|| panic!("glsl/{file} is not embedded"));
     let kind = match file.rsplit('.').next() {
         Some("vert") => shaderc::ShaderKind::Vertex,
         Some("frag") => shaderc::ShaderKind::Fragment,
         Some("comp") => shaderc::ShaderKind::Compute,
-        _ => return Err(fail("not a shader stage".into())),
+        _ => panic!("glsl/{file} is not a shader stage"),
     };
     let compiler = shaderc::Compiler::new().map_err(|e| fail(e.to_string()))?;
     let mut options = shaderc::CompileOptions::new().map_err(|e| fail(e.to_string()))?;
@@ -76,8 +80,8 @@ fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>
         shaderc::EnvVersion::Vulkan1_3 as u32,
     );
     options.set_optimization_level(shaderc::OptimizationLevel::Performance);
-    for (name, value) in SHADER_DEFINES {
-        options.add_macro_definition(name, Some(&value.to_string()));
+    for (name, value) in shader_macros() {
+        options.add_macro_definition(name, Some(&value));
     }
     for (name, value) in defines {
         options.add_macro_definition(name, Some(value));

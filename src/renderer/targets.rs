@@ -103,13 +103,19 @@ impl Targets {
         }
     }
 
+    /// Every image, to destroy or retire one by one.
+    pub fn into_images(self) -> Vec<Image> {
+        let mut images = self.gbuffer;
+        images.push(self.depth);
+        images.push(self.output);
+        images
+    }
+
     /// Destroys every image.
     pub fn destroy(self, ctx: &Context) {
-        for img in self.gbuffer {
+        for img in self.into_images() {
             img.destroy(ctx);
         }
-        self.depth.destroy(ctx);
-        self.output.destroy(ctx);
     }
 }
 
@@ -119,13 +125,13 @@ pub fn check_extent(ctx: &Context, extent: vk::Extent2D) -> Result<()> {
     let max_w = l.max_image_dimension2_d.min(l.max_framebuffer_width);
     let max_h = l.max_image_dimension2_d.min(l.max_framebuffer_height);
     if extent.width == 0 || extent.height == 0 {
-        return Err(Error::Invalid(format!(
+        return Err(Error::Request(format!(
             "resolution {}x{} has a zero side",
             extent.width, extent.height
         )));
     }
     if extent.width > max_w || extent.height > max_h {
-        return Err(Error::Invalid(format!(
+        return Err(Error::Request(format!(
             "resolution {}x{} exceeds the device limit {max_w}x{max_h} of {}",
             extent.width,
             extent.height,

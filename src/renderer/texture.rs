@@ -198,7 +198,7 @@ fn sampler_info(s: &Sampler) -> vk::SamplerCreateInfo<'static> {
 pub fn check_texture(t: &Texture) -> Result<()> {
     let want = t.width as usize * t.height as usize * 4;
     if t.rgba8.len() != want || t.width == 0 || t.height == 0 {
-        return Err(crate::Error::Invalid(format!(
+        return Err(crate::Error::Request(format!(
             "texture of {}x{} has {} bytes, expected {want}",
             t.width,
             t.height,

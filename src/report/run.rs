@@ -96,7 +96,7 @@ pub fn run_scene(
     drop(exact);
     let g = frame
         .gbuffer
-        .ok_or_else(|| Error::Invalid("no G-buffer read back".into()))?;
+        .expect("a frame rendered with read_gbuffer has its G-buffer");
     let lit: Vec<bool> = (0..frame.pixels.len())
         .map(|i| g.point(i).is_some())
         .collect();

@@ -184,18 +184,30 @@ impl Context {
     /// A context on a device the caller created and keeps (an engine's): it
     /// creates only its own command pool and pipeline cache, and its own
     /// allocator unless `external.allocator` shares the caller's, and never
-    /// destroys the device or the instance (drop the context first).
+    /// destroys the device or the instance. The crate installs no debug
+    /// messenger on the caller's instance: validation messages go wherever
+    /// the caller's own messenger sends them.
     ///
-    /// The instance must have been created with API version 1.3 (this is
-    /// not checkable here), the device with the features of
-    /// [`required_vulkan13_features`] enabled, and `queue` must belong to
-    /// `queue_family`, which must support graphics and compute. The queue is
-    /// shared with the caller without a lock: submissions to it (the
-    /// caller's and the crate's blocking `render`) must come from one thread
-    /// at a time. The crate
-    /// installs no debug messenger on the caller's instance: validation
-    /// messages go wherever the caller's own messenger sends them.
-    pub fn from_external(external: ExternalDevice) -> Result<Self> {
+    /// Checked here: the physical device's API version (1.3), that the queue
+    /// family exists and supports graphics and compute, and that the
+    /// physical device supports [`required_vulkan13_features`].
+    ///
+    /// # Safety
+    /// - `entry`, `instance`, `physical_device`, `device` and `queue` are
+    ///   valid handles of one another: the device was created from this
+    ///   physical device of this instance, and `queue` was obtained from
+    ///   `device` in family `queue_family`.
+    /// - The instance was created with API version 1.3 or later, and the
+    ///   device with the features of [`required_vulkan13_features`] and the
+    ///   extensions of [`REQUIRED_DEVICE_EXTENSIONS`] enabled (what is enabled
+    ///   on a device cannot be queried).
+    /// - A shared `allocator` was created for this instance, device and
+    ///   physical device.
+    /// - The device, instance and allocator outlive the context (drop the
+    ///   context, and every renderer and pass built on it, first).
+    /// - The queue is shared without a lock: submissions to it (the caller's
+    ///   and the crate's blocking renders) come from one thread at a time.
+    pub unsafe fn from_external(external: ExternalDevice) -> Result<Self> {
         let ExternalDevice {
             entry,
             instance,
@@ -214,7 +226,7 @@ impl Context {
         let families =
             unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
         let family = families.get(queue_family as usize).ok_or_else(|| {
-            Error::Invalid(format!(
+            Error::Request(format!(
                 "queue family {queue_family} does not exist ({} families)",
                 families.len()
             ))
@@ -622,7 +634,10 @@ impl DeviceObjects {
                     buffer_device_address: false,
                     allocation_sizes: Default::default(),
                 })
-                .map_err(|e| Error::Allocation(e.to_string()))?,
+                .map_err(|e| Error::Allocation {
+                    what: "the memory allocator".into(),
+                    reason: e.to_string(),
+                })?,
             )),
         };
         let pool_info = vk::CommandPoolCreateInfo::default()

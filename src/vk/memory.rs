@@ -1,12 +1,24 @@
 //! Buffers and images with their memory. Each is a plain struct (raw handle +
 //! allocation + description) destroyed by a function that takes it by value,
 //! so a double free does not compile.
+use std::sync::atomic::{AtomicI64, Ordering};
+
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
 use super::Context;
 use crate::error::{Error, Result, VkContext};
+
+/// Vulkan objects made by [`Buffer`] and [`Image`] and not yet destroyed.
+static LIVE: AtomicI64 = AtomicI64::new(0);
+
+/// Live Vulkan objects (buffers, images and their views) that this crate's
+/// [`Buffer`] and [`Image`] created and have not destroyed, process-wide:
+/// a leak check for long runs.
+pub fn live_objects() -> i64 {
+    LIVE.load(Ordering::Relaxed)
+}
 
 /// A buffer and its memory.
 pub struct Buffer {
@@ -60,6 +72,7 @@ impl Buffer {
             });
         }
         ctx.set_name(raw, name);
+        LIVE.fetch_add(1, Ordering::Relaxed);
         Ok(Buffer {
             raw,
             size,
@@ -153,10 +166,10 @@ impl Buffer {
         let slice = self
             .allocation
             .mapped_slice_mut()
-            .ok_or_else(|| Error::Invalid("write to a buffer that is not host visible".into()))?;
+            .ok_or_else(|| Error::Request("write to a buffer that is not host visible".into()))?;
         let end = offset + data.len();
         if end > slice.len() {
-            return Err(Error::Invalid(format!(
+            return Err(Error::Request(format!(
                 "write of {end} bytes past a {} byte buffer",
                 slice.len()
             )));
@@ -170,7 +183,7 @@ impl Buffer {
         self.allocation
             .mapped_slice()
             .map(|s| &s[..self.size as usize])
-            .ok_or_else(|| Error::Invalid("read from a buffer that is not host visible".into()))
+            .ok_or_else(|| Error::Request("read from a buffer that is not host visible".into()))
     }
 
     /// Destroys the buffer and frees its memory.
@@ -178,6 +191,7 @@ impl Buffer {
         // SAFETY: the caller guarantees the GPU no longer uses the buffer.
         unsafe { ctx.device.destroy_buffer(self.raw, None) };
         free(ctx, self.allocation);
+        LIVE.fetch_sub(1, Ordering::Relaxed);
     }
 }
 
@@ -263,6 +277,7 @@ impl Image {
         };
         ctx.set_name(raw, name);
         ctx.set_name(view, name);
+        LIVE.fetch_add(2, Ordering::Relaxed);
         Ok(Image {
             raw,
             view,
@@ -280,6 +295,7 @@ impl Image {
             ctx.device.destroy_image(self.raw, None);
         }
         free(ctx, self.allocation);
+        LIVE.fetch_sub(2, Ordering::Relaxed);
     }
 }
 
@@ -311,10 +327,10 @@ fn allocate(
     location: MemoryLocation,
     linear: bool,
 ) -> Result<Allocation> {
-    let mut alloc = ctx
-        .allocator
-        .lock()
-        .map_err(|_| Error::Allocation("allocator lock poisoned".into()))?;
+    let mut alloc = ctx.allocator.lock().map_err(|_| Error::Allocation {
+        what: name.into(),
+        reason: "allocator lock poisoned".into(),
+    })?;
     alloc
         .allocate(&AllocationCreateDesc {
             name,
@@ -323,7 +339,10 @@ fn allocate(
             linear,
             allocation_scheme: AllocationScheme::GpuAllocatorManaged,
         })
-        .map_err(|e| Error::Allocation(format!("{name}: {e}")))
+        .map_err(|e| Error::Allocation {
+            what: name.into(),
+            reason: e.to_string(),
+        })
 }
 
 fn free(ctx: &Context, allocation: Allocation) {

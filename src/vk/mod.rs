@@ -1,10 +1,14 @@
 //! A thin ash layer: context creation (instance, validation messenger, device
-//! choice), memory-backed buffers and images, barriers, shader modules and
-//! timestamp queries. It knows nothing of lighting.
+//! choice), memory-backed buffers and images, descriptor and pipeline helpers,
+//! the deferred-destruction queue, barriers, shader modules and timestamp
+//! queries. It knows nothing of lighting.
 
 mod context;
 mod debug;
+pub mod descriptors;
 mod memory;
+pub mod pipeline;
+pub mod retire;
 pub mod sync;
 pub mod timing;
 
@@ -13,7 +17,8 @@ pub use context::{
     ENV_PIPELINE_CACHE, ENV_VALIDATION, REQUIRED_DEVICE_EXTENSIONS,
 };
 pub use debug::ValidationLog;
-pub use memory::{aspect_of, full_range, Buffer, Image};
+pub use memory::{aspect_of, full_range, live_objects, Buffer, Image};
+pub use retire::{RetireQueue, Retired};
 
 use ash::vk;
 

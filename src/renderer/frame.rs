@@ -1,0 +1,130 @@
+//! The frame's command sequence, in one place: the barriers that start a
+//! frame, the G-buffer pass, the barrier to the compute passes, the culling
+//! pass (tiled mode) and the lighting pass, with optional timestamps around
+//! each pass. Both the blocking render and [`super::Renderer::record`] record
+//! through [`record_frame`].
+use ash::vk;
+
+use super::gbuffer::GBufferPass;
+use super::shade::LightingPass;
+use super::targets::Targets;
+use crate::vk::sync::{transition, ImageTransition};
+use crate::vk::timing::Timestamps;
+use crate::vk::Context;
+
+/// Records one frame of frame slot `slot` into `cmd`. With `stamps`, the
+/// query pool is reset and each pass is timed (the culling span is written
+/// in every mode, empty without culling, so every query is available).
+///
+/// # Safety
+/// `cmd` is recording, outside a render pass, on the context's device; both
+/// passes were updated for `slot` since the slot's last frame; `targets` are
+/// the ones the lighting pass is bound to; the submission completes before
+/// the slot is updated again or any of these is destroyed.
+pub(super) unsafe fn record_frame(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    slot: usize,
+    targets: &Targets,
+    passes: (&GBufferPass, &LightingPass),
+    stamps: Option<&Timestamps>,
+) {
+    let (gb, shade) = passes;
+    let extent = targets.extent;
+    let stamp = |pass: u32, end: bool| {
+        if let Some(ts) = stamps {
+            ts.write(ctx, cmd, pass, end);
+        }
+    };
+    if let Some(ts) = stamps {
+        ts.reset(ctx, cmd);
+    }
+    transition(ctx, cmd, &begin_frame_transitions(targets));
+    stamp(0, false);
+    gb.record(ctx, cmd, slot, targets);
+    stamp(0, true);
+    transition(ctx, cmd, &gbuffer_to_sampled(targets));
+    stamp(1, false);
+    // SAFETY: as this function's contract says; the barrier above made the
+    // G-buffer and depth writes visible to the compute passes.
+    unsafe { shade.record_cull(ctx, cmd, slot, extent) };
+    stamp(1, true);
+    stamp(2, false);
+    // SAFETY: as above; the culling pass was recorded just before.
+    unsafe { shade.record(ctx, cmd, slot, extent) };
+    stamp(2, true);
+}
+
+fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
+    let mut list: Vec<ImageTransition> = t
+        .gbuffer
+        .iter()
+        .map(|img| ImageTransition {
+            image: img.raw,
+            aspect: vk::ImageAspectFlags::COLOR,
+            old_layout: vk::ImageLayout::UNDEFINED,
+            new_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            // Whatever used these images before (the previous frame's lighting
+            // pass, a caller's read-back or blit) finishes first.
+            src_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+            src_access: vk::AccessFlags2::NONE,
+            dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        })
+        .collect();
+    list.push(ImageTransition {
+        image: t.depth.raw,
+        aspect: vk::ImageAspectFlags::DEPTH,
+        old_layout: vk::ImageLayout::UNDEFINED,
+        new_layout: vk::ImageLayout::ATTACHMENT_OPTIMAL,
+        // The previous frame's depth test and (with positions from depth) its
+        // lighting pass, or any use by the caller.
+        src_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+        src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+            | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+        dst_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ
+            | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+    });
+    list.push(ImageTransition {
+        image: t.output.raw,
+        aspect: vk::ImageAspectFlags::COLOR,
+        old_layout: vk::ImageLayout::UNDEFINED,
+        new_layout: vk::ImageLayout::GENERAL,
+        // The previous frame's lighting pass wrote it (write after write); a
+        // caller may have read it in any stage.
+        src_stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+        src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
+        dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        dst_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
+    });
+    list
+}
+
+fn gbuffer_to_sampled(t: &Targets) -> Vec<ImageTransition> {
+    let mut list: Vec<ImageTransition> = t
+        .gbuffer
+        .iter()
+        .map(|img| ImageTransition {
+            image: img.raw,
+            aspect: vk::ImageAspectFlags::COLOR,
+            old_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+            dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+        })
+        .collect();
+    list.push(ImageTransition {
+        image: t.depth.raw,
+        aspect: vk::ImageAspectFlags::DEPTH,
+        old_layout: vk::ImageLayout::ATTACHMENT_OPTIMAL,
+        new_layout: vk::ImageLayout::READ_ONLY_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+        src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+    });
+    list
+}

@@ -1,0 +1,82 @@
+//! Deferred destruction, in one place: resources replaced while recorded
+//! frames may still use them wait here, keyed on the number of frames
+//! recorded when they were retired, and are destroyed (by value, once) when
+//! those frames have completed. (Granite keeps per-frame destroyed-object
+//! lists and kajiya a `defer_release` queue for the same job.)
+use super::{Buffer, Context, Image};
+
+/// A resource waiting for the frames that may use it.
+pub enum Retired {
+    /// A buffer.
+    Buffer(Buffer),
+    /// An image and its view.
+    Image(Image),
+}
+
+impl From<Buffer> for Retired {
+    fn from(b: Buffer) -> Self {
+        Retired::Buffer(b)
+    }
+}
+
+impl From<Image> for Retired {
+    fn from(i: Image) -> Self {
+        Retired::Image(i)
+    }
+}
+
+impl Retired {
+    fn destroy(self, ctx: &Context) {
+        match self {
+            Retired::Buffer(b) => b.destroy(ctx),
+            Retired::Image(i) => i.destroy(ctx),
+        }
+    }
+}
+
+/// Resources retired while frames were in flight, each with the count of
+/// frames recorded before it was retired.
+#[derive(Default)]
+pub struct RetireQueue {
+    pending: Vec<(u64, Retired)>,
+}
+
+impl RetireQueue {
+    /// An empty queue.
+    pub fn new() -> Self {
+        RetireQueue::default()
+    }
+
+    /// Queues `resource`, which frames `0..recorded` may still use.
+    pub fn retire(&mut self, recorded: u64, resource: impl Into<Retired>) {
+        self.pending.push((recorded, resource.into()));
+    }
+
+    /// Destroys what only frames `0..completed` could use (those frames
+    /// have completed on the GPU).
+    pub fn free_completed(&mut self, ctx: &Context, completed: u64) {
+        let (free, keep): (Vec<_>, Vec<_>) = std::mem::take(&mut self.pending)
+            .into_iter()
+            .partition(|(recorded, _)| *recorded <= completed);
+        self.pending = keep;
+        for (_, r) in free {
+            r.destroy(ctx);
+        }
+    }
+
+    /// Destroys everything queued (every frame has completed: the caller
+    /// waited for the device or the queue).
+    pub fn free_all(&mut self, ctx: &Context) {
+        self.free_completed(ctx, u64::MAX);
+    }
+
+    /// Resources waiting.
+    pub fn len(&self) -> usize {
+        self.pending.len()
+    }
+
+    /// Whether nothing waits.
+    pub fn is_empty(&self) -> bool {
+        self.pending.is_empty()
+    }
+}

@@ -58,6 +58,19 @@ impl ContextOptions {
     }
 }
 
+/// What the memory allocator holds ([`Context::memory_usage`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MemoryUsage {
+    /// Live sub-allocations.
+    pub allocations: usize,
+    /// Bytes they hold.
+    pub allocated_bytes: u64,
+    /// Device memory blocks the allocator holds (kept for reuse when empty).
+    pub blocks: usize,
+    /// Bytes of those blocks.
+    pub capacity_bytes: u64,
+}
+
 /// A headless Vulkan 1.3 device and what every pass needs from it.
 pub struct Context {
     /// The loader entry points.
@@ -274,6 +287,21 @@ impl Context {
             .device_name_as_c_str()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|_| "(unnamed)".into())
+    }
+
+    /// The memory allocator's live allocations and the bytes they hold
+    /// (gpu-allocator's report), for leak checks.
+    pub fn memory_usage(&self) -> MemoryUsage {
+        let report = match self.allocator.lock() {
+            Ok(a) => a.generate_report(),
+            Err(poisoned) => poisoned.into_inner().generate_report(),
+        };
+        MemoryUsage {
+            allocations: report.allocations.len(),
+            allocated_bytes: report.total_allocated_bytes,
+            blocks: report.blocks.len(),
+            capacity_bytes: report.total_capacity_bytes,
+        }
     }
 
     /// True when the validation layer is loaded.

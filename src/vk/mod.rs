@@ -13,8 +13,8 @@ pub mod sync;
 pub mod timing;
 
 pub use context::{
-    required_vulkan13_features, Context, ContextOptions, ExternalDevice, Validation, ENV_DEVICE,
-    ENV_PIPELINE_CACHE, ENV_VALIDATION, REQUIRED_DEVICE_EXTENSIONS,
+    required_vulkan13_features, Context, ContextOptions, ExternalDevice, MemoryUsage, Validation,
+    ENV_DEVICE, ENV_PIPELINE_CACHE, ENV_VALIDATION, REQUIRED_DEVICE_EXTENSIONS,
 };
 pub use debug::ValidationLog;
 pub use memory::{aspect_of, full_range, live_objects, Buffer, Image};

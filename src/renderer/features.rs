@@ -4,7 +4,6 @@
 //!
 //! The general pipeline is the same shaders with every feature on and the
 //! light count, light kinds and modes read from uniforms at run time.
-use std::fmt::Write as _;
 
 use ash::vk;
 
@@ -474,154 +473,6 @@ impl Features {
             && ambient_ok
             && specular_ok
     }
-
-    /// A human-readable account: what is in, what was left out and why, and
-    /// the G-buffer layout.
-    pub fn explain(&self) -> String {
-        let mut s = String::new();
-        if !self.specialized {
-            let _ = writeln!(
-                s,
-                "pipeline: general (every feature, decided at run time from uniforms)"
-            );
-        } else {
-            let _ = writeln!(s, "pipeline: specialized for this scene");
-            let n = self.light_kinds.len();
-            let count = |bit: u32| self.light_kinds.iter().filter(|k| *k & bit != 0).count();
-            if self.many.is_some() {
-                let (any, all) = kinds_any_all(&self.light_kinds);
-                let kind = |bit: u32, name: &str| {
-                    if all & bit != 0 {
-                        format!("every light {name} (compiled in)")
-                    } else if any & bit != 0 {
-                        format!("{} {name}, tested per light", count(bit))
-                    } else {
-                        format!("no light {name} (left out)")
-                    }
-                };
-                let _ = writeln!(
-                    s,
-                    "  lights: {n} in a texel buffer (room for {}); {}; {}; {}",
-                    self.many_capacity,
-                    kind(KIND_POSITIONAL, "positional"),
-                    kind(KIND_SPOT, "spot"),
-                    kind(KIND_ATTENUATED, "attenuated")
-                );
-            } else {
-                let _ = writeln!(
-                    s,
-                    "  lights: {n} ({} directional, {} positional, {} spot, {} with attenuation other than 1); \
-                     {} unused light slots left out",
-                    n - count(KIND_POSITIONAL),
-                    count(KIND_POSITIONAL),
-                    count(KIND_SPOT),
-                    count(KIND_ATTENUATED),
-                    MAX_GL_LIGHTS as usize - n
-                );
-            }
-            let onoff = |b: bool| if b { "on" } else { "off" };
-            let _ = writeln!(s, "  local viewer: {}", onoff(self.local_viewer));
-            let _ = writeln!(
-                s,
-                "  two-sided lighting: {} (needs two_side and a face that can show its back)",
-                onoff(self.two_side)
-            );
-            let _ = writeln!(s, "  separate specular: {}", onoff(self.separate_specular));
-            let _ = writeln!(
-                s,
-                "  specular model: {} (compiled in)",
-                match self.specular_model {
-                    SpecularModel::Blinn => "blinn (GL's half vector)",
-                    SpecularModel::Phong => "phong (the notes' reflection vector)",
-                }
-            );
-            let _ = writeln!(
-                s,
-                "  lecture-note extensions: clamped attenuation {}, Warn flaps {}, Warn lights without a cone {}",
-                onoff(self.att_clamp),
-                onoff(self.flaps),
-                onoff(self.coneless)
-            );
-            let _ = writeln!(
-                s,
-                "  fog: {}",
-                self.fog
-                    .map(|f| format!("{:?}, {:?}", f.0, f.1))
-                    .unwrap_or("off".into())
-            );
-            let _ = writeln!(
-                s,
-                "  ambient terms: {}",
-                if self.ambient {
-                    "on"
-                } else {
-                    "left out: no material ambient meets a nonzero scene or light ambient"
-                }
-            );
-            let _ = writeln!(
-                s,
-                "  specular terms: {}",
-                if self.specular {
-                    "on"
-                } else {
-                    "left out: no material specular meets a nonzero light specular"
-                }
-            );
-            let _ = writeln!(
-                s,
-                "  emission: {}",
-                if self.emission {
-                    "on"
-                } else {
-                    "left out: every emission is 0"
-                }
-            );
-        }
-        let _ = writeln!(
-            s,
-            "  light mode: {}",
-            match self.many {
-                None => "GL (8 uniform light slots)".to_string(),
-                Some(Culling::Brute) => "many lights, brute force (every light per pixel, cut off per pixel)".into(),
-                Some(Culling::Tiled) => format!(
-                    "many lights, tiled: a culling pass per {0}x{0} tile, then each pixel loops over its tile's lights",
-                    crate::shader_defs::TILE_SIZE
-                ),
-            }
-        );
-        let _ = writeln!(
-            s,
-            "  texture: {}",
-            if self.texture {
-                "on"
-            } else {
-                "left out: no textured mesh"
-            }
-        );
-        let _ = writeln!(
-            s,
-            "  materials: {}",
-            if self.material_table {
-                "a table indexed per pixel (materials are uniform per mesh)"
-            } else {
-                "per-pixel coefficients in the G-buffer"
-            }
-        );
-        let names: Vec<String> = self
-            .channels()
-            .iter()
-            .map(|c| format!("{} {:?}", c.name(), self.format(*c)))
-            .collect();
-        let _ = writeln!(s, "  encodings and math: {}", self.variant.name());
-        let _ = writeln!(
-            s,
-            "G-buffer: {} attachments ({}) = {} bytes per pixel (the general layout: 112)",
-            names.len(),
-            names.join(", "),
-            self.gbuffer_bytes_per_pixel()
-        );
-        s
-    }
 }
 
 fn format_bytes(f: vk::Format) -> u32 {
@@ -649,7 +500,7 @@ fn light_specular(l: &LightingParams) -> bool {
 }
 
 /// The kind bits some light has (OR) and every light has (AND; 0 without lights).
-fn kinds_any_all(kinds: &[u32]) -> (u32, u32) {
+pub(super) fn kinds_any_all(kinds: &[u32]) -> (u32, u32) {
     let any = kinds.iter().fold(0, |m, k| m | k);
     let all = if kinds.is_empty() {
         0

@@ -13,6 +13,7 @@
 
 pub mod check;
 pub mod cull;
+mod explain;
 pub mod features;
 mod frame;
 pub mod gbuffer;

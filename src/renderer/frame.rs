@@ -1,16 +1,92 @@
-//! The frame's command sequence, in one place: the barriers that start a
-//! frame, the G-buffer pass, the barrier to the compute passes, the culling
-//! pass (tiled mode) and the lighting pass, with optional timestamps around
-//! each pass. Both the blocking render and [`super::Renderer::record`] record
-//! through [`record_frame`].
+//! The frame, in one place: the GPU side of a renderer ([`Passes`]: targets,
+//! G-buffer pass, lighting pass with its culling pass, timestamps), built
+//! before the renderer exists, and the frame's command sequence: the barriers
+//! that start a frame, the G-buffer pass, the barrier to the compute passes,
+//! the culling pass (tiled mode) and the lighting pass, with optional
+//! timestamps around each pass. Both the blocking render and
+//! [`super::Renderer::record`] record through [`record_frame`].
 use ash::vk;
 
+use super::features::Features;
 use super::gbuffer::GBufferPass;
 use super::shade::LightingPass;
 use super::targets::Targets;
+use crate::error::Result;
+use crate::scene::Scene;
 use crate::vk::sync::{transition, ImageTransition};
 use crate::vk::timing::Timestamps;
 use crate::vk::Context;
+
+/// The GPU side of a renderer, built before the renderer exists.
+pub(super) struct Passes {
+    pub targets: Targets,
+    pub gbuffer: GBufferPass,
+    pub shade: LightingPass,
+    pub timestamps: Option<Timestamps>,
+}
+
+impl Passes {
+    /// Builds the targets and passes for `scene` at `extent`; a failure
+    /// destroys what was built.
+    pub fn new(
+        ctx: &Context,
+        scene: &Scene,
+        features: &Features,
+        extent: vk::Extent2D,
+        frames: usize,
+    ) -> Result<Self> {
+        let targets = Targets::new(ctx, extent, features)?;
+        let gbuffer = match GBufferPass::new(ctx, scene, features, frames) {
+            Ok(g) => g,
+            Err(e) => {
+                targets.destroy(ctx);
+                return Err(e);
+            }
+        };
+        let table = if features.material_table {
+            super::gbuffer::material_pairs(scene)
+        } else {
+            Vec::new()
+        };
+        let shade = LightingPass::with_frames(ctx, features, &table, frames).and_then(|mut s| {
+            let bound = s.bind_targets(&targets);
+            let stamps = bound.and_then(|()| Timestamps::new(ctx, 3));
+            match stamps {
+                Ok(t) => Ok((s, t)),
+                Err(e) => {
+                    // SAFETY: nothing was submitted with the new pass.
+                    unsafe { s.destroy(ctx) };
+                    Err(e)
+                }
+            }
+        });
+        match shade {
+            Ok((shade, timestamps)) => Ok(Passes {
+                targets,
+                gbuffer,
+                shade,
+                timestamps,
+            }),
+            Err(e) => {
+                gbuffer.destroy(ctx);
+                targets.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    /// Destroys everything, in reverse order of creation (every frame has
+    /// completed).
+    pub fn destroy(self, ctx: &Context) {
+        if let Some(t) = self.timestamps {
+            t.destroy(ctx);
+        }
+        // SAFETY: the owner waited for the device.
+        unsafe { self.shade.destroy(ctx) };
+        self.gbuffer.destroy(ctx);
+        self.targets.destroy(ctx);
+    }
+}
 
 /// Records one frame of frame slot `slot` into `cmd`. With `stamps`, the
 /// query pool is reset and each pass is timed (the culling span is written

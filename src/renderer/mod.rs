@@ -39,11 +39,10 @@ pub use host::shade_gbuffer;
 use crate::error::{Error, Result};
 use crate::lighting::{LightingParams, ManyLights, Material};
 use crate::scene::{Camera, ColorMaterial, Scene};
-use crate::vk::timing::Timestamps;
 use crate::vk::{Buffer, Context, RetireQueue};
 use features::{Features, Variant};
-use gbuffer::GBufferPass;
-use shade::{LightingPass, ShadeInputs};
+use frame::Passes;
+use shade::ShadeInputs;
 use targets::Targets;
 
 /// GPU time of each pass (timestamp queries) and the frame's wall time.
@@ -110,77 +109,6 @@ struct SceneState {
     /// Front and back of each material, with a material table (for
     /// [`GBufferData::table`]); empty without.
     material_faces: Vec<(Material, Material)>,
-}
-
-/// The GPU side of a renderer, built before the renderer exists.
-struct Passes {
-    targets: Targets,
-    gbuffer: GBufferPass,
-    shade: LightingPass,
-    timestamps: Option<Timestamps>,
-}
-
-impl Passes {
-    /// Builds the targets and passes for `scene` at `extent`; a failure
-    /// destroys what was built.
-    fn new(
-        ctx: &Context,
-        scene: &Scene,
-        features: &Features,
-        extent: vk::Extent2D,
-        frames: usize,
-    ) -> Result<Self> {
-        let targets = Targets::new(ctx, extent, features)?;
-        let gbuffer = match GBufferPass::new(ctx, scene, features, frames) {
-            Ok(g) => g,
-            Err(e) => {
-                targets.destroy(ctx);
-                return Err(e);
-            }
-        };
-        let table = if features.material_table {
-            gbuffer::material_pairs(scene)
-        } else {
-            Vec::new()
-        };
-        let shade = LightingPass::with_frames(ctx, features, &table, frames).and_then(|mut s| {
-            let bound = s.bind_targets(&targets);
-            let stamps = bound.and_then(|()| Timestamps::new(ctx, 3));
-            match stamps {
-                Ok(t) => Ok((s, t)),
-                Err(e) => {
-                    // SAFETY: nothing was submitted with the new pass.
-                    unsafe { s.destroy(ctx) };
-                    Err(e)
-                }
-            }
-        });
-        match shade {
-            Ok((shade, timestamps)) => Ok(Passes {
-                targets,
-                gbuffer,
-                shade,
-                timestamps,
-            }),
-            Err(e) => {
-                gbuffer.destroy(ctx);
-                targets.destroy(ctx);
-                Err(e)
-            }
-        }
-    }
-
-    /// Destroys everything, in reverse order of creation (every frame has
-    /// completed).
-    fn destroy(self, ctx: &Context) {
-        if let Some(t) = self.timestamps {
-            t.destroy(ctx);
-        }
-        // SAFETY: the owner waited for the device.
-        unsafe { self.shade.destroy(ctx) };
-        self.gbuffer.destroy(ctx);
-        self.targets.destroy(ctx);
-    }
 }
 
 /// Renders one scene: uploads its geometry once, then renders frames.

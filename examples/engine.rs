@@ -358,10 +358,6 @@ pub fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<
         LightingPass::new(ctx, &Features::general(), &[]).map_err(|e| e.to_string())?;
     let views: Vec<vk::ImageView> = gbuffer.iter().map(|i| i.view).collect();
     let extent = vk::Extent2D { width, height };
-    // SAFETY: the views are the engine's, of sampled (G-buffer) and storage
-    // (output) images in the exact layout's formats; they are destroyed
-    // below, after the frame completed and the pass was destroyed.
-    unsafe { lighting.bind_views(&views, None, output.view) }.map_err(|e| e.to_string())?;
     let inputs = ShadeInputs {
         params: &params,
         epsilon: 0.0,
@@ -370,14 +366,22 @@ pub fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<
     };
     // Where the pass puts what it replaces (nothing in GL mode).
     let mut retired = RetireQueue::new();
-    // SAFETY: no frame was recorded with the pass yet; the views are alive.
-    unsafe { lighting.update(ctx, 0, &inputs, &mut retired, 0) }.map_err(|e| e.to_string())?;
     let planes = 8u64;
     let plane_bytes = width as u64 * height as u64 * 16;
     // SAFETY: valid device and create infos; the objects are destroyed below.
     // A closure, so that the lighting pass and the images are destroyed on
     // every path.
     let result = (|| unsafe {
+        // The views are the engine's, of sampled (G-buffer) and storage
+        // (output) images in the exact layout's formats; they are destroyed
+        // below, after the frame completed and the pass was destroyed. No
+        // frame was recorded with the pass yet when it is updated.
+        lighting
+            .bind_views(&views, None, output.view)
+            .map_err(|e| e.to_string())?;
+        lighting
+            .update(ctx, 0, &inputs, &mut retired, 0)
+            .map_err(|e| e.to_string())?;
         let module = d
             .create_shader_module(
                 &vk::ShaderModuleCreateInfo::default().code(spirv.as_binary()),

@@ -285,6 +285,8 @@ impl<'a> Prim<'a> {
     }
 }
 
+/// The (vertex, triangle-list index) counts a primitive declares, from the
+/// accessor counts alone (nothing is read): strips and fans count 3 (k − 2)
 /// indices, and without NORMAL every index gets its own vertex (flat normals).
 pub(crate) fn declared_size(prim: &gltf::Primitive) -> (usize, usize) {
     let n = prim.get(&Semantic::Positions).map_or(0, |a| a.count());

@@ -3,7 +3,7 @@
 //! many-light scene.
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context as _, Result};
+use anyhow::{bail, Context as _, Result};
 use deferlight::lighting::Culling;
 use deferlight::scene::{self, LoadOverrides};
 
@@ -70,6 +70,13 @@ pub fn run(args: BenchArgs) -> Result<()> {
         for path in &args.scenes {
             let scene = scene::load_with(path, &overrides)?;
             if scene.many_lights.is_some() {
+                if args.scenes.len() > 1 {
+                    bail!(
+                        "{} is a many-light scene, whose light-count sweep runs alone: \
+                         pass it without other scenes",
+                        path.display()
+                    );
+                }
                 return light_sweep(&args, path, scene);
             }
             loaded.push((path.clone(), scene));

@@ -136,18 +136,22 @@ const DEFAULT_SCENE: [(&str, &[u8]); 4] = [
 /// How the default scene is named in the output.
 const DEFAULT_SCENE_NAME: &str = "assets/default.json (built in)";
 
-/// Loads the built-in default scene.
+/// Loads the built-in default scene from a private temporary folder (created
+/// afresh, never reused, removed when the load is done).
 fn load_default(overrides: &LoadOverrides) -> Result<Scene> {
-    let dir = std::env::temp_dir().join(format!("deferlight-default-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let written: Result<()> = DEFAULT_SCENE.iter().try_for_each(|(name, bytes)| {
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))
-    });
-    let scene = written.and_then(|()| Ok(scene::load_with(&dir.join("default.json"), overrides)?));
-    // The scene holds everything it read; the folder is not needed after.
-    let _ = std::fs::remove_dir_all(&dir);
-    scene
+    let dir = tempfile::Builder::new()
+        .prefix("deferlight-default-")
+        .tempdir()
+        .context("creating a temporary folder for the built-in default scene")?;
+    for (name, bytes) in DEFAULT_SCENE {
+        let p = dir.path().join(name);
+        std::fs::write(&p, bytes).with_context(|| format!("writing {}", p.display()))?;
+    }
+    // The scene holds everything it read; the folder goes with `dir`.
+    Ok(scene::load_with(
+        &dir.path().join("default.json"),
+        overrides,
+    )?)
 }
 
 /// The scene the arguments name (or the default scene) and its name for the output.

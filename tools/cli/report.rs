@@ -9,7 +9,8 @@ use crate::common::{bench_scenes, check_runs, context, scene_name, shipped};
 
 #[derive(clap::Args)]
 pub struct ReportArgs {
-    /// Scene files (default: assets/default.json and assets/bench/*.json).
+    /// Scene files (default: assets/default.json and the GL-mode scenes of
+    /// assets/bench; many-light scenes have their own sweep, `bench`).
     pub scenes: Vec<PathBuf>,
     /// Width (default 1920).
     #[arg(long, default_value_t = 1920)]

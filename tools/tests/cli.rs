@@ -375,9 +375,11 @@ fn light_count_sweep_writes_csv_and_plot() {
     assert!(img.width() > 100);
 }
 
-/// An installed binary has no source tree: a copy of the binary, run from an
-/// empty folder, renders the built-in default scene, pixel for pixel what
-/// `assets/default.json` renders.
+/// An installed binary may have no source tree: a copy of the binary, run
+/// from an empty folder, renders the built-in default scene (the output says
+/// so), pixel for pixel what `assets/default.json` renders. (The source tree
+/// is still there during the test; that the binary does not read it is by
+/// construction: the scene's files are `include_bytes!`.)
 #[test]
 fn binary_renders_the_default_scene_from_an_empty_directory() {
     if !have_gpu() {
@@ -473,7 +475,7 @@ fn report_without_scenes_runs_the_shipped_gl_scenes() {
     );
 }
 
-/// `bench --runs 3` runs (with a warning); `--runs 0` is refused.
+/// `bench --runs 3` runs, with a warning.
 #[test]
 fn bench_accepts_a_few_runs_with_a_warning() {
     if !have_gpu() {
@@ -489,9 +491,30 @@ fn bench_accepts_a_few_runs_with_a_warning() {
     assert!(o.status.success(), "bench --runs 3 failed:\n{t}");
     assert!(t.contains("warning: 3 timed run(s)"), "{t}");
     assert!(t.contains("one_directional"), "{t}");
+}
+
+/// Refused before any GPU work: no timed run, and a many-light sweep mixed
+/// with other scenes (it would drop them).
+#[test]
+fn bench_refuses_zero_runs_and_mixed_sweeps() {
     let o = deferlight(
-        &[&["bench", scene, "--runs", "0"][..], &size[..]].concat(),
+        &["bench", "assets/bench/one_directional.json", "--runs", "0"],
         &[],
     );
     assert_clean_failure(&o, &["--runs must be at least 1"]);
+    let o = deferlight(
+        &[
+            "bench",
+            "assets/bench/one_directional.json",
+            "assets/bench/many_lights.json",
+        ],
+        &[],
+    );
+    assert_clean_failure(
+        &o,
+        &[
+            "many_lights.json is a many-light scene",
+            "without other scenes",
+        ],
+    );
 }

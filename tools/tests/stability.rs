@@ -39,7 +39,7 @@ macro_rules! cases {
         fn every_catalogue_case_has_a_test() {
             let tested = [$($name),*];
             let all: Vec<&str> = catalogue().iter().map(|c| c.name).collect();
-            assert_eq!(all, tested, "tests/stability.rs must list every case, in catalogue order");
+            assert_eq!(all, tested, "tools/tests/stability.rs must list every case, in catalogue order");
         }
     };
 }

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 /// A JSON array of numbers; its length is checked by validation.
-type Numbers = Vec<f64>;
+use super::Numbers;
 
 /// One `lights[i]` entry.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

@@ -471,7 +471,8 @@ fn error(file: &Path, path: String, inner: serde_json::Error) -> Error {
 }
 
 /// serde's message with its backtick quotes as JSON writes the value: names
-/// and strings in double quotes, numbers bare; "f64" said as "a number".
+/// and strings in double quotes, numbers bare; Rust type names (f64, bool,
+/// struct ...) said as JSON kinds.
 fn json_quotes(msg: &str) -> String {
     let mut out = String::new();
     for (i, part) in msg.split('`').enumerate() {
@@ -484,5 +485,12 @@ fn json_quotes(msg: &str) -> String {
             out.push_str(part);
         }
     }
-    out.replace("expected f64", "expected a number")
+    // Say what the file must hold in JSON's words, not Rust's.
+    let out = out
+        .replace("expected f64", "expected a number")
+        .replace("expected a boolean", "expected true or false");
+    match out.find("expected struct ") {
+        Some(i) => format!("{}expected an object", &out[..i]),
+        None => out,
+    }
 }

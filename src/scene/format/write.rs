@@ -41,6 +41,12 @@ impl Formatter for F32Numbers {
 /// Integers exactly (no "-0"); other numbers as the shortest text that reads
 /// back as the same f32.
 fn number(x: f64) -> String {
+    // The format's numbers are finite float32 values; anything else would
+    // come out as text that is not JSON (`inf`) or does not read back.
+    assert!(
+        x.is_finite() && (x as f32).is_finite(),
+        "scene-file number {x} is not a finite float32"
+    );
     if x == x.trunc() && x.abs() < 9_007_199_254_740_992.0 {
         return format!("{}", x as i64);
     }

@@ -1,12 +1,16 @@
 //! `deferlight`: render a scene file headlessly with the deferred pipeline,
 //! and run the measurement lab (stability catalogue, benchmarks, report).
-//! One file per subcommand: [`render`], [`stability`], [`bench`], [`report`];
+//! One file per subcommand: [`render`], [`stability`], [`bench`](mod@bench), [`report`];
 //! [`common`] holds what they share.
 //!
 //! ```text
 //! deferlight render [SCENE.json | MODEL.gltf] [-o out.png|out.exr] ...
 //! deferlight stability | bench | report ...
 //! ```
+// The argument structs' doc comments are clap's --help text, written for a
+// terminal (`<output>.gbuffer.<attachment>.exr`), not as rustdoc HTML.
+#![allow(rustdoc::invalid_html_tags)]
+
 mod bench;
 mod common;
 mod render;

@@ -8,7 +8,7 @@
 //!   variant, with CPU peers, tables and plots (`deferlight report`).
 //! - [`stability`]: the catalogue of extreme inputs against the float64
 //!   reference (`deferlight stability`).
-//! - [`bench`]: the specialization benchmark (`deferlight bench`).
+//! - [`bench`](mod@bench): the specialization benchmark (`deferlight bench`).
 //! - [`sweep`]: the many-light light-count sweep (`deferlight bench
 //!   MANY_LIGHT_SCENE`).
 //! - [`labels`]: text labels at world points on figures (`render --labels`).

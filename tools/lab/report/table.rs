@@ -133,7 +133,7 @@ pub fn markdown(rows: &[Row]) -> String {
     s
 }
 
-/// CSV header; one line per row follows in [`csv`].
+/// CSV header; one line per row follows in [`csv`](fn@csv).
 pub const CSV_HEADER: [&str; 22] = [
     "scene",
     "variant",

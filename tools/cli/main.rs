@@ -53,7 +53,25 @@ fn main() {
         Command::Report(args) => report::run(args),
     };
     if let Err(e) = result {
-        eprintln!("deferlight: error: {e:#}");
+        eprintln!("deferlight: error: {}", describe(&e));
         std::process::exit(1);
     }
+}
+
+/// The error and its causes on one line, each said once: the library's
+/// errors already end with their cause's text (`path: No such file ...`),
+/// which `{:#}` would repeat.
+fn describe(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.ends_with(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }

@@ -228,6 +228,9 @@ fn missing_scene_file_names_the_file() {
         &[],
     );
     assert_clean_failure(&o, &["no/such/scene.json"]);
+    // The reason is said once, not once per level of the error chain.
+    let t = text(&o);
+    assert_eq!(t.matches("No such file or directory").count(), 1, "{t}");
 }
 
 #[test]

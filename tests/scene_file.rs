@@ -877,4 +877,10 @@ fn a_key_given_twice_is_an_error() {
         r#"{"gltf": @quad, "materials": {"Floor": {}, "Floor": {"shininess": 1}}}"#,
         "materials.Floor",
     );
+    // The whole name, quotes and all (JSON \" in the file).
+    bad(
+        "dup_material_quoted",
+        r#"{"gltf": @quad, "materials": {"a\"b": {}, "a\"b": {}}}"#,
+        "materials.a\"b",
+    );
 }

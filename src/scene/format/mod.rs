@@ -438,15 +438,17 @@ pub fn parse(text: &str, file: &Path) -> Result<SceneDoc> {
 
 /// An [`Error::Scene`] for a serde error at JSON path `path`.
 fn error(file: &Path, path: String, inner: serde_json::Error) -> Error {
-    let mut msg = json_quotes(&inner.to_string());
-    if let Some(i) = msg.find(" at line ") {
-        msg.truncate(i);
+    let mut raw = inner.to_string();
+    if let Some(i) = raw.find(" at line ") {
+        raw.truncate(i);
     }
+    let msg = json_quotes(&raw);
     let mut field = if path == "." { String::new() } else { path };
-    // A key given twice is reported at its object: name the key itself.
-    if let Some(k) = msg
-        .strip_prefix("duplicate field \"")
-        .and_then(|rest| rest.split('"').next())
+    // A key given twice is reported at its object: name the key itself,
+    // whole, from between serde's outer backticks (a key may hold quotes).
+    if let Some(k) = raw
+        .strip_prefix("duplicate field `")
+        .and_then(|rest| rest.strip_suffix('`'))
     {
         field = if field.is_empty() {
             k.to_string()

@@ -155,6 +155,19 @@ fn wrong_types_name_the_field() {
         r#"{"gltf": @quad, "fog": {"mode": "cubic"}}"#,
         "fog.mode",
     );
+    // A name that reads as a number is still quoted as the string it is.
+    let msg = bad(
+        "wrong_fog_mode_inf",
+        r#"{"gltf": @quad, "fog": {"mode": "inf"}}"#,
+        "fog.mode",
+    );
+    assert!(msg.contains("unknown variant \"inf\""), "{msg}");
+    let msg = bad(
+        "wrong_type_number",
+        r#"{"gltf": @quad, "light_model": {"two_side": 1}}"#,
+        "light_model.two_side",
+    );
+    assert!(msg.contains("integer 1,"), "{msg}");
     bad(
         "wrong_space",
         r#"{"gltf": @quad, "lights": [{"space": "object"}]}"#,

@@ -478,8 +478,11 @@ fn error(file: &Path, path: String, inner: serde_json::Error) -> Error {
 fn json_quotes(msg: &str) -> String {
     let mut out = String::new();
     for (i, part) in msg.split('`').enumerate() {
+        // serde quotes numbers only after naming their kind ("integer `5`",
+        // "floating point `1.5`"); names such as a variant `inf` stay strings.
+        let number = out.ends_with("integer ") || out.ends_with("floating point ");
         let quoted = i % 2 == 1;
-        if quoted && part.parse::<f64>().is_err() {
+        if quoted && !number {
             out.push('"');
             out.push_str(part);
             out.push('"');

@@ -691,7 +691,8 @@ pub fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<
             },
         })
     })();
-    retired.free_all(ctx);
+    // SAFETY: the frame completed (or was never submitted).
+    unsafe { retired.free_all(ctx) };
     // SAFETY: the frame completed (or was never submitted).
     unsafe { lighting.destroy(ctx) };
     // SAFETY: the frame completed; nothing uses the images any more.

@@ -84,11 +84,11 @@ impl CullPass {
         retire: &mut RetireQueue,
         recorded: u64,
     ) -> Result<()> {
-        self.lights = lights;
-        self.extent = extent;
         let (words, summary) = tile_words(lights);
         let bytes = tile_count(extent) * (words + summary) as u64 * 4;
         if self.tiles.as_ref().is_some_and(|t| t.size >= bytes) {
+            self.lights = lights;
+            self.extent = extent;
             return Ok(());
         }
         let max = ctx.properties.limits.max_storage_buffer_range as u64;
@@ -114,6 +114,10 @@ impl CullPass {
         if let Some(old) = self.tiles.replace(tiles) {
             retire.retire(recorded, old);
         }
+        // Only now: a refused or failed grow keeps the layout that matches
+        // the buffer (tile_light_counts reads it).
+        self.lights = lights;
+        self.extent = extent;
         self.stale.fill(true);
         Ok(())
     }

@@ -373,7 +373,8 @@ impl<'a> Renderer<'a> {
             })?;
         }
         // Blocking frames have completed; recorded ones too, after the wait.
-        self.retired.free_all(ctx);
+        // SAFETY: no frame that may use a retired resource is pending.
+        unsafe { self.retired.free_all(ctx) };
         self.update_passes(0)?;
         let p = &*self.passes;
         let targets = &p.targets;
@@ -397,7 +398,9 @@ impl<'a> Renderer<'a> {
             Ok(())
         })?;
         // The frame has completed: what it replaced is unused.
-        self.retired.free_all(ctx);
+        // SAFETY: this blocking frame waited; earlier ones were waited for
+        // before it was recorded.
+        unsafe { self.retired.free_all(ctx) };
         let mut t = PassTimings::default();
         if let Some(ts) = &self.passes.timestamps {
             let spans = ts.read_spans(ctx)?;
@@ -432,7 +435,8 @@ impl<'a> Renderer<'a> {
     /// - `cmd` is a primary command buffer of this renderer's device, in the
     ///   recording state, outside a render pass, and is submitted to the
     ///   context's queue (or one ordered with it) before the next `record`
-    ///   or blocking render.
+    ///   or blocking render, and submitted once: later frames may free what
+    ///   it uses once it has completed.
     /// - The previous frame recorded with `inputs.slot` has completed on the
     ///   GPU (the caller waited for its fence or timeline value): its
     ///   uniform buffers and descriptor set are rewritten now.
@@ -452,7 +456,9 @@ impl<'a> Renderer<'a> {
         // previous frame, and slots go round-robin): what was retired before
         // frame `done` was recorded is unused.
         let done = self.recorded.saturating_sub(self.frames as u64 - 1);
-        self.retired.free_completed(ctx, done);
+        // SAFETY: frames 0..done have completed, as this function's contract
+        // (the slot's previous frame completed) and round-robin slots imply.
+        unsafe { self.retired.free_completed(ctx, done) };
         let slot = inputs.slot;
         self.update_passes(slot)?;
         let p = &*self.passes;
@@ -528,7 +534,8 @@ impl Drop for Renderer<'_> {
         unsafe {
             let _ = self.ctx.device.device_wait_idle();
         }
-        self.retired.free_all(self.ctx);
+        // SAFETY: the device is idle.
+        unsafe { self.retired.free_all(self.ctx) };
         // SAFETY: `passes` is taken once, here, and not used afterwards.
         let passes = unsafe { ManuallyDrop::take(&mut self.passes) };
         passes.destroy(self.ctx);

@@ -66,12 +66,18 @@ fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>
         log,
     };
     // The crate compiles only the shaders it embeds (SOURCES).
-    let text = source(file).unwrap_or_else(|| panic!("glsl/{file} is not embedded"));
+    // `compile` is public: a name the caller got wrong is an error, not a panic.
+    let text = source(file)
+        .ok_or_else(|| Error::Request(format!("glsl/{file} is not one of the crate's shaders")))?;
     let kind = match file.rsplit('.').next() {
         Some("vert") => shaderc::ShaderKind::Vertex,
         Some("frag") => shaderc::ShaderKind::Fragment,
         Some("comp") => shaderc::ShaderKind::Compute,
-        _ => panic!("glsl/{file} is not a shader stage"),
+        _ => {
+            return Err(Error::Request(format!(
+                "glsl/{file} is not a shader stage (.vert, .frag, .comp)"
+            )))
+        }
     };
     let compiler = shaderc::Compiler::new().map_err(|e| fail(e.to_string()))?;
     let mut options = shaderc::CompileOptions::new().map_err(|e| fail(e.to_string()))?;

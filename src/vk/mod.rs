@@ -5,9 +5,11 @@
 
 mod context;
 mod debug;
-pub mod descriptors;
+// Crate-internal: their preconditions (sets not in use, layouts alive) are
+// kept by the passes that call them.
+pub(crate) mod descriptors;
 mod memory;
-pub mod pipeline;
+pub(crate) mod pipeline;
 pub mod retire;
 pub mod sync;
 pub mod timing;

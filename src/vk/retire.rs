@@ -36,9 +36,23 @@ impl Retired {
 
 /// Resources retired while frames were in flight, each with the count of
 /// frames recorded before it was retired.
+///
+/// Dropping a queue that still holds resources would leak them (it has no
+/// device to destroy them with): empty it with [`RetireQueue::free_all`]
+/// first. A debug build panics on such a drop.
 #[derive(Default)]
 pub struct RetireQueue {
     pending: Vec<(u64, Retired)>,
+}
+
+impl Drop for RetireQueue {
+    fn drop(&mut self) {
+        debug_assert!(
+            self.pending.is_empty() || std::thread::panicking(),
+            "a RetireQueue dropped with {} resource(s) still queued: call free_all first",
+            self.pending.len()
+        );
+    }
 }
 
 impl RetireQueue {
@@ -52,9 +66,13 @@ impl RetireQueue {
         self.pending.push((recorded, resource.into()));
     }
 
-    /// Destroys what only frames `0..completed` could use (those frames
-    /// have completed on the GPU).
-    pub fn free_completed(&mut self, ctx: &Context, completed: u64) {
+    /// Destroys what only frames `0..completed` could use.
+    ///
+    /// # Safety
+    /// Frames `0..completed` (counted as the `recorded` values given to
+    /// [`RetireQueue::retire`]) have completed on the GPU, and nothing else
+    /// still uses the resources queued with those counts.
+    pub unsafe fn free_completed(&mut self, ctx: &Context, completed: u64) {
         let (free, keep): (Vec<_>, Vec<_>) = std::mem::take(&mut self.pending)
             .into_iter()
             .partition(|(recorded, _)| *recorded <= completed);
@@ -64,10 +82,14 @@ impl RetireQueue {
         }
     }
 
-    /// Destroys everything queued (every frame has completed: the caller
+    /// Destroys everything queued.
+    ///
+    /// # Safety
+    /// Every frame that may use a queued resource has completed (the caller
     /// waited for the device or the queue).
-    pub fn free_all(&mut self, ctx: &Context) {
-        self.free_completed(ctx, u64::MAX);
+    pub unsafe fn free_all(&mut self, ctx: &Context) {
+        // SAFETY: every frame has completed, as this function's contract says.
+        unsafe { self.free_completed(ctx, u64::MAX) };
     }
 
     /// Resources waiting.

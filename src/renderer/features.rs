@@ -381,9 +381,9 @@ impl Features {
         let mode = super::pack::light_mode_code(self.many);
         set("MANY_LIGHTS", mode.to_string());
         if self.many.is_some() {
-            let words = self.many_capacity.div_ceil(32);
+            let (words, summary) = super::pack::tile_words(self.many_capacity);
             set("MANY_MASK_WORDS", format!("{words}u"));
-            set("MANY_SUMMARY_WORDS", format!("{}u", words.div_ceil(32)));
+            set("MANY_SUMMARY_WORDS", format!("{summary}u"));
             let quad = self.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD;
             set("MANY_QUAD", (quad as u32).to_string());
         }

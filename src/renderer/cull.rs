@@ -13,7 +13,7 @@ use super::pack::tile_words;
 use crate::error::{Error, Result};
 use crate::shader_defs::{BINDING_SHADE_TILES, CULL_BOX_WORDS, TILE_SIZE};
 use crate::vk::pipeline::compute_pipeline;
-use crate::vk::sync::memory_barrier;
+use crate::vk::sync::{copies_to_host, memory_barrier};
 use crate::vk::{descriptors, Buffer, Context, RetireQueue};
 
 /// The tile masks of the last frame (see [`CullPass::tile_masks`]).
@@ -270,15 +270,7 @@ pub fn tile_light_counts(ctx: &Context, masks: &TileMasks) -> Result<Vec<u32>> {
             ctx.device
                 .cmd_copy_buffer(cmd, masks.buffer.raw, readback.raw, &[region])
         };
-        memory_barrier(
-            ctx,
-            cmd,
-            (
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_WRITE,
-            ),
-            (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
-        );
+        copies_to_host(ctx, cmd);
         Ok(())
     });
     let result = copied.and_then(|_| readback.read()).map(|bytes| {

@@ -9,7 +9,7 @@ use super::shade::{LightingPass, ShadeInputs};
 use super::targets::Targets;
 use crate::error::{Error, Result};
 use crate::lighting::LightingParams;
-use crate::vk::sync::{memory_barrier, transition, ImageTransition};
+use crate::vk::sync::{copies_to_host, transition, ImageTransition};
 use crate::vk::{Buffer, Context, Image, RetireQueue};
 
 /// Records copies of `images` (RGBA32F; each with the layout it is in and
@@ -52,15 +52,7 @@ pub fn record_readback(
             )
         };
     }
-    memory_barrier(
-        ctx,
-        cmd,
-        (
-            vk::PipelineStageFlags2::COPY,
-            vk::AccessFlags2::TRANSFER_WRITE,
-        ),
-        (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
-    );
+    copies_to_host(ctx, cmd);
 }
 
 /// Splits a read-back buffer into `count` RGBA32F planes of `extent`.

@@ -63,3 +63,17 @@ pub fn memory_barrier(
     // SAFETY: `cmd` is recording.
     unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &dep) };
 }
+
+/// Copies recorded before become visible to host reads after the fence: the
+/// last command of every read-back.
+pub fn copies_to_host(ctx: &Context, cmd: vk::CommandBuffer) {
+    memory_barrier(
+        ctx,
+        cmd,
+        (
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        ),
+        (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+    );
+}

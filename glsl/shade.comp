@@ -1,6 +1,7 @@
 #version 460
 // Lighting pass: one invocation per pixel; reads the G-buffer, writes the lit
-// color (RGBA32F). Background pixels get the background color. The G-buffer
+// color (RGBA32F, or RGBA8 where 8 bits per channel are all the output needs:
+// OUTPUT_UNORM8). Background pixels get the background color. The G-buffer
 // layout and, in specialized variants, the features are compile-time defines
 // (src/renderer/features.rs). MANY_LIGHTS selects GL mode (MANY_LIGHTS_GL),
 // many lights by brute force (MANY_LIGHTS_BRUTE) or tiled, after cull.comp
@@ -17,7 +18,11 @@ layout(local_size_x = SHADE_GROUP_X, local_size_y = SHADE_GROUP_Y) in;
 #endif
 
 #include "include/gbuffer_read.glsl"
+#if OUTPUT_UNORM8
+layout(set = 0, binding = BINDING_SHADE_OUTPUT, rgba8) writeonly uniform image2D result;
+#else
 layout(set = 0, binding = BINDING_SHADE_OUTPUT, rgba32f) writeonly uniform image2D result;
+#endif
 
 #include "include/lighting.glsl"
 #if MATERIAL_TABLE
@@ -110,6 +115,15 @@ vec4 light_surface_tiled(Surface s) {
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
+#if SHADE_FLOOR != 0
+    // Measurement floors (benchmarks): the same grid with an empty body (1)
+    // or storing only the background (2).
+    if (px.x >= int(g.fog_mode.z) || px.y >= int(g.fog_mode.w)) return;
+#if SHADE_FLOOR == 2
+    imageStore(result, px, g.background);
+#endif
+    return;
+#endif
 #if MANY_LIGHTS == MANY_LIGHTS_TILED
     load_tile_lists();
 #endif

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use deferlight::renderer::features::{Channel, Features};
 use deferlight::renderer::{PipelineKind, RenderOptions, Renderer};
-use deferlight::scene::{self, LoadOverrides, Scene};
+use deferlight::scene::{self, Scene};
 
 const TOLERANCE: f64 = 1e-6;
 
@@ -18,40 +18,7 @@ fn root() -> PathBuf {
 }
 
 fn scenes() -> Vec<(String, Scene)> {
-    let mut out = Vec::new();
-    let dir = root().join("assets/tests");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .collect();
-    files.sort();
-    for f in files {
-        out.push((
-            f.file_name().unwrap().to_string_lossy().into_owned(),
-            scene::load(&f).expect("test scene"),
-        ));
-    }
-    let small = LoadOverrides {
-        width: Some(192),
-        height: Some(108),
-    };
-    out.push((
-        "default.json".into(),
-        scene::load_with(&root().join("assets/default.json"), &small).unwrap(),
-    ));
-    let shared = common::shared_dir().join("gltf-samples");
-    for sample in [
-        "Box/Box.gltf",
-        "BoxVertexColors/BoxVertexColors.gltf",
-        "TextureCoordinateTest/TextureCoordinateTest.gltf",
-        "LightsSpot/LightsSpot.gltf",
-        "OrientationTest/OrientationTest.gltf",
-    ] {
-        let s = scene::from_gltf(&shared.join(sample), [96, 72]).unwrap_or_else(|e| panic!("{e}"));
-        out.push((sample.into(), s));
-    }
-    out
+    common::small_scene_set()
 }
 
 fn render(ctx: &deferlight::vk::Context, scene: &Scene, kind: PipelineKind) -> Vec<[f32; 4]> {

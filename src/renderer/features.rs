@@ -70,6 +70,64 @@ impl Channel {
 
 pub use crate::variant::{MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant};
 
+/// What the lighting pass writes: the float32 color (for EXR, the float64
+/// comparison and engines that read the image), or the 8 bits per channel a
+/// PNG holds, rounded by the device when it stores the color (Vulkan's
+/// float-to-unorm conversion: clamp to [0, 1], scale by 255, round to one of
+/// the two nearest integers; lavapipe rounds to nearest, as [`super::output::to_u8`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum OutputPrecision {
+    /// `R32G32B32A32_SFLOAT`: exactly what the lighting computed.
+    #[default]
+    Float32,
+    /// `R8G8B8A8_UNORM`: what an 8-bit framebuffer holds (4 bytes per pixel
+    /// stored and read back instead of 16).
+    Unorm8,
+}
+
+impl OutputPrecision {
+    /// The output image's format.
+    pub fn format(self) -> vk::Format {
+        match self {
+            OutputPrecision::Float32 => vk::Format::R32G32B32A32_SFLOAT,
+            OutputPrecision::Unorm8 => vk::Format::R8G8B8A8_UNORM,
+        }
+    }
+
+    /// Bytes per pixel of the output image.
+    pub fn bytes_per_pixel(self) -> u32 {
+        match self {
+            OutputPrecision::Float32 => 16,
+            OutputPrecision::Unorm8 => 4,
+        }
+    }
+}
+
+/// A measurement floor: the same passes over the same grid and geometry with
+/// the work taken out, for benchmarks that put each pass beside what it
+/// cannot go below. A renderer built with a floor renders no image: its
+/// lighting pass does the floor's body, and its G-buffer pass draws depth
+/// only (no fragment shader, no color attachment; the G-buffer images are
+/// left undefined).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Floor {
+    /// The lighting dispatch with an empty body (bounds test and return).
+    Empty,
+    /// The lighting dispatch storing only the background color at every pixel.
+    Store,
+}
+
+impl Floor {
+    /// The `SHADE_FLOOR` code of the lighting shader (0: the real pass).
+    fn code(floor: Option<Floor>) -> u32 {
+        match floor {
+            None => 0,
+            Some(Floor::Empty) => 1,
+            Some(Floor::Store) => 2,
+        }
+    }
+}
+
 /// Every channel, in attachment order: the exact, general layout.
 pub const ALL_CHANNELS: [Channel; 7] = [
     Channel::Position,
@@ -131,6 +189,10 @@ pub struct Features {
     /// Many-light mode: the most lights the compiled pass holds (the tiled
     /// pass sizes its shared-memory mask by it).
     pub many_capacity: u32,
+    /// The output image's format.
+    pub output: OutputPrecision,
+    /// A measurement floor instead of the real passes (benchmarks only).
+    pub floor: Option<Floor>,
 }
 
 impl Features {
@@ -158,6 +220,8 @@ impl Features {
             specular_model: SpecularModel::Blinn,
             many: None,
             many_capacity: 0,
+            output: OutputPrecision::Float32,
+            floor: None,
         }
     }
 
@@ -313,6 +377,8 @@ impl Features {
             specular_model: l.light_model.specular_model,
             many: None,
             many_capacity: 0,
+            output: OutputPrecision::Float32,
+            floor: None,
         }
     }
 
@@ -380,6 +446,11 @@ impl Features {
         set("F_TEXTURE", (self.texture as u32).to_string());
         let mode = super::pack::light_mode_code(self.many);
         set("MANY_LIGHTS", mode.to_string());
+        set(
+            "OUTPUT_UNORM8",
+            ((self.output == OutputPrecision::Unorm8) as u32).to_string(),
+        );
+        set("SHADE_FLOOR", Floor::code(self.floor).to_string());
         if self.many.is_some() {
             let (words, summary) = super::pack::tile_words(self.many_capacity);
             set("MANY_MASK_WORDS", format!("{words}u"));

@@ -43,6 +43,8 @@ pub struct GBufferPass {
     textures: Vec<GpuTexture>,
     white: Option<GpuTexture>,
     meshes: Vec<GpuMesh>,
+    /// A measurement floor ([`Features::floor`]): depth only, no colors.
+    depth_only: bool,
 }
 
 impl GBufferPass {
@@ -59,6 +61,7 @@ impl GBufferPass {
             textures: Vec::new(),
             white: None,
             meshes: Vec::new(),
+            depth_only: features.floor.is_some(),
         };
         match pass.build(ctx, scene, features, frames.max(1) as u32) {
             Ok(()) => Ok(pass),
@@ -305,8 +308,13 @@ impl GBufferPass {
         targets: &super::targets::Targets,
     ) {
         let extent = targets.extent;
-        let colors: Vec<vk::RenderingAttachmentInfo> = targets
-            .gbuffer
+        // A measurement floor's pipeline draws depth only.
+        let color_targets = if self.depth_only {
+            &[][..]
+        } else {
+            &targets.gbuffer[..]
+        };
+        let colors: Vec<vk::RenderingAttachmentInfo> = color_targets
             .iter()
             .map(|img| {
                 vk::RenderingAttachmentInfo::default()

@@ -78,8 +78,15 @@ pub fn create_pipeline(
         "gbuffer.vert",
         &super::shaders::compile("gbuffer.vert", &defines)?,
     )?;
-    let frag_spirv = super::shaders::compile("gbuffer.frag", &defines);
-    let frag = match frag_spirv.and_then(|w| shader_module(ctx, "gbuffer.frag", &w)) {
+    // A measurement floor draws depth only: no fragment shader, no colors.
+    let depth_only = features.floor.is_some();
+    let frag = if depth_only {
+        Ok(vk::ShaderModule::null())
+    } else {
+        super::shaders::compile("gbuffer.frag", &defines)
+            .and_then(|w| shader_module(ctx, "gbuffer.frag", &w))
+    };
+    let frag = match frag {
         Ok(f) => f,
         Err(e) => {
             // SAFETY: the module is unused.
@@ -87,18 +94,18 @@ pub fn create_pipeline(
             return Err(e);
         }
     };
-    let pipeline = build_graphics_pipeline(
-        ctx,
-        parts.layout,
-        vert,
-        frag,
-        &features
+    let formats: Vec<vk::Format> = if depth_only {
+        Vec::new()
+    } else {
+        features
             .channels()
             .iter()
             .map(|c| features.format(*c))
-            .collect::<Vec<_>>(),
-    );
-    // SAFETY: the modules are no longer needed once the pipeline exists.
+            .collect()
+    };
+    let pipeline = build_graphics_pipeline(ctx, parts.layout, vert, frag, &formats);
+    // SAFETY: the modules are no longer needed once the pipeline exists
+    // (destroying a null module is a no-op).
     unsafe {
         d.destroy_shader_module(vert, None);
         d.destroy_shader_module(frag, None);
@@ -108,6 +115,7 @@ pub fn create_pipeline(
     Ok(())
 }
 
+/// The graphics pipeline; a null `frag` builds it without a fragment stage.
 fn build_graphics_pipeline(
     ctx: &Context,
     layout: vk::PipelineLayout,
@@ -115,7 +123,7 @@ fn build_graphics_pipeline(
     frag: vk::ShaderModule,
     formats: &[vk::Format],
 ) -> Result<vk::Pipeline> {
-    let stages = [
+    let all_stages = [
         vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::VERTEX)
             .module(vert)
@@ -125,6 +133,11 @@ fn build_graphics_pipeline(
             .module(frag)
             .name(c"main"),
     ];
+    let stages = if frag == vk::ShaderModule::null() {
+        &all_stages[..1]
+    } else {
+        &all_stages[..]
+    };
     let bindings = [vk::VertexInputBindingDescription {
         binding: 0,
         stride: std::mem::size_of::<Vertex>() as u32,
@@ -174,7 +187,7 @@ fn build_graphics_pipeline(
         .color_attachment_formats(formats)
         .depth_attachment_format(DEPTH_FORMAT);
     let info = vk::GraphicsPipelineCreateInfo::default()
-        .stages(&stages)
+        .stages(stages)
         .vertex_input_state(&vertex_input)
         .input_assembly_state(&assembly)
         .viewport_state(&viewport)

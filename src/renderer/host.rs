@@ -12,10 +12,11 @@ use crate::lighting::LightingParams;
 use crate::vk::sync::{copies_to_host, transition, ImageTransition};
 use crate::vk::{Buffer, Context, Image, RetireQueue};
 
-/// Records copies of `images` (RGBA32F; each with the layout it is in and
+/// Records copies of `images` (RGBA32F or RGBA8; each with the layout it is in and
 /// the stage and access that last wrote it, e.g. `GENERAL` after a compute
 /// write or `SHADER_READ_ONLY_OPTIMAL` after sampling) into consecutive planes
-/// of `buffer`, then makes them visible to the host. The images are left in
+/// of `buffer` (each [`plane_bytes`] long, tightly packed), then makes them
+/// visible to the host. The images are left in
 /// `TRANSFER_SRC_OPTIMAL`.
 pub fn record_readback(
     ctx: &Context,
@@ -39,8 +40,10 @@ pub fn record_readback(
         })
         .collect();
     transition(ctx, cmd, &to_src);
-    for (i, (img, _)) in images.iter().enumerate() {
-        let region = plane_region(i, img);
+    let mut offset = 0;
+    for (img, _) in images {
+        let region = plane_region(offset, img);
+        offset += plane_bytes(img);
         // SAFETY: `cmd` is recording; the buffer holds every plane.
         unsafe {
             ctx.device.cmd_copy_image_to_buffer(
@@ -61,8 +64,12 @@ pub fn split_planes(
     extent: vk::Extent2D,
     count: usize,
 ) -> Result<Vec<Vec<[f32; 4]>>> {
-    let bytes = buffer.read()?;
     let n = extent.width as usize * extent.height as usize;
+    decode_f32_planes(buffer.read()?, n, count)
+}
+
+/// `count` consecutive RGBA32F planes of `n` pixels from the start of `bytes`.
+pub fn decode_f32_planes(bytes: &[u8], n: usize, count: usize) -> Result<Vec<Vec<[f32; 4]>>> {
     if bytes.len() < count * n * 16 {
         return Err(Error::Request("read-back buffer too small".into()));
     }
@@ -81,11 +88,23 @@ pub fn split_planes(
         .collect())
 }
 
-/// The copy of RGBA32F image `img` to or from plane `i` of a buffer of such planes.
-fn plane_region(i: usize, img: &Image) -> vk::BufferImageCopy {
-    let plane = img.extent.width as u64 * img.extent.height as u64 * 16;
+/// Bytes per texel of the formats read back (RGBA32F and RGBA8).
+pub fn texel_bytes(format: vk::Format) -> u64 {
+    match format {
+        vk::Format::R8G8B8A8_UNORM => 4,
+        _ => 16,
+    }
+}
+
+/// Bytes of `img` as one tightly packed plane of a read-back buffer.
+pub fn plane_bytes(img: &Image) -> u64 {
+    img.extent.width as u64 * img.extent.height as u64 * texel_bytes(img.format)
+}
+
+/// The copy of image `img` to or from the plane at byte `offset` of a buffer.
+fn plane_region(offset: u64, img: &Image) -> vk::BufferImageCopy {
     vk::BufferImageCopy {
-        buffer_offset: i as u64 * plane,
+        buffer_offset: offset,
         image_subresource: color_layers(),
         image_extent: vk::Extent3D {
             width: img.extent.width,
@@ -249,8 +268,10 @@ fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets
         )))
         .collect();
     transition(ctx, cmd, &before);
-    for (i, img) in targets.gbuffer.iter().enumerate() {
-        let region = plane_region(i, img);
+    let mut offset = 0;
+    for img in &targets.gbuffer {
+        let region = plane_region(offset, img);
+        offset += plane_bytes(img);
         // SAFETY: `cmd` is recording; the buffer holds every plane.
         unsafe {
             ctx.device.cmd_copy_buffer_to_image(

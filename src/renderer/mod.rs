@@ -40,6 +40,7 @@ use crate::error::{Error, Result};
 use crate::lighting::{LightingParams, ManyLights, Material};
 use crate::scene::{Camera, ColorMaterial, Scene};
 use crate::vk::{Buffer, Context, RetireQueue};
+pub use features::{Floor, OutputPrecision};
 use features::{Features, Variant};
 use frame::Passes;
 use shade::ShadeInputs;
@@ -72,8 +73,13 @@ pub struct Frame {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// Lit RGBA (float32, exactly what the lighting pass wrote), row 0 at the top.
+    /// Lit RGBA, row 0 at the top: exactly what the lighting pass wrote with
+    /// a float32 output; with an 8-bit output ([`OutputPrecision::Unorm8`])
+    /// each byte of [`Frame::rgba8`] divided by 255.
     pub pixels: Vec<[f32; 4]>,
+    /// The bytes of an 8-bit output ([`OutputPrecision::Unorm8`]), as the
+    /// device rounded them; `None` with a float32 output.
+    pub rgba8: Option<Vec<[u8; 4]>>,
     /// The G-buffer, when [`RenderOptions::read_gbuffer`] asked for it.
     pub gbuffer: Option<GBufferData>,
     /// Pass timings.
@@ -85,6 +91,35 @@ pub struct Frame {
 pub struct RenderOptions {
     /// Also read the G-buffer back (for the reference and for debugging dumps).
     pub read_gbuffer: bool,
+}
+
+/// How to build a [`Renderer`] ([`Renderer::with_config`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RendererConfig {
+    /// General or specialized pipeline.
+    pub pipeline: PipelineKind,
+    /// G-buffer encodings and shader math (`None`: the scene's own, from its
+    /// `gbuffer` and `shader_math` keys).
+    pub variant: Option<Variant>,
+    /// Frames in flight for [`Renderer::record`], 1 to 16.
+    pub frames_in_flight: usize,
+    /// What the lighting pass writes: float32, or the 8 bits a PNG holds.
+    pub output: OutputPrecision,
+    /// A measurement floor instead of the real passes (benchmarks only; see
+    /// [`Floor`]).
+    pub floor: Option<Floor>,
+}
+
+impl Default for RendererConfig {
+    fn default() -> Self {
+        RendererConfig {
+            pipeline: PipelineKind::Specialized,
+            variant: None,
+            frames_in_flight: 1,
+            output: OutputPrecision::Float32,
+            floor: None,
+        }
+    }
 }
 
 /// Which pipeline renders a scene.
@@ -168,6 +203,19 @@ impl<'a> Renderer<'a> {
         variant: Variant,
         frames: usize,
     ) -> Result<Self> {
+        let config = RendererConfig {
+            pipeline: kind,
+            variant: Some(variant),
+            frames_in_flight: frames,
+            ..RendererConfig::default()
+        };
+        Renderer::with_config(ctx, scene, &config)
+    }
+
+    /// Uploads `scene` and creates the passes and targets as `config` says.
+    pub fn with_config(ctx: &'a Context, scene: &Scene, config: &RendererConfig) -> Result<Self> {
+        let (kind, frames) = (config.pipeline, config.frames_in_flight);
+        let variant = config.variant.unwrap_or(scene.variant);
         if frames == 0 || frames > 16 {
             return Err(Error::Request(format!(
                 "{frames} frames in flight; 1 to 16 are supported"
@@ -185,10 +233,12 @@ impl<'a> Renderer<'a> {
         }
         .with_variant_for(variant, scene.materials.len())
         .map_err(|reason| Error::scene(&scene.source, "gbuffer", reason))?;
-        let features = match scene.many_lights {
+        let mut features = match scene.many_lights {
             Some(m) => features.with_many(m.culling, scene.lighting.lights.len()),
             None => features,
         };
+        features.output = config.output;
+        features.floor = config.floor;
         let passes = Passes::new(ctx, scene, &features, extent, frames)?;
         let material_faces = match features.material_table {
             true => scene.materials.iter().map(|m| (m.front, m.back)).collect(),
@@ -221,13 +271,16 @@ impl<'a> Renderer<'a> {
             .to_cols_array()
     }
 
-    /// Images read back: the output, plus the G-buffer attachments if asked.
-    fn planes(&self, options: RenderOptions) -> usize {
-        1 + if options.read_gbuffer {
-            self.features.channels().len()
-        } else {
-            0
-        }
+    /// Bytes read back: the output, plus the G-buffer attachments (RGBA32F)
+    /// if asked.
+    fn readback_bytes(&self, options: RenderOptions) -> u64 {
+        let extent = self.passes.targets.extent;
+        let pixels = extent.width as u64 * extent.height as u64;
+        let gbuffer = match options.read_gbuffer {
+            true => self.features.channels().len() as u64 * 16,
+            false => 0,
+        };
+        pixels * (self.features.output.bytes_per_pixel() as u64 + gbuffer)
     }
 
     /// The features the pipeline supports (what it compiled in, when specialized).
@@ -280,12 +333,10 @@ impl<'a> Renderer<'a> {
         }
         let start = Instant::now();
         let ctx = self.ctx;
-        let extent = self.passes.targets.extent;
-        let pixels = extent.width as u64 * extent.height as u64;
         let readback = Buffer::new(
             ctx,
             "frame.readback",
-            self.planes(options) as u64 * pixels * 16,
+            self.readback_bytes(options),
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
@@ -487,8 +538,8 @@ impl<'a> Renderer<'a> {
         Ok(())
     }
 
-    /// The output image (RGBA32F, `GENERAL` after a frame; see
-    /// [`Renderer::record`]).
+    /// The output image (RGBA32F, or RGBA8 with [`OutputPrecision::Unorm8`];
+    /// `GENERAL` after a frame; see [`Renderer::record`]).
     pub fn output(&self) -> &crate::vk::Image {
         &self.passes.targets.output
     }
@@ -501,8 +552,29 @@ impl<'a> Renderer<'a> {
     ) -> Result<Frame> {
         let extent = self.passes.targets.extent;
         let mut timings = self.record_and_submit(Some(readback), options)?;
-        let mut planes = host::split_planes(readback, extent, self.planes(options))?;
-        let pixels = planes.remove(0);
+        let bytes = readback.read()?;
+        let n = extent.width as usize * extent.height as usize;
+        let output_bytes = n * self.features.output.bytes_per_pixel() as usize;
+        if (bytes.len() as u64) < self.readback_bytes(options) {
+            return Err(Error::Request("read-back buffer too small".into()));
+        }
+        let (pixels, rgba8) = match self.features.output {
+            OutputPrecision::Float32 => (host::decode_f32_planes(bytes, n, 1)?.remove(0), None),
+            OutputPrecision::Unorm8 => {
+                let rgba8: Vec<[u8; 4]> = bytes[..output_bytes]
+                    .chunks_exact(4)
+                    .map(|c| [c[0], c[1], c[2], c[3]])
+                    .collect();
+                let pixels = rgba8.iter().map(|c| c.map(|b| f32::from(b) / 255.0));
+                (pixels.collect(), Some(rgba8))
+            }
+        };
+        let gbuffer_planes = if options.read_gbuffer {
+            self.features.channels().len()
+        } else {
+            0
+        };
+        let planes = host::decode_f32_planes(&bytes[output_bytes..], n, gbuffer_planes)?;
         let table = self
             .features
             .material_table
@@ -522,6 +594,7 @@ impl<'a> Renderer<'a> {
             width: extent.width,
             height: extent.height,
             pixels,
+            rgba8,
             gbuffer,
             timings,
         })

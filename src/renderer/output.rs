@@ -69,6 +69,42 @@ pub fn save(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> Result
     }
 }
 
+/// Writes `frame` to `path` as PNG or EXR by extension. A PNG takes the
+/// device's bytes of an 8-bit output as they are ([`super::Frame::rgba8`])
+/// and rounds a float output with [`to_u8`]; an EXR holds the float output
+/// (or, from an 8-bit output, its bytes divided by 255).
+pub fn save_frame(path: &Path, frame: &super::Frame) -> Result<()> {
+    match (&frame.rgba8, OutputFormat::from_path(path)?) {
+        (Some(bytes), OutputFormat::Png) => {
+            if bytes.len() as u64 != frame.width as u64 * frame.height as u64 {
+                return Err(Error::Request(format!(
+                    "{} pixels for a {}x{} image",
+                    bytes.len(),
+                    frame.width,
+                    frame.height
+                )));
+            }
+            let img = image::RgbaImage::from_raw(frame.width, frame.height, bytes.as_flattened().to_vec())
+                .expect("size checked above");
+            img.save_with_format(path, image::ImageFormat::Png)
+                .map_err(|e| Error::Image {
+                    path: path.to_path_buf(),
+                    reason: e.to_string(),
+                })
+        }
+        _ => save(path, frame.width, frame.height, &frame.pixels),
+    }
+}
+
+/// The 8-bit RGBA bytes of `frame`, row-major: the device's bytes of an
+/// 8-bit output, or the float output rounded with [`to_u8`].
+pub fn frame_bytes(frame: &super::Frame) -> Vec<u8> {
+    match &frame.rgba8 {
+        Some(bytes) => bytes.as_flattened().to_vec(),
+        None => frame.pixels.iter().flat_map(|p| p.map(to_u8)).collect(),
+    }
+}
+
 /// Writes each G-buffer attachment as `<stem>.gbuffer.<name>.exr` next to
 /// `path`; returns the files written.
 pub fn save_gbuffer(path: &Path, g: &GBufferData) -> Result<Vec<PathBuf>> {

@@ -1,13 +1,14 @@
 //! Render targets: the G-buffer attachments of a pipeline's layout (formats
 //! per channel, see `features`), the depth buffer and
-//! the RGBA32F lighting output, all at one size.
+//! the lighting output (RGBA32F or RGBA8, [`Features::output`]), all at one
+//! size.
 use ash::vk;
 
 use super::features::{Channel, Features};
 use crate::error::{Error, Result};
 use crate::vk::{Context, Image};
 
-/// Format of every G-buffer attachment and of the output.
+/// Format of the exact G-buffer's attachments and of the float output.
 pub const COLOR_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// Depth buffer format.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -41,7 +42,8 @@ impl Targets {
                 vk::FormatFeatureFlags::COLOR_ATTACHMENT | sampled,
             )?;
         }
-        check_format(ctx, COLOR_FORMAT, vk::FormatFeatureFlags::STORAGE_IMAGE)?;
+        let output_format = features.output.format();
+        check_format(ctx, output_format, vk::FormatFeatureFlags::STORAGE_IMAGE)?;
         check_format(
             ctx,
             DEPTH_FORMAT,
@@ -74,7 +76,7 @@ impl Targets {
             let output = match Image::new(
                 ctx,
                 "shade.output",
-                COLOR_FORMAT,
+                output_format,
                 extent,
                 vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
             ) {

@@ -100,3 +100,44 @@ pub fn gltf_sample(rel: &str) -> PathBuf {
     );
     dir.join(rel)
 }
+
+/// Every test scene (`assets/tests/*.json`), the default scene at 192×108 and
+/// five glTF samples at 96×72, by name: the set the pipeline-equivalence
+/// tests render.
+pub fn small_scene_set() -> Vec<(String, deferlight::scene::Scene)> {
+    use deferlight::scene::{self, LoadOverrides};
+    let root = repo_root();
+    let mut out = Vec::new();
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root.join("assets/tests"))
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    files.sort();
+    for f in files {
+        out.push((
+            f.file_name().unwrap().to_string_lossy().into_owned(),
+            scene::load(&f).expect("test scene"),
+        ));
+    }
+    let small = LoadOverrides {
+        width: Some(192),
+        height: Some(108),
+    };
+    out.push((
+        "default.json".into(),
+        scene::load_with(&root.join("assets/default.json"), &small).unwrap(),
+    ));
+    let shared = shared_dir().join("gltf-samples");
+    for sample in [
+        "Box/Box.gltf",
+        "BoxVertexColors/BoxVertexColors.gltf",
+        "TextureCoordinateTest/TextureCoordinateTest.gltf",
+        "LightsSpot/LightsSpot.gltf",
+        "OrientationTest/OrientationTest.gltf",
+    ] {
+        let s = scene::from_gltf(&shared.join(sample), [96, 72]).unwrap_or_else(|e| panic!("{e}"));
+        out.push((sample.into(), s));
+    }
+    out
+}

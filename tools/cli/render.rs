@@ -3,7 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
-use deferlight::renderer::{check, output, PipelineKind, RenderOptions, Renderer};
+use deferlight::renderer::{
+    check, output, OutputPrecision, PipelineKind, RenderOptions, Renderer, RendererConfig,
+};
 use deferlight::scene::{self, LoadOverrides, Scene};
 use deferlight::variant::{
     by_name, Variant, MATERIAL_NAMES, MATH_NAMES, NORMAL_NAMES, POSITION_NAMES,
@@ -76,6 +78,11 @@ pub struct RenderArgs {
     /// How powers are evaluated (overrides `shader_math`).
     #[arg(long, value_parser = ["exact", "exp2", "schlick"])]
     pub math: Option<String>,
+    /// Light into a float32 image even for a PNG, and round on the host.
+    /// Without it a PNG render without --check stores the 8 bits per channel
+    /// the PNG holds, rounded by the device (4 bytes a pixel instead of 16).
+    #[arg(long)]
+    pub float_output: bool,
 }
 
 /// The scene's variant with the command line's overrides (clap has checked
@@ -251,7 +258,13 @@ fn render_frames(
     labels: Option<&[deferlight_lab::labels::Label]>,
 ) -> Result<()> {
     let variant = variant_of(args, scene.variant);
-    let mut renderer = Renderer::with_variant(ctx, scene, args.pipeline.into(), variant)?;
+    let config = RendererConfig {
+        pipeline: args.pipeline.into(),
+        variant: Some(variant),
+        output: output_precision(args)?,
+        ..RendererConfig::default()
+    };
+    let mut renderer = Renderer::with_config(ctx, scene, &config)?;
     if args.explain {
         print!("{}", renderer.features().explain());
     }
@@ -298,6 +311,17 @@ fn render_frames(
     Ok(())
 }
 
+/// What the lighting pass writes: the 8 bits a PNG holds, unless the float
+/// values are asked for (EXR, --check, --float-output).
+fn output_precision(args: &RenderArgs) -> Result<OutputPrecision> {
+    let png = output::OutputFormat::from_path(&args.output)? == output::OutputFormat::Png;
+    Ok(if png && !args.check && !args.float_output {
+        OutputPrecision::Unorm8
+    } else {
+        OutputPrecision::Float32
+    })
+}
+
 /// The pass times of the last frame, and the many-light settings.
 fn print_timings(t: &deferlight::renderer::PassTimings, scene: &Scene) {
     let ms = |v: Option<f64>| {
@@ -325,14 +349,10 @@ fn write_image(
     labels: Option<&[deferlight_lab::labels::Label]>,
 ) -> Result<()> {
     match labels {
-        None => output::save(out, frame.width, frame.height, &frame.pixels)
+        None => output::save_frame(out, frame)
             .with_context(|| format!("writing {}", out.display()))?,
         Some(labels) => {
-            let mut rgba: Vec<u8> = frame
-                .pixels
-                .iter()
-                .flat_map(|p| p.map(output::to_u8))
-                .collect();
+            let mut rgba = output::frame_bytes(frame);
             deferlight_lab::labels::draw(&mut rgba, scene, labels)?;
             image::RgbaImage::from_raw(frame.width, frame.height, rgba)
                 .context("image size")?

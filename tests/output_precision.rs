@@ -1,0 +1,94 @@
+//! The 8-bit output and the measurement floors.
+//!
+//! - An 8-bit output ([`OutputPrecision::Unorm8`], what a PNG render uses)
+//!   holds the float output's colors rounded to 8 bits: on every scene of the
+//!   equivalence set each byte is within 1 of `to_u8` of the float output
+//!   (Vulkan lets the device round to either neighbour; lavapipe does so
+//!   near ties, e.g. under a uniform fog color: the counts are printed).
+//! - The floors render without a validation message: the store floor writes
+//!   the background color at every pixel; the G-buffer pass of a floor draws
+//!   depth only.
+mod common;
+
+use deferlight::renderer::output::to_u8;
+use deferlight::renderer::{
+    Floor, OutputPrecision, PipelineKind, RenderOptions, Renderer, RendererConfig,
+};
+
+fn config(pipeline: PipelineKind, output: OutputPrecision) -> RendererConfig {
+    RendererConfig {
+        pipeline,
+        output,
+        ..RendererConfig::default()
+    }
+}
+
+#[test]
+fn the_8_bit_output_holds_the_float_output_rounded() {
+    let scenes = common::small_scene_set();
+    common::with_gpu("the_8_bit_output_holds_the_float_output_rounded", |ctx| {
+        let mut failures = Vec::new();
+        for (name, scene) in &scenes {
+            for pipeline in [PipelineKind::General, PipelineKind::Specialized] {
+                let render = |output| {
+                    let mut r = Renderer::with_config(ctx, scene, &config(pipeline, output))
+                        .expect("renderer");
+                    r.render(RenderOptions::default()).expect("frame")
+                };
+                let float = render(OutputPrecision::Float32);
+                let bytes = render(OutputPrecision::Unorm8);
+                assert!(float.rgba8.is_none());
+                let rgba8 = bytes.rgba8.as_ref().expect("an 8-bit frame has its bytes");
+                assert_eq!(rgba8.len(), float.pixels.len());
+                let (mut worst, mut differ) = (0u8, 0usize);
+                for (k, (f, b)) in float.pixels.iter().zip(rgba8).enumerate() {
+                    for c in 0..4 {
+                        let d = to_u8(f[c]).abs_diff(b[c]);
+                        worst = worst.max(d);
+                        differ += (d != 0) as usize;
+                        // Frame::pixels of an 8-bit frame: the bytes over 255.
+                        assert_eq!(bytes.pixels[k][c], f32::from(b[c]) / 255.0);
+                    }
+                }
+                let total = 4 * rgba8.len();
+                println!("{name:48} {pipeline:?}: max byte diff {worst}, {differ} of {total} bytes differ");
+                if worst > 1 {
+                    failures.push(format!("{name} {pipeline:?}: max {worst}, {differ} differ"));
+                }
+            }
+        }
+        assert!(failures.is_empty(), "8-bit output off: {failures:?}");
+    });
+}
+
+#[test]
+fn the_floors_render_without_validation_messages() {
+    let scenes = common::small_scene_set();
+    common::with_gpu("the_floors_render_without_validation_messages", |ctx| {
+        for (name, scene) in scenes.iter().take(6) {
+            for output in [OutputPrecision::Float32, OutputPrecision::Unorm8] {
+                for floor in [Floor::Empty, Floor::Store] {
+                    let c = RendererConfig {
+                        floor: Some(floor),
+                        ..config(PipelineKind::Specialized, output)
+                    };
+                    let mut r = Renderer::with_config(ctx, scene, &c).expect("floor renderer");
+                    let t = r.render_timed().expect("floor frame");
+                    assert!(t.gbuffer_ms.is_some() && t.shade_ms.is_some());
+                    if floor == Floor::Store {
+                        let frame = r.render(RenderOptions::default()).expect("frame");
+                        let bg = scene.lighting.background;
+                        let want = match output {
+                            OutputPrecision::Float32 => bg,
+                            OutputPrecision::Unorm8 => bg.map(|c| f32::from(to_u8(c)) / 255.0),
+                        };
+                        assert!(
+                            frame.pixels.iter().all(|p| *p == want),
+                            "{name} {output:?}: the store floor writes the background {want:?}"
+                        );
+                    }
+                }
+            }
+        }
+    });
+}

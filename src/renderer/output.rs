@@ -84,8 +84,12 @@ pub fn save_frame(path: &Path, frame: &super::Frame) -> Result<()> {
                     frame.height
                 )));
             }
-            let img = image::RgbaImage::from_raw(frame.width, frame.height, bytes.as_flattened().to_vec())
-                .expect("size checked above");
+            let img = image::RgbaImage::from_raw(
+                frame.width,
+                frame.height,
+                bytes.as_flattened().to_vec(),
+            )
+            .expect("size checked above");
             img.save_with_format(path, image::ImageFormat::Png)
                 .map_err(|e| Error::Image {
                     path: path.to_path_buf(),

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
 use deferlight::lighting::Culling;
+use deferlight::renderer::OutputPrecision;
 use deferlight::scene::{self, LoadOverrides};
 
 use crate::common::{bench_scenes, check_runs, context, scene_name, CullingArg};
@@ -55,6 +56,26 @@ pub struct BenchArgs {
     /// Use the first Vulkan device whose name contains this.
     #[arg(long)]
     pub device: Option<String>,
+    /// Specialization benchmark: the output the lighting pass writes, as a
+    /// render to this format does: `png` (8 bits per channel) or `exr`
+    /// (float32).
+    #[arg(long, value_enum, default_value_t = OutputArg::Png)]
+    pub output: OutputArg,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OutputArg {
+    Png,
+    Exr,
+}
+
+impl From<OutputArg> for OutputPrecision {
+    fn from(o: OutputArg) -> Self {
+        match o {
+            OutputArg::Png => OutputPrecision::Unorm8,
+            OutputArg::Exr => OutputPrecision::Float32,
+        }
+    }
 }
 
 /// Runs the benchmark the scenes call for.
@@ -91,16 +112,26 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let mut rows = Vec::new();
     for (path, scene) in loaded {
         let name = scene_name(&path);
-        let r = deferlight_lab::bench::run_scene(&ctx, &name, &scene, args.warmup, runs)?;
+        let output = args.output.into();
+        let r = deferlight_lab::bench::run_scene(&ctx, &name, &scene, output, args.warmup, runs)?;
         println!(
-            "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)",
+            "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)  \
+             floors: empty {:.2}, store {:.2} ms ({:.1}x empty)  G-buffer {:.2} ms, depth-only {:.2} ms ({:.2}x){}",
             r.resolution[0],
             r.resolution[1],
             r.bytes_per_pixel.0,
             r.bytes_per_pixel.1,
             r.shade.0.median,
             r.shade.1.median,
-            r.shade_speedup()
+            r.shade_speedup(),
+            r.floor_empty.median,
+            r.floor_store.median,
+            r.shade_over_floor_empty(),
+            r.gbuffer.1.median,
+            r.floor_depth.median,
+            r.gbuffer_over_floor_depth(),
+            r.ns_per_pixel_light()
+                .map_or(String::new(), |n| format!("  {n:.2} ns per pixel-light beyond the first"))
         );
         rows.push(r);
     }

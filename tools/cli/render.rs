@@ -349,8 +349,9 @@ fn write_image(
     labels: Option<&[deferlight_lab::labels::Label]>,
 ) -> Result<()> {
     match labels {
-        None => output::save_frame(out, frame)
-            .with_context(|| format!("writing {}", out.display()))?,
+        None => {
+            output::save_frame(out, frame).with_context(|| format!("writing {}", out.display()))?
+        }
         Some(labels) => {
             let mut rgba = output::frame_bytes(frame);
             deferlight_lab::labels::draw(&mut rgba, scene, labels)?;

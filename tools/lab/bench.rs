@@ -1,9 +1,13 @@
 //! The specialization benchmark: GPU time of the lighting pass (timestamp
-//! queries) of the all-features pipeline against the specialized one, median
-//! of many runs after warm-up, the two interleaved run by run so that machine
-//! noise hits both alike.
+//! queries) of the all-features pipeline against the specialized one, each
+//! beside its floors measured in the same run: the same dispatch grid with an
+//! empty body and storing only the background, and a depth-only raster pass
+//! over the same geometry. Medians of many runs after warm-up, every variant
+//! interleaved run by run so that machine noise hits all alike.
 use deferlight::error::{Error, Result};
-use deferlight::renderer::{PipelineKind, Renderer};
+use deferlight::renderer::{
+    Floor, OutputPrecision, PassTimings, PipelineKind, Renderer, RendererConfig,
+};
 use deferlight::scene::Scene;
 use deferlight::vk::Context;
 
@@ -19,12 +23,23 @@ pub struct BenchRow {
     pub resolution: [u32; 2],
     /// Lights in the scene.
     pub lights: usize,
+    /// What the lighting pass wrote (both pipelines and the floors).
+    pub output: OutputPrecision,
     /// G-buffer bytes per pixel: general, specialized.
     pub bytes_per_pixel: (u32, u32),
     /// Lighting pass: general, specialized.
     pub shade: (Stats, Stats),
     /// G-buffer pass: general, specialized.
     pub gbuffer: (Stats, Stats),
+    /// Lighting dispatch with an empty body (same grid).
+    pub floor_empty: Stats,
+    /// Lighting dispatch storing only the background color.
+    pub floor_store: Stats,
+    /// Depth-only raster pass over the same geometry.
+    pub floor_depth: Stats,
+    /// Scenes with more than one light: the specialized lighting pass with
+    /// only the first light.
+    pub first_light: Option<Stats>,
     /// Timed runs per pipeline.
     pub runs: usize,
 }
@@ -34,72 +49,169 @@ impl BenchRow {
     pub fn shade_speedup(&self) -> f64 {
         self.shade.0.median / self.shade.1.median
     }
+
+    /// Specialized lighting pass over the empty dispatch (medians).
+    pub fn shade_over_floor_empty(&self) -> f64 {
+        self.shade.1.median / self.floor_empty.median
+    }
+
+    /// Specialized G-buffer pass over the depth-only pass (medians).
+    pub fn gbuffer_over_floor_depth(&self) -> f64 {
+        self.gbuffer.1.median / self.floor_depth.median
+    }
+
+    /// Nanoseconds per pixel of the frame and light beyond the first light
+    /// (specialized, medians): (all lights − first light) ÷ (pixels × (lights − 1)).
+    pub fn ns_per_pixel_light(&self) -> Option<f64> {
+        let first = self.first_light.as_ref()?;
+        let pixels = self.resolution[0] as f64 * self.resolution[1] as f64;
+        let extra = (self.lights - 1) as f64;
+        Some((self.shade.1.median - first.median) * 1e6 / (pixels * extra))
+    }
 }
 
-/// Benchmarks one scene: `warmup` untimed frames per pipeline (lavapipe
-/// compiles shaders at the first dispatch), then `runs` timed frames each.
+/// Benchmarks one scene: `warmup` untimed frames per renderer (lavapipe
+/// compiles shaders at the first dispatch), then `runs` timed frames each,
+/// round-robin over the general and specialized pipelines, the floors and
+/// (with more than one GL light) the first light alone.
 pub fn run_scene(
     ctx: &Context,
     name: &str,
     scene: &Scene,
+    output: OutputPrecision,
     warmup: usize,
     runs: usize,
 ) -> Result<BenchRow> {
-    let mut general = Renderer::with_pipeline(ctx, scene, PipelineKind::General)?;
-    let mut special = Renderer::with_pipeline(ctx, scene, PipelineKind::Specialized)?;
+    let config = |pipeline, floor| RendererConfig {
+        pipeline,
+        output,
+        floor,
+        ..RendererConfig::default()
+    };
+    let special = config(PipelineKind::Specialized, None);
+    let mut renderers = vec![
+        Renderer::with_config(ctx, scene, &config(PipelineKind::General, None))?,
+        Renderer::with_config(ctx, scene, &special)?,
+        Renderer::with_config(
+            ctx,
+            scene,
+            &config(PipelineKind::Specialized, Some(Floor::Empty)),
+        )?,
+        Renderer::with_config(
+            ctx,
+            scene,
+            &config(PipelineKind::Specialized, Some(Floor::Store)),
+        )?,
+    ];
+    let lights = scene.lighting.lights.len();
+    if lights > 1 && scene.many_lights.is_none() {
+        let mut first = scene.clone();
+        first.lighting.lights.truncate(1);
+        renderers.push(Renderer::with_config(ctx, &first, &special)?);
+    }
     for _ in 0..warmup {
-        general.render_timed()?;
-        special.render_timed()?;
+        for r in &mut renderers {
+            r.render_timed()?;
+        }
+    }
+    let mut samples: Vec<Vec<PassTimings>> = vec![Vec::with_capacity(runs); renderers.len()];
+    for _ in 0..runs {
+        for (r, s) in renderers.iter_mut().zip(&mut samples) {
+            s.push(r.render_timed()?);
+        }
     }
     let missing = || Error::MissingFeature("timestamp queries on the queue".into());
-    let (mut gs, mut ss, mut gg, mut sg) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for _ in 0..runs {
-        let g = general.render_timed()?;
-        let s = special.render_timed()?;
-        gs.push(g.shade_ms.ok_or_else(missing)?);
-        ss.push(s.shade_ms.ok_or_else(missing)?);
-        gg.push(g.gbuffer_ms.ok_or_else(missing)?);
-        sg.push(s.gbuffer_ms.ok_or_else(missing)?);
+    let stats = |k: usize, pass: fn(&PassTimings) -> Option<f64>| -> Result<Stats> {
+        let mut v = samples[k]
+            .iter()
+            .map(|t| pass(t).ok_or_else(missing))
+            .collect::<Result<Vec<f64>>>()?;
+        Ok(Stats::of(&mut v))
+    };
+    let shade = |t: &PassTimings| t.shade_ms;
+    let gbuffer = |t: &PassTimings| t.gbuffer_ms;
+    // Both floor renderers draw depth only: their G-buffer passes pool.
+    let mut depth = Vec::new();
+    for t in samples[2].iter().chain(&samples[3]) {
+        depth.push(t.gbuffer_ms.ok_or_else(missing)?);
     }
     Ok(BenchRow {
         scene: name.into(),
         resolution: scene.resolution,
-        lights: scene.lighting.lights.len(),
+        lights,
+        output,
         bytes_per_pixel: (
-            general.features().gbuffer_bytes_per_pixel(),
-            special.features().gbuffer_bytes_per_pixel(),
+            renderers[0].features().gbuffer_bytes_per_pixel(),
+            renderers[1].features().gbuffer_bytes_per_pixel(),
         ),
-        shade: (Stats::of(&mut gs), Stats::of(&mut ss)),
-        gbuffer: (Stats::of(&mut gg), Stats::of(&mut sg)),
+        shade: (stats(0, shade)?, stats(1, shade)?),
+        gbuffer: (stats(0, gbuffer)?, stats(1, gbuffer)?),
+        floor_empty: stats(2, shade)?,
+        floor_store: stats(3, shade)?,
+        floor_depth: Stats::of(&mut depth),
+        first_light: match renderers.len() > 4 {
+            true => Some(stats(4, shade)?),
+            false => None,
+        },
         runs,
     })
 }
 
-/// The results as a Markdown table.
+/// The name of an output precision in tables.
+pub fn output_name(o: OutputPrecision) -> &'static str {
+    match o {
+        OutputPrecision::Float32 => "rgba32f",
+        OutputPrecision::Unorm8 => "rgba8",
+    }
+}
+
+/// The results as Markdown tables: the lighting pass beside its floors, and
+/// the G-buffer pass beside its depth-only floor.
 pub fn markdown(rows: &[BenchRow], device: &str) -> String {
     let mut s = format!(
-        "Device: {device}. Lighting-pass GPU time (timestamps), median of the runs after warm-up \
-         [10th–90th percentile]; G-buffer bytes per pixel of the color attachments.\n\n\
-         | scene | resolution | lights | G-buffer B/px general → specialized | lighting pass general (ms) | lighting pass specialized (ms) | speed-up | G-buffer pass general → specialized (ms) | runs |\n\
-         |---|---|---:|---|---:|---:|---:|---|---:|\n"
+        "Device: {device}. GPU time of each pass (timestamps), median of the runs after warm-up \
+         [10th–90th percentile], every variant interleaved run by run. Floors, in the same run: \
+         the lighting dispatch with an empty body (`floor_empty`) and storing only the background \
+         (`floor_store`) into the same output; a depth-only raster pass over the same geometry \
+         (`floor_depth`).\n\n\
+         | scene | resolution | lights | output | lighting pass general (ms) | lighting pass specialized (ms) | speed-up | floor_empty (ms) | floor_store (ms) | specialized ÷ floor_empty | first light only (ms) | ns per pixel-light beyond the first | runs |\n\
+         |---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     );
+    let st = |x: &Stats| format!("{:.1} [{:.1}–{:.1}]", x.median, x.p10, x.p90);
     for r in rows {
-        let st = |x: &Stats| format!("{:.1} [{:.1}–{:.1}]", x.median, x.p10, x.p90);
         s.push_str(&format!(
-            "| {} | {}×{} | {} | {} → {} ({:.1}× fewer) | {} | {} | **{:.2}×** | {:.1} → {:.1} | {} |\n",
+            "| {} | {}×{} | {} | {} | {} | {} | **{:.2}×** | {:.1} | {:.1} | **{:.1}×** | {} | {} | {} |\n",
             r.scene,
             r.resolution[0],
             r.resolution[1],
             r.lights,
-            r.bytes_per_pixel.0,
-            r.bytes_per_pixel.1,
-            r.bytes_per_pixel.0 as f64 / r.bytes_per_pixel.1 as f64,
+            output_name(r.output),
             st(&r.shade.0),
             st(&r.shade.1),
             r.shade_speedup(),
-            r.gbuffer.0.median,
-            r.gbuffer.1.median,
+            r.floor_empty.median,
+            r.floor_store.median,
+            r.shade_over_floor_empty(),
+            r.first_light.as_ref().map_or("–".into(), |f| format!("{:.1}", f.median)),
+            r.ns_per_pixel_light().map_or("–".into(), |n| format!("{n:.2}")),
             r.runs
+        ));
+    }
+    s.push_str(
+        "\n| scene | G-buffer B/px general → specialized | G-buffer pass general (ms) | G-buffer pass specialized (ms) | floor_depth (ms) | specialized ÷ floor_depth |\n\
+         |---|---|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} → {} ({:.1}× fewer) | {} | {} | {} | **{:.2}×** |\n",
+            r.scene,
+            r.bytes_per_pixel.0,
+            r.bytes_per_pixel.1,
+            r.bytes_per_pixel.0 as f64 / r.bytes_per_pixel.1 as f64,
+            st(&r.gbuffer.0),
+            st(&r.gbuffer.1),
+            st(&r.floor_depth),
+            r.gbuffer_over_floor_depth(),
         ));
     }
     s
@@ -120,7 +232,16 @@ pub fn csv(rows: &[BenchRow]) -> String {
         "gbuffer_ms_general_median",
         "gbuffer_ms_specialized_median",
         "runs",
+        "output",
+        "floor_empty_ms_median",
+        "floor_store_ms_median",
+        "floor_depth_ms_median",
+        "shade_specialized_over_floor_empty",
+        "gbuffer_specialized_over_floor_depth",
+        "shade_ms_first_light_median",
+        "ns_per_pixel_light",
     ];
+    let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.3}"));
     let records = rows.iter().map(|r| {
         vec![
             r.scene.clone(),
@@ -135,6 +256,14 @@ pub fn csv(rows: &[BenchRow]) -> String {
             format!("{:.3}", r.gbuffer.0.median),
             format!("{:.3}", r.gbuffer.1.median),
             r.runs.to_string(),
+            output_name(r.output).to_string(),
+            format!("{:.3}", r.floor_empty.median),
+            format!("{:.3}", r.floor_store.median),
+            format!("{:.3}", r.floor_depth.median),
+            format!("{:.3}", r.shade_over_floor_empty()),
+            format!("{:.3}", r.gbuffer_over_floor_depth()),
+            opt(r.first_light.as_ref().map(|f| f.median)),
+            opt(r.ns_per_pixel_light()),
         ]
     });
     crate::csv_out::to_csv(&header, records)

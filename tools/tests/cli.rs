@@ -478,22 +478,71 @@ fn report_without_scenes_runs_the_shipped_gl_scenes() {
     );
 }
 
-/// `bench --runs 3` runs, with a warning.
+/// `bench --runs 3` runs, with a warning, and its CSV puts every pass beside
+/// its floors (positive times), with the per-light cost on a scene of
+/// several lights.
 #[test]
 fn bench_accepts_a_few_runs_with_a_warning() {
     if !have_gpu() {
         return;
     }
-    let scene = "assets/bench/one_directional.json";
+    let csv = out_dir("bench-floors").join("bench.csv");
+    let scenes = [
+        "assets/bench/one_directional.json",
+        "assets/bench/eight_point_attenuated.json",
+    ];
     let size = ["--width", "32", "--height", "18", "--warmup", "0"];
     let o = deferlight(
-        &[&["bench", scene, "--runs", "3"][..], &size[..]].concat(),
+        &[
+            &["bench", scenes[0], scenes[1], "--runs", "3"][..],
+            &size[..],
+            &["--csv", csv.to_str().unwrap()][..],
+        ]
+        .concat(),
         &[],
     );
     let t = text(&o);
     assert!(o.status.success(), "bench --runs 3 failed:\n{t}");
     assert!(t.contains("warning: 3 timed run(s)"), "{t}");
     assert!(t.contains("one_directional"), "{t}");
+    let table = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no {name} in {header:?}"))
+    };
+    for name in [
+        "shade_ms_specialized_median",
+        "floor_empty_ms_median",
+        "floor_store_ms_median",
+        "floor_depth_ms_median",
+        "shade_specialized_over_floor_empty",
+        "gbuffer_specialized_over_floor_depth",
+    ] {
+        for r in &rows {
+            let v: f64 = r[col(name)]
+                .parse()
+                .unwrap_or_else(|_| panic!("{name}: {r:?}"));
+            assert!(v > 0.0 && v.is_finite(), "{name} = {v}");
+        }
+    }
+    assert_eq!(rows[0][col("output")], "rgba8", "a PNG's output by default");
+    assert_eq!(
+        rows[0][col("ns_per_pixel_light")],
+        "",
+        "one light: no per-light cost"
+    );
+    assert!(
+        rows[1][col("shade_ms_first_light_median")]
+            .parse::<f64>()
+            .is_ok(),
+        "{table}"
+    );
 }
 
 /// Refused before any GPU work: no timed run, and a many-light sweep mixed

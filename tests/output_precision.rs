@@ -6,8 +6,8 @@
 //!   (Vulkan lets the device round to either neighbour; lavapipe does so
 //!   near ties, e.g. under a uniform fog color: the counts are printed).
 //! - The floors render without a validation message: the store floor writes
-//!   the background color at every pixel; the G-buffer pass of a floor draws
-//!   depth only.
+//!   the background color at every pixel; the depth floor draws depth only
+//!   and dispatches nothing.
 mod common;
 
 use deferlight::renderer::output::to_u8;
@@ -67,7 +67,7 @@ fn the_floors_render_without_validation_messages() {
     common::with_gpu("the_floors_render_without_validation_messages", |ctx| {
         for (name, scene) in scenes.iter().take(6) {
             for output in [OutputPrecision::Float32, OutputPrecision::Unorm8] {
-                for floor in [Floor::Empty, Floor::Store] {
+                for floor in [Floor::Empty, Floor::Store, Floor::Depth] {
                     let c = RendererConfig {
                         floor: Some(floor),
                         ..config(PipelineKind::Specialized, output)
@@ -75,6 +75,10 @@ fn the_floors_render_without_validation_messages() {
                     let mut r = Renderer::with_config(ctx, scene, &c).expect("floor renderer");
                     let t = r.render_timed().expect("floor frame");
                     assert!(t.gbuffer_ms.is_some() && t.shade_ms.is_some());
+                    if floor == Floor::Depth {
+                        // No dispatch: its span is the two timestamps back to back.
+                        assert!(t.shade_ms.unwrap() < 1.0, "{name}: {t:?}");
+                    }
                     if floor == Floor::Store {
                         let frame = r.render(RenderOptions::default()).expect("frame");
                         let bg = scene.lighting.background;

@@ -105,16 +105,21 @@ impl OutputPrecision {
 
 /// A measurement floor: the same passes over the same grid and geometry with
 /// the work taken out, for benchmarks that put each pass beside what it
-/// cannot go below. A renderer built with a floor renders no image: its
-/// lighting pass does the floor's body, and its G-buffer pass draws depth
-/// only (no fragment shader, no color attachment; the G-buffer images are
-/// left undefined).
+/// cannot go below. A renderer built with a floor renders no image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Floor {
-    /// The lighting dispatch with an empty body (bounds test and return).
+    /// The lighting dispatch with an empty body (bounds test and return),
+    /// after the real G-buffer pass.
     Empty,
-    /// The lighting dispatch storing only the background color at every pixel.
+    /// The lighting dispatch storing only the background color at every
+    /// pixel, after the real G-buffer pass.
     Store,
+    /// The G-buffer pass drawing depth only (no fragment shader, no color
+    /// attachment; the G-buffer images stay undefined), and no lighting
+    /// dispatch. (After a depth-only pass lavapipe runs the next dispatch
+    /// before its start timestamp, so the dispatch floors keep the real
+    /// G-buffer pass and this floor has no dispatch: docs/bench.md.)
+    Depth,
 }
 
 impl Floor {
@@ -122,9 +127,14 @@ impl Floor {
     fn code(floor: Option<Floor>) -> u32 {
         match floor {
             None => 0,
-            Some(Floor::Empty) => 1,
+            Some(Floor::Empty | Floor::Depth) => 1,
             Some(Floor::Store) => 2,
         }
+    }
+
+    /// Whether the G-buffer pass of `floor` draws depth only.
+    pub fn depth_only(floor: Option<Floor>) -> bool {
+        floor == Some(Floor::Depth)
     }
 }
 

@@ -9,7 +9,7 @@ use ash::vk;
 use glam::{DMat3, DMat4};
 use gpu_allocator::MemoryLocation;
 
-use super::features::Features;
+use super::features::{Features, Floor};
 use super::gbuffer_pipeline::{create_pipeline, PipelineParts};
 use super::pack;
 use super::texture::GpuTexture;
@@ -61,7 +61,7 @@ impl GBufferPass {
             textures: Vec::new(),
             white: None,
             meshes: Vec::new(),
-            depth_only: features.floor.is_some(),
+            depth_only: Floor::depth_only(features.floor),
         };
         match pass.build(ctx, scene, features, frames.max(1) as u32) {
             Ok(()) => Ok(pass),

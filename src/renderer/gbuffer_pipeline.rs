@@ -3,7 +3,7 @@
 //! pipeline for dynamic rendering into the exact G-buffer.
 use ash::vk;
 
-use super::features::Features;
+use super::features::{Features, Floor};
 use super::targets::DEPTH_FORMAT;
 use crate::error::{Result, VkContext};
 use crate::gpu_types::{DrawConstants, Vertex};
@@ -79,7 +79,7 @@ pub fn create_pipeline(
         &super::shaders::compile("gbuffer.vert", &defines)?,
     )?;
     // A measurement floor draws depth only: no fragment shader, no colors.
-    let depth_only = features.floor.is_some();
+    let depth_only = Floor::depth_only(features.floor);
     let frag = if depth_only {
         Ok(vk::ShaderModule::null())
     } else {

@@ -19,7 +19,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::cull::{self, CullPass, TileMasks};
-use super::features::{Features, PositionFormat};
+use super::features::{Features, Floor, PositionFormat};
 use super::pack;
 use super::targets::Targets;
 use crate::error::{Error, Result, VkContext};
@@ -78,6 +78,8 @@ pub struct LightingPass {
     /// Tiled mode: the culling pass and the tile masks.
     cull: Option<CullPass>,
     views: Option<BoundViews>,
+    /// The depth-only floor ([`Floor::Depth`]): no lighting dispatch.
+    no_dispatch: bool,
     /// Per slot: its set still points at older views. Sets are rewritten
     /// only in [`LightingPass::update`] of their own slot, when the slot's
     /// previous frame has completed.
@@ -121,6 +123,7 @@ impl LightingPass {
             cull: None,
             views: None,
             views_stale: Vec::new(),
+            no_dispatch: features.floor == Some(Floor::Depth),
         };
         match pass.build(ctx, features, materials, frames.max(1) as u32) {
             Ok(()) => Ok(pass),
@@ -433,7 +436,7 @@ impl LightingPass {
     }
 
     /// Records the dispatch (one invocation per pixel; one workgroup per tile
-    /// in tiled mode).
+    /// in tiled mode; none for the depth-only floor).
     ///
     /// # Safety
     /// As [`LightingPass::record_cull`]; in tiled mode the culling pass of
@@ -445,6 +448,9 @@ impl LightingPass {
         slot: usize,
         extent: vk::Extent2D,
     ) {
+        if self.no_dispatch {
+            return;
+        }
         let group = if self.has_cull() {
             (TILE_SIZE, TILE_SIZE)
         } else {

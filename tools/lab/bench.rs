@@ -130,11 +130,6 @@ pub fn run_scene(
     };
     let shade = |t: &PassTimings| t.shade_ms;
     let gbuffer = |t: &PassTimings| t.gbuffer_ms;
-    // Both floor renderers draw depth only: their G-buffer passes pool.
-    let mut depth = Vec::new();
-    for t in samples[2].iter().chain(&samples[3]) {
-        depth.push(t.gbuffer_ms.ok_or_else(missing)?);
-    }
     Ok(BenchRow {
         scene: name.into(),
         resolution: scene.resolution,
@@ -148,9 +143,9 @@ pub fn run_scene(
         gbuffer: (stats(0, gbuffer)?, stats(1, gbuffer)?),
         floor_empty: stats(2, shade)?,
         floor_store: stats(3, shade)?,
-        floor_depth: Stats::of(&mut depth),
-        first_light: match renderers.len() > 4 {
-            true => Some(stats(4, shade)?),
+        floor_depth: stats(4, gbuffer)?,
+        first_light: match renderers.len() > 5 {
+            true => Some(stats(5, shade)?),
             false => None,
         },
         runs,

@@ -120,48 +120,56 @@ struct Surface {
 #define COLOR_RANGE 1e37
 
 // Normalizes v without overflow or underflow: scale by the largest component
-// first. Returns 0 for the zero (or all-subnormal) vector.
+// first. Returns 0 for the zero (or all-subnormal) vector. Branch-free (SIMD
+// lanes run both sides of a branch): the divisor is kept normal, the zero
+// case selected at the end; for every other vector the same operations as
+// `if (m < FLT_MIN_NORMAL) return 0; w = v / m; ...`.
 vec3 unit_or_zero(vec3 v) {
     vec3 a = abs(v);
     float m = max(a.x, max(a.y, a.z));
-    if (m < FLT_MIN_NORMAL) return vec3(0.0);
-    vec3 w = v / m;
-    return w * inversesqrt(dot(w, w));
+    vec3 w = v / max(m, FLT_MIN_NORMAL);
+    vec3 u = w * inversesqrt(dot(w, w));
+    return m < FLT_MIN_NORMAL ? vec3(0.0) : u;
 }
 
-// |v| without overflow or underflow (0 for an all-subnormal vector).
+// |v| without overflow or underflow (0 for an all-subnormal vector); branch-free
+// as unit_or_zero.
 float safe_length(vec3 v) {
     vec3 a = abs(v);
     float m = max(a.x, max(a.y, a.z));
-    if (m < FLT_MIN_NORMAL) return 0.0;
-    vec3 w = v / m;
-    return m * sqrt(dot(w, w));
+    vec3 w = v / max(m, FLT_MIN_NORMAL);
+    float len = m * sqrt(dot(w, w));
+    return m < FLT_MIN_NORMAL ? 0.0 : len;
 }
 
 // (a·b)^e for unit vectors a, b, with x^0 = 1 (also 0^0) and the base taken
 // in [0, 1]. Near a·b = 1 a large exponent amplifies the rounding of the dot
 // product (its absolute error is about 1e-7); instead 1 - a·b is computed as
 // |a - b|^2 / 2, whose rounding is relative, and ln(1 - t) by the series of
-// 2 atanh(-t / (2 - t)). Exponents below 0 are invalid input and count as 0.
+// 2 atanh(-t / (2 - t)) for t < 0.1, ln(a·b) otherwise; then exp(e ln).
+// Exponents below 0 are invalid input and count as 0. Branch-free: SIMD
+// lanes run both sides of a branch, so one logarithm and one exponential
+// serve both ranges, and the edge cases are selected at the end.
 float cos_pow(vec3 a, vec3 b, float e) {
-    if (e <= 0.0) return 1.0;
     float c = dot(a, b);
-    if (c <= 0.0) return 0.0;
 #if MATH_MODE == 1
     // The usual shader form, on the clamped dot product.
-    return exp2(e * log2(min(c, 1.0)));
+    float p = exp2(e * log2(clamp(c, 0.0, 1.0)));
 #elif MATH_MODE == 2
     // Schlick's rational approximation of x^e (Graphics Gems IV, 1994).
-    float x = min(c, 1.0);
-    return x / (e - e * x + x);
-#endif
+    float x = clamp(c, 0.0, 1.0);
+    float p = x / (e - e * x + x);
+#else
     vec3 d = a - b;
     float t = 0.5 * dot(d, d);
-    if (t >= 0.1) return pow(min(c, 1.0), e);
-    float u = t / (2.0 - t);
+    // The series' argument kept below 1 on the lanes that take the logarithm.
+    float u = min(t, 0.1) / (2.0 - min(t, 0.1));
     float u2 = u * u;
-    float ln = -2.0 * u * (1.0 + u2 * (1.0 / 3.0 + u2 * (0.2 + u2 * (1.0 / 7.0))));
-    return exp(e * ln);
+    float series = -2.0 * u * (1.0 + u2 * (1.0 / 3.0 + u2 * (0.2 + u2 * (1.0 / 7.0))));
+    float ln = t < 0.1 ? series : log(clamp(c, FLT_MIN_NORMAL, 1.0));
+    float p = exp(e * ln);
+#endif
+    return e <= 0.0 ? 1.0 : (c <= 0.0 ? 0.0 : p);
 }
 
 // a * b, saturated to +-COLOR_RANGE (never inf, so never inf - inf later).

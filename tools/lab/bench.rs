@@ -89,6 +89,7 @@ pub fn run_scene(
         ..RendererConfig::default()
     };
     let special = config(PipelineKind::Specialized, None);
+    // In this order: GENERAL, SPECIAL, EMPTY, STORE, DEPTH, then FIRST.
     let mut renderers = vec![
         Renderer::with_config(ctx, scene, &config(PipelineKind::General, None))?,
         Renderer::with_config(ctx, scene, &special)?,
@@ -101,6 +102,11 @@ pub fn run_scene(
             ctx,
             scene,
             &config(PipelineKind::Specialized, Some(Floor::Store)),
+        )?,
+        Renderer::with_config(
+            ctx,
+            scene,
+            &config(PipelineKind::Specialized, Some(Floor::Depth)),
         )?,
     ];
     let lights = scene.lighting.lights.len();
@@ -136,21 +142,29 @@ pub fn run_scene(
         lights,
         output,
         bytes_per_pixel: (
-            renderers[0].features().gbuffer_bytes_per_pixel(),
-            renderers[1].features().gbuffer_bytes_per_pixel(),
+            renderers[GENERAL].features().gbuffer_bytes_per_pixel(),
+            renderers[SPECIAL].features().gbuffer_bytes_per_pixel(),
         ),
-        shade: (stats(0, shade)?, stats(1, shade)?),
-        gbuffer: (stats(0, gbuffer)?, stats(1, gbuffer)?),
-        floor_empty: stats(2, shade)?,
-        floor_store: stats(3, shade)?,
-        floor_depth: stats(4, gbuffer)?,
-        first_light: match renderers.len() > 5 {
-            true => Some(stats(5, shade)?),
+        shade: (stats(GENERAL, shade)?, stats(SPECIAL, shade)?),
+        gbuffer: (stats(GENERAL, gbuffer)?, stats(SPECIAL, gbuffer)?),
+        floor_empty: stats(EMPTY, shade)?,
+        floor_store: stats(STORE, shade)?,
+        floor_depth: stats(DEPTH, gbuffer)?,
+        first_light: match renderers.len() > FIRST {
+            true => Some(stats(FIRST, shade)?),
             false => None,
         },
         runs,
     })
 }
+
+/// Indices of the renderers of [`run_scene`].
+const GENERAL: usize = 0;
+const SPECIAL: usize = 1;
+const EMPTY: usize = 2;
+const STORE: usize = 3;
+const DEPTH: usize = 4;
+const FIRST: usize = 5;
 
 /// The name of an output precision in tables.
 pub fn output_name(o: OutputPrecision) -> &'static str {

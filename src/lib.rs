@@ -24,6 +24,7 @@ pub mod gpu_types;
 pub mod lighting;
 pub mod renderer;
 pub mod scene;
+mod setup_timing;
 /// Constants shared with the shaders (passed to shaderc as macros).
 pub mod shader_defs;
 pub mod trace;

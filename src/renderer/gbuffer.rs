@@ -133,7 +133,8 @@ impl GBufferPass {
             self.textures[i].bind(ctx, set);
         }
         for (i, mesh) in scene.meshes.iter().enumerate() {
-            let gpu = self.upload_mesh(ctx, scene, i, mesh)?;
+            use crate::setup_timing::{measure, Phase};
+            let gpu = measure(Phase::Upload, || self.upload_mesh(ctx, scene, i, mesh))?;
             self.meshes.push(gpu);
         }
         Ok(())

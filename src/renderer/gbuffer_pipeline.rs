@@ -87,17 +87,15 @@ pub fn create_pipeline(
             return Err(e);
         }
     };
-    let pipeline = build_graphics_pipeline(
-        ctx,
-        parts.layout,
-        vert,
-        frag,
-        &features
-            .channels()
-            .iter()
-            .map(|c| features.format(*c))
-            .collect::<Vec<_>>(),
-    );
+    let formats: Vec<_> = features
+        .channels()
+        .iter()
+        .map(|c| features.format(*c))
+        .collect();
+    let pipeline =
+        crate::setup_timing::measure(crate::setup_timing::Phase::PipelineCreation, || {
+            build_graphics_pipeline(ctx, parts.layout, vert, frag, &formats)
+        });
     // SAFETY: the modules are no longer needed once the pipeline exists.
     unsafe {
         d.destroy_shader_module(vert, None);

@@ -33,12 +33,14 @@ use std::time::Instant;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+pub use crate::setup_timing::SetupTimings;
 pub use gbuffer_data::GBufferData;
 pub use host::shade_gbuffer;
 
 use crate::error::{Error, Result};
 use crate::lighting::{LightingParams, ManyLights, Material};
 use crate::scene::{Camera, ColorMaterial, Scene};
+use crate::vk::timing::Timestamps;
 use crate::vk::{Buffer, Context, RetireQueue};
 use features::{Features, Variant};
 use frame::Passes;
@@ -60,6 +62,15 @@ pub struct PassTimings {
     pub spans: [Option<(f64, f64)>; 3],
     /// Record + submit + wait + read back, milliseconds of wall time.
     pub frame_ms: f64,
+    /// Of a frame read back ([`Renderer::render`]): the GPU time of the
+    /// copies of the images into the host-visible buffer (timestamps around
+    /// them, inside the frame's submission). None without read-back or
+    /// without timestamp support.
+    pub readback_copy_ms: Option<f64>,
+    /// Of a frame read back: the host's wall time to map the buffer and
+    /// convert it into RGBA float planes, after the submission completed.
+    /// None without read-back. `frame_ms` includes both read-back times.
+    pub readback_convert_ms: Option<f64>,
 }
 
 /// Names of the passes of [`PassTimings::spans`].
@@ -124,6 +135,10 @@ pub struct Renderer<'a> {
     recorded: u64,
     /// Resources replaced while recorded frames may still use them.
     retired: RetireQueue,
+    /// Where construction spent its time.
+    setup: SetupTimings,
+    /// Timestamps around a blocking frame's read-back copies.
+    readback_stamps: Option<Timestamps>,
 }
 
 /// What [`Renderer::record`] needs per frame.
@@ -189,7 +204,18 @@ impl<'a> Renderer<'a> {
             Some(m) => features.with_many(m.culling, scene.lighting.lights.len()),
             None => features,
         };
-        let passes = Passes::new(ctx, scene, &features, extent, frames)?;
+        let (passes, mut setup) =
+            crate::setup_timing::collect(|| Passes::new(ctx, scene, &features, extent, frames));
+        let passes = passes?;
+        let stamps_start = Instant::now();
+        let readback_stamps = match Timestamps::new(ctx, 1) {
+            Ok(t) => t,
+            Err(e) => {
+                passes.destroy(ctx);
+                return Err(e);
+            }
+        };
+        setup.total_ms += stamps_start.elapsed().as_secs_f64() * 1e3;
         let material_faces = match features.material_table {
             true => scene.materials.iter().map(|m| (m.front, m.back)).collect(),
             false => Vec::new(),
@@ -208,7 +234,16 @@ impl<'a> Renderer<'a> {
             frames,
             recorded: 0,
             retired: RetireQueue::new(),
+            setup,
+            readback_stamps,
         })
+    }
+
+    /// Where building this renderer spent its time: shader compilation (and
+    /// how many shaders came from a cache), pipeline creation, uploads, and
+    /// the whole construction (wall clock).
+    pub fn setup_timings(&self) -> &SetupTimings {
+        &self.setup
     }
 
     /// Clip to eye space for the lighting pass (positions rebuilt from depth),
@@ -393,7 +428,17 @@ impl<'a> Renderer<'a> {
                             .map(|g| (g, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)),
                     );
                 }
+                let stamp = |end| {
+                    if let Some(ts) = &self.readback_stamps {
+                        ts.write(ctx, cmd, 0, end);
+                    }
+                };
+                if let Some(ts) = &self.readback_stamps {
+                    ts.reset(ctx, cmd);
+                }
+                stamp(false);
                 host::record_readback(ctx, cmd, &list, readback);
+                stamp(true);
             }
             Ok(())
         })?;
@@ -412,6 +457,9 @@ impl<'a> Renderer<'a> {
             }
             let ms = |k: usize| t.spans[k].map(|(a, b)| b - a);
             (t.gbuffer_ms, t.cull_ms, t.shade_ms) = (ms(0), ms(1), ms(2));
+        }
+        if let (Some(ts), Some(_)) = (&self.readback_stamps, readback) {
+            t.readback_copy_ms = ts.read_ms(ctx)?.first().copied();
         }
         Ok(t)
     }
@@ -501,7 +549,9 @@ impl<'a> Renderer<'a> {
     ) -> Result<Frame> {
         let extent = self.passes.targets.extent;
         let mut timings = self.record_and_submit(Some(readback), options)?;
+        let convert = Instant::now();
         let mut planes = host::split_planes(readback, extent, self.planes(options))?;
+        timings.readback_convert_ms = Some(convert.elapsed().as_secs_f64() * 1e3);
         let pixels = planes.remove(0);
         let table = self
             .features
@@ -539,5 +589,8 @@ impl Drop for Renderer<'_> {
         // SAFETY: `passes` is taken once, here, and not used afterwards.
         let passes = unsafe { ManuallyDrop::take(&mut self.passes) };
         passes.destroy(self.ctx);
+        if let Some(t) = self.readback_stamps.take() {
+            t.destroy(self.ctx);
+        }
     }
 }

@@ -6,6 +6,7 @@ use std::collections::HashMap;
 use std::sync::{Mutex, OnceLock};
 
 use crate::error::{Error, Result};
+use crate::setup_timing::{count_shader, measure, Phase, ShaderSource};
 use crate::shader_defs::shader_macros;
 
 // Links glslang and SPIRV-Tools beside Debian's libshaderc (see build-support/).
@@ -49,15 +50,19 @@ fn cache() -> &'static Mutex<HashMap<Key, Vec<u32>>> {
 /// SPIR-V of `file` (under `glsl/`) compiled with `defines`, from the cache
 /// when this variant was compiled before.
 pub fn compile(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
-    let key = (file.to_string(), defines.to_vec());
-    if let Some(words) = cache().lock().ok().and_then(|c| c.get(&key).cloned()) {
-        return Ok(words);
-    }
-    let words = compile_uncached(file, defines)?;
-    if let Ok(mut c) = cache().lock() {
-        c.insert(key, words.clone());
-    }
-    Ok(words)
+    measure(Phase::ShaderCompile, || {
+        let key = (file.to_string(), defines.to_vec());
+        if let Some(words) = cache().lock().ok().and_then(|c| c.get(&key).cloned()) {
+            count_shader(ShaderSource::Memory);
+            return Ok(words);
+        }
+        let words = compile_uncached(file, defines)?;
+        count_shader(ShaderSource::Compiled);
+        if let Ok(mut c) = cache().lock() {
+            c.insert(key, words.clone());
+        }
+        Ok(words)
+    })
 }
 
 fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {

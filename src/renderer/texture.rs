@@ -19,6 +19,11 @@ pub struct GpuTexture {
 impl GpuTexture {
     /// Uploads `texture` (blocking).
     pub fn new(ctx: &Context, name: &str, texture: &Texture) -> Result<Self> {
+        use crate::setup_timing::{measure, Phase};
+        measure(Phase::Upload, || GpuTexture::create(ctx, name, texture))
+    }
+
+    fn create(ctx: &Context, name: &str, texture: &Texture) -> Result<Self> {
         check_texture(texture)?;
         let extent = vk::Extent2D {
             width: texture.width.max(1),

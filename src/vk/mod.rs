@@ -28,10 +28,12 @@ use crate::error::{Result, VkContext};
 
 /// Creates a shader module from SPIR-V words.
 pub fn shader_module(ctx: &Context, name: &str, words: &[u32]) -> Result<vk::ShaderModule> {
-    let info = vk::ShaderModuleCreateInfo::default().code(words);
-    // SAFETY: valid SPIR-V words produced by shaderc.
-    let module =
-        unsafe { ctx.device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
-    ctx.set_name(module, name);
-    Ok(module)
+    crate::setup_timing::measure(crate::setup_timing::Phase::PipelineCreation, || {
+        let info = vk::ShaderModuleCreateInfo::default().code(words);
+        // SAFETY: valid SPIR-V words produced by shaderc.
+        let module =
+            unsafe { ctx.device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
+        ctx.set_name(module, name);
+        Ok(module)
+    })
 }

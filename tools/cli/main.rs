@@ -16,6 +16,7 @@ mod common;
 mod render;
 mod report;
 mod stability;
+mod timings;
 
 use clap::{Parser, Subcommand};
 

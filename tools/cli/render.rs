@@ -10,6 +10,7 @@ use deferlight::variant::{
 };
 
 use crate::common::{context, CullingArg};
+use crate::timings::Phases;
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
@@ -76,6 +77,12 @@ pub struct RenderArgs {
     /// How powers are evaluated (overrides `shader_math`).
     #[arg(long, value_parser = ["exact", "exp2", "schlick"])]
     pub math: Option<String>,
+    /// Print where the run's time went: scene load, device creation, shader
+    /// compilation, pipeline creation, upload, each pass of the first frame
+    /// (GPU timestamps), read-back, image encoding, teardown, with ms and %
+    /// of the total wall time.
+    #[arg(long)]
+    pub timings: bool,
 }
 
 /// The scene's variant with the command line's overrides (clap has checked
@@ -201,23 +208,29 @@ fn apply_many_light_args(args: &RenderArgs, name: &str, scene: &mut Scene) -> Re
 
 /// Renders the scene and writes the image.
 pub fn run(args: RenderArgs) -> Result<()> {
+    let mut phases = Phases::start();
     // Fail before any GPU work on an output name we cannot write.
     let format = output::OutputFormat::from_path(&args.output)?;
-    let (name, mut scene) = load(&args)?;
-    apply_many_light_args(&args, &name, &mut scene)?;
     if args.frames == 0 {
         bail!("--frames must be at least 1");
     }
-    let labels = match &args.labels {
-        Some(p) => {
-            if format != output::OutputFormat::Png {
-                bail!("--labels draws onto an 8-bit image: the output must be .png");
+    let (name, scene, labels) = phases.time("load (scene, glTF, textures)", || {
+        let (name, mut scene) = load(&args)?;
+        apply_many_light_args(&args, &name, &mut scene)?;
+        let labels = match &args.labels {
+            Some(p) => {
+                if format != output::OutputFormat::Png {
+                    bail!("--labels draws onto an 8-bit image: the output must be .png");
+                }
+                Some(deferlight_lab::labels::load(p)?)
             }
-            Some(deferlight_lab::labels::load(p)?)
-        }
-        None => None,
-    };
-    let ctx = context(&args.device, args.validation)?;
+            None => None,
+        };
+        anyhow::Ok((name, scene, labels))
+    })?;
+    let ctx = phases.time("device (Vulkan instance, device)", || {
+        context(&args.device, args.validation)
+    })?;
     println!(
         "device: {}{}",
         ctx.device_name(),
@@ -234,10 +247,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
         scene.meshes.len(),
         scene.lighting.lights.len()
     );
-    render_frames(&args, &ctx, &name, &scene, labels.as_deref())?;
-    drop(ctx);
+    render_frames(&args, &ctx, &name, &scene, labels.as_deref(), &mut phases)?;
+    phases.time("teardown (device)", || drop(ctx));
     if !log.is_empty() {
         bail!("{} validation message(s) (printed above)", log.len());
+    }
+    if args.timings {
+        print!("{}", phases.table());
     }
     Ok(())
 }
@@ -249,9 +265,11 @@ fn render_frames(
     name: &str,
     scene: &Scene,
     labels: Option<&[deferlight_lab::labels::Label]>,
+    phases: &mut Phases,
 ) -> Result<()> {
     let variant = variant_of(args, scene.variant);
     let mut renderer = Renderer::with_variant(ctx, scene, args.pipeline.into(), variant)?;
+    phases.add_setup(renderer.setup_timings());
     if args.explain {
         print!("{}", renderer.features().explain());
     }
@@ -268,6 +286,7 @@ fn render_frames(
         read_gbuffer: want_gbuffer,
     })?;
     timings.push(frame.timings);
+    phases.add_frames(&timings);
     print_timings(&frame.timings, scene);
     if let Some(p) = &args.trace {
         let label = format!("deferlight {name} on {}", ctx.device_name());
@@ -279,7 +298,12 @@ fn render_frames(
         "frame (record, submit, wait, read back): {:.3} ms",
         frame.timings.frame_ms
     );
-    write_image(&args.output, &frame, scene, labels)?;
+    let encode = match output::OutputFormat::from_path(&args.output)? {
+        output::OutputFormat::Png => "encode (PNG)",
+        output::OutputFormat::Exr => "encode (EXR)",
+    };
+    phases.time(encode, || write_image(&args.output, &frame, scene, labels))?;
+    let checks = std::time::Instant::now();
     if let Some(g) = &frame.gbuffer {
         if args.dump_gbuffer {
             for f in output::save_gbuffer(&args.output, g)? {
@@ -295,6 +319,11 @@ fn render_frames(
             );
         }
     }
+    if frame.gbuffer.is_some() {
+        let ms = checks.elapsed().as_secs_f64() * 1e3;
+        phases.add("G-buffer dump, reference check", ms, "");
+    }
+    phases.time("teardown (renderer)", || drop(renderer));
     Ok(())
 }
 

@@ -521,3 +521,106 @@ fn bench_refuses_zero_runs_and_mixed_sweeps() {
         ],
     );
 }
+
+/// The number of the first table line of `--timings` output whose phase
+/// starts with `phase`, and its percentage.
+fn timing_row(t: &str, phase: &str) -> Option<(f64, f64)> {
+    let line = t.lines().find(|l| l.trim_start().starts_with(phase))?;
+    let rest = line.trim_start()[phase.len()..].trim_start();
+    let mut fields = rest.split_whitespace();
+    let ms = fields.next()?.parse().ok()?;
+    let pct = fields.next()?.strip_suffix('%')?.parse().ok()?;
+    Some((ms, pct))
+}
+
+/// `render --timings` prints every phase of the run with milliseconds and a
+/// share of the total (the first frame's passes apart from a warm frame's).
+#[test]
+fn render_timings_prints_every_phase_with_a_number() {
+    if !have_gpu() {
+        return;
+    }
+    let out = out_dir("timings").join("timings.png");
+    for frames in ["1", "2"] {
+        let o = deferlight(
+            &[
+                "render",
+                "assets/tests/spot.json",
+                "-o",
+                out.to_str().unwrap(),
+                "--width",
+                "64",
+                "--height",
+                "48",
+                "--frames",
+                frames,
+                "--timings",
+            ],
+            &[],
+        );
+        let t = text(&o);
+        assert!(o.status.success(), "render --timings failed:\n{t}");
+        let mut phases = vec![
+            "load (scene, glTF, textures)",
+            "device (Vulkan instance, device)",
+            "shader compile (shaderc)",
+            "pipeline creation (Vulkan)",
+            "upload (geometry, textures)",
+            "renderer setup, other",
+            "frame 1: gbuffer pass",
+            "frame 1: shade pass",
+            "frame 1: record, submit, wait",
+            "read-back: copy (GPU)",
+            "read-back: convert (host)",
+            "encode (PNG)",
+            "teardown (renderer)",
+            "teardown (device)",
+            "other",
+            "total",
+        ];
+        if frames == "2" {
+            phases.push("frames 2..2");
+        }
+        let mut sum = 0.0;
+        for phase in &phases {
+            let (ms, pct) = timing_row(&t, phase)
+                .unwrap_or_else(|| panic!("no timing row {phase:?} with ms and %:\n{t}"));
+            assert!(ms.is_finite() && ms >= 0.0, "{phase}: {ms} ms\n{t}");
+            assert!((0.0..=100.05).contains(&pct), "{phase}: {pct}%\n{t}");
+            if *phase != "total" {
+                sum += ms;
+            }
+        }
+        let (total, pct) = timing_row(&t, "total").unwrap();
+        assert_eq!(pct, 100.0, "{t}");
+        assert!(total > 0.0, "{t}");
+        // The rows add up to the total (printed to 0.001 ms each).
+        assert!(
+            (sum - total).abs() < 0.001 * (phases.len() as f64 + 1.0),
+            "rows {sum} vs total {total}:\n{t}"
+        );
+        // Shaders compiled or found: the count is printed.
+        assert!(t.contains(" shaders: "), "{t}");
+        match frames {
+            "1" => assert!(t.contains("first dispatch"), "{t}"),
+            _ => assert!(t.contains("frame 2 (warm) passes: gbuffer "), "{t}"),
+        }
+        println!("{}", t.trim());
+    }
+    // Without the flag there is no table.
+    let o = deferlight(
+        &[
+            "render",
+            "assets/tests/spot.json",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "16",
+            "--height",
+            "12",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!text(&o).contains("timings ("), "{}", text(&o));
+}

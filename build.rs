@@ -17,6 +17,10 @@ fn main() {
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
     println!("cargo:rerun-if-changed=src/shader_defs.rs");
     watch(glsl);
+    println!(
+        "cargo:rustc-env=DEFERLIGHT_SHADERC_ID={}",
+        compiler_libraries()
+    );
 
     let compiler = shaderc::Compiler::new().expect("shaderc compiler");
     let mut failed = Vec::new();
@@ -87,5 +91,45 @@ fn watch(dir: &Path) {
         } else {
             println!("cargo:rerun-if-changed={}", p.display());
         }
+    }
+}
+
+/// The shaderc, glslang and SPIRV-Tools static libraries the library links
+/// (the folder build-support/shaderc-link links from), each as name, size
+/// and modification time: part of the run-time SPIR-V disk cache's key
+/// (src/renderer/shaders.rs), so that another compiler build misses.
+fn compiler_libraries() -> String {
+    println!("cargo:rerun-if-env-changed=SHADERC_LIB_DIR");
+    let dir = std::env::var("SHADERC_LIB_DIR").unwrap_or_else(|_| {
+        let arch = std::env::var("CARGO_CFG_TARGET_ARCH").unwrap_or_else(|_| "x86_64".into());
+        format!("/usr/lib/{arch}-linux-gnu")
+    });
+    let mut parts = Vec::new();
+    for lib in [
+        "shaderc_combined",
+        "glslang",
+        "MachineIndependent",
+        "GenericCodeGen",
+        "SPIRV",
+        "SPIRV-Tools-opt",
+        "SPIRV-Tools",
+    ] {
+        let path = Path::new(&dir).join(format!("lib{lib}.a"));
+        let Ok(meta) = std::fs::metadata(&path) else {
+            continue;
+        };
+        println!("cargo:rerun-if-changed={}", path.display());
+        let mtime = meta
+            .modified()
+            .ok()
+            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+            .map_or(0, |d| d.as_secs());
+        parts.push(format!("{lib} {} bytes mtime {mtime}", meta.len()));
+    }
+    if parts.is_empty() {
+        // shaderc built from source by its crate: its version decides.
+        "shaderc built from source".into()
+    } else {
+        format!("{dir}: {}", parts.join(", "))
     }
 }

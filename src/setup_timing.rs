@@ -13,13 +13,16 @@ use std::time::Instant;
 /// Where a renderer's construction spent its time (wall clock, milliseconds).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SetupTimings {
-    /// Compiling GLSL to SPIR-V (shaderc), including the memory cache's
-    /// look-ups.
+    /// Compiling GLSL to SPIR-V (shaderc), including cache look-ups: in
+    /// memory, and on disk when [`crate::renderer::shaders::set_disk_cache`]
+    /// turned the disk cache on.
     pub shader_compile_ms: f64,
     /// Shaders compiled by shaderc.
     pub shaders_compiled: u32,
     /// Shaders found in the process's memory cache.
     pub shaders_from_memory: u32,
+    /// Shaders read from the disk cache.
+    pub shaders_from_disk: u32,
     /// Creating shader modules and Vulkan pipelines (through the context's
     /// pipeline cache). lavapipe compiles the shaders to machine code at the
     /// first dispatch instead, so that cost shows in the first frame's pass
@@ -46,6 +49,7 @@ pub(crate) enum Phase {
 pub(crate) enum ShaderSource {
     Compiled,
     Memory,
+    Disk,
 }
 
 #[derive(Default)]
@@ -99,6 +103,7 @@ pub(crate) fn count_shader(source: ShaderSource) {
             match source {
                 ShaderSource::Compiled => t.shaders_compiled += 1,
                 ShaderSource::Memory => t.shaders_from_memory += 1,
+                ShaderSource::Disk => t.shaders_from_disk += 1,
             }
         }
     });
@@ -146,7 +151,7 @@ mod tests {
                     std::thread::sleep(std::time::Duration::from_millis(5))
                 })
             });
-            measure(Phase::ShaderCompile, || count_shader(ShaderSource::Memory));
+            measure(Phase::ShaderCompile, || count_shader(ShaderSource::Disk));
             count_shader(ShaderSource::Compiled);
         });
         assert!(
@@ -154,7 +159,14 @@ mod tests {
             "{t:?}"
         );
         assert_eq!(t.pipeline_creation_ms, 0.0);
-        assert_eq!((t.shaders_compiled, t.shaders_from_memory), (1, 1));
+        assert_eq!(
+            (
+                t.shaders_compiled,
+                t.shaders_from_disk,
+                t.shaders_from_memory
+            ),
+            (1, 1, 0)
+        );
         assert!(t.total_ms >= t.upload_ms + t.shader_compile_ms);
         // Nothing leaks into the next collection.
         let ((), u) = collect(|| ());

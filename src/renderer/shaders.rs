@@ -2,12 +2,42 @@
 //! embedded in the library, compiled by shaderc with a feature set's defines
 //! (plus the constants of `shader_defs`), and cached in memory by source and
 //! defines, so each variant is compiled once per process.
+//!
+//! # The disk cache (opt-in)
+//!
+//! Compiling the lighting shader of a scene takes shaderc most of a second
+//! on a slow CPU, every process (docs/startup.md). [`set_disk_cache`] with a
+//! folder keeps the SPIR-V of every variant compiled there, and later
+//! processes read it instead of compiling. It is off unless turned on: an
+//! engine may not want disk writes (the `deferlight` program turns it on,
+//! in `$DEFERLIGHT_SHADER_CACHE`, `$XDG_CACHE_HOME/deferlight/spirv` or
+//! `~/.cache/deferlight/spirv`).
+//!
+//! An entry's key is the full text of [`cache_key`]: the shader's name, every
+//! macro definition, the compile options, the identity of the compiler
+//! libraries linked in, and the full text of **every** embedded GLSL file (a
+//! superset of what the shader includes: any shader edit invalidates the
+//! whole cache, which costs one compile per variant and can never serve
+//! stale SPIR-V). The file is named by a hash of the key and stores the key
+//! itself, a magic and format version and a checksum; a truncated, corrupt,
+//! foreign or mismatched file, or one whose words do not start like SPIR-V,
+//! is ignored with a warning naming it, and the shader is compiled and the
+//! file rewritten. Files are written atomically (a temporary file renamed
+//! over the entry), so concurrent processes sharing a folder see whole
+//! entries. A folder that cannot be created or written is a warning, and
+//! the cache goes on read-only for the process. Nothing here panics or
+//! fails a compile because of the cache.
+//!
+//! Warnings are not printed: [`take_warnings`] returns them.
 use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
 use crate::error::{Error, Result};
 use crate::setup_timing::{count_shader, measure, Phase, ShaderSource};
 use crate::shader_defs::shader_macros;
+
+mod disk;
 
 // Links glslang and SPIRV-Tools beside Debian's libshaderc (see build-support/).
 extern crate shaderc_link;
@@ -47,8 +77,70 @@ fn cache() -> &'static Mutex<HashMap<Key, Vec<u32>>> {
     CACHE.get_or_init(|| Mutex::new(HashMap::new()))
 }
 
+/// The disk cache's folder, and whether writing there has failed already
+/// (then it is only read, and the failure was warned about once).
+struct DiskCache {
+    dir: PathBuf,
+    write_failed: bool,
+}
+
+fn disk_state() -> &'static Mutex<Option<DiskCache>> {
+    static DISK: Mutex<Option<DiskCache>> = Mutex::new(None);
+    &DISK
+}
+
+/// Most warnings kept for [`take_warnings`]; later ones are dropped (an
+/// engine that never takes them does not grow without bound).
+const MAX_WARNINGS: usize = 64;
+
+fn warnings() -> &'static Mutex<Vec<String>> {
+    static WARNINGS: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    &WARNINGS
+}
+
+fn warn(message: String) {
+    if let Ok(mut w) = warnings().lock() {
+        if w.len() < MAX_WARNINGS {
+            w.push(message);
+        }
+    }
+}
+
+/// Turns the SPIR-V disk cache on in folder `dir` (created when the first
+/// entry is written), or off with `None` (the default), for the whole
+/// process. See the [module documentation](self) for what it keys on and
+/// how it treats bad files.
+pub fn set_disk_cache(dir: Option<PathBuf>) {
+    let cache = dir.map(|dir| DiskCache {
+        dir,
+        write_failed: false,
+    });
+    match disk_state().lock() {
+        Ok(mut d) => *d = cache,
+        Err(poisoned) => *poisoned.into_inner() = cache,
+    }
+}
+
+/// The disk cache's folder, `None` when it is off.
+pub fn disk_cache() -> Option<PathBuf> {
+    disk_state()
+        .lock()
+        .ok()
+        .and_then(|d| d.as_ref().map(|c| c.dir.clone()))
+}
+
+/// The disk cache's warnings since the last call (files ignored, folders
+/// that could not be written), oldest first; each names the file or folder.
+pub fn take_warnings() -> Vec<String> {
+    warnings()
+        .lock()
+        .map(|mut w| std::mem::take(&mut *w))
+        .unwrap_or_default()
+}
+
 /// SPIR-V of `file` (under `glsl/`) compiled with `defines`, from the cache
-/// when this variant was compiled before.
+/// when this variant was compiled before: in this process, or (with
+/// [`set_disk_cache`]) in the disk cache.
 pub fn compile(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
     measure(Phase::ShaderCompile, || {
         let key = (file.to_string(), defines.to_vec());
@@ -56,13 +148,133 @@ pub fn compile(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
             count_shader(ShaderSource::Memory);
             return Ok(words);
         }
-        let words = compile_uncached(file, defines)?;
-        count_shader(ShaderSource::Compiled);
+        let (dir, writable) = match disk_state().lock() {
+            Ok(d) => match d.as_ref() {
+                Some(c) => (Some(c.dir.clone()), !c.write_failed),
+                None => (None, false),
+            },
+            Err(_) => (None, false),
+        };
+        let mut notes = Vec::new();
+        let (words, source) = through_disk(file, defines, dir.as_deref(), writable, &mut notes)?;
+        for note in notes {
+            if let Note::WriteFailed(_) = note {
+                if let Ok(mut d) = disk_state().lock() {
+                    if let Some(c) = d.as_mut().filter(|c| Some(&c.dir) == dir.as_ref()) {
+                        c.write_failed = true;
+                    }
+                }
+            }
+            warn(note.into_message());
+        }
+        count_shader(source);
         if let Ok(mut c) = cache().lock() {
             c.insert(key, words.clone());
         }
         Ok(words)
     })
+}
+
+/// What a disk look-up or write had to say.
+#[derive(Debug)]
+enum Note {
+    /// A cache file was ignored (it names the file and why).
+    Ignored(String),
+    /// An entry could not be written (the folder or file and why); the
+    /// process stops writing to that folder.
+    WriteFailed(String),
+}
+
+impl Note {
+    fn into_message(self) -> String {
+        match self {
+            Note::Ignored(m) => m,
+            Note::WriteFailed(m) => {
+                format!("{m}; the shader cache is read-only for the rest of this process")
+            }
+        }
+    }
+}
+
+/// The variant's SPIR-V from the disk cache in `dir`, else compiled (and
+/// written there when `writable`), with where it came from. Without `dir`,
+/// compiled. Only compile errors are errors; cache trouble goes to `notes`.
+fn through_disk(
+    file: &str,
+    defines: &[(String, String)],
+    dir: Option<&Path>,
+    writable: bool,
+    notes: &mut Vec<Note>,
+) -> Result<(Vec<u32>, ShaderSource)> {
+    let Some(dir) = dir else {
+        return Ok((compile_uncached(file, defines)?, ShaderSource::Compiled));
+    };
+    // A name that is not one of the crate's shaders fails in compile_uncached,
+    // before anything is looked up or written.
+    let key = match source(file) {
+        Some(_) => cache_key(file, defines),
+        None => return Ok((compile_uncached(file, defines)?, ShaderSource::Compiled)),
+    };
+    match disk::load(dir, file, &key) {
+        disk::Lookup::Hit(words) => return Ok((words, ShaderSource::Disk)),
+        disk::Lookup::Miss => {}
+        disk::Lookup::Unusable(why) => notes.push(Note::Ignored(why)),
+    }
+    let words = compile_uncached(file, defines)?;
+    if writable {
+        if let Err(why) = disk::store(dir, file, &key, &words) {
+            notes.push(Note::WriteFailed(why));
+        }
+    }
+    Ok((words, ShaderSource::Compiled))
+}
+
+/// How shaders are compiled: used by [`compile_uncached`] and written into
+/// every disk cache key ([`cache_key`]), so that changing one changes both.
+const TARGET_ENV: shaderc::TargetEnv = shaderc::TargetEnv::Vulkan;
+const TARGET_ENV_VERSION: shaderc::EnvVersion = shaderc::EnvVersion::Vulkan1_3;
+const OPTIMIZATION: shaderc::OptimizationLevel = shaderc::OptimizationLevel::Performance;
+const ENTRY_POINT: &str = "main";
+
+/// The shaderc, glslang and SPIRV-Tools libraries linked in, as the build
+/// found them (names, sizes, modification times; see build.rs).
+const COMPILER_LIBRARIES: &str = env!("DEFERLIGHT_SHADERC_ID");
+
+/// The full disk cache key of `file` compiled with `defines`: everything
+/// that decides the SPIR-V.
+pub fn cache_key(file: &str, defines: &[(String, String)]) -> String {
+    use std::fmt::Write as _;
+    let mut key = String::new();
+    let (spv_version, spv_revision) = shaderc::get_spirv_version();
+    let _ = writeln!(
+        key,
+        "deferlight SPIR-V cache key, format {}",
+        disk::FORMAT_VERSION
+    );
+    let _ = writeln!(key, "deferlight {}", env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(key, "compiler libraries: {COMPILER_LIBRARIES}");
+    let _ = writeln!(
+        key,
+        "shaderc SPIR-V version {spv_version:#x} revision {spv_revision}"
+    );
+    let _ = writeln!(
+        key,
+        "options: target {TARGET_ENV:?} {TARGET_ENV_VERSION:?} ({}), optimization {OPTIMIZATION:?}, entry point {ENTRY_POINT}",
+        TARGET_ENV_VERSION as u32
+    );
+    let _ = writeln!(key, "file: {file}");
+    for (name, value) in shader_macros() {
+        let _ = writeln!(key, "macro {name:?}={value:?}");
+    }
+    for (name, value) in defines {
+        let _ = writeln!(key, "define {name:?}={value:?}");
+    }
+    for (name, text) in SOURCES {
+        let _ = writeln!(key, "source {name}, {} bytes:", text.len());
+        key.push_str(text);
+        key.push('\n');
+    }
+    key
 }
 
 fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
@@ -86,11 +298,8 @@ fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>
     };
     let compiler = shaderc::Compiler::new().map_err(|e| fail(e.to_string()))?;
     let mut options = shaderc::CompileOptions::new().map_err(|e| fail(e.to_string()))?;
-    options.set_target_env(
-        shaderc::TargetEnv::Vulkan,
-        shaderc::EnvVersion::Vulkan1_3 as u32,
-    );
-    options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+    options.set_target_env(TARGET_ENV, TARGET_ENV_VERSION as u32);
+    options.set_optimization_level(OPTIMIZATION);
     for (name, value) in shader_macros() {
         options.add_macro_definition(name, Some(&value));
     }
@@ -106,7 +315,171 @@ fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>
             .ok_or_else(|| format!("include {name} not found"))
     });
     let artifact = compiler
-        .compile_into_spirv(text, kind, file, "main", Some(&options))
+        .compile_into_spirv(text, kind, file, ENTRY_POINT, Some(&options))
         .map_err(|e| fail(e.to_string()))?;
     Ok(artifact.as_binary().to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fresh folder under the system's temporary folder (removed by the test).
+    fn temp_dir(name: &str) -> PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("deferlight-spirv-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    fn defines(lights: u32) -> Vec<(String, String)> {
+        vec![
+            ("SPECIALIZED".to_string(), "1".to_string()),
+            ("SPEC_LIGHT_COUNT".to_string(), lights.to_string()),
+        ]
+    }
+
+    fn entries(dir: &Path) -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).collect())
+            .unwrap_or_default();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn a_disk_hit_returns_the_words_of_a_fresh_compile() {
+        let dir = temp_dir("hit");
+        let d = defines(2);
+        let fresh = compile_uncached("gbuffer.vert", &d).unwrap();
+        let mut notes = Vec::new();
+        let (first, src) = through_disk("gbuffer.vert", &d, Some(&dir), true, &mut notes).unwrap();
+        assert_eq!(src, ShaderSource::Compiled);
+        assert_eq!(first, fresh);
+        let (again, src) = through_disk("gbuffer.vert", &d, Some(&dir), true, &mut notes).unwrap();
+        assert_eq!(src, ShaderSource::Disk);
+        assert_eq!(again, fresh);
+        assert!(notes.is_empty(), "{notes:?}");
+        // One entry, no temporary files left behind.
+        let files = entries(&dir);
+        assert_eq!(files.len(), 1, "{files:?}");
+        assert_eq!(
+            files[0],
+            disk::entry_path(&dir, "gbuffer.vert", &cache_key("gbuffer.vert", &d))
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn other_defines_or_another_shader_miss() {
+        let dir = temp_dir("miss");
+        let mut notes = Vec::new();
+        let (a, _) =
+            through_disk("gbuffer.vert", &defines(1), Some(&dir), true, &mut notes).unwrap();
+        let (b, src) =
+            through_disk("gbuffer.vert", &defines(3), Some(&dir), true, &mut notes).unwrap();
+        assert_eq!(src, ShaderSource::Compiled, "other defines must miss");
+        assert_eq!(b, compile_uncached("gbuffer.vert", &defines(3)).unwrap());
+        let (_, src) =
+            through_disk("gbuffer.frag", &defines(1), Some(&dir), true, &mut notes).unwrap();
+        assert_eq!(src, ShaderSource::Compiled, "another shader must miss");
+        assert_eq!(entries(&dir).len(), 3);
+        assert!(notes.is_empty(), "{notes:?}");
+        // The key holds every input.
+        let k = cache_key("gbuffer.vert", &defines(1));
+        assert_ne!(k, cache_key("gbuffer.vert", &defines(3)));
+        for (name, text) in SOURCES {
+            assert!(k.contains(text), "the key lacks the text of {name}");
+        }
+        assert!(
+            k.contains(COMPILER_LIBRARIES) && k.contains("Vulkan1_3") && k.contains("Performance")
+        );
+        let (again, src) =
+            through_disk("gbuffer.vert", &defines(1), Some(&dir), true, &mut notes).unwrap();
+        assert_eq!((again, src), (a, ShaderSource::Disk));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_corrupt_truncated_or_foreign_entry_is_recompiled_with_a_warning() {
+        let dir = temp_dir("corrupt");
+        let d = defines(1);
+        let key = cache_key("gbuffer.vert", &d);
+        let path = disk::entry_path(&dir, "gbuffer.vert", &key);
+        let fresh = compile_uncached("gbuffer.vert", &d).unwrap();
+        let good = disk::encode(&key, &fresh);
+        let mut flipped = good.clone();
+        let last = flipped.len() - 1;
+        flipped[last] ^= 1;
+        let mut not_spirv = fresh.clone();
+        not_spirv[0] = 0xdead_beef;
+        let damage: Vec<(&str, Vec<u8>)> = vec![
+            ("empty", Vec::new()),
+            ("truncated", good[..good.len() / 2].to_vec()),
+            ("a flipped bit", flipped),
+            (
+                "garbage",
+                b"not a cache file at all, just some bytes".to_vec(),
+            ),
+            (
+                "another variant's entry",
+                disk::encode(&cache_key("gbuffer.vert", &defines(2)), &fresh),
+            ),
+            ("words that are not SPIR-V", disk::encode(&key, &not_spirv)),
+        ];
+        for (what, bytes) in damage {
+            std::fs::create_dir_all(&dir).unwrap();
+            std::fs::write(&path, &bytes).unwrap();
+            let mut notes = Vec::new();
+            let (words, src) =
+                through_disk("gbuffer.vert", &d, Some(&dir), true, &mut notes).unwrap();
+            assert_eq!(src, ShaderSource::Compiled, "{what}");
+            assert_eq!(words, fresh, "{what}");
+            assert_eq!(notes.len(), 1, "{what}: {notes:?}");
+            let m = format!("{:?}", notes[0]);
+            assert!(
+                m.contains("Ignored") && m.contains(&path.display().to_string()),
+                "{what}: {m}"
+            );
+            // The entry was rewritten: the next look-up hits.
+            let mut notes = Vec::new();
+            let (words, src) =
+                through_disk("gbuffer.vert", &d, Some(&dir), true, &mut notes).unwrap();
+            assert_eq!((src, notes.len()), (ShaderSource::Disk, 0), "{what}");
+            assert_eq!(words, fresh, "{what}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_folder_that_cannot_be_created_is_a_warning_not_an_error() {
+        let base = temp_dir("unwritable");
+        std::fs::create_dir_all(&base).unwrap();
+        let blocker = base.join("a-file");
+        std::fs::write(&blocker, b"x").unwrap();
+        // A folder inside a regular file can be neither read nor created.
+        let dir = blocker.join("spirv");
+        let mut notes = Vec::new();
+        let (words, src) =
+            through_disk("gbuffer.vert", &defines(1), Some(&dir), true, &mut notes).unwrap();
+        assert_eq!(src, ShaderSource::Compiled);
+        assert_eq!(
+            words,
+            compile_uncached("gbuffer.vert", &defines(1)).unwrap()
+        );
+        assert_eq!(notes.len(), 1, "{notes:?}");
+        let m = format!("{:?}", notes[0]);
+        assert!(m.contains("WriteFailed") && m.contains("a-file"), "{m}");
+        let _ = std::fs::remove_dir_all(&base);
+    }
+
+    #[test]
+    fn compile_errors_stay_errors_and_write_nothing() {
+        let dir = temp_dir("errors");
+        let mut notes = Vec::new();
+        assert!(through_disk("nope.comp", &[], Some(&dir), true, &mut notes).is_err());
+        assert!(notes.is_empty(), "{notes:?}");
+        assert!(entries(&dir).is_empty());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -9,6 +9,13 @@ use std::path::{Path, PathBuf};
 
 use deferlight::vk::{Context, ContextOptions, Validation};
 
+/// The SPIR-V disk cache folder for `deferlight` processes the tests start
+/// (`DEFERLIGHT_SHADER_CACHE`): under the target folder, never the user's
+/// home, where the program would put it by default.
+pub fn shader_cache_dir() -> PathBuf {
+    Path::new(env!("CARGO_TARGET_TMPDIR")).join("spirv-cache")
+}
+
 /// True when a missing GPU must fail the test instead of skipping it.
 pub fn gpu_required() -> bool {
     ["CI", "REQUIRE_GPU", "DEFERLIGHT_REQUIRE_GPU"]

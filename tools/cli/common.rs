@@ -20,6 +20,40 @@ pub fn context(device: &Option<String>, validation: bool) -> Result<Context> {
     Ok(Context::new(&options)?)
 }
 
+/// Where the SPIR-V disk cache lives: `$DEFERLIGHT_SHADER_CACHE` if set,
+/// else `$XDG_CACHE_HOME/deferlight/spirv` (an absolute `XDG_CACHE_HOME`, as
+/// the XDG base directory specification requires), else
+/// `$HOME/.cache/deferlight/spirv`; `None` (no cache) without any of them.
+/// Empty variables count as unset.
+pub fn shader_cache_dir() -> Option<PathBuf> {
+    shader_cache_dir_from(|name| std::env::var_os(name))
+}
+
+/// [`shader_cache_dir`] with the environment read through `env`.
+fn shader_cache_dir_from(env: impl Fn(&str) -> Option<std::ffi::OsString>) -> Option<PathBuf> {
+    let var = |name: &str| env(name).filter(|v| !v.is_empty());
+    if let Some(dir) = var(ENV_SHADER_CACHE) {
+        return Some(PathBuf::from(dir));
+    }
+    if let Some(xdg) = var("XDG_CACHE_HOME").map(PathBuf::from) {
+        if xdg.is_absolute() {
+            return Some(xdg.join("deferlight/spirv"));
+        }
+    }
+    var("HOME").map(|home| PathBuf::from(home).join(".cache/deferlight/spirv"))
+}
+
+/// The variable naming the SPIR-V disk cache's folder.
+pub const ENV_SHADER_CACHE: &str = "DEFERLIGHT_SHADER_CACHE";
+
+/// Prints the shader cache's warnings (files ignored, folders that could not
+/// be written) to stderr, once each.
+pub fn print_shader_cache_warnings() {
+    for w in deferlight::renderer::shaders::take_warnings() {
+        eprintln!("deferlight: warning: {w}");
+    }
+}
+
 /// A scene's name in tables and plot file names: its file stem.
 pub fn scene_name(path: &Path) -> String {
     path.file_stem()
@@ -99,5 +133,49 @@ impl From<CullingArg> for Culling {
             CullingArg::Tiled => Culling::Tiled,
             CullingArg::Brute => Culling::Brute,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dir(vars: &[(&str, &str)]) -> Option<PathBuf> {
+        shader_cache_dir_from(|name| {
+            vars.iter()
+                .find(|(k, _)| *k == name)
+                .map(|(_, v)| std::ffi::OsString::from(v))
+        })
+    }
+
+    #[test]
+    fn the_shader_cache_folder_follows_the_variables_in_order() {
+        let all = [
+            (ENV_SHADER_CACHE, "/c/dl"),
+            ("XDG_CACHE_HOME", "/x"),
+            ("HOME", "/h"),
+        ];
+        assert_eq!(dir(&all), Some(PathBuf::from("/c/dl")));
+        assert_eq!(dir(&all[1..]), Some(PathBuf::from("/x/deferlight/spirv")));
+        assert_eq!(
+            dir(&all[2..]),
+            Some(PathBuf::from("/h/.cache/deferlight/spirv"))
+        );
+        assert_eq!(dir(&[]), None);
+        // Empty variables are unset; a relative XDG_CACHE_HOME is ignored.
+        let empty = [
+            (ENV_SHADER_CACHE, ""),
+            ("XDG_CACHE_HOME", ""),
+            ("HOME", "/h"),
+        ];
+        assert_eq!(
+            dir(&empty),
+            Some(PathBuf::from("/h/.cache/deferlight/spirv"))
+        );
+        let relative = [("XDG_CACHE_HOME", "rel"), ("HOME", "/h")];
+        assert_eq!(
+            dir(&relative),
+            Some(PathBuf::from("/h/.cache/deferlight/spirv"))
+        );
     }
 }

@@ -27,6 +27,11 @@ use clap::{Parser, Subcommand};
     about = "Headless deferred renderer with OpenGL fixed-function lighting on Vulkan"
 )]
 struct Cli {
+    /// Neither read nor write the SPIR-V disk cache (by default in
+    /// $DEFERLIGHT_SHADER_CACHE, else $XDG_CACHE_HOME/deferlight/spirv, else
+    /// ~/.cache/deferlight/spirv): compile every shader with shaderc.
+    #[arg(long, global = true)]
+    no_shader_cache: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -47,12 +52,16 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
+    if !cli.no_shader_cache {
+        deferlight::renderer::shaders::set_disk_cache(common::shader_cache_dir());
+    }
     let result = match cli.command {
         Command::Render(args) => render::run(args),
         Command::Stability(args) => stability::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Report(args) => report::run(args),
     };
+    common::print_shader_cache_warnings();
     if let Err(e) = result {
         eprintln!("deferlight: error: {}", describe(&e));
         std::process::exit(1);

@@ -9,7 +9,7 @@ use deferlight::variant::{
     by_name, Variant, MATERIAL_NAMES, MATH_NAMES, NORMAL_NAMES, POSITION_NAMES,
 };
 
-use crate::common::{context, CullingArg};
+use crate::common::{context, print_shader_cache_warnings, CullingArg};
 use crate::timings::Phases;
 
 #[derive(clap::Args)]
@@ -268,7 +268,9 @@ fn render_frames(
     phases: &mut Phases,
 ) -> Result<()> {
     let variant = variant_of(args, scene.variant);
-    let mut renderer = Renderer::with_variant(ctx, scene, args.pipeline.into(), variant)?;
+    let built = Renderer::with_variant(ctx, scene, args.pipeline.into(), variant);
+    print_shader_cache_warnings();
+    let mut renderer = built?;
     phases.add_setup(renderer.setup_timings());
     if args.explain {
         print!("{}", renderer.features().explain());

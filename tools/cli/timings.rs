@@ -51,13 +51,13 @@ impl Phases {
 
     /// The renderer's construction, split as [`SetupTimings`] measured it.
     pub fn add_setup(&mut self, s: &SetupTimings) {
-        let shaders = s.shaders_compiled + s.shaders_from_memory;
+        let shaders = s.shaders_compiled + s.shaders_from_disk + s.shaders_from_memory;
         self.add(
             "shader compile (shaderc)",
             s.shader_compile_ms,
             format!(
-                "{shaders} shaders: {} compiled, {} from memory",
-                s.shaders_compiled, s.shaders_from_memory
+                "{shaders} shaders: {} compiled, {} from the disk cache, {} from memory",
+                s.shaders_compiled, s.shaders_from_disk, s.shaders_from_memory
             ),
         );
         self.add(

@@ -15,6 +15,8 @@ fn root() -> PathBuf {
 fn deferlight(args: &[&str], envs: &[(&str, &str)]) -> Output {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_deferlight"));
     cmd.args(args).current_dir(root());
+    // Never the user's home (the program's default); a test may override it.
+    cmd.env("DEFERLIGHT_SHADER_CACHE", common::shader_cache_dir());
     for (k, v) in envs {
         cmd.env(k, v);
     }
@@ -398,6 +400,7 @@ fn binary_renders_the_default_scene_from_an_empty_directory() {
     let o = Command::new(&bin)
         .args(["render", "-o", "built-in.exr"])
         .args(size)
+        .env("DEFERLIGHT_SHADER_CACHE", common::shader_cache_dir())
         .current_dir(&empty)
         .output()
         .unwrap();
@@ -623,4 +626,142 @@ fn render_timings_prints_every_phase_with_a_number() {
     );
     assert!(o.status.success(), "{}", text(&o));
     assert!(!text(&o).contains("timings ("), "{}", text(&o));
+}
+
+/// The `N compiled, M from the disk cache` counts of a `--timings` table.
+fn shader_counts(t: &str) -> (u32, u32) {
+    let line = t
+        .lines()
+        .find(|l| l.contains(" shaders: "))
+        .unwrap_or_else(|| panic!("no shader count:\n{t}"));
+    let after = |word: &str| -> u32 {
+        let head = line.split(word).next().unwrap();
+        head.rsplit([' ', ':', ','])
+            .find(|s| !s.is_empty())
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    (after(" compiled"), after(" from the disk cache"))
+}
+
+fn cache_entries(dir: &std::path::Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// The SPIR-V disk cache through the program: a cold run compiles and
+/// writes every shader, a warm run reads them all and renders the same
+/// image bit for bit; a corrupt entry is a warning naming it, recompiled and
+/// rewritten; `--no-shader-cache` neither reads nor writes; a folder that
+/// cannot be created is a warning, not an error.
+#[test]
+fn the_shader_disk_cache_is_written_read_and_recovers_from_damage() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = out_dir("shader-cache");
+    let cache = dir.join("spirv");
+    let _ = std::fs::remove_dir_all(&cache);
+    let cache_env = cache.to_str().unwrap();
+    let render = |out: &str, extra: &[&str]| {
+        let out = dir.join(out);
+        let mut args = vec![
+            "render",
+            "assets/tests/spot.json",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "48",
+            "--height",
+            "32",
+            "--timings",
+            "--validation",
+        ];
+        args.extend_from_slice(extra);
+        let o = deferlight(&args, &[("DEFERLIGHT_SHADER_CACHE", cache_env)]);
+        let t = text(&o);
+        assert!(o.status.success(), "{t}");
+        (t, std::fs::read(&out).unwrap())
+    };
+    let (cold, cold_png) = render("cold.png", &[]);
+    let (compiled, from_disk) = shader_counts(&cold);
+    assert!(compiled >= 3 && from_disk == 0, "cold run:\n{cold}");
+    let entries = cache_entries(&cache);
+    assert_eq!(entries.len(), compiled as usize, "{entries:?}");
+    assert!(!cold.contains("warning"), "{cold}");
+
+    let (warm, warm_png) = render("warm.png", &[]);
+    assert_eq!(shader_counts(&warm), (0, compiled), "warm run:\n{warm}");
+    assert!(warm_png == cold_png, "the warm run's image differs");
+    assert!(!warm.contains("warning"), "{warm}");
+
+    // Damage one entry: cut it short.
+    let victim = &entries[entries.len() - 1];
+    let bytes = std::fs::read(victim).unwrap();
+    std::fs::write(victim, &bytes[..bytes.len() - 7]).unwrap();
+    let (hurt, hurt_png) = render("hurt.png", &[]);
+    assert_eq!(shader_counts(&hurt), (1, compiled - 1), "{hurt}");
+    let warning = format!(
+        "warning: ignoring shader cache file {}: truncated",
+        victim.display()
+    );
+    assert!(
+        hurt.contains(&warning),
+        "no warning naming the file:\n{hurt}"
+    );
+    assert!(!hurt.contains("panicked"), "{hurt}");
+    assert!(hurt_png == cold_png);
+    assert_eq!(
+        std::fs::read(victim).unwrap(),
+        bytes,
+        "the entry was not rewritten"
+    );
+
+    // --no-shader-cache: everything compiled, nothing read or written.
+    let _ = std::fs::remove_dir_all(&cache);
+    let (off, _) = render("off.png", &["--no-shader-cache"]);
+    assert_eq!(shader_counts(&off), (compiled, 0), "{off}");
+    assert!(
+        !cache.exists(),
+        "--no-shader-cache created {}",
+        cache.display()
+    );
+
+    // A cache folder inside a regular file cannot be created: a warning.
+    let blocker = dir.join("not-a-folder");
+    std::fs::write(&blocker, b"x").unwrap();
+    let inside = blocker.join("spirv");
+    let out = dir.join("blocked.png");
+    let o = deferlight(
+        &[
+            "render",
+            "assets/tests/spot.json",
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "48",
+            "--height",
+            "32",
+        ],
+        &[("DEFERLIGHT_SHADER_CACHE", inside.to_str().unwrap())],
+    );
+    let t = text(&o);
+    assert!(
+        o.status.success(),
+        "an unusable cache folder failed the render:\n{t}"
+    );
+    assert!(
+        t.contains("warning: cannot create shader cache folder"),
+        "{t}"
+    );
+    assert_eq!(
+        t.matches("warning:").count(),
+        1,
+        "one warning, not one per shader:\n{t}"
+    );
+    println!("{}\n{}", warm.trim(), hurt.trim());
 }

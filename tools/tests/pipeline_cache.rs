@@ -20,6 +20,7 @@ fn the_pipeline_cache_file_is_written_and_read_back() {
             .args(["render", "assets/tests/spot.json", "--validation", "-o"])
             .arg(dir.join("spot.png"))
             .env(deferlight::vk::ENV_PIPELINE_CACHE, &cache)
+            .env("DEFERLIGHT_SHADER_CACHE", common::shader_cache_dir())
             .current_dir(root)
             .output()
             .expect("run deferlight");

@@ -19,7 +19,8 @@
 //! 40 + K + 4 W, its key equals the wanted key byte for byte and its words
 //! look like SPIR-V (magic number first, at least the 5-word header). Writes
 //! go to a temporary file in the same folder, renamed over the final name,
-//! so a reader sees a whole file or none.
+//! so a reader sees a whole file or none; they are not synced to disk (a
+//! file torn by a crash fails the checks above and is recompiled).
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -222,7 +223,11 @@ pub(super) fn store(dir: &Path, file: &str, key: &str, words: &[u32]) -> Result<
     let written = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(&encode(key, words))?;
-        f.sync_all()?;
+        // No fsync: the rename makes the entry whole or absent for other
+        // processes, and a file torn by a crash fails `decode` (length,
+        // checksum) and is recompiled; syncing cost about 9 ms an entry on
+        // the test machine's disk (docs/startup.md).
+        drop(f);
         std::fs::rename(&tmp, &path)
     })();
     written.map_err(|e| {

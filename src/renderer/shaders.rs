@@ -5,8 +5,8 @@
 //!
 //! # The disk cache (opt-in)
 //!
-//! Compiling the lighting shader of a scene takes shaderc most of a second
-//! on a slow CPU, every process (docs/startup.md). [`set_disk_cache`] with a
+//! Compiling a scene's shaders takes shaderc about half a second on the
+//! 2-core test machine, in every process (docs/startup.md). [`set_disk_cache`] with a
 //! folder keeps the SPIR-V of every variant compiled there, and later
 //! processes read it instead of compiling. It is off unless turned on: an
 //! engine may not want disk writes (the `deferlight` program turns it on,

@@ -103,7 +103,10 @@ pub fn create_pipeline(
             .map(|c| features.format(*c))
             .collect()
     };
-    let pipeline = build_graphics_pipeline(ctx, parts.layout, vert, frag, &formats);
+    let pipeline =
+        crate::setup_timing::measure(crate::setup_timing::Phase::PipelineCreation, || {
+            build_graphics_pipeline(ctx, parts.layout, vert, frag, &formats)
+        });
     // SAFETY: the modules are no longer needed once the pipeline exists
     // (destroying a null module is a no-op).
     unsafe {

@@ -60,10 +60,14 @@ struct Args {
     /// Also write the summary table as CSV to this file.
     #[arg(long)]
     csv: Option<PathBuf>,
-    /// Only variants whose label contains one of these substrings (the
-    /// empty-body floor is always kept: it is the ratio's reference).
-    #[arg(long, value_delimiter = ',')]
+    /// Only variants whose `section/label` contains this substring, e.g.
+    /// `store/SSBO` (repeatable; the empty-body floor is always kept: it is
+    /// the ratio's reference).
+    #[arg(long)]
     only: Vec<String>,
+    /// Write every variant's GLSL into this folder (one `.comp` file each).
+    #[arg(long)]
+    dump_glsl: Option<PathBuf>,
 }
 
 // ---------------------------------------------------------------- resources
@@ -1292,7 +1296,22 @@ fn experiment(ctx: &Context, args: &Args) -> Result<()> {
 
     let mut all = variants();
     if !args.only.is_empty() {
-        all.retain(|v| v.label == "empty 8x8" || args.only.iter().any(|o| v.label.contains(o)));
+        all.retain(|v| {
+            let name = format!("{}/{}", v.section, v.label);
+            v.label == "empty 8x8" || args.only.iter().any(|o| name.contains(o.as_str()))
+        });
+    }
+    if let Some(dir) = &args.dump_glsl {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for v in &all {
+            let name: String = format!("{}_{}", v.section, v.label)
+                .chars()
+                .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                .collect();
+            let path = dir.join(format!("{name}.comp"));
+            std::fs::write(&path, &v.glsl)
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
     }
     let res = Resources::new(ctx, w, h)?;
     let mut counts: Vec<(vk::DescriptorType, u32)> = Vec::new();

@@ -1,21 +1,25 @@
 //! CPU peers of the lighting pass on a host G-buffer, for the report's "what
 //! would the CPU do" rows: the float64 reference per pixel, and an
-//! independent float32 implementation of `docs/lighting.md` (the fast CPU
-//! path a user could run instead of the GPU). Both run in parallel over rows
-//! with rayon. Also a wall-clock timing helper.
+//! independent float32 implementation of `docs/lighting.md` with the GPU
+//! shader's stable math (the fast CPU path a user could run instead of the
+//! GPU; [`peer`], measured in `docs/cpu-peer.md`). Both run in parallel over
+//! rows with rayon. Also a wall-clock timing helper.
 //!
 //! Reads a [`GBufferData`] and [`LightingParams`]; touches no GPU state.
+
+pub mod math;
+pub mod naive;
+pub mod peer;
 
 use std::time::Instant;
 
 use rayon::prelude::*;
 
+pub use peer::Isa;
+
 use crate::report::Timing;
-use deferlight::lighting::reference::{self, MAX_ATTENUATION};
-use deferlight::lighting::{
-    ColorControl, Facing, Fog, FogCoord, FogMode, Light, LightingParams, SpecularModel,
-    SurfacePoint,
-};
+use deferlight::lighting::reference;
+use deferlight::lighting::{LightingParams, SurfacePoint};
 use deferlight::renderer::GBufferData;
 
 /// The float64 reference at every pixel (row-major, row 0 at the top); the
@@ -25,17 +29,13 @@ pub fn shade_f64(params: &LightingParams, g: &GBufferData) -> Vec<[f64; 4]> {
     per_pixel(g, background, |p| reference::shade(p, params))
 }
 
-/// An independent float32 evaluation of the lighting equation at every pixel
-/// (row-major), with the edge conventions of `docs/lighting.md`; the
-/// background color where the G-buffer has no geometry.
-///
-/// Scene-wide constants (light positions divided by `w`, unit spot
-/// directions, `cos(cutoff)`, `1 / (end − start)`) are prepared once in
-/// float64 and rounded, as the GPU path's host code does; per pixel it
-/// allocates nothing.
+/// The float32 peer at every pixel (row-major): the lighting equation with
+/// the GPU shader's edge conventions and stable math, vectorized over pixels
+/// and parallel over rows (see [`peer`]), with the best instruction set this
+/// CPU has ([`Isa::detect`]); the background color where the G-buffer has no
+/// geometry.
 pub fn shade_f32(params: &LightingParams, g: &GBufferData) -> Vec<[f32; 4]> {
-    let prepared = Prepared::new(params);
-    per_pixel(g, params.background, |p| prepared.shade(p))
+    peer::shade(params, g, Isa::detect())
 }
 
 /// Runs `shade` on every covered pixel of `g` in parallel over rows.
@@ -80,299 +80,13 @@ pub fn time_ms(runs: usize, warmup: usize, mut f: impl FnMut()) -> Timing {
     Timing::of(&mut samples)
 }
 
-type V3 = [f32; 3];
-
-/// Colors are saturated at this magnitude before and after the light factor
-/// (as the shader does), so products that overflow float32 stay finite and
-/// `inf − inf = NaN` cannot happen; the output is clamped to [0, 1] anyway.
-const SATURATE: f32 = 1e37;
-
-/// One light's constants, computed once per frame.
-struct PreparedLight {
-    light: Light,
-    /// xyz / w for a positional light, xyz for a directional one.
-    position: V3,
-    directional: bool,
-    /// `unit(s_dl)`.
-    spot_direction: V3,
-    /// `None` for cutoff 180 (no cone).
-    cos_cutoff: Option<f32>,
-    /// The direction factor's exponent (GL spot or Warn); `None`: no factor.
-    exponent: Option<f32>,
-}
-
-/// Scene-wide constants of the float32 path.
-struct Prepared<'a> {
-    params: &'a LightingParams,
-    lights: Vec<PreparedLight>,
-    /// Linear fog's `1 / (end − start)`, in float64 then rounded.
-    fog_inv_range: f32,
-    /// Eye to world (Warn flaps), rounded to float32 rows.
-    eye_to_world: [[f32; 4]; 3],
-}
-
-impl<'a> Prepared<'a> {
-    fn new(params: &'a LightingParams) -> Self {
-        let lights = params.lights.iter().map(prepare_light).collect();
-        let fog_inv_range = params.fog.map_or(0.0, |f| {
-            (1.0 / (f64::from(f.end) - f64::from(f.start))) as f32
-        });
-        let m = params
-            .eye_to_world
-            .unwrap_or(glam::DMat4::IDENTITY)
-            .as_mat4();
-        let row = |k: usize| m.row(k).to_array();
-        Prepared {
-            params,
-            lights,
-            fog_inv_range,
-            eye_to_world: [row(0), row(1), row(2)],
-        }
-    }
-
-    fn shade(&self, p: &SurfacePoint) -> [f32; 4] {
-        let model = &self.params.light_model;
-        let m = &p.material;
-        let mut n = unit(p.normal);
-        if p.facing == Facing::Back && model.two_side {
-            n = scale(n, -1.0);
-        }
-        let ve = if model.local_viewer {
-            unit(scale(p.position, -1.0))
-        } else {
-            [0.0, 0.0, 1.0]
-        };
-        let (mut primary, mut secondary) = ([0.0f32; 3], [0.0f32; 3]);
-        for l in &self.lights {
-            let (a, s) = self.light_terms(l, p, n, ve);
-            primary = saturate(add(primary, a));
-            secondary = saturate(add(secondary, s));
-        }
-        let base = add(rgb(m.emission), mul(rgb(m.ambient), rgb(model.ambient)));
-        let primary = saturate(add(base, primary));
-        let t = p.texel.map(clamp01);
-        let texel = [t[0], t[1], t[2]];
-        let mut color = match model.color_control {
-            ColorControl::Single => clamp3(mul(clamp3(add(primary, secondary)), texel)),
-            ColorControl::SeparateSpecular => {
-                clamp3(add(mul(clamp3(primary), texel), clamp3(secondary)))
-            }
-        };
-        if let Some(fog) = &self.params.fog {
-            let f = self.fog_factor(fog, p.position);
-            let fog_color = clamp3(rgb(fog.color));
-            color = add(scale(color, f), scale(fog_color, 1.0 - f));
-        }
-        let alpha = clamp01(m.diffuse[3]) * t[3];
-        [color[0], color[1], color[2], alpha]
-    }
-
-    /// `att · spot · (ambient + diffuse)` and `att · spot · specular`.
-    fn light_terms(&self, l: &PreparedLight, p: &SurfacePoint, n: V3, ve: V3) -> (V3, V3) {
-        let (vp, att) = if l.directional {
-            (unit(l.position), 1.0)
-        } else {
-            let to_light = sub(l.position, p.position);
-            (unit(to_light), attenuation(&l.light, length(to_light)))
-        };
-        let factor = att * spot(l, vp) * self.flaps(l, p.position);
-        if factor == 0.0 {
-            return ([0.0; 3], [0.0; 3]);
-        }
-        let m = &p.material;
-        let n_dot_vp = dot(n, vp);
-        let ambient = mul(rgb(m.ambient), rgb(l.light.ambient));
-        let diffuse = scale(mul(rgb(m.diffuse), rgb(l.light.diffuse)), n_dot_vp.max(0.0));
-        let specular = if n_dot_vp > 0.0 {
-            let cos = match self.params.light_model.specular_model {
-                SpecularModel::Blinn => dot(n, unit(add(vp, ve))),
-                SpecularModel::Phong => dot(sub(scale(n, 2.0 * n_dot_vp), vp), ve),
-            };
-            let power = pow_gl(cos.clamp(0.0, 1.0), m.shininess);
-            scale(mul(rgb(m.specular), rgb(l.light.specular)), power)
-        } else {
-            [0.0; 3]
-        };
-        let primary = scale(saturate(add(ambient, diffuse)), factor);
-        (
-            saturate(primary),
-            saturate(scale(saturate(specular), factor)),
-        )
-    }
-
-    /// Warn flaps: 0 outside the light's world-space box, else 1.
-    fn flaps(&self, l: &PreparedLight, p: V3) -> f32 {
-        let Some(w) = l.light.warn.filter(|w| w.has_flaps()) else {
-            return 1.0;
-        };
-        for (k, f) in w.flaps.iter().enumerate() {
-            let r = self.eye_to_world[k];
-            let x = r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + r[3];
-            if f.is_some_and(|[lo, hi]| x < lo || x > hi) {
-                return 0.0;
-            }
-        }
-        1.0
-    }
-
-    fn fog_factor(&self, fog: &Fog, p: V3) -> f32 {
-        let z = match fog.coord {
-            FogCoord::EyeZ => p[2].abs(),
-            FogCoord::EyeDistance => length(p),
-        };
-        let f = match fog.mode {
-            FogMode::Linear if fog.start == fog.end => f32::from(u8::from(z <= fog.end)),
-            FogMode::Linear => (fog.end - z) * self.fog_inv_range,
-            FogMode::Exp => (-fog.density * z).exp(),
-            FogMode::Exp2 => {
-                let dz = fog.density * z;
-                (-dz * dz).exp()
-            }
-            FogMode::DepthCue => {
-                let (sf, sb) = (fog.front_scale, fog.back_scale);
-                let s0 = sb + (z - fog.end) * (sf - sb) / (fog.start - fog.end);
-                return s0.clamp(sf.min(sb), sf.max(sb));
-            }
-        };
-        clamp01(f)
-    }
-}
-
-fn prepare_light(light: &Light) -> PreparedLight {
-    let pos = light.position.map(f64::from);
-    let directional = light.is_directional();
-    let position = if directional {
-        [pos[0], pos[1], pos[2]].map(|c| c as f32)
-    } else {
-        [pos[0], pos[1], pos[2]].map(|c| (c / pos[3]) as f32)
-    };
-    let (cutoff, exponent) = match &light.warn {
-        Some(w) => (w.cone_deg.map_or(180.0, f64::from), Some(w.exponent)),
-        None if light.spot_cutoff != 180.0 => {
-            (f64::from(light.spot_cutoff), Some(light.spot_exponent))
-        }
-        None => (180.0, None),
-    };
-    // cos(90°) is exactly 0 (cos(π/2) rounds to 6e-17, which would move the
-    // boundary off the light's plane); computed in float64, then rounded.
-    let cos_cutoff = (cutoff != 180.0).then(|| {
-        if cutoff == 90.0 {
-            0.0
-        } else {
-            cutoff.to_radians().cos() as f32
-        }
-    });
-    PreparedLight {
-        light: *light,
-        position,
-        directional,
-        spot_direction: unit(light.spot_direction),
-        cos_cutoff,
-        exponent,
-    }
-}
-
-/// 1 without a cone; 0 outside it (boundary inside); else `dot⁺ ^ s_rl`.
-fn spot(l: &PreparedLight, vp: V3) -> f32 {
-    let Some(exponent) = l.exponent else {
-        return 1.0;
-    };
-    let cos_spot = dot(scale(vp, -1.0), l.spot_direction);
-    if l.cos_cutoff.is_some_and(|c| cos_spot < c) {
-        return 0.0;
-    }
-    pow_gl(cos_spot.clamp(0.0, 1.0), exponent)
-}
-
-/// `1 / (k0 + k1 d + k2 d²)`, capped at [`MAX_ATTENUATION`].
-fn attenuation(light: &Light, d: f32) -> f32 {
-    let [k0, k1, k2] = light.attenuation;
-    let denominator = k0 + k1 * d + k2 * d * d;
-    let cap = MAX_ATTENUATION as f32;
-    let att = if denominator > 1.0 / cap {
-        1.0 / denominator
-    } else {
-        cap
-    };
-    if light.attenuation_clamp {
-        att.min(1.0)
-    } else {
-        att
-    }
-}
-
-/// `x ^ e` with `x ^ 0 = 1` (and negative exponents as 0).
-fn pow_gl(x: f32, e: f32) -> f32 {
-    if e <= 0.0 {
-        1.0
-    } else {
-        x.powf(e)
-    }
-}
-
-/// `v / |v|` after scaling by the largest component; zero for a vector whose
-/// components are all below the smallest normal float32 (`unit(0) = 0`).
-fn unit(v: V3) -> V3 {
-    let largest = v.iter().fold(0.0f32, |m, c| m.max(c.abs()));
-    if largest >= f32::MIN_POSITIVE {
-        let w = scale(v, 1.0 / largest);
-        scale(w, 1.0 / dot(w, w).sqrt())
-    } else {
-        [0.0; 3]
-    }
-}
-
-/// `|v|`, scaled by the largest component so it neither overflows nor underflows.
-fn length(v: V3) -> f32 {
-    let largest = v.iter().fold(0.0f32, |m, c| m.max(c.abs()));
-    if largest >= f32::MIN_POSITIVE {
-        let w = scale(v, 1.0 / largest);
-        largest * dot(w, w).sqrt()
-    } else {
-        0.0
-    }
-}
-
-fn rgb(c: [f32; 4]) -> V3 {
-    [c[0], c[1], c[2]]
-}
-
-fn clamp01(x: f32) -> f32 {
-    x.clamp(0.0, 1.0)
-}
-
-fn clamp3(c: V3) -> V3 {
-    c.map(clamp01)
-}
-
-fn saturate(c: V3) -> V3 {
-    c.map(|x| x.clamp(-SATURATE, SATURATE))
-}
-
-fn dot(a: V3, b: V3) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn add(a: V3, b: V3) -> V3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn mul(a: V3, b: V3) -> V3 {
-    [a[0] * b[0], a[1] * b[1], a[2] * b[2]]
-}
-
-fn scale(v: V3, s: f32) -> V3 {
-    [v[0] * s, v[1] * s, v[2] * s]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use deferlight::lighting::{ColorControl, Fog, FogCoord, FogMode, LightModel, Material};
+    use deferlight::lighting::{
+        ColorControl, Facing, Fog, FogCoord, FogMode, Light, LightModel, Material, SpecularModel,
+        Warn,
+    };
 
     /// A 64-bit LCG (Knuth's MMIX constants); the top 24 bits as a float.
     struct Lcg(u64);
@@ -481,30 +195,244 @@ mod tests {
         })
     }
 
+    /// Every instruction set this CPU can run the peer with.
+    fn isas() -> Vec<Isa> {
+        let mut v = vec![Isa::Baseline];
+        if Isa::detect() != Isa::Baseline {
+            v.push(Isa::detect());
+        }
+        v
+    }
+
+    /// The largest absolute error of the peer (with `isa`) against the
+    /// reference on `g`; panics on a non-finite pixel.
+    fn peer_error(params: &LightingParams, g: &GBufferData, isa: Isa) -> f64 {
+        let fast = peer::shade(params, g, isa);
+        let exact = shade_f64(params, g);
+        let mut worst = 0.0f64;
+        for (i, (f, e)) in fast.iter().zip(&exact).enumerate() {
+            assert!(f.iter().all(|c| c.is_finite()), "pixel {i}: {f:?}");
+            for c in 0..4 {
+                worst = worst.max((f64::from(f[c]) - e[c]).abs());
+            }
+        }
+        worst
+    }
+
+    /// The documented domain of the random cases (`random_params`,
+    /// `random_point`): every one is within 1e-5.
+    const BOUND: f64 = 1e-5;
+
     #[test]
     fn f32_peer_matches_the_reference_on_random_points() {
-        let mut r = Lcg(0x5eed);
-        let (w, h) = (32u32, 32u32);
-        let mut worst = 0.0f64;
-        for _ in 0..40 {
-            let params = random_params(&mut r);
-            let points: Vec<_> = (0..w * h).map(|_| random_point(&mut r)).collect();
-            let g = GBufferData::from_points(w, h, &points);
-            let fast = shade_f32(&params, &g);
-            let exact = shade_f64(&params, &g);
-            for (i, p) in points.iter().enumerate() {
-                let want = match p {
-                    Some(p) => reference::shade(p, &params),
-                    None => reference::background(&params),
+        for isa in isas() {
+            let mut r = Lcg(0x5eed);
+            let (w, h) = (32u32, 32u32);
+            let mut worst = 0.0f64;
+            for _ in 0..40 {
+                let params = random_params(&mut r);
+                let points: Vec<_> = (0..w * h).map(|_| random_point(&mut r)).collect();
+                let g = GBufferData::from_points(w, h, &points);
+                let exact = shade_f64(&params, &g);
+                for (i, p) in points.iter().enumerate() {
+                    let want = match p {
+                        Some(p) => reference::shade(p, &params),
+                        None => reference::background(&params),
+                    };
+                    assert_eq!(exact[i], want, "shade_f64 is the reference, pixel {i}");
+                }
+                worst = worst.max(peer_error(&params, &g, isa));
+            }
+            println!(
+                "peer ({}) max abs error against the reference: {worst:e}",
+                isa.name()
+            );
+            assert!(worst < BOUND, "{}: max error {worst:e}", isa.name());
+        }
+    }
+
+    /// The lecture notes' models on top of the random cases: Warn lights
+    /// (cones, exponents up to 1000, flaps in a rotated and translated world),
+    /// clamped attenuation, reflection-vector Phong, depth cueing.
+    fn random_extended(r: &mut Lcg) -> LightingParams {
+        let mut params = random_params(r);
+        if r.pick(2) == 0 {
+            params.light_model.specular_model = SpecularModel::Phong;
+        }
+        for l in &mut params.lights {
+            l.attenuation_clamp = r.pick(3) == 0;
+            if r.pick(3) == 0 {
+                let flap = |r: &mut Lcg| {
+                    (r.pick(2) == 0).then(|| {
+                        let lo = r.range(-15.0, 5.0);
+                        [lo, lo + r.range(0.0, 20.0)]
+                    })
                 };
-                assert_eq!(exact[i], want, "shade_f64 is the reference, pixel {i}");
-                for c in 0..4 {
-                    worst = worst.max((f64::from(fast[i][c]) - want[c]).abs());
+                l.spot_cutoff = 180.0;
+                l.spot_exponent = 0.0;
+                l.warn = Some(Warn {
+                    exponent: [0.0, r.range(0.0, 10.0), r.range(0.0, 1000.0)][r.pick(3)],
+                    cone_deg: [None, Some(r.range(1.0, 90.0)), Some(90.0)][r.pick(3)],
+                    flaps: [flap(r), flap(r), flap(r)],
+                });
+            }
+        }
+        if r.pick(4) == 0 {
+            params.fog = Some(Fog {
+                mode: FogMode::DepthCue,
+                start: r.range(0.0, 5.0),
+                end: r.range(6.0, 30.0),
+                front_scale: r.next(),
+                back_scale: r.next(),
+                color: r.color(0.0, 1.0),
+                coord: [FogCoord::EyeZ, FogCoord::EyeDistance][r.pick(2)],
+                ..Fog::default()
+            });
+        }
+        let axis = glam::DVec3::from(r.vec3(1.0).map(f64::from)).normalize_or(glam::DVec3::Z);
+        let rotation = glam::DQuat::from_axis_angle(axis, f64::from(r.range(0.0, 6.0)));
+        let shift = glam::DVec3::from(r.vec3(5.0).map(f64::from));
+        params.eye_to_world = Some(glam::DMat4::from_rotation_translation(rotation, shift));
+        params
+    }
+
+    #[test]
+    fn f32_peer_matches_the_reference_with_the_lecture_models() {
+        for isa in isas() {
+            let mut r = Lcg(0xface);
+            let (w, h) = (32u32, 32u32);
+            let mut worst = 0.0f64;
+            for _ in 0..40 {
+                let params = random_extended(&mut r);
+                let points: Vec<_> = (0..w * h).map(|_| random_point(&mut r)).collect();
+                let g = GBufferData::from_points(w, h, &points);
+                worst = worst.max(peer_error(&params, &g, isa));
+            }
+            println!(
+                "peer ({}) with the lecture models: max abs error {worst:e}",
+                isa.name()
+            );
+            assert!(worst < BOUND, "{}: max error {worst:e}", isa.name());
+        }
+    }
+
+    /// Every layout the lighting pass reads: channels left out (they read as
+    /// the pass's defaults), in another order, and materials from a table
+    /// (with two-sided back materials); the peer reads the same surface
+    /// points as `GBufferData::point`.
+    #[test]
+    fn f32_peer_reads_every_gbuffer_layout_like_point() {
+        use deferlight::renderer::features::Channel;
+        use deferlight::renderer::gbuffer_data::MaterialTable;
+        let mut r = Lcg(0x1a9e);
+        let (w, h) = (24u32, 8u32);
+        for round in 0..24 {
+            let mut params = random_params(&mut r);
+            params.light_model.two_side = round % 2 == 0;
+            let points: Vec<_> = (0..w * h).map(|_| random_point(&mut r)).collect();
+            let mut g = GBufferData::from_points(w, h, &points);
+            if round % 3 == 0 {
+                // A material table: the index in the code's upper bits
+                // (one past the end reads the default material).
+                let faces: Vec<(Material, Material)> = (0..5)
+                    .map(|_| {
+                        let p = random_point(&mut r).or_else(|| random_point(&mut r));
+                        let q = random_point(&mut r).or_else(|| random_point(&mut r));
+                        let m = |p: Option<SurfacePoint>| p.map(|p| p.material).unwrap_or_default();
+                        (m(p), m(q))
+                    })
+                    .collect();
+                for px in &mut g.attachments[0] {
+                    let code = px[3] as u32;
+                    if code & 3 != 0 {
+                        px[3] = (code | (r.pick(6) as u32) << 2) as f32;
+                    }
+                }
+                g.table = Some(MaterialTable {
+                    faces,
+                    two_side: r.pick(2) == 0,
+                });
+                // The table layout keeps position, normal and (maybe) texel.
+                let keep = [Channel::Position, Channel::Normal, Channel::Texel];
+                retain_channels(
+                    &mut g,
+                    |c, r| keep.contains(&c) && (c != Channel::Texel || r.pick(2) == 0),
+                    &mut r,
+                );
+            } else {
+                retain_channels(
+                    &mut g,
+                    |c, r| {
+                        matches!(c, Channel::Position | Channel::Normal | Channel::Diffuse)
+                            || r.pick(2) == 0
+                    },
+                    &mut r,
+                );
+                if round % 3 == 1 {
+                    g.channels.reverse();
+                    g.attachments.reverse();
+                }
+            }
+            for isa in isas() {
+                let e = peer_error(&params, &g, isa);
+                assert!(
+                    e < BOUND,
+                    "round {round} ({:?}), {}: {e:e}",
+                    g.channels,
+                    isa.name()
+                );
+            }
+        }
+    }
+
+    fn retain_channels(
+        g: &mut GBufferData,
+        mut keep: impl FnMut(deferlight::renderer::features::Channel, &mut Lcg) -> bool,
+        r: &mut Lcg,
+    ) {
+        let kept: Vec<bool> = g.channels.iter().map(|c| keep(*c, r)).collect();
+        let mut k = kept.iter();
+        g.channels.retain(|_| *k.next().unwrap());
+        let mut k = kept.iter();
+        g.attachments.retain(|_| *k.next().unwrap());
+    }
+
+    /// The stability catalogue's synthetic cases (the scene cases need a GPU
+    /// to render their G-buffer: `tools/tests/cpu_peer.rs`), each group a
+    /// G-buffer as `stability::run_case` builds it, within the case's bound:
+    /// 1e-5 for all but `opposing_huge_colors`, whose bound is "finite" for
+    /// the GPU path too (float32 cannot resolve a sum of ±1e30 terms).
+    #[test]
+    fn f32_peer_matches_the_reference_on_the_stability_catalogue() {
+        use crate::stability::{catalogue, Group, Input};
+        for isa in isas() {
+            for case in catalogue() {
+                let Input::Points(groups) = (case.input)() else {
+                    continue;
+                };
+                let mut worst = 0.0f64;
+                for Group { params, points } in groups {
+                    let some: Vec<_> = points.iter().copied().map(Some).collect();
+                    let g = GBufferData::from_points(points.len() as u32, 1, &some);
+                    worst = worst.max(peer_error(&params, &g, isa));
+                }
+                println!(
+                    "{} {}: max abs {worst:.2e} (bound {:e})",
+                    isa.name(),
+                    case.name,
+                    case.bound
+                );
+                assert!(
+                    worst <= case.bound.min(1.0),
+                    "{} {}: {worst:e}",
+                    isa.name(),
+                    case.name
+                );
+                if case.bound > BOUND {
+                    assert_eq!(case.name, "opposing_huge_colors", "a new exception");
                 }
             }
         }
-        println!("shade_f32 max abs error against the reference: {worst:e}");
-        assert!(worst < 1e-4, "max error {worst:e}");
     }
 
     #[test]

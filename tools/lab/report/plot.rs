@@ -84,7 +84,9 @@ pub(crate) fn front_of(keys: &[(f64, f64)]) -> Vec<usize> {
 /// Rows with a non-finite time are left out; rows with non-finite error are
 /// drawn on the top edge, labelled so. Works for no rows at all (empty axes).
 pub fn plot_scene(path: &Path, scene: &str, rows: &[Row]) -> Result<()> {
-    write_png(path, PLOT_SIZE, |buf| draw(buf, scene, rows, font_loaded()))
+    write_png(path, PLOT_SIZE, |buf| {
+        draw(buf, scene, rows, font_loaded()).map(|_| ())
+    })
 }
 
 /// Draws into a white RGB buffer of `size` with `draw` and writes it as a PNG
@@ -132,6 +134,10 @@ struct Point {
 }
 
 pub(crate) type DrawResult = std::result::Result<(), Box<dyn StdError>>;
+
+/// The boxes (pixels) of the text a plot drew: the threshold's name, the
+/// legend, then one label per point; none without a font.
+type TextBoxes = std::result::Result<Vec<Bbox>, Box<dyn StdError>>;
 
 /// The points (floors applied, non-finite errors at `top`) and axis ranges.
 fn layout(rows: &[Row]) -> (Vec<Point>, (f64, f64), (f64, f64)) {
@@ -181,7 +187,7 @@ fn layout(rows: &[Row]) -> (Vec<Point>, (f64, f64), (f64, f64)) {
     (points, (t0, t1), (e0, top))
 }
 
-fn draw(buf: &mut [u8], scene: &str, rows: &[Row], text: bool) -> DrawResult {
+fn draw(buf: &mut [u8], scene: &str, rows: &[Row], text: bool) -> TextBoxes {
     let root = BitMapBackend::with_buffer(buf, PLOT_SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let (points, (t0, t1), (e0, e1)) = layout(rows);
@@ -213,18 +219,18 @@ fn draw(buf: &mut [u8], scene: &str, rows: &[Row], text: bool) -> DrawResult {
             .plotting_area()
             .draw(&Rectangle::new([(t0, e0), (t1, e1)], BLACK.stroke_width(1)))?;
     }
-    draw_series(&mut chart, &points, (t0, t1), text)?;
+    let boxes = draw_series(&mut chart, &points, (t0, t1), text)?;
     if text {
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .label_font(("sans-serif", 14))
+            .label_font(("sans-serif", LEGEND_FONT))
             .draw()?;
     }
     root.present()?;
-    Ok(())
+    Ok(boxes)
 }
 
 type Chart<'a, 'b> = ChartContext<
@@ -245,7 +251,7 @@ fn draw_series(
     points: &[Point],
     x: (f64, f64),
     text: bool,
-) -> DrawResult {
+) -> TextBoxes {
     let threshold = chart.draw_series(DashedLineSeries::new(
         [(x.0, EIGHT_BIT_STEP), (x.1, EIGHT_BIT_STEP)],
         8,
@@ -254,7 +260,7 @@ fn draw_series(
     ))?;
     if text {
         threshold
-            .label("1/255: 8-bit visible")
+            .label(LEGEND[0])
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.6)));
     }
     let keys: Vec<(f64, f64)> = points.iter().map(|p| p.key).collect();
@@ -264,7 +270,7 @@ fn draw_series(
         .collect();
     let line = chart.draw_series(LineSeries::new(front.clone(), FRONT_COLOR.stroke_width(2)))?;
     if text {
-        line.label("Pareto front (ringed)")
+        line.label(LEGEND[1])
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], FRONT_COLOR.stroke_width(2)));
     }
     chart.draw_series(
@@ -279,7 +285,7 @@ fn draw_series(
             .map(|p| Circle::new((p.time, p.error), 5, GPU_COLOR.filled())),
     )?;
     if text {
-        gpu.label("GPU variant")
+        gpu.label(LEGEND[2])
             .legend(|(x, y)| Circle::new((x + 10, y), 5, GPU_COLOR.filled()));
     }
     let cpu = chart.draw_series(
@@ -289,33 +295,256 @@ fn draw_series(
             .map(|p| TriangleMarker::new((p.time, p.error), 7, CPU_COLOR.filled())),
     )?;
     if text {
-        cpu.label("CPU peer")
+        cpu.label(LEGEND[3])
             .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, CPU_COLOR.filled()));
-        draw_labels(chart, points, x)?;
+        return draw_labels(chart, points, x);
     }
-    Ok(())
+    Ok(Vec::new())
 }
 
-/// Each point's variant name, and the threshold's name at its left end.
-fn draw_labels(chart: &mut Chart<'_, '_>, points: &[Point], x: (f64, f64)) -> DrawResult {
-    chart.draw_series(std::iter::once(
-        EmptyElement::at((x.0, EIGHT_BIT_STEP))
-            + Text::new("8-bit visible", (6, -16), ("sans-serif", 13)),
-    ))?;
-    // Labels of points in the right quarter extend to the left, so they
-    // stay inside the plot.
-    let right_quarter = x.0 * (x.1 / x.0).powf(0.75);
-    chart.draw_series(points.iter().map(|p| {
-        let (h, dx) = if p.time > right_quarter {
-            (HPos::Right, -8)
+/// A box in pixels: left, top, width, height.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Bbox {
+    pub x: i32,
+    pub y: i32,
+    pub w: i32,
+    pub h: i32,
+}
+
+impl Bbox {
+    /// The box of `half` pixels around `(x, y)`.
+    fn around((x, y): (i32, i32), half: i32) -> Bbox {
+        Bbox {
+            x: x - half,
+            y: y - half,
+            w: 2 * half,
+            h: 2 * half,
+        }
+    }
+
+    /// Area shared with `o`, the boxes first grown by `pad` on every side.
+    fn overlap(&self, o: &Bbox, pad: i32) -> i64 {
+        let w = (self.x + self.w + pad).min(o.x + o.w + pad) - (self.x - pad).max(o.x - pad);
+        let h = (self.y + self.h + pad).min(o.y + o.h + pad) - (self.y - pad).max(o.y - pad);
+        if w > 0 && h > 0 {
+            i64::from(w) * i64::from(h)
         } else {
-            (HPos::Left, 8)
+            0
+        }
+    }
+
+    fn inside(&self, area: &Bbox) -> bool {
+        self.x >= area.x
+            && self.y >= area.y
+            && self.x + self.w <= area.x + area.w
+            && self.y + self.h <= area.y + area.h
+    }
+
+    /// The point of the box nearest to `(x, y)`.
+    fn nearest(&self, (x, y): (i32, i32)) -> (i32, i32) {
+        (
+            x.clamp(self.x, self.x + self.w),
+            y.clamp(self.y, self.y + self.h),
+        )
+    }
+}
+
+/// Half the size of the box a point's marker (and its front ring) takes.
+const MARKER_HALF: i32 = 9;
+
+/// Distances (pixels) from a point at which its label may sit, nearest
+/// first; beyond the first, a leader line joins label and point.
+const LABEL_RADII: [i32; 7] = [6, 18, 32, 50, 75, 105, 140];
+
+/// Places one label of size `sizes[i]` near each anchor `anchors[i]`, all in
+/// pixels: greedily, in the order given (the caller puts the important
+/// labels first), each at the candidate spot (16 directions at each of
+/// [`LABEL_RADII`]) of least cost. A spot that leaves `area` is never taken;
+/// overlapping an earlier label or an obstacle (the legend, other text) costs
+/// most, covering a marker next, and distance least. Returns each label's
+/// box; labels overlap only where no spot in reach was free.
+pub(crate) fn place_labels(
+    anchors: &[(i32, i32)],
+    sizes: &[(i32, i32)],
+    area: Bbox,
+    obstacles: &[Bbox],
+) -> Vec<Bbox> {
+    let markers: Vec<Bbox> = anchors
+        .iter()
+        .map(|&a| Bbox::around(a, MARKER_HALF))
+        .collect();
+    let mut placed: Vec<Bbox> = Vec::with_capacity(anchors.len());
+    for (&(px, py), &(w, h)) in anchors.iter().zip(sizes) {
+        let mut best: Option<(i64, Bbox)> = None;
+        for (ri, &r) in LABEL_RADII.iter().enumerate() {
+            for k in 0..16 {
+                // East first, then alternating above and below, so that
+                // among equal costs a label prefers the right and level.
+                let order = [0, 1, 15, 2, 14, 8, 7, 9, 6, 10, 3, 13, 5, 11, 4, 12][k];
+                let angle = f64::from(order) * std::f64::consts::TAU / 16.0;
+                let (c, s) = (angle.cos(), -angle.sin());
+                let (ax, ay) = (
+                    px + (f64::from(r + MARKER_HALF) * c).round() as i32,
+                    py + (f64::from(r + MARKER_HALF) * s).round() as i32,
+                );
+                // The box's edge facing the point sits at the candidate spot.
+                let side = |v: f64| -> f64 {
+                    if v > 0.3 {
+                        0.0
+                    } else if v < -0.3 {
+                        1.0
+                    } else {
+                        0.5
+                    }
+                };
+                let b = Bbox {
+                    x: ax - (f64::from(w) * side(c)).round() as i32,
+                    y: ay - (f64::from(h) * side(s)).round() as i32,
+                    w,
+                    h,
+                };
+                if !b.inside(&area) {
+                    continue;
+                }
+                let hard: i64 = placed
+                    .iter()
+                    .chain(obstacles)
+                    .map(|o| b.overlap(o, 2))
+                    .sum();
+                let covers: i64 = markers.iter().map(|m| b.overlap(m, 1)).sum();
+                let cost = hard * 1_000_000 + covers * 1_000 + (ri as i64) * 100 + k as i64;
+                if best.is_none_or(|(c, _)| cost < c) {
+                    best = Some((cost, b));
+                }
+            }
+        }
+        // Nothing fits inside the area (a label wider than the plot): at the
+        // point, clipped by the drawing.
+        placed.push(best.map_or(
+            Bbox {
+                x: px + MARKER_HALF,
+                y: py - h / 2,
+                w,
+                h,
+            },
+            |(_, b)| b,
+        ));
+    }
+    placed
+}
+
+/// Each point's variant name, placed by [`place_labels`] clear of the other
+/// labels, the markers, the legend and the threshold's name (which sits at
+/// the threshold's left end), with a leader line where it had to move away.
+fn draw_labels(chart: &mut Chart<'_, '_>, points: &[Point], x: (f64, f64)) -> TextBoxes {
+    let area = chart.plotting_area();
+    let (xr, yr) = area.get_pixel_range();
+    let bounds = Bbox {
+        x: xr.start + 2,
+        y: yr.start + 2,
+        w: xr.end - xr.start - 4,
+        h: yr.end - yr.start - 4,
+    };
+    let style = |size: u32| TextStyle::from(("sans-serif", size).into_font());
+    let label_style = style(13).pos(Pos::new(HPos::Left, VPos::Top));
+    let size_of =
+        |text: &str, s: &TextStyle| -> std::result::Result<(i32, i32), Box<dyn StdError>> {
+            let (w, h) = area
+                .estimate_text_size(text, s)
+                .map_err(|e| e.to_string())?;
+            Ok((w as i32, h as i32))
         };
-        let font = ("sans-serif", 13).into_font();
-        let style = TextStyle::from(font).pos(Pos::new(h, VPos::Top));
-        EmptyElement::at((p.time, p.error)) + Text::new(p.label.clone(), (dx, -16), style)
-    }))?;
-    Ok(())
+    // The threshold's name, above its left end.
+    let threshold = "8-bit visible";
+    let (tx, ty) = chart.backend_coord(&(x.0, EIGHT_BIT_STEP));
+    let (tw, th) = size_of(threshold, &label_style)?;
+    let threshold_box = Bbox {
+        x: tx + 6,
+        y: ty - 4 - th,
+        w: tw,
+        h: th,
+    };
+    let legend = legend_box(&area)?;
+    let mut obstacles = vec![threshold_box, legend];
+    // The dashed threshold line itself: labels may cross it only if nothing
+    // else is free (it stays readable under them).
+    obstacles.push(Bbox {
+        x: bounds.x,
+        y: ty - 1,
+        w: bounds.w,
+        h: 2,
+    });
+    // The front's labels first (the plot is about them), then left to right.
+    let keys: Vec<(f64, f64)> = points.iter().map(|p| p.key).collect();
+    let front = front_of(&keys);
+    let mut order: Vec<usize> = front.clone();
+    order.extend((0..points.len()).filter(|i| !front.contains(i)));
+    let anchors: Vec<(i32, i32)> = order
+        .iter()
+        .map(|&i| chart.backend_coord(&(points[i].time, points[i].error)))
+        .collect();
+    let sizes = order
+        .iter()
+        .map(|&i| size_of(&points[i].label, &label_style))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let boxes = place_labels(&anchors, &sizes, bounds, &obstacles);
+    let root = area.strip_coord_spec();
+    let base = root.get_base_pixel();
+    let local = |(x, y): (i32, i32)| (x - base.0, y - base.1);
+    root.draw(&Text::new(
+        threshold,
+        local((threshold_box.x, threshold_box.y)),
+        label_style.clone(),
+    ))?;
+    for ((&i, &anchor), b) in order.iter().zip(&anchors).zip(&boxes) {
+        let near = b.nearest(anchor);
+        let gap = (near.0 - anchor.0).abs().max((near.1 - anchor.1).abs());
+        if gap > MARKER_HALF + LABEL_RADII[0] + 4 {
+            root.draw(&PathElement::new(
+                [local(anchor), local(near)],
+                BLACK.mix(0.45).stroke_width(1),
+            ))?;
+        }
+        root.draw(&Text::new(
+            points[i].label.clone(),
+            local((b.x, b.y)),
+            label_style.clone(),
+        ))?;
+    }
+    Ok([threshold_box, legend].into_iter().chain(boxes).collect())
+}
+
+/// Entries of the legend, in drawing order (see [`draw_series`]).
+const LEGEND: [&str; 4] = [
+    "1/255: 8-bit visible",
+    "Pareto front (ringed)",
+    "GPU variant",
+    "CPU peer",
+];
+
+/// Font size of the legend.
+const LEGEND_FONT: u32 = 14;
+
+/// Where plotters draws the legend at `UpperRight` with its default margin
+/// (10) and legend area (30): the lines' size plus those, 5 pixels from the
+/// plotting area's top right corner.
+fn legend_box<DB: DrawingBackend, CT: CoordTranslate>(
+    area: &DrawingArea<DB, CT>,
+) -> std::result::Result<Bbox, Box<dyn StdError>> {
+    let font = ("sans-serif", LEGEND_FONT).into_font();
+    let mut text = MultiLineText::<_, &str>::new((0, 0), font);
+    for line in LEGEND {
+        text.push_line(line);
+    }
+    let (w, h) = text.estimate_dimension().map_err(|e| e.to_string())?;
+    let (w, h) = (w + 30 + 20, h + 20);
+    let (xr, yr) = area.get_pixel_range();
+    Ok(Bbox {
+        x: xr.end - w - 5,
+        y: yr.start + 5,
+        w,
+        h,
+    })
 }
 
 #[cfg(test)]
@@ -396,9 +625,112 @@ pub(crate) mod tests {
             row("position=f16", "gpu", 0.6, 8e-3),
             row("all-f16", "gpu", 0.45, 3e-2),
             row("fast-math", "gpu", 0.8, 3e-6),
-            row("cpu-f32-rayon", "cpu", 35.0, 9e-8),
+            row("cpu-f32-simd", "cpu", 35.0, 9e-8),
             row("cpu-f64-rayon", "cpu", 80.0, 0.0),
         ]
+    }
+
+    /// No two boxes share a pixel.
+    fn assert_disjoint(boxes: &[Bbox]) {
+        for (i, a) in boxes.iter().enumerate() {
+            for (j, b) in boxes.iter().enumerate().skip(i + 1) {
+                assert_eq!(a.overlap(b, 0), 0, "boxes {i} {a:?} and {j} {b:?} overlap");
+            }
+        }
+    }
+
+    #[test]
+    fn labels_of_clustered_points_do_not_overlap() {
+        let area = Bbox {
+            x: 0,
+            y: 0,
+            w: 800,
+            h: 500,
+        };
+        let legend = Bbox {
+            x: 600,
+            y: 5,
+            w: 195,
+            h: 90,
+        };
+        // Coincident points, a tight cluster, points under the legend and
+        // in a corner.
+        let anchors = [
+            (400, 250),
+            (400, 250),
+            (402, 251),
+            (410, 245),
+            (395, 260),
+            (420, 250),
+            (400, 240),
+            (400, 250),
+            (780, 20),
+            (785, 15),
+            (10, 490),
+            (12, 488),
+        ];
+        let sizes = vec![(150, 14); anchors.len()];
+        let boxes = place_labels(&anchors, &sizes, area, &[legend]);
+        assert_eq!(boxes.len(), anchors.len());
+        for b in &boxes {
+            assert!(b.inside(&area), "{b:?}");
+        }
+        let mut all = boxes.clone();
+        all.push(legend);
+        assert_disjoint(&all);
+        // A lone point keeps its label beside it.
+        let lone = place_labels(&[(100, 100)], &[(60, 14)], area, &[]);
+        assert_eq!(lone[0].x, 100 + MARKER_HALF + LABEL_RADII[0]);
+    }
+
+    /// The default scene's rows as the published report measured them
+    /// (docs/report/report.csv before the CPU peer's rewrite): the labels,
+    /// the threshold's name and the legend are drawn without overlapping.
+    /// Also written, with the sample plot, into the folder
+    /// `$DEFERLIGHT_PLOT_SAMPLE` when it is set, for a look.
+    #[test]
+    fn the_published_default_plot_has_no_overlapping_text() {
+        assert!(font_loaded(), "the plot font {FONT_PATH} is missing");
+        let rows: Vec<Row> = [
+            ("exact", "gpu", 234.728, 3.758e-07),
+            ("position=f16", "gpu", 224.739, 1.770e-01),
+            ("position=depth", "gpu", 236.634, 9.594e-02),
+            ("normal=f16", "gpu", 222.777, 1.062e-02),
+            ("normal=oct16", "gpu", 218.670, 1.062e-02),
+            ("normal=oct8", "gpu", 219.559, 5.343e-02),
+            ("material=f32", "gpu", 230.711, 3.758e-07),
+            ("material=unorm8", "gpu", 188.053, 5.578e-03),
+            ("math=exp2", "gpu", 221.355, 1.314e-05),
+            ("math=schlick", "gpu", 212.108, 1.653e-01),
+            (
+                "position=depth normal=oct16 material=unorm8 math=exp2",
+                "gpu",
+                161.819,
+                9.452e-02,
+            ),
+            (
+                "position=depth normal=oct8 material=unorm8 math=schlick",
+                "gpu",
+                148.177,
+                1.790e-01,
+            ),
+            ("cpu-f32-simd", "cpu", 99.553, 1.157e-01),
+            ("cpu-f64-reference", "cpu", 271.446, 2.980e-08),
+        ]
+        .iter()
+        .map(|&(v, k, ms, e)| row(v, k, ms, e))
+        .collect();
+        let (w, h) = PLOT_SIZE;
+        let mut buf = vec![0u8; w as usize * h as usize * 3];
+        let boxes = draw(&mut buf, "default", &rows, true).unwrap();
+        assert_eq!(boxes.len(), 2 + rows.len());
+        assert_disjoint(&boxes);
+        if let Some(dir) = std::env::var_os("DEFERLIGHT_PLOT_SAMPLE") {
+            let dir = Path::new(&dir);
+            std::fs::create_dir_all(dir).unwrap();
+            plot_scene(&dir.join("default.png"), "default", &rows).unwrap();
+            plot_scene(&dir.join("sample.png"), "sample scene", &sample_rows()).unwrap();
+        }
     }
 
     #[test]
@@ -433,8 +765,7 @@ pub(crate) mod tests {
     }
 
     /// The sample plot carries its text (title, axes, point labels): drawn
-    /// with the font it differs from the same plot drawn without. Also
-    /// written to `$DEFERLIGHT_PLOT_SAMPLE`, when set, for a look.
+    /// with the font it differs from the same plot drawn without.
     #[test]
     fn sample_plot_draws_its_labels() {
         assert!(
@@ -452,8 +783,5 @@ pub(crate) mod tests {
             .filter(|(a, b)| a != b)
             .count();
         assert!(differ > 1000, "only {differ} bytes of text were drawn");
-        if let Some(path) = std::env::var_os("DEFERLIGHT_PLOT_SAMPLE") {
-            plot_scene(Path::new(&path), "sample scene", &sample_rows()).unwrap();
-        }
     }
 }

@@ -342,10 +342,14 @@ mod tests {
                         (m(p), m(q))
                     })
                     .collect();
+                // Every 6th round one material everywhere (the peer's
+                // one-entry shortcut for a block), else any per pixel.
+                let uniform = round % 6 == 0;
                 for px in &mut g.attachments[0] {
                     let code = px[3] as u32;
+                    let index = if uniform { 2 } else { r.pick(6) as u32 };
                     if code & 3 != 0 {
-                        px[3] = (code | (r.pick(6) as u32) << 2) as f32;
+                        px[3] = (code | index << 2) as f32;
                     }
                 }
                 g.table = Some(MaterialTable {

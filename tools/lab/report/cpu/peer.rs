@@ -78,10 +78,9 @@ pub fn shade(params: &LightingParams, g: &GBufferData, isa: Isa) -> Vec<[f32; 4]
     let width = g.width as usize;
     let n = width * g.height as usize;
     let mut out = vec![params.background; n];
-    let planes = Planes::new(g);
-    if n == 0 || planes.position.is_none() {
+    let Some(planes) = Planes::new(g).filter(|_| n > 0) else {
         return out;
-    }
+    };
     assert!(
         isa == Isa::Baseline || isa == Isa::detect(),
         "{} is not available on this CPU",
@@ -118,8 +117,13 @@ fn shade_row_with<const FMA: bool>(
     row: &mut [[f32; 4]],
 ) {
     let mut block = Block::new();
+    let mut pad = Pad {
+        position: [[0.0; 4]; BLOCK],
+        rest: [[[0.0; 4]; BLOCK]; 6],
+    };
     for (b, out) in row.chunks_mut(BLOCK).enumerate() {
-        if !block.load(planes, frame, start + b * BLOCK, out.len()) {
+        let src = planes.block(start + b * BLOCK, out.len(), &mut pad);
+        if !block.load(&src, planes.table.as_ref(), frame.two_side) {
             continue; // all background: `out` already holds it
         }
         block.geometry::<FMA>(frame);
@@ -141,6 +145,7 @@ struct Frame {
     separate_specular: bool,
     phong: bool,
     fog: Option<FogK>,
+    background: [f32; 4],
     /// Eye to world, rows 0–2 (Warn flaps), rounded to float32.
     eye_to_world: [[f32; 4]; 3],
 }
@@ -288,6 +293,7 @@ impl Frame {
                     color: rgb(f.color).map(|c| c.clamp(0.0, 1.0)),
                 }
             }),
+            background: params.background,
             eye_to_world: [0, 1, 2].map(|k| rows.row(k).to_array()),
         }
     }
@@ -365,34 +371,89 @@ impl LightK {
 
 // ------------------------------------------------------------ the G-buffer
 
-type Plane<'a> = Option<&'a [[f32; 4]]>;
+type Pixels = [[f32; 4]; BLOCK];
 
-/// The planes of a G-buffer, by channel.
+/// The planes of a G-buffer, by channel (`None`: the layout leaves it out).
 struct Planes<'a> {
     /// Pixels below this index exist in every plane (a malformed G-buffer
     /// with short planes reads as background beyond).
     valid: usize,
-    position: Plane<'a>,
-    normal: Plane<'a>,
-    ambient: Plane<'a>,
-    diffuse: Plane<'a>,
-    specular: Plane<'a>,
-    emission: Plane<'a>,
-    texel: Plane<'a>,
-    table: Option<&'a MaterialTable>,
+    position: &'a [[f32; 4]],
+    /// Normal, ambient, diffuse, specular, emission, texel.
+    rest: [Option<&'a [[f32; 4]]>; 6],
+    table: Option<Table>,
 }
 
-/// One covered pixel as `GBufferData::point` reads it.
-struct Sample {
-    position: [f32; 4],
-    normal: [f32; 4],
-    back: bool,
-    material: Material,
-    texel: [f32; 4],
+/// Indices into [`Planes::rest`].
+const NORMAL: usize = 0;
+const AMBIENT: usize = 1;
+const DIFFUSE: usize = 2;
+const SPECULAR: usize = 3;
+const EMISSION: usize = 4;
+const TEXEL: usize = 5;
+
+/// What a channel the layout leaves out reads as (`GBufferData::point`):
+/// zero normal and shininess, zero ambient, diffuse, specular and emission
+/// with alpha 1, a white texel.
+const DEFAULTS: [[f32; 4]; 6] = [
+    [0.0; 4],
+    [0.0, 0.0, 0.0, 1.0],
+    [0.0, 0.0, 0.0, 1.0],
+    [0.0, 0.0, 0.0, 1.0],
+    [0.0, 0.0, 0.0, 1.0],
+    [1.0; 4],
+];
+
+/// A material table as flat entries: `2 i` front and `2 i + 1` back of
+/// material `i`, then the default material twice (for indices past the end,
+/// as `GBufferData::point` reads them). Each entry: ambient RGB, diffuse
+/// RGBA, specular RGB, emission RGB, shininess.
+struct Table {
+    entries: Vec<[f32; 16]>,
+    two_side: bool,
+}
+
+impl Table {
+    fn new(t: &MaterialTable) -> Self {
+        let entry = |m: &Material| {
+            let mut e = [0.0f32; 16];
+            e[0..3].copy_from_slice(&m.ambient[..3]);
+            e[3..7].copy_from_slice(&m.diffuse);
+            e[7..10].copy_from_slice(&m.specular[..3]);
+            e[10..13].copy_from_slice(&m.emission[..3]);
+            e[13] = m.shininess;
+            e
+        };
+        let default = Material::default();
+        let entries = t
+            .faces
+            .iter()
+            .chain(std::iter::once(&(default, default)))
+            .flat_map(|(front, back)| [entry(front), entry(back)])
+            .collect();
+        Table {
+            entries,
+            two_side: t.two_side,
+        }
+    }
+}
+
+/// One block's pixels of every plane, [`BLOCK`] each.
+struct Src<'a> {
+    position: &'a Pixels,
+    rest: [Option<&'a Pixels>; 6],
+}
+
+/// Room for a block's planes where the G-buffer has fewer pixels than a
+/// block (the end of a row, a malformed G-buffer).
+struct Pad {
+    position: Pixels,
+    rest: [Pixels; 6],
 }
 
 impl<'a> Planes<'a> {
-    fn new(g: &'a GBufferData) -> Self {
+    /// `None` for a G-buffer without positions (all background).
+    fn new(g: &'a GBufferData) -> Option<Self> {
         let plane = |c: Channel| {
             g.channels
                 .iter()
@@ -400,63 +461,56 @@ impl<'a> Planes<'a> {
                 .and_then(|a| g.attachments.get(a))
                 .map(Vec::as_slice)
         };
-        Planes {
+        Some(Planes {
             valid: g.attachments.iter().map(Vec::len).min().unwrap_or(0),
-            position: plane(Channel::Position),
-            normal: plane(Channel::Normal),
-            ambient: plane(Channel::Ambient),
-            diffuse: plane(Channel::Diffuse),
-            specular: plane(Channel::Specular),
-            emission: plane(Channel::Emission),
-            texel: plane(Channel::Texel),
-            table: g.table.as_ref(),
-        }
+            position: plane(Channel::Position)?,
+            rest: [
+                Channel::Normal,
+                Channel::Ambient,
+                Channel::Diffuse,
+                Channel::Specular,
+                Channel::Emission,
+                Channel::Texel,
+            ]
+            .map(plane),
+            table: g.table.as_ref().map(Table::new),
+        })
     }
 
-    /// Pixel `i` (below `valid`), `None` for background: the same values as
-    /// `GBufferData::point`.
+    /// Pixels `base..base + len` (`len ≤ BLOCK`): the planes themselves, or,
+    /// for a short block, a copy in `pad` with background beyond.
     #[inline(always)]
-    fn sample(&self, i: usize) -> Option<Sample> {
-        let position = self.position?[i];
-        let code = position[3] as u32;
-        let back = match code & 3 {
-            FACING_BACKGROUND => return None,
-            FACING_BACK => true,
-            _ => false,
+    fn block<'b>(&'b self, base: usize, len: usize, pad: &'b mut Pad) -> Src<'b> {
+        let end = base + BLOCK;
+        if len == BLOCK && end <= self.valid {
+            let whole = |p: &'b [[f32; 4]]| -> &'b Pixels {
+                p[base..end].try_into().expect("a block of pixels")
+            };
+            return Src {
+                position: whole(self.position),
+                rest: self.rest.map(|p| p.map(whole)),
+            };
+        }
+        let n = len.min(self.valid.saturating_sub(base));
+        let copy = |dst: &mut Pixels, p: &[[f32; 4]]| {
+            dst[..n].copy_from_slice(&p[base..base + n]);
+            dst[n..].fill([0.0; 4]); // facing code 0: background
         };
-        let read = |p: Plane, default: [f32; 4]| p.map_or(default, |p| p[i]);
-        let normal = read(self.normal, [0.0; 4]);
-        let material = match self.table {
-            Some(t) => {
-                let (front, back_face) = t
-                    .faces
-                    .get((code >> 2) as usize)
-                    .copied()
-                    .unwrap_or_default();
-                if back && t.two_side {
-                    back_face
-                } else {
-                    front
-                }
+        copy(&mut pad.position, self.position);
+        for (dst, p) in pad.rest.iter_mut().zip(&self.rest) {
+            if let Some(p) = p {
+                copy(dst, p);
             }
-            None => {
-                let zero = [0.0, 0.0, 0.0, 1.0];
-                Material {
-                    ambient: read(self.ambient, zero),
-                    diffuse: read(self.diffuse, zero),
-                    specular: read(self.specular, zero),
-                    emission: read(self.emission, zero),
-                    shininess: normal[3],
-                }
-            }
-        };
-        Some(Sample {
-            position,
-            normal,
-            back,
-            material,
-            texel: read(self.texel, [1.0; 4]),
-        })
+        }
+        let pad: &'b Pad = pad;
+        let mut k = 0;
+        Src {
+            position: &pad.position,
+            rest: self.rest.map(|p| {
+                k += 1;
+                p.map(|_| &pad.rest[k - 1])
+            }),
+        }
     }
 }
 
@@ -583,51 +637,108 @@ impl Block {
         }
     }
 
-    /// Reads pixels `base..base + len` into the lanes; false when none is
-    /// covered.
+    /// Reads one block of the G-buffer into the lanes (the same surface
+    /// points as `GBufferData::point`); false when no pixel is covered. The
+    /// lanes of background pixels hold whatever the planes hold there: each
+    /// lane is computed on its own and only covered ones are written out.
     #[inline(always)]
-    fn load(&mut self, planes: &Planes, frame: &Frame, base: usize, len: usize) -> bool {
-        let mut any = false;
+    fn load(&mut self, src: &Src, table: Option<&Table>, two_side: bool) -> bool {
+        let mut codes = [0u32; BLOCK];
         for j in 0..BLOCK {
-            let i = base + j;
-            let s = if j < len && i < planes.valid {
-                planes.sample(i)
-            } else {
-                None
-            };
-            self.covered[j] = s.is_some();
-            let Some(s) = s else {
-                // Harmless lanes: a point in front of the eye, no color.
-                for c in 0..3 {
-                    self.p[c][j] = if c == 2 { -1.0 } else { 0.0 };
-                    self.n[c][j] = if c == 2 { 1.0 } else { 0.0 };
-                    self.ambient[c][j] = 0.0;
-                    self.diffuse[c][j] = 0.0;
-                    self.specular[c][j] = 0.0;
-                    self.emission[c][j] = 0.0;
-                    self.texel[c][j] = 0.0;
-                }
-                self.flip[j] = 1.0;
-                self.shininess[j] = 0.0;
-                self.alpha[j] = 0.0;
-                continue;
-            };
-            any = true;
-            let m = &s.material;
+            let p = src.position[j];
             for c in 0..3 {
-                self.p[c][j] = s.position[c];
-                self.n[c][j] = s.normal[c];
-                self.ambient[c][j] = m.ambient[c];
-                self.diffuse[c][j] = m.diffuse[c];
-                self.specular[c][j] = m.specular[c];
-                self.emission[c][j] = m.emission[c];
-                self.texel[c][j] = clamp01(s.texel[c]);
+                self.p[c][j] = p[c];
             }
-            self.flip[j] = if s.back && frame.two_side { -1.0 } else { 1.0 };
-            self.shininess[j] = m.shininess;
-            self.alpha[j] = clamp01(m.diffuse[3]) * clamp01(s.texel[3]);
+            codes[j] = p[3] as u32;
         }
-        any
+        let mut covered = 0u32;
+        for j in 0..BLOCK {
+            let facing = codes[j] & 3;
+            self.covered[j] = facing != FACING_BACKGROUND;
+            covered += u32::from(self.covered[j]);
+            self.flip[j] = if facing == FACING_BACK && two_side {
+                -1.0
+            } else {
+                1.0
+            };
+        }
+        if covered == 0 {
+            return false;
+        }
+        let read = |k: usize, lanes: &mut [&mut Lane; 4]| match src.rest[k] {
+            Some(px) => {
+                for j in 0..BLOCK {
+                    for c in 0..4 {
+                        lanes[c][j] = px[j][c];
+                    }
+                }
+            }
+            None => {
+                for c in 0..4 {
+                    *lanes[c] = [DEFAULTS[k][c]; BLOCK];
+                }
+            }
+        };
+        let mut texel_a = [0.0; BLOCK];
+        let [n0, n1, n2] = &mut self.n;
+        read(NORMAL, &mut [n0, n1, n2, &mut self.shininess]);
+        let [t0, t1, t2] = &mut self.texel;
+        read(TEXEL, &mut [t0, t1, t2, &mut texel_a]);
+        let mut diffuse_a = [0.0; BLOCK];
+        match table {
+            None => {
+                // The fourth component of ambient, specular and emission is
+                // not used: `alpha` is scratch for it until the end.
+                let [a0, a1, a2] = &mut self.ambient;
+                read(AMBIENT, &mut [a0, a1, a2, &mut self.alpha]);
+                let [s0, s1, s2] = &mut self.specular;
+                read(SPECULAR, &mut [s0, s1, s2, &mut self.alpha]);
+                let [e0, e1, e2] = &mut self.emission;
+                read(EMISSION, &mut [e0, e1, e2, &mut self.alpha]);
+                let [d0, d1, d2] = &mut self.diffuse;
+                read(DIFFUSE, &mut [d0, d1, d2, &mut diffuse_a]);
+            }
+            Some(t) => {
+                let last = t.entries.len() as u32 - 1;
+                let mut index = [0u32; BLOCK];
+                for j in 0..BLOCK {
+                    let back = codes[j] & 3 == FACING_BACK && t.two_side;
+                    index[j] = ((codes[j] >> 2) * 2 + u32::from(back)).min(last);
+                }
+                // Materials are uniform per mesh: most blocks have one entry.
+                let first = (0..BLOCK)
+                    .find(|&j| self.covered[j])
+                    .map_or(0, |j| index[j]);
+                let uniform = (0..BLOCK).all(|j| !self.covered[j] || index[j] == first);
+                let mut set = |j: usize, e: &[f32; 16]| {
+                    for c in 0..3 {
+                        self.ambient[c][j] = e[c];
+                        self.diffuse[c][j] = e[3 + c];
+                        self.specular[c][j] = e[7 + c];
+                        self.emission[c][j] = e[10 + c];
+                    }
+                    diffuse_a[j] = e[6];
+                    self.shininess[j] = e[13];
+                };
+                if uniform {
+                    let e = &t.entries[first as usize];
+                    for j in 0..BLOCK {
+                        set(j, e);
+                    }
+                } else {
+                    for j in 0..BLOCK {
+                        set(j, &t.entries[index[j] as usize]);
+                    }
+                }
+            }
+        }
+        for j in 0..BLOCK {
+            for c in 0..3 {
+                self.texel[c][j] = clamp01(self.texel[c][j]);
+            }
+            self.alpha[j] = clamp01(diffuse_a[j]) * clamp01(texel_a[j]);
+        }
+        true
     }
 
     /// The unit normal (flipped for two-sided back faces), `VE`, and the
@@ -702,6 +813,8 @@ impl Block {
     /// `VP` and the attenuation of a positional light.
     #[inline(always)]
     fn positional<const FMA: bool>(&mut self, position: [f32; 3], k: [f32; 3], clamp: bool) {
+        // The lecture notes' clamped attenuation caps it at 1.
+        let cap = if clamp { 1.0 } else { f32::INFINITY };
         for j in 0..BLOCK {
             let to_light = [0, 1, 2].map(|c| position[c] - self.p[c][j]);
             let (vp, d) = unit_len::<FMA>(to_light);
@@ -714,7 +827,7 @@ impl Block {
             } else {
                 MAX_ATTENUATION
             };
-            self.k[j] = if clamp && att > 1.0 { 1.0 } else { att };
+            self.k[j] = if att > cap { cap } else { att };
         }
     }
 
@@ -811,28 +924,31 @@ impl Block {
     /// Color sum, clamping, texturing, fog; writes the covered pixels of `out`.
     #[inline(always)]
     fn finish<const FMA: bool>(&mut self, frame: &Frame, out: &mut [[f32; 4]]) {
-        for j in 0..BLOCK {
-            for c in 0..3 {
-                let (p, s, t) = (self.primary[c][j], self.secondary[c][j], self.texel[c][j]);
-                self.primary[c][j] = if frame.separate_specular {
-                    clamp01(madd::<FMA>(clamp01(p), t, clamp01(s)))
-                } else {
-                    clamp01(clamp01(p + s) * t)
-                };
+        for c in 0..3 {
+            let (p, s, t) = (&mut self.primary[c], &self.secondary[c], &self.texel[c]);
+            if frame.separate_specular {
+                for j in 0..BLOCK {
+                    p[j] = clamp01(madd::<FMA>(clamp01(p[j]), t[j], clamp01(s[j])));
+                }
+            } else {
+                for j in 0..BLOCK {
+                    p[j] = clamp01(clamp01(p[j] + s[j]) * t[j]);
+                }
             }
         }
         if let Some(fog) = &frame.fog {
             self.fog::<FMA>(fog);
         }
+        // Whole pixels (a select, not a branch, so the stores vectorize).
+        let bg = frame.background;
         for (j, px) in out.iter_mut().enumerate() {
-            if self.covered[j] {
-                *px = [
-                    self.primary[0][j],
-                    self.primary[1][j],
-                    self.primary[2][j],
-                    self.alpha[j],
-                ];
-            }
+            let lit = [
+                self.primary[0][j],
+                self.primary[1][j],
+                self.primary[2][j],
+                self.alpha[j],
+            ];
+            *px = if self.covered[j] { lit } else { bg };
         }
     }
 
@@ -840,13 +956,14 @@ impl Block {
     #[inline(always)]
     fn fog<const FMA: bool>(&mut self, fog: &FogK) {
         // The fog coordinate into `k` (free after the lights), then the factor.
-        for j in 0..BLOCK {
-            let p = [self.p[0][j], self.p[1][j], self.p[2][j]];
-            self.k[j] = if fog.distance {
-                unit_len::<FMA>(p).1
-            } else {
-                p[2].abs()
-            };
+        if fog.distance {
+            for j in 0..BLOCK {
+                self.k[j] = unit_len::<FMA>([self.p[0][j], self.p[1][j], self.p[2][j]]).1;
+            }
+        } else {
+            for j in 0..BLOCK {
+                self.k[j] = self.p[2][j].abs();
+            }
         }
         match fog.mode {
             FogModeK::Step { end } => {

@@ -67,10 +67,10 @@ fn every_variant_stays_within_its_documented_bound() {
                 ));
             }
         }
-        for r in rows.iter().filter(|r| r.variant == "cpu-f32-rayon") {
+        for r in rows.iter().filter(|r| r.variant == "cpu-f32-simd") {
             if r.error.max_abs > 1e-5 {
                 failures.push(format!(
-                    "cpu-f32-rayon: {:.3e} on {}",
+                    "cpu-f32-simd: {:.3e} on {}",
                     r.error.max_abs, r.scene
                 ));
             }

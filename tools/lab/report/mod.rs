@@ -50,7 +50,7 @@ impl Timing {
 pub struct Row {
     /// Scene name.
     pub scene: String,
-    /// Variant name, e.g. `exact`, `normal=oct16`, `cpu-f32-rayon`.
+    /// Variant name, e.g. `exact`, `normal=oct16`, `cpu-f32-simd`.
     pub variant: String,
     /// What runs it: `gpu` or `cpu`.
     pub kind: &'static str,

@@ -145,7 +145,7 @@ pub fn run_scene(
     });
     let f64_pixels: Vec<[f32; 4]> = reference.iter().map(|p| p.map(|c| c as f32)).collect();
     for (variant, time, pixels) in [
-        ("cpu-f32-rayon", f32_time, f32_pixels),
+        ("cpu-f32-simd", f32_time, f32_pixels),
         ("cpu-f64-reference", f64_time, f64_pixels),
     ] {
         rows.push(Row {

@@ -284,7 +284,7 @@ mod tests {
         ];
         let mut other = vec![
             row("exact", "gpu", 1.0, 1e-7),
-            row("cpu-f32-rayon", "cpu", 0.5, 1e-8),
+            row("cpu-f32-simd", "cpu", 0.5, 1e-8),
         ];
         for r in &mut other {
             r.scene = "other, with comma".into();

@@ -20,12 +20,26 @@ pub fn madd<const FMA: bool>(a: f32, b: f32, c: f32) -> f32 {
     }
 }
 
-/// Rounds to the nearest integer (ties to even) for `|x| < 2²²`, without a
-/// call: `round`/`floor` are library calls without SSE4.1.
+/// `x as u32` (saturating: NaN and negatives 0, from 2³² `u32::MAX`) in
+/// operations that vectorize: Rust's saturating `as` conversions are
+/// expanded lane by lane.
 #[inline(always)]
-fn round_small(x: f32) -> f32 {
-    const MAGIC: f32 = 12_582_912.0; // 1.5 · 2²³
-    (x + MAGIC) - MAGIC
+pub fn to_u32_saturating(x: f32) -> u32 {
+    const TWO_31: f32 = 2_147_483_648.0;
+    const TWO_32: f32 = 4_294_967_296.0;
+    let x = if x > 0.0 { x } else { 0.0 }; // NaN too
+    let high = x >= TWO_31;
+    let y = if high { x - TWO_31 } else { x };
+    let y = if y < TWO_31 { y } else { 0.0 };
+    // SAFETY: 0 ≤ y < 2³¹ (x − 2³¹ is exact there, and x ≥ 2³² is replaced
+    // below), so y truncates to an i32.
+    let i = unsafe { y.to_int_unchecked::<i32>() } as u32;
+    let i = if high { i.wrapping_add(1 << 31) } else { i };
+    if x >= TWO_32 {
+        u32::MAX
+    } else {
+        i
+    }
 }
 
 /// `e^x`. Cody–Waite reduction `x = k ln 2 + r`, `|r| ≤ ln 2 / 2`, then the
@@ -45,7 +59,14 @@ pub fn exp<const FMA: bool>(x: f32) -> f32 {
     // +inf. The comparisons keep NaN out of the clamp only for ordered x.
     let xc = if x < -88.0 { -88.0 } else { x };
     let xc = if xc > 88.5 { 88.5 } else { xc };
-    let k = round_small(xc * LOG2E);
+    // k = round(x log2 e) as a float and as an integer, by the magic
+    // number 1.5 · 2²³: in [2²³, 2²⁴) floats are the integers, so the sum
+    // rounds to one, whose mantissa bits are 0x40_0000 + k. (`as i32` would
+    // be expanded lane by lane.)
+    const MAGIC: f32 = 12_582_912.0;
+    let shifted = xc * LOG2E + MAGIC;
+    let k = shifted - MAGIC;
+    let ki = shifted.to_bits() as i32 - 0x4b40_0000;
     let r = madd::<FMA>(-k, C2, madd::<FMA>(-k, C1, xc));
     let mut p = 1.0 / 5040.0;
     p = madd::<FMA>(p, r, 1.0 / 720.0);
@@ -55,40 +76,52 @@ pub fn exp<const FMA: bool>(x: f32) -> f32 {
     p = madd::<FMA>(p, r, 0.5);
     p = madd::<FMA>(p, r, 1.0);
     p = madd::<FMA>(p, r, 1.0);
-    let scale = f32::from_bits(((k as i32 + 127) as u32) << 23);
+    let scale = f32::from_bits(((ki + 127) as u32) << 23);
     p * scale
 }
 
-/// `ln x` for `x > 0` (subnormals included). `x = 2^e · m` with `m` in
-/// [√½, √2), then `ln m = 2 atanh(s)`, `s = (m − 1)/(m + 1)` (`|s| ≤ 0.172`),
-/// by its series to `s⁹/9` (truncation below 3e-9 relative), and `e ln 2` in
-/// two parts. Measured within 2.5e-7 relative (about 2 ulps) of float64 `ln`
-/// over 10⁶ arguments from 1e-45 to 1 (the peer's domain); finite, not
-/// meaningful, for `x ≤ 0`.
+/// `x = 2^k · m` with `m` in [√½, √2), for `x > 0` (subnormals included):
+/// `(k, m)`, both exact. Finite, not meaningful, for `x ≤ 0`.
 #[inline(always)]
-pub fn ln<const FMA: bool>(x: f32) -> f32 {
-    const LN2_HI: f32 = 0.693_359_4;
-    const LN2_LO: f32 = -2.121_944_4e-4;
+pub fn split(x: f32) -> (f32, f32) {
     const TWO_24: f32 = 16_777_216.0;
     let subnormal = x < f32::MIN_POSITIVE;
     let xs = if subnormal { x * TWO_24 } else { x };
     let bits = xs.to_bits();
-    let mut e = ((bits >> 23) & 0xff) as i32 - 127 - if subnormal { 24 } else { 0 };
+    let mut k = ((bits >> 23) & 0xff) as i32 - 127 - if subnormal { 24 } else { 0 };
     let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
     let big = m > std::f32::consts::SQRT_2;
     m = if big { m * 0.5 } else { m };
-    e += i32::from(big);
-    // m − 1 is exact (Sterbenz).
-    let s = (m - 1.0) / (m + 1.0);
+    k += i32::from(big);
+    (k as f32, m)
+}
+
+/// `k ln 2 + 2 atanh(s)` for `|s| ≤ 0.172`: the series of `atanh` to
+/// `s⁹/9` (truncation below 3e-9 relative), `ln 2` in two parts. With
+/// `s = (m − 1)/(m + 1)` from [`split`] it is `ln x`; with `k = 0` and
+/// `s = −t/(2 − t)` it is `ln(1 − t)` to full relative precision for small
+/// `t` (where `1 − t` itself would round).
+#[inline(always)]
+pub fn ln_atanh<const FMA: bool>(k: f32, s: f32) -> f32 {
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
     let s2 = s * s;
     let mut p = 1.0 / 9.0;
     p = madd::<FMA>(p, s2, 1.0 / 7.0);
     p = madd::<FMA>(p, s2, 1.0 / 5.0);
     p = madd::<FMA>(p, s2, 1.0 / 3.0);
     p = madd::<FMA>(p, s2, 1.0);
-    let ln_m = 2.0 * s * p;
-    let ef = e as f32;
-    madd::<FMA>(ef, LN2_HI, madd::<FMA>(ef, LN2_LO, ln_m))
+    madd::<FMA>(k, LN2_HI, madd::<FMA>(k, LN2_LO, 2.0 * s * p))
+}
+
+/// `ln x` for `x > 0` (subnormals included): [`split`], then [`ln_atanh`]
+/// with `s = (m − 1)/(m + 1)` (`m − 1` is exact). Measured within 2.5e-7
+/// relative (2 ulps) of float64 `ln` over 10⁶ arguments from 1e-45 to 1
+/// (the peer's domain); finite, not meaningful, for `x ≤ 0`.
+#[inline(always)]
+pub fn ln<const FMA: bool>(x: f32) -> f32 {
+    let (k, m) = split(x);
+    ln_atanh::<FMA>(k, (m - 1.0) / (m + 1.0))
 }
 
 #[cfg(test)]
@@ -122,6 +155,42 @@ mod tests {
         ] {
             println!("exp ({name}): max {worst} ulp over [-87.3, 88]");
             assert!(worst <= 2, "exp ({name}): {worst} ulp");
+        }
+    }
+
+    #[test]
+    fn to_u32_saturating_is_as_u32() {
+        let mut r = 0x2545_f491_4f6c_dd1du64;
+        let specials = [
+            0.0f32,
+            -0.0,
+            0.5,
+            1.0,
+            2.9,
+            3.0,
+            1e9,
+            2.147_483_5e9,
+            2.147_483_6e9,
+            2.147_483_8e9,
+            4.294_967e9,
+            4.294_967_3e9,
+            1e30,
+            -1.0,
+            -1e30,
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::MAX,
+            f32::MIN_POSITIVE,
+        ];
+        let random = (0..100_000).map(|_| {
+            r ^= r << 13;
+            r ^= r >> 7;
+            r ^= r << 17;
+            f32::from_bits(r as u32)
+        });
+        for x in specials.into_iter().chain(random) {
+            assert_eq!(to_u32_saturating(x), x as u32, "{x:e}");
         }
     }
 
@@ -169,5 +238,20 @@ mod tests {
             assert!(rel < 2.5e-7 && ulp <= 3, "ln ({name}): {rel:e}, {ulp} ulp");
         }
         assert_eq!(ln::<false>(1.0), 0.0);
+    }
+
+    /// `ln(1 − t)` from `t` alone, as the peer's powers near 1 take it.
+    #[test]
+    fn ln_of_one_minus_t_is_relatively_exact_for_small_t() {
+        let mut worst = 0.0f64;
+        for i in 0..=100_000 {
+            // t log-uniform in [1e-30, 0.1].
+            let t = (0.1 * (1e-29f64.ln() * (1.0 - i as f64 / 1e5)).exp()) as f32;
+            let got = ln_atanh::<false>(0.0, -t / (2.0 - t));
+            let want = (-f64::from(t)).ln_1p();
+            worst = worst.max(((f64::from(got) - want) / want).abs());
+        }
+        println!("ln(1 - t): max relative {worst:.2e} for t in [1e-30, 0.1]");
+        assert!(worst < 3e-7, "{worst:e}");
     }
 }

@@ -28,7 +28,7 @@ use deferlight::renderer::GBufferData;
 use deferlight::shader_defs::{FACING_BACK, FACING_BACKGROUND};
 use rayon::prelude::*;
 
-use super::math::{exp, ln, madd};
+use super::math::{exp, ln_atanh, madd, split, to_u32_saturating};
 
 /// Pixels per block: the lanes of one block (about 9 KiB) stay in L1.
 pub const BLOCK: usize = 64;
@@ -571,8 +571,10 @@ fn dot<const FMA: bool>(a: [f32; 3], b: [f32; 3]) -> f32 {
     madd::<FMA>(a[2], b[2], madd::<FMA>(a[1], b[1], a[0] * b[0]))
 }
 
-/// `unit_or_zero(v)` and `safe_length(v)`: scaled by the largest component
-/// first; zero for a vector whose components are all below the smallest
+/// `unit_or_zero(v)` and `safe_length(v)`: scaled by the binade of the
+/// largest component first (a power of two, so exactly; its largest
+/// component is then in [1, 2), and `|w|²` can neither overflow nor
+/// underflow); zero for a vector whose components are all below the smallest
 /// normal float32.
 #[inline(always)]
 fn unit_len<const FMA: bool>(v: [f32; 3]) -> ([f32; 3], f32) {
@@ -580,37 +582,68 @@ fn unit_len<const FMA: bool>(v: [f32; 3]) -> ([f32; 3], f32) {
     let m = if a[0] > a[1] { a[0] } else { a[1] };
     let m = if m > a[2] { m } else { a[2] };
     let ok = m >= f32::MIN_POSITIVE;
-    let inv_m = 1.0 / if ok { m } else { 1.0 };
-    let w = v.map(|c| c * inv_m);
+    // m = 2^(b − 127) · [1, 2) with biased exponent b; `down` = 2^(127 − b),
+    // `up` = 2^(b − 127) (b kept in [1, 253] so both are normal).
+    let b = (m.to_bits() >> 23) as i32;
+    let b = if b < 1 { 1 } else { b };
+    let b = if b > 253 { 253 } else { b };
+    let down = f32::from_bits(((254 - b) as u32) << 23);
+    let up = f32::from_bits((b as u32) << 23);
+    let w = v.map(|c| c * down);
     let len_w = dot::<FMA>(w, w).sqrt();
     let inv_len = 1.0 / len_w;
     let u = w.map(|c| if ok { c * inv_len } else { 0.0 });
-    (u, if ok { m * len_w } else { 0.0 })
+    (u, if ok { len_w * up } else { 0.0 })
 }
 
 /// `(a·b)^e` for unit vectors with the shader's `cos_pow`: 1 for `e ≤ 0`, 0
-/// for `a·b ≤ 0`; near `a·b = 1` the logarithm is the series of
-/// `2 atanh(−t/(2 − t))` with `t = |a − b|²/2` (exact where `1 − a·b` would
-/// round), else `ln(min(a·b, 1))`. `c` is `a·b`.
+/// for `a·b ≤ 0`; near `a·b = 1` (`t = |a − b|²/2 < 0.1`) the logarithm is
+/// `ln(1 − t) = 2 atanh(−t/(2 − t))` (`t` is exact where `1 − a·b` would
+/// round), else `ln(min(a·b, 1))`; both through one division and one series
+/// ([`ln_atanh`]). `c` is `a·b`.
 #[inline(always)]
 fn cos_pow<const FMA: bool>(a: [f32; 3], b: [f32; 3], c: f32, e: f32) -> f32 {
     let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
     let t = 0.5 * dot::<FMA>(d, d);
-    let u = t / (2.0 - t);
-    let u2 = u * u;
-    let mut s = 1.0 / 7.0;
-    s = madd::<FMA>(s, u2, 0.2);
-    s = madd::<FMA>(s, u2, 1.0 / 3.0);
-    s = madd::<FMA>(s, u2, 1.0);
-    let series = -2.0 * u * s;
-    let x = if c < 1.0 { c } else { 1.0 };
-    let log = if t >= 0.1 { ln::<FMA>(x) } else { series };
-    let r = exp::<FMA>(e * log);
+    let (k, m) = split(if c < 1.0 { c } else { 1.0 });
+    let near = t < 0.1;
+    let (k, num, den) = if near {
+        (0.0, -t, 2.0 - t)
+    } else {
+        (k, m - 1.0, m + 1.0)
+    };
+    let r = exp::<FMA>(e * ln_atanh::<FMA>(k, num / den));
     let r = if c > 0.0 { r } else { 0.0 };
     if e > 0.0 {
         r
     } else {
         1.0
+    }
+}
+
+/// One plane's block into four lanes (its components), or `default` where
+/// the layout leaves the plane out. A function, not a closure: a closure is
+/// compiled on its own, without the caller's target features, when it is
+/// not inlined.
+#[inline(always)]
+fn read_plane(px: Option<&Pixels>, default: [f32; 4], lanes: [&mut Lane; 4]) {
+    let [l0, l1, l2, l3] = lanes;
+    match px {
+        Some(px) => {
+            for j in 0..BLOCK {
+                let [a, b, c, d] = px[j];
+                l0[j] = a;
+                l1[j] = b;
+                l2[j] = c;
+                l3[j] = d;
+            }
+        }
+        None => {
+            *l0 = [default[0]; BLOCK];
+            *l1 = [default[1]; BLOCK];
+            *l2 = [default[2]; BLOCK];
+            *l3 = [default[3]; BLOCK];
+        }
     }
 }
 
@@ -643,16 +676,13 @@ impl Block {
     /// lane is computed on its own and only covered ones are written out.
     #[inline(always)]
     fn load(&mut self, src: &Src, table: Option<&Table>, two_side: bool) -> bool {
+        let mut code_f = [0.0; BLOCK];
+        let [p0, p1, p2] = &mut self.p;
+        read_plane(Some(src.position), [0.0; 4], [p0, p1, p2, &mut code_f]);
         let mut codes = [0u32; BLOCK];
-        for j in 0..BLOCK {
-            let p = src.position[j];
-            for c in 0..3 {
-                self.p[c][j] = p[c];
-            }
-            codes[j] = p[3] as u32;
-        }
         let mut covered = 0u32;
         for j in 0..BLOCK {
+            codes[j] = to_u32_saturating(code_f[j]);
             let facing = codes[j] & 3;
             self.covered[j] = facing != FACING_BACKGROUND;
             covered += u32::from(self.covered[j]);
@@ -665,38 +695,25 @@ impl Block {
         if covered == 0 {
             return false;
         }
-        let read = |k: usize, lanes: &mut [&mut Lane; 4]| match src.rest[k] {
-            Some(px) => {
-                for j in 0..BLOCK {
-                    for c in 0..4 {
-                        lanes[c][j] = px[j][c];
-                    }
-                }
-            }
-            None => {
-                for c in 0..4 {
-                    *lanes[c] = [DEFAULTS[k][c]; BLOCK];
-                }
-            }
-        };
+        let read = |k: usize, lanes: [&mut Lane; 4]| read_plane(src.rest[k], DEFAULTS[k], lanes);
         let mut texel_a = [0.0; BLOCK];
         let [n0, n1, n2] = &mut self.n;
-        read(NORMAL, &mut [n0, n1, n2, &mut self.shininess]);
+        read(NORMAL, [n0, n1, n2, &mut self.shininess]);
         let [t0, t1, t2] = &mut self.texel;
-        read(TEXEL, &mut [t0, t1, t2, &mut texel_a]);
+        read(TEXEL, [t0, t1, t2, &mut texel_a]);
         let mut diffuse_a = [0.0; BLOCK];
         match table {
             None => {
                 // The fourth component of ambient, specular and emission is
                 // not used: `alpha` is scratch for it until the end.
                 let [a0, a1, a2] = &mut self.ambient;
-                read(AMBIENT, &mut [a0, a1, a2, &mut self.alpha]);
+                read(AMBIENT, [a0, a1, a2, &mut self.alpha]);
                 let [s0, s1, s2] = &mut self.specular;
-                read(SPECULAR, &mut [s0, s1, s2, &mut self.alpha]);
+                read(SPECULAR, [s0, s1, s2, &mut self.alpha]);
                 let [e0, e1, e2] = &mut self.emission;
-                read(EMISSION, &mut [e0, e1, e2, &mut self.alpha]);
+                read(EMISSION, [e0, e1, e2, &mut self.alpha]);
                 let [d0, d1, d2] = &mut self.diffuse;
-                read(DIFFUSE, &mut [d0, d1, d2, &mut diffuse_a]);
+                read(DIFFUSE, [d0, d1, d2, &mut diffuse_a]);
             }
             Some(t) => {
                 let last = t.entries.len() as u32 - 1;

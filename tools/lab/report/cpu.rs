@@ -403,9 +403,12 @@ mod tests {
 
     /// The stability catalogue's synthetic cases (the scene cases need a GPU
     /// to render their G-buffer: `tools/tests/cpu_peer.rs`), each group a
-    /// G-buffer as `stability::run_case` builds it, within the case's bound:
-    /// 1e-5 for all but `opposing_huge_colors`, whose bound is "finite" for
-    /// the GPU path too (float32 cannot resolve a sum of ±1e30 terms).
+    /// G-buffer as `stability::run_case` builds it, all within 1e-5 —
+    /// `opposing_huge_colors` too, whose bound for the GPU path is only
+    /// "finite": the peer sums the lights' terms from 0 and adds the unlit
+    /// part last (the reference's order), so that case's exactly opposite
+    /// lights cancel exactly (see docs/cpu-peer.md; float32 still cannot
+    /// resolve huge terms that do not cancel exactly).
     #[test]
     fn f32_peer_matches_the_reference_on_the_stability_catalogue() {
         use crate::stability::{catalogue, Group, Input};
@@ -421,20 +424,12 @@ mod tests {
                     worst = worst.max(peer_error(&params, &g, isa));
                 }
                 println!(
-                    "{} {}: max abs {worst:.2e} (bound {:e})",
+                    "{} {}: max abs {worst:.2e} (GPU bound {:e})",
                     isa.name(),
                     case.name,
                     case.bound
                 );
-                assert!(
-                    worst <= case.bound.min(1.0),
-                    "{} {}: {worst:e}",
-                    isa.name(),
-                    case.name
-                );
-                if case.bound > BOUND {
-                    assert_eq!(case.name, "opposing_huge_colors", "a new exception");
-                }
+                assert!(worst < BOUND, "{} {}: {worst:e}", isa.name(), case.name);
             }
         }
     }

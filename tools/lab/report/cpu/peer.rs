@@ -759,7 +759,8 @@ impl Block {
     }
 
     /// The unit normal (flipped for two-sided back faces), `VE`, and the
-    /// primary color's start: emission plus the scene ambient term.
+    /// unlit part of the primary color, emission plus the scene ambient term
+    /// (kept in `emission`; the lights' terms are summed from 0 beside it).
     #[inline(always)]
     fn geometry<const FMA: bool>(&mut self, frame: &Frame) {
         for j in 0..BLOCK {
@@ -781,7 +782,8 @@ impl Block {
         for c in 0..3 {
             let a = frame.scene_ambient[c];
             for j in 0..BLOCK {
-                self.primary[c][j] = sat(self.emission[c][j] + sat(self.ambient[c][j] * a));
+                self.emission[c][j] = sat(self.emission[c][j] + sat(self.ambient[c][j] * a));
+                self.primary[c][j] = 0.0;
                 self.secondary[c][j] = 0.0;
             }
         }
@@ -943,6 +945,12 @@ impl Block {
     fn finish<const FMA: bool>(&mut self, frame: &Frame, out: &mut [[f32; 4]]) {
         for c in 0..3 {
             let (p, s, t) = (&mut self.primary[c], &self.secondary[c], &self.texel[c]);
+            // The unlit part joins the lights' sum last, in the reference's
+            // order: lights whose huge terms cancel exactly (a bright and a
+            // dark light) then leave it intact instead of rounding it away.
+            for j in 0..BLOCK {
+                p[j] += self.emission[c][j];
+            }
             if frame.separate_specular {
                 for j in 0..BLOCK {
                     p[j] = clamp01(madd::<FMA>(clamp01(p[j]), t[j], clamp01(s[j])));

@@ -210,7 +210,7 @@ fn draw(buf: &mut [u8], scene: &str, rows: &[Row], text: bool) -> TextBoxes {
             .y_desc(format!(
                 "max abs error vs float64 (log; 0 drawn at {ERROR_FLOOR:e})"
             ))
-            .x_label_formatter(&|v| format!("{v}"))
+            .x_label_formatter(&|v| time_tick(*v))
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .label_style(("sans-serif", 14))
             .draw()?;
@@ -219,11 +219,21 @@ fn draw(buf: &mut [u8], scene: &str, rows: &[Row], text: bool) -> TextBoxes {
             .plotting_area()
             .draw(&Rectangle::new([(t0, e0), (t1, e1)], BLACK.stroke_width(1)))?;
     }
-    let boxes = draw_series(&mut chart, &points, (t0, t1), text)?;
-    if text {
+    // The legend goes to the corner where it hides the fewest points.
+    let legend = if text {
+        let anchors: Vec<(i32, i32)> = points
+            .iter()
+            .map(|p| chart.backend_coord(&(p.time, p.error)))
+            .collect();
+        Some(legend_corner(&chart.plotting_area(), &anchors)?)
+    } else {
+        None
+    };
+    let boxes = draw_series(&mut chart, &points, (t0, t1), legend.as_ref().map(|l| l.1))?;
+    if let Some((corner, _)) = legend {
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(corner)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", LEGEND_FONT))
@@ -246,12 +256,15 @@ const GPU_COLOR: RGBColor = RGBColor(31, 119, 180);
 const CPU_COLOR: RGBColor = RGBColor(214, 39, 40);
 const FRONT_COLOR: RGBColor = RGBColor(44, 160, 44);
 
+/// The series, and with `legend` (the legend's box: text is drawn) their
+/// labels and legend entries.
 fn draw_series(
     chart: &mut Chart<'_, '_>,
     points: &[Point],
     x: (f64, f64),
-    text: bool,
+    legend: Option<Bbox>,
 ) -> TextBoxes {
+    let text = legend.is_some();
     let threshold = chart.draw_series(DashedLineSeries::new(
         [(x.0, EIGHT_BIT_STEP), (x.1, EIGHT_BIT_STEP)],
         8,
@@ -297,9 +310,30 @@ fn draw_series(
     if text {
         cpu.label(LEGEND[3])
             .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, CPU_COLOR.filled()));
-        return draw_labels(chart, points, x);
+        if let Some(legend) = legend {
+            return draw_labels(chart, points, x, legend);
+        }
     }
     Ok(Vec::new())
+}
+
+/// A time axis tick's label: only 1, 2 and 5 times a power of ten are
+/// written (the log axis puts a tick at every integer multiple, and their
+/// labels run together towards each decade's end); the other ticks keep
+/// their grid line.
+fn time_tick(v: f64) -> String {
+    if !(v > 0.0) {
+        return String::new();
+    }
+    let mantissa = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .any(|m| (mantissa - m).abs() < 1e-6)
+    {
+        format!("{v}")
+    } else {
+        String::new()
+    }
 }
 
 /// A box in pixels: left, top, width, height.
@@ -436,7 +470,12 @@ pub(crate) fn place_labels(
 /// Each point's variant name, placed by [`place_labels`] clear of the other
 /// labels, the markers, the legend and the threshold's name (which sits at
 /// the threshold's left end), with a leader line where it had to move away.
-fn draw_labels(chart: &mut Chart<'_, '_>, points: &[Point], x: (f64, f64)) -> TextBoxes {
+fn draw_labels(
+    chart: &mut Chart<'_, '_>,
+    points: &[Point],
+    x: (f64, f64),
+    legend: Bbox,
+) -> TextBoxes {
     let area = chart.plotting_area();
     let (xr, yr) = area.get_pixel_range();
     let bounds = Bbox {
@@ -464,7 +503,6 @@ fn draw_labels(chart: &mut Chart<'_, '_>, points: &[Point], x: (f64, f64)) -> Te
         w: tw,
         h: th,
     };
-    let legend = legend_box(&area)?;
     let mut obstacles = vec![threshold_box, legend];
     // The dashed threshold line itself: labels may cross it only if nothing
     // else is free (it stays readable under them).
@@ -498,8 +536,7 @@ fn draw_labels(chart: &mut Chart<'_, '_>, points: &[Point], x: (f64, f64)) -> Te
     ))?;
     for ((&i, &anchor), b) in order.iter().zip(&anchors).zip(&boxes) {
         let near = b.nearest(anchor);
-        let gap = (near.0 - anchor.0).abs().max((near.1 - anchor.1).abs());
-        if gap > MARKER_HALF + LABEL_RADII[0] + 4 {
+        if needs_leader(b, anchor, &anchors) {
             root.draw(&PathElement::new(
                 [local(anchor), local(near)],
                 BLACK.mix(0.45).stroke_width(1),
@@ -514,6 +551,20 @@ fn draw_labels(chart: &mut Chart<'_, '_>, points: &[Point], x: (f64, f64)) -> Te
     Ok([threshold_box, legend].into_iter().chain(boxes).collect())
 }
 
+/// Whether the label in `b` of the point at `own` needs a leader line: it
+/// had to move away from the point, or another point (not at the same
+/// pixel) is about as near to it, so that nearness alone would not say
+/// whose label it is.
+fn needs_leader(b: &Bbox, own: (i32, i32), anchors: &[(i32, i32)]) -> bool {
+    let dist = |a: (i32, i32)| {
+        let n = b.nearest(a);
+        f64::from(n.0 - a.0).hypot(f64::from(n.1 - a.1))
+    };
+    let d = dist(own);
+    d > f64::from(MARKER_HALF + LABEL_RADII[0] + 4)
+        || anchors.iter().any(|&a| a != own && dist(a) <= d + 4.0)
+}
+
 /// Entries of the legend, in drawing order (see [`draw_series`]).
 const LEGEND: [&str; 4] = [
     "1/255: 8-bit visible",
@@ -525,12 +576,15 @@ const LEGEND: [&str; 4] = [
 /// Font size of the legend.
 const LEGEND_FONT: u32 = 14;
 
-/// Where plotters draws the legend at `UpperRight` with its default margin
-/// (10) and legend area (30): the lines' size plus those, 5 pixels from the
-/// plotting area's top right corner.
-fn legend_box<DB: DrawingBackend, CT: CoordTranslate>(
+/// The corner of the plotting area for the legend, and its box there: the
+/// first of upper right, upper left, lower right and lower left where it
+/// covers the fewest of the points at `anchors` (pixels). The box is where
+/// plotters draws a legend in that corner with its default margin (10) and
+/// legend area (30): the lines' size plus those, 5 pixels from the corner.
+fn legend_corner<DB: DrawingBackend, CT: CoordTranslate>(
     area: &DrawingArea<DB, CT>,
-) -> std::result::Result<Bbox, Box<dyn StdError>> {
+    anchors: &[(i32, i32)],
+) -> std::result::Result<(SeriesLabelPosition, Bbox), Box<dyn StdError>> {
     let font = ("sans-serif", LEGEND_FONT).into_font();
     let mut text = MultiLineText::<_, &str>::new((0, 0), font);
     for line in LEGEND {
@@ -539,12 +593,27 @@ fn legend_box<DB: DrawingBackend, CT: CoordTranslate>(
     let (w, h) = text.estimate_dimension().map_err(|e| e.to_string())?;
     let (w, h) = (w + 30 + 20, h + 20);
     let (xr, yr) = area.get_pixel_range();
-    Ok(Bbox {
-        x: xr.end - w - 5,
-        y: yr.start + 5,
-        w,
-        h,
-    })
+    let (left, right) = (xr.start + 5, xr.end - w - 5);
+    let (top, bottom) = (yr.start + 5, yr.end - h - 5);
+    let corners = [
+        (SeriesLabelPosition::UpperRight, right, top),
+        (SeriesLabelPosition::UpperLeft, left, top),
+        (SeriesLabelPosition::LowerRight, right, bottom),
+        (SeriesLabelPosition::LowerLeft, left, bottom),
+    ];
+    let mut best: Option<(usize, SeriesLabelPosition, Bbox)> = None;
+    for (corner, x, y) in corners {
+        let b = Bbox { x, y, w, h };
+        let hidden = anchors
+            .iter()
+            .filter(|&&a| b.overlap(&Bbox::around(a, MARKER_HALF), 0) > 0)
+            .count();
+        if best.as_ref().is_none_or(|(n, _, _)| hidden < *n) {
+            best = Some((hidden, corner, b));
+        }
+    }
+    let (_, corner, b) = best.expect("four corners");
+    Ok((corner, b))
 }
 
 #[cfg(test)]
@@ -637,6 +706,37 @@ pub(crate) mod tests {
                 assert_eq!(a.overlap(b, 0), 0, "boxes {i} {a:?} and {j} {b:?} overlap");
             }
         }
+    }
+
+    #[test]
+    fn a_label_between_two_points_gets_a_leader_line() {
+        let b = Bbox {
+            x: 120,
+            y: 95,
+            w: 60,
+            h: 10,
+        };
+        // Beside its point and nothing else near: no line.
+        assert!(!needs_leader(&b, (105, 100), &[(105, 100), (400, 400)]));
+        // Beside its point, but another point is as near: a line.
+        assert!(needs_leader(&b, (105, 100), &[(105, 100), (195, 100)]));
+        // Far from its point: a line.
+        assert!(needs_leader(&b, (40, 100), &[(40, 100)]));
+    }
+
+    #[test]
+    fn time_ticks_name_one_two_and_five_per_decade() {
+        let named: Vec<String> = [
+            0.1, 0.2, 0.3, 1.0, 2.0, 5.0, 7.0, 100.0, 300.0, 500.0, 900.0, 1000.0,
+        ]
+        .iter()
+        .map(|v| time_tick(*v))
+        .collect();
+        assert_eq!(
+            named,
+            ["0.1", "0.2", "", "1", "2", "5", "", "100", "", "500", "", "1000"]
+        );
+        assert_eq!(time_tick(0.0), "");
     }
 
     #[test]

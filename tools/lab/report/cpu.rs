@@ -8,7 +8,6 @@
 //! Reads a [`GBufferData`] and [`LightingParams`]; touches no GPU state.
 
 pub mod math;
-pub mod naive;
 pub mod peer;
 
 use std::time::Instant;

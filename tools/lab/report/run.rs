@@ -144,68 +144,10 @@ pub fn run_scene(
         std::hint::black_box(shade_f64(&scene.lighting, &g));
     });
     let f64_pixels: Vec<[f32; 4]> = reference.iter().map(|p| p.map(|c| c as f32)).collect();
-    // TEMPORARY (docs/cpu-peer.md): the old scalar loop against the new peer
-    // on both instruction sets, interleaved, DEFERLIGHT_PEER_RUNS rounds.
-    use super::cpu::{naive::shade_f32_naive, peer, Isa};
-    let rounds: usize = std::env::var("DEFERLIGHT_PEER_RUNS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0);
-    let mut extra = Vec::new();
-    if rounds > 0 {
-        let l = &scene.lighting;
-        let mut samples = [Vec::new(), Vec::new(), Vec::new()];
-        let kinds: [(&str, &dyn Fn() -> Vec<[f32; 4]>); 3] = [
-            ("cpu-f32-naive-scalar", &|| shade_f32_naive(l, &g)),
-            ("cpu-f32-simd-baseline", &|| {
-                peer::shade(l, &g, Isa::Baseline)
-            }),
-            ("cpu-f32-simd-avx2", &|| peer::shade(l, &g, Isa::detect())),
-        ];
-        for (_, f) in &kinds {
-            std::hint::black_box(f());
-        }
-        // CPU time of every thread of the process (ns), from
-        // /proc/self/task/*/schedstat: what the work costs, whatever else
-        // the machine runs.
-        let cpu_ns = || -> f64 {
-            std::fs::read_dir("/proc/self/task")
-                .map(|d| {
-                    d.filter_map(|t| {
-                        let s = std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok()?;
-                        s.split_whitespace().next()?.parse::<f64>().ok()
-                    })
-                    .sum()
-                })
-                .unwrap_or(0.0)
-        };
-        let mut cpu = [Vec::new(), Vec::new(), Vec::new()];
-        for _ in 0..rounds {
-            for (k, (_, f)) in kinds.iter().enumerate() {
-                let c = cpu_ns();
-                let t = std::time::Instant::now();
-                std::hint::black_box(f());
-                samples[k].push(t.elapsed().as_secs_f64() * 1e3);
-                cpu[k].push((cpu_ns() - c) * 1e-6);
-            }
-        }
-        for (k, (name, f)) in kinds.iter().enumerate() {
-            let t = super::Timing::of(&mut samples[k]);
-            let c = super::Timing::of(&mut cpu[k]);
-            eprintln!(
-                "PEER {name}: wall median {:.1} ms [p10 {:.1}, p90 {:.1}], cpu median {:.1} ms [p10 {:.1}, p90 {:.1}] over {rounds}",
-                t.median, t.p10, t.p90, c.median, c.p10, c.p90
-            );
-            extra.push((*name, t, f()));
-        }
-    }
     for (variant, time, pixels) in [
         ("cpu-f32-simd", f32_time, f32_pixels),
         ("cpu-f64-reference", f64_time, f64_pixels),
-    ]
-    .into_iter()
-    .chain(extra)
-    {
+    ] {
         rows.push(Row {
             scene: name.into(),
             variant: variant.into(),

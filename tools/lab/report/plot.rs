@@ -225,7 +225,7 @@ fn draw(buf: &mut [u8], scene: &str, rows: &[Row], text: bool) -> TextBoxes {
             .iter()
             .map(|p| chart.backend_coord(&(p.time, p.error)))
             .collect();
-        Some(legend_corner(&chart.plotting_area(), &anchors)?)
+        Some(legend_corner(chart.plotting_area(), &anchors)?)
     } else {
         None
     };
@@ -322,7 +322,7 @@ fn draw_series(
 /// labels run together towards each decade's end); the other ticks keep
 /// their grid line.
 fn time_tick(v: f64) -> String {
-    if !(v > 0.0) {
+    if v.is_nan() || v <= 0.0 {
         return String::new();
     }
     let mantissa = v / 10f64.powf(v.log10().floor());

@@ -19,6 +19,10 @@
 //!   multiply-adds in the polynomials and dot products), else for the
 //!   target's baseline (SSE2 on x86-64: four lanes, no FMA).
 
+// The lane loops index several lanes with the same pixel index `j` (or
+// component `c`): the form LLVM vectorizes, and clearer than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use deferlight::lighting::{
     ColorControl, FogCoord, FogMode, Light, LightingParams, Material, SpecularModel,
 };
@@ -40,8 +44,9 @@ const SATURATE: f32 = 1e37;
 const MIN_DENOMINATOR: f32 = 1e-30;
 /// The attenuation's cap, `1 / MIN_DENOMINATOR`.
 const MAX_ATTENUATION: f32 = 1e30;
-/// Cutoffs with a cosine above this (below 45°) are tested by `sin²`.
-const NARROW_CONE: f32 = 0.707_106_78;
+/// Cutoffs with a cosine above this (below 45°) are tested by `sin²` (the
+/// shader's 0.70710678, the same float32).
+const NARROW_CONE: f32 = std::f32::consts::FRAC_1_SQRT_2;
 
 /// The instruction set the row function is compiled for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

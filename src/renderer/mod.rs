@@ -306,15 +306,20 @@ impl<'a> Renderer<'a> {
             .to_cols_array()
     }
 
+    /// G-buffer planes read back (RGBA32F): every attachment if asked, else none.
+    fn gbuffer_planes(&self, options: RenderOptions) -> usize {
+        match options.read_gbuffer {
+            true => self.features.channels().len(),
+            false => 0,
+        }
+    }
+
     /// Bytes read back: the output, plus the G-buffer attachments (RGBA32F)
     /// if asked.
     fn readback_bytes(&self, options: RenderOptions) -> u64 {
         let extent = self.passes.targets.extent;
         let pixels = extent.width as u64 * extent.height as u64;
-        let gbuffer = match options.read_gbuffer {
-            true => self.features.channels().len() as u64 * 16,
-            false => 0,
-        };
+        let gbuffer = self.gbuffer_planes(options) as u64 * 16;
         pixels * (self.features.output.bytes_per_pixel() as u64 + gbuffer)
     }
 
@@ -618,12 +623,8 @@ impl<'a> Renderer<'a> {
                 (pixels.collect(), Some(rgba8))
             }
         };
-        let gbuffer_planes = if options.read_gbuffer {
-            self.features.channels().len()
-        } else {
-            0
-        };
-        let planes = host::decode_f32_planes(&bytes[output_bytes..], n, gbuffer_planes)?;
+        let planes =
+            host::decode_f32_planes(&bytes[output_bytes..], n, self.gbuffer_planes(options))?;
         timings.readback_convert_ms = Some(convert.elapsed().as_secs_f64() * 1e3);
         let table = self
             .features

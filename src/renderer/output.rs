@@ -55,9 +55,7 @@ pub fn save(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> Result
     match OutputFormat::from_path(path)? {
         OutputFormat::Png => {
             let bytes: Vec<u8> = pixels.iter().flat_map(|p| p.map(to_u8)).collect();
-            let img = image::RgbaImage::from_raw(width, height, bytes).expect("size checked above");
-            img.save_with_format(path, image::ImageFormat::Png)
-                .map_err(err)
+            write_png(path, width, height, bytes)
         }
         OutputFormat::Exr => {
             let floats: Vec<f32> = pixels.iter().flatten().copied().collect();
@@ -84,20 +82,25 @@ pub fn save_frame(path: &Path, frame: &super::Frame) -> Result<()> {
                     frame.height
                 )));
             }
-            let img = image::RgbaImage::from_raw(
+            write_png(
+                path,
                 frame.width,
                 frame.height,
                 bytes.as_flattened().to_vec(),
             )
-            .expect("size checked above");
-            img.save_with_format(path, image::ImageFormat::Png)
-                .map_err(|e| Error::Image {
-                    path: path.to_path_buf(),
-                    reason: e.to_string(),
-                })
         }
         _ => save(path, frame.width, frame.height, &frame.pixels),
     }
+}
+
+/// Writes `width × height` RGBA bytes (length checked by the caller) as PNG.
+fn write_png(path: &Path, width: u32, height: u32, bytes: Vec<u8>) -> Result<()> {
+    let img = image::RgbaImage::from_raw(width, height, bytes).expect("size checked by the caller");
+    img.save_with_format(path, image::ImageFormat::Png)
+        .map_err(|e| Error::Image {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })
 }
 
 /// The 8-bit RGBA bytes of `frame`, row-major: the device's bytes of an

@@ -113,65 +113,48 @@ vec4 light_surface_tiled(Surface s) {
 }
 #endif
 
-void main() {
-    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-#if SHADE_FLOOR != 0
-    // Measurement floors (benchmarks): the same grid with an empty body (1)
-    // or storing only the background (2).
-    if (px.x >= int(g.fog_mode.z) || px.y >= int(g.fog_mode.w)) return;
-#if SHADE_FLOOR == 2
-    imageStore(result, px, g.background);
-#endif
-    return;
-#endif
-#if MANY_LIGHTS == MANY_LIGHTS_TILED
-    load_tile_lists();
-#endif
-    if (px.x >= int(g.fog_mode.z) || px.y >= int(g.fog_mode.w)) return;
-    uint code = pixel_code(px);
+// The lit color of pixel `at` (inside the image), or the background color.
+vec4 shade_pixel(ivec2 at) {
+    uint code = pixel_code(at);
     uint facing = code & 3u;
-    if (facing == FACING_BACKGROUND) {
-        imageStore(result, px, g.background);
-        return;
-    }
-    vec4 nrm = fetch(GB_NORMAL, px);
+    vec4 nrm = fetch(GB_NORMAL, at);
     bool flip = facing == FACING_BACK && TWO_SIDE;
     Surface s;
-    s.P = surface_position(px);
+    s.P = surface_position(at);
 #if NRM_FMT >= 2
     s.n = unit_or_zero(oct_decode(nrm.xy));
 #else
     s.n = unit_or_zero(nrm.xyz);
 #endif
-    if (flip) s.n = -s.n;
+    s.n = flip ? -s.n : s.n;
 #if MATERIAL_TABLE
     table_material(code >> 2u, flip, s);
 #else
 #ifdef GB_SHININESS
-    s.shininess = fetch(GB_SHININESS, px).x;
+    s.shininess = fetch(GB_SHININESS, at).x;
 #else
     s.shininess = nrm.w;
 #endif
 #ifdef GB_AMBIENT
-    s.ambient = fetch(GB_AMBIENT, px);
+    s.ambient = fetch(GB_AMBIENT, at);
 #else
     s.ambient = vec4(0.0);
 #endif
-    s.diffuse = fetch(GB_DIFFUSE, px);
+    s.diffuse = fetch(GB_DIFFUSE, at);
 #ifdef GB_SPECULAR
-    s.specular = fetch(GB_SPECULAR, px);
+    s.specular = fetch(GB_SPECULAR, at);
 #else
     s.specular = vec4(0.0);
 #endif
 #ifdef GB_EMISSION
-    s.emission = fetch(GB_EMISSION, px);
+    s.emission = fetch(GB_EMISSION, at);
 #else
     s.emission = vec4(0.0);
 #endif
 #endif
 #ifdef GB_TEXEL
     // Texels are colors in [0, 1] (GL_MODULATE); a host-supplied G-buffer may hold others.
-    s.texel = clamp(fetch(GB_TEXEL, px), 0.0, 1.0);
+    s.texel = clamp(fetch(GB_TEXEL, at), 0.0, 1.0);
 #else
     s.texel = vec4(1.0);
 #endif
@@ -180,5 +163,48 @@ void main() {
 #else
     vec4 color = light_surface(s);
 #endif
-    imageStore(result, px, apply_fog(color, s.P));
+    return facing == FACING_BACKGROUND ? g.background : apply_fog(color, s.P);
+}
+
+// Pixels per invocation, side by side in x: two independent pixels give
+// llvmpipe's in-order dependency chains (one SIMD row of 8 lanes at a time)
+// work to overlap (docs/experiments/throughput.md). The tiled pass keeps one
+// pixel per invocation, one workgroup per tile; the host sizes the dispatch
+// to match (src/renderer/shade.rs).
+#if MANY_LIGHTS == MANY_LIGHTS_GL
+#define PIXELS_X SHADE_PIXELS_X
+#else
+#define PIXELS_X 1
+#endif
+
+// llvmpipe (lavapipe) loads a uniform once per SIMD row only outside control
+// flow: inside any `if`, loop or after a divergent `return`, each lane fetches
+// it separately with a bounds check (about 25 instructions per scalar,
+// docs/experiments/throughput.md). So the pixels are shaded at the top level,
+// for every lane, and what used to return early (lanes past the image's edge,
+// background pixels) is selected or skipped only at the end.
+void main() {
+    ivec2 size = ivec2(g.fog_mode.zw);
+    ivec2 first = ivec2(gl_GlobalInvocationID.xy) * ivec2(PIXELS_X, 1);
+#if SHADE_FLOOR != 0
+    // Measurement floors (benchmarks): the same grid with an empty body (1)
+    // or storing only the background (2).
+#if SHADE_FLOOR == 2
+    [[unroll]] for (int k = 0; k < PIXELS_X; ++k) {
+        ivec2 px = first + ivec2(k, 0);
+        if (px.x < size.x && px.y < size.y) imageStore(result, px, g.background);
+    }
+#endif
+    return;
+#endif
+#if MANY_LIGHTS == MANY_LIGHTS_TILED
+    load_tile_lists();
+#endif
+    vec4 color[PIXELS_X];
+    // Lanes past the edge read the last row or column and store nothing.
+    [[unroll]] for (int k = 0; k < PIXELS_X; ++k) color[k] = shade_pixel(min(first + ivec2(k, 0), size - 1));
+    [[unroll]] for (int k = 0; k < PIXELS_X; ++k) {
+        ivec2 px = first + ivec2(k, 0);
+        if (px.x < size.x && px.y < size.y) imageStore(result, px, color[k]);
+    }
 }

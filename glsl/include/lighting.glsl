@@ -292,9 +292,20 @@ vec4 light_surface(Surface s) {
         }
     }
 #else
+#ifdef SPECIALIZED
+    // A constant count: unrolled, so every light's uniforms have constant
+    // offsets.
     [[unroll]] for (uint i = 0u; i < LIGHT_COUNT; ++i) {
         add_light(i, s, VE, primary, secondary);
     }
+#else
+    // A count known only at run time. Unrolled, the compiler guards a copy
+    // for each of the MAX_GL_LIGHTS slots, and llvmpipe runs every copy
+    // whether its guard holds or not (all eight lights' cost for one).
+    [[dont_unroll]] for (uint i = 0u; i < LIGHT_COUNT; ++i) {
+        add_light(i, s, VE, primary, secondary);
+    }
+#endif
 #endif
     return combine_color(s, primary, secondary);
 }

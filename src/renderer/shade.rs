@@ -28,7 +28,7 @@ use crate::lighting::{Culling, LightingParams};
 use crate::shader_defs::{
     BINDING_SHADE_DEPTH, BINDING_SHADE_GBUFFER0, BINDING_SHADE_LIGHTS, BINDING_SHADE_MATERIALS,
     BINDING_SHADE_OUTPUT, BINDING_SHADE_TILES, BINDING_SHADE_UNIFORMS, LIGHT_TEXELS,
-    MATERIAL_TABLE_TEXELS, SHADE_GROUP_X, SHADE_GROUP_Y, TILE_SIZE,
+    MATERIAL_TABLE_TEXELS, SHADE_GROUP_X, SHADE_GROUP_Y, SHADE_PIXELS_X, TILE_SIZE,
 };
 use crate::vk::descriptors::{self, binding};
 use crate::vk::pipeline::{compute_pipeline, pipeline_layout, set_layout};
@@ -451,8 +451,12 @@ impl LightingPass {
         if self.no_dispatch {
             return;
         }
+        // Pixels per workgroup (glsl/shade.comp): one tile in tiled mode; in
+        // GL mode each invocation shades SHADE_PIXELS_X pixels side by side.
         let group = if self.has_cull() {
             (TILE_SIZE, TILE_SIZE)
+        } else if self.many.is_none() {
+            (SHADE_GROUP_X * SHADE_PIXELS_X, SHADE_GROUP_Y)
         } else {
             (SHADE_GROUP_X, SHADE_GROUP_Y)
         };

@@ -1,8 +1,9 @@
 #version 460
-// Lighting pass: one invocation per pixel; reads the G-buffer, writes the lit
-// color (RGBA32F, or RGBA8 where 8 bits per channel are all the output needs:
-// OUTPUT_UNORM8). Background pixels get the background color. The G-buffer
-// layout and, in specialized variants, the features are compile-time defines
+// Lighting pass: one invocation per pixel (two side by side in GL mode:
+// PIXELS_X below); reads the G-buffer, writes the lit color (RGBA32F, or
+// RGBA8 where 8 bits per channel are all the output needs: OUTPUT_UNORM8).
+// Background pixels get the background color. The G-buffer layout and, in
+// specialized variants, the features are compile-time defines
 // (src/renderer/features.rs). MANY_LIGHTS selects GL mode (MANY_LIGHTS_GL),
 // many lights by brute force (MANY_LIGHTS_BRUTE) or tiled, after cull.comp
 // (MANY_LIGHTS_TILED).
@@ -187,12 +188,19 @@ void main() {
     ivec2 size = ivec2(g.fog_mode.zw);
     ivec2 first = ivec2(gl_GlobalInvocationID.xy) * ivec2(PIXELS_X, 1);
 #if SHADE_FLOOR != 0
-    // Measurement floors (benchmarks): the same grid with an empty body (1)
-    // or storing only the background (2).
-#if SHADE_FLOOR == 2
+    // Measurement floors (benchmarks): the same grid with an empty body (1),
+    // storing only the background (2), or reading each pixel's facing code,
+    // position and normal and storing a color made from them (3).
+#if SHADE_FLOOR >= 2
     [[unroll]] for (int k = 0; k < PIXELS_X; ++k) {
         ivec2 px = first + ivec2(k, 0);
-        if (px.x < size.x && px.y < size.y) imageStore(result, px, g.background);
+        vec4 color = g.background;
+#if SHADE_FLOOR == 3
+        ivec2 at = min(px, size - 1);
+        vec3 sum = surface_position(at) + fetch(GB_NORMAL, at).xyz;
+        color = (pixel_code(at) & 3u) == FACING_BACKGROUND ? color : vec4(clamp(sum, 0.0, 1.0), 1.0);
+#endif
+        if (px.x < size.x && px.y < size.y) imageStore(result, px, color);
     }
 #endif
     return;

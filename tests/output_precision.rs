@@ -10,6 +10,7 @@
 //!   and dispatches nothing.
 mod common;
 
+use deferlight::renderer::features::Channel;
 use deferlight::renderer::output::to_u8;
 use deferlight::renderer::{
     Floor, OutputPrecision, PipelineKind, RenderOptions, Renderer, RendererConfig,
@@ -67,7 +68,7 @@ fn the_floors_render_without_validation_messages() {
     common::with_gpu("the_floors_render_without_validation_messages", |ctx| {
         for (name, scene) in scenes.iter().take(6) {
             for output in [OutputPrecision::Float32, OutputPrecision::Unorm8] {
-                for floor in [Floor::Empty, Floor::Store, Floor::Depth] {
+                for floor in [Floor::Empty, Floor::Store, Floor::Fetch, Floor::Depth] {
                     let c = RendererConfig {
                         floor: Some(floor),
                         ..config(PipelineKind::Specialized, output)
@@ -78,6 +79,31 @@ fn the_floors_render_without_validation_messages() {
                     if floor == Floor::Depth {
                         // No dispatch: its span is the two timestamps back to back.
                         assert!(t.shade_ms.unwrap() < 1.0, "{name}: {t:?}");
+                    }
+                    if floor == Floor::Fetch && output == OutputPrecision::Float32 {
+                        // Background where the G-buffer says so, else
+                        // clamp(P + the stored normal's xyz, 0, 1), alpha 1.
+                        let opts = RenderOptions { read_gbuffer: true };
+                        let frame = r.render(opts).expect("frame");
+                        let gb = frame.gbuffer.as_ref().expect("G-buffer read back");
+                        let normals = gb
+                            .channels
+                            .iter()
+                            .position(|c| *c == Channel::Normal)
+                            .map(|k| &gb.attachments[k])
+                            .expect("a normal attachment");
+                        let bg = scene.lighting.background;
+                        for (i, got) in frame.pixels.iter().enumerate() {
+                            let want = match gb.point(i) {
+                                None => bg,
+                                Some(p) => {
+                                    let c =
+                                        |k: usize| (p.position[k] + normals[i][k]).clamp(0.0, 1.0);
+                                    [c(0), c(1), c(2), 1.0]
+                                }
+                            };
+                            assert_eq!(*got, want, "{name}: pixel {i} of the fetch floor");
+                        }
                     }
                     if floor == Floor::Store {
                         let frame = r.render(RenderOptions::default()).expect("frame");

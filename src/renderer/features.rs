@@ -114,6 +114,12 @@ pub enum Floor {
     /// The lighting dispatch storing only the background color at every
     /// pixel, after the real G-buffer pass.
     Store,
+    /// The lighting dispatch reading what every covered pixel needs before
+    /// any material or light (its facing code, position and normal) and
+    /// storing a color made from them, or the background, after the real
+    /// G-buffer pass: the lighting pass's floor on a device whose G-buffer
+    /// fetches are its main cost.
+    Fetch,
     /// The G-buffer pass drawing depth only (no fragment shader, no color
     /// attachment; the G-buffer images stay undefined), and no lighting
     /// dispatch. (After a depth-only pass lavapipe runs the next dispatch
@@ -129,6 +135,7 @@ impl Floor {
             None => 0,
             Some(Floor::Empty | Floor::Depth) => 1,
             Some(Floor::Store) => 2,
+            Some(Floor::Fetch) => 3,
         }
     }
 

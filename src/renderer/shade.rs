@@ -435,8 +435,9 @@ impl LightingPass {
         self.cull.is_some()
     }
 
-    /// Records the dispatch (one invocation per pixel; one workgroup per tile
-    /// in tiled mode; none for the depth-only floor).
+    /// Records the dispatch (one invocation per pixel, two side by side in GL
+    /// mode; one workgroup per tile in tiled mode; none for the depth-only
+    /// floor).
     ///
     /// # Safety
     /// As [`LightingPass::record_cull`]; in tiled mode the culling pass of

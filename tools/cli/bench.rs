@@ -116,7 +116,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         let r = deferlight_lab::bench::run_scene(&ctx, &name, &scene, output, args.warmup, runs)?;
         println!(
             "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)  \
-             floors: empty {:.2}, store {:.2} ms ({:.1}x empty)  G-buffer {:.2} ms, depth-only {:.2} ms ({:.2}x){}",
+             floors: empty {:.2}, store {:.2}, fetch {:.2} ms ({:.1}x empty, {:.2}x fetch)  G-buffer {:.2} ms, depth-only {:.2} ms ({:.2}x){}",
             r.resolution[0],
             r.resolution[1],
             r.bytes_per_pixel.0,
@@ -126,7 +126,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
             r.shade_speedup(),
             r.floor_empty.median,
             r.floor_store.median,
+            r.floor_fetch.median,
             r.shade_over_floor_empty(),
+            r.shade_over_floor_fetch(),
             r.gbuffer.1.median,
             r.floor_depth.median,
             r.gbuffer_over_floor_depth(),

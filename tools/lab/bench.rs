@@ -35,6 +35,9 @@ pub struct BenchRow {
     pub floor_empty: Stats,
     /// Lighting dispatch storing only the background color.
     pub floor_store: Stats,
+    /// Lighting dispatch reading each pixel's code, position and normal and
+    /// storing a color made from them.
+    pub floor_fetch: Stats,
     /// Depth-only raster pass over the same geometry.
     pub floor_depth: Stats,
     /// Scenes with more than one light: the specialized lighting pass with
@@ -53,6 +56,11 @@ impl BenchRow {
     /// Specialized lighting pass over the empty dispatch (medians).
     pub fn shade_over_floor_empty(&self) -> f64 {
         self.shade.1.median / self.floor_empty.median
+    }
+
+    /// Specialized lighting pass over the fetch floor (medians).
+    pub fn shade_over_floor_fetch(&self) -> f64 {
+        self.shade.1.median / self.floor_fetch.median
     }
 
     /// Specialized G-buffer pass over the depth-only pass (medians).
@@ -89,7 +97,7 @@ pub fn run_scene(
         ..RendererConfig::default()
     };
     let special = config(PipelineKind::Specialized, None);
-    // In this order: GENERAL, SPECIAL, EMPTY, STORE, DEPTH, then FIRST.
+    // In this order: GENERAL, SPECIAL, EMPTY, STORE, DEPTH, FETCH, then FIRST.
     let mut renderers = vec![
         Renderer::with_config(ctx, scene, &config(PipelineKind::General, None))?,
         Renderer::with_config(ctx, scene, &special)?,
@@ -107,6 +115,11 @@ pub fn run_scene(
             ctx,
             scene,
             &config(PipelineKind::Specialized, Some(Floor::Depth)),
+        )?,
+        Renderer::with_config(
+            ctx,
+            scene,
+            &config(PipelineKind::Specialized, Some(Floor::Fetch)),
         )?,
     ];
     let lights = scene.lighting.lights.len();
@@ -150,6 +163,7 @@ pub fn run_scene(
         floor_empty: stats(EMPTY, shade)?,
         floor_store: stats(STORE, shade)?,
         floor_depth: stats(DEPTH, gbuffer)?,
+        floor_fetch: stats(FETCH, shade)?,
         first_light: match renderers.len() > FIRST {
             true => Some(stats(FIRST, shade)?),
             false => None,
@@ -164,7 +178,8 @@ const SPECIAL: usize = 1;
 const EMPTY: usize = 2;
 const STORE: usize = 3;
 const DEPTH: usize = 4;
-const FIRST: usize = 5;
+const FETCH: usize = 5;
+const FIRST: usize = 6;
 
 /// The name of an output precision in tables.
 pub fn output_name(o: OutputPrecision) -> &'static str {
@@ -181,15 +196,17 @@ pub fn markdown(rows: &[BenchRow], device: &str) -> String {
         "Device: {device}. GPU time of each pass (timestamps), median of the runs after warm-up \
          [10th–90th percentile], every variant interleaved run by run. Floors, in the same run: \
          the lighting dispatch with an empty body (`floor_empty`) and storing only the background \
-         (`floor_store`) into the same output; a depth-only raster pass over the same geometry \
+         (`floor_store`) into the same output, and reading each pixel's facing code, position and \
+         normal and storing a color made from them (`floor_fetch`: what every lit pixel needs \
+         before any material or light); a depth-only raster pass over the same geometry \
          (`floor_depth`).\n\n\
-         | scene | resolution | lights | output | lighting pass general (ms) | lighting pass specialized (ms) | speed-up | floor_empty (ms) | floor_store (ms) | specialized ÷ floor_empty | first light only (ms) | ns per pixel-light beyond the first | runs |\n\
-         |---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+         | scene | resolution | lights | output | lighting pass general (ms) | lighting pass specialized (ms) | speed-up | floor_empty (ms) | floor_store (ms) | floor_fetch (ms) | specialized ÷ floor_empty | specialized ÷ floor_fetch | first light only (ms) | ns per pixel-light beyond the first | runs |\n\
+         |---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     );
     let st = |x: &Stats| format!("{:.1} [{:.1}–{:.1}]", x.median, x.p10, x.p90);
     for r in rows {
         s.push_str(&format!(
-            "| {} | {}×{} | {} | {} | {} | {} | **{:.2}×** | {:.1} | {:.1} | **{:.1}×** | {} | {} | {} |\n",
+            "| {} | {}×{} | {} | {} | {} | {} | **{:.2}×** | {:.1} | {:.1} | {:.1} | **{:.1}×** | **{:.2}×** | {} | {} | {} |\n",
             r.scene,
             r.resolution[0],
             r.resolution[1],
@@ -200,7 +217,9 @@ pub fn markdown(rows: &[BenchRow], device: &str) -> String {
             r.shade_speedup(),
             r.floor_empty.median,
             r.floor_store.median,
+            r.floor_fetch.median,
             r.shade_over_floor_empty(),
+            r.shade_over_floor_fetch(),
             r.first_light.as_ref().map_or("–".into(), |f| format!("{:.1}", f.median)),
             r.ns_per_pixel_light().map_or("–".into(), |n| format!("{n:.2}")),
             r.runs
@@ -249,6 +268,8 @@ pub fn csv(rows: &[BenchRow]) -> String {
         "gbuffer_specialized_over_floor_depth",
         "shade_ms_first_light_median",
         "ns_per_pixel_light",
+        "floor_fetch_ms_median",
+        "shade_specialized_over_floor_fetch",
     ];
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.3}"));
     let records = rows.iter().map(|r| {
@@ -273,6 +294,8 @@ pub fn csv(rows: &[BenchRow]) -> String {
             format!("{:.3}", r.gbuffer_over_floor_depth()),
             opt(r.first_light.as_ref().map(|f| f.median)),
             opt(r.ns_per_pixel_light()),
+            format!("{:.3}", r.floor_fetch.median),
+            format!("{:.3}", r.shade_over_floor_fetch()),
         ]
     });
     crate::csv_out::to_csv(&header, records)

@@ -524,6 +524,8 @@ fn bench_accepts_a_few_runs_with_a_warning() {
         "floor_empty_ms_median",
         "floor_store_ms_median",
         "floor_depth_ms_median",
+        "floor_fetch_ms_median",
+        "shade_specialized_over_floor_fetch",
         "shade_specialized_over_floor_empty",
         "gbuffer_specialized_over_floor_depth",
     ] {

@@ -9,8 +9,15 @@ layout(set = 0, binding = BINDING_SHADE_UNIFORMS, std140) uniform Uniforms {
     mat4 eye_to_world;    // for Warn flaps (world coordinates)
 };
 // Sampled with texelFetch: exact for float formats, and it reads every format
-// the encodings use (not all of them can be storage images).
+// the encodings use (not all of them can be storage images). GBUFFER_STORAGE:
+// read with imageLoad from storage images instead, where every channel is
+// RGBA32F (GBufferRead::Storage in src/renderer/features.rs: on lavapipe a
+// texelFetch fetches its level's strides lane by lane, an imageLoad does not).
+#if GBUFFER_STORAGE
+layout(set = 0, binding = BINDING_SHADE_GBUFFER0, rgba32f) readonly uniform image2D gbuffer[GBUFFER_CHANNELS];
+#else
 layout(set = 0, binding = BINDING_SHADE_GBUFFER0) uniform sampler2D gbuffer[GBUFFER_CHANNELS];
+#endif
 #if POS_FMT == 2
 layout(set = 0, binding = BINDING_SHADE_DEPTH) uniform sampler2D depth_buffer;
 #endif
@@ -19,7 +26,11 @@ layout(set = 0, binding = BINDING_SHADE_LIGHTS) uniform samplerBuffer light_texe
 #endif
 
 vec4 fetch(int channel, ivec2 px) {
+#if GBUFFER_STORAGE
+    return imageLoad(gbuffer[channel], px);
+#else
     return texelFetch(gbuffer[channel], px, 0);
+#endif
 }
 
 // Facing code (FACING_*) plus 4 x material index.

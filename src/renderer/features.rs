@@ -103,6 +103,22 @@ impl OutputPrecision {
     }
 }
 
+/// How the lighting pass reads the G-buffer.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum GBufferRead {
+    /// Sampled images (`texelFetch`), in `SHADER_READ_ONLY_OPTIMAL`: reads
+    /// every format the encodings use.
+    #[default]
+    Sampled,
+    /// Storage images (`imageLoad`), in `GENERAL`, created with `STORAGE`
+    /// usage; only where every channel is RGBA32F (the exact layouts). On
+    /// lavapipe a `texelFetch` fetches its mip level's strides lane by lane,
+    /// so `imageLoad` is the cheaper read there
+    /// (docs/experiments/throughput.md); a GPU may lose compression of
+    /// attachments that are storage images, so it keeps `Sampled`.
+    Storage,
+}
+
 /// A measurement floor: the same passes over the same grid and geometry with
 /// the work taken out, for benchmarks that put each pass beside what it
 /// cannot go below. A renderer built with a floor renders no image.
@@ -210,6 +226,9 @@ pub struct Features {
     pub output: OutputPrecision,
     /// A measurement floor instead of the real passes (benchmarks only).
     pub floor: Option<Floor>,
+    /// How the lighting pass reads the G-buffer ([`GBufferRead::Storage`]
+    /// only where [`Features::storage_read_possible`]).
+    pub gbuffer_read: GBufferRead,
 }
 
 impl Features {
@@ -239,7 +258,16 @@ impl Features {
             many_capacity: 0,
             output: OutputPrecision::Float32,
             floor: None,
+            gbuffer_read: GBufferRead::Sampled,
         }
+    }
+
+    /// Whether the G-buffer can be read as storage images: every channel is
+    /// RGBA32F (one format for the binding's image array).
+    pub fn storage_read_possible(&self) -> bool {
+        self.channels()
+            .iter()
+            .all(|c| self.format(*c) == vk::Format::R32G32B32A32_SFLOAT)
     }
 
     /// This feature set in many-light mode with `culling`, for `lights`
@@ -396,6 +424,7 @@ impl Features {
             many_capacity: 0,
             output: OutputPrecision::Float32,
             floor: None,
+            gbuffer_read: GBufferRead::Sampled,
         }
     }
 
@@ -468,6 +497,10 @@ impl Features {
             ((self.output == OutputPrecision::Unorm8) as u32).to_string(),
         );
         set("SHADE_FLOOR", Floor::code(self.floor).to_string());
+        set(
+            "GBUFFER_STORAGE",
+            ((self.gbuffer_read == GBufferRead::Storage) as u32).to_string(),
+        );
         if self.many.is_some() {
             let (words, summary) = super::pack::tile_words(self.many_capacity);
             set("MANY_MASK_WORDS", format!("{words}u"));

@@ -178,6 +178,7 @@ fn begin_frame_transitions(t: &Targets) -> Vec<ImageTransition> {
 }
 
 fn gbuffer_to_sampled(t: &Targets) -> Vec<ImageTransition> {
+    let (read_layout, read_access) = t.gbuffer_read_layout();
     let mut list: Vec<ImageTransition> = t
         .gbuffer
         .iter()
@@ -185,11 +186,11 @@ fn gbuffer_to_sampled(t: &Targets) -> Vec<ImageTransition> {
             image: img.raw,
             aspect: vk::ImageAspectFlags::COLOR,
             old_layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            new_layout: read_layout,
             src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
             src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
             dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
-            dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+            dst_access: read_access,
         })
         .collect();
     list.push(ImageTransition {

@@ -283,6 +283,7 @@ fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets
             )
         };
     }
+    let (read_layout, read_access) = targets.gbuffer_read_layout();
     let after: Vec<_> = targets
         .gbuffer
         .iter()
@@ -290,12 +291,9 @@ fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets
             to(
                 img,
                 vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                read_layout,
                 copy_write,
-                (
-                    vk::PipelineStageFlags2::COMPUTE_SHADER,
-                    vk::AccessFlags2::SHADER_SAMPLED_READ,
-                ),
+                (vk::PipelineStageFlags2::COMPUTE_SHADER, read_access),
             )
         })
         .collect();

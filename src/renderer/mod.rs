@@ -43,7 +43,7 @@ use crate::scene::{Camera, ColorMaterial, Scene};
 use crate::vk::timing::Timestamps;
 use crate::vk::{Buffer, Context, RetireQueue};
 use features::{Features, Variant};
-pub use features::{Floor, OutputPrecision};
+pub use features::{Floor, GBufferRead, OutputPrecision};
 use frame::Passes;
 use shade::ShadeInputs;
 use targets::Targets;
@@ -119,6 +119,11 @@ pub struct RendererConfig {
     /// A measurement floor instead of the real passes (benchmarks only; see
     /// [`Floor`]).
     pub floor: Option<Floor>,
+    /// How the lighting pass reads the G-buffer. `None`: storage images on a
+    /// CPU device (lavapipe) where the layout allows them
+    /// ([`Features::storage_read_possible`]), sampled images otherwise. An
+    /// explicit [`GBufferRead::Storage`] the layout cannot have is an error.
+    pub gbuffer_read: Option<GBufferRead>,
 }
 
 impl Default for RendererConfig {
@@ -129,6 +134,7 @@ impl Default for RendererConfig {
             frames_in_flight: 1,
             output: OutputPrecision::Float32,
             floor: None,
+            gbuffer_read: None,
         }
     }
 }
@@ -254,6 +260,22 @@ impl<'a> Renderer<'a> {
         };
         features.output = config.output;
         features.floor = config.floor;
+        features.gbuffer_read = match config.gbuffer_read {
+            Some(GBufferRead::Storage) if !features.storage_read_possible() => {
+                return Err(Error::Request(
+                    "G-buffer read as storage images: only layouts whose channels are all \
+                     RGBA32F (the exact encodings) allow it"
+                        .into(),
+                ));
+            }
+            Some(read) => read,
+            None if ctx.properties.device_type == vk::PhysicalDeviceType::CPU
+                && features.storage_read_possible() =>
+            {
+                GBufferRead::Storage
+            }
+            None => GBufferRead::Sampled,
+        };
         let (passes, mut setup) =
             crate::setup_timing::collect(|| Passes::new(ctx, scene, &features, extent, frames));
         let passes = passes?;
@@ -481,7 +503,7 @@ impl<'a> Renderer<'a> {
                         targets
                             .gbuffer
                             .iter()
-                            .map(|g| (g, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)),
+                            .map(|g| (g, targets.gbuffer_read_layout().0)),
                     );
                 }
                 let stamp = |end| {

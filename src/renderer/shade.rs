@@ -9,7 +9,9 @@
 //!
 //! Image layouts: every G-buffer attachment must be in
 //! `SHADER_READ_ONLY_OPTIMAL` (it is sampled with `texelFetch`, which reads
-//! every format the variants use), the depth buffer (when positions are rebuilt
+//! every format the variants use), or in `GENERAL` with `STORAGE` usage
+//! where the features read it as storage images
+//! ([`super::features::GBufferRead::Storage`], RGBA32F layouts only), the depth buffer (when positions are rebuilt
 //! from depth) in `READ_ONLY_OPTIMAL`, and the output in `GENERAL` when
 //! [`LightingPass::record`] runs; writes to them must be made visible to
 //! `COMPUTE_SHADER` reads beforehand. [`LightingPass::record_cull`] records the
@@ -19,9 +21,9 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::cull::{self, CullPass, TileMasks};
-use super::features::{Features, Floor, PositionFormat};
+use super::features::{Features, Floor, GBufferRead, PositionFormat};
 use super::pack;
-use super::targets::Targets;
+use super::targets::{gbuffer_read_layout, Targets};
 use crate::error::{Error, Result, VkContext};
 use crate::gpu_types::{GpuMaterialPair, ShadeUniforms};
 use crate::lighting::{Culling, LightingParams};
@@ -71,6 +73,8 @@ pub struct LightingPass {
     table_view: vk::BufferView,
     sampler: vk::Sampler,
     channels: u32,
+    /// How the G-buffer is read: its descriptor type and layout.
+    read: GBufferRead,
     depth: bool,
     many: Option<Culling>,
     /// Many-light mode: the light buffers' room, in lights.
@@ -117,6 +121,7 @@ impl LightingPass {
             table_view: vk::BufferView::null(),
             sampler: vk::Sampler::null(),
             channels: features.channels().len() as u32,
+            read: features.gbuffer_read,
             depth: features.variant.position == PositionFormat::Depth,
             many: features.many,
             capacity: features.many_capacity,
@@ -178,7 +183,7 @@ impl LightingPass {
         let texel = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
         let mut bindings = vec![
             one(BINDING_SHADE_UNIFORMS, vk::DescriptorType::UNIFORM_BUFFER),
-            binding(BINDING_SHADE_GBUFFER0, sampled, self.channels, compute),
+            binding(BINDING_SHADE_GBUFFER0, gbuffer_descriptor(self.read), self.channels, compute),
             one(BINDING_SHADE_OUTPUT, vk::DescriptorType::STORAGE_IMAGE),
         ];
         if features.material_table {
@@ -204,7 +209,7 @@ impl LightingPass {
         };
         let sizes = [
             size(vk::DescriptorType::UNIFORM_BUFFER, 1),
-            size(vk::DescriptorType::STORAGE_IMAGE, 1),
+            size(vk::DescriptorType::STORAGE_IMAGE, self.channels + 1),
             size(
                 vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                 self.channels + 1,
@@ -349,7 +354,7 @@ impl LightingPass {
         let set = self.sets[slot];
         if self.views_stale[slot] {
             if let Some(views) = &self.views {
-                write_views(ctx, set, self.sampler, self.depth, views);
+                write_views(ctx, set, self.sampler, self.read, self.depth, views);
             }
             self.views_stale[slot] = false;
         }
@@ -523,6 +528,7 @@ fn write_views(
     ctx: &Context,
     set: vk::DescriptorSet,
     sampler: vk::Sampler,
+    read: GBufferRead,
     rebuilds_depth: bool,
     views: &BoundViews,
 ) {
@@ -531,13 +537,22 @@ fn write_views(
         image_layout,
         sampler,
     };
+    let (layout, _) = gbuffer_read_layout(read);
     let gbuffer: Vec<vk::DescriptorImageInfo> = views
         .gbuffer
         .iter()
-        .map(|view| sampled(*view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL))
+        .map(|view| match read {
+            GBufferRead::Sampled => sampled(*view, layout),
+            GBufferRead::Storage => vk::DescriptorImageInfo {
+                image_view: *view,
+                image_layout: layout,
+                ..Default::default()
+            },
+        })
         .collect();
+    let ty = gbuffer_descriptor(read);
+    descriptors::write_images(ctx, set, BINDING_SHADE_GBUFFER0, ty, &gbuffer);
     let combined = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-    descriptors::write_images(ctx, set, BINDING_SHADE_GBUFFER0, combined, &gbuffer);
     let output = [vk::DescriptorImageInfo {
         image_view: views.output,
         image_layout: vk::ImageLayout::GENERAL,
@@ -549,5 +564,13 @@ fn write_views(
         let depth = views.depth.unwrap_or(vk::ImageView::null());
         let depth = [sampled(depth, vk::ImageLayout::READ_ONLY_OPTIMAL)];
         descriptors::write_images(ctx, set, BINDING_SHADE_DEPTH, combined, &depth);
+    }
+}
+
+/// The descriptor type of the G-buffer binding read as `read`.
+fn gbuffer_descriptor(read: GBufferRead) -> vk::DescriptorType {
+    match read {
+        GBufferRead::Sampled => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+        GBufferRead::Storage => vk::DescriptorType::STORAGE_IMAGE,
     }
 }

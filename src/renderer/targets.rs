@@ -4,7 +4,7 @@
 //! size.
 use ash::vk;
 
-use super::features::{Channel, Features};
+use super::features::{Channel, Features, GBufferRead};
 use crate::error::{Error, Result};
 use crate::vk::{Context, Image};
 
@@ -25,9 +25,17 @@ pub struct Targets {
     pub depth: Image,
     /// Lighting pass output.
     pub output: Image,
+    /// How the lighting pass reads the G-buffer attachments.
+    pub read: GBufferRead,
 }
 
 impl Targets {
+    /// The layout the G-buffer attachments are in while the lighting pass
+    /// reads them, and the access it reads them with.
+    pub fn gbuffer_read_layout(&self) -> (vk::ImageLayout, vk::AccessFlags2) {
+        gbuffer_read_layout(self.read)
+    }
+
     /// Creates the targets; fails with a clear error when the size exceeds the
     /// device's limits or a format is unsupported.
     pub fn new(ctx: &Context, extent: vk::Extent2D, features: &Features) -> Result<Self> {
@@ -51,10 +59,18 @@ impl Targets {
         )?;
         // The lighting pass samples the G-buffer (texelFetch): every format
         // the variants use can be sampled, not all can be storage images.
-        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
+        // Where it reads them as storage images (RGBA32F only), they are
+        // storage images too.
+        let mut usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
             | vk::ImageUsageFlags::SAMPLED
             | vk::ImageUsageFlags::TRANSFER_SRC
             | vk::ImageUsageFlags::TRANSFER_DST;
+        if features.gbuffer_read == GBufferRead::Storage {
+            for c in &channels {
+                check_format(ctx, features.format(*c), vk::FormatFeatureFlags::STORAGE_IMAGE)?;
+            }
+            usage |= vk::ImageUsageFlags::STORAGE;
+        }
         let mut gbuffer = Vec::with_capacity(channels.len());
         let mut made = || -> Result<(Image, Image)> {
             for c in &channels {
@@ -95,6 +111,7 @@ impl Targets {
                 gbuffer,
                 depth,
                 output,
+                read: features.gbuffer_read,
             }),
             Err(e) => {
                 for img in gbuffer {
@@ -196,5 +213,20 @@ fn check_format(ctx: &Context, format: vk::Format, needed: vk::FormatFeatureFlag
         Err(Error::MissingFeature(format!(
             "format {format:?} with {needed:?}"
         )))
+    }
+}
+
+/// The layout G-buffer attachments read as `read` are in during the lighting
+/// pass, and the access it reads them with.
+pub fn gbuffer_read_layout(read: GBufferRead) -> (vk::ImageLayout, vk::AccessFlags2) {
+    match read {
+        GBufferRead::Sampled => (
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            vk::AccessFlags2::SHADER_SAMPLED_READ,
+        ),
+        GBufferRead::Storage => (
+            vk::ImageLayout::GENERAL,
+            vk::AccessFlags2::SHADER_STORAGE_READ,
+        ),
     }
 }

@@ -135,6 +135,16 @@ pub fn run(args: BenchArgs) -> Result<()> {
             r.ns_per_pixel_light()
                 .map_or(String::new(), |n| format!("  {n:.2} ns per pixel-light beyond the first"))
         );
+        if let Some(sampled) = &r.shade_sampled {
+            println!(
+                "{:24} G-buffer read {}: {:.2} ms, sampled {:.2} ms ({:.2}x)",
+                "",
+                deferlight_lab::bench::read_name(r.gbuffer_read),
+                r.shade.1.median,
+                sampled.median,
+                sampled.median / r.shade.1.median
+            );
+        }
         rows.push(r);
     }
     if let Some(p) = &args.markdown {

@@ -6,7 +6,7 @@
 //! interleaved run by run so that machine noise hits all alike.
 use deferlight::error::{Error, Result};
 use deferlight::renderer::{
-    Floor, OutputPrecision, PassTimings, PipelineKind, Renderer, RendererConfig,
+    Floor, GBufferRead, OutputPrecision, PassTimings, PipelineKind, Renderer, RendererConfig,
 };
 use deferlight::scene::Scene;
 use deferlight::vk::Context;
@@ -43,6 +43,11 @@ pub struct BenchRow {
     /// Scenes with more than one light: the specialized lighting pass with
     /// only the first light.
     pub first_light: Option<Stats>,
+    /// How the specialized pass read the G-buffer (the device's choice).
+    pub gbuffer_read: GBufferRead,
+    /// Where that choice was storage images: the specialized lighting pass
+    /// reading it sampled instead (`texelFetch`), for comparison.
+    pub shade_sampled: Option<Stats>,
     /// Timed runs per pipeline.
     pub runs: usize,
 }
@@ -97,7 +102,8 @@ pub fn run_scene(
         ..RendererConfig::default()
     };
     let special = config(PipelineKind::Specialized, None);
-    // In this order: GENERAL, SPECIAL, EMPTY, STORE, DEPTH, FETCH, then FIRST.
+    // In this order: GENERAL, SPECIAL, EMPTY, STORE, DEPTH, FETCH, then
+    // FIRST and SAMPLED where they apply.
     let mut renderers = vec![
         Renderer::with_config(ctx, scene, &config(PipelineKind::General, None))?,
         Renderer::with_config(ctx, scene, &special)?,
@@ -123,11 +129,25 @@ pub fn run_scene(
         )?,
     ];
     let lights = scene.lighting.lights.len();
-    if lights > 1 && scene.many_lights.is_none() {
+    let first = if lights > 1 && scene.many_lights.is_none() {
         let mut first = scene.clone();
         first.lighting.lights.truncate(1);
         renderers.push(Renderer::with_config(ctx, &first, &special)?);
-    }
+        Some(renderers.len() - 1)
+    } else {
+        None
+    };
+    let gbuffer_read = renderers[SPECIAL].features().gbuffer_read;
+    let sampled = if gbuffer_read == GBufferRead::Storage {
+        let c = RendererConfig {
+            gbuffer_read: Some(GBufferRead::Sampled),
+            ..special
+        };
+        renderers.push(Renderer::with_config(ctx, scene, &c)?);
+        Some(renderers.len() - 1)
+    } else {
+        None
+    };
     for _ in 0..warmup {
         for r in &mut renderers {
             r.render_timed()?;
@@ -164,10 +184,9 @@ pub fn run_scene(
         floor_store: stats(STORE, shade)?,
         floor_depth: stats(DEPTH, gbuffer)?,
         floor_fetch: stats(FETCH, shade)?,
-        first_light: match renderers.len() > FIRST {
-            true => Some(stats(FIRST, shade)?),
-            false => None,
-        },
+        first_light: first.map(|k| stats(k, shade)).transpose()?,
+        gbuffer_read,
+        shade_sampled: sampled.map(|k| stats(k, shade)).transpose()?,
         runs,
     })
 }
@@ -179,7 +198,14 @@ const EMPTY: usize = 2;
 const STORE: usize = 3;
 const DEPTH: usize = 4;
 const FETCH: usize = 5;
-const FIRST: usize = 6;
+
+/// The name of a G-buffer read path in tables.
+pub fn read_name(r: GBufferRead) -> &'static str {
+    match r {
+        GBufferRead::Sampled => "sampled",
+        GBufferRead::Storage => "storage",
+    }
+}
 
 /// The name of an output precision in tables.
 pub fn output_name(o: OutputPrecision) -> &'static str {
@@ -242,6 +268,27 @@ pub fn markdown(rows: &[BenchRow], device: &str) -> String {
             r.gbuffer_over_floor_depth(),
         ));
     }
+    if rows.iter().any(|r| r.shade_sampled.is_some()) {
+        s.push_str(
+            "\nThe G-buffer read path this device gets (`storage`: `imageLoad` from storage \
+             images), against the specialized pass reading it sampled (`texelFetch`), \
+             interleaved in the same run:\n\n\
+             | scene | read path | lighting pass specialized (ms) | reading it sampled (ms) | sampled ÷ chosen |\n\
+             |---|---|---:|---:|---:|\n",
+        );
+        for r in rows {
+            if let Some(sampled) = &r.shade_sampled {
+                s.push_str(&format!(
+                    "| {} | {} | {} | {} | **{:.2}×** |\n",
+                    r.scene,
+                    read_name(r.gbuffer_read),
+                    st(&r.shade.1),
+                    st(sampled),
+                    sampled.median / r.shade.1.median,
+                ));
+            }
+        }
+    }
     s
 }
 
@@ -270,6 +317,8 @@ pub fn csv(rows: &[BenchRow]) -> String {
         "ns_per_pixel_light",
         "floor_fetch_ms_median",
         "shade_specialized_over_floor_fetch",
+        "gbuffer_read",
+        "shade_ms_specialized_sampled_median",
     ];
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v:.3}"));
     let records = rows.iter().map(|r| {
@@ -296,6 +345,8 @@ pub fn csv(rows: &[BenchRow]) -> String {
             opt(r.ns_per_pixel_light()),
             format!("{:.3}", r.floor_fetch.median),
             format!("{:.3}", r.shade_over_floor_fetch()),
+            read_name(r.gbuffer_read).to_string(),
+            opt(r.shade_sampled.as_ref().map(|s| s.median)),
         ]
     });
     crate::csv_out::to_csv(&header, records)

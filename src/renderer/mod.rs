@@ -552,8 +552,10 @@ impl<'a> Renderer<'a> {
     /// On entry the targets' layouts do not matter (their contents are
     /// discarded); earlier commands on the same queue that use them are
     /// ordered before by the frame's first barrier (all commands). On exit:
-    /// the G-buffer attachments in `SHADER_READ_ONLY_OPTIMAL`, the depth
-    /// image in `READ_ONLY_OPTIMAL`, and the output ([`Renderer::output`])
+    /// the G-buffer attachments in `SHADER_READ_ONLY_OPTIMAL` (in `GENERAL`
+    /// where the lighting pass reads them as storage images:
+    /// `features().gbuffer_read`, [`GBufferRead`]), the depth image in
+    /// `READ_ONLY_OPTIMAL`, and the output ([`Renderer::output`])
     /// in `GENERAL`, written by `COMPUTE_SHADER` with `SHADER_STORAGE_WRITE`:
     /// a reader needs a barrier from there. No timestamps are written.
     ///

@@ -183,7 +183,12 @@ impl LightingPass {
         let texel = vk::DescriptorType::UNIFORM_TEXEL_BUFFER;
         let mut bindings = vec![
             one(BINDING_SHADE_UNIFORMS, vk::DescriptorType::UNIFORM_BUFFER),
-            binding(BINDING_SHADE_GBUFFER0, gbuffer_descriptor(self.read), self.channels, compute),
+            binding(
+                BINDING_SHADE_GBUFFER0,
+                gbuffer_descriptor(self.read),
+                self.channels,
+                compute,
+            ),
             one(BINDING_SHADE_OUTPUT, vk::DescriptorType::STORAGE_IMAGE),
         ];
         if features.material_table {

@@ -67,7 +67,11 @@ impl Targets {
             | vk::ImageUsageFlags::TRANSFER_DST;
         if features.gbuffer_read == GBufferRead::Storage {
             for c in &channels {
-                check_format(ctx, features.format(*c), vk::FormatFeatureFlags::STORAGE_IMAGE)?;
+                check_format(
+                    ctx,
+                    features.format(*c),
+                    vk::FormatFeatureFlags::STORAGE_IMAGE,
+                )?;
             }
             usage |= vk::ImageUsageFlags::STORAGE;
         }

@@ -4,7 +4,6 @@
 #include "shared/types.glsl"
 
 layout(set = 0, binding = BINDING_GBUF_GLOBALS, std140) uniform Globals { GbufGlobals g; };
-layout(set = 0, binding = BINDING_GBUF_MATERIALS, std430) readonly buffer Materials { GpuMaterialPair materials[]; };
 layout(set = 1, binding = BINDING_GBUF_TEXTURE) uniform sampler2D base_color;
 
 layout(push_constant) uniform Draw {
@@ -17,6 +16,12 @@ layout(location = 0) in vec3 v_position;
 layout(location = 1) in vec3 v_normal;
 layout(location = 2) in vec4 v_color;
 layout(location = 3) in vec2 v_uv;
+#if !MATERIAL_TABLE
+// The draw's materials, from the vertex stage (see gbuffer.vert).
+layout(location = 4) flat in vec4 v_front[4];   // ambient, diffuse, specular, emission
+layout(location = 8) flat in vec4 v_back[4];
+layout(location = 12) flat in vec2 v_shininess; // front, back
+#endif
 
 #ifdef GB_POSITION
 layout(location = GB_POSITION) out vec4 o_position;
@@ -79,11 +84,11 @@ void main() {
     // GL lights back faces with the front material unless two-sided lighting is on.
     bool use_back = back && g.flags.x != 0u;
     GpuMaterial m;
-    if (use_back) {
-        m = materials[pc.draw.x].back;
-    } else {
-        m = materials[pc.draw.x].front;
-    }
+    m.ambient = use_back ? v_back[0] : v_front[0];
+    m.diffuse = use_back ? v_back[1] : v_front[1];
+    m.specular = use_back ? v_back[2] : v_front[2];
+    m.emission = use_back ? v_back[3] : v_front[3];
+    m.params = vec4(use_back ? v_shininess.y : v_shininess.x, 0.0, 0.0, 0.0);
 
     // glColorMaterial: the vertex color replaces one color of the faces it tracks.
     // CM_FACE_BOTH tracks both faces.

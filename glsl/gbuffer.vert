@@ -21,6 +21,17 @@ layout(location = 1) out vec3 v_normal;
 layout(location = 2) out vec4 v_color;
 layout(location = 3) out vec2 v_uv;
 
+#if !MATERIAL_TABLE
+// The draw's two faces' materials, read here once per vertex and passed flat:
+// llvmpipe's fragment shaders fetch buffer data lane by lane, about 25
+// instructions per scalar (docs/experiments/throughput.md), while a flat input
+// is one load. The fragment stage picks the face per pixel.
+layout(set = 0, binding = BINDING_GBUF_MATERIALS, std430) readonly buffer Materials { GpuMaterialPair materials[]; };
+layout(location = 4) flat out vec4 v_front[4];   // ambient, diffuse, specular, emission
+layout(location = 8) flat out vec4 v_back[4];
+layout(location = 12) flat out vec2 v_shininess; // front, back
+#endif
+
 void main() {
     vec4 eye = pc.model_view * vec4(in_position, 1.0);
     mat3 nm = mat3(pc.normal_matrix[0].xyz, pc.normal_matrix[1].xyz, pc.normal_matrix[2].xyz);
@@ -28,5 +39,17 @@ void main() {
     v_normal = nm * in_normal;
     v_color = in_color;
     v_uv = in_uv;
+#if !MATERIAL_TABLE
+    uint k = pc.draw.x;
+    v_front[0] = materials[k].front.ambient;
+    v_front[1] = materials[k].front.diffuse;
+    v_front[2] = materials[k].front.specular;
+    v_front[3] = materials[k].front.emission;
+    v_back[0] = materials[k].back.ambient;
+    v_back[1] = materials[k].back.diffuse;
+    v_back[2] = materials[k].back.specular;
+    v_back[3] = materials[k].back.emission;
+    v_shininess = vec2(materials[k].front.params.x, materials[k].back.params.x);
+#endif
     gl_Position = g.projection * eye;
 }

@@ -54,11 +54,12 @@ pub fn create_pipeline(
             1,
             frag_vert,
         ),
+        // Read by the vertex stage, passed to the fragment stage flat.
         binding(
             BINDING_GBUF_MATERIALS,
             vk::DescriptorType::STORAGE_BUFFER,
             1,
-            frag,
+            vk::ShaderStageFlags::VERTEX,
         ),
     ];
     let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;

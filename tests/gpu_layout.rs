@@ -130,8 +130,9 @@ fn light_and_globals_offsets_match_the_lighting_shader() {
 
 #[test]
 fn material_and_draw_offsets_match_the_gbuffer_shaders() {
+    // The vertex stage reads the materials (and passes them flat).
     check(
-        FRAG,
+        VERT,
         "GpuMaterial",
         &[
             ("ambient", offset_of!(GpuMaterial, ambient)),
@@ -142,7 +143,7 @@ fn material_and_draw_offsets_match_the_gbuffer_shaders() {
         ],
     );
     check(
-        FRAG,
+        VERT,
         "GpuMaterialPair",
         &[
             ("front", offset_of!(GpuMaterialPair, front)),
@@ -157,13 +158,15 @@ fn material_and_draw_offsets_match_the_gbuffer_shaders() {
             ("flags", offset_of!(GbufGlobals, flags)),
         ],
     );
-    check(
-        VERT,
-        "Draw",
-        &[
-            ("model_view", offset_of!(DrawConstants, model_view)),
-            ("normal_matrix", offset_of!(DrawConstants, normal_matrix)),
-            ("draw", offset_of!(DrawConstants, draw)),
-        ],
-    );
+    for stage in [VERT, FRAG] {
+        check(
+            stage,
+            "Draw",
+            &[
+                ("model_view", offset_of!(DrawConstants, model_view)),
+                ("normal_matrix", offset_of!(DrawConstants, normal_matrix)),
+                ("draw", offset_of!(DrawConstants, draw)),
+            ],
+        );
+    }
 }

@@ -194,7 +194,8 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
             // att * 0 stays 0 instead of NaN; the clamped color is 1 there anyway.
             att = denominator > MIN_ATTENUATION_DENOMINATOR ? 1.0 / denominator : 1.0 / MIN_ATTENUATION_DENOMINATOR;
             // The lecture notes' clamped attenuation.
-            if (HAS_ATT_CLAMP && (uint(L_SPOT(i).w) & LIGHT_CLAMP) != 0u) att = min(att, 1.0);
+            bool clamped = HAS_ATT_CLAMP && (uint(L_SPOT(i).w) & LIGHT_CLAMP) != 0u;
+            att = clamped ? min(att, 1.0) : att;
         }
     }
     float spot = 1.0;
@@ -208,21 +209,20 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
         // Inside the cone: angle <= cutoff, boundary included. Below 45 degrees
         // the test uses sin^2 of the angle (|to_point x axis|^2), which float32
         // resolves to about 1e-7 rad; cos(angle) near 1 only to about 3e-4 rad.
-        bool inside = true;
-        if (!HAS_CONELESS || (uint(L_SPOT(i).w) & LIGHT_CONE) != 0u) {
-            if (cos_cutoff > 0.70710678) {
-                vec3 x = cross(to_point, axis);
-                inside = c > 0.0 && dot(x, x) <= L_SPOT(i).y;
-            } else {
-                inside = c >= cos_cutoff;
-            }
-        }
+        // Both tests are made and one is selected: llvmpipe would run both
+        // sides of a branch anyway, and loads uniforms lane by lane inside one.
+        vec3 x = cross(to_point, axis);
+        bool narrow = c > 0.0 && dot(x, x) <= L_SPOT(i).y;
+        bool wide = c >= cos_cutoff;
+        bool has_cone = !HAS_CONELESS || (uint(L_SPOT(i).w) & LIGHT_CONE) != 0u;
+        bool inside = !has_cone || (cos_cutoff > 0.70710678 ? narrow : wide);
         spot = inside ? cos_pow(to_point, axis, L_ATTENUATION(i).w) : 0.0;
     }
     // Warn flaps: nothing outside the light's world-space box (boundary included).
-    if (HAS_FLAPS && (uint(L_SPOT(i).w) & LIGHT_FLAPS) != 0u) {
+    if (HAS_FLAPS) {
         vec3 W = (eye_to_world * vec4(P, 1.0)).xyz;
-        if (any(lessThan(W, L_FLAP_MIN(i).xyz)) || any(greaterThan(W, L_FLAP_MAX(i).xyz))) spot = 0.0;
+        bool outside = any(lessThan(W, L_FLAP_MIN(i).xyz)) || any(greaterThan(W, L_FLAP_MAX(i).xyz));
+        spot = (uint(L_SPOT(i).w) & LIGHT_FLAPS) != 0u && outside ? 0.0 : spot;
     }
     return att * spot;
 }

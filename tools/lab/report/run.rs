@@ -2,8 +2,9 @@
 //! frame compared with the float64 reference on the exact geometry, plus the
 //! CPU peers on the same G-buffer.
 use std::path::Path;
+use std::time::Instant;
 
-use super::cpu::{shade_f32, shade_f64, time_ms};
+use super::cpu::{shade_f32, shade_f64};
 use super::{error_metrics, Row, Timing};
 use deferlight::error::{Error, Result};
 use deferlight::renderer::features::{
@@ -101,27 +102,59 @@ pub fn run_scene(
         .map(|i| g.point(i).is_some())
         .collect();
     let reference = shade_f64(&scene.lighting, &g);
-    let mut rows = Vec::new();
-    for v in variants {
-        // A variant the scene cannot use (a material table for per-pixel
-        // materials) is left out of its rows.
-        if deferlight::renderer::features::Features::of(scene)
-            .with_variant(*v)
-            .is_err()
-        {
-            continue;
-        }
-        let mut r = Renderer::with_variant(ctx, scene, PipelineKind::Specialized, *v)?;
-        for _ in 0..warmup {
+    // Every variant the scene can use (a material table needs materials
+    // uniform per mesh; the others are left out of its rows), each with its
+    // renderer, then run round-robin with the two CPU peers: warm-up rounds,
+    // then `runs` timed rounds of every GPU variant and the float32 peer (and
+    // the slow float64 reference in the first few rounds), so that the
+    // machine's drift hits all of them alike.
+    let usable: Vec<Variant> = variants
+        .iter()
+        .copied()
+        .filter(|v| {
+            deferlight::renderer::features::Features::of(scene)
+                .with_variant(*v)
+                .is_ok()
+        })
+        .collect();
+    let mut renderers = usable
+        .iter()
+        .map(|v| Renderer::with_variant(ctx, scene, PipelineKind::Specialized, *v))
+        .collect::<Result<Vec<_>>>()?;
+    for _ in 0..warmup {
+        for r in &mut renderers {
             r.render_timed()?;
         }
-        let (mut shade, mut gbuf, mut frame_ms) = (Vec::new(), Vec::new(), Vec::new());
-        for _ in 0..runs {
+    }
+    let mut samples = vec![(Vec::new(), Vec::new(), Vec::new()); renderers.len()];
+    let f32_pixels = shade_f32(&scene.lighting, &g);
+    let reference_runs = runs.clamp(1, 5);
+    let (mut f32_ms, mut f64_ms) = (Vec::new(), Vec::new());
+    let time = |f: &mut dyn FnMut()| {
+        let start = Instant::now();
+        f();
+        start.elapsed().as_secs_f64() * 1e3
+    };
+    for round in 0..runs {
+        for (r, (shade, gbuf, frame_ms)) in renderers.iter_mut().zip(&mut samples) {
             let t = r.render_timed()?;
             shade.extend(t.shade_ms);
             gbuf.extend(t.gbuffer_ms);
             frame_ms.push(t.frame_ms);
         }
+        f32_ms.push(time(&mut || {
+            std::hint::black_box(shade_f32(&scene.lighting, &g));
+        }));
+        if round < reference_runs {
+            f64_ms.push(time(&mut || {
+                std::hint::black_box(shade_f64(&scene.lighting, &g));
+            }));
+        }
+    }
+    let mut rows = Vec::new();
+    for ((v, r), (mut shade, mut gbuf, mut frame_ms)) in
+        usable.iter().zip(&mut renderers).zip(samples)
+    {
         let pixels = r.render(RenderOptions::default())?.pixels;
         rows.push(Row {
             scene: name.into(),
@@ -135,19 +168,13 @@ pub fn run_scene(
         });
         progress(&v.name());
     }
-    let cpu_runs = runs.clamp(1, 5);
-    let f32_pixels = shade_f32(&scene.lighting, &g);
-    let f32_time = time_ms(cpu_runs, 1, || {
-        std::hint::black_box(shade_f32(&scene.lighting, &g));
-    });
-    let f64_time = time_ms(cpu_runs, 1, || {
-        std::hint::black_box(shade_f64(&scene.lighting, &g));
-    });
+    drop(renderers);
     let f64_pixels: Vec<[f32; 4]> = reference.iter().map(|p| p.map(|c| c as f32)).collect();
-    for (variant, time, pixels) in [
-        ("cpu-f32-simd", f32_time, f32_pixels),
-        ("cpu-f64-reference", f64_time, f64_pixels),
+    for (variant, mut ms, pixels) in [
+        ("cpu-f32-simd", f32_ms, f32_pixels),
+        ("cpu-f64-reference", f64_ms, f64_pixels),
     ] {
+        let time = Timing::of(&mut ms);
         rows.push(Row {
             scene: name.into(),
             variant: variant.into(),

@@ -163,5 +163,14 @@ impl Features {
             names.join(", "),
             self.gbuffer_bytes_per_pixel()
         );
+        let read = match self.gbuffer_read {
+            super::features::GBufferRead::Sampled => {
+                "sampled images (texelFetch, SHADER_READ_ONLY_OPTIMAL)"
+            }
+            super::features::GBufferRead::Storage => {
+                "storage images (imageLoad, GENERAL; the choice on a CPU device where every channel is RGBA32F)"
+            }
+        };
+        let _ = writeln!(s, "G-buffer read by the lighting pass: {read}");
     }
 }

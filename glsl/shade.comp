@@ -118,6 +118,12 @@ vec4 light_surface_tiled(Surface s) {
 vec4 shade_pixel(ivec2 at) {
     uint code = pixel_code(at);
     uint facing = code & 3u;
+#if MANY_LIGHTS != MANY_LIGHTS_GL
+    // The many-light passes read their lights lane by lane inside loops
+    // anyway, and a loop ends when no lane is left: a row of background
+    // pixels skips them all.
+    if (facing == FACING_BACKGROUND) return g.background;
+#endif
     vec4 nrm = fetch(GB_NORMAL, at);
     bool flip = facing == FACING_BACK && TWO_SIDE;
     Surface s;

@@ -135,7 +135,9 @@ vec4 shade_pixel(ivec2 at) {
 #endif
     s.n = flip ? -s.n : s.n;
 #if MATERIAL_TABLE
-    table_material(code >> 2u, flip, s);
+    // Background pixels read material 0 (an engine's G-buffer may hold any
+    // code there; their color is the background anyway).
+    table_material(facing == FACING_BACKGROUND ? 0u : code >> 2u, flip, s);
 #else
 #ifdef GB_SHININESS
     s.shininess = fetch(GB_SHININESS, at).x;

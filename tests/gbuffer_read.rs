@@ -6,6 +6,9 @@
 //!   the equivalence set, both pipelines, and on the tiled and brute-force
 //!   many-light scene (whose culling pass reads the same G-buffer binding),
 //!   and the G-buffer read back after a storage-read frame matches.
+//! - At sizes whose edges cut a workgroup and a pixel pair (1×1, 3×3, 17×9,
+//!   33×5: GL mode shades two pixels per invocation), both reads match the
+//!   float64 reference on every pixel, background included.
 //! - The device's choice: storage on a CPU device for the exact layouts,
 //!   sampled for the lossy encodings; an explicit storage read of a layout
 //!   that cannot have it is an error, not a silent fallback.
@@ -13,7 +16,11 @@ mod common;
 
 use deferlight::error::Error;
 use deferlight::lighting::Culling;
-use deferlight::renderer::{GBufferRead, PipelineKind, RenderOptions, Renderer, RendererConfig};
+use deferlight::renderer::features::Features;
+use deferlight::renderer::shade::LightingPass;
+use deferlight::renderer::{
+    check, GBufferRead, PipelineKind, RenderOptions, Renderer, RendererConfig,
+};
 use deferlight::scene::{self, LoadOverrides};
 use deferlight::variant::{PositionFormat, Variant};
 
@@ -115,5 +122,59 @@ fn a_cpu_device_reads_exact_layouts_as_storage_and_lossy_ones_sampled() {
             Err(e) => panic!("wrong error: {e}"),
             Ok(_) => panic!("a storage read of a float16 position was accepted"),
         }
+        // The same through the lighting pass alone (an engine's features).
+        let mut features = Features::general()
+            .with_variant(Variant {
+                position: PositionFormat::F16,
+                ..Variant::default()
+            })
+            .expect("features");
+        features.gbuffer_read = GBufferRead::Storage;
+        match LightingPass::with_frames(ctx, &features, &[], 1) {
+            Err(Error::Request(msg)) => assert!(msg.contains("RGBA32F"), "{msg}"),
+            Err(e) => panic!("wrong error: {e}"),
+            Ok(_) => panic!("a lighting pass reading float16 positions as storage was built"),
+        }
+    });
+}
+
+#[test]
+fn odd_sizes_match_the_reference_at_every_pixel() {
+    let scenes = common::small_scene_set();
+    common::with_gpu("odd_sizes_match_the_reference_at_every_pixel", |ctx| {
+        let mut worst = 0.0f64;
+        for (name, scene) in scenes.iter().take(8) {
+            for [w, h] in [[1, 1], [3, 3], [17, 9], [33, 5]] {
+                let mut sized = scene.clone();
+                sized.resolution = [w, h];
+                for pipeline in [PipelineKind::General, PipelineKind::Specialized] {
+                    for read in [GBufferRead::Sampled, GBufferRead::Storage] {
+                        let r = Renderer::with_config(ctx, &sized, &config(pipeline, read));
+                        let mut r = match r {
+                            Ok(r) => r,
+                            // A lossy specialized layout has no storage read.
+                            Err(Error::Request(_)) if read == GBufferRead::Storage => continue,
+                            Err(e) => panic!("{name} {w}x{h}: {e}"),
+                        };
+                        let frame = r
+                            .render(RenderOptions { read_gbuffer: true })
+                            .expect("frame");
+                        let g = frame.gbuffer.as_ref().expect("G-buffer");
+                        let reference = check::reference_for(&sized, g);
+                        let s = check::compare(&frame.pixels, &reference, g);
+                        let at = format!("{name} {w}x{h} {pipeline:?} {read:?}");
+                        assert_eq!(s.non_finite, 0, "{at}: non-finite pixels");
+                        assert!(
+                            s.max_abs <= 1e-5,
+                            "{at}: {:.3e} at pixel {}",
+                            s.max_abs,
+                            s.at
+                        );
+                        worst = worst.max(s.max_abs);
+                    }
+                }
+            }
+        }
+        println!("worst error at odd sizes: {worst:.3e}");
     });
 }

@@ -122,3 +122,47 @@ fn the_floors_render_without_validation_messages() {
         }
     });
 }
+
+/// The G-buffer planes follow the 8-bit output in the read-back buffer; at a
+/// size whose pixel count is not a multiple of 4 they used to start
+/// misaligned for their copy (a validation error). They read back the same
+/// bits as after a float32 frame.
+#[test]
+fn the_gbuffer_reads_back_after_an_8_bit_output_at_any_size() {
+    let scenes = common::small_scene_set();
+    common::with_gpu(
+        "the_gbuffer_reads_back_after_an_8_bit_output_at_any_size",
+        |ctx| {
+            let (name, scene) = &scenes[0];
+            for [w, h] in [[1, 1], [3, 3], [17, 9]] {
+                let mut sized = scene.clone();
+                sized.resolution = [w, h];
+                let read = |output| {
+                    let mut r = Renderer::with_config(
+                        ctx,
+                        &sized,
+                        &config(PipelineKind::Specialized, output),
+                    )
+                    .expect("renderer");
+                    let frame = r
+                        .render(RenderOptions { read_gbuffer: true })
+                        .expect("frame");
+                    frame.gbuffer.expect("G-buffer").attachments
+                };
+                let (float, bytes) = (
+                    read(OutputPrecision::Float32),
+                    read(OutputPrecision::Unorm8),
+                );
+                let bits = |a: &Vec<Vec<[f32; 4]>>| -> Vec<Vec<[u32; 4]>> {
+                    a.iter()
+                        .map(|p| p.iter().map(|c| c.map(f32::to_bits)).collect())
+                        .collect()
+                };
+                assert!(
+                    bits(&float) == bits(&bytes),
+                    "{name} {w}x{h}: the G-buffers differ"
+                );
+            }
+        },
+    );
+}

@@ -167,9 +167,7 @@ impl Features {
             super::features::GBufferRead::Sampled => {
                 "sampled images (texelFetch, SHADER_READ_ONLY_OPTIMAL)"
             }
-            super::features::GBufferRead::Storage => {
-                "storage images (imageLoad, GENERAL; the choice on a CPU device where every channel is RGBA32F)"
-            }
+            super::features::GBufferRead::Storage => "storage images (imageLoad, GENERAL)",
         };
         let _ = writeln!(s, "G-buffer read by the lighting pass: {read}");
     }

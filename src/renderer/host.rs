@@ -98,7 +98,15 @@ pub fn texel_bytes(format: vk::Format) -> u64 {
 
 /// Bytes of `img` as one tightly packed plane of a read-back buffer.
 pub fn plane_bytes(img: &Image) -> u64 {
-    img.extent.width as u64 * img.extent.height as u64 * texel_bytes(img.format)
+    plane_span(img.extent.width as u64 * img.extent.height as u64 * texel_bytes(img.format))
+}
+
+/// The buffer span of a plane of `bytes` bytes: rounded up to 16, so that the
+/// next plane starts at a multiple of every texel size the planes use (an
+/// RGBA8 plane of a width × height that is not a multiple of 4 would leave
+/// the next RGBA32F plane misaligned for its copy).
+pub fn plane_span(bytes: u64) -> u64 {
+    bytes.div_ceil(16) * 16
 }
 
 /// The copy of image `img` to or from the plane at byte `offset` of a buffer.

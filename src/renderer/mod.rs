@@ -261,13 +261,6 @@ impl<'a> Renderer<'a> {
         features.output = config.output;
         features.floor = config.floor;
         features.gbuffer_read = match config.gbuffer_read {
-            Some(GBufferRead::Storage) if !features.storage_read_possible() => {
-                return Err(Error::Request(
-                    "G-buffer read as storage images: only layouts whose channels are all \
-                     RGBA32F (the exact encodings) allow it"
-                        .into(),
-                ));
-            }
             Some(read) => read,
             None if ctx.properties.device_type == vk::PhysicalDeviceType::CPU
                 && features.storage_read_possible() =>
@@ -276,6 +269,7 @@ impl<'a> Renderer<'a> {
             }
             None => GBufferRead::Sampled,
         };
+        shade::check_read(&features)?;
         let (passes, mut setup) =
             crate::setup_timing::collect(|| Passes::new(ctx, scene, &features, extent, frames));
         let passes = passes?;
@@ -342,7 +336,7 @@ impl<'a> Renderer<'a> {
         let extent = self.passes.targets.extent;
         let pixels = extent.width as u64 * extent.height as u64;
         let gbuffer = self.gbuffer_planes(options) as u64 * 16;
-        pixels * (self.features.output.bytes_per_pixel() as u64 + gbuffer)
+        host::plane_span(pixels * self.features.output.bytes_per_pixel() as u64) + pixels * gbuffer
     }
 
     /// The features the pipeline supports (what it compiled in, when specialized).
@@ -633,6 +627,8 @@ impl<'a> Renderer<'a> {
         let bytes = readback.read()?;
         let n = extent.width as usize * extent.height as usize;
         let output_bytes = n * self.features.output.bytes_per_pixel() as usize;
+        // The G-buffer planes start at the output plane's 16-byte span.
+        let gbuffer_start = host::plane_span(output_bytes as u64) as usize;
         if (bytes.len() as u64) < self.readback_bytes(options) {
             return Err(Error::Request("read-back buffer too small".into()));
         }
@@ -648,7 +644,7 @@ impl<'a> Renderer<'a> {
             }
         };
         let planes =
-            host::decode_f32_planes(&bytes[output_bytes..], n, self.gbuffer_planes(options))?;
+            host::decode_f32_planes(&bytes[gbuffer_start..], n, self.gbuffer_planes(options))?;
         timings.readback_convert_ms = Some(convert.elapsed().as_secs_f64() * 1e3);
         let table = self
             .features

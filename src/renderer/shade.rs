@@ -1,4 +1,5 @@
-//! The lighting pass: a compute pipeline that reads the G-buffer (sampled),
+//! The lighting pass: a compute pipeline that reads the G-buffer (sampled, or
+//! as storage images: [`GBufferRead`]),
 //! the lights and light model from a uniform buffer (GL mode) or the lights
 //! from a uniform texel buffer (many-light mode), and writes the lit color into
 //! the RGBA32F output image. It owns its descriptor sets (one per frame slot),
@@ -108,6 +109,7 @@ impl LightingPass {
         materials: &[GpuMaterialPair],
         frames: usize,
     ) -> Result<Self> {
+        check_read(features)?;
         let mut pass = LightingPass {
             set_layout: vk::DescriptorSetLayout::null(),
             layout: vk::PipelineLayout::null(),
@@ -303,6 +305,12 @@ impl LightingPass {
     /// Points the descriptor sets at `targets` (call again after a resize).
     /// The targets must outlive every frame recorded with them.
     pub fn bind_targets(&mut self, targets: &Targets) -> Result<()> {
+        if targets.read != self.read {
+            return Err(Error::Request(format!(
+                "the lighting pass reads the G-buffer as {:?}, the targets were made for {:?}",
+                self.read, targets.read
+            )));
+        }
         let views: Vec<vk::ImageView> = targets.gbuffer.iter().map(|i| i.view).collect();
         // SAFETY: the views are the targets', valid; the owner keeps the
         // targets alive until the frames recorded with them completed.
@@ -320,7 +328,9 @@ impl LightingPass {
     ///
     /// # Safety
     /// The views are valid views of this pass's device, in the formats above
-    /// (the G-buffer views of sampled images, the output of a storage image),
+    /// (the G-buffer views of sampled images, or of images with `STORAGE`
+    /// usage where the features read them as storage images
+    /// ([`GBufferRead::Storage`]); the output of a storage image),
     /// and stay alive until every frame recorded with them has completed.
     /// When the pass runs they are in the layouts of the module docs.
     pub unsafe fn bind_views(
@@ -578,4 +588,17 @@ fn gbuffer_descriptor(read: GBufferRead) -> vk::DescriptorType {
         GBufferRead::Sampled => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         GBufferRead::Storage => vk::DescriptorType::STORAGE_IMAGE,
     }
+}
+
+/// Refuses a storage read of a layout that cannot have one
+/// ([`Features::storage_read_possible`]).
+pub(super) fn check_read(features: &Features) -> Result<()> {
+    if features.gbuffer_read == GBufferRead::Storage && !features.storage_read_possible() {
+        return Err(Error::Request(
+            "G-buffer read as storage images: only layouts whose channels are all RGBA32F \
+             (the exact encodings) allow it"
+                .into(),
+        ));
+    }
+    Ok(())
 }

@@ -41,6 +41,22 @@ impl Targets {
     pub fn new(ctx: &Context, extent: vk::Extent2D, features: &Features) -> Result<Self> {
         let channels = features.channels();
         check_limits(ctx, channels.len() as u32)?;
+        if features.gbuffer_read == GBufferRead::Storage {
+            // The lighting pass's G-buffer binding and its output.
+            let (have, need) = (
+                ctx.properties
+                    .limits
+                    .max_per_stage_descriptor_storage_images,
+                channels.len() as u32 + 1,
+            );
+            if have < need {
+                return Err(Error::MissingFeature(format!(
+                    "reading the G-buffer as storage images needs {need} storage images per \
+                     stage (maxPerStageDescriptorStorageImages), {} has {have}",
+                    ctx.device_name()
+                )));
+            }
+        }
         check_extent(ctx, extent)?;
         let sampled = vk::FormatFeatureFlags::SAMPLED_IMAGE;
         for c in &channels {
@@ -176,11 +192,12 @@ pub fn check_limits(ctx: &Context, channels: u32) -> Result<()> {
             l.max_fragment_output_attachments,
             channels,
         ),
-        // The fragment stage writes the attachments and reads the material buffer.
+        // The fragment stage writes the attachments (the vertex stage reads
+        // the material buffer).
         (
             "maxFragmentCombinedOutputResources",
             l.max_fragment_combined_output_resources,
-            channels + 1,
+            channels,
         ),
         // The lighting pass samples the G-buffer (and maybe the depth buffer).
         (

@@ -71,7 +71,9 @@ pub fn default_variants() -> Vec<Variant> {
     ]
 }
 
-/// Everything measured on one scene. `progress` is called after each variant.
+/// Everything measured on one scene (`runs` timed rounds, at least one).
+/// `progress` is called as each row is finished, after the scene's timed
+/// rounds.
 pub fn run_scene(
     ctx: &Context,
     name: &str,
@@ -128,7 +130,8 @@ pub fn run_scene(
     }
     let mut samples = vec![(Vec::new(), Vec::new(), Vec::new()); renderers.len()];
     let f32_pixels = shade_f32(&scene.lighting, &g);
-    let reference_runs = runs.clamp(1, 5);
+    let runs = runs.max(1);
+    let reference_runs = runs.min(5);
     let (mut f32_ms, mut f64_ms) = (Vec::new(), Vec::new());
     let time = |f: &mut dyn FnMut()| {
         let start = Instant::now();

@@ -237,6 +237,33 @@ pub(super) unsafe fn dispatch(
 /// The number of lights in each tile's list, read back from `masks` after
 /// the frames that wrote them completed (one blocking submission).
 pub fn tile_light_counts(ctx: &Context, masks: &TileMasks) -> Result<Vec<u32>> {
+    Ok(tile_mask_words(ctx, masks)?
+        .iter()
+        .map(|t| t.iter().map(|w| w.count_ones()).sum())
+        .collect())
+}
+
+/// Each tile's list of lights (ascending indices), read back from `masks`
+/// after the frames that wrote them completed (one blocking submission).
+pub fn tile_light_lists(ctx: &Context, masks: &TileMasks) -> Result<Vec<Vec<u32>>> {
+    Ok(tile_mask_words(ctx, masks)?
+        .iter()
+        .map(|t| {
+            let mut lights = Vec::new();
+            for (w, bits) in t.iter().enumerate() {
+                let mut b = *bits;
+                while b != 0 {
+                    lights.push(w as u32 * 32 + b.trailing_zeros());
+                    b &= b - 1;
+                }
+            }
+            lights
+        })
+        .collect())
+}
+
+/// Each tile's mask words (bit i of the list: light i reaches the tile).
+fn tile_mask_words(ctx: &Context, masks: &TileMasks) -> Result<Vec<Vec<u32>>> {
     let (stride, tiles) = (masks.stride, masks.tiles);
     let mask_words = masks.mask_words as usize;
     let bytes = tiles * stride as u64 * 4;
@@ -281,7 +308,7 @@ pub fn tile_light_counts(ctx: &Context, masks: &TileMasks) -> Result<Vec<u32>> {
         words
             .chunks(stride as usize)
             .take(tiles as usize)
-            .map(|t| t[..mask_words].iter().map(|w| w.count_ones()).sum())
+            .map(|t| t[..mask_words].to_vec())
             .collect()
     });
     readback.destroy(ctx);

@@ -437,6 +437,16 @@ impl<'a> Renderer<'a> {
         }
     }
 
+    /// Tiled many-light mode: after a frame, each tile's list of lights
+    /// (ascending indices; tiles as in [`Renderer::tile_light_counts`]).
+    /// `None` in the other modes.
+    pub fn tile_light_lists(&self) -> Result<Option<Vec<Vec<u32>>>> {
+        match self.passes.shade.tile_masks() {
+            Some(masks) => cull::tile_light_lists(self.ctx, &masks).map(Some),
+            None => Ok(None),
+        }
+    }
+
     /// Writes frame slot `slot`'s uniforms for the current camera and
     /// lighting (its previous frame has completed).
     fn update_passes(&mut self, slot: usize) -> Result<()> {

@@ -281,6 +281,19 @@ impl Context {
         })
     }
 
+    /// The device's subgroup size (lanes that run in lockstep: 8 on
+    /// lavapipe with 256-bit vectors).
+    pub fn subgroup_size(&self) -> u32 {
+        let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+        let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut subgroup);
+        // SAFETY: the physical device belongs to this instance.
+        unsafe {
+            self.instance
+                .get_physical_device_properties2(self.physical_device, &mut props)
+        };
+        subgroup.subgroup_size
+    }
+
     /// The device's name, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
     pub fn device_name(&self) -> String {
         self.properties

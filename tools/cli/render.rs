@@ -90,6 +90,12 @@ pub struct RenderArgs {
     /// of the total wall time.
     #[arg(long)]
     pub timings: bool,
+    /// Many-light mode: print the per-pixel efficiency counters over the
+    /// covered pixels: lights tested, lights within their cut-off radius (the
+    /// physical floor), lights each pixel's group of subgroup lanes evaluates,
+    /// and the efficiency R = tested ÷ in range
+    #[arg(long)]
+    pub stats: bool,
 }
 
 /// The scene's variant with the command line's overrides (clap has checked
@@ -292,7 +298,13 @@ fn render_frames(
     if (args.dump_gbuffer || args.check) && !exact {
         bail!("--dump-gbuffer and --check read the G-buffer back, which needs the float32 encodings (not {})", variant.name());
     }
-    let want_gbuffer = args.dump_gbuffer || args.check;
+    if args.stats && scene.many_lights.is_none() {
+        bail!("--stats counts the lights of many-light mode; {name} has no \"many_lights\"");
+    }
+    if args.stats && !exact {
+        bail!("--stats reads the G-buffer's positions back, which needs the float32 encodings (not {})", variant.name());
+    }
+    let want_gbuffer = args.dump_gbuffer || args.check || args.stats;
     let mut timings = Vec::new();
     for _ in 1..args.frames {
         timings.push(renderer.render_timed()?);
@@ -318,6 +330,30 @@ fn render_frames(
         output::OutputFormat::Exr => "encode (EXR)",
     };
     phases.time(encode, || write_image(&args.output, &frame, scene, labels))?;
+    if let (true, Some(m), Some(g)) = (args.stats, scene.many_lights, &frame.gbuffer) {
+        let lights = &renderer.lighting().lights;
+        let radii = deferlight::lighting::cutoff::radii(lights, m.epsilon);
+        let tiles = renderer.tile_light_lists()?;
+        let s = deferlight_lab::light_stats::light_stats(
+            g,
+            lights,
+            &radii,
+            tiles.as_deref(),
+            ctx.subgroup_size(),
+        );
+        println!(
+            "stats ({:?}, {} covered pixels): light_tests_per_pixel_mean {:.2}, \
+             lights_in_range_per_pixel_mean {:.2}, lane_evaluations_per_pixel_mean {:.2} \
+             ({} lanes), R = tests / in range = {:.2}",
+            m.culling,
+            s.covered,
+            s.tests,
+            s.in_range,
+            s.lane_evaluations,
+            s.lanes,
+            s.efficiency()
+        );
+    }
     let checks = std::time::Instant::now();
     if let Some(g) = &frame.gbuffer {
         if args.dump_gbuffer {

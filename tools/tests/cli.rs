@@ -324,6 +324,82 @@ fn many_light_render_traces_its_passes() {
 }
 
 #[test]
+fn render_stats_counts_the_lights_per_pixel() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = out_dir("cli-stats");
+    let out = dir.join("stats.png");
+    let stats = |culling: &str| -> Vec<f64> {
+        let o = deferlight(
+            &[
+                "render",
+                "assets/tests/many_lights.json",
+                "-o",
+                out.to_str().unwrap(),
+                "--validation",
+                "--culling",
+                culling,
+                "--stats",
+            ],
+            &[],
+        );
+        let t = text(&o);
+        assert!(o.status.success(), "render failed:\n{t}");
+        let line = t
+            .lines()
+            .find(|l| l.starts_with("stats ("))
+            .unwrap_or_else(|| panic!("no stats line:\n{t}"));
+        let value = |key: &str| -> f64 {
+            let rest =
+                &line[line.find(key).unwrap_or_else(|| panic!("{key}: {line}")) + key.len()..];
+            let num: String = rest
+                .trim_start()
+                .chars()
+                .take_while(|c| c.is_ascii_digit() || *c == '.')
+                .collect();
+            num.parse().unwrap_or_else(|_| panic!("{key}: {line}"))
+        };
+        [
+            "light_tests_per_pixel_mean",
+            "lights_in_range_per_pixel_mean",
+            "lane_evaluations_per_pixel_mean",
+            "R = tests / in range =",
+        ]
+        .iter()
+        .map(|k| value(k))
+        .collect()
+    };
+    let (tiled, brute) = (stats("tiled"), stats("brute"));
+    // The physical floor does not depend on the culling. Brute force tests
+    // every light and its lanes evaluate at least what is in range; tiling
+    // tests fewer lights and its lanes evaluate no more (its spot-cone test
+    // may drop lights in range whose cone misses the tile).
+    assert_eq!(tiled[1], brute[1], "in range: {tiled:?} {brute:?}");
+    let b = &brute;
+    assert!(
+        b[1] > 0.0 && b[2] >= b[1] && b[0] >= b[1] && b[3] >= 1.0,
+        "{b:?}"
+    );
+    assert!(
+        tiled[0] < b[0] && tiled[2] <= b[2],
+        "tiled {tiled:?} brute {b:?}"
+    );
+    // --stats needs a many-light scene.
+    let o = deferlight(
+        &[
+            "render",
+            "assets/tests/directional.json",
+            "-o",
+            out.to_str().unwrap(),
+            "--stats",
+        ],
+        &[],
+    );
+    assert_clean_failure(&o, &["--stats", "many_lights"]);
+}
+
+#[test]
 fn light_count_sweep_writes_csv_and_plot() {
     if !have_gpu() {
         return;

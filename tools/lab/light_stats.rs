@@ -1,0 +1,231 @@
+//! Many-light efficiency counters: how many lights each covered pixel tests,
+//! how many are within their cut-off radius of it (the physical floor), and,
+//! on a SIMD device, how many each pixel's group of lanes evaluates (a light
+//! costs every lane of the group when any lane evaluates it). Evaluated on
+//! the host from the frame's read-back G-buffer, the lights, their cut-off
+//! radii and (tiled mode) the culling pass's tile lists, by the rules of
+//! `glsl/shade.comp`: brute force tests every light at every pixel; tiled
+//! tests its tile's list; a light is evaluated where it is directional or the
+//! pixel lies within its radius. Distances are taken in float64 on the
+//! float32 values, so a pixel within rounding of a radius may count on the
+//! other side of it than on the device: the means are statistics, not the
+//! bit-exact cut-off.
+use deferlight::lighting::Light;
+use deferlight::renderer::gbuffer_data::GBufferData;
+use deferlight::shader_defs::{SHADE_GROUP_X, SHADE_GROUP_Y, TILE_SIZE};
+use rayon::prelude::*;
+
+/// Per-pixel means over the covered pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightStats {
+    /// Pixels with geometry.
+    pub covered: usize,
+    /// Lights a pixel tests or evaluates (`light_tests_per_pixel_mean`).
+    pub tests: f64,
+    /// Lights within their cut-off radius of the pixel, directional lights
+    /// included, whatever the culling kept (`lights_in_range_per_pixel_mean`;
+    /// the tiled culling's spot-cone test may drop lights in range whose
+    /// cone misses the tile, so R can fall below 1 with spot lights).
+    pub in_range: f64,
+    /// Lights the pixel's group of `lanes` lanes evaluates
+    /// (`lane_evaluations_per_pixel_mean`).
+    pub lane_evaluations: f64,
+    /// Lanes per group (the device's subgroup size).
+    pub lanes: u32,
+}
+
+impl LightStats {
+    /// Efficiency R = tests ÷ in-range (1 is the floor); infinite when no
+    /// light is in range of any pixel.
+    pub fn efficiency(&self) -> f64 {
+        self.tests / self.in_range
+    }
+}
+
+/// The counters of one frame. `tiles`: tiled mode's per-tile lists (row-major
+/// tiles of `TILE_SIZE` pixels), `None` for brute force. `radii`: each
+/// light's cut-off radius (infinite: never cut off). `lanes`: the device's
+/// subgroup size; lanes are the consecutive invocations of a workgroup
+/// (`TILE_SIZE`² in tiled mode, `SHADE_GROUP_X` × `SHADE_GROUP_Y` otherwise,
+/// one pixel each).
+pub fn light_stats(
+    g: &GBufferData,
+    lights: &[Light],
+    radii: &[f64],
+    tiles: Option<&[Vec<u32>]>,
+    lanes: u32,
+) -> LightStats {
+    let (w, h) = (g.width as usize, g.height as usize);
+    let (gx, gy) = match tiles {
+        Some(_) => (TILE_SIZE as usize, TILE_SIZE as usize),
+        None => (SHADE_GROUP_X as usize, SHADE_GROUP_Y as usize),
+    };
+    let lanes = lanes.max(1) as usize;
+    let groups_x = w.div_ceil(gx);
+    let all: Vec<u32> = (0..lights.len() as u32).collect();
+    let positions: Vec<Option<[f32; 3]>> =
+        (0..w * h).map(|i| g.point(i).map(|p| p.position)).collect();
+    let reaches = |l: u32, p: [f32; 3]| -> bool {
+        let light = &lights[l as usize];
+        if light.position[3] == 0.0 {
+            return true;
+        }
+        let d2: f64 = (0..3)
+            .map(|k| {
+                let d = light.position[k] as f64 - p[k] as f64;
+                d * d
+            })
+            .sum();
+        d2.sqrt() <= radii[l as usize]
+    };
+    // One workgroup at a time: its pixels in invocation order, in groups of
+    // `lanes`.
+    let workgroups = groups_x * h.div_ceil(gy);
+    let sums = (0..workgroups)
+        .into_par_iter()
+        .map(|wg| {
+            let (ox, oy) = ((wg % groups_x) * gx, (wg / groups_x) * gy);
+            let list: &[u32] = match tiles {
+                Some(t) => t.get(wg).map_or(&[], |l| l.as_slice()),
+                None => &all,
+            };
+            let pixels: Vec<Option<[f32; 3]>> = (0..gx * gy)
+                .map(|k| {
+                    let (x, y) = (ox + k % gx, oy + k / gx);
+                    (x < w && y < h).then(|| positions[y * w + x]).flatten()
+                })
+                .collect();
+            // The lights within reach of the workgroup's box of covered
+            // pixels: the candidates for "in range" (all lights, whatever
+            // the culling kept: its spot-cone test may drop lights in range).
+            let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+            for p in pixels.iter().flatten() {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p[k] as f64);
+                    hi[k] = hi[k].max(p[k] as f64);
+                }
+            }
+            let near: Vec<u32> = all
+                .iter()
+                .copied()
+                .filter(|&l| {
+                    let light = &lights[l as usize];
+                    light.position[3] == 0.0 || {
+                        let d2: f64 = (0..3)
+                            .map(|k| {
+                                let c = light.position[k] as f64;
+                                let d = (lo[k] - c).max(c - hi[k]).max(0.0);
+                                d * d
+                            })
+                            .sum();
+                        d2.sqrt() <= radii[l as usize]
+                    }
+                })
+                .collect();
+            let (mut covered, mut tests, mut in_range, mut lane_evals) = (0usize, 0u64, 0u64, 0u64);
+            for group in pixels.chunks(lanes) {
+                let lit = group.iter().filter(|p| p.is_some()).count();
+                if lit == 0 {
+                    continue;
+                }
+                covered += lit;
+                tests += (lit * list.len()) as u64;
+                for &l in &near {
+                    in_range += group.iter().flatten().filter(|p| reaches(l, **p)).count() as u64;
+                }
+                // What the pass evaluates: the lights of its list past the
+                // cut-off test on any lane cost every lane.
+                let union = list
+                    .iter()
+                    .filter(|&&l| group.iter().flatten().any(|p| reaches(l, *p)))
+                    .count();
+                lane_evals += (union * lit) as u64;
+            }
+            (covered, tests, in_range, lane_evals)
+        })
+        .reduce(
+            || (0, 0, 0, 0),
+            |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2, a.3 + b.3),
+        );
+    let per = |v: u64| {
+        if sums.0 == 0 {
+            0.0
+        } else {
+            v as f64 / sums.0 as f64
+        }
+    };
+    LightStats {
+        covered: sums.0,
+        tests: per(sums.1),
+        in_range: per(sums.2),
+        lane_evaluations: per(sums.3),
+        lanes: lanes as u32,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use deferlight::lighting::{Facing, Material, SurfacePoint};
+
+    /// A 16×2 image, every pixel covered, at x = column, y = 0, z = -1 (eye
+    /// space); light 0 at x = 0 with radius 2.5 reaches columns 0..=2 of both
+    /// rows, light 1 is directional, light 2 at x = 100 reaches nothing.
+    fn strip() -> (GBufferData, Vec<Light>, Vec<f64>) {
+        let points: Vec<Option<SurfacePoint>> = (0..32)
+            .map(|i| {
+                Some(SurfacePoint {
+                    position: [(i % 16) as f32, 0.0, -1.0],
+                    normal: [0.0, 0.0, 1.0],
+                    facing: Facing::Front,
+                    material: Material::default(),
+                    texel: [1.0; 4],
+                })
+            })
+            .collect();
+        let g = GBufferData::from_points(16, 2, &points);
+        let mut lights = vec![Light::gl_default(0); 3];
+        lights[0].position = [0.0, 0.0, -1.0, 1.0];
+        lights[1].position = [0.0, 0.0, 1.0, 0.0];
+        lights[2].position = [100.0, 0.0, -1.0, 1.0];
+        (g, lights, vec![2.5, f64::INFINITY, 2.5])
+    }
+
+    #[test]
+    fn brute_force_counts_by_hand() {
+        let (g, lights, radii) = strip();
+        let s = light_stats(&g, &lights, &radii, None, 8);
+        assert_eq!(s.covered, 32);
+        assert_eq!(s.tests, 3.0);
+        // Light 1 everywhere, light 0 at 3 of 16 columns.
+        assert_eq!(s.in_range, 1.0 + 3.0 / 16.0);
+        // Lanes 0..8 of each row see lights 0 and 1, lanes 8..16 light 1.
+        assert_eq!(s.lane_evaluations, (8.0 * 2.0 + 8.0 * 1.0) / 16.0);
+        assert_eq!(s.efficiency(), 3.0 / (1.0 + 3.0 / 16.0));
+    }
+
+    #[test]
+    fn tiled_counts_its_tile_list() {
+        let (g, lights, radii) = strip();
+        // One 16×16 tile, whose list holds lights 0 and 1.
+        let tiles = vec![vec![0, 1]];
+        let s = light_stats(&g, &lights, &radii, Some(&tiles), 8);
+        assert_eq!(s.tests, 2.0);
+        assert_eq!(s.in_range, 1.0 + 3.0 / 16.0);
+        // A 16×16 tile's invocations in groups of 8: each row is two groups.
+        assert_eq!(s.lane_evaluations, (8.0 * 2.0 + 8.0 * 1.0) / 16.0);
+        // 32 lanes: both rows are one group, which evaluates both lights.
+        assert_eq!(
+            light_stats(&g, &lights, &radii, Some(&tiles), 32).lane_evaluations,
+            2.0
+        );
+        // A list without light 0 (as a spot cone that misses the tile would
+        // leave it): in range is unchanged, tests and evaluations drop, R < 1.
+        let s = light_stats(&g, &lights, &radii, Some(&[vec![1]]), 8);
+        assert_eq!(
+            (s.tests, s.in_range, s.lane_evaluations),
+            (1.0, 1.0 + 3.0 / 16.0, 1.0)
+        );
+        assert!(s.efficiency() < 1.0);
+    }
+}

@@ -122,6 +122,11 @@ pub fn light_stats(
                     }
                 })
                 .collect();
+            // A light out of reach of the box passes no lane's cut-off test.
+            let mut is_near = vec![false; lights.len()];
+            for &l in &near {
+                is_near[l as usize] = true;
+            }
             let (mut covered, mut tests, mut in_range, mut lane_evals) = (0usize, 0u64, 0u64, 0u64);
             for group in pixels.chunks(lanes) {
                 let lit = group.iter().filter(|p| p.is_some()).count();
@@ -137,6 +142,7 @@ pub fn light_stats(
                 // cut-off test on any lane cost every lane.
                 let union = list
                     .iter()
+                    .filter(|&&l| is_near[l as usize])
                     .filter(|&&l| group.iter().flatten().any(|p| reaches(l, *p)))
                     .count();
                 lane_evals += (union * lit) as u64;

@@ -13,6 +13,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+use crate::light_stats::{light_stats, LightStats};
 use crate::report::plot::DrawResult;
 use crate::report::Timing;
 use deferlight::error::{Error, Result};
@@ -87,6 +88,9 @@ pub struct SweepRow {
     pub tile_lights_mean: Option<f64>,
     /// Brute force: this frame exceeded the limit, so larger counts were not run.
     pub over_limit: bool,
+    /// The efficiency counters of the first frame (per-pixel means over the
+    /// covered pixels: [`crate::light_stats`]).
+    pub stats: LightStats,
 }
 
 fn name(c: Culling) -> &'static str {
@@ -147,7 +151,16 @@ pub fn run(
                 let mut r = Renderer::with_pipeline(ctx, &s, PipelineKind::Specialized)?;
                 // The first frame: read back (for the comparison) and untimed,
                 // unless it is over the limit, which ends brute force here.
-                let first = r.render(RenderOptions::default())?;
+                let first = r.render(RenderOptions { read_gbuffer: true })?;
+                let stats = {
+                    let g = first.gbuffer.as_ref().ok_or_else(|| {
+                        Error::Request("the sweep's frame has no read-back G-buffer".into())
+                    })?;
+                    let lights = &s.lighting.lights;
+                    let radii = deferlight::lighting::cutoff::radii(lights, many.epsilon);
+                    let tiles = r.tile_light_lists()?;
+                    light_stats(g, lights, &radii, tiles.as_deref(), ctx.subgroup_size())
+                };
                 let first_total = passes_ms(&first.timings)?;
                 let mut samples: Vec<PassTimings> = Vec::new();
                 let over = mode == Culling::Brute && first_total > options.brute_limit_ms;
@@ -184,6 +197,7 @@ pub fn run(
                     error,
                     tile_mean,
                     over,
+                    stats,
                 )?);
             }
         }
@@ -223,6 +237,7 @@ fn row(
     max_abs_error_vs_brute: Option<f64>,
     tile_lights_mean: Option<f64>,
     over_limit: bool,
+    stats: LightStats,
 ) -> Result<SweepRow> {
     let series = |f: &dyn Fn(&PassTimings) -> Option<f64>| -> Vec<f64> {
         samples.iter().filter_map(f).collect()
@@ -242,6 +257,7 @@ fn row(
         max_abs_error_vs_brute,
         tile_lights_mean,
         over_limit,
+        stats,
     })
 }
 
@@ -266,6 +282,11 @@ pub fn csv(rows: &[SweepRow]) -> String {
         "max_abs_error_vs_brute",
         "tile_lights_mean",
         "over_limit",
+        "light_tests_per_pixel_mean",
+        "lights_in_range_per_pixel_mean",
+        "lane_evaluations_per_pixel_mean",
+        "lanes",
+        "efficiency_r",
     ];
     let records = rows.iter().map(|r| {
         vec![
@@ -284,6 +305,11 @@ pub fn csv(rows: &[SweepRow]) -> String {
                 .map_or(String::new(), |e| format!("{e:.3e}")),
             opt(r.tile_lights_mean, 1),
             r.over_limit.to_string(),
+            format!("{:.3}", r.stats.tests),
+            format!("{:.3}", r.stats.in_range),
+            format!("{:.3}", r.stats.lane_evaluations),
+            r.stats.lanes.to_string(),
+            format!("{:.3}", r.stats.efficiency()),
         ]
     });
     crate::csv_out::to_csv(&header, records)

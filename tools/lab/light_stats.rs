@@ -16,7 +16,7 @@ use deferlight::shader_defs::{SHADE_GROUP_X, SHADE_GROUP_Y, TILE_SIZE};
 use rayon::prelude::*;
 
 /// Per-pixel means over the covered pixels.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LightStats {
     /// Pixels with geometry.
     pub covered: usize,

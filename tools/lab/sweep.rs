@@ -189,16 +189,10 @@ pub fn run(
                         (e, mean)
                     }
                 };
-                rows.push(row(
-                    n,
-                    mode,
-                    [width, height],
-                    &samples,
-                    error,
-                    tile_mean,
-                    over,
+                rows.push(SweepRow {
                     stats,
-                )?);
+                    ..row(n, mode, [width, height], &samples, error, tile_mean, over)?
+                });
             }
         }
     }
@@ -237,7 +231,6 @@ fn row(
     max_abs_error_vs_brute: Option<f64>,
     tile_lights_mean: Option<f64>,
     over_limit: bool,
-    stats: LightStats,
 ) -> Result<SweepRow> {
     let series = |f: &dyn Fn(&PassTimings) -> Option<f64>| -> Vec<f64> {
         samples.iter().filter_map(f).collect()
@@ -257,7 +250,8 @@ fn row(
         max_abs_error_vs_brute,
         tile_lights_mean,
         over_limit,
-        stats,
+        // Set by the caller.
+        stats: LightStats::default(),
     })
 }
 

@@ -16,6 +16,11 @@ use deferlight::renderer::{
     Floor, OutputPrecision, PipelineKind, RenderOptions, Renderer, RendererConfig,
 };
 
+/// The tests of this file take turns on the device: the depth floor's check
+/// reads the span of two back-to-back timestamps, which a busy 2-core CPU
+/// device can stretch when another test's frames run beside it.
+static DEVICE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn config(pipeline: PipelineKind, output: OutputPrecision) -> RendererConfig {
     RendererConfig {
         pipeline,
@@ -27,6 +32,7 @@ fn config(pipeline: PipelineKind, output: OutputPrecision) -> RendererConfig {
 #[test]
 fn the_8_bit_output_holds_the_float_output_rounded() {
     let scenes = common::small_scene_set();
+    let _turn = DEVICE.lock().unwrap_or_else(|e| e.into_inner());
     common::with_gpu("the_8_bit_output_holds_the_float_output_rounded", |ctx| {
         let mut failures = Vec::new();
         for (name, scene) in &scenes {
@@ -65,6 +71,7 @@ fn the_8_bit_output_holds_the_float_output_rounded() {
 #[test]
 fn the_floors_render_without_validation_messages() {
     let scenes = common::small_scene_set();
+    let _turn = DEVICE.lock().unwrap_or_else(|e| e.into_inner());
     common::with_gpu("the_floors_render_without_validation_messages", |ctx| {
         for (name, scene) in scenes.iter().take(6) {
             for output in [OutputPrecision::Float32, OutputPrecision::Unorm8] {
@@ -130,6 +137,7 @@ fn the_floors_render_without_validation_messages() {
 #[test]
 fn the_gbuffer_reads_back_after_an_8_bit_output_at_any_size() {
     let scenes = common::small_scene_set();
+    let _turn = DEVICE.lock().unwrap_or_else(|e| e.into_inner());
     common::with_gpu(
         "the_gbuffer_reads_back_after_an_8_bit_output_at_any_size",
         |ctx| {
@@ -153,10 +161,8 @@ fn the_gbuffer_reads_back_after_an_8_bit_output_at_any_size() {
                     read(OutputPrecision::Float32),
                     read(OutputPrecision::Unorm8),
                 );
-                let bits = |a: &Vec<Vec<[f32; 4]>>| -> Vec<Vec<[u32; 4]>> {
-                    a.iter()
-                        .map(|p| p.iter().map(|c| c.map(f32::to_bits)).collect())
-                        .collect()
+                let bits = |a: &[Vec<[f32; 4]>]| -> Vec<Vec<[u32; 4]>> {
+                    a.iter().map(|p| common::bits(p)).collect()
                 };
                 assert!(
                     bits(&float) == bits(&bytes),

@@ -32,9 +32,7 @@ fn config(pipeline: PipelineKind, read: GBufferRead) -> RendererConfig {
     }
 }
 
-fn bits(pixels: &[[f32; 4]]) -> Vec<[u32; 4]> {
-    pixels.iter().map(|p| p.map(f32::to_bits)).collect()
-}
+use common::bits;
 
 #[test]
 fn storage_and_sampled_reads_give_the_same_bits() {

@@ -148,3 +148,8 @@ pub fn small_scene_set() -> Vec<(String, deferlight::scene::Scene)> {
     }
     out
 }
+
+/// The bits of each pixel's components, to compare frames bit for bit.
+pub fn bits(pixels: &[[f32; 4]]) -> Vec<[u32; 4]> {
+    pixels.iter().map(|p| p.map(f32::to_bits)).collect()
+}

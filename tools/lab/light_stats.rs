@@ -65,18 +65,9 @@ pub fn light_stats(
     let all: Vec<u32> = (0..lights.len() as u32).collect();
     let positions: Vec<Option<[f32; 3]>> =
         (0..w * h).map(|i| g.point(i).map(|p| p.position)).collect();
-    let reaches = |l: u32, p: [f32; 3]| -> bool {
-        let light = &lights[l as usize];
-        if light.position[3] == 0.0 {
-            return true;
-        }
-        let d2: f64 = (0..3)
-            .map(|k| {
-                let d = light.position[k] as f64 - p[k] as f64;
-                d * d
-            })
-            .sum();
-        d2.sqrt() <= radii[l as usize]
+    let reaches = |l: u32, p: [f32; 3]| {
+        let p = p.map(f64::from);
+        reaches_box(&lights[l as usize], radii[l as usize], p, p)
     };
     // One workgroup at a time: its pixels in invocation order, in groups of
     // `lanes`.
@@ -108,19 +99,7 @@ pub fn light_stats(
             let near: Vec<u32> = all
                 .iter()
                 .copied()
-                .filter(|&l| {
-                    let light = &lights[l as usize];
-                    light.position[3] == 0.0 || {
-                        let d2: f64 = (0..3)
-                            .map(|k| {
-                                let c = light.position[k] as f64;
-                                let d = (lo[k] - c).max(c - hi[k]).max(0.0);
-                                d * d
-                            })
-                            .sum();
-                        d2.sqrt() <= radii[l as usize]
-                    }
-                })
+                .filter(|&l| reaches_box(&lights[l as usize], radii[l as usize], lo, hi))
                 .collect();
             // A light out of reach of the box passes no lane's cut-off test.
             let mut is_near = vec![false; lights.len()];
@@ -167,6 +146,24 @@ pub fn light_stats(
         lane_evaluations: per(sums.3),
         lanes: lanes as u32,
     }
+}
+
+/// Whether `light` reaches a point of the box [`lo`, `hi`] within `radius`:
+/// always for a directional light, else when the distance from the light to
+/// the box's nearest point is at most the radius (a point is the box
+/// [p, p]).
+fn reaches_box(light: &Light, radius: f64, lo: [f64; 3], hi: [f64; 3]) -> bool {
+    if light.position[3] == 0.0 {
+        return true;
+    }
+    let d2: f64 = (0..3)
+        .map(|k| {
+            let c = f64::from(light.position[k]);
+            let d = (lo[k] - c).max(c - hi[k]).max(0.0);
+            d * d
+        })
+        .sum();
+    d2.sqrt() <= radius
 }
 
 #[cfg(test)]

@@ -152,13 +152,15 @@ pub fn run(
                 // The first frame: read back (for the comparison) and untimed,
                 // unless it is over the limit, which ends brute force here.
                 let first = r.render(RenderOptions { read_gbuffer: true })?;
+                // Tiled: the tile lists, read back once for the counters and
+                // the mean list length.
+                let tiles = r.tile_light_lists()?;
                 let stats = {
                     let g = first.gbuffer.as_ref().ok_or_else(|| {
                         Error::Request("the sweep's frame has no read-back G-buffer".into())
                     })?;
                     let lights = &s.lighting.lights;
                     let radii = deferlight::lighting::cutoff::radii(lights, many.epsilon);
-                    let tiles = r.tile_light_lists()?;
                     light_stats(g, lights, &radii, tiles.as_deref(), ctx.subgroup_size())
                 };
                 let first_total = passes_ms(&first.timings)?;
@@ -182,9 +184,9 @@ pub fn run(
                     }
                     Culling::Tiled => {
                         let e = brute_pixels.as_ref().map(|b| max_abs(b, &first.pixels));
-                        let counts = r.tile_light_counts()?.unwrap_or_default();
+                        let counts = tiles.as_deref().unwrap_or_default();
                         let mean = (!counts.is_empty()).then(|| {
-                            counts.iter().map(|c| *c as f64).sum::<f64>() / counts.len() as f64
+                            counts.iter().map(|l| l.len() as f64).sum::<f64>() / counts.len() as f64
                         });
                         (e, mean)
                     }

@@ -69,14 +69,15 @@ pub fn time_ms(runs: usize, warmup: usize, mut f: impl FnMut()) -> Timing {
     for _ in 0..warmup {
         f();
     }
-    let mut samples: Vec<f64> = (0..runs)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
+    let mut samples: Vec<f64> = (0..runs).map(|_| elapsed_ms(&mut f)).collect();
     Timing::of(&mut samples)
+}
+
+/// Wall-clock time of one call of `f`, in milliseconds.
+pub fn elapsed_ms(mut f: impl FnMut()) -> f64 {
+    let start = Instant::now();
+    f();
+    start.elapsed().as_secs_f64() * 1e3
 }
 
 #[cfg(test)]

@@ -2,9 +2,8 @@
 //! frame compared with the float64 reference on the exact geometry, plus the
 //! CPU peers on the same G-buffer.
 use std::path::Path;
-use std::time::Instant;
 
-use super::cpu::{shade_f32, shade_f64};
+use super::cpu::{elapsed_ms, shade_f32, shade_f64};
 use super::{error_metrics, Row, Timing};
 use deferlight::error::{Error, Result};
 use deferlight::renderer::features::{
@@ -133,11 +132,6 @@ pub fn run_scene(
     let runs = runs.max(1);
     let reference_runs = runs.min(5);
     let (mut f32_ms, mut f64_ms) = (Vec::new(), Vec::new());
-    let time = |f: &mut dyn FnMut()| {
-        let start = Instant::now();
-        f();
-        start.elapsed().as_secs_f64() * 1e3
-    };
     for round in 0..runs {
         for (r, (shade, gbuf, frame_ms)) in renderers.iter_mut().zip(&mut samples) {
             let t = r.render_timed()?;
@@ -145,11 +139,11 @@ pub fn run_scene(
             gbuf.extend(t.gbuffer_ms);
             frame_ms.push(t.frame_ms);
         }
-        f32_ms.push(time(&mut || {
+        f32_ms.push(elapsed_ms(|| {
             std::hint::black_box(shade_f32(&scene.lighting, &g));
         }));
         if round < reference_runs {
-            f64_ms.push(time(&mut || {
+            f64_ms.push(elapsed_ms(|| {
                 std::hint::black_box(shade_f64(&scene.lighting, &g));
             }));
         }

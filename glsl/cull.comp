@@ -1,12 +1,16 @@
 #version 460
 // Culling pass of tiled many-light mode (MANY_LIGHTS_TILED): one workgroup per
 // TILE_SIZE x TILE_SIZE tile. It bounds the tile's covered pixels by an
-// eye-space box, tests every light against it (its cut-off sphere, and its
-// spot cone) and writes the tile's light mask for shade.comp: g.many.y words,
-// bit i set when light i may reach the tile, then g.many.w summary words (bit
-// w set when mask word w is nonzero). Every test is conservative: a light it
-// drops contributes exactly 0 to every pixel of the tile, so the tiled image
-// equals the brute-force one.
+// eye-space box, splits them by depth into MANY_SLICES slices (lighting.glsl's
+// tile_depth_slice) and bounds each slice's pixels by its own box, tests
+// every light against the tile's box and the lights that pass against each
+// slice's box (the cut-off sphere, and the spot cone), and writes per tile:
+// TILE_HEADER_WORDS words (the tile's depth range [lo, hi], float bits), then
+// for each slice its light mask for shade.comp: g.many.y words, bit i set
+// when light i may reach a pixel of the slice, then g.many.w summary words
+// (bit w set when mask word w is nonzero). Every test is conservative: a light
+// it drops contributes exactly 0 to every pixel of the slice, so the tiled
+// image equals the brute-force one.
 #extension GL_EXT_control_flow_attributes : enable
 #ifndef MANY_LIGHTS
 #define MANY_LIGHTS MANY_LIGHTS_TILED
@@ -22,9 +26,10 @@ layout(set = 0, binding = BINDING_SHADE_TILES, std430) writeonly buffer TileMask
     uint tile_words[];
 };
 
-shared uint box_min[CULL_BOX_WORDS];
-shared uint box_max[CULL_BOX_WORDS];
-shared uint summary[MANY_SUMMARY_WORDS];
+// The boxes' corners: the tile's, then each slice's.
+shared uint box_min[CULL_BOX_WORDS * (MANY_SLICES + 1u)];
+shared uint box_max[CULL_BOX_WORDS * (MANY_SLICES + 1u)];
+shared uint summary[MANY_SLICES * MANY_SUMMARY_WORDS];
 
 // A uint whose unsigned order is the float order (for atomicMin/atomicMax).
 uint order_key(float f) {
@@ -71,45 +76,102 @@ bool light_reaches(uint i, vec3 lo, vec3 hi) {
     return true;
 }
 
+// Extends box `b` (0: the tile's, 1 + s: slice s's) by P.
+void extend_box(uint b, vec3 P) {
+    [[unroll]] for (uint k = 0u; k < CULL_BOX_WORDS; ++k) {
+        atomicMin(box_min[b * CULL_BOX_WORDS + k], order_key(P[k]));
+        atomicMax(box_max[b * CULL_BOX_WORDS + k], order_key(P[k]));
+    }
+}
+
+vec3 box_corner_min(uint b) {
+    uint o = b * CULL_BOX_WORDS;
+    return vec3(from_order_key(box_min[o]), from_order_key(box_min[o + 1u]), from_order_key(box_min[o + 2u]));
+}
+
+vec3 box_corner_max(uint b) {
+    uint o = b * CULL_BOX_WORDS;
+    return vec3(from_order_key(box_max[o]), from_order_key(box_max[o + 1u]), from_order_key(box_max[o + 2u]));
+}
+
 void main() {
     const uint n = TILE_SIZE * TILE_SIZE;
+    const uint corners = CULL_BOX_WORDS * (MANY_SLICES + 1u);
     uint lid = gl_LocalInvocationIndex;
-    if (lid < CULL_BOX_WORDS) {
-        box_min[lid] = 0xFFFFFFFFu;
-        box_max[lid] = 0u;
+    for (uint w = lid; w < corners; w += n) {
+        box_min[w] = 0xFFFFFFFFu;
+        box_max[w] = 0u;
     }
-    for (uint w = lid; w < g.many.w; w += n) summary[w] = 0u;
+    for (uint w = lid; w < MANY_SLICES * g.many.w; w += n) summary[w] = 0u;
     memoryBarrierShared();
     barrier();
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    if (px.x < int(g.fog_mode.z) && px.y < int(g.fog_mode.w) && (pixel_code(px) & 3u) != FACING_BACKGROUND) {
-        vec3 P = surface_position(px);
-        [[unroll]] for (int k = 0; k < 3; ++k) {
-            atomicMin(box_min[k], order_key(P[k]));
-            atomicMax(box_max[k], order_key(P[k]));
-        }
-    }
+    bool covered = px.x < int(g.fog_mode.z) && px.y < int(g.fog_mode.w) && (pixel_code(px) & 3u) != FACING_BACKGROUND;
+    // Lanes past the edge read the last row or column (and add nothing).
+    vec3 P = surface_position(min(px, ivec2(g.fog_mode.zw) - 1));
+    if (covered) extend_box(0u, P);
     memoryBarrierShared();
     barrier();
     bool empty = box_min[0] > box_max[0];
-    vec3 lo = vec3(from_order_key(box_min[0]), from_order_key(box_min[1]), from_order_key(box_min[2]));
-    vec3 hi = vec3(from_order_key(box_max[0]), from_order_key(box_max[1]), from_order_key(box_max[2]));
+    vec3 lo = box_corner_min(0u);
+    vec3 hi = box_corner_max(0u);
+    if (covered) {
+        // A pixel within TILE_SLICE_MARGIN of a slice boundary goes into both
+        // slices: shade.comp, which computes its slice again, finds it in a
+        // box either way, whatever the rounding of its position there.
+        float t = tile_depth_t(P.z, lo.z, hi.z);
+        uint first = tile_depth_slice(max(t - TILE_SLICE_MARGIN, 0.0));
+        uint last = tile_depth_slice(min(t + TILE_SLICE_MARGIN, 1.0));
+        for (uint sl = first; sl <= last; ++sl) extend_box(1u + sl, P);
+    }
+    memoryBarrierShared();
+    barrier();
     uint tile = gl_WorkGroupID.y * g.many.z + gl_WorkGroupID.x;
-    uint base = tile * (g.many.y + g.many.w);
+    uint per_slice = g.many.y + g.many.w;
+    uint base = tile * (TILE_HEADER_WORDS + MANY_SLICES * per_slice);
+    if (lid == 0u) {
+        tile_words[base] = floatBitsToUint(lo.z);
+        tile_words[base + 1u] = floatBitsToUint(hi.z);
+    }
+    base += TILE_HEADER_WORDS;
+    // The slices' boxes, once (empty: lo > hi, which no light reaches).
+    vec3 slo[MANY_SLICES];
+    vec3 shi[MANY_SLICES];
+    [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) {
+        slo[sl] = box_corner_min(1u + sl);
+        shi[sl] = box_corner_max(1u + sl);
+    }
     uint count = g.many.x;
     for (uint w = lid; w < g.many.y; w += n) {
-        uint bits = 0u;
+        // The lights of this word that reach the tile's box, then of those,
+        // the ones that reach each slice's box.
+        uint in_tile = 0u;
         if (!empty) {
             uint first = w * 32u;
             uint last = min(first + 32u, count);
             for (uint i = first; i < last; ++i) {
-                if (light_reaches(i, lo, hi)) bits |= 1u << (i - first);
+                if (light_reaches(i, lo, hi)) in_tile |= 1u << (i - first);
             }
         }
-        tile_words[base + w] = bits;
-        if (bits != 0u) atomicOr(summary[w >> 5u], 1u << (w & 31u));
+        uint bits[MANY_SLICES];
+        [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) bits[sl] = 0u;
+        uint left = in_tile;
+        while (left != 0u) {
+            uint b = uint(findLSB(left));
+            left &= left - 1u;
+            [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) {
+                if (slo[sl].x <= shi[sl].x && light_reaches(w * 32u + b, slo[sl], shi[sl])) bits[sl] |= 1u << b;
+            }
+        }
+        [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) {
+            tile_words[base + sl * per_slice + w] = bits[sl];
+            if (bits[sl] != 0u) atomicOr(summary[sl * g.many.w + (w >> 5u)], 1u << (w & 31u));
+        }
     }
     memoryBarrierShared();
     barrier();
-    for (uint w = lid; w < g.many.w; w += n) tile_words[base + g.many.y + w] = summary[w];
+    for (uint k = lid; k < MANY_SLICES * g.many.w; k += n) {
+        uint sl = k / g.many.w;
+        tile_words[base + sl * per_slice + g.many.y + (k - sl * g.many.w)] = summary[k];
+    }
 }

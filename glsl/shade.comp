@@ -31,43 +31,57 @@ layout(set = 0, binding = BINDING_SHADE_OUTPUT, rgba32f) writeonly uniform image
 #endif
 
 #if MANY_LIGHTS == MANY_LIGHTS_TILED
-// Per tile: g.many.y mask words (bit i: light i reaches the tile), then
-// g.many.w summary words (bit w: mask word w is nonzero), from cull.comp.
+// Per tile, from cull.comp: TILE_HEADER_WORDS words (the depth range of the
+// tile's pixels), then per depth slice g.many.y mask words (bit i: light i
+// reaches the slice) and g.many.w summary words (bit w: mask word w is
+// nonzero).
 layout(set = 0, binding = BINDING_SHADE_TILES, std430) readonly buffer TileMasks {
     uint tile_words[];
 };
-shared uint tile_mask[MANY_MASK_WORDS];
-shared uint tile_summary[MANY_SUMMARY_WORDS];
-shared uint tile_count;  // lights in the tile's list
+shared uint tile_mask[MANY_SLICES * MANY_MASK_WORDS];
+shared uint tile_summary[MANY_SLICES * MANY_SUMMARY_WORDS];
+shared uint tile_count[MANY_SLICES];  // lights in each slice's list
+shared float tile_depth[2];
 
 // Every invocation of the workgroup calls this (it has a barrier).
 void load_tile_lists() {
     uint tile = gl_WorkGroupID.y * g.many.z + gl_WorkGroupID.x;
-    uint base = tile * (g.many.y + g.many.w);
+    uint per_slice = g.many.y + g.many.w;
+    uint base = tile * (TILE_HEADER_WORDS + MANY_SLICES * per_slice);
     const uint n = TILE_SIZE * TILE_SIZE;
-    if (gl_LocalInvocationIndex == 0u) tile_count = 0u;
+    uint lid = gl_LocalInvocationIndex;
+    if (lid < MANY_SLICES) tile_count[lid] = 0u;
+    if (lid < 2u) tile_depth[lid] = uintBitsToFloat(tile_words[base + lid]);
+    base += TILE_HEADER_WORDS;
     memoryBarrierShared();
     barrier();
-    uint count = 0u;
-    for (uint w = gl_LocalInvocationIndex; w < g.many.y; w += n) {
-        uint bits = tile_words[base + w];
-        tile_mask[w] = bits;
-        count += uint(bitCount(bits));
+    for (uint k = lid; k < MANY_SLICES * g.many.y; k += n) {
+        uint sl = k / g.many.y;
+        uint w = k - sl * g.many.y;
+        uint bits = tile_words[base + sl * per_slice + w];
+        tile_mask[sl * MANY_MASK_WORDS + w] = bits;
+        if (bits != 0u) atomicAdd(tile_count[sl], uint(bitCount(bits)));
     }
-    if (count != 0u) atomicAdd(tile_count, count);
-    for (uint w = gl_LocalInvocationIndex; w < g.many.w; w += n) tile_summary[w] = tile_words[base + g.many.y + w];
+    for (uint k = lid; k < MANY_SLICES * g.many.w; k += n) {
+        uint sl = k / g.many.w;
+        uint w = k - sl * g.many.w;
+        tile_summary[sl * MANY_SUMMARY_WORDS + w] = tile_words[base + sl * per_slice + g.many.y + w];
+    }
     memoryBarrierShared();
     barrier();
 }
 
-// The tile's lights in ascending order. `quad`: four lights per iteration.
-void add_tile_lights(bool quad, Surface s, vec3 VE, inout vec3 primary, inout vec3 secondary) {
+// The lights of depth slice `sl` in ascending order. `quad`: four lights per
+// iteration.
+void add_tile_lights(bool quad, uint sl, Surface s, vec3 VE, inout vec3 primary, inout vec3 secondary) {
+    uint mask = sl * MANY_MASK_WORDS;
+    uint sum = sl * MANY_SUMMARY_WORDS;
     for (uint sw = 0u; sw < g.many.w; ++sw) {
-        uint summary = tile_summary[sw];
+        uint summary = tile_summary[sum + sw];
         while (summary != 0u) {
             uint w = sw * 32u + uint(findLSB(summary));
             summary &= summary - 1u;
-            uint bits = tile_mask[w];
+            uint bits = tile_mask[mask + w];
 #if MANY_QUAD
             if (!quad) {
                 while (bits != 0u) {
@@ -97,11 +111,12 @@ void add_tile_lights(bool quad, Surface s, vec3 VE, inout vec3 primary, inout ve
     }
 }
 
-// light_surface over the tile's lights, in ascending index order like the
-// brute-force loop, so the two sum the same terms in the same order.
+// light_surface over the lights of the pixel's depth slice, in ascending
+// index order like the brute-force loop, so the two sum the same terms in
+// the same order.
 // llvmpipe ends a shader's loops after 65535 iterations in all (see
 // light_surface): the loop costs the summary words, the nonzero mask words
-// and the lights, so a tile with more than TILE_QUAD_THRESHOLD lights takes
+// and the lights, so a slice with more than TILE_QUAD_THRESHOLD lights takes
 // four per iteration. That variant slows every tile down on lavapipe (2.5x
 // measured, even unused), so it is compiled in only where the pass holds
 // more lights than the threshold (MANY_QUAD, set by the host).
@@ -109,7 +124,8 @@ vec4 light_surface_tiled(Surface s) {
     vec3 primary = unlit_primary(s);
     vec3 secondary = vec3(0.0);
     vec3 VE = to_viewer(s);
-    add_tile_lights(tile_count > TILE_QUAD_THRESHOLD, s, VE, primary, secondary);
+    uint sl = tile_depth_slice(tile_depth_t(s.P.z, tile_depth[0], tile_depth[1]));
+    add_tile_lights(tile_count[sl] > TILE_QUAD_THRESHOLD, sl, s, VE, primary, secondary);
     return combine_color(s, primary, secondary);
 }
 #endif

@@ -22,6 +22,17 @@ pub const TILE_SIZE: u32 = 16;
 /// four lights per loop iteration (llvmpipe ends a shader's loops after 65535
 /// iterations in all); compiled in only for passes built for more lights.
 pub const TILE_QUAD_THRESHOLD: u32 = 1 << 15;
+/// Tiled many-light mode: the most depth slices per tile (each with its own
+/// light mask); a power of two.
+pub const MAX_TILE_SLICES: u32 = 8;
+/// Tiled many-light mode: the shared-memory words the lighting pass may give
+/// the slices' masks and summary words (14 KiB: with the rest, inside the
+/// 16 KiB every Vulkan device has); passes built for more lights get fewer
+/// slices (`renderer::pack::tile_slices`).
+pub const TILE_SLICE_SHARED_WORDS: u32 = 3584;
+/// Tiled many-light mode: words at the start of each tile's lists (the depth
+/// range of its pixels, float bits).
+pub const TILE_HEADER_WORDS: u32 = 2;
 /// Number of color attachments of the exact (32-bit float) G-buffer.
 pub const GBUFFER_COLOR_ATTACHMENTS: u32 = 7;
 
@@ -157,6 +168,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
 /// uint literal): codes and flags the shaders compare with uint fields.
 pub const SHADER_UINT_DEFINES: &[(&str, u32)] = &[
     ("CULL_BOX_WORDS", CULL_BOX_WORDS),
+    ("TILE_HEADER_WORDS", TILE_HEADER_WORDS),
     ("LIGHT_CONE", LIGHT_CONE),
     ("LIGHT_CLAMP", LIGHT_CLAMP),
     ("LIGHT_FLAPS", LIGHT_FLAPS),

@@ -227,6 +227,28 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
     return att * spot;
 }
 
+#if MANY_LIGHTS == MANY_LIGHTS_TILED
+// Tiled mode splits each tile's covered pixels by eye-space depth into
+// MANY_SLICES equal slices of [lo, hi], the depth range of the tile's box
+// (lo <= z <= hi), each with its own light mask (cull.comp). `t` is z's place
+// in [0, 1]; a tile whose depth range is below 1e-3 of its depth is one
+// slice (so the rounding of z, at most a few units in the last place,
+// moves t by at most 1e-3 of a slice; cull.comp adds a pixel within
+// TILE_SLICE_MARGIN of a slice boundary to both slices).
+const float TILE_SLICE_MARGIN = 1.0 / 64.0;
+
+float tile_depth_t(float z, float lo, float hi) {
+    precise float range = hi - lo;
+    precise float t = (z - lo) / range;
+    return range > 1e-3 * max(abs(lo), abs(hi)) ? clamp(t, 0.0, 1.0) : 0.0;
+}
+
+uint tile_depth_slice(float t) {
+    // MANY_SLICES is a power of two: the product is exact.
+    return min(uint(t * float(MANY_SLICES)), MANY_SLICES - 1u);
+}
+#endif
+
 // Adds light i's terms at s to primary and secondary. VE: the direction to
 // the viewer.
 void add_light(uint i, Surface s, vec3 VE, inout vec3 primary, inout vec3 secondary) {

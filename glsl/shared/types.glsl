@@ -86,12 +86,14 @@ struct GbufGlobals {
 #ifndef MANY_LIGHTS
 #define MANY_LIGHTS MANY_LIGHTS_GL
 #endif
-// Tiled mode's shared-memory light mask: words per tile, and summary words
-// (one bit per mask word). The host sizes them for the scene's light count.
+// Tiled mode's shared-memory light masks: words per mask, summary words (one
+// bit per mask word) and depth slices per tile (one mask each). The host
+// sizes them for the scene's light count.
 #ifndef MANY_MASK_WORDS
 #define MANY_MASK_WORDS (MAX_MANY_LIGHTS / 32u)
 #define MANY_SUMMARY_WORDS (MAX_MANY_LIGHTS / 1024u)
 #define MANY_QUAD 1
+#define MANY_SLICES 1u
 #endif
 
 #ifndef POS_FMT

@@ -9,9 +9,9 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use super::pack::tile_words;
+use super::pack::{tile_slices, tile_stride, tile_words};
 use crate::error::{Error, Result};
-use crate::shader_defs::{BINDING_SHADE_TILES, CULL_BOX_WORDS, TILE_SIZE};
+use crate::shader_defs::{BINDING_SHADE_TILES, CULL_BOX_WORDS, TILE_HEADER_WORDS, TILE_SIZE};
 use crate::vk::pipeline::compute_pipeline;
 use crate::vk::sync::{copies_to_host, memory_barrier};
 use crate::vk::{descriptors, Buffer, Context, RetireQueue};
@@ -20,9 +20,14 @@ use crate::vk::{descriptors, Buffer, Context, RetireQueue};
 pub struct TileMasks<'a> {
     /// The storage buffer.
     pub buffer: &'a Buffer,
-    /// Mask words per tile (one bit per light).
+    /// Words per mask (one bit per light).
     pub mask_words: u32,
-    /// Words per tile: the mask, then the summary words.
+    /// Summary words per mask (one bit per mask word).
+    pub summary_words: u32,
+    /// Depth slices per tile (one mask each).
+    pub slices: u32,
+    /// Words per tile: `TILE_HEADER_WORDS`, then each slice's mask and
+    /// summary words.
     pub stride: u32,
     /// Tiles, row-major.
     pub tiles: u64,
@@ -35,17 +40,23 @@ pub struct CullPass {
     /// Per frame slot: its set still points at an older tile buffer (set
     /// again at the slot's next [`CullPass::flush`]).
     stale: Vec<bool>,
+    /// Depth slices per tile (fixed by the pass's light capacity).
+    slices: u32,
     /// Lights and extent of the last [`CullPass::prepare`].
     lights: u32,
     extent: vk::Extent2D,
 }
 
 /// Fails when the device's compute shared memory cannot hold the tile lists
-/// of `capacity` lights (the larger of the two passes' needs: the masks, the
-/// summary words and the culling pass's box).
+/// of `capacity` lights (the larger of the two passes' needs: the lighting
+/// pass's masks, summary words, counts and depth range; the culling pass's
+/// boxes and summary words).
 pub fn check_shared_memory(ctx: &Context, capacity: u32) -> Result<()> {
     let (words, summary) = tile_words(capacity);
-    let shared = 4 * (words + summary + 2 * CULL_BOX_WORDS) as u64;
+    let slices = tile_slices(capacity);
+    let shade = slices * (words + summary + 1) + 2;
+    let cull = 2 * CULL_BOX_WORDS * (slices + 1) + slices * summary;
+    let shared = 4 * shade.max(cull) as u64;
     let max = ctx.properties.limits.max_compute_shared_memory_size as u64;
     if shared > max {
         return Err(Error::MissingFeature(format!(
@@ -57,17 +68,20 @@ pub fn check_shared_memory(ctx: &Context, capacity: u32) -> Result<()> {
 
 impl CullPass {
     /// Creates the culling pipeline from SPIR-V `spirv` on the lighting
-    /// pass's `layout`, for `frames` frame slots.
+    /// pass's `layout`, for `frames` frame slots and passes built for
+    /// `capacity` lights.
     pub fn new(
         ctx: &Context,
         spirv: &[u32],
         layout: vk::PipelineLayout,
         frames: usize,
+        capacity: u32,
     ) -> Result<Self> {
         Ok(CullPass {
             pipeline: compute_pipeline(ctx, "cull.comp", spirv, layout)?,
             tiles: None,
             stale: vec![false; frames],
+            slices: tile_slices(capacity),
             lights: 0,
             extent: vk::Extent2D::default(),
         })
@@ -84,8 +98,7 @@ impl CullPass {
         retire: &mut RetireQueue,
         recorded: u64,
     ) -> Result<()> {
-        let (words, summary) = tile_words(lights);
-        let bytes = tile_count(extent) * (words + summary) as u64 * 4;
+        let bytes = tile_count(extent) * tile_stride(lights, self.slices) as u64 * 4;
         if self.tiles.as_ref().is_some_and(|t| t.size >= bytes) {
             self.lights = lights;
             self.extent = extent;
@@ -178,11 +191,13 @@ impl CullPass {
     /// The tile-mask buffer as the last [`CullPass::prepare`] laid it out
     /// (for read-back in tests and statistics).
     pub fn tile_masks(&self) -> Option<TileMasks<'_>> {
-        let (mask_words, summary) = tile_words(self.lights);
+        let (mask_words, summary_words) = tile_words(self.lights);
         self.tiles.as_ref().map(|buffer| TileMasks {
             buffer,
             mask_words,
-            stride: mask_words + summary,
+            summary_words,
+            slices: self.slices,
+            stride: tile_stride(self.lights, self.slices),
             tiles: tile_count(self.extent),
         })
     }
@@ -234,39 +249,91 @@ pub(super) unsafe fn dispatch(
     }
 }
 
-/// The number of lights in each tile's list, read back from `masks` after
-/// the frames that wrote them completed (one blocking submission).
+/// One tile's light lists, read back from the tile buffer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TileLists {
+    /// The depth range `[lo, hi]` of the tile's covered pixels (eye-space z).
+    pub depth: [f32; 2],
+    /// Each depth slice's lights, ascending indices.
+    pub slices: Vec<Vec<u32>>,
+}
+
+impl TileLists {
+    /// The lights of the slice that holds eye-space depth `z`, computed as
+    /// the shaders compute it (`tile_depth_t`, `tile_depth_slice` in
+    /// `glsl/include/lighting.glsl`; float32, as lavapipe rounds).
+    pub fn at_depth(&self, z: f32) -> &[u32] {
+        &self.slices[depth_slice(z, self.depth, self.slices.len() as u32) as usize]
+    }
+
+    /// The lights of every slice, ascending and without repeats.
+    pub fn union(&self) -> Vec<u32> {
+        let mut all: Vec<u32> = self.slices.concat();
+        all.sort_unstable();
+        all.dedup();
+        all
+    }
+}
+
+/// The slice of eye-space depth `z` among `slices` in a tile of depth range
+/// `[lo, hi]`, as `glsl/include/lighting.glsl` computes it.
+pub fn depth_slice(z: f32, [lo, hi]: [f32; 2], slices: u32) -> u32 {
+    let range = hi - lo;
+    let t = if range > 1e-3 * lo.abs().max(hi.abs()) {
+        ((z - lo) / range).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((t * slices as f32) as u32).min(slices - 1)
+}
+
+/// The number of lights in each tile's lists (every slice's, without
+/// repeats), read back from `masks` after the frames that wrote them
+/// completed (one blocking submission).
 pub fn tile_light_counts(ctx: &Context, masks: &TileMasks) -> Result<Vec<u32>> {
-    Ok(tile_mask_words(ctx, masks)?
+    Ok(tile_light_lists(ctx, masks)?
         .iter()
-        .map(|t| t.iter().map(|w| w.count_ones()).sum())
+        .map(|t| t.union().len() as u32)
         .collect())
 }
 
-/// Each tile's list of lights (ascending indices), read back from `masks`
-/// after the frames that wrote them completed (one blocking submission).
-pub fn tile_light_lists(ctx: &Context, masks: &TileMasks) -> Result<Vec<Vec<u32>>> {
-    Ok(tile_mask_words(ctx, masks)?
-        .iter()
-        .map(|t| {
-            let mut lights = Vec::new();
-            for (w, bits) in t.iter().enumerate() {
-                let mut b = *bits;
-                while b != 0 {
-                    lights.push(w as u32 * 32 + b.trailing_zeros());
-                    b &= b - 1;
-                }
-            }
-            lights
+/// Each tile's lists of lights, read back from `masks` after the frames that
+/// wrote them completed (one blocking submission).
+pub fn tile_light_lists(ctx: &Context, masks: &TileMasks) -> Result<Vec<TileLists>> {
+    let words = tile_buffer_words(ctx, masks)?;
+    let header = TILE_HEADER_WORDS as usize;
+    let per_slice = (masks.mask_words + masks.summary_words) as usize;
+    Ok(words
+        .chunks(masks.stride as usize)
+        .take(masks.tiles as usize)
+        .map(|t| TileLists {
+            depth: [f32::from_bits(t[0]), f32::from_bits(t[1])],
+            slices: (0..masks.slices as usize)
+                .map(|sl| {
+                    let start = header + sl * per_slice;
+                    mask_lights(&t[start..start + masks.mask_words as usize])
+                })
+                .collect(),
         })
         .collect())
 }
 
-/// Each tile's mask words (bit i of the list: light i reaches the tile).
-fn tile_mask_words(ctx: &Context, masks: &TileMasks) -> Result<Vec<Vec<u32>>> {
-    let (stride, tiles) = (masks.stride, masks.tiles);
-    let mask_words = masks.mask_words as usize;
-    let bytes = tiles * stride as u64 * 4;
+/// The lights of a mask (bit i: light i), ascending.
+fn mask_lights(mask: &[u32]) -> Vec<u32> {
+    let mut lights = Vec::new();
+    for (w, bits) in mask.iter().enumerate() {
+        let mut b = *bits;
+        while b != 0 {
+            lights.push(w as u32 * 32 + b.trailing_zeros());
+            b &= b - 1;
+        }
+    }
+    lights
+}
+
+/// The tile buffer's words, as the last frame left them.
+fn tile_buffer_words(ctx: &Context, masks: &TileMasks) -> Result<Vec<u32>> {
+    let bytes = masks.tiles * masks.stride as u64 * 4;
     let readback = Buffer::new(
         ctx,
         "cull.readback",
@@ -301,14 +368,9 @@ fn tile_mask_words(ctx: &Context, masks: &TileMasks) -> Result<Vec<Vec<u32>>> {
         Ok(())
     });
     let result = copied.and_then(|_| readback.read()).map(|bytes| {
-        let words: Vec<u32> = bytes
+        bytes
             .chunks_exact(4)
             .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-            .collect();
-        words
-            .chunks(stride as usize)
-            .take(tiles as usize)
-            .map(|t| t[..mask_words].to_vec())
             .collect()
     });
     readback.destroy(ctx);

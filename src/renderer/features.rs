@@ -507,6 +507,8 @@ impl Features {
             set("MANY_SUMMARY_WORDS", format!("{summary}u"));
             let quad = self.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD;
             set("MANY_QUAD", (quad as u32).to_string());
+            let slices = super::pack::tile_slices(self.many_capacity);
+            set("MANY_SLICES", format!("{slices}u"));
         }
         if self.specialized && self.many.is_some() {
             let (any, all) = kinds_any_all(&self.light_kinds);

@@ -428,7 +428,7 @@ impl<'a> Renderer<'a> {
     }
 
     /// Tiled many-light mode: after a frame, the number of lights in each
-    /// tile's list (row-major tiles of [`crate::shader_defs::TILE_SIZE`]
+    /// tile's lists (every depth slice's, without repeats; row-major tiles of [`crate::shader_defs::TILE_SIZE`]
     /// pixels), read back from the culling pass's masks. `None` in the other modes.
     pub fn tile_light_counts(&self) -> Result<Option<Vec<u32>>> {
         match self.passes.shade.tile_masks() {
@@ -437,10 +437,10 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Tiled many-light mode: after a frame, each tile's list of lights
-    /// (ascending indices; tiles as in [`Renderer::tile_light_counts`]).
-    /// `None` in the other modes.
-    pub fn tile_light_lists(&self) -> Result<Option<Vec<Vec<u32>>>> {
+    /// Tiled many-light mode: after a frame, each tile's depth range and the
+    /// light list of each of its depth slices (ascending indices; tiles as in
+    /// [`Renderer::tile_light_counts`]). `None` in the other modes.
+    pub fn tile_light_lists(&self) -> Result<Option<Vec<cull::TileLists>>> {
         match self.passes.shade.tile_masks() {
             Some(masks) => cull::tile_light_lists(self.ctx, &masks).map(Some),
             None => Ok(None),

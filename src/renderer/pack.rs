@@ -159,6 +159,25 @@ pub fn tile_words(lights: u32) -> (u32, u32) {
     (words, words.div_ceil(32))
 }
 
+/// Tiled mode: the depth slices per tile of a pass built for `capacity`
+/// lights: the largest power of two up to `MAX_TILE_SLICES` whose masks and
+/// summary words fit in `TILE_SLICE_SHARED_WORDS` (at least 1).
+pub fn tile_slices(capacity: u32) -> u32 {
+    let (words, summary) = tile_words(capacity);
+    let mut slices = defs::MAX_TILE_SLICES;
+    while slices > 1 && slices * (words + summary) > defs::TILE_SLICE_SHARED_WORDS {
+        slices /= 2;
+    }
+    slices
+}
+
+/// Tiled mode: the words of one tile's lists in the tile buffer (the header,
+/// then each slice's mask and summary words).
+pub fn tile_stride(lights: u32, slices: u32) -> u32 {
+    let (words, summary) = tile_words(lights);
+    defs::TILE_HEADER_WORDS + slices * (words + summary)
+}
+
 /// Many-light mode: the uniform block and the light buffer contents for a
 /// pass built for at most `capacity` lights.
 pub fn many_uniforms(

@@ -163,7 +163,7 @@ impl LightingPass {
         if self.many == Some(Culling::Tiled) {
             let spirv = super::shaders::compile("cull.comp", &defines)?;
             let frames = frames as usize;
-            self.cull = Some(CullPass::new(ctx, &spirv, self.layout, frames)?);
+            self.cull = Some(CullPass::new(ctx, &spirv, self.layout, frames, self.capacity)?);
         }
         self.build_sets(ctx, frames)?;
         self.build_uniforms(ctx)?;

@@ -5,12 +5,13 @@
 //! the host from the frame's read-back G-buffer, the lights, their cut-off
 //! radii and (tiled mode) the culling pass's tile lists, by the rules of
 //! `glsl/shade.comp`: brute force tests every light at every pixel; tiled
-//! tests its tile's list; a light is evaluated where it is directional or the
+//! tests the list of its tile's depth slice; a light is evaluated where it is directional or the
 //! pixel lies within its radius. Distances are taken in float64 on the
 //! float32 values, so a pixel within rounding of a radius may count on the
 //! other side of it than on the device: the means are statistics, not the
 //! bit-exact cut-off.
 use deferlight::lighting::Light;
+use deferlight::renderer::cull::TileLists;
 use deferlight::renderer::gbuffer_data::GBufferData;
 use deferlight::shader_defs::{SHADE_GROUP_X, SHADE_GROUP_Y, TILE_SIZE};
 use rayon::prelude::*;
@@ -43,7 +44,8 @@ impl LightStats {
 }
 
 /// The counters of one frame. `tiles`: tiled mode's per-tile lists (row-major
-/// tiles of `TILE_SIZE` pixels), `None` for brute force. `radii`: each
+/// tiles of `TILE_SIZE` pixels; a pixel tests the list of the depth slice
+/// that holds it), `None` for brute force. `radii`: each
 /// light's cut-off radius (infinite: never cut off). `lanes`: the device's
 /// subgroup size; lanes are the consecutive invocations of a workgroup
 /// (`TILE_SIZE`² in tiled mode, `SHADE_GROUP_X` × `SHADE_GROUP_Y` otherwise,
@@ -52,7 +54,7 @@ pub fn light_stats(
     g: &GBufferData,
     lights: &[Light],
     radii: &[f64],
-    tiles: Option<&[Vec<u32>]>,
+    tiles: Option<&[TileLists]>,
     lanes: u32,
 ) -> LightStats {
     let (w, h) = (g.width as usize, g.height as usize);
@@ -76,9 +78,11 @@ pub fn light_stats(
         .into_par_iter()
         .map(|wg| {
             let (ox, oy) = ((wg % groups_x) * gx, (wg / groups_x) * gy);
-            let list: &[u32] = match tiles {
-                Some(t) => t.get(wg).map_or(&[], |l| l.as_slice()),
-                None => &all,
+            let list = |p: &[f32; 3]| -> &[u32] {
+                match tiles {
+                    Some(t) => t.get(wg).map_or(&[], |l| l.at_depth(p[2])),
+                    None => &all,
+                }
             };
             let pixels: Vec<Option<[f32; 3]>> = (0..gx * gy)
                 .map(|k| {
@@ -113,18 +117,25 @@ pub fn light_stats(
                     continue;
                 }
                 covered += lit;
-                tests += (lit * list.len()) as u64;
+                tests += group.iter().flatten().map(|p| list(p).len() as u64).sum::<u64>();
                 for &l in &near {
                     in_range += group.iter().flatten().filter(|p| reaches(l, **p)).count() as u64;
                 }
-                // What the pass evaluates: the lights of its list past the
-                // cut-off test on any lane cost every lane.
-                let union = list
+                // What the pass evaluates: a light of a lane's list past
+                // that lane's cut-off test costs every lane.
+                let mut union: Vec<u32> = group
                     .iter()
-                    .filter(|&&l| is_near[l as usize])
-                    .filter(|&&l| group.iter().flatten().any(|p| reaches(l, *p)))
-                    .count();
-                lane_evals += (union * lit) as u64;
+                    .flatten()
+                    .flat_map(|p| {
+                        list(p)
+                            .iter()
+                            .copied()
+                            .filter(|&l| is_near[l as usize] && reaches(l, *p))
+                    })
+                    .collect();
+                union.sort_unstable();
+                union.dedup();
+                lane_evals += (union.len() * lit) as u64;
             }
             (covered, tests, in_range, lane_evals)
         })
@@ -207,11 +218,19 @@ mod tests {
         assert_eq!(s.efficiency(), 3.0 / (1.0 + 3.0 / 16.0));
     }
 
+    /// One tile of one depth slice with lights `lights`.
+    fn one_slice(lights: Vec<u32>) -> Vec<TileLists> {
+        vec![TileLists {
+            depth: [-1.0, -1.0],
+            slices: vec![lights],
+        }]
+    }
+
     #[test]
     fn tiled_counts_its_tile_list() {
         let (g, lights, radii) = strip();
         // One 16×16 tile, whose list holds lights 0 and 1.
-        let tiles = vec![vec![0, 1]];
+        let tiles = one_slice(vec![0, 1]);
         let s = light_stats(&g, &lights, &radii, Some(&tiles), 8);
         assert_eq!(s.tests, 2.0);
         assert_eq!(s.in_range, 1.0 + 3.0 / 16.0);
@@ -224,11 +243,37 @@ mod tests {
         );
         // A list without light 0 (as a spot cone that misses the tile would
         // leave it): in range is unchanged, tests and evaluations drop, R < 1.
-        let s = light_stats(&g, &lights, &radii, Some(&[vec![1]]), 8);
+        let s = light_stats(&g, &lights, &radii, Some(&one_slice(vec![1])), 8);
         assert_eq!(
             (s.tests, s.in_range, s.lane_evaluations),
             (1.0, 1.0 + 3.0 / 16.0, 1.0)
         );
         assert!(s.efficiency() < 1.0);
+    }
+
+    #[test]
+    fn tiled_counts_each_pixels_depth_slice() {
+        // Row 0 at z = -1, row 1 at z = -3: two slices of the tile's range;
+        // light 0 is only in the near slice's list, light 1 in both.
+        let (g, lights, mut radii) = strip();
+        radii[0] = 1.5;
+        let points: Vec<Option<SurfacePoint>> = (0..32)
+            .map(|i| {
+                let mut p = g.point(i).expect("covered");
+                p.position[2] = if i < 16 { -1.0 } else { -3.0 };
+                Some(p)
+            })
+            .collect();
+        let g = GBufferData::from_points(16, 2, &points);
+        let tiles = vec![TileLists {
+            depth: [-3.0, -1.0],
+            slices: vec![vec![1], vec![0, 1]],
+        }];
+        let s = light_stats(&g, &lights, &radii, Some(&tiles), 8);
+        assert_eq!(s.tests, (16.0 * 2.0 + 16.0 * 1.0) / 32.0);
+        // Light 0 (radius 1.5) reaches columns 0 and 1 of row 0 only (row 1
+        // is 2 farther).
+        assert_eq!(s.in_range, 1.0 + 2.0 / 32.0);
+        assert_eq!(s.lane_evaluations, (8.0 * 2.0 + 24.0 * 1.0) / 32.0);
     }
 }

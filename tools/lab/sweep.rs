@@ -84,7 +84,8 @@ pub struct SweepRow {
     /// Tiled only: largest component difference from the brute-force frame
     /// (None when brute force did not run at this count).
     pub max_abs_error_vs_brute: Option<f64>,
-    /// Tiled only: mean lights per tile list (tiles with geometry and without).
+    /// Tiled only: mean lights per tile (every depth slice's lists, without
+    /// repeats; tiles with geometry and without).
     pub tile_lights_mean: Option<f64>,
     /// Brute force: this frame exceeded the limit, so larger counts were not run.
     pub over_limit: bool,
@@ -186,7 +187,7 @@ pub fn run(
                         let e = brute_pixels.as_ref().map(|b| max_abs(b, &first.pixels));
                         let counts = tiles.as_deref().unwrap_or_default();
                         let mean = (!counts.is_empty()).then(|| {
-                            counts.iter().map(|l| l.len() as f64).sum::<f64>() / counts.len() as f64
+                            counts.iter().map(|t| t.union().len() as f64).sum::<f64>() / counts.len() as f64
                         });
                         (e, mean)
                     }

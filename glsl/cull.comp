@@ -164,14 +164,17 @@ void main() {
             }
         }
         [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) {
-            tile_words[base + sl * per_slice + w] = bits[sl];
-            if (bits[sl] != 0u) atomicOr(summary[sl * g.many.w + (w >> 5u)], 1u << (w & 31u));
+            // The host cleared the buffer: only nonzero words are written.
+            if (bits[sl] != 0u) {
+                tile_words[base + sl * per_slice + w] = bits[sl];
+                atomicOr(summary[sl * g.many.w + (w >> 5u)], 1u << (w & 31u));
+            }
         }
     }
     memoryBarrierShared();
     barrier();
     for (uint k = lid; k < MANY_SLICES * g.many.w; k += n) {
         uint sl = k / g.many.w;
-        tile_words[base + sl * per_slice + g.many.y + (k - sl * g.many.w)] = summary[k];
+        if (summary[k] != 0u) tile_words[base + sl * per_slice + g.many.y + (k - sl * g.many.w)] = summary[k];
     }
 }

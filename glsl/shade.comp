@@ -55,17 +55,23 @@ void load_tile_lists() {
     base += TILE_HEADER_WORDS;
     memoryBarrierShared();
     barrier();
-    for (uint k = lid; k < MANY_SLICES * g.many.y; k += n) {
-        uint sl = k / g.many.y;
-        uint w = k - sl * g.many.y;
-        uint bits = tile_words[base + sl * per_slice + w];
-        tile_mask[sl * MANY_MASK_WORDS + w] = bits;
-        if (bits != 0u) atomicAdd(tile_count[sl], uint(bitCount(bits)));
-    }
+    // The summary words first, then only the mask words they mark nonzero
+    // (the walk below reads no others).
     for (uint k = lid; k < MANY_SLICES * g.many.w; k += n) {
         uint sl = k / g.many.w;
         uint w = k - sl * g.many.w;
         tile_summary[sl * MANY_SUMMARY_WORDS + w] = tile_words[base + sl * per_slice + g.many.y + w];
+    }
+    memoryBarrierShared();
+    barrier();
+    for (uint k = lid; k < MANY_SLICES * g.many.y; k += n) {
+        uint sl = k / g.many.y;
+        uint w = k - sl * g.many.y;
+        if ((tile_summary[sl * MANY_SUMMARY_WORDS + (w >> 5u)] & (1u << (w & 31u))) != 0u) {
+            uint bits = tile_words[base + sl * per_slice + w];
+            tile_mask[sl * MANY_MASK_WORDS + w] = bits;
+            atomicAdd(tile_count[sl], uint(bitCount(bits)));
+        }
     }
     memoryBarrierShared();
     barrier();

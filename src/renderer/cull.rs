@@ -120,8 +120,11 @@ impl CullPass {
             ctx,
             "cull.tile_masks",
             bytes.max(4),
-            // TRANSFER_SRC: tile_light_counts reads the masks back.
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC,
+            // TRANSFER_SRC: tile_light_counts reads the masks back;
+            // TRANSFER_DST: each frame clears them first.
+            vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_SRC
+                | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
         )?;
         if let Some(old) = self.tiles.replace(tiles) {
@@ -169,13 +172,31 @@ impl CullPass {
         extent: vk::Extent2D,
     ) {
         let storage = |access| (vk::PipelineStageFlags2::COMPUTE_SHADER, access);
+        let clear = (
+            vk::PipelineStageFlags2::ALL_TRANSFER,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        );
         // The previous frame's culling pass wrote, and its lighting pass read,
-        // the masks this pass overwrites.
+        // the masks this frame clears: the culling pass writes only the
+        // nonzero words.
         memory_barrier(
             ctx,
             cmd,
             storage(vk::AccessFlags2::SHADER_STORAGE_WRITE),
-            storage(vk::AccessFlags2::SHADER_STORAGE_WRITE),
+            clear,
+        );
+        if let Some(tiles) = &self.tiles {
+            // SAFETY: `cmd` is recording outside a render pass.
+            unsafe {
+                ctx.device
+                    .cmd_fill_buffer(cmd, tiles.raw, 0, vk::WHOLE_SIZE, 0)
+            };
+        }
+        memory_barrier(
+            ctx,
+            cmd,
+            clear,
+            storage(vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::SHADER_STORAGE_READ),
         );
         let group = (TILE_SIZE, TILE_SIZE);
         // SAFETY: as this function's contract says.

@@ -96,6 +96,12 @@ pub struct RenderArgs {
     /// and the efficiency R = tested ÷ in range
     #[arg(long)]
     pub stats: bool,
+    /// Many-light mode: also write the light-complexity heatmap as PNG: the
+    /// lights each pixel tests and the lights within their cut-off radius of
+    /// it, side by side on one logarithmic colour scale with a legend (the
+    /// per-pixel view of --stats)
+    #[arg(long, value_name = "PNG")]
+    pub heatmap: Option<std::path::PathBuf>,
 }
 
 /// The scene's variant with the command line's overrides (clap has checked
@@ -298,13 +304,15 @@ fn render_frames(
     if (args.dump_gbuffer || args.check) && !exact {
         bail!("--dump-gbuffer and --check read the G-buffer back, which needs the float32 encodings (not {})", variant.name());
     }
-    if args.stats && scene.many_lights.is_none() {
-        bail!("--stats counts the lights of many-light mode; {name} has no \"many_lights\"");
+    let counting = args.stats || args.heatmap.is_some();
+    let flag = if args.stats { "--stats" } else { "--heatmap" };
+    if counting && scene.many_lights.is_none() {
+        bail!("{flag} counts the lights of many-light mode; {name} has no \"many_lights\"");
     }
-    if args.stats && !exact {
-        bail!("--stats reads the G-buffer's positions back, which needs the float32 encodings (not {})", variant.name());
+    if counting && !exact {
+        bail!("{flag} reads the G-buffer's positions back, which needs the float32 encodings (not {})", variant.name());
     }
-    let want_gbuffer = args.dump_gbuffer || args.check || args.stats;
+    let want_gbuffer = args.dump_gbuffer || args.check || counting;
     let mut timings = Vec::new();
     for _ in 1..args.frames {
         timings.push(renderer.render_timed()?);
@@ -330,17 +338,34 @@ fn render_frames(
         output::OutputFormat::Exr => "encode (EXR)",
     };
     phases.time(encode, || write_image(&args.output, &frame, scene, labels))?;
-    if let (true, Some(m), Some(g)) = (args.stats, scene.many_lights, &frame.gbuffer) {
+    if let (true, Some(m), Some(g)) = (counting, scene.many_lights, &frame.gbuffer) {
         let lights = &renderer.lighting().lights;
         let radii = deferlight::lighting::cutoff::radii(lights, m.epsilon);
         let tiles = renderer.tile_light_lists()?;
-        let s = deferlight_lab::light_stats::light_stats(
+        let (s, pixels) = deferlight_lab::light_stats::light_stats_per_pixel(
             g,
             lights,
             &radii,
             tiles.as_deref(),
             ctx.subgroup_size(),
         );
+        if let Some(p) = &args.heatmap {
+            let title = format!(
+                "{name}: {} lights, {:?}, R = {:.2}",
+                lights.len(),
+                m.culling,
+                s.efficiency()
+            );
+            let text = deferlight_lab::heatmap::write(p, &pixels, lights.len(), &title)?;
+            if !text {
+                eprintln!(
+                    "warning: {} has no text (the font {} is missing; Debian: fonts-dejavu-core)",
+                    p.display(),
+                    deferlight_lab::report::plot::FONT_PATH
+                );
+            }
+            println!("wrote {}", p.display());
+        }
         println!(
             "stats ({:?}, {} covered pixels): light_tests_per_pixel_mean {:.2}, \
              lights_in_range_per_pixel_mean {:.2}, lane_evaluations_per_pixel_mean {:.2} \

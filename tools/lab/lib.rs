@@ -16,6 +16,7 @@
 
 pub mod bench;
 pub mod csv_out;
+pub mod heatmap;
 pub mod labels;
 pub mod light_stats;
 /// Error against run time of every G-buffer and shader-math variant (`deferlight report`).

@@ -57,6 +57,28 @@ pub fn light_stats(
     tiles: Option<&[TileLists]>,
     lanes: u32,
 ) -> LightStats {
+    light_stats_per_pixel(g, lights, radii, tiles, lanes).0
+}
+
+/// Each pixel's counters (row-major; `None`: background), for the heatmap.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PixelCounts {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Per pixel: [lights tested, lights in range].
+    pub counts: Vec<Option<[u32; 2]>>,
+}
+
+/// [`light_stats`] and each pixel's counters.
+pub fn light_stats_per_pixel(
+    g: &GBufferData,
+    lights: &[Light],
+    radii: &[f64],
+    tiles: Option<&[TileLists]>,
+    lanes: u32,
+) -> (LightStats, PixelCounts) {
     let (w, h) = (g.width as usize, g.height as usize);
     let (gx, gy) = match tiles {
         Some(_) => (TILE_SIZE as usize, TILE_SIZE as usize),
@@ -74,7 +96,7 @@ pub fn light_stats(
     // One workgroup at a time: its pixels in invocation order, in groups of
     // `lanes`.
     let workgroups = groups_x * h.div_ceil(gy);
-    let sums = (0..workgroups)
+    let sums_by_group = (0..workgroups)
         .into_par_iter()
         .map(|wg| {
             let (ox, oy) = ((wg % groups_x) * gx, (wg / groups_x) * gy);
@@ -110,17 +132,22 @@ pub fn light_stats(
             for &l in &near {
                 is_near[l as usize] = true;
             }
-            let (mut covered, mut tests, mut in_range, mut lane_evals) = (0usize, 0u64, 0u64, 0u64);
+            let (mut covered, mut lane_evals) = (0usize, 0u64);
+            let mut counts: Vec<(usize, [u32; 2])> = Vec::new();
+            for (k, p) in pixels.iter().enumerate() {
+                let (x, y) = (ox + k % gx, oy + k / gx);
+                if let Some(p) = p {
+                    let tested = list(p).len() as u32;
+                    let near_p = near.iter().filter(|&&l| reaches(l, *p)).count() as u32;
+                    counts.push((y * w + x, [tested, near_p]));
+                }
+            }
             for group in pixels.chunks(lanes) {
                 let lit = group.iter().filter(|p| p.is_some()).count();
                 if lit == 0 {
                     continue;
                 }
                 covered += lit;
-                tests += group.iter().flatten().map(|p| list(p).len() as u64).sum::<u64>();
-                for &l in &near {
-                    in_range += group.iter().flatten().filter(|p| reaches(l, **p)).count() as u64;
-                }
                 // What the pass evaluates: a light of a lane's list past
                 // that lane's cut-off test costs every lane.
                 let mut union: Vec<u32> = group
@@ -137,12 +164,23 @@ pub fn light_stats(
                 union.dedup();
                 lane_evals += (union.len() * lit) as u64;
             }
-            (covered, tests, in_range, lane_evals)
+            let tests = counts.iter().map(|c| c.1[0] as u64).sum::<u64>();
+            let in_range = counts.iter().map(|c| c.1[1] as u64).sum::<u64>();
+            (covered, tests, in_range, lane_evals, counts)
         })
-        .reduce(
-            || (0, 0, 0, 0),
-            |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2, a.3 + b.3),
-        );
+        .collect::<Vec<_>>();
+    let mut pixels = PixelCounts {
+        width: g.width,
+        height: g.height,
+        counts: vec![None; w * h],
+    };
+    let mut sums = (0usize, 0u64, 0u64, 0u64);
+    for (covered, tests, in_range, lane_evals, counts) in sums_by_group {
+        sums = (sums.0 + covered, sums.1 + tests, sums.2 + in_range, sums.3 + lane_evals);
+        for (i, c) in counts {
+            pixels.counts[i] = Some(c);
+        }
+    }
     let per = |v: u64| {
         if sums.0 == 0 {
             0.0
@@ -150,13 +188,14 @@ pub fn light_stats(
             v as f64 / sums.0 as f64
         }
     };
-    LightStats {
+    let stats = LightStats {
         covered: sums.0,
         tests: per(sums.1),
         in_range: per(sums.2),
         lane_evaluations: per(sums.3),
         lanes: lanes as u32,
-    }
+    };
+    (stats, pixels)
 }
 
 /// Whether `light` reaches a point of the box [`lo`, `hi`] within `radius`:
@@ -275,5 +314,14 @@ mod tests {
         // is 2 farther).
         assert_eq!(s.in_range, 1.0 + 2.0 / 32.0);
         assert_eq!(s.lane_evaluations, (8.0 * 2.0 + 24.0 * 1.0) / 32.0);
+        // Per pixel: row 0 tests 2, row 1 tests 1; light 0 in range at
+        // (0, 0) and (1, 0).
+        let (_, px) = light_stats_per_pixel(&g, &lights, &radii, Some(&tiles), 8);
+        assert_eq!(px.counts[0], Some([2, 2]));
+        assert_eq!(px.counts[1], Some([2, 2]));
+        assert_eq!(px.counts[2], Some([2, 1]));
+        assert_eq!(px.counts[16], Some([1, 1]));
+        let tested: u32 = px.counts.iter().flatten().map(|c| c[0]).sum();
+        assert_eq!(tested as f64 / 32.0, s.tests);
     }
 }

@@ -1,9 +1,10 @@
 //! Many-light scenes: the demo `many_lights.json` (a floor and a grid of
-//! spheres under 4096 colored point lights, with `many_lights.gltf`), the
+//! spheres under 4096 colored point lights hovering just above the floor, so
+//! that each lights a visible pool, with `many_lights.gltf`), the
 //! light-count benchmark scene `bench/many_lights.json` (the same stage under
-//! 65536 lights from the same random stream, so its first 4096 lights are the
-//! demo's) and the small test scene `tests/many_lights.json` (points, spots,
-//! Warn lights and a directional light together).
+//! 65536 lights spread over a deeper layer, 0.15 to 0.9 above the floor) and
+//! the small test scene `tests/many_lights.json` (points, spots, Warn lights
+//! and a directional light together).
 
 use crate::gltf::Material;
 use crate::mesh::{plane, uv_sphere};
@@ -68,11 +69,24 @@ fn random(count: u32, seed: u32, min: [f64; 3], max: [f64; 3]) -> GeneratorDoc {
     }
 }
 
+/// The benchmark's lights.
 fn generator(count: u32) -> GeneratorDoc {
     GeneratorDoc {
         intensity: Some(1.0),
         range: Some(1.5),
         ..random(count, 2026, [-HALF, 0.15, -HALF], [HALF, 0.9, HALF])
+    }
+}
+
+/// The demo's lights: 0.05 to 0.3 above the floor, with a cut-off radius of
+/// 2.5 at twice the intensity. A quadratic fall-off that reaches ε at the
+/// radius leaves a light brighter than 0.1 only within about 0.14 of the
+/// radius, so lights close to the surface are what makes pools visible.
+fn demo_generator(count: u32) -> GeneratorDoc {
+    GeneratorDoc {
+        intensity: Some(2.0),
+        range: Some(2.5),
+        ..random(count, 2026, [-HALF, 0.05, -HALF], [HALF, 0.3, HALF])
     }
 }
 
@@ -168,7 +182,9 @@ fn test_scene() -> SceneFile {
 /// Writes the glTF and the three scenes under `out` (`out/tests`, `out/bench` exist).
 pub fn write(out: &Path) -> Result<()> {
     stage().write(out, "many_lights")?;
-    many_scene(4096, [1280, 720]).write(&out.join("many_lights.json"))?;
+    let mut demo = many_scene(4096, [1280, 720]);
+    demo.many_lights = Some(tiled(demo_generator(4096)));
+    demo.write(&out.join("many_lights.json"))?;
     let mut bench = many_scene(65536, [640, 360]);
     bench.gltf = "../many_lights.gltf".into();
     bench.write(&out.join("bench/many_lights.json"))?;

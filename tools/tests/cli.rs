@@ -400,6 +400,61 @@ fn render_stats_counts_the_lights_per_pixel() {
 }
 
 #[test]
+fn render_heatmap_draws_tests_and_lights_in_range_per_pixel() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = out_dir("cli-heatmap");
+    let out = dir.join("frame.png");
+    let heat = dir.join("heat.png");
+    let render = |culling: &str| {
+        let o = deferlight(
+            &[
+                "render",
+                "assets/tests/many_lights.json",
+                "-o",
+                out.to_str().unwrap(),
+                "--validation",
+                "--culling",
+                culling,
+                "--heatmap",
+                heat.to_str().unwrap(),
+            ],
+            &[],
+        );
+        assert!(o.status.success(), "render failed:\n{}", text(&o));
+        image::open(&heat).expect("the heatmap PNG").to_rgb8()
+    };
+    // The test scene is 96x64: two panels, 12-pixel gaps, a 34-pixel header
+    // and a 96-pixel legend.
+    let (w, h, ox, oy) = (96u32, 64u32, 12u32, 34u32);
+    let panel = |img: &image::RgbImage, p: u32| -> Vec<[u8; 3]> {
+        let x0 = ox + p * (w + ox);
+        (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| img.get_pixel(x0 + x, oy + y).0)
+            .collect()
+    };
+    let brute = render("brute");
+    assert_eq!(brute.dimensions(), (2 * w + 3 * ox, oy + h + 96));
+    let grey = [40u8, 40, 40];
+    // Brute force tests every light at every covered pixel: one colour on
+    // the left; the lights in range vary from pixel to pixel on the right.
+    let left: Vec<[u8; 3]> = panel(&brute, 0).into_iter().filter(|c| *c != grey).collect();
+    assert!(!left.is_empty());
+    assert!(left.iter().all(|c| *c == left[0]), "brute force left panel varies");
+    let right = panel(&brute, 1);
+    let lit: Vec<[u8; 3]> = right.iter().copied().filter(|c| *c != grey).collect();
+    assert!(lit.iter().any(|c| *c != lit[0]), "brute force right panel is uniform");
+    // Tiled: the left panel varies by tile and slice; the right panel (the
+    // physical floor) is the same as brute force's.
+    let tiled = render("tiled");
+    assert!(panel(&tiled, 1) == right, "lights in range depend on the culling");
+    let tl: Vec<[u8; 3]> = panel(&tiled, 0).into_iter().filter(|c| *c != grey).collect();
+    assert!(tl.iter().any(|c| *c != tl[0]), "tiled left panel is uniform");
+}
+
+#[test]
 fn light_count_sweep_writes_csv_and_plot() {
     if !have_gpu() {
         return;

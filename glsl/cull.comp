@@ -11,6 +11,13 @@
 // (bit w set when mask word w is nonzero). Every test is conservative: a light
 // it drops contributes exactly 0 to every pixel of the slice, so the tiled
 // image equals the brute-force one.
+//
+// Two levels: compiled with CULL_SUPER 1, one workgroup per super-tile of
+// SUPER_TILE x SUPER_TILE tiles bounds its covered pixels by one box and
+// tests every light against it, writing the super-tile's mask (g.many.y
+// words, after the tiles' lists); the tile pass (CULL_SUPER 0) then tests only
+// the lights of its super-tile's mask. The tile tests cost the super-tile's
+// lights instead of all of them.
 #extension GL_EXT_control_flow_attributes : enable
 #ifndef MANY_LIGHTS
 #define MANY_LIGHTS MANY_LIGHTS_TILED
@@ -22,7 +29,11 @@ layout(local_size_x = TILE_SIZE, local_size_y = TILE_SIZE) in;
 #include "include/gbuffer_read.glsl"
 #include "include/lighting.glsl"
 
-layout(set = 0, binding = BINDING_SHADE_TILES, std430) writeonly buffer TileMasks {
+#ifndef CULL_SUPER
+#define CULL_SUPER 0
+#endif
+
+layout(set = 0, binding = BINDING_SHADE_TILES, std430) buffer TileMasks {
     uint tile_words[];
 };
 
@@ -76,11 +87,13 @@ bool light_reaches(uint i, vec3 lo, vec3 hi) {
     return true;
 }
 
-// Extends box `b` (0: the tile's, 1 + s: slice s's) by P.
-void extend_box(uint b, vec3 P) {
-    [[unroll]] for (uint k = 0u; k < CULL_BOX_WORDS; ++k) {
-        atomicMin(box_min[b * CULL_BOX_WORDS + k], order_key(P[k]));
-        atomicMax(box_max[b * CULL_BOX_WORDS + k], order_key(P[k]));
+// Extends box `b` (0: the tile's, 1 + s: slice s's) by P where `on`.
+void extend_box(uint b, vec3 P, bool on) {
+    if (on) {
+        [[unroll]] for (uint k = 0u; k < CULL_BOX_WORDS; ++k) {
+            atomicMin(box_min[b * CULL_BOX_WORDS + k], order_key(P[k]));
+            atomicMax(box_max[b * CULL_BOX_WORDS + k], order_key(P[k]));
+        }
     }
 }
 
@@ -94,6 +107,60 @@ vec3 box_corner_max(uint b) {
     return vec3(from_order_key(box_max[o]), from_order_key(box_max[o + 1u]), from_order_key(box_max[o + 2u]));
 }
 
+// Where the super-tiles' masks start: after every tile's lists.
+uint super_masks_base() {
+    uint tiles = g.many.z * ((uint(g.fog_mode.w) + TILE_SIZE - 1u) / TILE_SIZE);
+    return tiles * (TILE_HEADER_WORDS + MANY_SLICES * (g.many.y + g.many.w));
+}
+
+#if CULL_SUPER
+void main() {
+    // One invocation per tile-sized block's worth of pixels: each covers
+    // SUPER_TILE x SUPER_TILE pixels of the super-tile, strided.
+    const uint n = TILE_SIZE * TILE_SIZE;
+    uint lid = gl_LocalInvocationIndex;
+    if (lid < CULL_BOX_WORDS) {
+        box_min[lid] = 0xFFFFFFFFu;
+        box_max[lid] = 0u;
+    }
+    memoryBarrierShared();
+    barrier();
+    ivec2 size = ivec2(g.fog_mode.zw);
+    ivec2 origin = ivec2(gl_WorkGroupID.xy) * int(TILE_SIZE * SUPER_TILE);
+    vec3 lo = vec3(uintBitsToFloat(0x7F800000u));
+    vec3 hi = -lo;
+    bool any = false;
+    for (uint k = 0u; k < SUPER_TILE * SUPER_TILE; ++k) {
+        ivec2 px = origin + ivec2(gl_LocalInvocationID.xy) + ivec2(k % SUPER_TILE, k / SUPER_TILE) * int(TILE_SIZE);
+        if (px.x < size.x && px.y < size.y && (pixel_code(px) & 3u) != FACING_BACKGROUND) {
+            vec3 P = surface_position(px);
+            lo = min(lo, P);
+            hi = max(hi, P);
+            any = true;
+        }
+    }
+    // The box of this invocation's points, then of the workgroup's (lo and
+    // hi are pixels' coordinates, so extending by both corners is exact).
+    extend_box(0u, lo, any);
+    extend_box(0u, hi, any);
+    memoryBarrierShared();
+    barrier();
+    bool empty = box_min[0] > box_max[0];
+    lo = box_corner_min(0u);
+    hi = box_corner_max(0u);
+    uint base = super_masks_base() + (gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * g.many.y;
+    uint count = g.many.x;
+    for (uint w = lid; w < g.many.y && !empty; w += n) {
+        uint bits = 0u;
+        uint first = w * 32u;
+        uint last = min(first + 32u, count);
+        for (uint i = first; i < last; ++i) {
+            if (light_reaches(i, lo, hi)) bits |= 1u << (i - first);
+        }
+        if (bits != 0u) tile_words[base + w] = bits;
+    }
+}
+#else
 void main() {
     const uint n = TILE_SIZE * TILE_SIZE;
     const uint corners = CULL_BOX_WORDS * (MANY_SLICES + 1u);
@@ -109,21 +176,19 @@ void main() {
     bool covered = px.x < int(g.fog_mode.z) && px.y < int(g.fog_mode.w) && (pixel_code(px) & 3u) != FACING_BACKGROUND;
     // Lanes past the edge read the last row or column (and add nothing).
     vec3 P = surface_position(min(px, ivec2(g.fog_mode.zw) - 1));
-    if (covered) extend_box(0u, P);
+    extend_box(0u, P, covered);
     memoryBarrierShared();
     barrier();
     bool empty = box_min[0] > box_max[0];
     vec3 lo = box_corner_min(0u);
     vec3 hi = box_corner_max(0u);
-    if (covered) {
-        // A pixel within TILE_SLICE_MARGIN of a slice boundary goes into both
-        // slices: shade.comp, which computes its slice again, finds it in a
-        // box either way, whatever the rounding of its position there.
-        float t = tile_depth_t(P.z, lo.z, hi.z);
-        uint first = tile_depth_slice(max(t - TILE_SLICE_MARGIN, 0.0));
-        uint last = tile_depth_slice(min(t + TILE_SLICE_MARGIN, 1.0));
-        for (uint sl = first; sl <= last; ++sl) extend_box(1u + sl, P);
-    }
+    // A pixel within TILE_SLICE_MARGIN of a slice boundary goes into both
+    // slices: shade.comp, which computes its slice again, finds it in a box
+    // either way, whatever the rounding of its position there.
+    float t = tile_depth_t(P.z, lo.z, hi.z);
+    uint first = tile_depth_slice(max(t - TILE_SLICE_MARGIN, 0.0));
+    uint last = tile_depth_slice(min(t + TILE_SLICE_MARGIN, 1.0));
+    for (uint sl = first; sl <= last; ++sl) extend_box(1u + sl, P, covered);
     memoryBarrierShared();
     barrier();
     uint tile = gl_WorkGroupID.y * g.many.z + gl_WorkGroupID.x;
@@ -141,17 +206,19 @@ void main() {
         slo[sl] = box_corner_min(1u + sl);
         shi[sl] = box_corner_max(1u + sl);
     }
-    uint count = g.many.x;
+    // This tile's super-tile's mask: the candidates.
+    uvec2 super_tile = gl_WorkGroupID.xy / SUPER_TILE;
+    uint supers_x = (g.many.z + SUPER_TILE - 1u) / SUPER_TILE;
+    uint super_base = super_masks_base() + (super_tile.y * supers_x + super_tile.x) * g.many.y;
     for (uint w = lid; w < g.many.y; w += n) {
         // The lights of this word that reach the tile's box, then of those,
         // the ones that reach each slice's box.
         uint in_tile = 0u;
-        if (!empty) {
-            uint first = w * 32u;
-            uint last = min(first + 32u, count);
-            for (uint i = first; i < last; ++i) {
-                if (light_reaches(i, lo, hi)) in_tile |= 1u << (i - first);
-            }
+        uint candidates = empty ? 0u : tile_words[super_base + w];
+        while (candidates != 0u) {
+            uint b = uint(findLSB(candidates));
+            candidates &= candidates - 1u;
+            if (light_reaches(w * 32u + b, lo, hi)) in_tile |= 1u << b;
         }
         uint bits[MANY_SLICES];
         [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) bits[sl] = 0u;
@@ -178,3 +245,4 @@ void main() {
         if (summary[k] != 0u) tile_words[base + sl * per_slice + g.many.y + (k - sl * g.many.w)] = summary[k];
     }
 }
+#endif

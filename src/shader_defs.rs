@@ -22,9 +22,13 @@ pub const TILE_SIZE: u32 = 16;
 /// four lights per loop iteration (llvmpipe ends a shader's loops after 65535
 /// iterations in all); compiled in only for passes built for more lights.
 pub const TILE_QUAD_THRESHOLD: u32 = 1 << 15;
+/// Tiled many-light mode: super-tile side, in tiles (the culling pass's
+/// first level tests every light against each super-tile's box, the tiles
+/// only the lights of their super-tile).
+pub const SUPER_TILE: u32 = 4;
 /// Tiled many-light mode: the most depth slices per tile (each with its own
 /// light mask); a power of two.
-pub const MAX_TILE_SLICES: u32 = 8;
+pub const MAX_TILE_SLICES: u32 = 4;
 /// Tiled many-light mode: the shared-memory words the lighting pass may give
 /// the slices' masks and summary words (14 KiB: with the rest, inside the
 /// 16 KiB every Vulkan device has); passes built for more lights get fewer
@@ -142,6 +146,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("MAX_GL_LIGHTS", MAX_GL_LIGHTS),
     ("MAX_MANY_LIGHTS", MAX_MANY_LIGHTS),
     ("TILE_SIZE", TILE_SIZE),
+    ("SUPER_TILE", SUPER_TILE),
     ("TILE_QUAD_THRESHOLD", TILE_QUAD_THRESHOLD),
     ("BINDING_SHADE_LIGHTS", BINDING_SHADE_LIGHTS),
     ("BINDING_SHADE_TILES", BINDING_SHADE_TILES),

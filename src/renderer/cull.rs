@@ -11,7 +11,9 @@ use gpu_allocator::MemoryLocation;
 
 use super::pack::{tile_slices, tile_stride, tile_words};
 use crate::error::{Error, Result};
-use crate::shader_defs::{BINDING_SHADE_TILES, CULL_BOX_WORDS, TILE_HEADER_WORDS, TILE_SIZE};
+use crate::shader_defs::{
+    BINDING_SHADE_TILES, CULL_BOX_WORDS, SUPER_TILE, TILE_HEADER_WORDS, TILE_SIZE,
+};
 use crate::vk::pipeline::compute_pipeline;
 use crate::vk::sync::{copies_to_host, memory_barrier};
 use crate::vk::{descriptors, Buffer, Context, RetireQueue};
@@ -35,7 +37,10 @@ pub struct TileMasks<'a> {
 
 /// The culling pass and its tile masks.
 pub struct CullPass {
+    /// The tile level (`cull.comp` with `CULL_SUPER` 0).
     pipeline: vk::Pipeline,
+    /// The super-tile level (`CULL_SUPER` 1).
+    super_pipeline: vk::Pipeline,
     tiles: Option<Buffer>,
     /// Per frame slot: its set still points at an older tile buffer (set
     /// again at the slot's next [`CullPass::flush`]).
@@ -67,18 +72,29 @@ pub fn check_shared_memory(ctx: &Context, capacity: u32) -> Result<()> {
 }
 
 impl CullPass {
-    /// Creates the culling pipeline from SPIR-V `spirv` on the lighting
-    /// pass's `layout`, for `frames` frame slots and passes built for
-    /// `capacity` lights.
+    /// Creates the culling pipelines from SPIR-V `spirv` (the tile level)
+    /// and `super_spirv` (the super-tile level) on the lighting pass's
+    /// `layout`, for `frames` frame slots and passes built for `capacity`
+    /// lights.
     pub fn new(
         ctx: &Context,
-        spirv: &[u32],
+        [spirv, super_spirv]: [&[u32]; 2],
         layout: vk::PipelineLayout,
         frames: usize,
         capacity: u32,
     ) -> Result<Self> {
+        let super_pipeline = compute_pipeline(ctx, "cull.comp (super-tiles)", super_spirv, layout)?;
+        let pipeline = match compute_pipeline(ctx, "cull.comp", spirv, layout) {
+            Ok(p) => p,
+            Err(e) => {
+                // SAFETY: nothing was submitted with it.
+                unsafe { ctx.device.destroy_pipeline(super_pipeline, None) };
+                return Err(e);
+            }
+        };
         Ok(CullPass {
-            pipeline: compute_pipeline(ctx, "cull.comp", spirv, layout)?,
+            pipeline,
+            super_pipeline,
             tiles: None,
             stale: vec![false; frames],
             slices: tile_slices(capacity),
@@ -98,7 +114,8 @@ impl CullPass {
         retire: &mut RetireQueue,
         recorded: u64,
     ) -> Result<()> {
-        let bytes = tile_count(extent) * tile_stride(lights, self.slices) as u64 * 4;
+        let supers = super_count(extent) * tile_words(lights).0 as u64;
+        let bytes = (tile_count(extent) * tile_stride(lights, self.slices) as u64 + supers) * 4;
         if self.tiles.as_ref().is_some_and(|t| t.size >= bytes) {
             self.lights = lights;
             self.extent = extent;
@@ -198,6 +215,26 @@ impl CullPass {
             clear,
             storage(vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::SHADER_STORAGE_READ),
         );
+        let side = TILE_SIZE * SUPER_TILE;
+        // SAFETY: as this function's contract says.
+        unsafe {
+            dispatch(
+                ctx,
+                cmd,
+                self.super_pipeline,
+                layout,
+                set,
+                extent,
+                (side, side),
+            )
+        };
+        // The tile level reads the super-tiles' masks.
+        memory_barrier(
+            ctx,
+            cmd,
+            storage(vk::AccessFlags2::SHADER_STORAGE_WRITE),
+            storage(vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::SHADER_STORAGE_WRITE),
+        );
         let group = (TILE_SIZE, TILE_SIZE);
         // SAFETY: as this function's contract says.
         unsafe { dispatch(ctx, cmd, self.pipeline, layout, set, extent, group) };
@@ -229,11 +266,19 @@ impl CullPass {
     /// No pending submission uses them.
     pub unsafe fn destroy(self, ctx: &Context) {
         // SAFETY: as this function's contract says.
-        unsafe { ctx.device.destroy_pipeline(self.pipeline, None) };
+        unsafe {
+            ctx.device.destroy_pipeline(self.pipeline, None);
+            ctx.device.destroy_pipeline(self.super_pipeline, None);
+        }
         if let Some(t) = self.tiles {
             t.destroy(ctx);
         }
     }
+}
+
+fn super_count(extent: vk::Extent2D) -> u64 {
+    let side = TILE_SIZE * SUPER_TILE;
+    extent.width.div_ceil(side) as u64 * extent.height.div_ceil(side) as u64
 }
 
 fn tile_count(extent: vk::Extent2D) -> u64 {

@@ -162,8 +162,18 @@ impl LightingPass {
         self.pipeline = compute_pipeline(ctx, "shade.comp", &spirv, self.layout)?;
         if self.many == Some(Culling::Tiled) {
             let spirv = super::shaders::compile("cull.comp", &defines)?;
+            let mut super_defines = defines.clone();
+            super_defines.push(("CULL_SUPER".into(), "1".into()));
+            let super_spirv = super::shaders::compile("cull.comp", &super_defines)?;
             let frames = frames as usize;
-            self.cull = Some(CullPass::new(ctx, &spirv, self.layout, frames, self.capacity)?);
+            let spirv = [spirv.as_slice(), super_spirv.as_slice()];
+            self.cull = Some(CullPass::new(
+                ctx,
+                spirv,
+                self.layout,
+                frames,
+                self.capacity,
+            )?);
         }
         self.build_sets(ctx, frames)?;
         self.build_uniforms(ctx)?;

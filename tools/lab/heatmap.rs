@@ -57,7 +57,15 @@ pub fn write(path: &Path, counts: &PixelCounts, lights: usize, title: &str) -> R
     let legend = 96u32;
     let size = (2 * w + 3 * gap, header + h + legend);
     crate::report::plot::write_png(path, size, |buf| {
-        draw(buf, size, counts, scale_top(lights), title, text, (gap, header))
+        draw(
+            buf,
+            size,
+            counts,
+            scale_top(lights),
+            title,
+            text,
+            (gap, header),
+        )
     })?;
     Ok(text)
 }
@@ -104,7 +112,10 @@ fn draw(
     for x in bar_x0..=bar_x1 {
         let t = (x - bar_x0) as f64 / span as f64;
         let v = (2f64.powf(t * (1.0 + top as f64).log2()) - 1.0).round() as u32;
-        root.draw(&PathElement::new([(x, bar_y), (x, bar_y + 16)], color(v, top)))?;
+        root.draw(&PathElement::new(
+            [(x, bar_y), (x, bar_y + 16)],
+            color(v, top),
+        ))?;
     }
     let mut ticks = vec![0u32];
     let mut v = 1u32;

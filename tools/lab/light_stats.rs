@@ -176,7 +176,12 @@ pub fn light_stats_per_pixel(
     };
     let mut sums = (0usize, 0u64, 0u64, 0u64);
     for (covered, tests, in_range, lane_evals, counts) in sums_by_group {
-        sums = (sums.0 + covered, sums.1 + tests, sums.2 + in_range, sums.3 + lane_evals);
+        sums = (
+            sums.0 + covered,
+            sums.1 + tests,
+            sums.2 + in_range,
+            sums.3 + lane_evals,
+        );
         for (i, c) in counts {
             pixels.counts[i] = Some(c);
         }

@@ -187,7 +187,8 @@ pub fn run(
                         let e = brute_pixels.as_ref().map(|b| max_abs(b, &first.pixels));
                         let counts = tiles.as_deref().unwrap_or_default();
                         let mean = (!counts.is_empty()).then(|| {
-                            counts.iter().map(|t| t.union().len() as f64).sum::<f64>() / counts.len() as f64
+                            counts.iter().map(|t| t.union().len() as f64).sum::<f64>()
+                                / counts.len() as f64
                         });
                         (e, mean)
                     }

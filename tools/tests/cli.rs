@@ -440,18 +440,36 @@ fn render_heatmap_draws_tests_and_lights_in_range_per_pixel() {
     let grey = [40u8, 40, 40];
     // Brute force tests every light at every covered pixel: one colour on
     // the left; the lights in range vary from pixel to pixel on the right.
-    let left: Vec<[u8; 3]> = panel(&brute, 0).into_iter().filter(|c| *c != grey).collect();
+    let left: Vec<[u8; 3]> = panel(&brute, 0)
+        .into_iter()
+        .filter(|c| *c != grey)
+        .collect();
     assert!(!left.is_empty());
-    assert!(left.iter().all(|c| *c == left[0]), "brute force left panel varies");
+    assert!(
+        left.iter().all(|c| *c == left[0]),
+        "brute force left panel varies"
+    );
     let right = panel(&brute, 1);
     let lit: Vec<[u8; 3]> = right.iter().copied().filter(|c| *c != grey).collect();
-    assert!(lit.iter().any(|c| *c != lit[0]), "brute force right panel is uniform");
+    assert!(
+        lit.iter().any(|c| *c != lit[0]),
+        "brute force right panel is uniform"
+    );
     // Tiled: the left panel varies by tile and slice; the right panel (the
     // physical floor) is the same as brute force's.
     let tiled = render("tiled");
-    assert!(panel(&tiled, 1) == right, "lights in range depend on the culling");
-    let tl: Vec<[u8; 3]> = panel(&tiled, 0).into_iter().filter(|c| *c != grey).collect();
-    assert!(tl.iter().any(|c| *c != tl[0]), "tiled left panel is uniform");
+    assert!(
+        panel(&tiled, 1) == right,
+        "lights in range depend on the culling"
+    );
+    let tl: Vec<[u8; 3]> = panel(&tiled, 0)
+        .into_iter()
+        .filter(|c| *c != grey)
+        .collect();
+    assert!(
+        tl.iter().any(|c| *c != tl[0]),
+        "tiled left panel is uniform"
+    );
 }
 
 #[test]

@@ -5,7 +5,8 @@
 // tile_depth_slice) and bounds each slice's pixels by its own box, tests
 // every light against the tile's box and the lights that pass against each
 // slice's box (the cut-off sphere, and the spot cone), and writes per tile:
-// TILE_HEADER_WORDS words (the tile's depth range [lo, hi], float bits), then
+// TILE_HEADER_WORDS words (the tile's depth range [lo, hi], float bits, and
+// the most lights any of its slices holds), then
 // for each slice its light mask for shade.comp: g.many.y words, bit i set
 // when light i may reach a pixel of the slice, then g.many.w summary words
 // (bit w set when mask word w is nonzero). Every test is conservative: a light
@@ -41,6 +42,7 @@ layout(set = 0, binding = BINDING_SHADE_TILES, std430) buffer TileMasks {
 shared uint box_min[CULL_BOX_WORDS * (MANY_SLICES + 1u)];
 shared uint box_max[CULL_BOX_WORDS * (MANY_SLICES + 1u)];
 shared uint summary[MANY_SLICES * MANY_SUMMARY_WORDS];
+shared uint slice_count[MANY_SLICES];
 
 // A uint whose unsigned order is the float order (for atomicMin/atomicMax).
 uint order_key(float f) {
@@ -170,6 +172,7 @@ void main() {
         box_max[w] = 0u;
     }
     for (uint w = lid; w < MANY_SLICES * g.many.w; w += n) summary[w] = 0u;
+    if (lid < MANY_SLICES) slice_count[lid] = 0u;
     memoryBarrierShared();
     barrier();
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);
@@ -235,11 +238,17 @@ void main() {
             if (bits[sl] != 0u) {
                 tile_words[base + sl * per_slice + w] = bits[sl];
                 atomicOr(summary[sl * g.many.w + (w >> 5u)], 1u << (w & 31u));
+                atomicAdd(slice_count[sl], uint(bitCount(bits[sl])));
             }
         }
     }
     memoryBarrierShared();
     barrier();
+    if (lid == 0u) {
+        uint most = 0u;
+        [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) most = max(most, slice_count[sl]);
+        tile_words[base - TILE_HEADER_WORDS + 2u] = most;
+    }
     for (uint k = lid; k < MANY_SLICES * g.many.w; k += n) {
         uint sl = k / g.many.w;
         if (summary[k] != 0u) tile_words[base + sl * per_slice + g.many.y + (k - sl * g.many.w)] = summary[k];

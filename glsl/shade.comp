@@ -40,7 +40,6 @@ layout(set = 0, binding = BINDING_SHADE_TILES, std430) readonly buffer TileMasks
 };
 shared uint tile_mask[MANY_SLICES * MANY_MASK_WORDS];
 shared uint tile_summary[MANY_SLICES * MANY_SUMMARY_WORDS];
-shared uint tile_count[MANY_SLICES];  // lights in each slice's list
 shared float tile_depth[2];
 
 // Every invocation of the workgroup calls this (it has a barrier).
@@ -50,7 +49,6 @@ void load_tile_lists() {
     uint base = tile * (TILE_HEADER_WORDS + MANY_SLICES * per_slice);
     const uint n = TILE_SIZE * TILE_SIZE;
     uint lid = gl_LocalInvocationIndex;
-    if (lid < MANY_SLICES) tile_count[lid] = 0u;
     if (lid < 2u) tile_depth[lid] = uintBitsToFloat(tile_words[base + lid]);
     base += TILE_HEADER_WORDS;
     memoryBarrierShared();
@@ -68,18 +66,16 @@ void load_tile_lists() {
         uint sl = k / g.many.y;
         uint w = k - sl * g.many.y;
         if ((tile_summary[sl * MANY_SUMMARY_WORDS + (w >> 5u)] & (1u << (w & 31u))) != 0u) {
-            uint bits = tile_words[base + sl * per_slice + w];
-            tile_mask[sl * MANY_MASK_WORDS + w] = bits;
-            atomicAdd(tile_count[sl], uint(bitCount(bits)));
+            tile_mask[sl * MANY_MASK_WORDS + w] = tile_words[base + sl * per_slice + w];
         }
     }
     memoryBarrierShared();
     barrier();
 }
 
-// The lights of depth slice `sl` in ascending order. `quad`: four lights per
-// iteration.
-void add_tile_lights(bool quad, uint sl, Surface s, vec3 VE, inout vec3 primary, inout vec3 secondary) {
+// The lights of depth slice `sl` in ascending order (SHADE_QUAD_PASS: four
+// per loop iteration).
+void add_tile_lights(uint sl, Surface s, vec3 VE, inout vec3 primary, inout vec3 secondary) {
     uint mask = sl * MANY_MASK_WORDS;
     uint sum = sl * MANY_SUMMARY_WORDS;
     for (uint sw = 0u; sw < g.many.w; ++sw) {
@@ -88,21 +84,13 @@ void add_tile_lights(bool quad, uint sl, Surface s, vec3 VE, inout vec3 primary,
             uint w = sw * 32u + uint(findLSB(summary));
             summary &= summary - 1u;
             uint bits = tile_mask[mask + w];
-#if MANY_QUAD
-            if (!quad) {
-                while (bits != 0u) {
-                    uint i = w * 32u + uint(findLSB(bits));
-                    bits &= bits - 1u;
-                    add_light(i, s, VE, primary, secondary);
-                }
-            } else {
-                while (bits != 0u) {
-                    [[unroll]] for (uint k = 0u; k < 4u; ++k) {
-                        if (bits != 0u) {
-                            uint i = w * 32u + uint(findLSB(bits));
-                            bits &= bits - 1u;
-                            add_light(i, s, VE, primary, secondary);
-                        }
+#if SHADE_QUAD_PASS
+            while (bits != 0u) {
+                [[unroll]] for (uint k = 0u; k < 4u; ++k) {
+                    if (bits != 0u) {
+                        uint i = w * 32u + uint(findLSB(bits));
+                        bits &= bits - 1u;
+                        add_light(i, s, VE, primary, secondary);
                     }
                 }
             }
@@ -122,16 +110,19 @@ void add_tile_lights(bool quad, uint sl, Surface s, vec3 VE, inout vec3 primary,
 // the same order.
 // llvmpipe ends a shader's loops after 65535 iterations in all (see
 // light_surface): the loop costs the summary words, the nonzero mask words
-// and the lights, so a slice with more than TILE_QUAD_THRESHOLD lights takes
-// four per iteration. That variant slows every tile down on lavapipe (2.5x
-// measured, even unused), so it is compiled in only where the pass holds
-// more lights than the threshold (MANY_QUAD, set by the host).
+// and the lights, so tiles with a slice of more than TILE_QUAD_THRESHOLD
+// lights are lit by a second pipeline (SHADE_QUAD_PASS 1) that takes four
+// lights per iteration. Compiled into this one, that loop would slow every
+// tile down on lavapipe (2.4x measured, even unused); the two pipelines run
+// over the same grid, and each returns at once for the other's tiles
+// (main). Passes built for at most TILE_QUAD_THRESHOLD lights have only the
+// first (MANY_QUAD 0).
 vec4 light_surface_tiled(Surface s) {
     vec3 primary = unlit_primary(s);
     vec3 secondary = vec3(0.0);
     vec3 VE = to_viewer(s);
     uint sl = tile_depth_slice(tile_depth_t(s.P.z, tile_depth[0], tile_depth[1]));
-    add_tile_lights(tile_count[sl] > TILE_QUAD_THRESHOLD, sl, s, VE, primary, secondary);
+    add_tile_lights(sl, s, VE, primary, secondary);
     return combine_color(s, primary, secondary);
 }
 #endif
@@ -236,6 +227,13 @@ void main() {
     return;
 #endif
 #if MANY_LIGHTS == MANY_LIGHTS_TILED
+#if MANY_QUAD
+    // Each tile is lit by one of the two pipelines (see light_surface_tiled);
+    // the test is the same for the whole workgroup.
+    uint tile = gl_WorkGroupID.y * g.many.z + gl_WorkGroupID.x;
+    uint most = tile_words[tile * (TILE_HEADER_WORDS + MANY_SLICES * (g.many.y + g.many.w)) + 2u];
+    if ((most > TILE_QUAD_THRESHOLD) != (SHADE_QUAD_PASS != 0)) return;
+#endif
     load_tile_lists();
 #endif
     vec4 color[PIXELS_X];

@@ -18,9 +18,10 @@ pub const MAX_GL_LIGHTS: u32 = 8;
 pub const MAX_MANY_LIGHTS: u32 = 1 << 17;
 /// Tile side of the tiled many-light pass, in pixels (one workgroup per tile).
 pub const TILE_SIZE: u32 = 16;
-/// Tiled lighting pass: a tile with more lights than this walks its list
-/// four lights per loop iteration (llvmpipe ends a shader's loops after 65535
-/// iterations in all); compiled in only for passes built for more lights.
+/// Tiled lighting pass: a tile with a slice of more lights than this is lit
+/// by a second pipeline that walks its lists four lights per loop iteration
+/// (llvmpipe ends a shader's loops after 65535 iterations in all); built only
+/// for passes built for more lights.
 pub const TILE_QUAD_THRESHOLD: u32 = 1 << 15;
 /// Tiled many-light mode: super-tile side, in tiles (the culling pass's
 /// first level tests every light against each super-tile's box, the tiles
@@ -35,8 +36,8 @@ pub const MAX_TILE_SLICES: u32 = 4;
 /// slices (`renderer::pack::tile_slices`).
 pub const TILE_SLICE_SHARED_WORDS: u32 = 3584;
 /// Tiled many-light mode: words at the start of each tile's lists (the depth
-/// range of its pixels, float bits).
-pub const TILE_HEADER_WORDS: u32 = 2;
+/// range of its pixels, float bits; the most lights any of its slices holds).
+pub const TILE_HEADER_WORDS: u32 = 3;
 /// Number of color attachments of the exact (32-bit float) G-buffer.
 pub const GBUFFER_COLOR_ATTACHMENTS: u32 = 7;
 

@@ -95,6 +95,9 @@ struct GbufGlobals {
 #define MANY_QUAD 1
 #define MANY_SLICES 1u
 #endif
+#ifndef SHADE_QUAD_PASS
+#define SHADE_QUAD_PASS 0
+#endif
 
 #ifndef POS_FMT
 #define POS_FMT 0

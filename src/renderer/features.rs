@@ -505,6 +505,7 @@ impl Features {
             let (words, summary) = super::pack::tile_words(self.many_capacity);
             set("MANY_MASK_WORDS", format!("{words}u"));
             set("MANY_SUMMARY_WORDS", format!("{summary}u"));
+            // A second lighting pipeline for tiles with longer lists.
             let quad = self.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD;
             set("MANY_QUAD", (quad as u32).to_string());
             let slices = super::pack::tile_slices(self.many_capacity);

@@ -63,6 +63,10 @@ pub struct LightingPass {
     set_layout: vk::DescriptorSetLayout,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
+    /// Tiled mode, passes built for more than `TILE_QUAD_THRESHOLD` lights:
+    /// the pipeline that lights the tiles with a slice of more lights than
+    /// that (`SHADE_QUAD_PASS` 1; null otherwise).
+    quad_pipeline: vk::Pipeline,
     pool: vk::DescriptorPool,
     /// Per frame in flight: a descriptor set, its uniform buffer and (in
     /// many-light mode) its light buffer and view.
@@ -114,6 +118,7 @@ impl LightingPass {
             set_layout: vk::DescriptorSetLayout::null(),
             layout: vk::PipelineLayout::null(),
             pipeline: vk::Pipeline::null(),
+            quad_pipeline: vk::Pipeline::null(),
             pool: vk::DescriptorPool::null(),
             sets: Vec::new(),
             uniforms: Vec::new(),
@@ -160,6 +165,15 @@ impl LightingPass {
         let defines = features.defines();
         let spirv = super::shaders::compile("shade.comp", &defines)?;
         self.pipeline = compute_pipeline(ctx, "shade.comp", &spirv, self.layout)?;
+        if self.many == Some(Culling::Tiled)
+            && features.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD
+        {
+            let mut quad = defines.clone();
+            quad.push(("SHADE_QUAD_PASS".into(), "1".into()));
+            let spirv = super::shaders::compile("shade.comp", &quad)?;
+            self.quad_pipeline =
+                compute_pipeline(ctx, "shade.comp (long lists)", &spirv, self.layout)?;
+        }
         if self.many == Some(Culling::Tiled) {
             let spirv = super::shaders::compile("cull.comp", &defines)?;
             let mut super_defines = defines.clone();
@@ -494,6 +508,17 @@ impl LightingPass {
         let (pipeline, set) = (self.pipeline, self.sets[slot]);
         // SAFETY: as this function's contract says.
         unsafe { cull::dispatch(ctx, cmd, pipeline, self.layout, set, extent, group) };
+        if self.quad_pipeline != vk::Pipeline::null() {
+            // The tiles the first dispatch left. It writes none of their
+            // pixels; the barrier orders the two writes to the image for the
+            // validation layer's synchronization checks.
+            let storage = |access| (vk::PipelineStageFlags2::COMPUTE_SHADER, access);
+            let write = vk::AccessFlags2::SHADER_STORAGE_WRITE;
+            crate::vk::sync::memory_barrier(ctx, cmd, storage(write), storage(write));
+            let quad = self.quad_pipeline;
+            // SAFETY: as this function's contract says.
+            unsafe { cull::dispatch(ctx, cmd, quad, self.layout, set, extent, group) };
+        }
     }
 
     /// Tiled mode: the tile-mask buffer as the last [`LightingPass::update`]
@@ -516,6 +541,7 @@ impl LightingPass {
                 cull.destroy(ctx);
             }
             d.destroy_pipeline(self.pipeline, None);
+            d.destroy_pipeline(self.quad_pipeline, None);
             d.destroy_pipeline_layout(self.layout, None);
             d.destroy_descriptor_pool(self.pool, None);
             d.destroy_descriptor_set_layout(self.set_layout, None);

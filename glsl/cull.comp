@@ -112,7 +112,7 @@ vec3 box_corner_max(uint b) {
 // Where the super-tiles' masks start: after every tile's lists.
 uint super_masks_base() {
     uint tiles = g.many.z * ((uint(g.fog_mode.w) + TILE_SIZE - 1u) / TILE_SIZE);
-    return tiles * (TILE_HEADER_WORDS + MANY_SLICES * (g.many.y + g.many.w));
+    return tiles * tile_lists_stride();
 }
 
 #if CULL_SUPER
@@ -194,9 +194,8 @@ void main() {
     for (uint sl = first; sl <= last; ++sl) extend_box(1u + sl, P, covered);
     memoryBarrierShared();
     barrier();
-    uint tile = gl_WorkGroupID.y * g.many.z + gl_WorkGroupID.x;
     uint per_slice = g.many.y + g.many.w;
-    uint base = tile * (TILE_HEADER_WORDS + MANY_SLICES * per_slice);
+    uint base = tile_lists_start();
     if (lid == 0u) {
         tile_words[base] = floatBitsToUint(lo.z);
         tile_words[base + 1u] = floatBitsToUint(hi.z);

@@ -44,9 +44,8 @@ shared float tile_depth[2];
 
 // Every invocation of the workgroup calls this (it has a barrier).
 void load_tile_lists() {
-    uint tile = gl_WorkGroupID.y * g.many.z + gl_WorkGroupID.x;
     uint per_slice = g.many.y + g.many.w;
-    uint base = tile * (TILE_HEADER_WORDS + MANY_SLICES * per_slice);
+    uint base = tile_lists_start();
     const uint n = TILE_SIZE * TILE_SIZE;
     uint lid = gl_LocalInvocationIndex;
     if (lid < 2u) tile_depth[lid] = uintBitsToFloat(tile_words[base + lid]);
@@ -230,8 +229,7 @@ void main() {
 #if MANY_QUAD
     // Each tile is lit by one of the two pipelines (see light_surface_tiled);
     // the test is the same for the whole workgroup.
-    uint tile = gl_WorkGroupID.y * g.many.z + gl_WorkGroupID.x;
-    uint most = tile_words[tile * (TILE_HEADER_WORDS + MANY_SLICES * (g.many.y + g.many.w)) + 2u];
+    uint most = tile_words[tile_lists_start() + 2u];
     if ((most > TILE_QUAD_THRESHOLD) != (SHADE_QUAD_PASS != 0)) return;
 #endif
     load_tile_lists();

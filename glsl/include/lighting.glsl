@@ -243,6 +243,19 @@ float tile_depth_t(float z, float lo, float hi) {
     return range > 1e-3 * max(abs(lo), abs(hi)) ? clamp(t, 0.0, 1.0) : 0.0;
 }
 
+// Words per tile in the tile buffer: TILE_HEADER_WORDS, then per slice
+// g.many.y mask and g.many.w summary words. cull.comp writes them,
+// shade.comp reads them (renderer::pack::tile_stride on the host).
+uint tile_lists_stride() {
+    return TILE_HEADER_WORDS + MANY_SLICES * (g.many.y + g.many.w);
+}
+
+// Where this workgroup's tile's lists start (one workgroup per tile,
+// row-major).
+uint tile_lists_start() {
+    return (gl_WorkGroupID.y * g.many.z + gl_WorkGroupID.x) * tile_lists_stride();
+}
+
 uint tile_depth_slice(float t) {
     // MANY_SLICES is a power of two: the product is exact.
     return min(uint(t * float(MANY_SLICES)), MANY_SLICES - 1u);

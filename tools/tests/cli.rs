@@ -5,7 +5,7 @@
 #[path = "../../tests/common/mod.rs"]
 mod common;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn root() -> PathBuf {
@@ -323,6 +323,22 @@ fn many_light_render_traces_its_passes() {
     assert_clean_failure(&o, &["many_lights"]);
 }
 
+/// Renders the many-light test scene to `out` with the validation layer,
+/// `--culling culling` and `extra`.
+fn render_many_lights(out: &Path, culling: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "render",
+        "assets/tests/many_lights.json",
+        "-o",
+        out.to_str().unwrap(),
+        "--validation",
+        "--culling",
+        culling,
+    ];
+    args.extend_from_slice(extra);
+    deferlight(&args, &[])
+}
+
 #[test]
 fn render_stats_counts_the_lights_per_pixel() {
     if !have_gpu() {
@@ -331,19 +347,7 @@ fn render_stats_counts_the_lights_per_pixel() {
     let dir = out_dir("cli-stats");
     let out = dir.join("stats.png");
     let stats = |culling: &str| -> Vec<f64> {
-        let o = deferlight(
-            &[
-                "render",
-                "assets/tests/many_lights.json",
-                "-o",
-                out.to_str().unwrap(),
-                "--validation",
-                "--culling",
-                culling,
-                "--stats",
-            ],
-            &[],
-        );
+        let o = render_many_lights(&out, culling, &["--stats"]);
         let t = text(&o);
         assert!(o.status.success(), "render failed:\n{t}");
         let line = t
@@ -408,20 +412,7 @@ fn render_heatmap_draws_tests_and_lights_in_range_per_pixel() {
     let out = dir.join("frame.png");
     let heat = dir.join("heat.png");
     let render = |culling: &str| {
-        let o = deferlight(
-            &[
-                "render",
-                "assets/tests/many_lights.json",
-                "-o",
-                out.to_str().unwrap(),
-                "--validation",
-                "--culling",
-                culling,
-                "--heatmap",
-                heat.to_str().unwrap(),
-            ],
-            &[],
-        );
+        let o = render_many_lights(&out, culling, &["--heatmap", heat.to_str().unwrap()]);
         assert!(o.status.success(), "render failed:\n{}", text(&o));
         image::open(&heat).expect("the heatmap PNG").to_rgb8()
     };

@@ -9,6 +9,7 @@ use common::{max_abs_diff, with_gpu};
 use deferlight::lighting::{cutoff, reference, Culling};
 use deferlight::renderer::{check, Frame, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::{self, LoadOverrides, Scene};
+use deferlight::shader_defs::TILE_SIZE;
 
 fn asset(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -258,6 +259,36 @@ fn tile_lists_hold_only_the_lights_that_reach_them() {
         assert!(t.cull_ms.is_some() && t.shade_ms.is_some());
         let counts = r.tile_light_counts().expect("read back").expect("tiled");
         assert_eq!(counts.len(), 6 * 4);
+        // Every light well within its cut-off radius of a pixel is in the
+        // list of the pixel's tile and depth slice, named by its index in
+        // the scene (the light buffer holds the lights in another order).
+        let frame = r
+            .render(RenderOptions { read_gbuffer: true })
+            .expect("frame");
+        let g = frame.gbuffer.as_ref().expect("G-buffer");
+        let lists = r.tile_light_lists().expect("read back").expect("tiled");
+        let radii = cutoff::radii(&scene.lighting.lights, scene.many_lights.unwrap().epsilon);
+        let tiles_x = (g.width as usize).div_ceil(TILE_SIZE as usize);
+        let mut checked = 0;
+        for i in 0..(g.width * g.height) as usize {
+            let Some(p) = g.point(i) else { continue };
+            let (x, y) = (i % g.width as usize, i / g.width as usize);
+            let tile = &lists[(y / TILE_SIZE as usize) * tiles_x + x / TILE_SIZE as usize];
+            let list = tile.at_depth(p.position[2]);
+            for (l, (light, r)) in scene.lighting.lights.iter().zip(&radii).enumerate() {
+                let near = reference::direction_to_light(light, p.position.map(f64::from))
+                    .1
+                    .is_some_and(|d| d < r * (1.0 - 1e-4));
+                if near && light.spot_cutoff == 180.0 && light.warn.is_none() {
+                    assert!(
+                        list.contains(&(l as u32)),
+                        "pixel ({x}, {y}): light {l} in range but not listed"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 1000, "{checked} (pixel, light) pairs checked");
         let n = scene.lighting.lights.len() as u32;
         let mean = counts.iter().sum::<u32>() as f64 / counts.len() as f64;
         eprintln!("tile light counts (of {n}): mean {mean:.1}, {counts:?}");

@@ -33,6 +33,9 @@ pub struct TileMasks<'a> {
     pub stride: u32,
     /// Tiles, row-major.
     pub tiles: u64,
+    /// Which light of the scene each light buffer slot (mask bit) holds
+    /// ([`super::pack::spatial_order`]).
+    pub order: &'a [u32],
 }
 
 /// The culling pass and its tile masks.
@@ -47,8 +50,9 @@ pub struct CullPass {
     stale: Vec<bool>,
     /// Depth slices per tile (fixed by the pass's light capacity).
     slices: u32,
-    /// Lights and extent of the last [`CullPass::prepare`].
+    /// Lights, their order and the extent of the last [`CullPass::prepare`].
     lights: u32,
+    order: Vec<u32>,
     extent: vk::Extent2D,
 }
 
@@ -99,21 +103,24 @@ impl CullPass {
             stale: vec![false; frames],
             slices: tile_slices(capacity),
             lights: 0,
+            order: Vec::new(),
             extent: vk::Extent2D::default(),
         })
     }
 
-    /// Makes the tile-mask buffer hold the lists of `lights` lights at
-    /// `extent`. A smaller one is retired into `retire` (frames `0..recorded`
+    /// Makes the tile-mask buffer hold the lists of `lights` lights, held in
+    /// the light buffer in `order`, at `extent`. A smaller one is retired into `retire` (frames `0..recorded`
     /// may still use it), and every slot's set is repointed at its next flush.
     pub fn prepare(
         &mut self,
         ctx: &Context,
         lights: u32,
+        order: Vec<u32>,
         extent: vk::Extent2D,
         retire: &mut RetireQueue,
         recorded: u64,
     ) -> Result<()> {
+        self.order = order;
         let supers = super_count(extent) * tile_words(lights).0 as u64;
         let bytes = (tile_count(extent) * tile_stride(lights, self.slices) as u64 + supers) * 4;
         if self.tiles.as_ref().is_some_and(|t| t.size >= bytes) {
@@ -257,6 +264,7 @@ impl CullPass {
             slices: self.slices,
             stride: tile_stride(self.lights, self.slices),
             tiles: tile_count(self.extent),
+            order: &self.order,
         })
     }
 
@@ -377,7 +385,12 @@ pub fn tile_light_lists(ctx: &Context, masks: &TileMasks) -> Result<Vec<TileList
             slices: (0..masks.slices as usize)
                 .map(|sl| {
                     let start = header + sl * per_slice;
-                    mask_lights(&t[start..start + masks.mask_words as usize])
+                    let mut lights = mask_lights(&t[start..start + masks.mask_words as usize]);
+                    for l in &mut lights {
+                        *l = masks.order[*l as usize];
+                    }
+                    lights.sort_unstable();
+                    lights
                 })
                 .collect(),
         })

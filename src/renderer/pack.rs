@@ -178,21 +178,36 @@ pub fn tile_stride(lights: u32, slices: u32) -> u32 {
     defs::TILE_HEADER_WORDS + slices * (words + summary)
 }
 
+/// Many-light mode: what [`many_uniforms`] prepares for one frame.
+#[derive(Debug)]
+pub struct ManyUniforms {
+    /// The uniform block.
+    pub uniforms: ShadeUniforms,
+    /// The light buffer's contents, in [`spatial_order`].
+    pub lights: Vec<GpuLight>,
+    /// Which light of the scene each slot of `lights` holds.
+    pub order: Vec<u32>,
+}
+
 /// Many-light mode: the uniform block and the light buffer contents for a
-/// pass built for at most `capacity` lights.
+/// pass built for at most `capacity` lights. The buffer holds the lights in
+/// [`spatial_order`]: brute force and tiled both sum them in that order, so
+/// they stay bit-identical to each other.
 pub fn many_uniforms(
     params: &LightingParams,
     epsilon: f64,
     extent: [u32; 2],
     capacity: u32,
-) -> Result<(ShadeUniforms, Vec<GpuLight>)> {
+) -> Result<ManyUniforms> {
     let n = params.lights.len();
     if n > capacity as usize {
         return Err(Error::Request(format!(
             "{n} lights given; this lighting pass was built for at most {capacity}"
         )));
     }
-    let lights = many_lights(&params.lights, epsilon)?;
+    let packed = many_lights(&params.lights, epsilon)?;
+    let order = spatial_order(&packed);
+    let lights = order.iter().map(|&i| packed[i as usize]).collect();
     let mut u = ShadeUniforms {
         globals: globals(params, extent),
         ..Default::default()
@@ -200,7 +215,51 @@ pub fn many_uniforms(
     let (words, summary) = tile_words(n as u32);
     let across = extent[0].div_ceil(defs::TILE_SIZE);
     u.globals.many = [n as u32, words, across, summary];
-    Ok((u, lights))
+    Ok(ManyUniforms {
+        uniforms: u,
+        lights,
+        order,
+    })
+}
+
+/// The order in which the many-light passes hold `lights`: along a Morton
+/// (Z-order) curve through their positions, so that lights near each other
+/// get nearby indices. A tile's lights then share few mask words, and the
+/// lighting pass's walk over them costs its lights rather than its words
+/// (docs/experiments/many-lights.md §8). Directional lights and lights with
+/// no cut-off come first, in their given order. Each axis is quantized by
+/// rank (1024 steps), not by coordinate, so that a far outlier does not
+/// crowd the others into one cell. Ties keep the given order, so the order
+/// is a pure function of the lights.
+pub fn spatial_order(lights: &[GpuLight]) -> Vec<u32> {
+    let placed: Vec<usize> = (0..lights.len())
+        .filter(|&i| lights[i].position[3] != 0.0 && lights[i].spot[2].is_finite())
+        .collect();
+    let mut cell = vec![[0u64; 3]; lights.len()];
+    let m = placed.len().max(1) as u64;
+    for (axis, _) in [0, 1, 2].iter().enumerate() {
+        let mut by_axis = placed.clone();
+        by_axis.sort_by(|&a, &b| lights[a].position[axis].total_cmp(&lights[b].position[axis]));
+        for (rank, &i) in by_axis.iter().enumerate() {
+            cell[i][axis] = rank as u64 * 1024 / m;
+        }
+    }
+    // Bits 0..10 of x spread to every third bit.
+    let spread = |mut x: u64| {
+        x &= 0x3ff;
+        x = (x | (x << 16)) & 0x0300_00ff;
+        x = (x | (x << 8)) & 0x0300_f00f;
+        x = (x | (x << 4)) & 0x030c_30c3;
+        (x | (x << 2)) & 0x0924_9249
+    };
+    let mut key = vec![0u64; lights.len()];
+    for &i in &placed {
+        let [x, y, z] = cell[i];
+        key[i] = 1 + (spread(x) | spread(y) << 1 | spread(z) << 2);
+    }
+    let mut order: Vec<u32> = (0..lights.len() as u32).collect();
+    order.sort_by_key(|&i| key[i as usize]);
+    order
 }
 
 /// The scene-wide uniforms (1/(end − start) of fog in float64).

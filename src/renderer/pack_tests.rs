@@ -146,7 +146,8 @@ fn a_light_over_the_pass_capacity_is_an_error() {
 #[test]
 fn many_light_uniforms_describe_the_tile_lists() {
     let p = params(vec![point(0.0, 0.0, 0.0, 1.0); 1025]);
-    let (u, lights) = many_uniforms(&p, 0.0, [33, 16], 2000).unwrap();
+    let m = many_uniforms(&p, 0.0, [33, 16], 2000).unwrap();
+    let (u, lights) = (m.uniforms, m.lights);
     assert_eq!(lights.len(), 1025);
     // 1025 lights: 33 mask words, 2 summary words; 33 px = 3 tiles of 16.
     assert_eq!(u.globals.many, [1025, 33, 3, 2]);
@@ -195,4 +196,45 @@ fn light_modes_get_the_shader_codes() {
         light_mode_code(Some(Culling::Tiled)),
         defs::MANY_LIGHTS_TILED
     );
+}
+
+#[test]
+fn the_spatial_order_is_a_permutation_with_unplaced_lights_first() {
+    let mut lights: Vec<GpuLight> = (0..40)
+        .map(|i| {
+            let f = i as f32;
+            gpu_light(i, &point(f.sin() * 9.0, f.cos() * 5.0, f * 0.1, 1.0), 1.0).unwrap()
+        })
+        .collect();
+    lights[7] = gpu_light(7, &Light::gl_default(0), f32::INFINITY).unwrap(); // directional
+    lights[3] = gpu_light(3, &point(1.0, 2.0, 3.0, 1.0), f32::INFINITY).unwrap(); // no cut-off
+    let order = spatial_order(&lights);
+    let mut sorted = order.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, (0..40).collect::<Vec<u32>>());
+    assert_eq!(&order[..2], &[3, 7]);
+    assert_eq!(spatial_order(&lights), order, "a pure function");
+}
+
+#[test]
+fn the_spatial_order_puts_nearby_lights_together() {
+    // Two clusters, far apart on every axis, given interleaved (and one far
+    // outlier, which must not crowd the rest into one cell).
+    let mut lights = Vec::new();
+    for i in 0..64 {
+        let f = i as f32 * 0.01;
+        let c = if i % 2 == 0 { 0.0 } else { 100.0 };
+        lights.push(point(c + f, c + f * 0.5, c - f, 1.0));
+    }
+    lights.push(point(1e30, 1e30, 1e30, 1.0));
+    let packed: Vec<GpuLight> = lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| gpu_light(i, l, 1.0).unwrap())
+        .collect();
+    let order = spatial_order(&packed);
+    let near_origin: Vec<bool> = order.iter().map(|&i| i != 64 && i % 2 == 0).collect();
+    assert!(near_origin[..32].iter().all(|&a| a), "{order:?}");
+    assert!(!near_origin[32..].iter().any(|&a| a), "{order:?}");
+    assert_eq!(order[64], 64, "the outlier is last");
 }

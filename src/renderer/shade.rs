@@ -424,14 +424,14 @@ impl LightingPass {
         let mut uniforms = match self.many {
             None => pack::shade_uniforms(inputs.params, extent)?,
             Some(_) => {
-                let (u, lights) =
+                let many =
                     pack::many_uniforms(inputs.params, inputs.epsilon, extent, self.capacity)?;
-                self.light_buffers[slot].write(0, bytemuck::cast_slice(&lights))?;
+                self.light_buffers[slot].write(0, bytemuck::cast_slice(&many.lights))?;
                 if let Some(cull) = self.cull.as_mut() {
-                    let n = u.globals.many[0];
-                    cull.prepare(ctx, n, inputs.extent, retire, recorded)?;
+                    let n = many.uniforms.globals.many[0];
+                    cull.prepare(ctx, n, many.order, inputs.extent, retire, recorded)?;
                 }
-                u
+                many.uniforms
             }
         };
         uniforms.inv_projection = inputs.inv_projection;

@@ -40,66 +40,89 @@ layout(set = 0, binding = BINDING_SHADE_TILES, std430) readonly buffer TileMasks
 };
 shared uint tile_mask[MANY_SLICES * MANY_MASK_WORDS];
 shared uint tile_summary[MANY_SLICES * MANY_SUMMARY_WORDS];
+// Per slice, its nonzero mask words' indices in ascending order, two 16-bit
+// indices per word (MANY_MASK_WORDS <= 65536), and how many there are; per
+// summary word, how many nonzero mask words come before it in its slice.
+shared uint tile_word_list[MANY_SLICES * ((MANY_MASK_WORDS + 1u) / 2u)];
+shared uint tile_word_count[MANY_SLICES];
+shared uint tile_before[MANY_SLICES * MANY_SUMMARY_WORDS];
 shared float tile_depth[2];
 
-// Every invocation of the workgroup calls this (it has a barrier).
+// Every invocation of the workgroup calls this (it has barriers).
 void load_tile_lists() {
     uint per_slice = g.many.y + g.many.w;
     uint base = tile_lists_start();
     const uint n = TILE_SIZE * TILE_SIZE;
+    const uint list_words = (MANY_MASK_WORDS + 1u) / 2u;
     uint lid = gl_LocalInvocationIndex;
     if (lid < 2u) tile_depth[lid] = uintBitsToFloat(tile_words[base + lid]);
     base += TILE_HEADER_WORDS;
-    memoryBarrierShared();
-    barrier();
-    // The summary words first, then only the mask words they mark nonzero
-    // (the walk below reads no others).
+    // The summary words first.
     for (uint k = lid; k < MANY_SLICES * g.many.w; k += n) {
         uint sl = k / g.many.w;
         uint w = k - sl * g.many.w;
         tile_summary[sl * MANY_SUMMARY_WORDS + w] = tile_words[base + sl * per_slice + g.many.y + w];
     }
+    for (uint k = lid; k < MANY_SLICES * list_words; k += n) tile_word_list[k] = 0u;
     memoryBarrierShared();
     barrier();
+    // Per slice, the nonzero mask words before each summary word (a scan of
+    // at most MAX_MANY_LIGHTS / 1024 words).
+    if (lid < MANY_SLICES) {
+        uint before = 0u;
+        for (uint w = 0u; w < g.many.w; ++w) {
+            tile_before[lid * MANY_SUMMARY_WORDS + w] = before;
+            before += uint(bitCount(tile_summary[lid * MANY_SUMMARY_WORDS + w]));
+        }
+        tile_word_count[lid] = before;
+    }
+    memoryBarrierShared();
+    barrier();
+    // Only the mask words the summary marks nonzero (the walk reads no
+    // others), each also listed at its rank.
     for (uint k = lid; k < MANY_SLICES * g.many.y; k += n) {
         uint sl = k / g.many.y;
         uint w = k - sl * g.many.y;
-        if ((tile_summary[sl * MANY_SUMMARY_WORDS + (w >> 5u)] & (1u << (w & 31u))) != 0u) {
+        uint summary = tile_summary[sl * MANY_SUMMARY_WORDS + (w >> 5u)];
+        uint bit = 1u << (w & 31u);
+        if ((summary & bit) != 0u) {
             tile_mask[sl * MANY_MASK_WORDS + w] = tile_words[base + sl * per_slice + w];
+            uint rank = tile_before[sl * MANY_SUMMARY_WORDS + (w >> 5u)] + uint(bitCount(summary & (bit - 1u)));
+            atomicOr(tile_word_list[sl * list_words + (rank >> 1u)], w << ((rank & 1u) * 16u));
         }
     }
     memoryBarrierShared();
     barrier();
 }
 
-// The lights of depth slice `sl` in ascending order (SHADE_QUAD_PASS: four
-// per loop iteration).
+// The lights of depth slice `sl` in ascending order, one per loop iteration
+// (SHADE_QUAD_PASS: four): a lane takes its next mask word from the slice's
+// word list when its current one is used up, so the loop costs the lights
+// only, not the mask's words.
 void add_tile_lights(uint sl, Surface s, vec3 VE, inout vec3 primary, inout vec3 secondary) {
     uint mask = sl * MANY_MASK_WORDS;
-    uint sum = sl * MANY_SUMMARY_WORDS;
-    for (uint sw = 0u; sw < g.many.w; ++sw) {
-        uint summary = tile_summary[sum + sw];
-        while (summary != 0u) {
-            uint w = sw * 32u + uint(findLSB(summary));
-            summary &= summary - 1u;
-            uint bits = tile_mask[mask + w];
+    uint list = sl * ((MANY_MASK_WORDS + 1u) / 2u);
+    uint count = tile_word_count[sl];
+    uint next = 0u;
+    uint w = 0u;
+    uint bits = 0u;
 #if SHADE_QUAD_PASS
-            while (bits != 0u) {
-                [[unroll]] for (uint k = 0u; k < 4u; ++k) {
-                    if (bits != 0u) {
-                        uint i = w * 32u + uint(findLSB(bits));
-                        bits &= bits - 1u;
-                        add_light(i, s, VE, primary, secondary);
-                    }
-                }
-            }
+    const uint per_iteration = 4u;
 #else
-            while (bits != 0u) {
+    const uint per_iteration = 1u;
+#endif
+    while (bits != 0u || next < count) {
+        [[unroll]] for (uint k = 0u; k < per_iteration; ++k) {
+            if (bits == 0u && next < count) {
+                w = (tile_word_list[list + (next >> 1u)] >> ((next & 1u) * 16u)) & 0xFFFFu;
+                bits = tile_mask[mask + w];
+                ++next;
+            }
+            if (bits != 0u) {
                 uint i = w * 32u + uint(findLSB(bits));
                 bits &= bits - 1u;
                 add_light(i, s, VE, primary, secondary);
             }
-#endif
         }
     }
 }

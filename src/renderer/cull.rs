@@ -63,7 +63,9 @@ pub struct CullPass {
 pub fn check_shared_memory(ctx: &Context, capacity: u32) -> Result<()> {
     let (words, summary) = tile_words(capacity);
     let slices = tile_slices(capacity);
-    let shade = slices * (words + summary + 1) + 2;
+    // Per slice: the mask, its word list (16-bit indices), the summary
+    // words and the words before each, the list's length; the depth range.
+    let shade = slices * (words + words.div_ceil(2) + 2 * summary + 1) + 2;
     let cull = 2 * CULL_BOX_WORDS * (slices + 1) + slices * summary;
     let shared = 4 * shade.max(cull) as u64;
     let max = ctx.properties.limits.max_compute_shared_memory_size as u64;

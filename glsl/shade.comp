@@ -79,16 +79,19 @@ void load_tile_lists() {
     memoryBarrierShared();
     barrier();
     // Only the mask words the summary marks nonzero (the walk reads no
-    // others), each also listed at its rank.
-    for (uint k = lid; k < MANY_SLICES * g.many.y; k += n) {
-        uint sl = k / g.many.y;
-        uint w = k - sl * g.many.y;
-        uint summary = tile_summary[sl * MANY_SUMMARY_WORDS + (w >> 5u)];
-        uint bit = 1u << (w & 31u);
-        if ((summary & bit) != 0u) {
+    // others), each also listed at its rank: one invocation per summary
+    // word, so an empty or sparse mask costs its summary words only.
+    for (uint k = lid; k < MANY_SLICES * g.many.w; k += n) {
+        uint sl = k / g.many.w;
+        uint sw = k - sl * g.many.w;
+        uint summary = tile_summary[sl * MANY_SUMMARY_WORDS + sw];
+        uint rank = tile_before[sl * MANY_SUMMARY_WORDS + sw];
+        while (summary != 0u) {
+            uint w = sw * 32u + uint(findLSB(summary));
+            summary &= summary - 1u;
             tile_mask[sl * MANY_MASK_WORDS + w] = tile_words[base + sl * per_slice + w];
-            uint rank = tile_before[sl * MANY_SUMMARY_WORDS + (w >> 5u)] + uint(bitCount(summary & (bit - 1u)));
             atomicOr(tile_word_list[sl * list_words + (rank >> 1u)], w << ((rank & 1u) * 16u));
+            ++rank;
         }
     }
     memoryBarrierShared();

@@ -25,14 +25,22 @@
 #endif
 #include "shared/types.glsl"
 
-layout(local_size_x = TILE_SIZE, local_size_y = TILE_SIZE) in;
-
-#include "include/gbuffer_read.glsl"
-#include "include/lighting.glsl"
-
 #ifndef CULL_SUPER
 #define CULL_SUPER 0
 #endif
+
+// The tile pass: each invocation bounds CULL_ROWS pixels of its column,
+// TILE_SIZE / CULL_ROWS rows apart, in registers before it extends the
+// shared boxes (llvmpipe runs shared-memory atomics lane by lane).
+#define CULL_ROWS 4u
+#if CULL_SUPER
+layout(local_size_x = TILE_SIZE, local_size_y = TILE_SIZE) in;
+#else
+layout(local_size_x = TILE_SIZE, local_size_y = TILE_SIZE / CULL_ROWS) in;
+#endif
+
+#include "include/gbuffer_read.glsl"
+#include "include/lighting.glsl"
 
 layout(set = 0, binding = BINDING_SHADE_TILES, std430) buffer TileMasks {
     uint tile_words[];
@@ -164,7 +172,7 @@ void main() {
 }
 #else
 void main() {
-    const uint n = TILE_SIZE * TILE_SIZE;
+    const uint n = TILE_SIZE * TILE_SIZE / CULL_ROWS;
     const uint corners = CULL_BOX_WORDS * (MANY_SLICES + 1u);
     uint lid = gl_LocalInvocationIndex;
     for (uint w = lid; w < corners; w += n) {
@@ -175,25 +183,76 @@ void main() {
     if (lid < MANY_SLICES) slice_count[lid] = 0u;
     memoryBarrierShared();
     barrier();
-    ivec2 px = ivec2(gl_GlobalInvocationID.xy);
-    bool covered = px.x < int(g.fog_mode.z) && px.y < int(g.fog_mode.w) && (pixel_code(px) & 3u) != FACING_BACKGROUND;
-    // Lanes past the edge read the last row or column (and add nothing).
-    vec3 P = surface_position(min(px, ivec2(g.fog_mode.zw) - 1));
-    extend_box(0u, P, covered);
+    ivec2 size = ivec2(g.fog_mode.zw);
+    vec3 P[CULL_ROWS];
+    bool covered[CULL_ROWS];
+    // The tile's depth range first (box 0's z; its x and y stay unused).
+    float zlo = uintBitsToFloat(0x7F800000u);
+    float zhi = -zlo;
+    [[unroll]] for (uint r = 0u; r < CULL_ROWS; ++r) {
+        ivec2 px = ivec2(gl_WorkGroupID.xy * TILE_SIZE + gl_LocalInvocationID.xy + uvec2(0u, r * (TILE_SIZE / CULL_ROWS)));
+        covered[r] = px.x < size.x && px.y < size.y && (pixel_code(px) & 3u) != FACING_BACKGROUND;
+        // Lanes past the edge read the last row or column (and add nothing).
+        P[r] = surface_position(min(px, size - 1));
+        zlo = covered[r] ? min(zlo, P[r].z) : zlo;
+        zhi = covered[r] ? max(zhi, P[r].z) : zhi;
+    }
+    if (zlo <= zhi) {
+        atomicMin(box_min[2], order_key(zlo));
+        atomicMax(box_max[2], order_key(zhi));
+    }
     memoryBarrierShared();
     barrier();
-    bool empty = box_min[0] > box_max[0];
-    vec3 lo = box_corner_min(0u);
-    vec3 hi = box_corner_max(0u);
-    // A pixel within TILE_SLICE_MARGIN of a slice boundary goes into both
-    // slices: shade.comp, which computes its slice again, finds it in a box
-    // either way, whatever the rounding of its position there.
-    float t = tile_depth_t(P.z, lo.z, hi.z);
-    uint first = tile_depth_slice(max(t - TILE_SLICE_MARGIN, 0.0));
-    uint last = tile_depth_slice(min(t + TILE_SLICE_MARGIN, 1.0));
-    for (uint sl = first; sl <= last; ++sl) extend_box(1u + sl, P, covered);
+    bool empty = box_min[2] > box_max[2];
+    float lo_z = from_order_key(box_min[2]);
+    float hi_z = from_order_key(box_max[2]);
+    // Each slice's box of this invocation's pixels. A pixel within
+    // TILE_SLICE_MARGIN of a slice boundary goes into both slices:
+    // shade.comp, which computes its slice again, finds it in a box either
+    // way, whatever the rounding of its position there.
+    vec3 own_lo[MANY_SLICES];
+    vec3 own_hi[MANY_SLICES];
+    [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) {
+        own_lo[sl] = vec3(uintBitsToFloat(0x7F800000u));
+        own_hi[sl] = -own_lo[sl];
+    }
+    [[unroll]] for (uint r = 0u; r < CULL_ROWS; ++r) {
+        float t = tile_depth_t(P[r].z, lo_z, hi_z);
+        uint first = tile_depth_slice(max(t - TILE_SLICE_MARGIN, 0.0));
+        uint last = tile_depth_slice(min(t + TILE_SLICE_MARGIN, 1.0));
+        [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) {
+            bool in_slice = covered[r] && sl >= first && sl <= last;
+            own_lo[sl] = in_slice ? min(own_lo[sl], P[r]) : own_lo[sl];
+            own_hi[sl] = in_slice ? max(own_hi[sl], P[r]) : own_hi[sl];
+        }
+    }
+    // (own_lo and own_hi are pixels' coordinates, so extending by both
+    // corners is exact.)
+    [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) {
+        bool any = own_lo[sl].x <= own_hi[sl].x;
+        extend_box(1u + sl, own_lo[sl], any);
+        extend_box(1u + sl, own_hi[sl], any);
+    }
     memoryBarrierShared();
     barrier();
+    // The slices' boxes, once (empty: lo > hi, which no light reaches), and
+    // the tile's: their union, as every covered pixel is in a slice.
+    // The union is taken on the order keys (an empty slice's are the
+    // identities of min and max), so it is exactly the box of the tile's
+    // pixels, signed zeros included.
+    vec3 slo[MANY_SLICES];
+    vec3 shi[MANY_SLICES];
+    uvec3 lo_key = uvec3(0xFFFFFFFFu);
+    uvec3 hi_key = uvec3(0u);
+    [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) {
+        slo[sl] = box_corner_min(1u + sl);
+        shi[sl] = box_corner_max(1u + sl);
+        uint o = (1u + sl) * CULL_BOX_WORDS;
+        lo_key = min(lo_key, uvec3(box_min[o], box_min[o + 1u], box_min[o + 2u]));
+        hi_key = max(hi_key, uvec3(box_max[o], box_max[o + 1u], box_max[o + 2u]));
+    }
+    vec3 lo = vec3(from_order_key(lo_key.x), from_order_key(lo_key.y), lo_z);
+    vec3 hi = vec3(from_order_key(hi_key.x), from_order_key(hi_key.y), hi_z);
     uint per_slice = g.many.y + g.many.w;
     uint base = tile_lists_start();
     if (lid == 0u) {
@@ -201,13 +260,6 @@ void main() {
         tile_words[base + 1u] = floatBitsToUint(hi.z);
     }
     base += TILE_HEADER_WORDS;
-    // The slices' boxes, once (empty: lo > hi, which no light reaches).
-    vec3 slo[MANY_SLICES];
-    vec3 shi[MANY_SLICES];
-    [[unroll]] for (uint sl = 0u; sl < MANY_SLICES; ++sl) {
-        slo[sl] = box_corner_min(1u + sl);
-        shi[sl] = box_corner_max(1u + sl);
-    }
     // This tile's super-tile's mask: the candidates.
     uvec2 super_tile = gl_WorkGroupID.xy / SUPER_TILE;
     uint supers_x = (g.many.z + SUPER_TILE - 1u) / SUPER_TILE;

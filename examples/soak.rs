@@ -103,6 +103,7 @@ pub fn default_scene(root: &Path) -> Scene {
     let small = LoadOverrides {
         width: Some(SIZES[0][0]),
         height: Some(SIZES[0][1]),
+        ..Default::default()
     };
     scene::load_with(&root.join("assets/tests/many_lights.json"), &small).expect("scene")
 }

@@ -2,6 +2,9 @@
 // G-buffer pass, vertex stage: object space -> eye space (modelview composed
 // in float64 on the host) and clip space.
 #include "shared/types.glsl"
+#ifndef GB_POINTS
+#define GB_POINTS 0
+#endif
 
 layout(set = 0, binding = BINDING_GBUF_GLOBALS, std140) uniform Globals { GbufGlobals g; };
 
@@ -52,4 +55,9 @@ void main() {
     v_shininess = vec2(materials[k].front.params.x, materials[k].back.params.x);
 #endif
     gl_Position = g.projection * eye;
+#if GB_POINTS
+    // The point pipeline (glTF POINTS): one-pixel points, as GL's default
+    // point size.
+    gl_PointSize = 1.0;
+#endif
 }

@@ -26,6 +26,19 @@ layout(set = 0, binding = BINDING_SHADE_OUTPUT, rgba32f) writeonly uniform image
 #endif
 
 #include "include/lighting.glsl"
+#ifndef OUTPUT_SRGB
+#define OUTPUT_SRGB 0
+#endif
+#if OUTPUT_SRGB
+// The linear workflow's 8-bit output (renderer::features::Features::srgb_output):
+// the sRGB transfer function of the clamped linear colour, as
+// renderer::output::srgb_encode on the host; alpha stays linear.
+vec4 srgb_encode(vec4 c) {
+    vec3 l = clamp(c.rgb, 0.0, 1.0);
+    vec3 e = mix(12.92 * l, 1.055 * pow(l, vec3(1.0 / 2.4)) - 0.055, greaterThan(l, vec3(0.0031308)));
+    return vec4(e, c.a);
+}
+#endif
 #if MATERIAL_TABLE
 #include "include/material.glsl"
 #endif
@@ -265,6 +278,9 @@ void main() {
     [[unroll]] for (int k = 0; k < PIXELS_X; ++k) color[k] = shade_pixel(min(first + ivec2(k, 0), size - 1));
     [[unroll]] for (int k = 0; k < PIXELS_X; ++k) {
         ivec2 px = first + ivec2(k, 0);
+#if OUTPUT_SRGB
+        color[k] = srgb_encode(color[k]);
+#endif
         if (px.x < size.x && px.y < size.y) imageStore(result, px, color[k]);
     }
 }

@@ -52,6 +52,7 @@ fn an_engines_own_device_renders_the_same_pixels() {
     let small = LoadOverrides {
         width: Some(160),
         height: Some(90),
+        ..Default::default()
     };
     let mut scenes = Vec::new();
     for f in [

@@ -194,6 +194,7 @@ fn two_frames_in_flight_with_changing_lights_and_a_resize() {
     let small = LoadOverrides {
         width: Some(96),
         height: Some(64),
+        ..Default::default()
     };
     let scenes = [
         scene::load_with(&root.join("assets/tests/spot.json"), &small).expect("scene"),

@@ -40,6 +40,7 @@ fn storage_and_sampled_reads_give_the_same_bits() {
     let small = LoadOverrides {
         width: Some(160),
         height: Some(90),
+        ..Default::default()
     };
     let many = scene::load_with(&common::repo_root().join("assets/many_lights.json"), &small)
         .expect("many-light scene");

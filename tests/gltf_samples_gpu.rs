@@ -163,7 +163,7 @@ fn texture_coordinates_are_not_flipped() {
 
 /// The texel a correct sampler returns at eye-space point `p`: finds the
 /// textured triangle containing `p`, interpolates its UV, samples bilinearly
-/// (REPEAT, sRGB decoded).
+/// (REPEAT; sRGB decoded in the linear workflow, bytes / 255 in GL's).
 fn cpu_texel(scene: &scene::Scene, p: [f32; 3]) -> Option<[f32; 4]> {
     use glam::DVec3;
     let p = DVec3::from(p.map(f64::from));
@@ -171,6 +171,9 @@ fn cpu_texel(scene: &scene::Scene, p: [f32; 3]) -> Option<[f32; 4]> {
         let tex = scene.materials[m.material].base_color_texture?;
         let uvs = m.texcoords.as_ref()?;
         let mv = scene.camera.view * m.world;
+        if m.topology != scene::Topology::Triangles {
+            continue;
+        }
         for t in m.indices.chunks_exact(3) {
             let t = [t[0], t[1], t[2]];
             let v =
@@ -191,13 +194,14 @@ fn cpu_texel(scene: &scene::Scene, p: [f32; 3]) -> Option<[f32; 4]> {
                 b0 * uv(0)[0] + b1 * uv(1)[0] + b2 * uv(2)[0],
                 b0 * uv(0)[1] + b1 * uv(1)[1] + b2 * uv(2)[1],
             );
-            return Some(bilinear(&scene.textures[tex], u, w));
+            let srgb = scene.color_space == scene::ColorSpace::Linear;
+            return Some(bilinear(&scene.textures[tex], u, w, srgb));
         }
     }
     None
 }
 
-fn bilinear(t: &scene::Texture, u: f64, v: f64) -> [f32; 4] {
+fn bilinear(t: &scene::Texture, u: f64, v: f64, srgb: bool) -> [f32; 4] {
     let (w, h) = (t.width as i64, t.height as i64);
     let (x, y) = (u * w as f64 - 0.5, v * h as f64 - 0.5);
     let (x0, y0) = (x.floor() as i64, y.floor() as i64);
@@ -206,7 +210,9 @@ fn bilinear(t: &scene::Texture, u: f64, v: f64) -> [f32; 4] {
         let i = (yi.rem_euclid(h) * w + xi.rem_euclid(w)) as usize * 4;
         let srgb = |c: u8| {
             let c = c as f64 / 255.0;
-            if c <= 0.04045 {
+            if !srgb {
+                c
+            } else if c <= 0.04045 {
                 c / 12.92
             } else {
                 ((c + 0.055) / 1.055).powf(2.4)

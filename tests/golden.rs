@@ -51,6 +51,7 @@ fn matches_golden(scene_file: &str, stem: &str, [w, h]: [u32; 2]) {
     let overrides = LoadOverrides {
         width: Some(w),
         height: Some(h),
+        ..Default::default()
     };
     let scene = scene::load_with(&root.join(scene_file), &overrides).expect("scene");
     common::with_gpu(&format!("{name} matches its golden image"), |ctx| {

@@ -328,6 +328,7 @@ fn the_figures_match_the_reference_and_the_general_pipeline() {
     let small = scene::LoadOverrides {
         width: Some(200),
         height: Some(100),
+        ..Default::default()
     };
     with_gpu("lecture_figures", |ctx| {
         for name in ["attenuation_grid", "phong_grid", "warn"] {

@@ -112,6 +112,7 @@ fn resolution_override_above_the_cap_is_an_error() {
     let o = LoadOverrides {
         width: Some(limits::MAX_RESOLUTION + 1),
         height: None,
+        ..Default::default()
     };
     let e = scene::load_with(&p, &o).expect_err("the override must be capped too");
     assert_names(e, "res_override.json", "resolution[0]", "limit");

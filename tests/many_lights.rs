@@ -21,6 +21,7 @@ fn load(rel: &str, size: Option<[u32; 2]>) -> Scene {
     let o = LoadOverrides {
         width: size.map(|s| s[0]),
         height: size.map(|s| s[1]),
+        ..Default::default()
     };
     scene::load_with(&asset(rel), &o).expect("scene loads")
 }

@@ -29,6 +29,7 @@ fn upper_half_quad(ccw: bool, double_sided: bool, world: DMat4) -> Scene {
         normals: vec![[0.0, 0.0, 1.0]; 4],
         colors: None,
         texcoords: None,
+        topology: Default::default(),
         indices,
         world,
         material: 0,
@@ -68,6 +69,8 @@ fn upper_half_quad(ccw: bool, double_sided: bool, world: DMat4) -> Scene {
         color_material: None,
         variant: Default::default(),
         many_lights: None,
+        color_space: Default::default(),
+        warnings: Vec::new(),
     }
 }
 

@@ -397,6 +397,7 @@ fn resolution_must_be_positive_integers() {
     let o = LoadOverrides {
         width: Some(0),
         height: None,
+        ..Default::default()
     };
     let msg = scene::load_with(&path, &o).unwrap_err().to_string();
     println!("{msg}");
@@ -507,12 +508,6 @@ fn material_override_of_an_unknown_name_lists_the_names() {
 fn gltf_errors_name_the_gltf_file_and_path() {
     let cases = [
         (
-            "gltf_points",
-            "@points",
-            "meshes[0].primitives[0].mode",
-            "points.gltf",
-        ),
-        (
             "gltf_badextras",
             "@badextras",
             "materials[0].extras.shininess",
@@ -531,6 +526,9 @@ fn gltf_errors_name_the_gltf_file_and_path() {
         println!("{msg}");
         assert!(msg.contains(file) && msg.contains(field), "{msg}");
     }
+    // A POINTS primitive is drawn as points (it used to be refused).
+    let s = ok("gltf_points", r#"{"gltf": @points}"#);
+    assert_eq!(s.meshes[0].topology, scene::Topology::Points);
     // Nine KHR lights are fine when the scene file lists its own lights.
     let s = ok(
         "gltf_nine_own_lights",
@@ -747,12 +745,14 @@ fn overrides_replace_the_resolution() {
     let o = LoadOverrides {
         width: Some(800),
         height: None,
+        ..Default::default()
     };
     let s = scene::load_with(&data("full.json"), &o).unwrap();
     assert_eq!(s.resolution, [800, 200]);
     let o = LoadOverrides {
         width: Some(64),
         height: Some(32),
+        ..Default::default()
     };
     assert_eq!(
         scene::load_with(&data("minimal.json"), &o)

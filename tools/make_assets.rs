@@ -8,6 +8,8 @@
 mod bench_scenes;
 #[path = "make_assets/default_scene.rs"]
 mod default_scene;
+#[path = "make_assets/feature_gltf.rs"]
+mod feature_gltf;
 #[path = "make_assets/figures.rs"]
 mod figures;
 #[path = "make_assets/gltf.rs"]
@@ -46,6 +48,7 @@ fn main() -> Result<()> {
     default_scene::write(&args.out)?;
     test_gltf::write(&tests)?;
     test_scenes::write(&tests)?;
+    feature_gltf::write(&tests.join("gltf_features"))?;
     let bench = args.out.join("bench");
     std::fs::create_dir_all(&bench)?;
     bench_scenes::write(&bench)?;

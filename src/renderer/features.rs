@@ -224,6 +224,9 @@ pub struct Features {
     pub many_capacity: u32,
     /// The output image's format.
     pub output: OutputPrecision,
+    /// The linear workflow's 8-bit output: the lighting pass encodes each
+    /// colour to sRGB before it stores it ([`crate::scene::ColorSpace`]).
+    pub srgb_output: bool,
     /// A measurement floor instead of the real passes (benchmarks only).
     pub floor: Option<Floor>,
     /// How the lighting pass reads the G-buffer ([`GBufferRead::Storage`]
@@ -257,6 +260,7 @@ impl Features {
             many: None,
             many_capacity: 0,
             output: OutputPrecision::Float32,
+            srgb_output: false,
             floor: None,
             gbuffer_read: GBufferRead::Sampled,
         }
@@ -423,6 +427,7 @@ impl Features {
             many: None,
             many_capacity: 0,
             output: OutputPrecision::Float32,
+            srgb_output: false,
             floor: None,
             gbuffer_read: GBufferRead::Sampled,
         }
@@ -496,6 +501,7 @@ impl Features {
             "OUTPUT_UNORM8",
             ((self.output == OutputPrecision::Unorm8) as u32).to_string(),
         );
+        set("OUTPUT_SRGB", (self.srgb_output as u32).to_string());
         set("SHADE_FLOOR", Floor::code(self.floor).to_string());
         set(
             "GBUFFER_STORAGE",

@@ -15,7 +15,7 @@ use super::pack;
 use super::texture::GpuTexture;
 use crate::error::{Error, Result, VkContext};
 use crate::gpu_types::{DrawConstants, GbufGlobals, GpuMaterialPair, Vertex};
-use crate::scene::{Camera, ColorMaterial, Mesh, Projection, Scene};
+use crate::scene::{Camera, ColorMaterial, Mesh, Projection, Scene, Topology};
 use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS};
 use crate::vk::{Buffer, Context};
 
@@ -29,6 +29,7 @@ struct GpuMesh {
     cull: vk::CullModeFlags,
     front_face: vk::FrontFace,
     texture_set: vk::DescriptorSet,
+    topology: Topology,
 }
 
 /// The raster pass and the scene's GPU geometry. Built step by step; a
@@ -79,7 +80,13 @@ impl GBufferPass {
         features: &Features,
         frames: u32,
     ) -> Result<()> {
-        create_pipeline(ctx, &mut self.pipeline, features)?;
+        let has = |t: Topology| scene.meshes.iter().any(|m| m.topology == t);
+        create_pipeline(
+            ctx,
+            &mut self.pipeline,
+            features,
+            [has(Topology::Lines), has(Topology::Points)],
+        )?;
         let set_count = frames + 1 + scene.textures.len() as u32;
         let size = |ty, descriptor_count| vk::DescriptorPoolSize {
             ty,
@@ -129,9 +136,10 @@ impl GBufferPass {
         self.white = Some(GpuTexture::white(ctx)?);
         let set = self.allocate_set(ctx, 1)?;
         self.white.as_mut().expect("just created").bind(ctx, set);
+        let srgb = scene.color_space == crate::scene::ColorSpace::Linear;
         for (i, t) in scene.textures.iter().enumerate() {
             self.textures
-                .push(GpuTexture::new(ctx, &format!("texture[{i}]"), t)?);
+                .push(GpuTexture::new(ctx, &format!("texture[{i}]"), t, srgb)?);
             let set = self.allocate_set(ctx, 1)?;
             self.textures[i].bind(ctx, set);
         }
@@ -271,6 +279,7 @@ impl GBufferPass {
                 .and_then(|t| self.textures.get(t))
                 .map(|t| t.set)
                 .unwrap_or(white),
+            topology: mesh.topology,
         })
     }
 
@@ -364,7 +373,12 @@ impl GBufferPass {
         // outlives the submission (the renderer waits for each frame).
         unsafe {
             d.cmd_begin_rendering(cmd, &info);
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.pipeline);
+            let mut bound = Topology::Triangles;
+            d.cmd_bind_pipeline(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.pipeline.pipeline(bound),
+            );
             d.cmd_set_viewport(cmd, 0, &[viewport]);
             d.cmd_set_scissor(cmd, 0, &[area]);
             d.cmd_bind_descriptor_sets(
@@ -378,6 +392,14 @@ impl GBufferPass {
             for mesh in &self.meshes {
                 if mesh.index_count == 0 {
                     continue;
+                }
+                if mesh.topology != bound {
+                    bound = mesh.topology;
+                    d.cmd_bind_pipeline(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        self.pipeline.pipeline(bound),
+                    );
                 }
                 d.cmd_set_cull_mode(cmd, mesh.cull);
                 d.cmd_set_front_face(cmd, mesh.front_face);

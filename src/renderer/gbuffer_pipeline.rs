@@ -1,12 +1,14 @@
 //! The G-buffer pass's pipeline: descriptor set layouts (set 0: uniforms and
 //! materials; set 1: the base color texture), push constants, and the graphics
-//! pipeline for dynamic rendering into the exact G-buffer.
+//! pipelines for dynamic rendering into the exact G-buffer: one for
+//! triangles, and one each for lines and points where the scene has them.
 use ash::vk;
 
 use super::features::{Features, Floor};
 use super::targets::DEPTH_FORMAT;
 use crate::error::{Result, VkContext};
 use crate::gpu_types::{DrawConstants, Vertex};
+use crate::scene::Topology;
 use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE};
 use crate::vk::descriptors::binding;
 use crate::vk::pipeline::{pipeline_layout, set_layout};
@@ -20,8 +22,24 @@ pub struct PipelineParts {
     pub set_layouts: [vk::DescriptorSetLayout; 2],
     /// The pipeline layout.
     pub layout: vk::PipelineLayout,
-    /// The graphics pipeline.
-    pub pipeline: vk::Pipeline,
+    /// The graphics pipelines: triangles, lines, points (null where the
+    /// scene has none of a kind; triangles always built).
+    pub pipelines: [vk::Pipeline; 3],
+}
+
+impl PipelineParts {
+    /// The pipeline that draws `topology`.
+    pub fn pipeline(&self, topology: Topology) -> vk::Pipeline {
+        self.pipelines[topology_slot(topology)]
+    }
+}
+
+fn topology_slot(t: Topology) -> usize {
+    match t {
+        Topology::Triangles => 0,
+        Topology::Lines => 1,
+        Topology::Points => 2,
+    }
 }
 
 impl PipelineParts {
@@ -29,7 +47,9 @@ impl PipelineParts {
     pub fn destroy(&self, ctx: &Context) {
         // SAFETY: no pending submission uses these objects.
         unsafe {
-            ctx.device.destroy_pipeline(self.pipeline, None);
+            for p in self.pipelines {
+                ctx.device.destroy_pipeline(p, None);
+            }
             ctx.device.destroy_pipeline_layout(self.layout, None);
             for l in self.set_layouts {
                 ctx.device.destroy_descriptor_set_layout(l, None);
@@ -38,11 +58,13 @@ impl PipelineParts {
     }
 }
 
-/// Creates the layouts and the pipeline into `parts`, one object at a time.
+/// Creates the layouts and the pipelines into `parts`, one object at a
+/// time: triangles, and `lines` and `points` where the scene draws them.
 pub fn create_pipeline(
     ctx: &Context,
     parts: &mut PipelineParts,
     features: &Features,
+    [lines, points]: [bool; 2],
 ) -> Result<()> {
     let d = &ctx.device;
     let frag_vert = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
@@ -104,18 +126,51 @@ pub fn create_pipeline(
             .map(|c| features.format(*c))
             .collect()
     };
-    let pipeline =
-        crate::setup_timing::measure(crate::setup_timing::Phase::PipelineCreation, || {
-            build_graphics_pipeline(ctx, parts.layout, vert, frag, &formats)
-        });
-    // SAFETY: the modules are no longer needed once the pipeline exists
+    let built = build_topologies(ctx, parts, vert, frag, &formats, &defines, [lines, points]);
+    // SAFETY: the modules are no longer needed once the pipelines exist
     // (destroying a null module is a no-op).
     unsafe {
         d.destroy_shader_module(vert, None);
         d.destroy_shader_module(frag, None);
     }
-    parts.pipeline = pipeline?;
-    ctx.set_name(parts.pipeline, "gbuffer");
+    built
+}
+
+/// The triangle pipeline, then the line and point pipelines asked for (the
+/// point pipeline's vertex stage writes a point size of 1, `GB_POINTS`).
+fn build_topologies(
+    ctx: &Context,
+    parts: &mut PipelineParts,
+    vert: vk::ShaderModule,
+    frag: vk::ShaderModule,
+    formats: &[vk::Format],
+    defines: &[(String, String)],
+    [lines, points]: [bool; 2],
+) -> Result<()> {
+    use crate::setup_timing::{measure, Phase};
+    let layout = parts.layout;
+    let build = |vert, topology| {
+        measure(Phase::PipelineCreation, || {
+            build_graphics_pipeline(ctx, layout, vert, frag, formats, topology)
+        })
+    };
+    parts.pipelines[0] = build(vert, vk::PrimitiveTopology::TRIANGLE_LIST)?;
+    ctx.set_name(parts.pipelines[0], "gbuffer");
+    if lines {
+        parts.pipelines[1] = build(vert, vk::PrimitiveTopology::LINE_LIST)?;
+        ctx.set_name(parts.pipelines[1], "gbuffer.lines");
+    }
+    if points {
+        let mut defines = defines.to_vec();
+        defines.push(("GB_POINTS".into(), "1".into()));
+        let words = super::shaders::compile("gbuffer.vert", &defines)?;
+        let point_vert = shader_module(ctx, "gbuffer.vert (points)", &words)?;
+        let pipeline = build(point_vert, vk::PrimitiveTopology::POINT_LIST);
+        // SAFETY: the module is no longer needed once the pipeline exists.
+        unsafe { ctx.device.destroy_shader_module(point_vert, None) };
+        parts.pipelines[2] = pipeline?;
+        ctx.set_name(parts.pipelines[2], "gbuffer.points");
+    }
     Ok(())
 }
 
@@ -126,6 +181,7 @@ fn build_graphics_pipeline(
     vert: vk::ShaderModule,
     frag: vk::ShaderModule,
     formats: &[vk::Format],
+    topology: vk::PrimitiveTopology,
 ) -> Result<vk::Pipeline> {
     let all_stages = [
         vk::PipelineShaderStageCreateInfo::default()
@@ -162,8 +218,7 @@ fn build_graphics_pipeline(
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(&bindings)
         .vertex_attribute_descriptions(&attributes);
-    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(topology);
     let viewport = vk::PipelineViewportStateCreateInfo::default()
         .viewport_count(1)
         .scissor_count(1);

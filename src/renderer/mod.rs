@@ -95,6 +95,10 @@ pub struct Frame {
     pub gbuffer: Option<GBufferData>,
     /// Pass timings.
     pub timings: PassTimings,
+    /// The scene's colour pipeline: in the linear workflow a float32 output
+    /// holds linear values and an 8-bit output sRGB-encoded bytes (and
+    /// `pixels` those bytes / 255).
+    pub color_space: crate::scene::ColorSpace,
 }
 
 /// What a frame reads back.
@@ -161,6 +165,7 @@ struct SceneState {
     /// Front and back of each material, with a material table (for
     /// [`GBufferData::table`]); empty without.
     material_faces: Vec<(Material, Material)>,
+    color_space: crate::scene::ColorSpace,
 }
 
 /// Renders one scene: uploads its geometry once, then renders frames.
@@ -259,6 +264,8 @@ impl<'a> Renderer<'a> {
             None => features,
         };
         features.output = config.output;
+        features.srgb_output = scene.color_space == crate::scene::ColorSpace::Linear
+            && config.output == OutputPrecision::Unorm8;
         features.floor = config.floor;
         features.gbuffer_read = match config.gbuffer_read {
             Some(read) => read,
@@ -294,6 +301,7 @@ impl<'a> Renderer<'a> {
                 color_material: scene.color_material,
                 many_lights: scene.many_lights,
                 material_faces,
+                color_space: scene.color_space,
             },
             passes: ManuallyDrop::new(passes),
             features,
@@ -678,6 +686,7 @@ impl<'a> Renderer<'a> {
             rgba8,
             gbuffer,
             timings,
+            color_space: self.state.color_space,
         })
     }
 }

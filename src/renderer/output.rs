@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use super::gbuffer_data::GBufferData;
 use crate::error::{Error, Result};
+use crate::scene::ColorSpace;
 
 /// The output formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,8 +41,58 @@ pub fn to_u8(c: f32) -> u8 {
     (c.clamp(0.0, 1.0) * 255.0).round() as u8
 }
 
+/// The sRGB transfer function (IEC 61966-2-1) of a linear value clamped to
+/// [0, 1], in float64: what the linear workflow's PNG holds.
+pub fn srgb_encode(c: f32) -> f32 {
+    let c = f64::from(c.clamp(0.0, 1.0));
+    let e = if c <= 0.0031308 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    };
+    e as f32
+}
+
+/// The inverse of [`srgb_encode`]: the linear value of an encoded one in [0, 1].
+pub fn srgb_decode(e: f32) -> f32 {
+    let e = f64::from(e.clamp(0.0, 1.0));
+    let c = if e <= 0.04045 {
+        e / 12.92
+    } else {
+        ((e + 0.055) / 1.055).powf(2.4)
+    };
+    c as f32
+}
+
+/// An RGBA colour as the PNG of `color_space` holds it: rounded as is (GL),
+/// or its RGB encoded to sRGB first (linear workflow; alpha stays linear).
+pub fn pixel_to_u8(p: [f32; 4], color_space: ColorSpace) -> [u8; 4] {
+    match color_space {
+        ColorSpace::Gl => p.map(to_u8),
+        ColorSpace::Linear => [
+            to_u8(srgb_encode(p[0])),
+            to_u8(srgb_encode(p[1])),
+            to_u8(srgb_encode(p[2])),
+            to_u8(p[3]),
+        ],
+    }
+}
+
 /// Writes `pixels` (row 0 at the top) to `path` as PNG or EXR by extension.
 pub fn save(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> Result<()> {
+    save_in(path, width, height, pixels, ColorSpace::Gl)
+}
+
+/// [`save`] for the colour pipeline `color_space`: `pixels` are the
+/// lighting's values, linear in the linear workflow, whose PNG is then
+/// encoded to sRGB ([`pixel_to_u8`]); an EXR holds them as they are.
+pub fn save_in(
+    path: &Path,
+    width: u32,
+    height: u32,
+    pixels: &[[f32; 4]],
+    color_space: ColorSpace,
+) -> Result<()> {
     let err = |e: image::ImageError| Error::Image {
         path: path.to_path_buf(),
         reason: e.to_string(),
@@ -54,7 +105,10 @@ pub fn save(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> Result
     }
     match OutputFormat::from_path(path)? {
         OutputFormat::Png => {
-            let bytes: Vec<u8> = pixels.iter().flat_map(|p| p.map(to_u8)).collect();
+            let bytes: Vec<u8> = pixels
+                .iter()
+                .flat_map(|p| pixel_to_u8(*p, color_space))
+                .collect();
             write_png(path, width, height, bytes)
         }
         OutputFormat::Exr => {
@@ -68,9 +122,11 @@ pub fn save(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> Result
 }
 
 /// Writes `frame` to `path` as PNG or EXR by extension. A PNG takes the
-/// device's bytes of an 8-bit output as they are ([`super::Frame::rgba8`])
-/// and rounds a float output with [`to_u8`]; an EXR holds the float output
-/// (or, from an 8-bit output, its bytes divided by 255).
+/// device's bytes of an 8-bit output as they are ([`super::Frame::rgba8`],
+/// already encoded in the linear workflow) and rounds a float output with
+/// [`pixel_to_u8`]; an EXR holds the float output (or, from an 8-bit
+/// output, its bytes divided by 255, decoded from sRGB in the linear
+/// workflow).
 pub fn save_frame(path: &Path, frame: &super::Frame) -> Result<()> {
     match (&frame.rgba8, OutputFormat::from_path(path)?) {
         (Some(bytes), OutputFormat::Png) => {
@@ -89,7 +145,29 @@ pub fn save_frame(path: &Path, frame: &super::Frame) -> Result<()> {
                 bytes.as_flattened().to_vec(),
             )
         }
-        _ => save(path, frame.width, frame.height, &frame.pixels),
+        (Some(_), OutputFormat::Exr) if frame.color_space == ColorSpace::Linear => {
+            let linear: Vec<[f32; 4]> = frame
+                .pixels
+                .iter()
+                .map(|p| {
+                    [
+                        srgb_decode(p[0]),
+                        srgb_decode(p[1]),
+                        srgb_decode(p[2]),
+                        p[3],
+                    ]
+                })
+                .collect();
+            save(path, frame.width, frame.height, &linear)
+        }
+        (Some(_), OutputFormat::Exr) => save(path, frame.width, frame.height, &frame.pixels),
+        (None, _) => save_in(
+            path,
+            frame.width,
+            frame.height,
+            &frame.pixels,
+            frame.color_space,
+        ),
     }
 }
 
@@ -103,12 +181,17 @@ fn write_png(path: &Path, width: u32, height: u32, bytes: Vec<u8>) -> Result<()>
         })
 }
 
-/// The 8-bit RGBA bytes of `frame`, row-major: the device's bytes of an
-/// 8-bit output, or the float output rounded with [`to_u8`].
+/// The 8-bit RGBA bytes of `frame`, row-major, as its PNG holds them: the
+/// device's bytes of an 8-bit output, or the float output rounded with
+/// [`pixel_to_u8`].
 pub fn frame_bytes(frame: &super::Frame) -> Vec<u8> {
     match &frame.rgba8 {
         Some(bytes) => bytes.as_flattened().to_vec(),
-        None => frame.pixels.iter().flat_map(|p| p.map(to_u8)).collect(),
+        None => frame
+            .pixels
+            .iter()
+            .flat_map(|p| pixel_to_u8(*p, frame.color_space))
+            .collect(),
     }
 }
 

@@ -1,5 +1,7 @@
-//! Base color textures: an sRGB RGBA8 sampled image (so sampling returns linear
-//! color), its sampler, and the descriptor set that binds them.
+//! Base color textures: an RGBA8 sampled image, its sampler, and the
+//! descriptor set that binds them. In GL's colour pipeline the image is
+//! UNORM (a texel is its bytes / 255, as GL reads an RGBA8 texture); in the
+//! linear workflow it is sRGB, so sampling returns linear colour.
 use ash::vk;
 
 use crate::error::Result;
@@ -17,13 +19,16 @@ pub struct GpuTexture {
 }
 
 impl GpuTexture {
-    /// Uploads `texture` (blocking).
-    pub fn new(ctx: &Context, name: &str, texture: &Texture) -> Result<Self> {
+    /// Uploads `texture` (blocking); `srgb`: decode its colour from sRGB
+    /// when sampled.
+    pub fn new(ctx: &Context, name: &str, texture: &Texture, srgb: bool) -> Result<Self> {
         use crate::setup_timing::{measure, Phase};
-        measure(Phase::Upload, || GpuTexture::create(ctx, name, texture))
+        measure(Phase::Upload, || {
+            GpuTexture::create(ctx, name, texture, srgb)
+        })
     }
 
-    fn create(ctx: &Context, name: &str, texture: &Texture) -> Result<Self> {
+    fn create(ctx: &Context, name: &str, texture: &Texture, srgb: bool) -> Result<Self> {
         check_texture(texture)?;
         let extent = vk::Extent2D {
             width: texture.width.max(1),
@@ -32,7 +37,11 @@ impl GpuTexture {
         let image = Image::new(
             ctx,
             name,
-            vk::Format::R8G8B8A8_SRGB,
+            if srgb {
+                vk::Format::R8G8B8A8_SRGB
+            } else {
+                vk::Format::R8G8B8A8_UNORM
+            },
             extent,
             vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         )?;
@@ -91,7 +100,7 @@ impl GpuTexture {
                 wrap_v: Wrap::Repeat,
             },
         };
-        GpuTexture::new(ctx, "texture.white", &t)
+        GpuTexture::new(ctx, "texture.white", &t, false)
     }
 
     /// Makes `set` (a set-1 descriptor set of the G-buffer pass) bind this texture.

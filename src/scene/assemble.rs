@@ -142,6 +142,8 @@ pub(crate) fn scene(input: Option<FileInput>, g: GltfScene, resolution: [u32; 2]
         color_material: spec.and_then(|s| s.color_material),
         variant: spec.map_or_else(Default::default, |s| s.variant),
         many_lights: many.map(|m| m.config),
+        color_space: spec.map_or_else(Default::default, |s| s.color_space),
+        warnings: g.warnings,
     })
 }
 

@@ -33,6 +33,8 @@ pub struct SceneFile {
     pub variant: Variant,
     /// `many_lights` (`None`: GL mode).
     pub many_lights: Option<ManySpec>,
+    /// `color_space` (default: GL's).
+    pub color_space: super::ColorSpace,
 }
 
 /// The `camera` entry.

@@ -6,7 +6,8 @@
 //!
 //! Reads: the glTF file, its `.bin` buffers and images (relative URIs are
 //! resolved against the glTF's folder; `data:` URIs of any MIME type are
-//! decoded). Animations, skins and morph targets are ignored (rest pose).
+//! decoded). Morph targets apply with their default weights; animations and
+//! skins are not applied, each with a warning ([`GltfScene::warnings`]).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -26,6 +27,7 @@ const SUPPORTED_REQUIRED: &[&str] = &[
     "KHR_lights_punctual",
     "KHR_materials_emissive_strength",
     "KHR_materials_specular",
+    "KHR_texture_transform",
 ];
 
 /// Everything a glTF file contributes to a scene, before a scene file applies.
@@ -52,6 +54,10 @@ pub struct GltfScene {
     pub lights: Vec<GltfLight>,
     /// World-space bounding box (min, max) of all mesh vertices.
     pub bounds: Option<(DVec3, DVec3)>,
+    /// What the file holds that is not applied (unknown extensions in
+    /// `extensionsUsed`, textures other than baseColorTexture, skipped
+    /// primitives, ...), one message each, naming the file and the glTF path.
+    pub warnings: Vec<String>,
 }
 
 /// Loads a glTF file. It is not an error here for it to have no meshes (see
@@ -92,7 +98,27 @@ pub fn import(path: &Path) -> Result<GltfScene> {
     }
     let base = path.parent().unwrap_or(Path::new("."));
     let buffers = load_buffers(&doc, path, base, gltf.blob)?;
-    let mats = gltf_materials::convert(&doc, path, base, &buffers)?;
+    let mut mats = gltf_materials::convert(&doc, path, base, &buffers)?;
+    let ignored: Vec<&str> = doc
+        .extensions_used()
+        .filter(|e| !SUPPORTED_REQUIRED.contains(e))
+        .collect();
+    let mut warnings = Vec::new();
+    if !ignored.is_empty() {
+        warnings.push(format!(
+            "{}: extensionsUsed: not applied: {}",
+            path.display(),
+            ignored.join(", ")
+        ));
+    }
+    warnings.append(&mut mats.warnings);
+    if doc.animations().len() > 0 {
+        warnings.push(format!(
+            "{}: animations: {} animation(s) not applied (the rest pose is rendered)",
+            path.display(),
+            doc.animations().len()
+        ));
+    }
     let (roots, scene_label) = roots(&doc);
     let mut out = GltfScene {
         path: path.to_path_buf(),
@@ -105,6 +131,7 @@ pub fn import(path: &Path) -> Result<GltfScene> {
         cameras: Vec::new(),
         lights: Vec::new(),
         bounds: None,
+        warnings,
     };
     let mut walk = Walk {
         file: path,
@@ -124,8 +151,19 @@ pub fn import(path: &Path) -> Result<GltfScene> {
         walk.node(node, DMat4::IDENTITY, 0)?;
     }
     walk.check_declared_sizes()?;
+    let mut skinned = Vec::new();
     for (node, mesh, world) in std::mem::take(&mut walk.instances) {
+        if node.skin().is_some() {
+            skinned.push(format!("nodes[{}].skin", node.index()));
+        }
         walk.mesh(&node, &mesh, world)?;
+    }
+    if !skinned.is_empty() {
+        walk.out.warnings.push(format!(
+            "{}: skins not applied (the meshes are drawn unskinned, with their nodes' transforms): {}",
+            path.display(),
+            skinned.join(", ")
+        ));
     }
     if walk.uses_default {
         out.materials.push(SceneMaterial {
@@ -339,13 +377,51 @@ pub(crate) fn local_transform(node: &gltf::Node, file: &Path) -> Result<DMat4> {
     }
 }
 
+/// The morph weights of `mesh` on `node` for `targets` targets: the node's
+/// `weights`, else the mesh's, else zeros (glTF's defaults). A list of
+/// another length, or a weight that is not finite, is an error.
+fn morph_weights(
+    node: &gltf::Node,
+    mesh: &gltf::Mesh,
+    targets: usize,
+    file: &Path,
+) -> Result<Vec<f64>> {
+    if targets == 0 {
+        return Ok(Vec::new());
+    }
+    let (given, field) = match (node.weights(), mesh.weights()) {
+        (Some(w), _) => (w, format!("nodes[{}].weights", node.index())),
+        (None, Some(w)) => (w, format!("meshes[{}].weights", mesh.index())),
+        (None, None) => return Ok(vec![0.0; targets]),
+    };
+    if given.len() != targets {
+        return Err(Error::scene(
+            file,
+            field,
+            format!(
+                "has {} weights; meshes[{}]'s primitives have {targets} morph targets",
+                given.len(),
+                mesh.index()
+            ),
+        ));
+    }
+    if let Some(k) = given.iter().position(|w| !w.is_finite()) {
+        return Err(Error::scene(
+            file,
+            format!("{field}[{k}]"),
+            format!("{} is not finite", given[k]),
+        ));
+    }
+    Ok(given.iter().map(|&w| f64::from(w)).collect())
+}
+
 /// Depth-first traversal state of the active scene.
 struct Walk<'a> {
     file: &'a Path,
     buffers: &'a [Vec<u8>],
-    tex_coords: &'a [Option<u32>],
+    tex_coords: &'a [Option<gltf_materials::TexCoords>],
     default_material: usize,
-    cache: HashMap<(usize, usize), gltf_mesh::Primitive>,
+    cache: HashMap<(usize, usize), gltf_mesh::Source>,
     on_path: Vec<bool>,
     /// Nodes with a mesh, with their world transforms, in traversal order.
     instances: Vec<(gltf::Node<'a>, gltf::Mesh<'a>, DMat4)>,
@@ -456,9 +532,11 @@ impl<'a> Walk<'a> {
                 let p = gltf_mesh::read(&prim, self.buffers, tex_coord, self.file, &field)?;
                 self.cache.insert(key, p);
             }
-            let Some(p) = self.cache.get(&key) else {
+            let Some(source) = self.cache.get(&key) else {
                 continue;
             };
+            let weights = morph_weights(node, mesh, source.targets.len(), self.file)?;
+            let p = &source.instance(&weights);
             let field = || format!("nodes[{}].mesh", node.index());
             self.vertices = self.vertices.saturating_add(p.positions.len());
             if self.vertices > limits::MAX_VERTICES {
@@ -504,6 +582,7 @@ impl<'a> Walk<'a> {
                 normals: p.normals.clone(),
                 colors: p.colors.clone(),
                 texcoords: p.texcoords.clone(),
+                topology: p.topology,
                 indices: p.indices.clone(),
                 world,
                 material: material.unwrap_or(self.default_material),

@@ -17,10 +17,46 @@ use crate::lighting::Material;
 /// Materials of a document, indexed like the glTF materials.
 pub(crate) struct Materials {
     pub materials: Vec<SceneMaterial>,
-    /// The TEXCOORD set of each material's base color texture (None: untextured).
-    pub tex_coords: Vec<Option<u32>>,
+    /// The texture coordinates of each material's base color texture (None:
+    /// untextured).
+    pub tex_coords: Vec<Option<TexCoords>>,
     pub textures: Vec<Texture>,
+    /// What the materials hold that is not applied, one message each.
+    pub warnings: Vec<String>,
 }
+
+/// Which TEXCOORD set a base color texture reads, and the affine map
+/// KHR_texture_transform applies to it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct TexCoords {
+    /// The TEXCOORD set (KHR_texture_transform's `texCoord` overrides the
+    /// texture info's).
+    pub set: u32,
+    /// Rows of `translation × rotation × scale` (KHR_texture_transform), in
+    /// f64: `uv' = [m[0] · (u, v, 1), m[1] · (u, v, 1)]`.
+    pub transform: Option<[[f64; 3]; 2]>,
+}
+
+impl TexCoords {
+    /// `uv` through the transform (as given without one).
+    pub fn apply(&self, uv: [f32; 2]) -> [f32; 2] {
+        match self.transform {
+            None => uv,
+            Some(m) => {
+                let (u, v) = (f64::from(uv[0]), f64::from(uv[1]));
+                m.map(|r| (r[0] * u + r[1] * v + r[2]) as f32)
+            }
+        }
+    }
+}
+
+/// The material textures GL's one texture unit cannot apply.
+const UNAPPLIED_TEXTURES: [&str; 4] = [
+    "normalTexture",
+    "occlusionTexture",
+    "emissiveTexture",
+    "pbrMetallicRoughness.metallicRoughnessTexture",
+];
 
 /// GL shininess cap used when deriving shininess from roughness.
 const MAX_DERIVED_SHININESS: f64 = 128.0;
@@ -35,7 +71,9 @@ pub(crate) fn convert(
         materials: Vec::new(),
         tex_coords: Vec::new(),
         textures: Vec::new(),
+        warnings: Vec::new(),
     };
+    let mut unapplied = Vec::new();
     let mut loaded: HashMap<usize, usize> = HashMap::new();
     for m in doc.materials() {
         let i = m.index().unwrap_or(0);
@@ -57,8 +95,29 @@ pub(crate) fn convert(
                     }
                 };
                 base_color_texture = Some(slot);
-                tex_coord = Some(info.tex_coord());
+                let tfield = format!(
+                    "{field}.pbrMetallicRoughness.baseColorTexture.extensions.KHR_texture_transform"
+                );
+                tex_coord = Some(tex_coords(&info, file, &tfield)?);
             }
+        }
+        let present = [
+            m.normal_texture().is_some(),
+            m.occlusion_texture().is_some(),
+            m.emissive_texture().is_some(),
+            m.pbr_metallic_roughness()
+                .metallic_roughness_texture()
+                .is_some(),
+        ];
+        for (name, _) in UNAPPLIED_TEXTURES.iter().zip(present).filter(|(_, p)| *p) {
+            unapplied.push(format!("{field}.{name}"));
+        }
+        if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
+            out.warnings.push(format!(
+                "{}: {field}.alphaMode: {:?} is not applied (surfaces are opaque)",
+                file.display(),
+                m.alpha_mode()
+            ));
         }
         out.materials.push(SceneMaterial {
             name: m.name().map(str::to_string),
@@ -69,7 +128,36 @@ pub(crate) fn convert(
         });
         out.tex_coords.push(tex_coord);
     }
+    if !unapplied.is_empty() {
+        out.warnings.push(format!(
+            "{}: textures not applied (only baseColorTexture is, GL_MODULATE): {}",
+            file.display(),
+            unapplied.join(", ")
+        ));
+    }
     Ok(out)
+}
+
+/// The texture coordinates of a base color texture: its set, and
+/// KHR_texture_transform's offset, rotation (radians, counter-clockwise) and
+/// scale as one affine map (`field`: the extension's glTF path).
+fn tex_coords(info: &gltf::texture::Info, file: &Path, field: &str) -> Result<TexCoords> {
+    let Some(t) = info.texture_transform() else {
+        return Ok(TexCoords {
+            set: info.tex_coord(),
+            transform: None,
+        });
+    };
+    check_finite(&t.offset(), file, &format!("{field}.offset"))?;
+    check_finite(&[t.rotation()], file, &format!("{field}.rotation"))?;
+    check_finite(&t.scale(), file, &format!("{field}.scale"))?;
+    let [ox, oy] = t.offset().map(f64::from);
+    let [sx, sy] = t.scale().map(f64::from);
+    let (s, c) = f64::from(t.rotation()).sin_cos();
+    Ok(TexCoords {
+        set: t.tex_coord().unwrap_or(info.tex_coord()),
+        transform: Some([[c * sx, s * sy, ox], [-s * sx, c * sy, oy]]),
+    })
 }
 
 fn check_finite(v: &[f32], file: &Path, field: &str) -> Result<()> {

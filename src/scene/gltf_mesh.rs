@@ -1,62 +1,155 @@
-//! One glTF primitive → triangle-list vertex arrays, with every accessor
-//! checked before the `gltf` crate's reader touches it (type, count, bounds),
-//! every float checked finite, and flat normals computed where NORMAL is missing.
+//! One glTF primitive → vertex arrays and a list of triangles, lines or
+//! points, with every accessor checked before the `gltf` crate's reader
+//! touches it (type, count, bounds), every float checked finite, morph
+//! targets applied with a node's weights, and flat normals computed where a
+//! triangle primitive has no NORMAL (points and lines get GL's current
+//! normal, (0, 0, 1)).
 
 use std::path::Path;
 
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::{Mode, Semantic};
 
+use super::gltf_materials::TexCoords;
 use super::limits::{MAX_INDICES, MAX_VERTICES};
+use super::Topology;
 use crate::error::{Error, Result};
 
-/// Vertex arrays of one primitive, triangle list.
+/// Vertex arrays of one primitive and the list its indices make.
 #[derive(Clone, Debug)]
 pub(crate) struct Primitive {
     pub positions: Vec<[f32; 3]>,
     pub normals: Vec<[f32; 3]>,
     pub colors: Option<Vec<[f32; 4]>>,
     pub texcoords: Option<Vec<[f32; 2]>>,
+    pub topology: Topology,
     pub indices: Vec<u32>,
 }
 
-/// Reads a primitive. `tex_coord` is the TEXCOORD set its material's base
-/// color texture uses, if it has one. `field` is `meshes[i].primitives[j]`.
+/// One primitive as read, before a node's morph weights apply: indexed
+/// vertex arrays (NORMAL as given, if given) and its morph targets.
+#[derive(Clone, Debug)]
+pub(crate) struct Source {
+    positions: Vec<[f32; 3]>,
+    normals: Option<Vec<[f32; 3]>>,
+    colors: Option<Vec<[f32; 4]>>,
+    texcoords: Option<Vec<[f32; 2]>>,
+    topology: Topology,
+    indices: Vec<u32>,
+    /// Per morph target: its POSITION and NORMAL displacements, if given.
+    pub targets: Vec<Target>,
+}
+
+/// A morph target's displacements (one per vertex).
+#[derive(Clone, Debug)]
+pub(crate) struct Target {
+    positions: Option<Vec<[f32; 3]>>,
+    normals: Option<Vec<[f32; 3]>>,
+}
+
+impl Source {
+    /// The primitive with morph `weights` applied (one per target; none or
+    /// all zero: the base shape): positions and normals displaced in f64,
+    /// normals renormalized (a normal the weights cancel keeps its base
+    /// direction). Without NORMAL, flat normals are computed from the
+    /// displaced positions.
+    pub fn instance(&self, weights: &[f64]) -> Primitive {
+        let active: Vec<(f64, &Target)> = weights
+            .iter()
+            .zip(&self.targets)
+            .filter(|(w, _)| **w != 0.0)
+            .map(|(w, t)| (*w, t))
+            .collect();
+        let mut positions = self.positions.clone();
+        let mut normals = self.normals.clone();
+        if !active.is_empty() {
+            for (k, p) in positions.iter_mut().enumerate() {
+                let mut v = glam::DVec3::from(p.map(f64::from));
+                for (w, t) in &active {
+                    if let Some(d) = &t.positions {
+                        v += *w * glam::DVec3::from(d[k].map(f64::from));
+                    }
+                }
+                *p = v.as_vec3().to_array();
+            }
+            if let Some(ns) = normals.as_mut() {
+                for (k, n) in ns.iter_mut().enumerate() {
+                    let base = glam::DVec3::from(n.map(f64::from));
+                    let mut v = base;
+                    for (w, t) in &active {
+                        if let Some(d) = &t.normals {
+                            v += *w * glam::DVec3::from(d[k].map(f64::from));
+                        }
+                    }
+                    let v = if v.length_squared() > 0.0 && v.is_finite() {
+                        v
+                    } else {
+                        base
+                    };
+                    *n = v.normalize().as_vec3().to_array();
+                }
+            }
+        }
+        let normals = match (normals, self.topology) {
+            (Some(n), _) => Some(n),
+            // GL's current normal, which a glTF does not set: (0, 0, 1).
+            (None, Topology::Points | Topology::Lines) => {
+                Some(vec![[0.0, 0.0, 1.0]; positions.len()])
+            }
+            (None, Topology::Triangles) => None,
+        };
+        match normals {
+            Some(normals) => Primitive {
+                positions,
+                normals,
+                colors: self.colors.clone(),
+                texcoords: self.texcoords.clone(),
+                topology: self.topology,
+                indices: self.indices.clone(),
+            },
+            None => flat(
+                &positions,
+                self.colors.as_deref(),
+                self.texcoords.as_deref(),
+                &self.indices,
+            ),
+        }
+    }
+}
+
+/// Reads a primitive. `tex_coord`: the TEXCOORD set its material's base
+/// color texture uses and its KHR_texture_transform, if it has one. `field`
+/// is `meshes[i].primitives[j]`.
 pub(crate) fn read(
     prim: &gltf::Primitive,
     buffers: &[Vec<u8>],
-    tex_coord: Option<u32>,
+    tex_coord: Option<TexCoords>,
     file: &Path,
     field: &str,
-) -> Result<Primitive> {
+) -> Result<Source> {
     let p = Prim {
         prim,
         buffers,
         file,
         field,
     };
-    let mode = p.mode()?;
+    let mode = p.prim.mode();
     let positions = p.positions()?;
     let n = positions.len();
     let normals = p.normals(n)?;
     let colors = p.colors(n)?;
-    let texcoords = tex_coord.map(|set| p.texcoords(set, n)).transpose()?;
+    let texcoords = tex_coord.map(|t| p.texcoords(t, n)).transpose()?;
     let raw = p.indices(n)?;
-    let indices = p.triangle_list(mode, &raw, normals.is_none())?;
-    Ok(match normals {
-        Some(normals) => Primitive {
-            positions,
-            normals,
-            colors,
-            texcoords,
-            indices,
-        },
-        None => flat(
-            &positions,
-            colors.as_deref(),
-            texcoords.as_deref(),
-            &indices,
-        ),
+    let (topology, indices) = p.list(mode, &raw, normals.is_none())?;
+    let targets = p.targets(n)?;
+    Ok(Source {
+        positions,
+        normals,
+        colors,
+        texcoords,
+        topology,
+        indices,
+        targets,
     })
 }
 
@@ -89,21 +182,6 @@ impl<'a> Prim<'a> {
 
     fn unreadable(&self, f: String) -> Error {
         self.err(f, "cannot read the accessor data".into())
-    }
-
-    /// TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN.
-    fn mode(&self) -> Result<Mode> {
-        let mode = self.prim.mode();
-        if matches!(
-            mode,
-            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-        ) {
-            return Ok(mode);
-        }
-        Err(self.err(
-            format!("{}.mode", self.field),
-            format!("{mode:?} primitives are not supported (only TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN)"),
-        ))
     }
 
     /// POSITION: required, at most [`MAX_VERTICES`], finite.
@@ -175,8 +253,51 @@ impl<'a> Prim<'a> {
         Ok(Some(v))
     }
 
-    /// TEXCOORD_`set`, which the material's base color texture needs.
-    fn texcoords(&self, set: u32, n: usize) -> Result<Vec<[f32; 2]>> {
+    /// The morph targets' POSITION and NORMAL displacements (`n` each,
+    /// finite; TANGENT is not used).
+    fn targets(&self, n: usize) -> Result<Vec<Target>> {
+        let mut out = Vec::new();
+        let mut reads = self.reader().read_morph_targets();
+        for (k, target) in self.prim.morph_targets().enumerate() {
+            let read = reads.next();
+            let mut t = Target {
+                positions: None,
+                normals: None,
+            };
+            let accessors = [
+                ("POSITION", target.positions()),
+                ("NORMAL", target.normals()),
+            ];
+            for (name, acc) in accessors {
+                let Some(acc) = acc else { continue };
+                let f = format!("{}.targets[{k}].{name}", self.field);
+                let (dims, types) = (&[Dimensions::Vec3], &[DataType::F32]);
+                check(&acc, self.buffers, dims, types, false, self.file, &f)?;
+                same_count(acc.count(), n, self.file, &f)?;
+            }
+            let (pos, nrm, _) =
+                read.ok_or_else(|| self.unreadable(format!("{}.targets[{k}]", self.field)))?;
+            if target.positions().is_some() {
+                let f = format!("{}.targets[{k}].POSITION", self.field);
+                let v: Vec<[f32; 3]> = pos.ok_or_else(|| self.unreadable(f.clone()))?.collect();
+                finite(&v, self.file, &f)?;
+                t.positions = Some(v);
+            }
+            if target.normals().is_some() {
+                let f = format!("{}.targets[{k}].NORMAL", self.field);
+                let v: Vec<[f32; 3]> = nrm.ok_or_else(|| self.unreadable(f.clone()))?.collect();
+                finite(&v, self.file, &f)?;
+                t.normals = Some(v);
+            }
+            out.push(t);
+        }
+        Ok(out)
+    }
+
+    /// TEXCOORD_`t.set`, which the material's base color texture needs,
+    /// through its KHR_texture_transform.
+    fn texcoords(&self, t: TexCoords, n: usize) -> Result<Vec<[f32; 2]>> {
+        let set = t.set;
         let f = self.attr(&format!("TEXCOORD_{set}"));
         let acc = self.prim.get(&Semantic::TexCoords(set)).ok_or_else(|| {
             self.err(
@@ -202,6 +323,12 @@ impl<'a> Prim<'a> {
             .into_f32()
             .collect();
         finite(&v, self.file, &f)?;
+        if t.transform.is_some() {
+            let v: Vec<[f32; 2]> = v.iter().map(|uv| t.apply(*uv)).collect();
+            let tf = format!("{f} (through KHR_texture_transform)");
+            finite(&v, self.file, &tf)?;
+            return Ok(v);
+        }
         Ok(v)
     }
 
@@ -246,13 +373,13 @@ impl<'a> Prim<'a> {
         Ok(v)
     }
 
-    /// Strips and fans become lists of 3 (k - 2) indices; the caps are
-    /// checked before converting (`flat`: no NORMAL, one vertex per index).
-    fn triangle_list(&self, mode: Mode, raw: &[u32], flat: bool) -> Result<Vec<u32>> {
-        let list_len = match mode {
-            Mode::Triangles => raw.len(),
-            _ => raw.len().saturating_sub(2).saturating_mul(3),
-        };
+    /// The list the indices make: strips and fans become triangle lists of
+    /// 3 (k - 2) indices, line strips and loops line lists of 2 (k - 1) and
+    /// 2 k; the caps are checked before converting (`flat`: no NORMAL, so a
+    /// triangle list gets one vertex per index).
+    fn list(&self, mode: Mode, raw: &[u32], flat: bool) -> Result<(Topology, Vec<u32>)> {
+        let list_len = list_len(mode, raw.len());
+        let flat = flat && topology(mode) == Topology::Triangles;
         let list_field = || {
             if self.prim.indices().is_some() {
                 format!("{}.indices", self.field)
@@ -263,7 +390,7 @@ impl<'a> Prim<'a> {
         if list_len > MAX_INDICES {
             return Err(self.err(
                 list_field(),
-                format!("the {mode:?} primitive becomes {list_len} triangle-list indices, above the limit of {MAX_INDICES}"),
+                format!("the {mode:?} primitive becomes {list_len} list indices, above the limit of {MAX_INDICES}"),
             ));
         }
         // Flat normals give every index its own vertex.
@@ -273,34 +400,52 @@ impl<'a> Prim<'a> {
                 format!("without NORMAL, flat shading gives {list_len} vertices, above the limit of {MAX_VERTICES}"),
             ));
         }
-        to_list(mode, raw).ok_or_else(|| {
-            self.err(
-                list_field(),
-                format!(
-                    "{} vertices do not make whole {mode:?} triangles",
-                    raw.len()
-                ),
-            )
-        })
+        let what = match topology(mode) {
+            Topology::Triangles => "triangles",
+            Topology::Lines => "lines",
+            Topology::Points => "points",
+        };
+        to_list(mode, raw)
+            .map(|l| (topology(mode), l))
+            .ok_or_else(|| {
+                self.err(
+                    list_field(),
+                    format!("{} vertices do not make whole {mode:?} {what}", raw.len()),
+                )
+            })
     }
 }
 
-/// The (vertex, triangle-list index) counts a primitive declares, from the
-/// accessor counts alone (nothing is read): strips and fans count 3 (k − 2)
-/// indices, and without NORMAL every index gets its own vertex (flat normals).
+/// What a glTF mode draws.
+fn topology(mode: Mode) -> Topology {
+    match mode {
+        Mode::Points => Topology::Points,
+        Mode::Lines | Mode::LineStrip | Mode::LineLoop => Topology::Lines,
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => Topology::Triangles,
+    }
+}
+
+/// The list indices `k` indices of `mode` become.
+fn list_len(mode: Mode, k: usize) -> usize {
+    match mode {
+        Mode::Points | Mode::Lines | Mode::Triangles => k,
+        Mode::LineStrip => k.saturating_sub(1).saturating_mul(2),
+        Mode::LineLoop => k.saturating_mul(2),
+        Mode::TriangleStrip | Mode::TriangleFan => k.saturating_sub(2).saturating_mul(3),
+    }
+}
+
+/// The (vertex, list index) counts a primitive declares, from the accessor
+/// counts alone (nothing is read): strips, fans and loops count their list
+/// indices, and a triangle primitive without NORMAL gives every index its
+/// own vertex (flat normals).
 pub(crate) fn declared_size(prim: &gltf::Primitive) -> (usize, usize) {
     let n = prim.get(&Semantic::Positions).map_or(0, |a| a.count());
     let k = prim.indices().map_or(n, |a| a.count());
-    let list = match prim.mode() {
-        Mode::Triangles => k,
-        _ => k.saturating_sub(2).saturating_mul(3),
-    };
-    let vertices = if prim.get(&Semantic::Normals).is_some() {
-        n
-    } else {
-        list
-    };
-    (vertices, list)
+    let list = list_len(prim.mode(), k);
+    let flat =
+        prim.get(&Semantic::Normals).is_none() && topology(prim.mode()) == Topology::Triangles;
+    (if flat { list } else { n }, list)
 }
 
 /// Checks an accessor before reading it, so the reader can neither panic nor
@@ -402,10 +547,22 @@ fn finite<const N: usize>(v: &[[f32; N]], file: &Path, field: &str) -> Result<()
     }
 }
 
-/// Triangle list from strip/fan/list indices (glTF winding rules), or `None`
-/// when a list does not hold whole triangles or a strip/fan has under 3 vertices.
+/// The list of triangles, lines or points from the indices of `mode` (glTF
+/// winding rules for strips and fans), or `None` when a list does not hold
+/// whole triangles or lines, a strip or fan has under 3 vertices, a line strip
+/// or loop under 2, or a point list none.
 fn to_list(mode: Mode, raw: &[u32]) -> Option<Vec<u32>> {
     match mode {
+        Mode::Points if !raw.is_empty() => Some(raw.to_vec()),
+        Mode::Lines if raw.len().is_multiple_of(2) && !raw.is_empty() => Some(raw.to_vec()),
+        Mode::LineStrip if raw.len() >= 2 => {
+            Some(raw.windows(2).flat_map(|w| [w[0], w[1]]).collect())
+        }
+        Mode::LineLoop if raw.len() >= 2 => Some(
+            (0..raw.len())
+                .flat_map(|i| [raw[i], raw[(i + 1) % raw.len()]])
+                .collect(),
+        ),
         Mode::Triangles if raw.len().is_multiple_of(3) => Some(raw.to_vec()),
         Mode::TriangleStrip if raw.len() >= 3 => Some(
             (0..raw.len() - 2)
@@ -442,6 +599,7 @@ fn flat(
         normals: Vec::with_capacity(indices.len()),
         colors: colors.map(|_| Vec::with_capacity(indices.len())),
         texcoords: texcoords.map(|_| Vec::with_capacity(indices.len())),
+        topology: Topology::Triangles,
         indices: (0..indices.len() as u32).collect(),
     };
     for tri in indices.chunks_exact(3) {

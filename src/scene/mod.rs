@@ -34,13 +34,31 @@ use crate::lighting::{LightingParams, Material};
 /// Resolution used when neither the scene file nor an override gives one.
 pub const DEFAULT_RESOLUTION: [u32; 2] = [640, 480];
 
-/// Values that replace those of the scene file (the CLI's `--width`/`--height`).
+/// Values that replace those of the scene file (the CLI's `--width`,
+/// `--height` and `--color-space`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LoadOverrides {
     /// Replaces `resolution[0]`.
     pub width: Option<u32>,
     /// Replaces `resolution[1]`.
     pub height: Option<u32>,
+    /// Replaces `color_space`.
+    pub color_space: Option<ColorSpace>,
+}
+
+/// How texels and the output's bytes relate to the values the lighting
+/// computes (`docs/lighting.md`, "Colour pipelines").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ColorSpace {
+    /// Fixed-function GL, the default: a texel is its bytes / 255 (an RGBA8
+    /// texture), and the output's bytes are the framebuffer's values. A
+    /// texel lit by exactly 1 comes back as its own bytes.
+    #[default]
+    Gl,
+    /// The linear workflow of glTF viewers: sRGB texels are decoded to
+    /// linear, the lighting runs on linear values, an 8-bit output (PNG) is
+    /// encoded to sRGB and a float output (EXR) stays linear.
+    Linear,
 }
 
 /// Loads a scene file and the glTF it names (see `docs/scene-format.md`).
@@ -84,6 +102,10 @@ pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
             Some(n) => resolution[i] = n,
             None => {}
         }
+    }
+    let mut spec = spec;
+    if let Some(cs) = overrides.color_space {
+        spec.color_space = cs;
     }
     let dir = path.parent().unwrap_or(Path::new("."));
     let gltf_path = dir.join(&spec.gltf);
@@ -213,6 +235,11 @@ pub struct Scene {
     /// Many-light mode (`many_lights`): any number of lights, culled beyond
     /// their cut-off radius. `None`: GL mode, at most 8 lights.
     pub many_lights: Option<crate::lighting::ManyLights>,
+    /// The colour pipeline (`color_space`).
+    pub color_space: ColorSpace,
+    /// What the files hold that is not applied, one message each naming the
+    /// file and the field (the CLI prints them as warnings).
+    pub warnings: Vec<String>,
 }
 
 /// Camera: world-to-eye transform and projection.
@@ -249,20 +276,39 @@ pub enum Projection {
     },
 }
 
-/// One drawable triangle list (a glTF primitive on one node).
+/// What a [`Mesh`]'s indices list.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Topology {
+    /// Triangles, three indices each (glTF TRIANGLES, TRIANGLE_STRIP and
+    /// TRIANGLE_FAN).
+    #[default]
+    Triangles,
+    /// Line segments, two indices each (glTF LINES, LINE_STRIP, LINE_LOOP).
+    Lines,
+    /// Points, one index each (glTF POINTS).
+    Points,
+}
+
+/// One drawable list of triangles, lines or points (a glTF primitive on one
+/// node).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
     /// `mesh name / primitive index / node name`, for messages and debug names.
     pub name: String,
     /// Object-space positions.
     pub positions: Vec<[f32; 3]>,
-    /// Object-space normals, one per position (flat normals when the glTF has none).
+    /// Object-space normals, one per position (triangles without NORMAL in
+    /// the glTF: flat normals; points and lines without: GL's current
+    /// normal, (0, 0, 1)).
     pub normals: Vec<[f32; 3]>,
     /// COLOR_0 as linear RGBA (RGB inputs get alpha 1), if present.
     pub colors: Option<Vec<[f32; 4]>>,
     /// The texture coordinates the material's base color texture uses, if any.
     pub texcoords: Option<Vec<[f32; 2]>>,
-    /// Triangle list indices into the vertex arrays.
+    /// What `indices` list.
+    pub topology: Topology,
+    /// List indices into the vertex arrays (three per triangle, two per
+    /// line, one per point).
     pub indices: Vec<u32>,
     /// Object to world transform (the node's global transform).
     pub world: DMat4,
@@ -285,7 +331,8 @@ pub struct SceneMaterial {
     pub base_color_texture: Option<usize>,
 }
 
-/// An RGBA8 texture (sRGB-encoded, as glTF base color textures are).
+/// An RGBA8 texture (glTF base color textures are sRGB-encoded; how the
+/// renderer reads them is [`Scene::color_space`]'s choice).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
     /// Width in texels.

@@ -130,6 +130,7 @@ pub fn small_scene_set() -> Vec<(String, deferlight::scene::Scene)> {
     let small = LoadOverrides {
         width: Some(192),
         height: Some(108),
+        ..Default::default()
     };
     out.push((
         "default.json".into(),

@@ -83,6 +83,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let overrides = LoadOverrides {
         width: args.width,
         height: args.height,
+        ..Default::default()
     };
     let loaded = if args.scenes.is_empty() {
         bench_scenes(&overrides)?
@@ -90,6 +91,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         let mut loaded = Vec::new();
         for path in &args.scenes {
             let scene = scene::load_with(path, &overrides)?;
+            crate::common::print_scene_warnings(&scene);
             if scene.many_lights.is_some() {
                 if args.scenes.len() > 1 {
                     bail!(

@@ -46,6 +46,13 @@ fn shader_cache_dir_from(env: impl Fn(&str) -> Option<std::ffi::OsString>) -> Op
 /// The variable naming the SPIR-V disk cache's folder.
 pub const ENV_SHADER_CACHE: &str = "DEFERLIGHT_SHADER_CACHE";
 
+/// Prints what the scene's files hold that is not applied, to stderr.
+pub fn print_scene_warnings(scene: &deferlight::scene::Scene) {
+    for w in &scene.warnings {
+        eprintln!("deferlight: warning: {w}");
+    }
+}
+
 /// Prints the shader cache's warnings (files ignored, folders that could not
 /// be written) to stderr, once each.
 pub fn print_shader_cache_warnings() {

@@ -102,6 +102,29 @@ pub struct RenderArgs {
     /// per-pixel view of --stats)
     #[arg(long, value_name = "PNG")]
     pub heatmap: Option<std::path::PathBuf>,
+    /// The colour pipeline, replacing the scene file's "color_space": gl
+    /// (texels and PNG bytes are the values lit, as fixed-function GL) or
+    /// linear (sRGB texels decoded, PNG encoded to sRGB, EXR linear)
+    #[arg(long, value_enum)]
+    pub color_space: Option<ColorSpaceArg>,
+}
+
+/// `--color-space`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum ColorSpaceArg {
+    /// Fixed-function GL's.
+    Gl,
+    /// The linear workflow of glTF viewers.
+    Linear,
+}
+
+impl From<ColorSpaceArg> for scene::ColorSpace {
+    fn from(c: ColorSpaceArg) -> Self {
+        match c {
+            ColorSpaceArg::Gl => scene::ColorSpace::Gl,
+            ColorSpaceArg::Linear => scene::ColorSpace::Linear,
+        }
+    }
 }
 
 /// The scene's variant with the command line's overrides (clap has checked
@@ -185,6 +208,7 @@ fn load(args: &RenderArgs) -> Result<(String, Scene)> {
     let overrides = LoadOverrides {
         width: args.width,
         height: args.height,
+        color_space: args.color_space.map(Into::into),
     };
     let Some(path) = &args.scene else {
         return Ok((DEFAULT_SCENE_NAME.into(), load_default(&overrides)?));
@@ -198,7 +222,11 @@ fn load(args: &RenderArgs) -> Result<(String, Scene)> {
             args.width.unwrap_or(scene::DEFAULT_RESOLUTION[0]),
             args.height.unwrap_or(scene::DEFAULT_RESOLUTION[1]),
         ];
-        scene::from_gltf(path, res)?
+        let mut s = scene::from_gltf(path, res)?;
+        if let Some(c) = args.color_space {
+            s.color_space = c.into();
+        }
+        s
     } else {
         scene::load_with(path, &overrides)?
     };
@@ -235,6 +263,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     let (name, scene, labels) = phases.time("load (scene, glTF, textures)", || {
         let (name, mut scene) = load(&args)?;
+        crate::common::print_scene_warnings(&scene);
         apply_many_light_args(&args, &name, &mut scene)?;
         let labels = match &args.labels {
             Some(p) => {

@@ -37,6 +37,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
     let overrides = LoadOverrides {
         width: Some(args.width),
         height: Some(args.height),
+        ..Default::default()
     };
     // Without scene arguments: the default scene and the GL-mode benchmark
     // scenes (many-light scenes have their own sweep, `deferlight bench`).

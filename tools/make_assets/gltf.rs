@@ -31,6 +31,9 @@ pub struct Material {
     pub double_sided: bool,
     /// Index of a texture made with [`Gltf::texture`].
     pub texture: Option<usize>,
+    /// KHR_texture_transform of the base color texture: offset, rotation
+    /// (radians), scale.
+    pub texture_transform: Option<([f32; 2], f32, [f32; 2])>,
 }
 
 impl Material {
@@ -44,6 +47,7 @@ impl Material {
             shininess: 0.0,
             double_sided: false,
             texture: None,
+            texture_transform: None,
         }
     }
 
@@ -74,6 +78,8 @@ pub struct Gltf {
     textures: Vec<J>,
     images: Vec<J>,
     samplers: Vec<J>,
+    /// `extensionsUsed` (repeats are dropped when written).
+    extensions: Vec<&'static str>,
 }
 
 impl Gltf {
@@ -156,7 +162,16 @@ impl Gltf {
     pub fn material(&mut self, m: &Material) -> usize {
         let mut pbr = J::obj().with("baseColorFactor", m.base_color);
         if let Some(t) = m.texture {
-            pbr.set("baseColorTexture", J::obj().with("index", t));
+            let mut info = J::obj().with("index", t);
+            if let Some((offset, rotation, scale)) = m.texture_transform {
+                let tt = J::obj()
+                    .with("offset", offset)
+                    .with("rotation", rotation)
+                    .with("scale", scale);
+                info.set("extensions", J::obj().with("KHR_texture_transform", tt));
+                self.extensions.push("KHR_texture_transform");
+            }
+            pbr.set("baseColorTexture", info);
         }
         pbr.set("metallicFactor", 0.0f32)
             .set("roughnessFactor", 1.0f32);
@@ -197,6 +212,50 @@ impl Gltf {
 
     /// Adds a one-primitive mesh drawing `g` with material `material`.
     pub fn mesh(&mut self, name: &str, g: Geometry, material: usize) -> usize {
+        self.mesh_with_mode(name, g, material, 4)
+    }
+
+    /// Uploads `positions` (no normals) and `indices` as one primitive of
+    /// glTF `mode` (0 points, 1 lines, 2 line loop, 3 line strip, 4-6
+    /// triangles) in a mesh of its own.
+    pub fn bare_mesh(
+        &mut self,
+        name: &str,
+        positions: &[[f32; 3]],
+        indices: &[u32],
+        material: usize,
+        mode: u32,
+    ) -> usize {
+        let pos = self.floats(positions, "VEC3", true);
+        let indices = self.indices(indices, false);
+        let g = Geometry {
+            attributes: [Some(pos), None, None, None],
+            indices,
+        };
+        self.mesh_with_mode(name, g, material, mode)
+    }
+
+    /// Adds morph targets (POSITION displacements, one list per target) to
+    /// mesh `mesh`'s primitive, and the mesh's default `weights`.
+    pub fn morph(&mut self, mesh: usize, targets: &[Vec<[f32; 3]>], weights: &[f32]) {
+        let accessors: Vec<J> = targets
+            .iter()
+            .map(|t| J::obj().with("POSITION", self.floats(t, "VEC3", true)))
+            .collect();
+        let m = &mut self.meshes[mesh];
+        if let J::Obj(fields) = m {
+            for (k, v) in fields.iter_mut() {
+                if k == "primitives" {
+                    if let J::Arr(prims) = v {
+                        prims[0].set("targets", J::Arr(accessors.clone()));
+                    }
+                }
+            }
+        }
+        m.set("weights", weights.to_vec());
+    }
+
+    fn mesh_with_mode(&mut self, name: &str, g: Geometry, material: usize, mode: u32) -> usize {
         let mut attrs = J::obj();
         let names = ["POSITION", "NORMAL", "COLOR_0", "TEXCOORD_0"];
         for (key, acc) in names.iter().zip(g.attributes) {
@@ -208,7 +267,7 @@ impl Gltf {
             .with("attributes", attrs)
             .with("indices", g.indices)
             .with("material", material)
-            .with("mode", 4u32);
+            .with("mode", mode);
         self.meshes.push(
             J::obj()
                 .with("name", name)
@@ -248,6 +307,12 @@ impl Gltf {
             .with("nodes", J::Arr(self.nodes))
             .with("meshes", J::Arr(self.meshes))
             .with("materials", J::Arr(self.materials));
+        let mut extensions = self.extensions.clone();
+        extensions.sort_unstable();
+        extensions.dedup();
+        if !extensions.is_empty() {
+            doc.set("extensionsUsed", extensions);
+        }
         if !self.textures.is_empty() {
             doc.set("textures", J::Arr(self.textures))
                 .set("images", J::Arr(self.images))

@@ -189,6 +189,8 @@ pub struct SceneFile {
     pub specular_model: Option<&'static str>,
     /// `depth_cue`.
     pub depth_cue: Option<DepthCueDoc>,
+    /// `color_space` ("gl" or "linear"), if given.
+    pub color_space: Option<&'static str>,
 }
 
 impl SceneFile {
@@ -210,6 +212,7 @@ impl SceneFile {
             many_lights: None,
             specular_model: None,
             depth_cue: None,
+            color_space: None,
         }
     }
 
@@ -271,6 +274,7 @@ impl SceneFile {
             depth_cue: self.depth_cue.clone(),
             gbuffer: None,
             shader_math: None,
+            color_space: self.color_space.map(named),
         };
         std::fs::write(path, format::to_json(&doc))?;
         Ok(())

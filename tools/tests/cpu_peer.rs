@@ -66,6 +66,7 @@ fn cpu_peer_matches_the_reference_on_the_report_scenes() {
     let size = LoadOverrides {
         width: Some(480),
         height: Some(270),
+        ..Default::default()
     };
     common::with_gpu(
         "cpu_peer_matches_the_reference_on_the_report_scenes",

@@ -28,6 +28,7 @@ fn every_variant_stays_within_its_documented_bound() {
     let small = LoadOverrides {
         width: Some(64),
         height: Some(48),
+        ..Default::default()
     };
     common::with_gpu("every_variant_stays_within_its_documented_bound", |ctx| {
         let mut failures = Vec::new();
@@ -85,6 +86,7 @@ fn the_report_runs_at_a_tiny_resolution_and_its_csv_parses() {
     let tiny = LoadOverrides {
         width: Some(32),
         height: Some(24),
+        ..Default::default()
     };
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report");
     common::with_gpu(

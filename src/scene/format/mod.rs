@@ -100,6 +100,20 @@ pub struct SceneDoc {
     /// Shader math variant (a name of `variant::MATH_NAMES`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shader_math: Option<String>,
+    /// `"gl"` (default) or `"linear"`: how texels and the output's bytes
+    /// relate to the lighting's values.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color_space: Option<ColorSpaceDoc>,
+}
+
+/// `color_space`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColorSpaceDoc {
+    /// Fixed-function GL: texels and output bytes are the values lit.
+    Gl,
+    /// glTF viewers' linear workflow: sRGB texels decoded, output encoded.
+    Linear,
 }
 
 /// `camera`: `"gltf"` (any other string is refused by validation) or an object.

@@ -18,9 +18,9 @@ pub(crate) use check::{key, Check};
 
 use super::file::{CameraSpec, FaceOverride, LookAt, MaterialOverride, SceneFile};
 use super::format::{
-    CameraDoc, CameraObject, ColorControlDoc, ColorMaterialDoc, ColorModeDoc, DepthCueDoc,
-    FaceChoiceDoc, FaceDoc, FogCoordDoc, FogDoc, FogModeDoc, GbufferDoc, LightModelDoc,
-    MaterialDoc, SceneDoc, SpecularModelDoc,
+    CameraDoc, CameraObject, ColorControlDoc, ColorMaterialDoc, ColorModeDoc, ColorSpaceDoc,
+    DepthCueDoc, FaceChoiceDoc, FaceDoc, FogCoordDoc, FogDoc, FogModeDoc, GbufferDoc,
+    LightModelDoc, MaterialDoc, SceneDoc, SpecularModelDoc,
 };
 use super::limits::MAX_RESOLUTION;
 use super::{ColorMaterial, ColorMaterialMode, MaterialFace};
@@ -91,6 +91,10 @@ pub(crate) fn scene(doc: &SceneDoc, file: &Path) -> Result<SceneFile> {
             .as_ref()
             .map(|m| many::many_lights(&c, m, explicit))
             .transpose()?,
+        color_space: match doc.color_space {
+            None | Some(ColorSpaceDoc::Gl) => super::ColorSpace::Gl,
+            Some(ColorSpaceDoc::Linear) => super::ColorSpace::Linear,
+        },
     })
 }
 

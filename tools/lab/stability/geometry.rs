@@ -55,6 +55,7 @@ fn mesh(
         normals,
         colors: None,
         texcoords: None,
+        topology: Default::default(),
         indices,
         world,
         material,
@@ -192,5 +193,7 @@ pub fn plane_and_sphere(
         color_material: None,
         variant: Default::default(),
         many_lights: None,
+        color_space: Default::default(),
+        warnings: Vec::new(),
     }
 }

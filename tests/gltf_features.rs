@@ -174,6 +174,37 @@ fn morph_targets_apply_with_the_default_weights() {
 }
 
 #[test]
+fn skins_move_vertices_by_their_joints_rest_transforms() {
+    let scene = load("skin.json");
+    let m = &scene.meshes[0];
+    assert_eq!(m.world, glam::DMat4::IDENTITY, "a skinned mesh is in world space");
+    // Joint 1 at (1, 0, 0) turned 90° about +Y, bound unturned: a vertex
+    // (x, 0, z) of the bar goes to (x, 0, z) at x = 0, (1 + z/2, 0, z/2) at
+    // x = 1 (half each joint), (1 + z, 0, -1) at x = 2.
+    let mut want = Vec::new();
+    for z in [-0.25f64, 0.25] {
+        want.extend([[0.0, 0.0, z], [1.0 + z / 2.0, 0.0, z / 2.0], [1.0 + z, 0.0, -1.0]]);
+    }
+    assert_eq!(m.positions.len(), want.len());
+    for w in &want {
+        let hit = m
+            .positions
+            .iter()
+            .any(|p| (0..3).all(|k| (f64::from(p[k]) - w[k]).abs() < 1e-6));
+        assert!(hit, "no skinned vertex at {w:?}: {:?}", m.positions);
+    }
+    // The normals stay +Y (the turn is about Y).
+    assert!(m.normals.iter().all(|n| (n[1] - 1.0).abs() < 1e-6), "{:?}", m.normals);
+    common::with_gpu("skin", |ctx| {
+        let mut r = Renderer::new(ctx, &scene).expect("renderer");
+        let frame = r.render(RenderOptions { read_gbuffer: true }).expect("frame");
+        let g = frame.gbuffer.as_ref().unwrap();
+        let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
+        assert!(s.covered > 20 && s.max_abs <= 1e-5, "{s:?}");
+    });
+}
+
+#[test]
 fn khr_texture_transform_maps_the_texture_coordinates() {
     let scene = load("texture_transform.json");
     let m = &scene.meshes[0];

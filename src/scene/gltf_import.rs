@@ -6,8 +6,9 @@
 //!
 //! Reads: the glTF file, its `.bin` buffers and images (relative URIs are
 //! resolved against the glTF's folder; `data:` URIs of any MIME type are
-//! decoded). Morph targets apply with their default weights; animations and
-//! skins are not applied, each with a warning ([`GltfScene::warnings`]).
+//! decoded). Morph targets apply with their default weights and skins with
+//! their joints' rest transforms; animations are not applied, with a warning
+//! ([`GltfScene::warnings`]).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -146,24 +147,15 @@ pub fn import(path: &Path) -> Result<GltfScene> {
         indices: 0,
         out: &mut out,
         uses_default: false,
+        doc_nodes: doc.nodes().collect(),
+        parents: parents(&doc),
     };
     for node in roots {
         walk.node(node, DMat4::IDENTITY, 0)?;
     }
     walk.check_declared_sizes()?;
-    let mut skinned = Vec::new();
     for (node, mesh, world) in std::mem::take(&mut walk.instances) {
-        if node.skin().is_some() {
-            skinned.push(format!("nodes[{}].skin", node.index()));
-        }
         walk.mesh(&node, &mesh, world)?;
-    }
-    if !skinned.is_empty() {
-        walk.out.warnings.push(format!(
-            "{}: skins not applied (the meshes are drawn unskinned, with their nodes' transforms): {}",
-            path.display(),
-            skinned.join(", ")
-        ));
     }
     if walk.uses_default {
         out.materials.push(SceneMaterial {
@@ -377,6 +369,19 @@ pub(crate) fn local_transform(node: &gltf::Node, file: &Path) -> Result<DMat4> {
     }
 }
 
+/// Each node's first parent (`None`: a root).
+fn parents(doc: &gltf::Document) -> Vec<Option<usize>> {
+    let mut p = vec![None; doc.nodes().len()];
+    for n in doc.nodes() {
+        for c in n.children() {
+            if let Some(slot) = p.get_mut(c.index()) {
+                slot.get_or_insert(n.index());
+            }
+        }
+    }
+    p
+}
+
 /// The morph weights of `mesh` on `node` for `targets` targets: the node's
 /// `weights`, else the mesh's, else zeros (glTF's defaults). A list of
 /// another length, or a weight that is not finite, is an error.
@@ -433,6 +438,9 @@ struct Walk<'a> {
     indices: usize,
     out: &'a mut GltfScene,
     uses_default: bool,
+    /// Every node of the file, and each one's first parent.
+    doc_nodes: Vec<gltf::Node<'a>>,
+    parents: Vec<Option<usize>>,
 }
 
 impl<'a> Walk<'a> {
@@ -492,6 +500,70 @@ impl<'a> Walk<'a> {
         Ok(())
     }
 
+    /// A skin's joint matrices: each joint's global transform times its
+    /// inverse bind matrix (identity when the skin has none).
+    fn joint_matrices(&self, skin: &gltf::Skin) -> Result<Vec<DMat4>> {
+        let field = format!("skins[{}].inverseBindMatrices", skin.index());
+        let joints: Vec<gltf::Node> = skin.joints().collect();
+        let inverse: Vec<DMat4> = match skin.inverse_bind_matrices() {
+            None => vec![DMat4::IDENTITY; joints.len()],
+            Some(acc) => {
+                use gltf::accessor::{DataType, Dimensions};
+                gltf_mesh::check(&acc, self.buffers, &[Dimensions::Mat4], &[DataType::F32], false, self.file, &field)?;
+                if acc.count() < joints.len() {
+                    return Err(Error::scene(
+                        self.file,
+                        field,
+                        format!("has {} matrices for {} joints", acc.count(), joints.len()),
+                    ));
+                }
+                let buffers = self.buffers;
+                let m: Vec<[[f32; 4]; 4]> = skin
+                    .reader(|b| buffers.get(b.index()).map(Vec::as_slice))
+                    .read_inverse_bind_matrices()
+                    .ok_or_else(|| Error::scene(self.file, &field, "cannot read the accessor data"))?
+                    .collect();
+                let m: Vec<DMat4> = m
+                    .iter()
+                    .map(|c| DMat4::from_cols_array_2d(&c.map(|r| r.map(f64::from))))
+                    .collect();
+                if let Some(k) = m.iter().position(|x| !x.is_finite()) {
+                    return Err(Error::scene(self.file, format!("{field}[{k}]"), "has a non-finite element"));
+                }
+                m
+            }
+        };
+        joints
+            .iter()
+            .zip(inverse)
+            .map(|(j, ibm)| Ok(self.global(j.index())? * ibm))
+            .collect()
+    }
+
+    /// Node `index`'s global transform: its ancestors' local transforms
+    /// composed (a node that is a child of several takes the first).
+    fn global(&self, index: usize) -> Result<DMat4> {
+        let mut m = DMat4::IDENTITY;
+        let mut at = Some(index);
+        let mut depth = 0;
+        while let Some(i) = at {
+            let node = self.doc_nodes.get(i).ok_or_else(|| {
+                Error::scene(self.file, format!("nodes[{i}]"), "is not a node of this file")
+            })?;
+            m = local_transform(node, self.file)? * m;
+            at = self.parents[i];
+            depth += 1;
+            if depth > limits::MAX_NODE_DEPTH {
+                return Err(Error::scene(
+                    self.file,
+                    format!("nodes[{index}]"),
+                    "its ancestors form a cycle or more than the node depth limit",
+                ));
+            }
+        }
+        Ok(m)
+    }
+
     /// The vertex and index counts the accessors declare, over all mesh
     /// instances, against [`limits::MAX_VERTICES`] and [`limits::MAX_INDICES`],
     /// before any accessor is read.
@@ -536,7 +608,29 @@ impl<'a> Walk<'a> {
                 continue;
             };
             let weights = morph_weights(node, mesh, source.targets.len(), self.file)?;
-            let p = &source.instance(&weights);
+            let skin = match node.skin() {
+                Some(skin) => {
+                    let joints = self.joint_matrices(&skin)?;
+                    if let Some(j) = source.max_joint().filter(|&j| j as usize >= joints.len()) {
+                        return Err(Error::scene(
+                            self.file,
+                            format!("meshes[{}].primitives[{}].attributes.JOINTS_0", key.0, key.1),
+                            format!(
+                                "joint {j} is out of range: nodes[{}].skin (skins[{}]) has {} joints",
+                                node.index(),
+                                skin.index(),
+                                joints.len()
+                            ),
+                        ));
+                    }
+                    Some(joints)
+                }
+                None => None,
+            };
+            let p = &source.instance(&weights, skin.as_deref());
+            // A skinned mesh is in world space: its node's transform is not
+            // applied (glTF 2.0, "Skins").
+            let world = if skin.is_some() { DMat4::IDENTITY } else { world };
             let field = || format!("nodes[{}].mesh", node.index());
             self.vertices = self.vertices.saturating_add(p.positions.len());
             if self.vertices > limits::MAX_VERTICES {

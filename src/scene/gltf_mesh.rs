@@ -38,6 +38,65 @@ pub(crate) struct Source {
     indices: Vec<u32>,
     /// Per morph target: its POSITION and NORMAL displacements, if given.
     pub targets: Vec<Target>,
+    /// Per JOINTS_n / WEIGHTS_n set: each vertex's four joints and weights.
+    pub influences: Vec<Influences>,
+}
+
+/// One JOINTS_n / WEIGHTS_n pair: per vertex, four joint indices (into the
+/// skin's `joints`) and their weights.
+#[derive(Clone, Debug)]
+pub(crate) struct Influences {
+    pub joints: Vec<[u16; 4]>,
+    pub weights: Vec<[f32; 4]>,
+}
+
+impl Source {
+    /// The largest joint index of any vertex with a nonzero weight (`None`:
+    /// no JOINTS_n).
+    pub fn max_joint(&self) -> Option<u16> {
+        self.influences
+            .iter()
+            .flat_map(|s| s.joints.iter().zip(&s.weights))
+            .flat_map(|(j, w)| (0..4).filter(|&c| w[c] != 0.0).map(move |c| j[c]))
+            .max()
+    }
+
+    fn skin(
+        &self,
+        joints: &[glam::DMat4],
+        positions: &mut [[f32; 3]],
+        mut normals: Option<&mut Vec<[f32; 3]>>,
+    ) {
+        use glam::{DMat3, DMat4, DVec3};
+        for (k, p) in positions.iter_mut().enumerate() {
+            let mut m = DMat4::ZERO;
+            let mut sum = 0.0;
+            for set in &self.influences {
+                for c in 0..4 {
+                    let w = f64::from(set.weights[k][c]);
+                    if w != 0.0 {
+                        m += joints[set.joints[k][c] as usize] * w;
+                        sum += w;
+                    }
+                }
+            }
+            // A vertex no joint moves stays where it is.
+            let m = if sum > 0.0 { m * (1.0 / sum) } else { DMat4::IDENTITY };
+            *p = m.transform_point3(DVec3::from(p.map(f64::from))).as_vec3().to_array();
+            if let Some(ns) = normals.as_deref_mut() {
+                let a = DMat3::from_mat4(m);
+                let cofactor = DMat3::from_cols(
+                    a.y_axis.cross(a.z_axis),
+                    a.z_axis.cross(a.x_axis),
+                    a.x_axis.cross(a.y_axis),
+                );
+                let n = cofactor * DVec3::from(ns[k].map(f64::from));
+                if n.length_squared() > 0.0 && n.is_finite() {
+                    ns[k] = n.normalize().as_vec3().to_array();
+                }
+            }
+        }
+    }
 }
 
 /// A morph target's displacements (one per vertex).
@@ -53,7 +112,14 @@ impl Source {
     /// normals renormalized (a normal the weights cancel keeps its base
     /// direction). Without NORMAL, flat normals are computed from the
     /// displaced positions.
-    pub fn instance(&self, weights: &[f64]) -> Primitive {
+    ///
+    /// With `skin` (the joint matrices of the node's skin: each joint's
+    /// global transform times its inverse bind matrix), each vertex is then
+    /// moved by the weighted sum of its joints' matrices (linear blend
+    /// skinning, in f64; the weights are divided by their sum), normals by
+    /// that sum's cofactor matrix, into world space. Every joint index must
+    /// be below `skin.len()` ([`Source::max_joint`]).
+    pub fn instance(&self, weights: &[f64], skin: Option<&[glam::DMat4]>) -> Primitive {
         let active: Vec<(f64, &Target)> = weights
             .iter()
             .zip(&self.targets)
@@ -89,6 +155,9 @@ impl Source {
                     *n = v.normalize().as_vec3().to_array();
                 }
             }
+        }
+        if let Some(joints) = skin {
+            self.skin(joints, &mut positions, normals.as_mut());
         }
         let normals = match (normals, self.topology) {
             (Some(n), _) => Some(n),
@@ -142,6 +211,7 @@ pub(crate) fn read(
     let raw = p.indices(n)?;
     let (topology, indices) = p.list(mode, &raw, normals.is_none())?;
     let targets = p.targets(n)?;
+    let influences = p.influences(n)?;
     Ok(Source {
         positions,
         normals,
@@ -150,6 +220,7 @@ pub(crate) fn read(
         topology,
         indices,
         targets,
+        influences,
     })
 }
 
@@ -251,6 +322,48 @@ impl<'a> Prim<'a> {
             .collect();
         finite(&v, self.file, &f)?;
         Ok(Some(v))
+    }
+
+    /// JOINTS_n and WEIGHTS_n, n = 0, 1, ... while both are given (`n`
+    /// vertices each; joints u8 or u16, weights float or normalized u8/u16,
+    /// finite and not negative).
+    fn influences(&self, n: usize) -> Result<Vec<Influences>> {
+        let mut out = Vec::new();
+        for set in 0u32.. {
+            let joints = self.prim.get(&Semantic::Joints(set));
+            let weights = self.prim.get(&Semantic::Weights(set));
+            let (jf, wf) = (self.attr(&format!("JOINTS_{set}")), self.attr(&format!("WEIGHTS_{set}")));
+            let (joints, weights) = match (joints, weights) {
+                (None, None) => break,
+                (Some(_), None) => return Err(self.err(wf, "missing: JOINTS_n needs its WEIGHTS_n".into())),
+                (None, Some(_)) => return Err(self.err(jf, "missing: WEIGHTS_n needs its JOINTS_n".into())),
+                (Some(j), Some(w)) => (j, w),
+            };
+            let vec4 = [Dimensions::Vec4];
+            check(&joints, self.buffers, &vec4, &[DataType::U8, DataType::U16], false, self.file, &jf)?;
+            same_count(joints.count(), n, self.file, &jf)?;
+            let wtypes = [DataType::F32, DataType::U8, DataType::U16];
+            check(&weights, self.buffers, &vec4, &wtypes, true, self.file, &wf)?;
+            same_count(weights.count(), n, self.file, &wf)?;
+            let j: Vec<[u16; 4]> = self
+                .reader()
+                .read_joints(set)
+                .ok_or_else(|| self.unreadable(jf.clone()))?
+                .into_u16()
+                .collect();
+            let w: Vec<[f32; 4]> = self
+                .reader()
+                .read_weights(set)
+                .ok_or_else(|| self.unreadable(wf.clone()))?
+                .into_f32()
+                .collect();
+            finite(&w, self.file, &wf)?;
+            if let Some(k) = w.iter().position(|x| x.iter().any(|c| *c < 0.0)) {
+                return Err(self.err(format!("{wf}[{k}]"), format!("{:?} has a negative weight", w[k])));
+            }
+            out.push(Influences { joints: j, weights: w });
+        }
+        Ok(out)
     }
 
     /// The morph targets' POSITION and NORMAL displacements (`n` each,
@@ -450,7 +563,7 @@ pub(crate) fn declared_size(prim: &gltf::Primitive) -> (usize, usize) {
 
 /// Checks an accessor before reading it, so the reader can neither panic nor
 /// read out of bounds.
-fn check(
+pub(crate) fn check(
     acc: &gltf::Accessor,
     buffers: &[Vec<u8>],
     dims: &[Dimensions],

@@ -46,6 +46,7 @@ pub fn write(dir: &Path) -> Result<()> {
     morph().write(dir, "morph")?;
     texture_transform().write(dir, "texture_transform")?;
     points_lines().write(dir, "points_lines")?;
+    skin().write(dir, "skin")?;
     // The texel round trip: emission 1, nothing else, so every pixel is its
     // texel times exactly 1.
     for (name, space) in [("texels_gl", None), ("texels_linear", Some("linear"))] {
@@ -63,6 +64,7 @@ pub fn write(dir: &Path) -> Result<()> {
     lit("morph.gltf", "morph", 4.0)?;
     lit("texture_transform.gltf", "texture_transform", 3.0)?;
     lit("points_lines.gltf", "points_lines", 4.0)?;
+    lit("skin.gltf", "skin", 5.0)?;
     Ok(())
 }
 
@@ -116,6 +118,54 @@ fn texture_transform() -> Gltf {
     let quad = g.geometry(&plane([2.0, 2.0], [1, 1], [1.0, 1.0]));
     let mesh = g.mesh("transformed", quad, m);
     g.node("transformed", mesh, DVec3::ZERO, DQuat::IDENTITY, 1.0);
+    g
+}
+
+/// A 2 × 0.5 bar along +X in y = 0 (vertices at x = 0, 1, 2) skinned to
+/// two joints: joint 0 at the origin, joint 1 its child at (1, 0, 0), bound
+/// there and now turned 90° about +Y. Vertices at x = 0 follow joint 0,
+/// those at x = 2 joint 1, those at x = 1 both by halves, so the bar's far
+/// end points to −Z (`tests/gltf_features.rs` checks where each vertex goes).
+fn skin() -> Gltf {
+    let mut g = Gltf::default();
+    let m = g.material(&Material {
+        double_sided: true,
+        ..Material::matte("Skinned", [0.4, 0.8, 0.5, 1.0]).shiny(0.3, 16.0)
+    });
+    let mut bar = plane([2.0, 0.5], [2, 1], [1.0, 1.0]).without_uvs();
+    for p in &mut bar.positions {
+        p[0] += 1.0;
+    }
+    let (joints, weights): (Vec<[u16; 4]>, Vec<[f32; 4]>) = bar
+        .positions
+        .iter()
+        .map(|p| match p[0] {
+            x if x < 0.5 => ([0, 0, 0, 0], [1.0, 0.0, 0.0, 0.0]),
+            x if x < 1.5 => ([0, 1, 0, 0], [0.5, 0.5, 0.0, 0.0]),
+            _ => ([1, 0, 0, 0], [1.0, 0.0, 0.0, 0.0]),
+        })
+        .unzip();
+    let geometry = g.geometry(&bar);
+    let mesh = g.mesh("bar", geometry, m);
+    g.influences(mesh, &joints, &weights);
+    let turn = DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2);
+    let j1 = g.push_node(
+        crate::json::J::obj()
+            .with("name", "joint 1")
+            .with("translation", [1.0f32, 0.0, 0.0])
+            .with("rotation", turn.to_array()),
+    );
+    let j0 = g.push_node(crate::json::J::obj().with("name", "joint 0").with("children", vec![j1]));
+    let identity: [f32; 16] = glam::Mat4::IDENTITY.to_cols_array();
+    let unbind_j1: [f32; 16] = glam::Mat4::from_translation(glam::Vec3::new(-1.0, 0.0, 0.0)).to_cols_array();
+    let skin = g.skin(vec![j0, j1], &[identity, unbind_j1]);
+    let skinned = g.push_node(
+        crate::json::J::obj()
+            .with("name", "bar")
+            .with("mesh", mesh)
+            .with("skin", skin),
+    );
+    g.roots = Some(vec![j0, skinned]);
     g
 }
 

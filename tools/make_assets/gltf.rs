@@ -80,6 +80,9 @@ pub struct Gltf {
     samplers: Vec<J>,
     /// `extensionsUsed` (repeats are dropped when written).
     extensions: Vec<&'static str>,
+    skins: Vec<J>,
+    /// The scene's root nodes (`None`: every node).
+    pub roots: Option<Vec<usize>>,
 }
 
 impl Gltf {
@@ -235,6 +238,57 @@ impl Gltf {
         self.mesh_with_mode(name, g, material, mode)
     }
 
+    /// Adds JOINTS_0 (u16) and WEIGHTS_0 (float) to mesh `mesh`'s primitive.
+    pub fn influences(&mut self, mesh: usize, joints: &[[u16; 4]], weights: &[[f32; 4]]) {
+        let bytes: Vec<u8> = joints.iter().flatten().flat_map(|j| j.to_le_bytes()).collect();
+        let view = self.view(&bytes, ARRAY_BUFFER);
+        self.accessors.push(
+            J::obj()
+                .with("bufferView", view)
+                .with("componentType", UNSIGNED_SHORT)
+                .with("count", joints.len())
+                .with("type", "VEC4"),
+        );
+        let j = self.accessors.len() - 1;
+        let w = self.floats(weights, "VEC4", false);
+        self.with_primitive(mesh, |prim| {
+            if let J::Obj(fields) = prim {
+                for (k, v) in fields.iter_mut() {
+                    if k == "attributes" {
+                        v.set("JOINTS_0", j).set("WEIGHTS_0", w);
+                    }
+                }
+            }
+        });
+    }
+
+    /// Adds a skin: its joints (node indices) and their inverse bind
+    /// matrices (column-major); returns its index.
+    pub fn skin(&mut self, joints: Vec<usize>, inverse_bind: &[[f32; 16]]) -> usize {
+        let acc = self.floats(inverse_bind, "MAT4", false);
+        self.skins.push(J::obj().with("inverseBindMatrices", acc).with("joints", joints));
+        self.skins.len() - 1
+    }
+
+    /// Adds a node as given; returns its index.
+    pub fn push_node(&mut self, node: J) -> usize {
+        self.nodes.push(node);
+        self.nodes.len() - 1
+    }
+
+    fn with_primitive(&mut self, mesh: usize, f: impl FnOnce(&mut J)) {
+        if let J::Obj(fields) = &mut self.meshes[mesh] {
+            for (k, v) in fields.iter_mut() {
+                if k == "primitives" {
+                    if let J::Arr(prims) = v {
+                        f(&mut prims[0]);
+                        return;
+                    }
+                }
+            }
+        }
+    }
+
     /// Adds morph targets (POSITION displacements, one list per target) to
     /// mesh `mesh`'s primitive, and the mesh's default `weights`.
     pub fn morph(&mut self, mesh: usize, targets: &[Vec<[f32; 3]>], weights: &[f32]) {
@@ -242,17 +296,10 @@ impl Gltf {
             .iter()
             .map(|t| J::obj().with("POSITION", self.floats(t, "VEC3", true)))
             .collect();
-        let m = &mut self.meshes[mesh];
-        if let J::Obj(fields) = m {
-            for (k, v) in fields.iter_mut() {
-                if k == "primitives" {
-                    if let J::Arr(prims) = v {
-                        prims[0].set("targets", J::Arr(accessors.clone()));
-                    }
-                }
-            }
-        }
-        m.set("weights", weights.to_vec());
+        self.with_primitive(mesh, |prim| {
+            prim.set("targets", J::Arr(accessors));
+        });
+        self.meshes[mesh].set("weights", weights.to_vec());
     }
 
     fn mesh_with_mode(&mut self, name: &str, g: Geometry, material: usize, mode: u32) -> usize {
@@ -294,7 +341,7 @@ impl Gltf {
     /// Writes `<dir>/<stem>.gltf` and `<dir>/<stem>.bin`.
     pub fn write(self, dir: &Path, stem: &str) -> Result<()> {
         let bin_name = format!("{stem}.bin");
-        let roots: Vec<usize> = (0..self.nodes.len()).collect();
+        let roots: Vec<usize> = self.roots.clone().unwrap_or_else(|| (0..self.nodes.len()).collect());
         let mut doc = J::obj()
             .with(
                 "asset",
@@ -312,6 +359,9 @@ impl Gltf {
         extensions.dedup();
         if !extensions.is_empty() {
             doc.set("extensionsUsed", extensions);
+        }
+        if !self.skins.is_empty() {
+            doc.set("skins", J::Arr(self.skins));
         }
         if !self.textures.is_empty() {
             doc.set("textures", J::Arr(self.textures))

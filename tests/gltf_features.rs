@@ -177,13 +177,21 @@ fn morph_targets_apply_with_the_default_weights() {
 fn skins_move_vertices_by_their_joints_rest_transforms() {
     let scene = load("skin.json");
     let m = &scene.meshes[0];
-    assert_eq!(m.world, glam::DMat4::IDENTITY, "a skinned mesh is in world space");
+    assert_eq!(
+        m.world,
+        glam::DMat4::IDENTITY,
+        "a skinned mesh is in world space"
+    );
     // Joint 1 at (1, 0, 0) turned 90° about +Y, bound unturned: a vertex
     // (x, 0, z) of the bar goes to (x, 0, z) at x = 0, (1 + z/2, 0, z/2) at
     // x = 1 (half each joint), (1 + z, 0, -1) at x = 2.
     let mut want = Vec::new();
     for z in [-0.25f64, 0.25] {
-        want.extend([[0.0, 0.0, z], [1.0 + z / 2.0, 0.0, z / 2.0], [1.0 + z, 0.0, -1.0]]);
+        want.extend([
+            [0.0, 0.0, z],
+            [1.0 + z / 2.0, 0.0, z / 2.0],
+            [1.0 + z, 0.0, -1.0],
+        ]);
     }
     assert_eq!(m.positions.len(), want.len());
     for w in &want {
@@ -194,10 +202,16 @@ fn skins_move_vertices_by_their_joints_rest_transforms() {
         assert!(hit, "no skinned vertex at {w:?}: {:?}", m.positions);
     }
     // The normals stay +Y (the turn is about Y).
-    assert!(m.normals.iter().all(|n| (n[1] - 1.0).abs() < 1e-6), "{:?}", m.normals);
+    assert!(
+        m.normals.iter().all(|n| (n[1] - 1.0).abs() < 1e-6),
+        "{:?}",
+        m.normals
+    );
     common::with_gpu("skin", |ctx| {
         let mut r = Renderer::new(ctx, &scene).expect("renderer");
-        let frame = r.render(RenderOptions { read_gbuffer: true }).expect("frame");
+        let frame = r
+            .render(RenderOptions { read_gbuffer: true })
+            .expect("frame");
         let g = frame.gbuffer.as_ref().unwrap();
         let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
         assert!(s.covered > 20 && s.max_abs <= 1e-5, "{s:?}");
@@ -365,4 +379,58 @@ fn tempfile_dir() -> PathBuf {
     let dir = std::env::temp_dir().join(format!("deferlight-gltf-features-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir
+}
+
+#[test]
+fn an_animation_poses_the_nodes_at_the_time_asked() {
+    // AnimatedTriangle turns its node about +Z: a quarter turn per 0.25 s
+    // (LINEAR keyframes at 0, 0.25, ..., 1.0), so 45° at 0.125 s (slerp).
+    let path = common::gltf_sample("AnimatedTriangle/AnimatedTriangle.gltf");
+    let at = |t: f64| {
+        let pick = scene::AnimationPick {
+            which: scene::AnimationRef::Index(0),
+            time: t,
+        };
+        let s =
+            scene::from_gltf_posed(&path, [32, 32], Some(&pick)).unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            s.warnings.iter().all(|w| !w.contains("animations")),
+            "{:?}",
+            s.warnings
+        );
+        s.meshes[0].world
+    };
+    let turned = |deg: f64| glam::DMat4::from_rotation_z(deg.to_radians());
+    for (t, deg) in [
+        (0.0, 0.0),
+        (0.125, 45.0),
+        (0.25, 90.0),
+        (0.6, 216.0),
+        (5.0, 360.0),
+    ] {
+        let (got, want) = (at(t), turned(deg));
+        assert!(
+            got.abs_diff_eq(want, 1e-6),
+            "at {t} s: {got:?}, want {deg}°"
+        );
+    }
+    // Without an animation: the rest pose, and a warning that names it.
+    let rest = scene::from_gltf(&path, [32, 32]).unwrap();
+    assert!(
+        rest.warnings.iter().any(|w| w.contains("animations")),
+        "{:?}",
+        rest.warnings
+    );
+    // A name the file does not have: an error listing what it has.
+    let pick = scene::AnimationPick {
+        which: scene::AnimationRef::Name("walk".into()),
+        time: 0.0,
+    };
+    let e = scene::from_gltf_posed(&path, [32, 32], Some(&pick))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("AnimatedTriangle.gltf") && e.contains("animations") && e.contains("walk"),
+        "{e}"
+    );
 }

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{DMat4, DQuat, DVec3};
 
+use super::gltf_anim::{self, Pose};
 use super::gltf_lights::{self, GltfCamera, GltfLight};
 use super::gltf_materials;
 use super::gltf_mesh;
@@ -64,6 +65,12 @@ pub struct GltfScene {
 /// Loads a glTF file. It is not an error here for it to have no meshes (see
 /// [`GltfScene::meshes`]); [`super::from_gltf`] and [`super::load`] reject that.
 pub fn import(path: &Path) -> Result<GltfScene> {
+    import_with(path, None)
+}
+
+/// [`import`], with the nodes posed by `animation` (`None`: the rest pose)
+/// before skins and morph targets apply.
+pub fn import_with(path: &Path, animation: Option<&super::AnimationPick>) -> Result<GltfScene> {
     let bytes = match limits::read_capped(path, limits::MAX_GLTF_FILE_BYTES) {
         Ok(b) => b,
         Err(ReadError::Io(source)) => {
@@ -113,13 +120,19 @@ pub fn import(path: &Path) -> Result<GltfScene> {
         ));
     }
     warnings.append(&mut mats.warnings);
-    if doc.animations().len() > 0 {
-        warnings.push(format!(
-            "{}: animations: {} animation(s) not applied (the rest pose is rendered)",
-            path.display(),
-            doc.animations().len()
-        ));
-    }
+    let poses = match animation {
+        Some(pick) => gltf_anim::sample(&doc, &buffers, pick, path)?.1,
+        None => {
+            if doc.animations().len() > 0 {
+                warnings.push(format!(
+                    "{}: animations: {} animation(s) not applied (the rest pose is rendered; --animation and --time pose it)",
+                    path.display(),
+                    doc.animations().len()
+                ));
+            }
+            HashMap::new()
+        }
+    };
     let (roots, scene_label) = roots(&doc);
     let mut out = GltfScene {
         path: path.to_path_buf(),
@@ -149,6 +162,7 @@ pub fn import(path: &Path) -> Result<GltfScene> {
         uses_default: false,
         doc_nodes: doc.nodes().collect(),
         parents: parents(&doc),
+        poses,
     };
     for node in roots {
         walk.node(node, DMat4::IDENTITY, 0)?;
@@ -441,6 +455,8 @@ struct Walk<'a> {
     /// Every node of the file, and each one's first parent.
     doc_nodes: Vec<gltf::Node<'a>>,
     parents: Vec<Option<usize>>,
+    /// The sampled animation's pose of each node it animates.
+    poses: HashMap<usize, Pose>,
 }
 
 impl<'a> Walk<'a> {
@@ -481,7 +497,7 @@ impl<'a> Walk<'a> {
             ));
         }
         *on_path = true;
-        let world = parent * local_transform(&node, self.file)?;
+        let world = parent * self.local(&node)?;
         if let Some(mesh) = node.mesh() {
             self.instances.push((node.clone(), mesh, world));
         }
@@ -500,6 +516,38 @@ impl<'a> Walk<'a> {
         Ok(())
     }
 
+    /// A node's local transform, with the sampled animation's translation,
+    /// rotation and scale in place of its own where the animation sets them.
+    fn local(&self, node: &gltf::Node) -> Result<DMat4> {
+        let Some(pose) = self.poses.get(&node.index()) else {
+            return local_transform(node, self.file);
+        };
+        if pose.translation.is_none() && pose.rotation.is_none() && pose.scale.is_none() {
+            return local_transform(node, self.file);
+        }
+        match node.transform() {
+            gltf::scene::Transform::Matrix { .. } => Err(Error::scene(
+                self.file,
+                format!("nodes[{}].matrix", node.index()),
+                "is animated, but glTF animates only nodes given by translation, rotation and scale",
+            )),
+            gltf::scene::Transform::Decomposed {
+                translation,
+                rotation,
+                scale,
+            } => {
+                // The node's own parts are checked by local_transform.
+                local_transform(node, self.file)?;
+                let t = pose.translation.unwrap_or(DVec3::from(translation.map(f64::from)));
+                let r = pose
+                    .rotation
+                    .unwrap_or(DQuat::from_array(rotation.map(f64::from)).normalize());
+                let s = pose.scale.unwrap_or(DVec3::from(scale.map(f64::from)));
+                Ok(DMat4::from_scale_rotation_translation(s, r, t))
+            }
+        }
+    }
+
     /// A skin's joint matrices: each joint's global transform times its
     /// inverse bind matrix (identity when the skin has none).
     fn joint_matrices(&self, skin: &gltf::Skin) -> Result<Vec<DMat4>> {
@@ -509,7 +557,15 @@ impl<'a> Walk<'a> {
             None => vec![DMat4::IDENTITY; joints.len()],
             Some(acc) => {
                 use gltf::accessor::{DataType, Dimensions};
-                gltf_mesh::check(&acc, self.buffers, &[Dimensions::Mat4], &[DataType::F32], false, self.file, &field)?;
+                gltf_mesh::check(
+                    &acc,
+                    self.buffers,
+                    &[Dimensions::Mat4],
+                    &[DataType::F32],
+                    false,
+                    self.file,
+                    &field,
+                )?;
                 if acc.count() < joints.len() {
                     return Err(Error::scene(
                         self.file,
@@ -521,14 +577,20 @@ impl<'a> Walk<'a> {
                 let m: Vec<[[f32; 4]; 4]> = skin
                     .reader(|b| buffers.get(b.index()).map(Vec::as_slice))
                     .read_inverse_bind_matrices()
-                    .ok_or_else(|| Error::scene(self.file, &field, "cannot read the accessor data"))?
+                    .ok_or_else(|| {
+                        Error::scene(self.file, &field, "cannot read the accessor data")
+                    })?
                     .collect();
                 let m: Vec<DMat4> = m
                     .iter()
                     .map(|c| DMat4::from_cols_array_2d(&c.map(|r| r.map(f64::from))))
                     .collect();
                 if let Some(k) = m.iter().position(|x| !x.is_finite()) {
-                    return Err(Error::scene(self.file, format!("{field}[{k}]"), "has a non-finite element"));
+                    return Err(Error::scene(
+                        self.file,
+                        format!("{field}[{k}]"),
+                        "has a non-finite element",
+                    ));
                 }
                 m
             }
@@ -548,9 +610,13 @@ impl<'a> Walk<'a> {
         let mut depth = 0;
         while let Some(i) = at {
             let node = self.doc_nodes.get(i).ok_or_else(|| {
-                Error::scene(self.file, format!("nodes[{i}]"), "is not a node of this file")
+                Error::scene(
+                    self.file,
+                    format!("nodes[{i}]"),
+                    "is not a node of this file",
+                )
             })?;
-            m = local_transform(node, self.file)? * m;
+            m = self.local(node)? * m;
             at = self.parents[i];
             depth += 1;
             if depth > limits::MAX_NODE_DEPTH {
@@ -607,7 +673,26 @@ impl<'a> Walk<'a> {
             let Some(source) = self.cache.get(&key) else {
                 continue;
             };
-            let weights = morph_weights(node, mesh, source.targets.len(), self.file)?;
+            let weights = match self
+                .poses
+                .get(&node.index())
+                .and_then(|p| p.weights.as_ref())
+            {
+                Some(w) if w.len() == source.targets.len() => w.clone(),
+                Some(w) => {
+                    return Err(Error::scene(
+                        self.file,
+                        format!("nodes[{}]", node.index()),
+                        format!(
+                            "the animation sets {} morph weights; meshes[{}] has {} targets",
+                            w.len(),
+                            mesh.index(),
+                            source.targets.len()
+                        ),
+                    ))
+                }
+                None => morph_weights(node, mesh, source.targets.len(), self.file)?,
+            };
             let skin = match node.skin() {
                 Some(skin) => {
                     let joints = self.joint_matrices(&skin)?;
@@ -630,7 +715,11 @@ impl<'a> Walk<'a> {
             let p = &source.instance(&weights, skin.as_deref());
             // A skinned mesh is in world space: its node's transform is not
             // applied (glTF 2.0, "Skins").
-            let world = if skin.is_some() { DMat4::IDENTITY } else { world };
+            let world = if skin.is_some() {
+                DMat4::IDENTITY
+            } else {
+                world
+            };
             let field = || format!("nodes[{}].mesh", node.index());
             self.vertices = self.vertices.saturating_add(p.positions.len());
             if self.vertices > limits::MAX_VERTICES {

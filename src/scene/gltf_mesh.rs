@@ -81,8 +81,15 @@ impl Source {
                 }
             }
             // A vertex no joint moves stays where it is.
-            let m = if sum > 0.0 { m * (1.0 / sum) } else { DMat4::IDENTITY };
-            *p = m.transform_point3(DVec3::from(p.map(f64::from))).as_vec3().to_array();
+            let m = if sum > 0.0 {
+                m * (1.0 / sum)
+            } else {
+                DMat4::IDENTITY
+            };
+            *p = m
+                .transform_point3(DVec3::from(p.map(f64::from)))
+                .as_vec3()
+                .to_array();
             if let Some(ns) = normals.as_deref_mut() {
                 let a = DMat3::from_mat4(m);
                 let cofactor = DMat3::from_cols(
@@ -332,15 +339,30 @@ impl<'a> Prim<'a> {
         for set in 0u32.. {
             let joints = self.prim.get(&Semantic::Joints(set));
             let weights = self.prim.get(&Semantic::Weights(set));
-            let (jf, wf) = (self.attr(&format!("JOINTS_{set}")), self.attr(&format!("WEIGHTS_{set}")));
+            let (jf, wf) = (
+                self.attr(&format!("JOINTS_{set}")),
+                self.attr(&format!("WEIGHTS_{set}")),
+            );
             let (joints, weights) = match (joints, weights) {
                 (None, None) => break,
-                (Some(_), None) => return Err(self.err(wf, "missing: JOINTS_n needs its WEIGHTS_n".into())),
-                (None, Some(_)) => return Err(self.err(jf, "missing: WEIGHTS_n needs its JOINTS_n".into())),
+                (Some(_), None) => {
+                    return Err(self.err(wf, "missing: JOINTS_n needs its WEIGHTS_n".into()))
+                }
+                (None, Some(_)) => {
+                    return Err(self.err(jf, "missing: WEIGHTS_n needs its JOINTS_n".into()))
+                }
                 (Some(j), Some(w)) => (j, w),
             };
             let vec4 = [Dimensions::Vec4];
-            check(&joints, self.buffers, &vec4, &[DataType::U8, DataType::U16], false, self.file, &jf)?;
+            check(
+                &joints,
+                self.buffers,
+                &vec4,
+                &[DataType::U8, DataType::U16],
+                false,
+                self.file,
+                &jf,
+            )?;
             same_count(joints.count(), n, self.file, &jf)?;
             let wtypes = [DataType::F32, DataType::U8, DataType::U16];
             check(&weights, self.buffers, &vec4, &wtypes, true, self.file, &wf)?;
@@ -359,9 +381,15 @@ impl<'a> Prim<'a> {
                 .collect();
             finite(&w, self.file, &wf)?;
             if let Some(k) = w.iter().position(|x| x.iter().any(|c| *c < 0.0)) {
-                return Err(self.err(format!("{wf}[{k}]"), format!("{:?} has a negative weight", w[k])));
+                return Err(self.err(
+                    format!("{wf}[{k}]"),
+                    format!("{:?} has a negative weight", w[k]),
+                ));
             }
-            out.push(Influences { joints: j, weights: w });
+            out.push(Influences {
+                joints: j,
+                weights: w,
+            });
         }
         Ok(out)
     }

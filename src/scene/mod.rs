@@ -14,6 +14,7 @@ mod assemble;
 pub mod file;
 pub mod format;
 mod generate;
+mod gltf_anim;
 pub mod gltf_import;
 pub mod gltf_lights;
 mod gltf_materials;
@@ -35,8 +36,8 @@ use crate::lighting::{LightingParams, Material};
 pub const DEFAULT_RESOLUTION: [u32; 2] = [640, 480];
 
 /// Values that replace those of the scene file (the CLI's `--width`,
-/// `--height` and `--color-space`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// `--height`, `--color-space`, `--animation` and `--time`).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct LoadOverrides {
     /// Replaces `resolution[0]`.
     pub width: Option<u32>,
@@ -44,6 +45,48 @@ pub struct LoadOverrides {
     pub height: Option<u32>,
     /// Replaces `color_space`.
     pub color_space: Option<ColorSpace>,
+    /// Poses the glTF by one of its animations at one time (`None`: the
+    /// rest pose).
+    pub animation: Option<AnimationPick>,
+}
+
+/// A glTF animation and the time to sample it at.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AnimationPick {
+    /// Which animation.
+    pub which: AnimationRef,
+    /// Seconds (before the first keyframe the first value holds, after the
+    /// last the last).
+    pub time: f64,
+}
+
+/// A glTF animation by index or by name.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum AnimationRef {
+    /// `animations[i]`.
+    Index(usize),
+    /// The first animation with this `name`.
+    Name(String),
+}
+
+impl std::fmt::Display for AnimationRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AnimationRef::Index(i) => write!(f, "{i}"),
+            AnimationRef::Name(n) => write!(f, "{n:?}"),
+        }
+    }
+}
+
+impl std::str::FromStr for AnimationRef {
+    type Err = std::convert::Infallible;
+    /// A number is an index, anything else a name.
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        Ok(match s.parse::<usize>() {
+            Ok(i) => AnimationRef::Index(i),
+            Err(_) => AnimationRef::Name(s.to_string()),
+        })
+    }
 }
 
 /// How texels and the output's bytes relate to the values the lighting
@@ -134,7 +177,7 @@ pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
         }
         Ok(_) => {}
     }
-    let g = gltf_import::import(&gltf_path)?;
+    let g = gltf_import::import_with(&gltf_path, overrides.animation.as_ref())?;
     let file = assemble::FileInput {
         path,
         spec: &spec,
@@ -188,6 +231,15 @@ fn read_scene_text(path: &Path) -> Result<String> {
 /// no fog, black background. Fails when the glTF has nothing to render, or
 /// when a side of `resolution` is 0 or above [`limits::MAX_RESOLUTION`].
 pub fn from_gltf(gltf_path: &Path, resolution: [u32; 2]) -> Result<Scene> {
+    from_gltf_posed(gltf_path, resolution, None)
+}
+
+/// [`from_gltf`], posed by `animation` (`None`: the rest pose).
+pub fn from_gltf_posed(
+    gltf_path: &Path,
+    resolution: [u32; 2],
+    animation: Option<&AnimationPick>,
+) -> Result<Scene> {
     for (i, n) in resolution.iter().enumerate() {
         if *n == 0 {
             return Err(Error::scene(
@@ -207,7 +259,7 @@ pub fn from_gltf(gltf_path: &Path, resolution: [u32; 2]) -> Result<Scene> {
             ));
         }
     }
-    let g = gltf_import::import(gltf_path)?;
+    let g = gltf_import::import_with(gltf_path, animation)?;
     assemble::scene(None, g, resolution)
 }
 

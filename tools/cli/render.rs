@@ -107,6 +107,13 @@ pub struct RenderArgs {
     /// linear (sRGB texels decoded, PNG encoded to sRGB, EXR linear)
     #[arg(long, value_enum)]
     pub color_space: Option<ColorSpaceArg>,
+    /// Pose the glTF by this animation (its index, or its name) before
+    /// skins and morph targets apply; without it the rest pose is rendered
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub animation: Option<String>,
+    /// The time in seconds at which --animation is sampled (default 0)
+    #[arg(long, value_name = "SECONDS", requires = "animation")]
+    pub time: Option<f64>,
 }
 
 /// `--color-space`.
@@ -205,10 +212,17 @@ fn load_default(overrides: &LoadOverrides) -> Result<Scene> {
 
 /// The scene the arguments name (or the default scene) and its name for the output.
 fn load(args: &RenderArgs) -> Result<(String, Scene)> {
+    let animation = args.animation.as_ref().map(|a| scene::AnimationPick {
+        which: a
+            .parse()
+            .unwrap_or_else(|e: std::convert::Infallible| match e {}),
+        time: args.time.unwrap_or(0.0),
+    });
     let overrides = LoadOverrides {
         width: args.width,
         height: args.height,
         color_space: args.color_space.map(Into::into),
+        animation: animation.clone(),
     };
     let Some(path) = &args.scene else {
         return Ok((DEFAULT_SCENE_NAME.into(), load_default(&overrides)?));
@@ -222,7 +236,7 @@ fn load(args: &RenderArgs) -> Result<(String, Scene)> {
             args.width.unwrap_or(scene::DEFAULT_RESOLUTION[0]),
             args.height.unwrap_or(scene::DEFAULT_RESOLUTION[1]),
         ];
-        let mut s = scene::from_gltf(path, res)?;
+        let mut s = scene::from_gltf_posed(path, res, animation.as_ref())?;
         if let Some(c) = args.color_space {
             s.color_space = c.into();
         }

@@ -155,9 +155,14 @@ fn skin() -> Gltf {
             .with("translation", [1.0f32, 0.0, 0.0])
             .with("rotation", turn.to_array()),
     );
-    let j0 = g.push_node(crate::json::J::obj().with("name", "joint 0").with("children", vec![j1]));
+    let j0 = g.push_node(
+        crate::json::J::obj()
+            .with("name", "joint 0")
+            .with("children", vec![j1]),
+    );
     let identity: [f32; 16] = glam::Mat4::IDENTITY.to_cols_array();
-    let unbind_j1: [f32; 16] = glam::Mat4::from_translation(glam::Vec3::new(-1.0, 0.0, 0.0)).to_cols_array();
+    let unbind_j1: [f32; 16] =
+        glam::Mat4::from_translation(glam::Vec3::new(-1.0, 0.0, 0.0)).to_cols_array();
     let skin = g.skin(vec![j0, j1], &[identity, unbind_j1]);
     let skinned = g.push_node(
         crate::json::J::obj()

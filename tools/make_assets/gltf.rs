@@ -240,7 +240,11 @@ impl Gltf {
 
     /// Adds JOINTS_0 (u16) and WEIGHTS_0 (float) to mesh `mesh`'s primitive.
     pub fn influences(&mut self, mesh: usize, joints: &[[u16; 4]], weights: &[[f32; 4]]) {
-        let bytes: Vec<u8> = joints.iter().flatten().flat_map(|j| j.to_le_bytes()).collect();
+        let bytes: Vec<u8> = joints
+            .iter()
+            .flatten()
+            .flat_map(|j| j.to_le_bytes())
+            .collect();
         let view = self.view(&bytes, ARRAY_BUFFER);
         self.accessors.push(
             J::obj()
@@ -266,7 +270,11 @@ impl Gltf {
     /// matrices (column-major); returns its index.
     pub fn skin(&mut self, joints: Vec<usize>, inverse_bind: &[[f32; 16]]) -> usize {
         let acc = self.floats(inverse_bind, "MAT4", false);
-        self.skins.push(J::obj().with("inverseBindMatrices", acc).with("joints", joints));
+        self.skins.push(
+            J::obj()
+                .with("inverseBindMatrices", acc)
+                .with("joints", joints),
+        );
         self.skins.len() - 1
     }
 
@@ -341,7 +349,10 @@ impl Gltf {
     /// Writes `<dir>/<stem>.gltf` and `<dir>/<stem>.bin`.
     pub fn write(self, dir: &Path, stem: &str) -> Result<()> {
         let bin_name = format!("{stem}.bin");
-        let roots: Vec<usize> = self.roots.clone().unwrap_or_else(|| (0..self.nodes.len()).collect());
+        let roots: Vec<usize> = self
+            .roots
+            .clone()
+            .unwrap_or_else(|| (0..self.nodes.len()).collect());
         let mut doc = J::obj()
             .with(
                 "asset",

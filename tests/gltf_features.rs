@@ -159,6 +159,7 @@ fn morph_targets_apply_with_the_default_weights() {
             .expect("frame");
         let g = frame.gbuffer.as_ref().unwrap();
         let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
+        println!("morph: {s:?}");
         assert!(s.covered > 500 && s.max_abs <= 1e-5, "{s:?}");
         // Every covered pixel lies on the morphed plane, y = 0.5 in world space.
         let to_world = scene.camera.view.inverse();
@@ -214,6 +215,7 @@ fn skins_move_vertices_by_their_joints_rest_transforms() {
             .expect("frame");
         let g = frame.gbuffer.as_ref().unwrap();
         let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
+        println!("skin: {s:?}");
         assert!(s.covered > 20 && s.max_abs <= 1e-5, "{s:?}");
     });
 }
@@ -245,6 +247,7 @@ fn khr_texture_transform_maps_the_texture_coordinates() {
             .expect("frame");
         let g = frame.gbuffer.as_ref().unwrap();
         let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
+        println!("texture transform: {s:?}");
         assert!(s.covered > 500 && s.max_abs <= 1e-5, "{s:?}");
         // Transformed, the quad shows every texel several times over.
         let mut seen = [false; 4];

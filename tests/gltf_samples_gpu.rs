@@ -63,10 +63,12 @@ macro_rules! sample_tests {
 sample_tests! {
     animated_triangle_renders => renders("AnimatedTriangle/AnimatedTriangle.gltf");
     box_renders => renders("Box/Box.gltf");
+    box_animated_renders => renders("BoxAnimated/BoxAnimated.gltf");
     box_vertex_colors_renders => renders("BoxVertexColors/BoxVertexColors.gltf");
     cameras_renders => renders("Cameras/Cameras.gltf");
     lights_point_renders => renders("LightsPoint/LightsPoint.gltf");
     lights_spot_renders => renders("LightsSpot/LightsSpot.gltf");
+    mesh_primitive_modes_renders => renders("MeshPrimitiveModes/MeshPrimitiveModes.gltf");
     multiple_scenes_renders => renders("MultipleScenes/MultipleScenes.gltf");
     orientation_test_renders => renders("OrientationTest/OrientationTest.gltf");
     simple_meshes_renders => renders("SimpleMeshes/SimpleMeshes.gltf");

@@ -143,15 +143,22 @@ fn the_linear_workflow_decodes_texels_the_gl_pipeline_does_not() {
 fn morph_targets_apply_with_the_default_weights() {
     let scene = load("morph.json");
     let m = &scene.meshes[0];
-    // Weights [0.5, 0.5]: target 0 lifts by 1, target 1 squeezes x by half.
+    // The node's weights [0.25, 0.75] over the mesh's [0.5, 0.5]: target 0
+    // lifts by 1, target 1 squeezes x by half and tilts the normal by +X.
     let widest = m
         .positions
         .iter()
         .map(|p| p[0].abs())
         .fold(0.0f32, f32::max);
-    assert!(m.positions.iter().all(|p| p[1] == 0.5), "{:?}", m.positions);
-    assert_eq!(widest, 0.75);
-    assert!(m.normals.iter().all(|n| *n == [0.0, 1.0, 0.0]));
+    assert!(
+        m.positions.iter().all(|p| p[1] == 0.25),
+        "{:?}",
+        m.positions
+    );
+    assert_eq!(widest, 0.625);
+    let tilted =
+        |n: &[f32; 3]| (n[0] - 0.6).abs() < 1e-6 && (n[1] - 0.8).abs() < 1e-6 && n[2] == 0.0;
+    assert!(m.normals.iter().all(tilted), "{:?}", m.normals);
     common::with_gpu("morph", |ctx| {
         let mut r = Renderer::new(ctx, &scene).expect("renderer");
         let frame = r
@@ -161,13 +168,13 @@ fn morph_targets_apply_with_the_default_weights() {
         let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
         println!("morph: {s:?}");
         assert!(s.covered > 500 && s.max_abs <= 1e-5, "{s:?}");
-        // Every covered pixel lies on the morphed plane, y = 0.5 in world space.
+        // Every covered pixel lies on the morphed plane, y = 0.25 in world space.
         let to_world = scene.camera.view.inverse();
         for i in 0..frame.pixels.len() {
             let Some(p) = g.point(i) else { continue };
             let w = to_world.transform_point3(glam::DVec3::from(p.position.map(f64::from)));
             assert!(
-                (w.y - 0.5).abs() < 1e-4 && w.x.abs() < 0.75 + 1e-3,
+                (w.y - 0.25).abs() < 1e-4 && w.x.abs() < 0.625 + 1e-3,
                 "pixel {i} at {w}"
             );
         }
@@ -202,7 +209,8 @@ fn skins_move_vertices_by_their_joints_rest_transforms() {
             .any(|p| (0..3).all(|k| (f64::from(p[k]) - w[k]).abs() < 1e-6));
         assert!(hit, "no skinned vertex at {w:?}: {:?}", m.positions);
     }
-    // The normals stay +Y (the turn is about Y).
+    // The skinned node's translation (5, 0, 0) is not applied; the normals
+    // stay +Y (the turn is about Y).
     assert!(
         m.normals.iter().all(|n| (n[1] - 1.0).abs() < 1e-6),
         "{:?}",
@@ -436,4 +444,45 @@ fn an_animation_poses_the_nodes_at_the_time_asked() {
         e.contains("AnimatedTriangle.gltf") && e.contains("animations") && e.contains("walk"),
         "{e}"
     );
+}
+
+#[test]
+fn bad_skins_and_weights_are_errors_naming_the_field() {
+    let dir = tempfile_dir().join("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        // A skin with one joint where the vertices use two.
+        (
+            "skin",
+            "\"joints\": [1, 0]",
+            "\"joints\": [1]",
+            "attributes.JOINTS_0",
+        ),
+        // Node weights of the wrong length.
+        (
+            "morph",
+            "\"weights\": [0.25, 0.75]",
+            "\"weights\": [0.25]",
+            "weights",
+        ),
+    ];
+    for (stem, from, to, field) in cases {
+        let text = std::fs::read_to_string(asset(&format!("{stem}.gltf"))).unwrap();
+        assert!(text.contains(from), "{stem}.gltf has no {from}");
+        std::fs::write(dir.join(format!("{stem}.gltf")), text.replacen(from, to, 1)).unwrap();
+        std::fs::copy(
+            asset(&format!("{stem}.bin")),
+            dir.join(format!("{stem}.bin")),
+        )
+        .unwrap();
+        let e = scene::from_gltf(&dir.join(format!("{stem}.gltf")), [32, 32])
+            .unwrap_err()
+            .to_string();
+        println!("{e}");
+        assert!(
+            e.contains(&format!("{stem}.gltf")) && e.contains(field),
+            "{e}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

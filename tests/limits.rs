@@ -186,12 +186,7 @@ fn a_strip_that_expands_past_the_index_cap_is_an_error() {
     let prim = r#"{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2, "mode": 5}"#;
     let p = gltf_with_mesh("big_strip.gltf", prim, &acc, 1);
     let e = scene::from_gltf(&p, [64, 64]).expect_err("over the index cap");
-    assert_names(
-        e,
-        "big_strip.gltf",
-        "nodes[0].mesh",
-        "triangle-list indices",
-    );
+    assert_names(e, "big_strip.gltf", "nodes[0].mesh", "list indices");
 }
 
 // ---------------------------------------------------------------- buffers and files

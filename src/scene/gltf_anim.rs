@@ -320,5 +320,24 @@ mod tests {
         assert_eq!(at(2.0), 1.0);
         assert!((at(1.0) - 0.5).abs() < 1e-15);
         assert!((at(0.5) - (3.0 * 0.0625 - 2.0 * 0.015625)).abs() < 1e-15);
+        // An out-tangent of 1 per second at the first key: scaled by the
+        // 2 s between the keys, h10(0.5) · 2 · 1 + h01(0.5) · 1 = 0.75.
+        let values = [
+            vec![0.0],
+            vec![0.0],
+            vec![1.0],
+            vec![0.0],
+            vec![1.0],
+            vec![0.0],
+        ];
+        let k = move |key: usize, part: usize| values[key * 3 + part].clone();
+        let v = interpolate(
+            &times,
+            1.0,
+            Interpolation::CubicSpline,
+            Property::Translation,
+            &k,
+        );
+        assert!((v[0] - 0.75).abs() < 1e-15, "{v:?}");
     }
 }

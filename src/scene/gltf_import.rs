@@ -163,6 +163,7 @@ pub fn import_with(path: &Path, animation: Option<&super::AnimationPick>) -> Res
         doc_nodes: doc.nodes().collect(),
         parents: parents(&doc),
         poses,
+        globals: vec![None; doc.nodes().len()],
     };
     for node in roots {
         walk.node(node, DMat4::IDENTITY, 0)?;
@@ -457,6 +458,8 @@ struct Walk<'a> {
     parents: Vec<Option<usize>>,
     /// The sampled animation's pose of each node it animates.
     poses: HashMap<usize, Pose>,
+    /// Global transforms computed so far (for skins' joints).
+    globals: Vec<Option<DMat4>>,
 }
 
 impl<'a> Walk<'a> {
@@ -550,8 +553,19 @@ impl<'a> Walk<'a> {
 
     /// A skin's joint matrices: each joint's global transform times its
     /// inverse bind matrix (identity when the skin has none).
-    fn joint_matrices(&self, skin: &gltf::Skin) -> Result<Vec<DMat4>> {
+    fn joint_matrices(&mut self, skin: &gltf::Skin) -> Result<Vec<DMat4>> {
         let field = format!("skins[{}].inverseBindMatrices", skin.index());
+        // JOINTS_n index joints with u16: more could never be used.
+        if skin.joints().len() > 1 << 16 {
+            return Err(Error::scene(
+                self.file,
+                format!("skins[{}].joints", skin.index()),
+                format!(
+                    "has {} joints, above the limit of 65536 (JOINTS_n are at most u16)",
+                    skin.joints().len()
+                ),
+            ));
+        }
         let joints: Vec<gltf::Node> = skin.joints().collect();
         let inverse: Vec<DMat4> = match skin.inverse_bind_matrices() {
             None => vec![DMat4::IDENTITY; joints.len()],
@@ -595,37 +609,46 @@ impl<'a> Walk<'a> {
                 m
             }
         };
-        joints
-            .iter()
-            .zip(inverse)
-            .map(|(j, ibm)| Ok(self.global(j.index())? * ibm))
-            .collect()
+        let mut out = Vec::with_capacity(joints.len());
+        for (j, ibm) in joints.iter().zip(inverse) {
+            out.push(self.global(j.index())? * ibm);
+        }
+        Ok(out)
     }
 
     /// Node `index`'s global transform: its ancestors' local transforms
     /// composed (a node that is a child of several takes the first).
-    fn global(&self, index: usize) -> Result<DMat4> {
-        let mut m = DMat4::IDENTITY;
+    /// Memoized: each node's is computed once.
+    fn global(&mut self, index: usize) -> Result<DMat4> {
+        // The chain up to the first ancestor already known (or the root).
+        let mut chain = Vec::new();
         let mut at = Some(index);
-        let mut depth = 0;
         while let Some(i) = at {
-            let node = self.doc_nodes.get(i).ok_or_else(|| {
-                Error::scene(
+            if self.globals.get(i).is_some_and(Option::is_some) {
+                break;
+            }
+            if i >= self.doc_nodes.len() {
+                return Err(Error::scene(
                     self.file,
                     format!("nodes[{i}]"),
                     "is not a node of this file",
-                )
-            })?;
-            m = self.local(node)? * m;
-            at = self.parents[i];
-            depth += 1;
-            if depth > limits::MAX_NODE_DEPTH {
+                ));
+            }
+            chain.push(i);
+            if chain.len() > limits::MAX_NODE_DEPTH {
                 return Err(Error::scene(
                     self.file,
                     format!("nodes[{index}]"),
                     "its ancestors form a cycle or more than the node depth limit",
                 ));
             }
+            at = self.parents[i];
+        }
+        let mut m = at.and_then(|i| self.globals[i]).unwrap_or(DMat4::IDENTITY);
+        for &i in chain.iter().rev() {
+            let node = self.doc_nodes[i].clone();
+            m *= self.local(&node)?;
+            self.globals[i] = Some(m);
         }
         Ok(m)
     }
@@ -644,7 +667,7 @@ impl<'a> Walk<'a> {
             let (what, n, cap) = if vertices > limits::MAX_VERTICES {
                 ("vertices", vertices, limits::MAX_VERTICES)
             } else if indices > limits::MAX_INDICES {
-                ("triangle-list indices", indices, limits::MAX_INDICES)
+                ("list indices", indices, limits::MAX_INDICES)
             } else {
                 continue;
             };
@@ -661,6 +684,11 @@ impl<'a> Walk<'a> {
     }
 
     fn mesh(&mut self, node: &gltf::Node, mesh: &gltf::Mesh, world: DMat4) -> Result<()> {
+        // The node's skin's joint matrices, once for all its primitives.
+        let joints = match node.skin() {
+            Some(skin) => Some((skin.index(), self.joint_matrices(&skin)?)),
+            None => None,
+        };
         for prim in mesh.primitives() {
             let key = (mesh.index(), prim.index());
             let material = prim.material().index();
@@ -693,26 +721,30 @@ impl<'a> Walk<'a> {
                 }
                 None => morph_weights(node, mesh, source.targets.len(), self.file)?,
             };
-            let skin = match node.skin() {
-                Some(skin) => {
-                    let joints = self.joint_matrices(&skin)?;
-                    if let Some(j) = source.max_joint().filter(|&j| j as usize >= joints.len()) {
+            let skin = match &joints {
+                Some((skin, joints)) => {
+                    let bad = source
+                        .max_joint()
+                        .filter(|&(j, _)| j as usize >= joints.len());
+                    if let Some((j, set)) = bad {
                         return Err(Error::scene(
                             self.file,
-                            format!("meshes[{}].primitives[{}].attributes.JOINTS_0", key.0, key.1),
                             format!(
-                                "joint {j} is out of range: nodes[{}].skin (skins[{}]) has {} joints",
+                                "meshes[{}].primitives[{}].attributes.JOINTS_{set}",
+                                key.0, key.1
+                            ),
+                            format!(
+                                "joint {j} is out of range: nodes[{}].skin (skins[{skin}]) has {} joints",
                                 node.index(),
-                                skin.index(),
                                 joints.len()
                             ),
                         ));
                     }
-                    Some(joints)
+                    Some(joints.as_slice())
                 }
                 None => None,
             };
-            let p = &source.instance(&weights, skin.as_deref());
+            let p = &source.instance(&weights, skin);
             // A skinned mesh is in world space: its node's transform is not
             // applied (glTF 2.0, "Skins").
             let world = if skin.is_some() {

@@ -153,6 +153,10 @@ fn tex_coords(info: &gltf::texture::Info, file: &Path, field: &str) -> Result<Te
     check_finite(&t.scale(), file, &format!("{field}.scale"))?;
     let [ox, oy] = t.offset().map(f64::from);
     let [sx, sy] = t.scale().map(f64::from);
+    // Rows of T · R · S with R = [[cos, sin], [−sin, cos]]: a positive
+    // rotation turns the UVs counter-clockwise, as the extension's text
+    // says and as its sample TextureTransformTest and the exporters read it
+    // (KhronosGroup/glTF#1563; the extension's GLSL listing is column-major).
     let (s, c) = f64::from(t.rotation()).sin_cos();
     Ok(TexCoords {
         set: t.tex_coord().unwrap_or(info.tex_coord()),

@@ -51,13 +51,18 @@ pub(crate) struct Influences {
 }
 
 impl Source {
-    /// The largest joint index of any vertex with a nonzero weight (`None`:
-    /// no JOINTS_n).
-    pub fn max_joint(&self) -> Option<u16> {
+    /// The largest joint index of any vertex with a nonzero weight, and the
+    /// JOINTS_n set holding it (`None`: no JOINTS_n).
+    pub fn max_joint(&self) -> Option<(u16, usize)> {
         self.influences
             .iter()
-            .flat_map(|s| s.joints.iter().zip(&s.weights))
-            .flat_map(|(j, w)| (0..4).filter(|&c| w[c] != 0.0).map(move |c| j[c]))
+            .enumerate()
+            .flat_map(|(n, s)| {
+                s.joints
+                    .iter()
+                    .zip(&s.weights)
+                    .flat_map(move |(j, w)| (0..4).filter(|&c| w[c] != 0.0).map(move |c| (j[c], n)))
+            })
             .max()
     }
 
@@ -91,13 +96,17 @@ impl Source {
                 .as_vec3()
                 .to_array();
             if let Some(ns) = normals.as_deref_mut() {
+                // The cofactor matrix is det · M⁻ᵀ: its sign is corrected so
+                // that a mirroring skin keeps normals on their side (as the
+                // G-buffer pass's normal matrix does).
                 let a = DMat3::from_mat4(m);
                 let cofactor = DMat3::from_cols(
                     a.y_axis.cross(a.z_axis),
                     a.z_axis.cross(a.x_axis),
                     a.x_axis.cross(a.y_axis),
                 );
-                let n = cofactor * DVec3::from(ns[k].map(f64::from));
+                let sign = if a.determinant() < 0.0 { -1.0 } else { 1.0 };
+                let n = sign * (cofactor * DVec3::from(ns[k].map(f64::from)));
                 if n.length_squared() > 0.0 && n.is_finite() {
                     ns[k] = n.normalize().as_vec3().to_array();
                 }
@@ -163,17 +172,18 @@ impl Source {
                 }
             }
         }
-        if let Some(joints) = skin {
-            self.skin(joints, &mut positions, normals.as_mut());
-        }
-        let normals = match (normals, self.topology) {
+        let mut normals = match (normals, self.topology) {
             (Some(n), _) => Some(n),
-            // GL's current normal, which a glTF does not set: (0, 0, 1).
+            // GL's current normal, which a glTF does not set: (0, 0, 1) in
+            // object space (skinned like any normal).
             (None, Topology::Points | Topology::Lines) => {
                 Some(vec![[0.0, 0.0, 1.0]; positions.len()])
             }
             (None, Topology::Triangles) => None,
         };
+        if let Some(joints) = skin {
+            self.skin(joints, &mut positions, normals.as_mut());
+        }
         match normals {
             Some(normals) => Primitive {
                 positions,
@@ -353,6 +363,12 @@ impl<'a> Prim<'a> {
                 }
                 (Some(j), Some(w)) => (j, w),
             };
+            if (set as usize + 1).saturating_mul(n) > MAX_VERTICES {
+                return Err(self.err(
+                    jf,
+                    format!("{} JOINTS_n sets of {n} vertices exceed the limit of {MAX_VERTICES} vertices", set + 1),
+                ));
+            }
             let vec4 = [Dimensions::Vec4];
             check(
                 &joints,
@@ -397,40 +413,38 @@ impl<'a> Prim<'a> {
     /// The morph targets' POSITION and NORMAL displacements (`n` each,
     /// finite; TANGENT is not used).
     fn targets(&self, n: usize) -> Result<Vec<Target>> {
+        let targets = self.prim.morph_targets().len();
+        // Each target's arrays are read into memory of their own: the
+        // vertices of all of them count against the per-file cap.
+        if targets.saturating_mul(n) > MAX_VERTICES {
+            return Err(self.err(
+                format!("{}.targets", self.field),
+                format!("{targets} morph targets of {n} vertices exceed the limit of {MAX_VERTICES} vertices"),
+            ));
+        }
         let mut out = Vec::new();
-        let mut reads = self.reader().read_morph_targets();
         for (k, target) in self.prim.morph_targets().enumerate() {
-            let read = reads.next();
-            let mut t = Target {
-                positions: None,
-                normals: None,
-            };
-            let accessors = [
-                ("POSITION", target.positions()),
-                ("NORMAL", target.normals()),
-            ];
-            for (name, acc) in accessors {
-                let Some(acc) = acc else { continue };
+            let read = |name: &str, acc: Option<gltf::Accessor>| -> Result<Option<Vec<[f32; 3]>>> {
+                let Some(acc) = acc else { return Ok(None) };
                 let f = format!("{}.targets[{k}].{name}", self.field);
                 let (dims, types) = (&[Dimensions::Vec3], &[DataType::F32]);
+                // Checked before the reader is built: it assumes the type,
+                // a nonzero count and data in bounds.
                 check(&acc, self.buffers, dims, types, false, self.file, &f)?;
                 same_count(acc.count(), n, self.file, &f)?;
-            }
-            let (pos, nrm, _) =
-                read.ok_or_else(|| self.unreadable(format!("{}.targets[{k}]", self.field)))?;
-            if target.positions().is_some() {
-                let f = format!("{}.targets[{k}].POSITION", self.field);
-                let v: Vec<[f32; 3]> = pos.ok_or_else(|| self.unreadable(f.clone()))?.collect();
+                let buffers = self.buffers;
+                let v: Vec<[f32; 3]> = gltf::accessor::Iter::new(acc, |b: gltf::Buffer| {
+                    buffers.get(b.index()).map(Vec::as_slice)
+                })
+                .ok_or_else(|| self.unreadable(f.clone()))?
+                .collect();
                 finite(&v, self.file, &f)?;
-                t.positions = Some(v);
-            }
-            if target.normals().is_some() {
-                let f = format!("{}.targets[{k}].NORMAL", self.field);
-                let v: Vec<[f32; 3]> = nrm.ok_or_else(|| self.unreadable(f.clone()))?.collect();
-                finite(&v, self.file, &f)?;
-                t.normals = Some(v);
-            }
-            out.push(t);
+                Ok(Some(v))
+            };
+            out.push(Target {
+                positions: read("POSITION", target.positions())?,
+                normals: read("NORMAL", target.normals())?,
+            });
         }
         Ok(out)
     }

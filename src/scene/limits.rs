@@ -28,7 +28,7 @@ pub const MAX_LIGHTS_MANY: usize = crate::shader_defs::MAX_MANY_LIGHTS as usize;
 /// with flat normals may produce): 2^24.
 pub const MAX_VERTICES: usize = 1 << 24;
 
-/// Most triangle-list indices in one glTF file's meshes, all instances
+/// Most list indices (triangles, lines, points) in one glTF file's meshes, all instances
 /// together (also the most any one index accessor or converted strip/fan may
 /// hold): 2^26.
 pub const MAX_INDICES: usize = 1 << 26;

@@ -84,10 +84,11 @@ fn texels() -> Gltf {
     g
 }
 
-/// A 2×2 quad in y = 0 (4 × 4 cells) with two morph targets and default
-/// weights [0.5, 0.5]: target 0 lifts every vertex by 1 (to y = 0.5 at
-/// these weights), target 1 moves each vertex towards x = 0 by half its x
-/// (so the quad is 1.5 wide at these weights).
+/// A 2×2 quad in y = 0 (4 × 4 cells) with two morph targets, mesh weights
+/// [0.5, 0.5] and node weights [0.25, 0.75] (which apply): target 0 lifts
+/// every vertex by 1 (to y = 0.25), target 1 moves each vertex towards
+/// x = 0 by half its x (so the quad is 1.25 wide) and tilts its normal by
+/// (1, 0, 0) (to (0.6, 0.8, 0)).
 fn morph() -> Gltf {
     let mut g = Gltf::default();
     let m = g.material(&Material::matte("Morph", [0.8, 0.5, 0.3, 1.0]).shiny(0.3, 20.0));
@@ -98,10 +99,16 @@ fn morph() -> Gltf {
         .iter()
         .map(|p| [-0.5 * p[0], 0.0, 0.0])
         .collect();
+    let tilt: Vec<[f32; 3]> = quad.positions.iter().map(|_| [1.0, 0.0, 0.0]).collect();
     let geometry = g.geometry(&quad);
     let mesh = g.mesh("morph", geometry, m);
-    g.morph(mesh, &[lift, squeeze], &[0.5, 0.5]);
-    g.node("morph", mesh, DVec3::ZERO, DQuat::IDENTITY, 1.0);
+    g.morph(mesh, &[(lift, None), (squeeze, Some(tilt))], &[0.5, 0.5]);
+    g.push_node(
+        crate::json::J::obj()
+            .with("name", "morph")
+            .with("mesh", mesh)
+            .with("weights", [0.25f32, 0.75]),
+    );
     g
 }
 
@@ -164,11 +171,13 @@ fn skin() -> Gltf {
     let unbind_j1: [f32; 16] =
         glam::Mat4::from_translation(glam::Vec3::new(-1.0, 0.0, 0.0)).to_cols_array();
     let skin = g.skin(vec![j0, j1], &[identity, unbind_j1]);
+    // The skinned node's own transform is not applied (glTF "Skins").
     let skinned = g.push_node(
         crate::json::J::obj()
             .with("name", "bar")
             .with("mesh", mesh)
-            .with("skin", skin),
+            .with("skin", skin)
+            .with("translation", [5.0f32, 0.0, 0.0]),
     );
     g.roots = Some(vec![j0, skinned]);
     g

@@ -59,6 +59,9 @@ impl Material {
     }
 }
 
+/// A morph target: POSITION displacements and optional NORMAL ones.
+pub type MorphTarget = (Vec<[f32; 3]>, Option<Vec<[f32; 3]>>);
+
 /// The accessors of one uploaded mesh, reusable by several glTF meshes.
 #[derive(Clone, Copy, Debug)]
 pub struct Geometry {
@@ -297,12 +300,19 @@ impl Gltf {
         }
     }
 
-    /// Adds morph targets (POSITION displacements, one list per target) to
-    /// mesh `mesh`'s primitive, and the mesh's default `weights`.
-    pub fn morph(&mut self, mesh: usize, targets: &[Vec<[f32; 3]>], weights: &[f32]) {
+    /// Adds morph targets (POSITION and, where given, NORMAL displacements,
+    /// one pair per target) to mesh `mesh`'s primitive, and the mesh's
+    /// default `weights`.
+    pub fn morph(&mut self, mesh: usize, targets: &[MorphTarget], weights: &[f32]) {
         let accessors: Vec<J> = targets
             .iter()
-            .map(|t| J::obj().with("POSITION", self.floats(t, "VEC3", true)))
+            .map(|(p, n)| {
+                let mut t = J::obj().with("POSITION", self.floats(p, "VEC3", true));
+                if let Some(n) = n {
+                    t.set("NORMAL", self.floats(n, "VEC3", false));
+                }
+                t
+            })
             .collect();
         self.with_primitive(mesh, |prim| {
             prim.set("targets", J::Arr(accessors));

@@ -71,8 +71,9 @@ impl Source {
         joints: &[glam::DMat4],
         positions: &mut [[f32; 3]],
         mut normals: Option<&mut Vec<[f32; 3]>>,
-    ) {
+    ) -> Vec<bool> {
         use glam::{DMat3, DMat4, DVec3};
+        let mut mirrored = vec![false; positions.len()];
         for (k, p) in positions.iter_mut().enumerate() {
             let mut m = DMat4::ZERO;
             let mut sum = 0.0;
@@ -95,6 +96,7 @@ impl Source {
                 .transform_point3(DVec3::from(p.map(f64::from)))
                 .as_vec3()
                 .to_array();
+            mirrored[k] = DMat3::from_mat4(m).determinant() < 0.0;
             if let Some(ns) = normals.as_deref_mut() {
                 // The cofactor matrix is det · M⁻ᵀ: its sign is corrected so
                 // that a mirroring skin keeps normals on their side (as the
@@ -112,6 +114,7 @@ impl Source {
                 }
             }
         }
+        mirrored
     }
 }
 
@@ -181,8 +184,19 @@ impl Source {
             }
             (None, Topology::Triangles) => None,
         };
+        let mut indices = self.indices.clone();
         if let Some(joints) = skin {
-            self.skin(joints, &mut positions, normals.as_mut());
+            let mirrored = self.skin(joints, &mut positions, normals.as_mut());
+            // A triangle that the skin mirrors (at its first corner) would
+            // turn its back to the side its normals face: it is re-wound,
+            // as a mirroring node transform re-winds a whole mesh.
+            if self.topology == Topology::Triangles {
+                for t in indices.chunks_exact_mut(3) {
+                    if mirrored[t[0] as usize] {
+                        t.swap(1, 2);
+                    }
+                }
+            }
         }
         match normals {
             Some(normals) => Primitive {
@@ -191,13 +205,13 @@ impl Source {
                 colors: self.colors.clone(),
                 texcoords: self.texcoords.clone(),
                 topology: self.topology,
-                indices: self.indices.clone(),
+                indices,
             },
             None => flat(
                 &positions,
                 self.colors.as_deref(),
                 self.texcoords.as_deref(),
-                &self.indices,
+                &indices,
             ),
         }
     }
@@ -781,4 +795,58 @@ fn flat(
         }
     }
     p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One counter-clockwise triangle in z = 0 (normal +Z), weighted fully
+    /// to joint 0.
+    fn triangle(normals: bool) -> Source {
+        Source {
+            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            normals: normals.then(|| vec![[0.0, 0.0, 1.0]; 3]),
+            colors: None,
+            texcoords: None,
+            topology: Topology::Triangles,
+            indices: vec![0, 1, 2],
+            targets: Vec::new(),
+            influences: vec![Influences {
+                joints: vec![[0; 4]; 3],
+                weights: vec![[1.0, 0.0, 0.0, 0.0]; 3],
+            }],
+        }
+    }
+
+    /// The normal of triangle `t`'s winding (counter-clockwise seen from it).
+    fn face_normal(p: &Primitive, t: usize) -> glam::DVec3 {
+        let v =
+            |k: usize| glam::DVec3::from(p.positions[p.indices[3 * t + k] as usize].map(f64::from));
+        (v(1) - v(0)).cross(v(2) - v(0)).normalize()
+    }
+
+    #[test]
+    fn a_mirroring_skin_keeps_normals_and_winding_on_one_side() {
+        let mirror = [glam::DMat4::from_scale(glam::DVec3::new(-1.0, 1.0, 1.0))];
+        for normals in [true, false] {
+            let p = triangle(normals).instance(&[], Some(&mirror));
+            assert!(p.positions.contains(&[-1.0, 0.0, 0.0]), "{:?}", p.positions);
+            // Mirrored in x, the triangle still faces +Z: its normals say so,
+            // and its winding is counter-clockwise seen from +Z.
+            assert!(
+                p.normals.iter().all(|n| *n == [0.0, 0.0, 1.0]),
+                "{:?}",
+                p.normals
+            );
+            assert!(
+                face_normal(&p, 0).abs_diff_eq(glam::DVec3::Z, 1e-12),
+                "{:?}",
+                p.indices
+            );
+        }
+        // Unmirrored, the winding stays as given.
+        let turn = [glam::DMat4::from_rotation_z(0.5)];
+        assert_eq!(triangle(true).instance(&[], Some(&turn)).indices, [0, 1, 2]);
+    }
 }

@@ -956,3 +956,74 @@ fn the_shader_disk_cache_is_written_read_and_recovers_from_damage() {
     );
     println!("{}\n{}", warm.trim(), hurt.trim());
 }
+
+#[test]
+fn color_space_and_animation_flags_reach_the_render() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = out_dir("cli");
+    // The EXR holds the lighting's values: the texel's bytes / 255 in GL's
+    // pipeline, their sRGB decoding in the linear workflow.
+    let red = |args: &[&str]| -> f32 {
+        let out = dir.join("texels.exr");
+        let mut a = vec![
+            "render",
+            "assets/tests/gltf_features/texels_gl.json",
+            "-o",
+            out.to_str().unwrap(),
+            "--validation",
+        ];
+        a.extend_from_slice(args);
+        let o = deferlight(&a, &[]);
+        assert!(o.status.success(), "{}", text(&o));
+        let img = image::open(&out).unwrap().to_rgba32f();
+        // The leftmost texel, (200, 120, 40), fills the image's left edge.
+        img.get_pixel(1, img.height() / 2)[0]
+    };
+    let gl = red(&[]);
+    let linear = red(&["--color-space", "linear"]);
+    assert!((gl - 200.0 / 255.0).abs() < 1e-6, "{gl}");
+    assert!((linear - 0.5776).abs() < 2e-3, "{linear}");
+    // An animation poses the glTF and silences the warning about it.
+    let gltf = "tests/data/external/gltf-samples/BoxAnimated/BoxAnimated.gltf";
+    let out = dir.join("box.png");
+    let rest = deferlight(&["render", gltf, "-o", out.to_str().unwrap()], &[]);
+    assert!(
+        rest.status.success()
+            && text(&rest).contains("warning")
+            && text(&rest).contains("animations"),
+        "{}",
+        text(&rest)
+    );
+    let posed = deferlight(
+        &[
+            "render",
+            gltf,
+            "-o",
+            out.to_str().unwrap(),
+            "--animation",
+            "0",
+            "--time",
+            "1.7",
+        ],
+        &[],
+    );
+    assert!(
+        posed.status.success() && !text(&posed).contains("animations"),
+        "{}",
+        text(&posed)
+    );
+    let unknown = deferlight(
+        &[
+            "render",
+            gltf,
+            "-o",
+            out.to_str().unwrap(),
+            "--animation",
+            "walk",
+        ],
+        &[],
+    );
+    assert_clean_failure(&unknown, &["BoxAnimated.gltf", "animations", "walk"]);
+}

@@ -486,3 +486,29 @@ fn bad_skins_and_weights_are_errors_naming_the_field() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_camera_aspect_ratio_and_a_light_range_are_named_as_not_applied() {
+    // The shared samples give both: Cameras an aspectRatio, LightsPoint ranges.
+    let cams = scene::from_gltf(&common::gltf_sample("Cameras/Cameras.gltf"), [32, 32]).unwrap();
+    assert!(
+        cams.warnings
+            .iter()
+            .any(|w| w.contains("aspectRatio") && w.contains("Cameras.gltf")),
+        "{:?}",
+        cams.warnings
+    );
+    let lights = scene::from_gltf(
+        &common::gltf_sample("LightsPoint/LightsPoint.gltf"),
+        [32, 32],
+    )
+    .unwrap();
+    assert!(
+        lights
+            .warnings
+            .iter()
+            .any(|w| w.contains("KHR_lights_punctual") && w.contains(".range")),
+        "{:?}",
+        lights.warnings
+    );
+}

@@ -507,16 +507,39 @@ impl<'a> Walk<'a> {
         if let Some(camera) = node.camera() {
             let c = gltf_lights::camera(&camera, node.index(), world, self.file)?;
             self.out.cameras.push(c);
+            if let gltf::camera::Projection::Perspective(p) = camera.projection() {
+                if let Some(a) = p.aspect_ratio() {
+                    self.note(format!(
+                        "cameras[{}].perspective.aspectRatio: {a} is not applied (the image's aspect is the resolution's)",
+                        camera.index()
+                    ));
+                }
+            }
         }
         if let Some(light) = node.light() {
             let l = gltf_lights::light(&light, node.index(), world, self.file)?;
             self.out.lights.push(l);
+            if let Some(r) = light.range() {
+                self.note(format!(
+                    "extensions.KHR_lights_punctual.lights[{}].range: {r} is not applied (GL lights have no cut-off distance)",
+                    light.index()
+                ));
+            }
         }
         for child in node.children() {
             self.node(child, world, depth + 1)?;
         }
         self.on_path[node.index()] = false;
         Ok(())
+    }
+
+    /// Records a warning about the file (once per message: a node visited on
+    /// several paths gives one).
+    fn note(&mut self, what: String) {
+        let w = format!("{}: {what}", self.file.display());
+        if !self.out.warnings.contains(&w) {
+            self.out.warnings.push(w);
+        }
     }
 
     /// A node's local transform, with the sampled animation's translation,

@@ -159,6 +159,10 @@ fn gltf_seeds() -> &'static [Value] {
     SEEDS.get_or_init(|| {
         let mut paths = files_with(&manifest().join("tests/data/scenes"), "gltf");
         paths.extend(files_with(&manifest().join("assets/tests"), "gltf"));
+        paths.extend(files_with(
+            &manifest().join("assets/tests/gltf_features"),
+            "gltf",
+        ));
         let samples = shared().join("gltf-samples");
         let dirs = std::fs::read_dir(&samples).unwrap_or_else(|e| {
             panic!(
@@ -220,8 +224,19 @@ fn load_scene(p: &Path) -> deferlight::Result<scene::Scene> {
     scene::load(p)
 }
 
+/// The rest pose, then (when it loads) the pose of the file's first
+/// animation half a second in, so that mutations reach the animation
+/// sampler too (a file without animations gives its clean error there).
 fn from_gltf(p: &Path) -> deferlight::Result<scene::Scene> {
-    scene::from_gltf(p, [64, 64])
+    let rest = scene::from_gltf(p, [64, 64])?;
+    if rest.warnings.iter().any(|w| w.contains("animations")) {
+        let pick = scene::AnimationPick {
+            which: scene::AnimationRef::Index(0),
+            time: 0.5,
+        };
+        return scene::from_gltf_posed(p, [64, 64], Some(&pick));
+    }
+    Ok(rest)
 }
 
 proptest! {

@@ -62,6 +62,33 @@ pub(crate) fn sample(
             format!("no animation {} (the file has: {listed})", pick.which),
         )
     })?;
+    // What the gltf crate (1.4) neither validates nor checks before it
+    // unwraps: each channel's target node and path.
+    let json = &doc.as_json().animations[anim.index()];
+    for (c, channel) in json.channels.iter().enumerate() {
+        let field = format!("animations[{}].channels[{c}].target", anim.index());
+        if channel.target.node.value() >= doc.nodes().len() {
+            return Err(Error::scene(
+                file,
+                format!("{field}.node"),
+                format!(
+                    "node {} does not exist (the file has {} nodes)",
+                    channel.target.node.value(),
+                    doc.nodes().len()
+                ),
+            ));
+        }
+        if matches!(
+            channel.target.path,
+            gltf::json::validation::Checked::Invalid
+        ) {
+            return Err(Error::scene(
+                file,
+                format!("{field}.path"),
+                "is not translation, rotation, scale or weights",
+            ));
+        }
+    }
     let mut poses: HashMap<usize, Pose> = HashMap::new();
     for channel in anim.channels() {
         let field = format!("animations[{}].channels[{}]", anim.index(), channel.index());

@@ -332,7 +332,7 @@ fn corpus_files_load_or_fail_cleanly() {
             if is_scene {
                 scene::load(p)
             } else {
-                scene::from_gltf(p, [64, 64])
+                from_gltf(p)
             }
         });
         match outcome {

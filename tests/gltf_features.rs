@@ -10,7 +10,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use deferlight::renderer::output::{self, srgb_decode};
-use deferlight::renderer::{check, OutputPrecision, RenderOptions, Renderer, RendererConfig};
+use deferlight::renderer::{OutputPrecision, RenderOptions, Renderer, RendererConfig};
 use deferlight::scene::{self, ColorSpace, LoadOverrides, Scene, Topology};
 
 /// The texels of `texels.png` (`tools/make_assets/feature_gltf.rs`).
@@ -160,13 +160,8 @@ fn morph_targets_apply_with_the_default_weights() {
         |n: &[f32; 3]| (n[0] - 0.6).abs() < 1e-6 && (n[1] - 0.8).abs() < 1e-6 && n[2] == 0.0;
     assert!(m.normals.iter().all(tilted), "{:?}", m.normals);
     common::with_gpu("morph", |ctx| {
-        let mut r = Renderer::new(ctx, &scene).expect("renderer");
-        let frame = r
-            .render(RenderOptions { read_gbuffer: true })
-            .expect("frame");
+        let (frame, s) = common::render_checked(ctx, &scene, "morph");
         let g = frame.gbuffer.as_ref().unwrap();
-        let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
-        println!("morph: {s:?}");
         assert!(s.covered > 500 && s.max_abs <= 1e-5, "{s:?}");
         // Every covered pixel lies on the morphed plane, y = 0.25 in world space.
         let to_world = scene.camera.view.inverse();
@@ -217,13 +212,7 @@ fn skins_move_vertices_by_their_joints_rest_transforms() {
         m.normals
     );
     common::with_gpu("skin", |ctx| {
-        let mut r = Renderer::new(ctx, &scene).expect("renderer");
-        let frame = r
-            .render(RenderOptions { read_gbuffer: true })
-            .expect("frame");
-        let g = frame.gbuffer.as_ref().unwrap();
-        let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
-        println!("skin: {s:?}");
+        let (_, s) = common::render_checked(ctx, &scene, "skin");
         assert!(s.covered > 20 && s.max_abs <= 1e-5, "{s:?}");
     });
 }
@@ -249,13 +238,8 @@ fn khr_texture_transform_maps_the_texture_coordinates() {
         }
     }
     common::with_gpu("texture_transform", |ctx| {
-        let mut r = Renderer::new(ctx, &scene).expect("renderer");
-        let frame = r
-            .render(RenderOptions { read_gbuffer: true })
-            .expect("frame");
+        let (frame, s) = common::render_checked(ctx, &scene, "texture transform");
         let g = frame.gbuffer.as_ref().unwrap();
-        let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
-        println!("texture transform: {s:?}");
         assert!(s.covered > 500 && s.max_abs <= 1e-5, "{s:?}");
         // Transformed, the quad shows every texel several times over.
         let mut seen = [false; 4];
@@ -294,13 +278,8 @@ fn points_and_lines_become_lists_with_gls_current_normal() {
         assert!(m.normals.iter().all(|n| *n == [0.0, 0.0, 1.0]));
     }
     common::with_gpu("points_lines", |ctx| {
-        let mut r = Renderer::new(ctx, &scene).expect("renderer");
-        let frame = r
-            .render(RenderOptions { read_gbuffer: true })
-            .expect("frame");
+        let (frame, s) = common::render_checked(ctx, &scene, "points and lines");
         let g = frame.gbuffer.as_ref().unwrap();
-        let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
-        println!("points and lines: {s:?}");
         assert!(s.max_abs <= 1e-5, "{s:?}");
         // Pixels of the wire material (diffuse 0.9, 0.9, 0.2): points and lines.
         let wire = (0..frame.pixels.len())
@@ -324,13 +303,7 @@ fn mesh_primitive_modes_renders_every_mode() {
     );
     assert_eq!(scene.meshes.len(), 7, "one mesh per mode");
     common::with_gpu("mesh_primitive_modes", |ctx| {
-        let mut r = Renderer::new(ctx, &scene).expect("renderer");
-        let frame = r
-            .render(RenderOptions { read_gbuffer: true })
-            .expect("frame");
-        let g = frame.gbuffer.as_ref().unwrap();
-        let s = check::compare(&frame.pixels, &check::reference_for(&scene, g), g);
-        println!("MeshPrimitiveModes: {s:?}");
+        let (_, s) = common::render_checked(ctx, &scene, "MeshPrimitiveModes");
         assert!(
             s.covered > 100 && s.non_finite == 0 && s.max_abs <= 1e-4,
             "{s:?}"

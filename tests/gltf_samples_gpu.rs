@@ -7,7 +7,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use deferlight::renderer::{check, RenderOptions, Renderer};
+use deferlight::renderer::{RenderOptions, Renderer};
 use deferlight::scene;
 
 fn sample(rel: &str) -> PathBuf {
@@ -18,19 +18,7 @@ fn renders(rel: &str) {
     let path = sample(rel);
     let scene = scene::from_gltf(&path, [96, 72]).unwrap_or_else(|e| panic!("{e}"));
     common::with_gpu(rel, |ctx| {
-        let mut r = Renderer::new(ctx, &scene).expect("renderer");
-        let frame = r
-            .render(RenderOptions { read_gbuffer: true })
-            .expect("frame");
-        let g = frame.gbuffer.as_ref().unwrap();
-        let reference = check::reference_image(&scene.lighting, g);
-        let s = check::compare(&frame.pixels, &reference, g);
-        println!(
-            "{rel}: {} of {} pixels covered, max abs error {:.2e}",
-            s.covered,
-            frame.pixels.len(),
-            s.max_abs
-        );
+        let (_, s) = common::render_checked(ctx, &scene, rel);
         assert!(s.covered > 0, "{rel}: nothing visible");
         assert_eq!(s.non_finite, 0, "{rel}: non-finite pixels");
         assert!(

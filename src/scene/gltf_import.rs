@@ -338,9 +338,23 @@ fn roots(doc: &gltf::Document) -> (Vec<gltf::Node<'_>>, String) {
     (roots, "root nodes (the file has no scenes)".into())
 }
 
+/// A node's local transform as given, checked, in f64: a matrix, or
+/// translation, rotation (renormalized) and scale.
+enum Local {
+    Matrix(DMat4),
+    Trs(DVec3, DQuat, DVec3),
+}
+
 /// The local transform of a node in f64. Quaternions are renormalized in f64
 /// (they are stored as f32); one further than 1e-3 from unit length is an error.
 pub(crate) fn local_transform(node: &gltf::Node, file: &Path) -> Result<DMat4> {
+    Ok(match local_parts(node, file)? {
+        Local::Matrix(m) => m,
+        Local::Trs(t, q, s) => DMat4::from_scale_rotation_translation(s, q, t),
+    })
+}
+
+fn local_parts(node: &gltf::Node, file: &Path) -> Result<Local> {
     let field = format!("nodes[{}]", node.index());
     match node.transform() {
         gltf::scene::Transform::Matrix { matrix } => {
@@ -352,7 +366,7 @@ pub(crate) fn local_transform(node: &gltf::Node, file: &Path) -> Result<DMat4> {
                     "has a non-finite element",
                 ));
             }
-            Ok(m)
+            Ok(Local::Matrix(m))
         }
         gltf::scene::Transform::Decomposed {
             translation,
@@ -379,7 +393,7 @@ pub(crate) fn local_transform(node: &gltf::Node, file: &Path) -> Result<DMat4> {
                     ),
                 ));
             }
-            Ok(DMat4::from_scale_rotation_translation(s, q.normalize(), t))
+            Ok(Local::Trs(t, q.normalize(), s))
         }
     }
 }
@@ -551,26 +565,17 @@ impl<'a> Walk<'a> {
         if pose.translation.is_none() && pose.rotation.is_none() && pose.scale.is_none() {
             return local_transform(node, self.file);
         }
-        match node.transform() {
-            gltf::scene::Transform::Matrix { .. } => Err(Error::scene(
+        match local_parts(node, self.file)? {
+            Local::Matrix(_) => Err(Error::scene(
                 self.file,
                 format!("nodes[{}].matrix", node.index()),
                 "is animated, but glTF animates only nodes given by translation, rotation and scale",
             )),
-            gltf::scene::Transform::Decomposed {
-                translation,
-                rotation,
-                scale,
-            } => {
-                // The node's own parts are checked by local_transform.
-                local_transform(node, self.file)?;
-                let t = pose.translation.unwrap_or(DVec3::from(translation.map(f64::from)));
-                let r = pose
-                    .rotation
-                    .unwrap_or(DQuat::from_array(rotation.map(f64::from)).normalize());
-                let s = pose.scale.unwrap_or(DVec3::from(scale.map(f64::from)));
-                Ok(DMat4::from_scale_rotation_translation(s, r, t))
-            }
+            Local::Trs(t, r, s) => Ok(DMat4::from_scale_rotation_translation(
+                pose.scale.unwrap_or(s),
+                pose.rotation.unwrap_or(r),
+                pose.translation.unwrap_or(t),
+            )),
         }
     }
 

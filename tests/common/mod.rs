@@ -154,3 +154,27 @@ pub fn small_scene_set() -> Vec<(String, deferlight::scene::Scene)> {
 pub fn bits(pixels: &[[f32; 4]]) -> Vec<[u32; 4]> {
     pixels.iter().map(|p| p.map(f32::to_bits)).collect()
 }
+
+/// Renders `scene` (float output, G-buffer read back) and compares it with
+/// the float64 reference on that G-buffer; prints the error as `what`.
+pub fn render_checked(
+    ctx: &Context,
+    scene: &deferlight::scene::Scene,
+    what: &str,
+) -> (
+    deferlight::renderer::Frame,
+    deferlight::renderer::check::ErrorStats,
+) {
+    let mut r = deferlight::renderer::Renderer::new(ctx, scene).expect("renderer");
+    let frame = r
+        .render(deferlight::renderer::RenderOptions { read_gbuffer: true })
+        .expect("frame");
+    let g = frame.gbuffer.as_ref().expect("G-buffer");
+    let s = deferlight::renderer::check::compare(
+        &frame.pixels,
+        &deferlight::renderer::check::reference_for(scene, g),
+        g,
+    );
+    println!("{what}: {s:?}");
+    (frame, s)
+}

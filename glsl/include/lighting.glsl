@@ -110,6 +110,9 @@ struct Surface {
 // Largest attenuation is 1 / this.
 #define MIN_ATTENUATION_DENOMINATOR 1e-30
 
+// Largest finite float32.
+#define FLT_MAX 3.40282347e38
+
 // Smallest normal float32. Vectors whose components are all below it count as
 // zero (GPUs may flush subnormals to zero, so their direction is unknowable).
 #define FLT_MIN_NORMAL 1.17549435e-38
@@ -119,27 +122,58 @@ struct Surface {
 // The output is clamped to [0, 1], so only the sign of such terms matters.
 #define COLOR_RANGE 1e37
 
-// Normalizes v without overflow or underflow: scale by the largest component
-// first. Returns 0 for the zero (or all-subnormal) vector. Branch-free (SIMD
-// lanes run both sides of a branch): the divisor is kept normal, the zero
-// case selected at the end; for every other vector the same operations as
-// `if (m < FLT_MIN_NORMAL) return 0; w = v / m; ...`.
+// Exact scaling by powers of two, built from the exponent bits: for a
+// positive m >= FLT_MIN_NORMAL, m * pow2_scale(m) lies in [1, 2) (in [1, 4)
+// for m >= 2^126, where the scale is held at the smallest normal 2^-126),
+// and pow2_unscale(m) is 1 / pow2_scale(m). Multiplying by them is exact,
+// unlike a division, whose error Vulkan bounds (2.5 ULP) only for divisors
+// in [2^-126, 2^126], and which may turn an exact 0 or 1 into a neighbour
+// (docs/precision.md).
+uint pow2_exponent(float m) {
+    return min(floatBitsToUint(m) >> 23u, 253u);
+}
+
+float pow2_scale(float m) {
+    return uintBitsToFloat((254u - pow2_exponent(m)) << 23u);
+}
+
+float pow2_unscale(float m) {
+    return uintBitsToFloat(pow2_exponent(m) << 23u);
+}
+
+// Normalizes v without overflow or underflow: scale by a power of two near
+// the largest component first (exact, so a zero component stays exactly
+// zero and n·l = 0 stays exactly 0 on any device). Returns 0 for the zero
+// (or all-subnormal) vector. Branch-free (SIMD lanes run both sides of a
+// branch): the zero case is selected at the end. (Returning axis-aligned
+// vectors exactly, against inversesqrt(1)'s allowed 2 ULP, cost 16% of the
+// lighting pass on lavapipe: docs/experiments/precision.md.)
 vec3 unit_or_zero(vec3 v) {
     vec3 a = abs(v);
     float m = max(a.x, max(a.y, a.z));
-    vec3 w = v / max(m, FLT_MIN_NORMAL);
+    vec3 w = v * pow2_scale(max(m, FLT_MIN_NORMAL));
     vec3 u = w * inversesqrt(dot(w, w));
     return m < FLT_MIN_NORMAL ? vec3(0.0) : u;
 }
 
-// |v| without overflow or underflow (0 for an all-subnormal vector); branch-free
-// as unit_or_zero.
+// |v| without overflow or underflow (0 for an all-subnormal vector); scaled
+// and branch-free as unit_or_zero.
 float safe_length(vec3 v) {
     vec3 a = abs(v);
     float m = max(a.x, max(a.y, a.z));
-    vec3 w = v / max(m, FLT_MIN_NORMAL);
-    float len = m * sqrt(dot(w, w));
+    float m1 = max(m, FLT_MIN_NORMAL);
+    vec3 w = v * pow2_scale(m1);
+    float len = sqrt(dot(w, w)) * pow2_unscale(m1);
     return m < FLT_MIN_NORMAL ? 0.0 : len;
+}
+
+// 1 / x for x in [MIN_ATTENUATION_DENOMINATOR, +inf]: the division is by a
+// number in [1, 4), so within Vulkan's 2.5 ULP bound for any x, and the
+// powers of two are exact.
+float reciprocal(float x) {
+    float c = clamp(x, MIN_ATTENUATION_DENOMINATOR, FLT_MAX);
+    float scale = pow2_scale(c);
+    return (1.0 / (c * scale)) * scale;
 }
 
 // (a·b)^e for unit vectors a, b, with x^0 = 1 (also 0^0) and the base taken
@@ -192,7 +226,7 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
             float denominator = k.x + k.y * d + k.z * d * d;
             // Capped where the denominator vanishes (k0 = 0 at d = 0), so that
             // att * 0 stays 0 instead of NaN; the clamped color is 1 there anyway.
-            att = denominator > MIN_ATTENUATION_DENOMINATOR ? 1.0 / denominator : 1.0 / MIN_ATTENUATION_DENOMINATOR;
+            att = reciprocal(denominator);
             // The lecture notes' clamped attenuation.
             bool clamped = HAS_ATT_CLAMP && (uint(L_SPOT(i).w) & LIGHT_CLAMP) != 0u;
             att = clamped ? min(att, 1.0) : att;

@@ -22,6 +22,7 @@ mod gbuffer_pipeline;
 pub mod host;
 pub mod output;
 pub mod pack;
+pub mod precision;
 pub mod shade;
 pub mod shaders;
 pub mod targets;

@@ -37,6 +37,7 @@ use crate::error::{Error, Result};
 use crate::setup_timing::{count_shader, measure, Phase, ShaderSource};
 use crate::shader_defs::shader_macros;
 
+pub mod contraction;
 mod disk;
 
 // Links glslang and SPIRV-Tools beside Debian's libshaderc (see build-support/).
@@ -235,6 +236,9 @@ const TARGET_ENV: shaderc::TargetEnv = shaderc::TargetEnv::Vulkan;
 const TARGET_ENV_VERSION: shaderc::EnvVersion = shaderc::EnvVersion::Vulkan1_3;
 const OPTIMIZATION: shaderc::OptimizationLevel = shaderc::OptimizationLevel::Performance;
 const ENTRY_POINT: &str = "main";
+/// The shader whose floating-point operations all get NoContraction
+/// ([`contraction`]): the lighting pass, whose error bounds assume it.
+const LIGHTING_PASS: &str = "shade.comp";
 
 /// The shaderc, glslang and SPIRV-Tools libraries linked in, as the build
 /// found them (names, sizes, modification times; see build.rs).
@@ -261,6 +265,10 @@ pub fn cache_key(file: &str, defines: &[(String, String)]) -> String {
         key,
         "options: target {TARGET_ENV:?} {TARGET_ENV_VERSION:?} ({}), optimization {OPTIMIZATION:?}, entry point {ENTRY_POINT}",
         TARGET_ENV_VERSION as u32
+    );
+    let _ = writeln!(
+        key,
+        "after compiling: NoContraction on every float operation of {LIGHTING_PASS}"
     );
     let _ = writeln!(key, "file: {file}");
     for (name, value) in shader_macros() {
@@ -317,7 +325,12 @@ fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>
     let artifact = compiler
         .compile_into_spirv(text, kind, file, ENTRY_POINT, Some(&options))
         .map_err(|e| fail(e.to_string()))?;
-    Ok(artifact.as_binary().to_vec())
+    let words = artifact.as_binary().to_vec();
+    Ok(if file == LIGHTING_PASS {
+        contraction::decorate(words)
+    } else {
+        words
+    })
 }
 
 #[cfg(test)]

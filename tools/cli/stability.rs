@@ -20,6 +20,10 @@ pub struct StabilityArgs {
     /// Run only the cases whose name contains this.
     #[arg(long)]
     pub only: Option<String>,
+    /// Also search the precision model for the worst error any conformant
+    /// Vulkan device may produce on each case (docs/precision.md).
+    #[arg(long)]
+    pub portable: bool,
 }
 
 /// Runs the catalogue; fails if a case misses its bound.
@@ -31,7 +35,12 @@ pub fn run(args: StabilityArgs) -> Result<()> {
         if args.only.as_deref().is_some_and(|o| !case.name.contains(o)) {
             continue;
         }
-        let r = deferlight_lab::stability::run_case(&ctx, &case)?;
+        let search = deferlight::renderer::precision::Search::default();
+        let r = deferlight_lab::stability::run_case_with(
+            &ctx,
+            &case,
+            args.portable.then_some(&search),
+        )?;
         println!(
             "{:22} max abs {:9.2e}  float ulps {:>10}  8-bit {:>3}  non-finite {}  bound {:.0e}  {}",
             r.name,
@@ -42,6 +51,19 @@ pub fn run(args: StabilityArgs) -> Result<()> {
             r.bound,
             if r.passed() { "pass" } else { "FAIL" }
         );
+        match &r.model {
+            Some(Ok(m)) => println!(
+                "    model: worst {:9.2e} (nearest {:.2e}, {} evaluations){}",
+                m.max_abs,
+                m.nearest_abs,
+                m.evaluations,
+                m.worst
+                    .map(|(at, v)| format!(" at point {at}: {v:?}"))
+                    .unwrap_or_default()
+            ),
+            Some(Err(why)) => println!("    model: not applied: {why}"),
+            None => {}
+        }
         if let (false, Some((at, gpu, want))) = (r.passed(), r.worst) {
             println!("    worst at point {at}: gpu {gpu:?}, reference {want:?}");
         }

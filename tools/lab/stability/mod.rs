@@ -19,8 +19,10 @@ pub use report::{csv, markdown};
 use deferlight::error::Result;
 use deferlight::lighting::{reference, LightingParams, SurfacePoint};
 use deferlight::renderer::output::to_u8;
+use deferlight::renderer::precision::{self, Search};
 use deferlight::renderer::{check, shade_gbuffer, GBufferData, RenderOptions, Renderer};
 use deferlight::scene::Scene;
+use deferlight::variant::{NormalFormat, PositionFormat, ShaderMath};
 use deferlight::vk::Context;
 
 /// What a case feeds the GPU.
@@ -85,6 +87,25 @@ pub struct CaseResult {
     /// Where the largest error is: pixel index over all groups, GPU value and
     /// reference value.
     pub worst: Option<(usize, [f32; 4], [f64; 4])>,
+    /// The precision model's worst case against the same reference (with
+    /// `portable`), or why the model does not apply.
+    pub model: Option<Result<ModelResult, String>>,
+}
+
+/// The precision model's worst case over a case's pixels
+/// ([`deferlight::renderer::precision`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelResult {
+    /// The largest error against the float64 reference that the search found
+    /// a conformant device may produce (infinite where some operation is not
+    /// bounded by the specification).
+    pub max_abs: f64,
+    /// The error of the nearest evaluation (float32 rounding only).
+    pub nearest_abs: f64,
+    /// Model evaluations made.
+    pub evaluations: usize,
+    /// The pixel with the largest error and the device value found there.
+    pub worst: Option<(usize, [f32; 4])>,
 }
 
 impl CaseResult {
@@ -97,6 +118,12 @@ impl CaseResult {
 
 /// Runs one case on `ctx`.
 pub fn run_case(ctx: &Context, case: &Case) -> Result<CaseResult> {
+    run_case_with(ctx, case, None)
+}
+
+/// Runs one case on `ctx`, and with `portable` also the precision model's
+/// search over its pixels.
+pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> Result<CaseResult> {
     let mut r = CaseResult {
         name: case.name.into(),
         description: case.description.into(),
@@ -108,7 +135,15 @@ pub fn run_case(ctx: &Context, case: &Case) -> Result<CaseResult> {
         bound: case.bound,
         twin_max_abs: None,
         worst: None,
+        model: None,
     };
+    let mut model = ModelResult {
+        max_abs: 0.0,
+        nearest_abs: 0.0,
+        evaluations: 0,
+        worst: None,
+    };
+    let mut model_pixels = 0;
     match (case.input)() {
         Input::Points(groups) => {
             for Group { params, points } in groups {
@@ -120,12 +155,45 @@ pub fn run_case(ctx: &Context, case: &Case) -> Result<CaseResult> {
                     .map(|p| reference::shade(p, &params))
                     .collect();
                 accumulate(&mut r, &gpu, &want);
+                if let Some(search) = portable {
+                    let pixels: Vec<_> = points.iter().copied().zip(want).collect();
+                    model_pixels = add_model(
+                        &mut model,
+                        model_pixels,
+                        &pixels,
+                        &params,
+                        ShaderMath::Exact,
+                        search,
+                    )?;
+                }
+            }
+            if portable.is_some() {
+                r.model = Some(Ok(model));
             }
         }
         Input::Scene { scene, twin } => {
             let (gpu, g) = render(ctx, &scene)?;
             let want = check::reference_image(&scene.lighting, &g);
             accumulate(&mut r, &gpu, &want);
+            if let Some(search) = portable {
+                r.model = Some(match model_applies(&scene) {
+                    Err(why) => Err(why),
+                    Ok(()) => {
+                        let pixels: Vec<_> = (0..want.len())
+                            .filter_map(|i| g.point(i).map(|p| (p, want[i])))
+                            .collect();
+                        add_model(
+                            &mut model,
+                            0,
+                            &pixels,
+                            &scene.lighting,
+                            scene.variant.math,
+                            search,
+                        )?;
+                        Ok(model.clone())
+                    }
+                });
+            }
             if let Some(twin) = twin {
                 let (twin_gpu, _) = render(ctx, &twin)?;
                 let as_f64: Vec<[f64; 4]> = twin_gpu.iter().map(|p| p.map(f64::from)).collect();
@@ -149,6 +217,49 @@ pub fn run_case(ctx: &Context, case: &Case) -> Result<CaseResult> {
 /// Runs every case of the catalogue.
 pub fn run_all(ctx: &Context) -> Result<Vec<CaseResult>> {
     catalogue().iter().map(|c| run_case(ctx, c)).collect()
+}
+
+/// Pixels the guided search visits per group of points or scene (the ones
+/// with the largest random-search errors).
+const GUIDED_PIXELS: usize = 24;
+
+/// Adds the model's worst case over `pixels` to `m`; `base` is the index of
+/// the first pixel over the case. Returns the next base.
+fn add_model(
+    m: &mut ModelResult,
+    base: usize,
+    pixels: &[(deferlight::lighting::SurfacePoint, [f64; 4])],
+    params: &deferlight::lighting::LightingParams,
+    math: ShaderMath,
+    search: &Search,
+) -> Result<usize> {
+    let u = precision::uniforms(params)?;
+    let s = precision::worst_over(pixels, &u, math, search, GUIDED_PIXELS);
+    m.evaluations += s.evaluations;
+    m.nearest_abs = m.nearest_abs.max(s.nearest_abs);
+    if let Some((i, w)) = s.worst {
+        if m.worst.is_none() || w.max_abs > m.max_abs {
+            m.max_abs = w.max_abs;
+            m.worst = Some((base + i, w.value));
+        }
+    }
+    Ok(base + pixels.len())
+}
+
+/// Whether the precision model covers a scene's lighting pass: GL mode and
+/// G-buffer channels the shader reads as stored.
+pub fn model_applies(scene: &Scene) -> std::result::Result<(), String> {
+    if scene.many_lights.is_some() {
+        return Err("many-light mode is not modelled".into());
+    }
+    let v = scene.variant;
+    if v.position == PositionFormat::Depth {
+        return Err("positions rebuilt from depth are not modelled".into());
+    }
+    if matches!(v.normal, NormalFormat::Oct16 | NormalFormat::Oct8) {
+        return Err("octahedral normals are not modelled".into());
+    }
+    Ok(())
 }
 
 fn render(ctx: &Context, scene: &Scene) -> Result<(Vec<[f32; 4]>, GBufferData)> {

@@ -1,10 +1,15 @@
 //! Every Mesa test vector through the GPU lighting pass, fed as a host-uploaded
 //! G-buffer (one point per pixel): within 1e-5 of the specification's float64
 //! values on every case, and of Mesa's llvmpipe except where Mesa departs from
-//! the specification (Q1–Q4 in docs/lighting.md).
+//! the specification (Q1–Q4 in docs/lighting.md). Against the specification
+//! the tolerance of each case is its portable bound from the precision model
+//! (what any conformant Vulkan device may produce), which must itself be
+//! within 1e-5.
 mod common;
 
+use deferlight::renderer::precision::{self, Search};
 use deferlight::renderer::{shade_gbuffer, GBufferData};
+use deferlight::variant::ShaderMath;
 
 const TOLERANCE: f64 = 1e-5;
 
@@ -25,8 +30,22 @@ fn lighting_pass_matches_mesa_vectors() {
             let out = shade_gbuffer(ctx, &case.params, &gbuffer).expect("lighting pass");
             let (spec_err, spec_at) = common::max_abs_diff(&out, &case.expected_spec);
             let (mesa_err, _) = common::max_abs_diff(&out, &case.mesa);
+            let pixels: Vec<_> = case
+                .points
+                .iter()
+                .copied()
+                .zip(case.expected_spec.iter().copied())
+                .collect();
+            let portable = precision::portable_bound(
+                &pixels,
+                &case.params,
+                ShaderMath::Exact,
+                &Search::default(),
+                8,
+            )
+            .expect("the model evaluates the case");
             println!(
-                "{:48} vs spec {spec_err:.2e}  vs mesa {mesa_err:.2e}{}",
+                "{:48} vs spec {spec_err:.2e} (any device: {portable:.2e})  vs mesa {mesa_err:.2e}{}",
                 case.file,
                 case.departure
                     .as_deref()
@@ -37,6 +56,18 @@ fn lighting_pass_matches_mesa_vectors() {
                 failures.push(format!(
                     "{}: {spec_err:.3e} from spec at point {spec_at}: got {:?}, want {:?}",
                     case.file, out[spec_at], case.expected_spec[spec_at]
+                ));
+            }
+            if spec_err > portable {
+                failures.push(format!(
+                    "{}: {spec_err:.3e} from spec exceeds the precision model's bound {portable:.3e} for any conformant device",
+                    case.file
+                ));
+            }
+            if portable > TOLERANCE {
+                failures.push(format!(
+                    "{}: portable bound {portable:.3e} above {TOLERANCE:.0e}: some conformant device may miss it",
+                    case.file
                 ));
             }
             if case.departure.is_none() && mesa_err > TOLERANCE {

@@ -1,15 +1,31 @@
 //! Every test scene in `assets/tests/` rendered on the GPU and compared per
 //! pixel with the float64 reference evaluated on the G-buffer read back from
-//! the GPU: max abs error ≤ 1e-4 (the figure is printed), no non-finite pixel,
-//! and enough lit pixels for the comparison to mean something.
+//! the GPU: no non-finite pixel, enough lit pixels for the comparison to mean
+//! something, and the error within the scene's portable bound, the precision
+//! model's worst case for any conformant Vulkan device
+//! (`renderer::precision`), which must itself be within 1e-5. Scenes the
+//! model does not cover (many-light mode) keep the measured bound 1e-4.
 mod common;
 
 use std::path::{Path, PathBuf};
 
+use deferlight::renderer::precision::{self, Search};
 use deferlight::renderer::{check, RenderOptions, Renderer};
 use deferlight::scene;
 
-const TOLERANCE: f64 = 1e-4;
+/// What every modelled scene's portable bound must be within.
+const PORTABLE: f64 = 1e-5;
+/// The bound of scenes the model does not cover, measured on lavapipe.
+const UNMODELLED: f64 = 1e-4;
+/// The search of the portable bound: fewer random evaluations than the
+/// catalogue's (the scenes have thousands of pixels), the guided corners on
+/// the pixels with the largest errors.
+const SEARCH: Search = Search {
+    random: 6,
+    guided: true,
+    seed: 1,
+};
+const GUIDED_PIXELS: usize = 8;
 
 fn test_scenes() -> Vec<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tests");
@@ -32,8 +48,30 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
     gbuffer_materials_come_from_the_scene(&scene, g)?;
     let reference = check::reference_for(&scene, g);
     let s = check::compare(&frame.pixels, &reference, g);
+    let (tolerance, what) = match precision::covers(&scene) {
+        Ok(()) => {
+            let pixels: Vec<_> = (0..reference.len())
+                .filter_map(|i| g.point(i).map(|p| (p, reference[i])))
+                .collect();
+            let bound = precision::portable_bound(
+                &pixels,
+                &scene.lighting,
+                scene.variant.math,
+                &SEARCH,
+                GUIDED_PIXELS,
+            )
+            .map_err(|e| format!("model: {e}"))?;
+            if bound > PORTABLE {
+                return Err(format!(
+                    "portable bound {bound:.2e} above {PORTABLE:.0e}: some conformant device may miss it"
+                ));
+            }
+            (bound, format!("any device within {bound:.2e}"))
+        }
+        Err(why) => (UNMODELLED, format!("bound {UNMODELLED:.0e} ({why})")),
+    };
     let line = format!(
-        "max abs {:.2e} over {} lit of {} pixels (worst at pixel {}: gpu {:?} vs ref {:?})",
+        "max abs {:.2e}, {what}, over {} lit of {} pixels (worst at pixel {}: gpu {:?} vs ref {:?})",
         s.max_abs,
         s.covered,
         frame.pixels.len(),
@@ -51,7 +89,7 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
             frame.pixels.len()
         ));
     }
-    if s.max_abs > TOLERANCE {
+    if s.max_abs > tolerance {
         return Err(line);
     }
     Ok(line)

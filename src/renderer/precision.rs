@@ -783,6 +783,12 @@ fn apply_fog(dev: &mut Device, color: [f32; 4], p: V3, u: &ShadeUniforms) -> [f3
     [c[0], c[1], c[2], color[3]]
 }
 
+/// What the tests allow beyond the worst error the search finds: the search
+/// returns an error some conformant device can produce, not a proof that
+/// none does worse, so the portable bound of a case is this many times its
+/// search result.
+pub const MARGIN: f64 = 2.0;
+
 /// How hard [`worst_case`] searches.
 #[derive(Clone, Copy, Debug)]
 pub struct Search {
@@ -981,4 +987,44 @@ pub struct Summary {
     /// The pixel (index into the input) with the largest error, and what
     /// was found there.
     pub worst: Option<(usize, Worst)>,
+}
+
+/// Whether the model covers a scene's lighting pass: GL mode, and G-buffer
+/// channels the shader reads as stored (not positions rebuilt from depth,
+/// nor octahedral normals, which the shader decodes with arithmetic of its
+/// own). The error says what is not covered.
+pub fn covers(scene: &crate::scene::Scene) -> std::result::Result<(), String> {
+    use crate::variant::{NormalFormat, PositionFormat};
+    if scene.many_lights.is_some() {
+        return Err("many-light mode is not modelled".into());
+    }
+    let v = scene.variant;
+    if v.position == PositionFormat::Depth {
+        return Err("positions rebuilt from depth are not modelled".into());
+    }
+    if matches!(v.normal, NormalFormat::Oct16 | NormalFormat::Oct8) {
+        return Err("octahedral normals are not modelled".into());
+    }
+    Ok(())
+}
+
+/// The portable bound of a set of pixels: [`MARGIN`] times the worst error
+/// against their wanted values that the search finds (every pixel with the
+/// random choices, the `guided` worst of them also with the guided corners);
+/// infinite where some operation's result is not bounded by the
+/// specification.
+pub fn portable_bound(
+    pixels: &[(SurfacePoint, [f64; 4])],
+    params: &crate::lighting::LightingParams,
+    math: ShaderMath,
+    search: &Search,
+    guided: usize,
+) -> crate::error::Result<f64> {
+    let u = uniforms(params)?;
+    let s = worst_over(pixels, &u, math, search, guided);
+    Ok(if s.undefined {
+        f64::INFINITY
+    } else {
+        MARGIN * s.max_abs
+    })
 }

@@ -5,6 +5,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Context as _, Result};
 
 use crate::common::context;
+use deferlight::renderer::precision;
+use deferlight_lab::stability;
 
 #[derive(clap::Args)]
 pub struct StabilityArgs {
@@ -35,7 +37,7 @@ pub fn run(args: StabilityArgs) -> Result<()> {
         if args.only.as_deref().is_some_and(|o| !case.name.contains(o)) {
             continue;
         }
-        let search = deferlight::renderer::precision::Search::default();
+        let search = precision::Search::default();
         let r = deferlight_lab::stability::run_case_with(
             &ctx,
             &case,
@@ -53,15 +55,19 @@ pub fn run(args: StabilityArgs) -> Result<()> {
         );
         match &r.model {
             Some(Ok(m)) => println!(
-                "    model: worst {:9.2e} (nearest {:.2e}, {} evaluations){}",
+                "    any device (model): worst {:9.2e}, portable bound {:.2e} (lavapipe {:.2e}, nearest {:.2e}, {} evaluations)  {}",
                 m.max_abs,
+                precision::MARGIN * m.max_abs,
+                r.lighting_max_abs,
                 m.nearest_abs,
                 m.evaluations,
-                m.worst
-                    .map(|(at, v)| format!(" at point {at}: {v:?}"))
-                    .unwrap_or_default()
+                match (r.portable_passed(), stability::not_portable(&r.name)) {
+                    (Some(true), None) => "portable".to_string(),
+                    (Some(true), Some(why)) => format!("not portable: {why}"),
+                    _ => "FAIL".to_string(),
+                }
             ),
-            Some(Err(why)) => println!("    model: not applied: {why}"),
+            Some(Err(why)) => println!("    any device (model): not modelled: {why}"),
             None => {}
         }
         if let (false, Some((at, gpu, want))) = (r.passed(), r.worst) {
@@ -79,7 +85,7 @@ pub fn run(args: StabilityArgs) -> Result<()> {
     }
     let failed: Vec<&str> = results
         .iter()
-        .filter(|r| !r.passed())
+        .filter(|r| !r.passed() || r.portable_passed() == Some(false))
         .map(|r| r.name.as_str())
         .collect();
     if !failed.is_empty() {

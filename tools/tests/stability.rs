@@ -1,11 +1,19 @@
 //! Every case of the numerical-stability catalogue (`deferlight stability`) is
 //! a test: the GPU result within the case's bound of the float64 reference (and
 //! of its untransformed twin, for translation and scale cases), and no NaN or
-//! infinite pixel anywhere.
+//! infinite pixel anywhere. Each case also runs the precision model
+//! (`deferlight stability --portable`): the device's error against the
+//! reference must lie within the case's portable bound (the worst error the
+//! model's search finds any conformant device can produce, times
+//! `precision::MARGIN`), and that bound within the case's bound unless the
+//! case is named in `NOT_PORTABLE` with its reason. Those two tolerances come
+//! from the model, not from lavapipe, so the tests hold on any conformant
+//! device.
 #[path = "../../tests/common/mod.rs"]
 mod common;
 
-use deferlight_lab::stability::{catalogue, run_case};
+use deferlight::renderer::precision::Search;
+use deferlight_lab::stability::{catalogue, not_portable, run_case_with};
 
 fn check(name: &str) {
     let case = catalogue()
@@ -13,10 +21,18 @@ fn check(name: &str) {
         .find(|c| c.name == name)
         .unwrap_or_else(|| panic!("no case {name}"));
     common::with_gpu(name, |ctx| {
-        let r = run_case(ctx, &case).expect("case runs");
+        let r = run_case_with(ctx, &case, Some(&Search::default())).expect("case runs");
         println!(
             "{name}: {} pixels, max abs {:.3e} (bound {:.0e}), {} float32 ulps, 8-bit diff {}, non-finite {}, twin {:?}",
             r.pixels, r.max_abs, r.bound, r.max_float_ulps, r.max_u8_diff, r.non_finite, r.twin_max_abs
+        );
+        let portable = r
+            .portable_bound()
+            .expect("the model covers every catalogue case");
+        println!(
+            "{name}: against the reference {:.3e}; any conformant device: portable bound {portable:.3e}{}",
+            r.lighting_max_abs,
+            not_portable(name).map(|why| format!(" (not portable: {why})")).unwrap_or_default()
         );
         assert!(r.pixels > 0, "{name}: nothing was compared");
         assert_eq!(r.non_finite, 0, "{name}: non-finite pixels");
@@ -27,6 +43,24 @@ fn check(name: &str) {
             r.bound,
             r.worst
         );
+        assert!(
+            r.lighting_max_abs <= portable,
+            "{name}: the device's error {:.3e} exceeds what the precision model allows a conformant device ({portable:.3e}): the model misses something this device does",
+            r.lighting_max_abs
+        );
+        match not_portable(name) {
+            None => assert!(
+                portable <= r.bound,
+                "{name}: portable bound {portable:.3e} above the case's bound {:.0e}: some conformant device may miss it",
+                r.bound
+            ),
+            // A named case must still deserve its name.
+            Some(_) => assert!(
+                portable > r.bound,
+                "{name}: portable bound {portable:.3e} is now within {:.0e}: remove it from NOT_PORTABLE",
+                r.bound
+            ),
+        }
     });
 }
 

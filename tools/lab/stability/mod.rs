@@ -22,7 +22,7 @@ use deferlight::renderer::output::to_u8;
 use deferlight::renderer::precision::{self, Search};
 use deferlight::renderer::{check, shade_gbuffer, GBufferData, RenderOptions, Renderer};
 use deferlight::scene::Scene;
-use deferlight::variant::{NormalFormat, PositionFormat, ShaderMath};
+use deferlight::variant::ShaderMath;
 use deferlight::vk::Context;
 
 /// What a case feeds the GPU.
@@ -84,6 +84,9 @@ pub struct CaseResult {
     pub bound: f64,
     /// For invariance cases: the largest difference from the twin's frame.
     pub twin_max_abs: Option<f64>,
+    /// The largest error against the float64 reference alone (`max_abs`
+    /// without the twin comparison): what the precision model bounds.
+    pub lighting_max_abs: f64,
     /// Where the largest error is: pixel index over all groups, GPU value and
     /// reference value.
     pub worst: Option<(usize, [f32; 4], [f64; 4])>,
@@ -114,6 +117,52 @@ impl CaseResult {
     pub fn passed(&self) -> bool {
         self.non_finite == 0 && self.max_abs <= self.bound
     }
+
+    /// The bound the precision model gives this case on any conformant
+    /// device: [`precision::MARGIN`] times the worst error its search found
+    /// (`None` without a model result).
+    pub fn portable_bound(&self) -> Option<f64> {
+        match &self.model {
+            Some(Ok(m)) => Some(precision::MARGIN * m.max_abs),
+            _ => None,
+        }
+    }
+
+    /// With the model: the device's error against the reference within the
+    /// portable bound (the model covers this device too), and the portable
+    /// bound within the case's bound, except for the cases of
+    /// [`NOT_PORTABLE`], whose portable bound is only reported.
+    pub fn portable_passed(&self) -> Option<bool> {
+        let bound = self.portable_bound()?;
+        let within_model = self.non_finite == 0 && self.lighting_max_abs <= bound;
+        Some(within_model && (bound <= self.bound || not_portable(&self.name).is_some()))
+    }
+}
+
+/// Catalogue cases whose portable bound exceeds their bound, and why: the
+/// bound holds on lavapipe, not on every conformant device
+/// (docs/precision.md).
+pub const NOT_PORTABLE: &[(&str, &str)] = &[
+    (
+        "half_vector_zero",
+        "VP + VE = 0 is a singular point of the half vector: an inversesqrt 2 ULP off moves VP off -VE, and the highlight of a surface facing the light switches on",
+    ),
+    (
+        "saturating_colors",
+        "lights of +-10 on a material of 10 sum terms of 100 that cancel to 0.02: a few ULP of 100 (allowed to each light's terms separately) survive the cancellation",
+    ),
+    (
+        "opposing_huge_colors",
+        "float32 cannot resolve the cancelling terms on any device; the case checks finiteness only",
+    ),
+];
+
+/// Why `case` is in [`NOT_PORTABLE`], if it is.
+pub fn not_portable(case: &str) -> Option<&'static str> {
+    NOT_PORTABLE
+        .iter()
+        .find(|(c, _)| *c == case)
+        .map(|(_, why)| *why)
 }
 
 /// Runs one case on `ctx`.
@@ -134,6 +183,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
         non_finite: 0,
         bound: case.bound,
         twin_max_abs: None,
+        lighting_max_abs: 0.0,
         worst: None,
         model: None,
     };
@@ -167,6 +217,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
                     )?;
                 }
             }
+            r.lighting_max_abs = r.max_abs;
             if portable.is_some() {
                 r.model = Some(Ok(model));
             }
@@ -176,7 +227,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
             let want = check::reference_image(&scene.lighting, &g);
             accumulate(&mut r, &gpu, &want);
             if let Some(search) = portable {
-                r.model = Some(match model_applies(&scene) {
+                r.model = Some(match precision::covers(&scene) {
                     Err(why) => Err(why),
                     Ok(()) => {
                         let pixels: Vec<_> = (0..want.len())
@@ -194,6 +245,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
                     }
                 });
             }
+            r.lighting_max_abs = r.max_abs;
             if let Some(twin) = twin {
                 let (twin_gpu, _) = render(ctx, &twin)?;
                 let as_f64: Vec<[f64; 4]> = twin_gpu.iter().map(|p| p.map(f64::from)).collect();
@@ -244,22 +296,6 @@ fn add_model(
         }
     }
     Ok(base + pixels.len())
-}
-
-/// Whether the precision model covers a scene's lighting pass: GL mode and
-/// G-buffer channels the shader reads as stored.
-pub fn model_applies(scene: &Scene) -> std::result::Result<(), String> {
-    if scene.many_lights.is_some() {
-        return Err("many-light mode is not modelled".into());
-    }
-    let v = scene.variant;
-    if v.position == PositionFormat::Depth {
-        return Err("positions rebuilt from depth are not modelled".into());
-    }
-    if matches!(v.normal, NormalFormat::Oct16 | NormalFormat::Oct8) {
-        return Err("octahedral normals are not modelled".into());
-    }
-    Ok(())
 }
 
 fn render(ctx: &Context, scene: &Scene) -> Result<(Vec<[f32; 4]>, GBufferData)> {

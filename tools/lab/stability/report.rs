@@ -1,15 +1,27 @@
 //! The stability report as Markdown and CSV.
 use super::CaseResult;
+use deferlight::renderer::precision;
 
-/// A Markdown table, one row per case.
+/// A Markdown table, one row per case; with the precision model's results
+/// (`deferlight stability --portable`), its columns too.
 pub fn markdown(results: &[CaseResult]) -> String {
+    let portable = results.iter().any(|r| r.model.is_some());
     let mut s = String::from(
-        "| case | what it exercises | pixels | max abs error | float32 ULPs | 8-bit diff | non-finite | bound | result |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|---|\n",
+        "| case | what it exercises | pixels | max abs error | float32 ULPs | 8-bit diff | non-finite | bound | result |",
     );
+    if portable {
+        s.push_str(
+            " lavapipe vs reference | any device (model search) | portable bound | portable |",
+        );
+    }
+    s.push_str("\n|---|---|---:|---:|---:|---:|---:|---:|---|");
+    if portable {
+        s.push_str("---:|---:|---:|---|");
+    }
+    s.push('\n');
     for r in results {
         s.push_str(&format!(
-            "| `{}` | {} | {} | {:.2e} | {} | {} | {} | {:.0e} | {} |\n",
+            "| `{}` | {} | {} | {:.2e} | {} | {} | {} | {:.0e} | {} |",
             r.name,
             r.description,
             r.pixels,
@@ -20,6 +32,27 @@ pub fn markdown(results: &[CaseResult]) -> String {
             r.bound,
             if r.passed() { "pass" } else { "FAIL" }
         ));
+        if portable {
+            match &r.model {
+                Some(Ok(m)) => s.push_str(&format!(
+                    " {:.2e} | {:.2e} | {:.2e} | {} |",
+                    r.lighting_max_abs,
+                    m.max_abs,
+                    precision::MARGIN * m.max_abs,
+                    match (r.portable_passed(), super::not_portable(&r.name)) {
+                        (Some(true), None) => "yes",
+                        (Some(true), Some(_)) => "no (named)",
+                        _ => "FAIL",
+                    }
+                )),
+                Some(Err(why)) => s.push_str(&format!(
+                    " {:.2e} | not modelled: {why} | | |",
+                    r.lighting_max_abs
+                )),
+                None => s.push_str(" | | | |"),
+            }
+        }
+        s.push('\n');
     }
     s
 }
@@ -36,6 +69,10 @@ pub fn csv(results: &[CaseResult]) -> String {
         "bound",
         "twin_max_abs",
         "pass",
+        "lighting_max_abs",
+        "model_max_abs",
+        "portable_bound",
+        "portable_pass",
     ];
     let records = results.iter().map(|r| {
         vec![
@@ -48,6 +85,17 @@ pub fn csv(results: &[CaseResult]) -> String {
             format!("{:e}", r.bound),
             r.twin_max_abs.map(|t| format!("{t:e}")).unwrap_or_default(),
             r.passed().to_string(),
+            format!("{:e}", r.lighting_max_abs),
+            match &r.model {
+                Some(Ok(m)) => format!("{:e}", m.max_abs),
+                _ => String::new(),
+            },
+            r.portable_bound()
+                .map(|b| format!("{b:e}"))
+                .unwrap_or_default(),
+            r.portable_passed()
+                .map(|p| p.to_string())
+                .unwrap_or_default(),
         ]
     });
     crate::csv_out::to_csv(&header, records)

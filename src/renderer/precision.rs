@@ -1028,3 +1028,7 @@ pub fn portable_bound(
         MARGIN * s.max_abs
     })
 }
+
+#[cfg(test)]
+#[path = "precision_tests.rs"]
+mod tests;

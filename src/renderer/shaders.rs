@@ -286,6 +286,16 @@ pub fn cache_key(file: &str, defines: &[(String, String)]) -> String {
 }
 
 fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
+    let words = compile_glsl(file, defines)?;
+    Ok(if file == LIGHTING_PASS {
+        contraction::decorate(words)
+    } else {
+        words
+    })
+}
+
+/// shaderc's SPIR-V of `file` with `defines`, before [`contraction`].
+fn compile_glsl(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
     let fail = |log: String| Error::ShaderCompile {
         file: file.to_string(),
         log,
@@ -325,17 +335,67 @@ fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>
     let artifact = compiler
         .compile_into_spirv(text, kind, file, ENTRY_POINT, Some(&options))
         .map_err(|e| fail(e.to_string()))?;
-    let words = artifact.as_binary().to_vec();
-    Ok(if file == LIGHTING_PASS {
-        contraction::decorate(words)
-    } else {
-        words
-    })
+    Ok(artifact.as_binary().to_vec())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The lighting pass's variants: general, specialized for every feature,
+    /// many-light brute force and tiled.
+    fn lighting_variants() -> Vec<Vec<(String, String)>> {
+        use crate::lighting::Culling;
+        use crate::renderer::features::Features;
+        let mut v = vec![Features::general().defines()];
+        for name in [
+            "warn_cone_flaps.json",
+            "fog_linear.json",
+            "separate_specular.json",
+        ] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("assets/tests")
+                .join(name);
+            let scene = crate::scene::load(&path).expect("test scene loads");
+            v.push(Features::of(&scene).defines());
+        }
+        for culling in [Culling::Brute, Culling::Tiled] {
+            v.push(Features::general().with_many(culling, 5000).defines());
+        }
+        v
+    }
+
+    /// Every floating-point operation of the lighting pass carries
+    /// NoContraction (the precision model assumes it), and shaderc alone
+    /// leaves most of them without it, so this check can fail.
+    #[test]
+    fn every_float_operation_of_the_lighting_pass_is_no_contraction() {
+        for defines in lighting_variants() {
+            let raw = compile_glsl(LIGHTING_PASS, &defines).expect("compiles");
+            let (ops, decorated) = contraction::float_results(&raw);
+            let bare = ops.iter().filter(|id| !decorated.contains(id)).count();
+            assert!(
+                bare > 50,
+                "shaderc decorated {} of {} operations itself",
+                ops.len() - bare,
+                ops.len()
+            );
+            let words = compile(LIGHTING_PASS, &defines).expect("compiles");
+            let (ops, decorated) = contraction::float_results(&words);
+            let missing: Vec<_> = ops.iter().filter(|id| !decorated.contains(id)).collect();
+            assert!(
+                missing.is_empty(),
+                "{} of {} float operations lack NoContraction: ids {missing:?}",
+                missing.len(),
+                ops.len()
+            );
+            assert_eq!(
+                words.len(),
+                raw.len() + 3 * bare,
+                "only the decorations were added"
+            );
+        }
+    }
 
     /// A fresh folder under the system's temporary folder (removed by the test).
     fn temp_dir(name: &str) -> PathBuf {

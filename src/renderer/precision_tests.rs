@@ -284,6 +284,7 @@ fn the_search_finds_what_the_usual_pow_loses_near_1() {
     }
     let worst = |math| worst_over(&pixels, &u, math, &Search::default(), 4).max_abs;
     let (exact, exp2) = (worst(ShaderMath::Exact), worst(ShaderMath::Exp2));
+    println!("shininess 128 near n.h = 1: worst {exact:.3e} (exact path), {exp2:.3e} (exp2 path)");
     assert!(exp2 > 1e-5, "exp2 path: worst {exp2:.3e}");
     assert!(MARGIN * exact < 1e-5, "exact path: worst {exact:.3e}");
 }

@@ -51,108 +51,141 @@ pub fn vectors_dir() -> PathBuf {
 /// Every case in the vector folder, sorted by file name. Panics with a clear
 /// message when the folder is missing, empty or malformed.
 pub fn load_all() -> Vec<MesaCase> {
-    let dir = vectors_dir();
-    let entries = std::fs::read_dir(&dir).unwrap_or_else(|e| {
-        panic!(
+    try_load_all(&vectors_dir()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Every case in `dir`, sorted by file name; an error names the folder, or
+/// the file and field at fault.
+pub fn try_load_all(dir: &Path) -> Result<Vec<MesaCase>, String> {
+    let entries = std::fs::read_dir(dir).map_err(|e| {
+        format!(
             "Mesa test vectors not found at {}: {e} (they are required, not optional)",
             dir.display()
         )
-    });
-    let mut files: Vec<PathBuf> = entries
-        .map(|e| e.expect("reading the vector folder").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
+    })?;
+    let mut files = Vec::new();
+    for e in entries {
+        let p = e
+            .map_err(|e| format!("reading the vector folder {}: {e}", dir.display()))?
+            .path();
+        if p.extension().is_some_and(|x| x == "json") {
+            files.push(p);
+        }
+    }
     files.sort();
-    assert!(
-        !files.is_empty(),
-        "no *.json test vectors in {}",
-        dir.display()
-    );
-    files.iter().map(|p| load(p)).collect()
+    if files.is_empty() {
+        return Err(format!("no *.json test vectors in {}", dir.display()));
+    }
+    files.iter().map(|p| try_load(p)).collect()
 }
 
 /// One case from its file.
 pub fn load(path: &Path) -> MesaCase {
-    let text =
-        std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
-    let root: Value =
-        serde_json::from_str(&text).unwrap_or_else(|e| panic!("parsing {}: {e}", path.display()));
-    let file = path.file_name().unwrap().to_string_lossy().into_owned();
-    convert(&file, &root)
+    try_load(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn convert(file: &str, root: &Value) -> MesaCase {
+/// One case from its file; an error names the file and the field.
+pub fn try_load(path: &Path) -> Result<MesaCase, String> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+    let root: Value =
+        serde_json::from_str(&text).map_err(|e| format!("parsing {}: {e}", path.display()))?;
+    let file = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |f| f.to_string_lossy().into_owned(),
+    );
+    convert(&file, &root).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn convert(file: &str, root: &Value) -> Result<MesaCase, String> {
     let input = &root["input"];
-    let light_model = light_model(&input["light_model"]);
+    let light_model = light_model(&input["light_model"])?;
     let params = LightingParams {
         eye_to_world: None,
-        lights: lights(&input["lights"]),
+        lights: lights(&input["lights"])?,
         light_model,
-        fog: fog(&input["fog"]),
+        fog: fog(&input["fog"])?,
         background: [0.0; 4],
     };
-    let points = array(&input["points"], "input.points")
+    let points = array(&input["points"], "input.points")?
         .iter()
         .map(|p| point(p, light_model.two_side))
-        .collect();
-    MesaCase {
+        .collect::<Result<_, _>>()?;
+    Ok(MesaCase {
         file: file.to_owned(),
         name: root["name"].as_str().unwrap_or(file).to_owned(),
         departure: root["mesa_departs_from_spec"].as_str().map(str::to_owned),
         params,
         points,
         gl_normalize: input["normalize"].as_bool().unwrap_or(false),
-        expected_spec: colors(&root["expected_spec_float64"], "expected_spec_float64"),
-        mesa: colors(&root["mesa_llvmpipe"], "mesa_llvmpipe"),
-    }
+        expected_spec: colors(&root["expected_spec_float64"], "expected_spec_float64")?,
+        mesa: colors(&root["mesa_llvmpipe"], "mesa_llvmpipe")?,
+    })
 }
 
-fn lights(v: &Value) -> Vec<Light> {
+fn lights(v: &Value) -> Result<Vec<Light>, String> {
     let mut out = Vec::new();
-    for (i, l) in array(v, "input.lights").iter().enumerate() {
+    for (i, l) in array(v, "input.lights")?.iter().enumerate() {
         if l["enabled"].as_bool() == Some(false) {
             continue;
         }
         let d = Light::gl_default(i);
+        let f = |k: &str| format!("input.lights[{i}].{k}");
         out.push(Light {
             attenuation_clamp: false,
             warn: None,
-            ambient: vec_or(&l["ambient"], d.ambient),
-            diffuse: vec_or(&l["diffuse"], d.diffuse),
-            specular: vec_or(&l["specular"], d.specular),
-            position: vec_or(&l["position"], d.position),
-            spot_direction: vec_or(&l["spot_direction"], d.spot_direction),
-            spot_exponent: num_or(&l["spot_exponent"], d.spot_exponent),
-            spot_cutoff: num_or(&l["spot_cutoff"], d.spot_cutoff),
+            ambient: vec_or(&l["ambient"], d.ambient, &f("ambient"))?,
+            diffuse: vec_or(&l["diffuse"], d.diffuse, &f("diffuse"))?,
+            specular: vec_or(&l["specular"], d.specular, &f("specular"))?,
+            position: vec_or(&l["position"], d.position, &f("position"))?,
+            spot_direction: vec_or(&l["spot_direction"], d.spot_direction, &f("spot_direction"))?,
+            spot_exponent: num_or(&l["spot_exponent"], d.spot_exponent, &f("spot_exponent"))?,
+            spot_cutoff: num_or(&l["spot_cutoff"], d.spot_cutoff, &f("spot_cutoff"))?,
             attenuation: [
-                num_or(&l["constant_attenuation"], d.attenuation[0]),
-                num_or(&l["linear_attenuation"], d.attenuation[1]),
-                num_or(&l["quadratic_attenuation"], d.attenuation[2]),
+                num_or(
+                    &l["constant_attenuation"],
+                    d.attenuation[0],
+                    &f("constant_attenuation"),
+                )?,
+                num_or(
+                    &l["linear_attenuation"],
+                    d.attenuation[1],
+                    &f("linear_attenuation"),
+                )?,
+                num_or(
+                    &l["quadratic_attenuation"],
+                    d.attenuation[2],
+                    &f("quadratic_attenuation"),
+                )?,
             ],
         });
     }
-    out
+    Ok(out)
 }
 
-fn light_model(v: &Value) -> LightModel {
+fn light_model(v: &Value) -> Result<LightModel, String> {
     let d = LightModel::default();
     let color_control = match v["color_control"].as_str() {
         None | Some("single") => ColorControl::Single,
         Some("separate_specular") => ColorControl::SeparateSpecular,
-        Some(other) => panic!("light_model.color_control: unknown value {other:?}"),
+        Some(other) => {
+            return Err(format!(
+                "light_model.color_control: unknown value {other:?}"
+            ))
+        }
     };
-    LightModel {
+    Ok(LightModel {
         specular_model: Default::default(),
-        ambient: vec_or(&v["ambient"], d.ambient),
+        ambient: vec_or(&v["ambient"], d.ambient, "light_model.ambient")?,
         local_viewer: v["local_viewer"].as_bool().unwrap_or(d.local_viewer),
         two_side: v["two_side"].as_bool().unwrap_or(d.two_side),
         color_control,
-    }
+    })
 }
 
-fn fog(v: &Value) -> Option<Fog> {
+fn fog(v: &Value) -> Result<Option<Fog>, String> {
     if v.is_null() {
-        return None;
+        return Ok(None);
     }
     let d = Fog::default();
     let mode = match v["mode"].as_str() {
@@ -160,81 +193,85 @@ fn fog(v: &Value) -> Option<Fog> {
         Some("linear") => FogMode::Linear,
         Some("exp") => FogMode::Exp,
         Some("exp2") => FogMode::Exp2,
-        Some(other) => panic!("fog.mode: unknown value {other:?}"),
+        Some(other) => return Err(format!("fog.mode: unknown value {other:?}")),
     };
     let coord = match v["coord"].as_str() {
         None => d.coord,
         Some("eye_z") => FogCoord::EyeZ,
         Some("eye_distance") => FogCoord::EyeDistance,
-        Some(other) => panic!("fog.coord: unknown value {other:?}"),
+        Some(other) => return Err(format!("fog.coord: unknown value {other:?}")),
     };
-    Some(Fog {
+    Ok(Some(Fog {
         back_scale: 0.0,
         front_scale: 1.0,
         mode,
-        start: num_or(&v["start"], d.start),
-        end: num_or(&v["end"], d.end),
-        density: num_or(&v["density"], d.density),
-        color: vec_or(&v["color"], d.color),
+        start: num_or(&v["start"], d.start, "fog.start")?,
+        end: num_or(&v["end"], d.end, "fog.end")?,
+        density: num_or(&v["density"], d.density, "fog.density")?,
+        color: vec_or(&v["color"], d.color, "fog.color")?,
         coord,
-    })
+    }))
 }
 
-fn point(v: &Value, two_side: bool) -> SurfacePoint {
+fn point(v: &Value, two_side: bool) -> Result<SurfacePoint, String> {
     let facing = match v["facing"].as_str() {
         None | Some("front") => Facing::Front,
         Some("back") => Facing::Back,
-        Some(other) => panic!("points[].facing: unknown value {other:?}"),
+        Some(other) => return Err(format!("points[].facing: unknown value {other:?}")),
     };
     let face = if facing == Facing::Back && two_side {
         "back"
     } else {
         "front"
     };
-    SurfacePoint {
-        position: vec_or(&v["position"], [0.0; 3]),
-        normal: vec_or(&v["normal"], [0.0, 0.0, 1.0]),
+    Ok(SurfacePoint {
+        position: vec_or(&v["position"], [0.0; 3], "points[].position")?,
+        normal: vec_or(&v["normal"], [0.0, 0.0, 1.0], "points[].normal")?,
         facing,
-        material: material(&v[face]),
+        material: material(&v[face])?,
         texel: [1.0; 4],
-    }
+    })
 }
 
-fn material(v: &Value) -> Material {
+fn material(v: &Value) -> Result<Material, String> {
     let d = Material::default();
-    Material {
-        ambient: vec_or(&v["ambient"], d.ambient),
-        diffuse: vec_or(&v["diffuse"], d.diffuse),
-        specular: vec_or(&v["specular"], d.specular),
-        emission: vec_or(&v["emission"], d.emission),
-        shininess: num_or(&v["shininess"], d.shininess),
-    }
+    Ok(Material {
+        ambient: vec_or(&v["ambient"], d.ambient, "points[] material ambient")?,
+        diffuse: vec_or(&v["diffuse"], d.diffuse, "points[] material diffuse")?,
+        specular: vec_or(&v["specular"], d.specular, "points[] material specular")?,
+        emission: vec_or(&v["emission"], d.emission, "points[] material emission")?,
+        shininess: num_or(&v["shininess"], d.shininess, "points[] material shininess")?,
+    })
 }
 
-fn colors(v: &Value, what: &str) -> Vec<[f64; 4]> {
-    array(v, what)
+fn colors(v: &Value, what: &str) -> Result<Vec<[f64; 4]>, String> {
+    array(v, what)?
         .iter()
         .map(|c| {
-            let c = array(c, what);
-            assert_eq!(c.len(), 4, "{what}: a color has {} components", c.len());
-            std::array::from_fn(|i| {
-                c[i].as_f64()
-                    .unwrap_or_else(|| panic!("{what}: not a number"))
-            })
+            let c = array(c, what)?;
+            if c.len() != 4 {
+                return Err(format!("{what}: a color has {} components", c.len()));
+            }
+            let mut out = [0.0; 4];
+            for (o, x) in out.iter_mut().zip(c) {
+                *o = x.as_f64().ok_or_else(|| format!("{what}: not a number"))?;
+            }
+            Ok(out)
         })
         .collect()
 }
 
-fn array<'a>(v: &'a Value, what: &str) -> &'a [Value] {
+fn array<'a>(v: &'a Value, what: &str) -> Result<&'a [Value], String> {
     v.as_array()
-        .unwrap_or_else(|| panic!("{what}: expected an array, found {v}"))
+        .map(Vec::as_slice)
+        .ok_or_else(|| format!("{what}: expected an array, found {v}"))
 }
 
-fn num_or(v: &Value, default: f32) -> f32 {
+fn num_or(v: &Value, default: f32, what: &str) -> Result<f32, String> {
     if v.is_null() {
-        default
+        Ok(default)
     } else {
-        num(v)
+        num(v, what)
     }
 }
 
@@ -242,24 +279,29 @@ fn num_or(v: &Value, default: f32) -> f32 {
 /// serde_json's default parser may be one float64 ulp off (it is not
 /// correctly rounded without its `float_roundtrip` feature), and rounding to
 /// `f32` undoes that, so the check allows a few float64 ulps.
-fn num(v: &Value) -> f32 {
+fn num(v: &Value, what: &str) -> Result<f32, String> {
     let x = v
         .as_f64()
-        .unwrap_or_else(|| panic!("expected a number, found {v}"));
+        .ok_or_else(|| format!("{what}: expected a number, found {v}"))?;
     let single = x as f32;
     let off = (f64::from(single) - x).abs();
-    assert!(
-        off <= 4.0 * f64::EPSILON * x.abs(),
-        "{x} is not a float32 value"
-    );
-    single
+    if off > 4.0 * f64::EPSILON * x.abs() {
+        return Err(format!("{what}: {x} is not a float32 value"));
+    }
+    Ok(single)
 }
 
-fn vec_or<const N: usize>(v: &Value, default: [f32; N]) -> [f32; N] {
+fn vec_or<const N: usize>(v: &Value, default: [f32; N], what: &str) -> Result<[f32; N], String> {
     if v.is_null() {
-        return default;
+        return Ok(default);
     }
-    let a = array(v, "vector");
-    assert_eq!(a.len(), N, "expected {N} components, found {v}");
-    std::array::from_fn(|i| num(&a[i]))
+    let a = array(v, what)?;
+    if a.len() != N {
+        return Err(format!("{what}: expected {N} components, found {v}"));
+    }
+    let mut out = [0.0; N];
+    for (o, x) in out.iter_mut().zip(a) {
+        *o = num(x, what)?;
+    }
+    Ok(out)
 }

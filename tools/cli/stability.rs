@@ -75,19 +75,56 @@ pub fn run(args: StabilityArgs) -> Result<()> {
         }
         results.push(r);
     }
+    // With --portable and the whole catalogue: the test scenes and the Mesa
+    // vectors too, each with its portable bound.
+    let mut extra: Vec<(&str, Vec<stability::PortableRow>)> = Vec::new();
+    if args.portable && args.only.is_none() {
+        let search = precision::Search::default();
+        let scenes = crate::common::shipped("tests")?;
+        extra.push(("test scene", stability::scene_rows(&ctx, &scenes, &search)?));
+        extra.push(("Mesa vector case", stability::mesa_rows(&ctx, &search)?));
+        for (what, rows) in &extra {
+            for r in rows {
+                println!(
+                    "{what} {:44} device {:.2e}  {}",
+                    r.name,
+                    r.device_max_abs,
+                    match (&r.portable, r.passed()) {
+                        (Ok(b), Some(true)) => format!("any device within {b:.2e}"),
+                        (Ok(b), _) => format!("FAIL: portable bound {b:.2e}"),
+                        (Err(why), _) => format!("not modelled: {why}"),
+                    }
+                );
+            }
+        }
+    }
     if let Some(p) = &args.csv {
-        std::fs::write(p, deferlight_lab::stability::csv(&results))
+        std::fs::write(p, stability::csv(&results))
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.markdown {
-        std::fs::write(p, deferlight_lab::stability::markdown(&results))
-            .with_context(|| format!("writing {}", p.display()))?;
+        let mut text = stability::markdown(&results);
+        for (what, rows) in &extra {
+            text.push_str(&format!("\n{}\n\n", match *what {
+                "test scene" => "Test scenes (`assets/tests/`), against the float64 reference on the read-back G-buffer:",
+                _ => "Mesa vector cases, against the specification's float64 values:",
+            }));
+            text.push_str(&stability::portable_markdown(what, rows));
+        }
+        std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?;
     }
-    let failed: Vec<&str> = results
+    let mut failed: Vec<&str> = results
         .iter()
         .filter(|r| !r.passed() || r.portable_passed() == Some(false))
         .map(|r| r.name.as_str())
         .collect();
+    for (_, rows) in &extra {
+        failed.extend(
+            rows.iter()
+                .filter(|r| r.passed() == Some(false))
+                .map(|r| r.name.as_str()),
+        );
+    }
     if !failed.is_empty() {
         bail!(
             "{} case(s) missed their bound: {}",
@@ -96,8 +133,17 @@ pub fn run(args: StabilityArgs) -> Result<()> {
         );
     }
     println!(
-        "all {} cases within their bounds, no non-finite pixel",
-        results.len()
+        "all {} cases within their bounds, no non-finite pixel{}",
+        results.len(),
+        if extra.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; {} test scenes and {} Mesa vector cases within their portable bounds",
+                extra[0].1.len(),
+                extra[1].1.len()
+            )
+        }
     );
     Ok(())
 }

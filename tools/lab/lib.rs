@@ -19,6 +19,7 @@ pub mod csv_out;
 pub mod heatmap;
 pub mod labels;
 pub mod light_stats;
+pub mod mesa_vectors;
 /// Error against run time of every G-buffer and shader-math variant (`deferlight report`).
 pub mod report;
 pub mod stability;

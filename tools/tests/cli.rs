@@ -1027,3 +1027,30 @@ fn color_space_and_animation_flags_reach_the_render() {
     );
     assert_clean_failure(&unknown, &["BoxAnimated.gltf", "animations", "walk"]);
 }
+
+#[test]
+fn stability_portable_prints_the_model_and_names_the_exceptions() {
+    if !have_gpu() {
+        return;
+    }
+    let o = deferlight(&["stability", "--portable", "--only", "shininess_128"], &[]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(text.contains("any device (model): worst"), "{text}");
+    assert!(text.contains("portable\n"), "{text}");
+    let o = deferlight(
+        &["stability", "--portable", "--only", "half_vector_zero"],
+        &[],
+    );
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(text.contains("not portable: VP + VE = 0"), "{text}");
+}

@@ -14,7 +14,7 @@ mod geometry;
 mod report;
 
 pub use cases::catalogue;
-pub use report::{csv, markdown};
+pub use report::{csv, markdown, portable_markdown};
 
 use deferlight::error::Result;
 use deferlight::lighting::{reference, LightingParams, SurfacePoint};
@@ -334,4 +334,135 @@ pub fn ulps(a: f32, b: f32) -> u64 {
         (if bits < 0 { i32::MIN - bits } else { bits }) as i64
     };
     (key(a) - key(b)).unsigned_abs()
+}
+
+/// One row of the portable report beyond the catalogue: a Mesa vector case
+/// or a test scene, its device's error and the precision model's bound.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PortableRow {
+    /// The case's file name.
+    pub name: String,
+    /// Points or covered pixels compared.
+    pub pixels: usize,
+    /// The device's largest error against the wanted values (the
+    /// specification's for a Mesa case, the float64 reference for a scene).
+    pub device_max_abs: f64,
+    /// The portable bound ([`precision::MARGIN`] times the model's worst
+    /// case), or why the model does not cover the scene.
+    pub portable: std::result::Result<f64, String>,
+}
+
+/// What every portable bound of [`mesa_rows`] and [`scene_rows`] must be within.
+pub const PORTABLE_BOUND: f64 = 1e-5;
+
+impl PortableRow {
+    /// The device within the portable bound, and the bound within
+    /// [`PORTABLE_BOUND`] (`None` where the model does not apply).
+    pub fn passed(&self) -> Option<bool> {
+        let b = *self.portable.as_ref().ok()?;
+        Some(self.device_max_abs <= b && b <= PORTABLE_BOUND)
+    }
+}
+
+/// Guided pixels per Mesa case or scene (as the tests search).
+const GUIDED_ROW_PIXELS: usize = 8;
+
+/// Every Mesa vector case through the lighting pass on `ctx`, against the
+/// specification's float64 values, with its portable bound.
+pub fn mesa_rows(ctx: &Context, search: &Search) -> Result<Vec<PortableRow>> {
+    let cases = crate::mesa_vectors::try_load_all(&crate::mesa_vectors::vectors_dir())
+        .map_err(deferlight::Error::Request)?;
+    let mut rows = Vec::new();
+    for case in cases {
+        let some: Vec<_> = case.points.iter().copied().map(Some).collect();
+        let g = GBufferData::from_points(case.points.len() as u32, 1, &some);
+        let gpu = shade_gbuffer(ctx, &case.params, &g)?;
+        let mut r = CaseResult {
+            name: case.file.clone(),
+            description: String::new(),
+            pixels: 0,
+            max_abs: 0.0,
+            max_float_ulps: 0,
+            max_u8_diff: 0,
+            non_finite: 0,
+            bound: PORTABLE_BOUND,
+            twin_max_abs: None,
+            lighting_max_abs: 0.0,
+            worst: None,
+            model: None,
+        };
+        accumulate(&mut r, &gpu, &case.expected_spec);
+        let pixels: Vec<_> = case
+            .points
+            .iter()
+            .copied()
+            .zip(case.expected_spec.iter().copied())
+            .collect();
+        let bound = precision::portable_bound(
+            &pixels,
+            &case.params,
+            ShaderMath::Exact,
+            search,
+            GUIDED_ROW_PIXELS,
+        )?;
+        rows.push(PortableRow {
+            name: case.file,
+            pixels: r.pixels,
+            device_max_abs: if r.non_finite > 0 {
+                f64::INFINITY
+            } else {
+                r.max_abs
+            },
+            portable: Ok(bound),
+        });
+    }
+    Ok(rows)
+}
+
+/// Every scene file in `dir` rendered on `ctx`, against the float64
+/// reference on its read-back G-buffer, with its portable bound where the
+/// model covers it.
+pub fn scene_rows(
+    ctx: &Context,
+    dir: &std::path::Path,
+    search: &Search,
+) -> Result<Vec<PortableRow>> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| deferlight::Error::Request(format!("{}: {e}", dir.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    files.sort();
+    let mut rows = Vec::new();
+    for path in files {
+        let scene = deferlight::scene::load(&path)?;
+        let (gpu, g) = render(ctx, &scene)?;
+        let want = check::reference_for(&scene, &g);
+        let s = check::compare(&gpu, &want, &g);
+        let portable = match precision::covers(&scene) {
+            Err(why) => Err(why),
+            Ok(()) => {
+                let pixels: Vec<_> = (0..want.len())
+                    .filter_map(|i| g.point(i).map(|p| (p, want[i])))
+                    .collect();
+                Ok(precision::portable_bound(
+                    &pixels,
+                    &scene.lighting,
+                    scene.variant.math,
+                    search,
+                    GUIDED_ROW_PIXELS,
+                )?)
+            }
+        };
+        rows.push(PortableRow {
+            name: path
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            pixels: s.covered,
+            device_max_abs: s.max_abs,
+            portable,
+        });
+    }
+    Ok(rows)
 }

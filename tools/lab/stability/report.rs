@@ -100,3 +100,23 @@ pub fn csv(results: &[CaseResult]) -> String {
     });
     crate::csv_out::to_csv(&header, records)
 }
+
+/// A Markdown table of Mesa vector or test scene rows (`what`: the first
+/// column's heading).
+pub fn portable_markdown(what: &str, rows: &[super::PortableRow]) -> String {
+    let mut s = format!(
+        "| {what} | points or pixels | device vs wanted | portable bound (any device) | within |\n|---|---:|---:|---:|---|\n"
+    );
+    for r in rows {
+        let (bound, ok) = match (&r.portable, r.passed()) {
+            (Ok(b), Some(true)) => (format!("{b:.2e}"), "yes".to_string()),
+            (Ok(b), _) => (format!("{b:.2e}"), "FAIL".to_string()),
+            (Err(why), _) => ("not modelled".to_string(), why.clone()),
+        };
+        s.push_str(&format!(
+            "| `{}` | {} | {:.2e} | {bound} | {ok} |\n",
+            r.name, r.pixels, r.device_max_abs
+        ));
+    }
+    s
+}

@@ -169,7 +169,8 @@ float safe_length(vec3 v) {
 
 // 1 / x for x in [MIN_ATTENUATION_DENOMINATOR, +inf]: the division is by a
 // number in [1, 4), so within Vulkan's 2.5 ULP bound for any x, and the
-// powers of two are exact.
+// powers of two are exact (unless 1 / x is below the smallest normal, where
+// it may round or flush).
 float reciprocal(float x) {
     float c = clamp(x, MIN_ATTENUATION_DENOMINATOR, FLT_MAX);
     float scale = pow2_scale(c);
@@ -245,7 +246,9 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
         // resolves to about 1e-7 rad; cos(angle) near 1 only to about 3e-4 rad.
         // Both tests are made and one is selected: llvmpipe would run both
         // sides of a branch anyway, and loads uniforms lane by lane inside one.
-        vec3 x = cross(to_point, axis);
+        // cross(to_point, axis), written out: GLSL.std.450's Cross cannot
+        // carry NoContraction, and drivers lower it with a fused multiply-add.
+        vec3 x = to_point.yzx * axis.zxy - to_point.zxy * axis.yzx;
         bool narrow = c > 0.0 && dot(x, x) <= L_SPOT(i).y;
         bool wide = c >= cos_cutoff;
         bool has_cone = !HAS_CONELESS || (uint(L_SPOT(i).w) & LIGHT_CONE) != 0u;

@@ -77,9 +77,17 @@ pub struct Device {
     /// range has more than one value).
     pub choices: usize,
     /// Set when an operation's result is not bounded by the specification
-    /// (a divisor outside `[2^-126, 2^126]`, the logarithm of a negative
-    /// number): the evaluation says nothing about what a device returns.
+    /// (a divisor outside `[2^-126, 2^126]`, the logarithm or inverse square
+    /// root of a number <= 0, a result beyond float32's range, which a device
+    /// may assume never happens without `SignedZeroInfNanPreserve`).
+    /// Whether such a value reaches the output is for [`worst_case`] to find
+    /// out ([`Device::poison`]).
     pub undefined: bool,
+    /// What operations whose result is undefined return (`None`: the IEEE
+    /// value).
+    poison: Option<f32>,
+    /// The picks this device started with (to replay it with a poison).
+    initial: Picks,
 }
 
 impl Device {
@@ -106,10 +114,26 @@ impl Device {
 
     fn with(picks: Picks) -> Self {
         Device {
+            initial: picks.clone(),
             picks,
             choices: 0,
             undefined: false,
+            poison: None,
         }
+    }
+
+    /// The same device from the start, with undefined results replaced by
+    /// `value`.
+    fn replay_with_poison(&self, value: f32) -> Self {
+        let mut d = Self::with(self.initial.clone());
+        d.poison = Some(value);
+        d
+    }
+
+    /// An operation whose result the specification leaves undefined.
+    fn undefined_result(&mut self, ieee: f32) -> f32 {
+        self.undefined = true;
+        self.poison.unwrap_or(ieee)
     }
 
     /// The next choice, in `[-1, 1]`.
@@ -156,20 +180,26 @@ impl Device {
     /// The exact value `hi + lo` rounded to a float neighbour: down for a
     /// negative choice, up for a positive one, nearest (ties to even) for 0.
     fn round(&mut self, hi: f64, lo: f64) -> f32 {
-        if hi.is_nan() {
-            return f32::NAN;
+        // One choice per rounding, exact or not, so that the choices of two
+        // evaluations line up operation by operation.
+        let s = self.choose();
+        if !hi.is_finite() {
+            // An operand was already infinite or NaN.
+            return hi as f32;
         }
         let near = hi as f32;
+        if hi.abs() > f64::from(f32::MAX) {
+            return self.undefined_result(near);
+        }
         let d = (hi - f64::from(near)) + lo;
         if d == 0.0 || d.is_nan() {
-            return near;
+            return self.flush(near);
         }
         let (down, up) = if d > 0.0 {
             (near, near.next_up())
         } else {
             (near.next_down(), near)
         };
-        let s = self.choose();
         let r = if s > 0.0 {
             up
         } else if s < 0.0 {
@@ -193,13 +223,21 @@ impl Device {
 
     /// A value within `e` of the exact `x`.
     fn within(&mut self, x: f64, e: f64) -> f32 {
+        let s = self.choose();
         if !x.is_finite() {
             return x as f32;
         }
-        let s = self.choose();
-        let mut r = (x + s * e) as f32;
-        // Step back inside the range where rounding the target left it.
-        while (f64::from(r) - x).abs() > e {
+        if x.abs() > f64::from(f32::MAX) {
+            return self.undefined_result(x as f32);
+        }
+        let max = f64::from(f32::MAX);
+        let mut r = (x + s * e).clamp(-max, max) as f32;
+        // Step back inside the range where rounding the target left it
+        // (a few steps at most: the target is within e of x).
+        for _ in 0..64 {
+            if (f64::from(r) - x).abs() <= e {
+                break;
+            }
             r = if f64::from(r) > x {
                 r.next_down()
             } else {
@@ -231,19 +269,21 @@ impl Device {
     pub fn div(&mut self, a: f32, b: f32) -> f32 {
         let (a, b) = (self.flush(a), self.flush(b));
         let m = f64::from(b).abs();
+        let q = self.within_ulps(f64::from(a) / f64::from(b), 2.5);
         if !(m >= f64::from(f32::MIN_POSITIVE) && m <= 2f64.powi(126)) && a.is_finite() {
-            self.undefined = true;
+            return self.undefined_result(q);
         }
-        self.within_ulps(f64::from(a) / f64::from(b), 2.5)
+        q
     }
 
     /// `inversesqrt(x)`: 2 ULP.
     pub fn inversesqrt(&mut self, x: f32) -> f32 {
         let x = self.flush(x);
-        if x < 0.0 {
-            self.undefined = true;
+        let r = self.within_ulps(1.0 / f64::from(x).sqrt(), 2.0);
+        if x <= 0.0 {
+            return self.undefined_result(r);
         }
-        self.within_ulps(1.0 / f64::from(x).sqrt(), 2.0)
+        r
     }
 
     /// `sqrt(x)`: inherited from `1.0 / inversesqrt(x)`: within the largest
@@ -251,15 +291,27 @@ impl Device {
     pub fn sqrt(&mut self, x: f32) -> f32 {
         let x = self.flush(x);
         if x < 0.0 {
-            self.undefined = true;
-            return f32::NAN;
+            self.choose();
+            return self.undefined_result(f32::NAN);
         }
         let exact = f64::from(x).sqrt();
         if exact == 0.0 || !exact.is_finite() {
+            self.choose();
             return exact as f32;
         }
+        // The floats inversesqrt may return, then the quotients 1 / y
+        // within 2.5 ULP: the range is symmetric about the exact root.
         let y = 1.0 / exact;
-        let (y_lo, y_hi) = (y - 2.0 * ulp(y), y + 2.0 * ulp(y));
+        let float_in = |t: f64, up: bool| {
+            let f = t as f32;
+            match (up, f64::from(f) < t) {
+                (true, true) => f.next_up(),
+                (false, false) if f64::from(f) > t => f.next_down(),
+                _ => f,
+            }
+        };
+        let y_lo = f64::from(float_in(y - 2.0 * ulp(y), true));
+        let y_hi = f64::from(float_in(y + 2.0 * ulp(y), false));
         let q_max = 1.0 / y_lo + 2.5 * ulp(1.0 / y_lo);
         let q_min = 1.0 / y_hi - 2.5 * ulp(1.0 / y_hi);
         let e = (exact - q_min).abs().max((q_max - exact).abs());
@@ -293,15 +345,16 @@ impl Device {
     }
 
     fn logarithm(&mut self, x: f32, v: f64) -> f32 {
-        if x < 0.0 {
-            self.undefined = true;
-        }
-        if (0.5..=2.0).contains(&x) {
+        let r = if (0.5..=2.0).contains(&x) {
             // "Absolute error < 2^-21": strictly inside.
             self.within(v, 2f64.powi(-21) * (1.0 - 2f64.powi(-20)))
         } else {
             self.within_ulps(v, 3.0)
+        };
+        if x <= 0.0 {
+            return self.undefined_result(r);
         }
+        r
     }
 
     /// `min(a, b)` (exact; subnormal operands may be flushed).
@@ -323,31 +376,42 @@ impl Device {
     }
 
     /// `dot(a, b)`: inherited from the sum of the products, so in one of
-    /// three orders (left to right, right to left, or the outer terms first),
-    /// each product rounded or fused into its addition.
+    /// several orders (left to right for 0, right to left, the outer terms
+    /// first, or for four terms pairwise), each product rounded or fused
+    /// into its addition.
     pub fn dot<const N: usize>(&mut self, a: [f32; N], b: [f32; N]) -> f32 {
-        let order: [usize; N] = {
-            let s = self.choose();
-            let mut o = [0; N];
-            for (k, slot) in o.iter_mut().enumerate() {
-                *slot = k;
-            }
-            if s < -1.0 / 3.0 {
-                o.reverse();
-            } else if s > 1.0 / 3.0 && N > 2 {
-                // First and last, then the middle ones.
-                o.swap(1, N - 1);
-            }
-            o
-        };
+        let s = self.choose();
+        let mut order = [0; N];
+        for (k, slot) in order.iter_mut().enumerate() {
+            *slot = k;
+        }
+        if N == 4 && s > 0.75 {
+            // (a0 b0 + a1 b1) + (a2 b2 + a3 b3).
+            let left = self.sum_of_products(&a[..2], &b[..2], &[0, 1]);
+            let right = self.sum_of_products(&a[2..], &b[2..], &[0, 1]);
+            return self.add(left, right);
+        }
+        if s < -0.5 {
+            order.reverse();
+        } else if s > 0.5 && N > 2 {
+            // First and last, then the middle ones.
+            order.swap(1, N - 1);
+        }
+        self.sum_of_products(&a, &b, &order)
+    }
+
+    /// `Σ a[k] b[k]` over `order`, left to right, each product rounded or
+    /// fused into its addition.
+    fn sum_of_products(&mut self, a: &[f32], b: &[f32], order: &[usize]) -> f32 {
         let mut acc = 0.0f32;
         for (step, &k) in order.iter().enumerate() {
             let (x, y) = (self.flush(a[k]), self.flush(b[k]));
             let exact = f64::from(x) * f64::from(y);
             let rounded = self.round(exact, 0.0);
+            let fused = self.alternative();
             if step == 0 {
                 acc = rounded;
-            } else if self.alternative() {
+            } else if fused {
                 // Fused multiply-add: one rounding of acc + x y.
                 let (hi, lo) = two_sum(f64::from(acc), exact);
                 acc = self.round(hi, lo);
@@ -825,7 +889,7 @@ pub struct Worst {
     pub nearest_abs: f64,
     /// Choices in the nearest evaluation.
     pub choices: usize,
-    /// Some operation's result is not bounded by the specification.
+    /// A result the specification leaves undefined reached the output.
     pub undefined: bool,
     /// Evaluations made.
     pub evaluations: usize,
@@ -851,37 +915,37 @@ pub fn worst_case(
     want: &[f64; 4],
     search: &Search,
 ) -> Worst {
-    let mut dev = Device::nearest();
-    let nearest = eval(&mut dev);
+    let (nearest, choices, undefined, evaluations) = run(eval, Device::nearest());
     let mut w = Worst {
         max_abs: error_of(&nearest, want),
         value: nearest,
         nearest_abs: error_of(&nearest, want),
-        choices: dev.choices,
-        undefined: dev.undefined,
-        evaluations: 1,
+        choices,
+        undefined,
+        evaluations,
     };
-    let consider = |dev: Device, value: [f32; 4], w: &mut Worst| {
-        w.evaluations += 1;
-        w.undefined |= dev.undefined;
+    let consider = |dev: Device, w: &mut Worst| -> [f32; 4] {
+        let (value, _, undefined, evaluations) = run(eval, dev);
+        w.evaluations += evaluations;
+        w.undefined |= undefined;
         let e = error_of(&value, want);
         if e > w.max_abs || (e.is_nan() && !w.max_abs.is_nan()) {
             w.max_abs = e;
             w.value = value;
         }
+        value
     };
     if w.choices == 0 {
         return finish(w);
     }
     for k in 0..search.random {
-        let mut dev = Device::random(search.seed.wrapping_add(k as u64), k % 2 == 0);
-        let v = eval(&mut dev);
-        consider(dev, v, &mut w);
+        consider(
+            Device::random(search.seed.wrapping_add(k as u64), k % 2 == 0),
+            &mut w,
+        );
     }
     for end in [-1.0f32, 1.0] {
-        let mut dev = Device::given(vec![end; w.choices]);
-        let v = eval(&mut dev);
-        consider(dev, v, &mut w);
+        consider(Device::given(vec![end; w.choices]), &mut w);
     }
     if search.guided {
         // Each choice's effect on each channel, one choice at a time.
@@ -891,12 +955,10 @@ pub fn worst_case(
             for (side, end) in [-1.0f32, 1.0].into_iter().enumerate() {
                 let mut picks = vec![0.0f32; n];
                 picks[i] = end;
-                let mut dev = Device::given(picks);
-                let v = eval(&mut dev);
+                let v = consider(Device::given(picks), &mut w);
                 for c in 0..4 {
                     e[side][c] = f64::from(v[c]) - f64::from(nearest[c]);
                 }
-                consider(dev, v, &mut w);
             }
         }
         for c in 0..4 {
@@ -914,13 +976,35 @@ pub fn worst_case(
                         }
                     })
                     .collect();
-                let mut dev = Device::given(picks);
-                let v = eval(&mut dev);
-                consider(dev, v, &mut w);
+                consider(Device::given(picks), &mut w);
             }
         }
     }
     finish(w)
+}
+
+/// One evaluation on `dev`: its value, the choices it made, whether an
+/// undefined result reached the output (the evaluation is replayed with
+/// undefined results replaced by 0, 1 and +-1e30: if any output bit changes,
+/// it did), and the evaluations made.
+fn run(eval: &dyn Fn(&mut Device) -> [f32; 4], mut dev: Device) -> ([f32; 4], usize, bool, usize) {
+    let value = eval(&mut dev);
+    if !dev.undefined {
+        return (value, dev.choices, false, 1);
+    }
+    let mut evaluations = 1;
+    for poison in [0.0f32, 1.0, -1e30, 1e30] {
+        let mut d = dev.replay_with_poison(poison);
+        let v = eval(&mut d);
+        evaluations += 1;
+        if v.iter()
+            .zip(&value)
+            .any(|(a, b)| a.to_bits() != b.to_bits())
+        {
+            return (value, dev.choices, true, evaluations);
+        }
+    }
+    (value, dev.choices, false, evaluations)
 }
 
 fn finish(mut w: Worst) -> Worst {

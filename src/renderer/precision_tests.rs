@@ -79,6 +79,33 @@ fn random_devices_stay_within_the_table() {
                 3.0 * ulp(exact)
             };
             assert!((f64::from(d.log(a)) - exact).abs() < allowed);
+            let exact = f64::from(a).log2();
+            let allowed = if (0.5..=2.0).contains(&a) {
+                2f64.powi(-21)
+            } else {
+                3.0 * ulp(exact)
+            };
+            assert!((f64::from(d.log2(a)) - exact).abs() < allowed);
+            let x = -a.min(60.0);
+            let exact = f64::from(x).exp2();
+            let allowed = (3.0 + 2.0 * f64::from(x).abs()) * ulp(exact);
+            assert!((f64::from(d.exp2(x)) - exact).abs() <= allowed);
+            // sqrt: 1 / inversesqrt, each end of both ranges: under 7 ULP.
+            let exact = f64::from(a).sqrt();
+            assert!(
+                (f64::from(d.sqrt(a)) - exact).abs() <= 7.0 * ulp(exact),
+                "sqrt({a})"
+            );
+            // dot: any order, each product and sum faithfully rounded (or
+            // fused): within a few ULP of the largest term.
+            let (u, v) = ([a, 0.5, -0.25], [1.5, a, 3.0]);
+            let exact: f64 = (0..3).map(|k| f64::from(u[k]) * f64::from(v[k])).sum();
+            let terms = (0..3)
+                .map(|k| (f64::from(u[k]) * f64::from(v[k])).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                (f64::from(d.dot(u, v)) - exact).abs() <= 3.0 * 2.0 * ulp(terms.max(exact.abs()))
+            );
         }
         assert!(!d.undefined);
     }
@@ -101,9 +128,18 @@ fn devices_use_their_freedom() {
     let mut d = Device::nearest();
     d.div(1.0, 0.0);
     assert!(d.undefined);
-    // A subnormal may be flushed.
-    assert_eq!(Device::given(vec![1.0]).mul(1e-40, 1.0), 0.0);
+    // A subnormal operand, or an exact subnormal result, may be flushed.
+    assert_eq!(Device::given(vec![1.0; 4]).mul(1e-40, 1.0), 0.0);
     assert_eq!(Device::nearest().mul(1e-40, 1.0), 1e-40);
+    let tiny = 2f32.powi(-70);
+    assert_eq!(Device::given(vec![1.0; 4]).mul(tiny, tiny), 0.0);
+    assert_eq!(Device::nearest().mul(tiny, tiny), tiny * tiny);
+    // A result beyond float32's range is undefined (a device may assume no
+    // infinity arises), and no choice loops forever there.
+    let mut d = Device::given(vec![1.0; 4]);
+    d.exp(128.0);
+    d.mul(1e30, 1e30);
+    assert!(d.undefined);
 }
 
 #[test]
@@ -290,8 +326,10 @@ fn the_search_finds_what_the_usual_pow_loses_near_1() {
 }
 
 #[test]
-fn worst_case_includes_the_nearest_evaluation_and_never_less() {
-    let params = &scenes()[3];
+fn the_search_finds_more_than_rounding_to_nearest() {
+    // On ordinary lit pixels some conformant device is worse than float32
+    // rounding to nearest: the search must find it.
+    let params = &scenes()[1];
     let u = uniforms(params).unwrap();
     for p in points().iter().take(6) {
         let want = reference::shade(p, params);
@@ -300,9 +338,60 @@ fn worst_case_includes_the_nearest_evaluation_and_never_less() {
             &want,
             &Search::default(),
         );
-        assert!(w.max_abs >= w.nearest_abs);
+        assert!(
+            w.max_abs > 1.5 * w.nearest_abs,
+            "found {:.3e}, nearest {:.3e}",
+            w.max_abs,
+            w.nearest_abs
+        );
         assert!(w.choices > 100, "{} choices", w.choices);
         assert!(w.evaluations > 2 * w.choices);
         assert!(!w.undefined);
     }
+}
+
+#[test]
+fn undefined_results_count_only_where_they_reach_the_output() {
+    // A light exactly at the point with k0 = 0: the attenuation's
+    // denominator is 0, clamped before its reciprocal, and the normalization
+    // of the zero vector computes inversesqrt(0), whose result the select
+    // discards: bounded.
+    let p = surface([0.5, 0.25, -2.0], [0.0, 0.0, 1.0], 10.0);
+    let light = Light {
+        position: [0.5, 0.25, -2.0, 1.0],
+        attenuation: [0.0, 1.0, 0.0],
+        ..Light::gl_default(0)
+    };
+    let params = LightingParams {
+        lights: vec![light],
+        ..Default::default()
+    };
+    let u = uniforms(&params).unwrap();
+    let want = reference::shade(&p, &params);
+    let w = worst_case(
+        &|d| shade(d, &p, &u, ShaderMath::Exact),
+        &want,
+        &Search::default(),
+    );
+    assert!(!w.undefined && w.max_abs < 1e-5, "{w:?}");
+    // Colors whose product leaves float32's range: the saturated output
+    // rests on an infinity a device may assume away.
+    let mut hot = p;
+    hot.material.diffuse = [1e30, 0.5, 0.5, 1.0];
+    let light = Light {
+        diffuse: [1e30, 1.0, 1.0, 1.0],
+        ..Light::gl_default(0)
+    };
+    let params = LightingParams {
+        lights: vec![light],
+        ..Default::default()
+    };
+    let u = uniforms(&params).unwrap();
+    let want = reference::shade(&hot, &params);
+    let w = worst_case(
+        &|d| shade(d, &hot, &u, ShaderMath::Exact),
+        &want,
+        &Search::default(),
+    );
+    assert!(w.undefined && w.max_abs.is_infinite(), "{w:?}");
 }

@@ -240,6 +240,20 @@ const ENTRY_POINT: &str = "main";
 /// ([`contraction`]): the lighting pass, whose error bounds assume it.
 const LIGHTING_PASS: &str = "shade.comp";
 
+/// The optimization level of `file`. The lighting pass is not optimized by
+/// SPIRV-Tools: its optimizer fuses `a * b + c` into `Fma` (seen in its
+/// output for the attenuation polynomial, the log series and the cone's
+/// cross product) before [`contraction`] could forbid it. The driver's
+/// compiler optimizes the decorated module instead (1.5-3.6% slower on
+/// lavapipe: docs/experiments/precision.md).
+fn optimization(file: &str) -> shaderc::OptimizationLevel {
+    if file == LIGHTING_PASS {
+        shaderc::OptimizationLevel::Zero
+    } else {
+        OPTIMIZATION
+    }
+}
+
 /// The shaderc, glslang and SPIRV-Tools libraries linked in, as the build
 /// found them (names, sizes, modification times; see build.rs).
 const COMPILER_LIBRARIES: &str = env!("DEFERLIGHT_SHADERC_ID");
@@ -268,7 +282,8 @@ pub fn cache_key(file: &str, defines: &[(String, String)]) -> String {
     );
     let _ = writeln!(
         key,
-        "after compiling: NoContraction on every float operation of {LIGHTING_PASS}"
+        "{LIGHTING_PASS}: optimization {:?}, then NoContraction on every float operation",
+        optimization(LIGHTING_PASS)
     );
     let _ = writeln!(key, "file: {file}");
     for (name, value) in shader_macros() {
@@ -317,7 +332,7 @@ fn compile_glsl(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
     let compiler = shaderc::Compiler::new().map_err(|e| fail(e.to_string()))?;
     let mut options = shaderc::CompileOptions::new().map_err(|e| fail(e.to_string()))?;
     options.set_target_env(TARGET_ENV, TARGET_ENV_VERSION as u32);
-    options.set_optimization_level(OPTIMIZATION);
+    options.set_optimization_level(optimization(file));
     for (name, value) in shader_macros() {
         options.add_macro_definition(name, Some(&value));
     }
@@ -393,6 +408,11 @@ mod tests {
                 words.len(),
                 raw.len() + 3 * bare,
                 "only the decorations were added"
+            );
+            let compound = contraction::compound_instructions(&words);
+            assert!(
+                compound.is_empty(),
+                "the lighting pass uses {compound:?}, which carry no NoContraction"
             );
         }
     }

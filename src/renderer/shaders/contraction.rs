@@ -5,8 +5,9 @@
 //! written, within its own precision, which is what the precision model
 //! (`renderer::precision`) evaluates. GLSL's `precise` does the same only for
 //! the expressions that feed a `precise` variable within one function, so the
-//! decorations are added to the compiled module instead (after the
-//! optimizer, which does not fuse or reassociate floating-point arithmetic).
+//! decorations are added to the compiled module instead. That module must
+//! not have been through SPIRV-Tools' optimizer, which fuses `a * b + c`
+//! into `Fma` on its own (`super::optimization`).
 
 /// SPIR-V's NoContraction decoration.
 const NO_CONTRACTION: u32 = 42;
@@ -83,4 +84,51 @@ pub fn decorate(words: Vec<u32>) -> Vec<u32> {
     }
     out.extend_from_slice(&words[at..]);
     out
+}
+
+/// GLSL.std.450 instructions that stand for several floating-point
+/// operations (Length, Distance, Cross, Normalize, FaceForward, Reflect,
+/// Refract, FMix, SmoothStep, Fma): a driver may expand them with fused
+/// operations, and an extended instruction carries no NoContraction, so the
+/// lighting pass writes them out instead.
+pub const COMPOUND_GLSL: [(u32, &str); 10] = [
+    (66, "Length"),
+    (67, "Distance"),
+    (68, "Cross"),
+    (69, "Normalize"),
+    (70, "FaceForward"),
+    (71, "Reflect"),
+    (72, "Refract"),
+    (46, "FMix"),
+    (49, "SmoothStep"),
+    (50, "Fma"),
+];
+
+/// The compound GLSL.std.450 instructions ([`COMPOUND_GLSL`]) `words` uses.
+pub fn compound_instructions(words: &[u32]) -> Vec<&'static str> {
+    const OP_EXT_INST_IMPORT: u32 = 11;
+    const OP_EXT_INST: u32 = 12;
+    let glsl: Vec<u32> = instructions(words)
+        .filter(|(_, op, inst)| {
+            *op == OP_EXT_INST_IMPORT
+                && inst.len() > 2
+                && inst[2..]
+                    .iter()
+                    .flat_map(|w| w.to_le_bytes())
+                    .take_while(|b| *b != 0)
+                    .eq("GLSL.std.450".bytes())
+        })
+        .map(|(_, _, inst)| inst[1])
+        .collect();
+    let mut found = Vec::new();
+    for (_, op, inst) in instructions(words) {
+        if op == OP_EXT_INST && inst.len() > 4 && glsl.contains(&inst[3]) {
+            if let Some((_, name)) = COMPOUND_GLSL.iter().find(|(n, _)| *n == inst[4]) {
+                if !found.contains(name) {
+                    found.push(*name);
+                }
+            }
+        }
+    }
+    found
 }

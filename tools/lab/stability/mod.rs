@@ -149,11 +149,11 @@ pub const NOT_PORTABLE: &[(&str, &str)] = &[
     ),
     (
         "saturating_colors",
-        "lights of +-10 on a material of 10 sum terms of 100 that cancel to 0.02: a few ULP of 100 (allowed to each light's terms separately) survive the cancellation",
+        "colors of 1e20 and 1e30 saturate through products beyond float32's range, and Vulkan lets a device assume no infinity arises (without SignedZeroInfNanPreserve); and lights of +-10 on a material of 10 sum terms of 100 that cancel to 0.02, where a few ULP of 100 survive",
     ),
     (
         "opposing_huge_colors",
-        "float32 cannot resolve the cancelling terms on any device; the case checks finiteness only",
+        "float32 cannot resolve the cancelling terms on any device, and their products leave float32's range; the case checks finiteness only",
     ),
 ];
 

@@ -109,6 +109,11 @@ pub struct ModelResult {
     pub evaluations: usize,
     /// The pixel with the largest error and the device value found there.
     pub worst: Option<(usize, [f32; 4])>,
+    /// The largest distance, in float32 ULPs, between the device's output
+    /// and the model's nearest evaluation (a device as exact as float32
+    /// allows). On a device whose arithmetic is close to correctly rounded
+    /// (lavapipe) this ties the mirror to the compiled shader.
+    pub mirror_ulps: u64,
 }
 
 impl CaseResult {
@@ -192,6 +197,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
         nearest_abs: 0.0,
         evaluations: 0,
         worst: None,
+        mirror_ulps: 0,
     };
     let mut model_pixels = 0;
     match (case.input)() {
@@ -211,6 +217,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
                         &mut model,
                         model_pixels,
                         &pixels,
+                        &gpu,
                         &params,
                         ShaderMath::Exact,
                         search,
@@ -230,13 +237,18 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
                 r.model = Some(match precision::covers(&scene) {
                     Err(why) => Err(why),
                     Ok(()) => {
-                        let pixels: Vec<_> = (0..want.len())
-                            .filter_map(|i| g.point(i).map(|p| (p, want[i])))
+                        let covered: Vec<usize> =
+                            (0..want.len()).filter(|&i| g.point(i).is_some()).collect();
+                        let pixels: Vec<_> = covered
+                            .iter()
+                            .filter_map(|&i| g.point(i).map(|p| (p, want[i])))
                             .collect();
+                        let device: Vec<[f32; 4]> = covered.iter().map(|&i| gpu[i]).collect();
                         add_model(
                             &mut model,
                             0,
                             &pixels,
+                            &device,
                             &scene.lighting,
                             scene.variant.math,
                             search,
@@ -281,11 +293,18 @@ fn add_model(
     m: &mut ModelResult,
     base: usize,
     pixels: &[(deferlight::lighting::SurfacePoint, [f64; 4])],
+    device: &[[f32; 4]],
     params: &deferlight::lighting::LightingParams,
     math: ShaderMath,
     search: &Search,
 ) -> Result<usize> {
     let u = precision::uniforms(params)?;
+    for ((p, _), d) in pixels.iter().zip(device) {
+        let nearest = precision::shade(&mut precision::Device::nearest(), p, &u, math);
+        for c in 0..4 {
+            m.mirror_ulps = m.mirror_ulps.max(ulps(d[c], nearest[c]));
+        }
+    }
     let s = precision::worst_over(pixels, &u, math, search, GUIDED_PIXELS);
     m.evaluations += s.evaluations;
     m.nearest_abs = m.nearest_abs.max(s.nearest_abs);

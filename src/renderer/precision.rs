@@ -81,7 +81,8 @@ pub struct Device {
     /// root of a number <= 0, a result beyond float32's range, which a device
     /// may assume never happens without `SignedZeroInfNanPreserve`).
     /// Whether such a value reaches the output is for [`worst_case`] to find
-    /// out ([`Device::poison`]).
+    /// out, by replaying the evaluation with the undefined results replaced
+    /// by 0, 1 and ±1e30.
     pub undefined: bool,
     /// What operations whose result is undefined return (`None`: the IEEE
     /// value).

@@ -492,6 +492,17 @@ pub fn ulp(x: f64) -> f64 {
     }
 }
 
+/// How many float32 steps apart `a` and `b` are (0 for equal values,
+/// including +0 and -0): the distance in ULPs that the tests hold a device
+/// to against the model's nearest evaluation.
+pub fn floats_between(a: f32, b: f32) -> u64 {
+    let key = |x: f32| {
+        let bits = x.to_bits() as i32;
+        (if bits < 0 { i32::MIN - bits } else { bits }) as i64
+    };
+    (key(a) - key(b)).unsigned_abs()
+}
+
 /// The eye-space surface the lighting functions read (`Surface` in
 /// lighting.glsl).
 struct Surface {

@@ -14,6 +14,7 @@ mod geometry;
 mod report;
 
 pub use cases::catalogue;
+pub use deferlight::renderer::precision::floats_between as ulps;
 pub use report::{csv, markdown, portable_markdown};
 
 use deferlight::error::Result;
@@ -344,15 +345,6 @@ fn accumulate(r: &mut CaseResult, gpu: &[[f32; 4]], want: &[[f64; 4]]) {
                 .max((to_u8(p[c]) as i32 - to_u8(w[c] as f32) as i32).unsigned_abs());
         }
     }
-}
-
-/// Distance in float32 ULPs (0 for equal values, including +0 and -0).
-pub fn ulps(a: f32, b: f32) -> u64 {
-    let key = |x: f32| {
-        let bits = x.to_bits() as i32;
-        (if bits < 0 { i32::MIN - bits } else { bits }) as i64
-    };
-    (key(a) - key(b)).unsigned_abs()
 }
 
 /// One row of the portable report beyond the catalogue: a Mesa vector case

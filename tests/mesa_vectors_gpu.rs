@@ -44,8 +44,30 @@ fn lighting_pass_matches_mesa_vectors() {
                 8,
             )
             .expect("the model evaluates the case");
+            // On lavapipe, closer to correctly rounded than the
+            // specification requires, every point must lie within the
+            // model's envelope around its nearest evaluation: the mirror in
+            // renderer::precision computes what the shader does.
+            let envelope = if ctx.device_name().contains("llvmpipe") {
+                let u = precision::uniforms(&case.params).expect("the model takes the case");
+                let ratio = case
+                    .points
+                    .iter()
+                    .zip(&out)
+                    .map(|(p, got)| precision::envelope_ratio(p, &u, ShaderMath::Exact, got))
+                    .fold(0.0, f64::max);
+                if ratio > 1.0 {
+                    failures.push(format!(
+                        "{}: a point is {ratio:.2} times as far from the model's nearest evaluation as the model lets a device move it: the mirror in renderer::precision no longer computes what the shader does",
+                        case.file
+                    ));
+                }
+                format!(", envelope {ratio:.2}")
+            } else {
+                String::new()
+            };
             println!(
-                "{:48} vs spec {spec_err:.2e} (any device: {portable:.2e})  vs mesa {mesa_err:.2e}{}",
+                "{:48} vs spec {spec_err:.2e} (any device: {portable:.2e}{envelope})  vs mesa {mesa_err:.2e}{}",
                 case.file,
                 case.departure
                     .as_deref()

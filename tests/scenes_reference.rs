@@ -108,59 +108,34 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
     Ok(line)
 }
 
-/// Devices of the per-pixel envelope: random ends and interiors, and every
-/// choice at either end.
-const ENVELOPE_RANDOM: usize = 6;
-
-/// Every covered pixel lies near the model's nearest evaluation by no more
-/// than the model lets a device move it: per pixel and channel,
-/// |device − nearest| ≤ MARGIN × the largest move of the envelope's devices
-/// (each a conformant device of the model), plus one float32 ULP of slack.
-/// This ties the hand-written mirror in renderer::precision to the compiled
-/// shader on every feature the test scenes use (color material, fog,
-/// textures, two-sided lighting, Warn lights...), pixel by pixel: a mirror
-/// that departs from the shader by more than a few 1e-7 leaves the envelope
+/// The largest [`precision::envelope_ratio`] over the covered pixels, and
+/// its pixel; an error past 1. Every covered pixel must lie within the
+/// model's envelope around its nearest evaluation. On lavapipe this ties
+/// the hand-written mirror in renderer::precision to the compiled shader on
+/// every feature the test scenes use (color material, fog, textures,
+/// two-sided lighting, Warn lights...), pixel by pixel: a mirror that
+/// departs from the shader by more than a few 1e-7 leaves the envelope
 /// (dropping the 0.2 term of the exact path's log series, which moves a
-/// pixel by 1e-7, fails here and nowhere else). Returns the largest ratio of
-/// the device's move to the allowed one, and its pixel.
+/// pixel by 1e-7, fails here and nowhere else).
 fn envelope_check(
     pixels: &[[f32; 4]],
     g: &deferlight::renderer::GBufferData,
     scene: &scene::Scene,
 ) -> Result<(f64, usize), String> {
-    use precision::Device;
     let u = precision::uniforms(&scene.lighting).map_err(|e| format!("model: {e}"))?;
-    let math = scene.variant.math;
     let (mut worst, mut at) = (0f64, 0);
     for (i, got) in pixels.iter().enumerate() {
         let Some(p) = g.point(i) else { continue };
-        let mut nearest_device = Device::nearest();
-        let nearest = precision::shade(&mut nearest_device, &p, &u, math);
-        let n = nearest_device.choices;
-        let devices = (0..ENVELOPE_RANDOM)
-            .map(|k| Device::random(1 + k as u64, k % 2 == 0))
-            .chain([Device::given(vec![-1.0; n]), Device::given(vec![1.0; n])]);
-        let mut spread = [0f64; 4];
-        for mut d in devices {
-            let v = precision::shade(&mut d, &p, &u, math);
-            for c in 0..4 {
-                spread[c] = spread[c].max((f64::from(v[c]) - f64::from(nearest[c])).abs());
-            }
+        let ratio = precision::envelope_ratio(&p, &u, scene.variant.math, got);
+        if ratio > worst {
+            (worst, at) = (ratio, i);
         }
-        for c in 0..4 {
-            let moved = (f64::from(got[c]) - f64::from(nearest[c])).abs();
-            let allowed = precision::MARGIN * spread[c] + precision::ulp(f64::from(nearest[c]));
-            let ratio = moved / allowed;
-            if ratio > worst {
-                (worst, at) = (ratio, i);
-            }
-            if ratio > 1.0 {
-                return Err(format!(
-                    "pixel {i} channel {c}: the device's {} is {moved:.2e} from the model's nearest evaluation {}, beyond the {allowed:.2e} the model lets a device move it: the mirror in renderer::precision no longer computes what the shader does",
-                    got[c], nearest[c]
-                ));
-            }
-        }
+    }
+    if worst > 1.0 {
+        return Err(format!(
+            "pixel {at}: the device's {:?} is {worst:.2} times as far from the model's nearest evaluation as the model lets a device move it: the mirror in renderer::precision no longer computes what the shader does",
+            pixels[at]
+        ));
     }
     Ok((worst, at))
 }

@@ -859,6 +859,45 @@ fn apply_fog(dev: &mut Device, color: [f32; 4], p: V3, u: &ShadeUniforms) -> [f3
     [c[0], c[1], c[2], color[3]]
 }
 
+/// Random devices of [`envelope_ratio`] (besides every choice at −1 and
+/// every choice at 1).
+const ENVELOPE_RANDOM: u64 = 6;
+
+/// How far `got` (a device's color of `point`) is from the model's nearest
+/// evaluation, as a fraction of how far the model lets a device move it
+/// there: per channel, |got − nearest| over `MARGIN` × the largest move of
+/// eight of the model's devices (six random, all choices at −1, all at 1)
+/// plus one ULP of the nearest value; the largest channel's. On a device
+/// closer to correctly rounded than the specification requires (lavapipe),
+/// a ratio above 1 means the mirror no longer computes what the shader
+/// does.
+pub fn envelope_ratio(
+    point: &SurfacePoint,
+    u: &ShadeUniforms,
+    math: ShaderMath,
+    got: &[f32; 4],
+) -> f64 {
+    let mut nearest_device = Device::nearest();
+    let nearest = shade(&mut nearest_device, point, u, math);
+    let n = nearest_device.choices;
+    let devices = (0..ENVELOPE_RANDOM)
+        .map(|k| Device::random(1 + k, k % 2 == 0))
+        .chain([Device::given(vec![-1.0; n]), Device::given(vec![1.0; n])]);
+    let mut spread = [0f64; 4];
+    for mut d in devices {
+        let v = shade(&mut d, point, u, math);
+        for c in 0..4 {
+            spread[c] = spread[c].max((f64::from(v[c]) - f64::from(nearest[c])).abs());
+        }
+    }
+    (0..4)
+        .map(|c| {
+            let moved = (f64::from(got[c]) - f64::from(nearest[c])).abs();
+            moved / (MARGIN * spread[c] + ulp(f64::from(nearest[c])))
+        })
+        .fold(0.0, f64::max)
+}
+
 /// What the tests allow beyond the worst error the search finds: the search
 /// returns an error some conformant device can produce, not a proof that
 /// none does worse, so the portable bound of a case is this many times its

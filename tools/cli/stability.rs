@@ -55,11 +55,12 @@ pub fn run(args: StabilityArgs) -> Result<()> {
         );
         match &r.model {
             Some(Ok(m)) => println!(
-                "    any device (model): worst {:9.2e}, portable bound {:.2e} (this device {:.2e}, {} ULP from the model's nearest evaluation; nearest {:.2e}, {} evaluations)  {}",
+                "    any device (model): worst {:9.2e}, portable bound {:.2e} (this device {:.2e}, {} ULP from the model's nearest evaluation, {:.2} of its envelope; nearest {:.2e}, {} evaluations)  {}",
                 m.max_abs,
                 precision::MARGIN * m.max_abs,
                 r.lighting_max_abs,
                 m.mirror_ulps,
+                m.envelope,
                 m.nearest_abs,
                 m.evaluations,
                 match (r.portable_passed(), stability::not_portable(&r.name)) {

@@ -15,10 +15,6 @@ mod common;
 use deferlight::renderer::precision::Search;
 use deferlight_lab::stability::{catalogue, not_portable, run_case_with};
 
-/// How far lavapipe may be from the model's nearest evaluation, in float32
-/// ULPs (6 at most measured).
-const MIRROR_ULPS: u64 = 16;
-
 fn check(name: &str) {
     let case = catalogue()
         .into_iter()
@@ -52,19 +48,22 @@ fn check(name: &str) {
             "{name}: the device's error {:.3e} exceeds what the precision model allows a conformant device ({portable:.3e}): the model misses something this device does",
             r.lighting_max_abs
         );
-        // lavapipe's arithmetic is close to correctly rounded: there the
-        // device and the model's nearest evaluation agree to a few ULP,
-        // which catches a mirror that computes another formula (not one that
-        // orders the same operations differently). Other devices are held to
-        // the portable bound above only.
+        // lavapipe's arithmetic is closer to correctly rounded than the
+        // specification requires: there every pixel lies well within the
+        // model's envelope around its nearest evaluation (how far the
+        // model's devices move it), which catches a mirror that computes
+        // another formula (not one that orders the same operations
+        // differently). Other devices are held to the portable bound above
+        // only.
         if ctx.device_name().contains("llvmpipe") {
             let m = match &r.model {
                 Some(Ok(m)) => m,
                 _ => unreachable!("the portable bound above came from the model"),
             };
             assert!(
-                m.mirror_ulps <= MIRROR_ULPS,
-                "{name}: lavapipe is {} float32 ULPs from the model's nearest evaluation (at most {MIRROR_ULPS}): the mirror in renderer::precision no longer computes what the shader does",
+                m.envelope <= 1.0,
+                "{name}: lavapipe is {:.2} times as far from the model's nearest evaluation as the model lets a device move it ({} float32 ULPs): the mirror in renderer::precision no longer computes what the shader does",
+                m.envelope,
                 m.mirror_ulps
             );
         }

@@ -115,6 +115,11 @@ pub struct ModelResult {
     /// allows). On a device whose arithmetic is close to correctly rounded
     /// (lavapipe) this ties the mirror to the compiled shader.
     pub mirror_ulps: u64,
+    /// The largest [`precision::envelope_ratio`] of the device's output: its
+    /// distance from the model's nearest evaluation as a fraction of how far
+    /// the model lets a device move it. On lavapipe, above 1 means the
+    /// mirror no longer computes what the shader does.
+    pub envelope: f64,
 }
 
 impl CaseResult {
@@ -199,6 +204,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
         evaluations: 0,
         worst: None,
         mirror_ulps: 0,
+        envelope: 0.0,
     };
     let mut model_pixels = 0;
     match (case.input)() {
@@ -305,6 +311,7 @@ fn add_model(
         for c in 0..4 {
             m.mirror_ulps = m.mirror_ulps.max(ulps(d[c], nearest[c]));
         }
+        m.envelope = m.envelope.max(precision::envelope_ratio(p, &u, math, d));
     }
     let s = precision::worst_over(pixels, &u, math, search, GUIDED_PIXELS);
     m.evaluations += s.evaluations;

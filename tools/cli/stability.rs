@@ -26,6 +26,24 @@ pub struct StabilityArgs {
     /// Vulkan device may produce on each case (docs/precision.md).
     #[arg(long)]
     pub portable: bool,
+    /// With --portable: random devices per pixel of the model's search
+    /// (default: precision::Search's).
+    #[arg(long, requires = "portable")]
+    pub search_random: Option<usize>,
+    /// With --portable: seed of the search's random devices.
+    #[arg(long, requires = "portable")]
+    pub search_seed: Option<u64>,
+}
+
+impl StabilityArgs {
+    fn search(&self) -> precision::Search {
+        let d = precision::Search::default();
+        precision::Search {
+            random: self.search_random.unwrap_or(d.random),
+            seed: self.search_seed.unwrap_or(d.seed),
+            ..d
+        }
+    }
 }
 
 /// Runs the catalogue; fails if a case misses its bound.
@@ -37,7 +55,7 @@ pub fn run(args: StabilityArgs) -> Result<()> {
         if args.only.as_deref().is_some_and(|o| !case.name.contains(o)) {
             continue;
         }
-        let search = precision::Search::default();
+        let search = args.search();
         let r = deferlight_lab::stability::run_case_with(
             &ctx,
             &case,
@@ -81,7 +99,7 @@ pub fn run(args: StabilityArgs) -> Result<()> {
     // vectors too, each with its portable bound.
     let mut extra: Vec<(&str, Vec<stability::PortableRow>)> = Vec::new();
     if args.portable && args.only.is_none() {
-        let search = precision::Search::default();
+        let search = args.search();
         let scenes = crate::common::shipped("tests")?;
         extra.push(("test scene", stability::scene_rows(&ctx, &scenes, &search)?));
         extra.push(("Mesa vector case", stability::mesa_rows(&ctx, &search)?));

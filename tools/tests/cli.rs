@@ -1042,6 +1042,45 @@ fn stability_portable_prints_the_model_and_names_the_exceptions() {
     );
     assert!(text.contains("any device (model): worst"), "{text}");
     assert!(text.contains("portable\n"), "{text}");
+    // A shorter search under another seed makes fewer evaluations.
+    let evaluations = |text: &str| -> usize {
+        let end = text.find(" evaluations)").expect("evaluations printed");
+        let start = text[..end].rfind(' ').expect("a number") + 1;
+        text[start..end].parse().expect("a count")
+    };
+    let default = evaluations(&text);
+    let o = deferlight(
+        &[
+            "stability",
+            "--portable",
+            "--only",
+            "shininess_128",
+            "--search-random",
+            "2",
+            "--search-seed",
+            "7",
+        ],
+        &[],
+    );
+    let short = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{short}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        evaluations(&short) < default,
+        "--search-random 2 made {} evaluations, the default {default}",
+        evaluations(&short)
+    );
+    let o = deferlight(
+        &["stability", "--only", "shininess_128", "--search-seed", "7"],
+        &[],
+    );
+    assert!(
+        !o.status.success(),
+        "--search-seed without --portable was accepted"
+    );
     let o = deferlight(
         &["stability", "--portable", "--only", "half_vector_zero"],
         &[],

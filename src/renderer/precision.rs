@@ -892,8 +892,18 @@ pub fn envelope_ratio(
     }
     (0..4)
         .map(|c| {
+            if got[c].to_bits() == nearest[c].to_bits() {
+                return 0.0;
+            }
             let moved = (f64::from(got[c]) - f64::from(nearest[c])).abs();
-            moved / (MARGIN * spread[c] + ulp(f64::from(nearest[c])))
+            let ratio = moved / (MARGIN * spread[c] + ulp(f64::from(nearest[c])));
+            // A non-finite color where the model is finite is outside any
+            // envelope (f64::max would drop a NaN).
+            if ratio.is_nan() {
+                f64::INFINITY
+            } else {
+                ratio
+            }
         })
         .fold(0.0, f64::max)
 }

@@ -290,6 +290,44 @@ fn the_mirror_computes_the_lighting_equation() {
 }
 
 #[test]
+fn the_envelope_holds_the_model_and_nothing_far_from_it() {
+    let mut lit = 0;
+    for params in &scenes() {
+        let u = uniforms(params).unwrap();
+        for p in &points() {
+            let nearest = shade(&mut Device::nearest(), p, &u, ShaderMath::Exact);
+            assert_eq!(envelope_ratio(p, &u, ShaderMath::Exact, &nearest), 0.0);
+            // Every one of the model's devices lies within it: MARGIN
+            // times the largest move of its own devices.
+            for k in 0..4 {
+                let v = shade(
+                    &mut Device::random(1 + k, k % 2 == 0),
+                    p,
+                    &u,
+                    ShaderMath::Exact,
+                );
+                let r = envelope_ratio(p, &u, ShaderMath::Exact, &v);
+                assert!(r <= 1.0 / MARGIN, "device {k}: {r}");
+            }
+            let mut nan = nearest;
+            nan[1] = f32::NAN;
+            assert_eq!(
+                envelope_ratio(p, &u, ShaderMath::Exact, &nan),
+                f64::INFINITY
+            );
+            // A color 1e-5 off (a different formula) is far outside.
+            if nearest[0] > 0.1 && nearest[0] < 0.9 {
+                let mut off = nearest;
+                off[0] += 1e-5;
+                assert!(envelope_ratio(p, &u, ShaderMath::Exact, &off) > 1.0);
+                lit += 1;
+            }
+        }
+    }
+    assert!(lit > 10, "only {lit} points tried off the model");
+}
+
+#[test]
 fn the_search_finds_what_the_usual_pow_loses_near_1() {
     // n·h just below 1 at shininess 128: exp2(e log2 x) takes log2 of a
     // number near 1, which Vulkan allows an absolute 2^-21, so 128 2^-21 ln 2

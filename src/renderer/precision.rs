@@ -887,7 +887,11 @@ pub fn envelope_ratio(
     for mut d in devices {
         let v = shade(&mut d, point, u, math);
         for c in 0..4 {
-            spread[c] = spread[c].max((f64::from(v[c]) - f64::from(nearest[c])).abs());
+            // A device whose channel is not finite (undefined results
+            // reaching it) would make the envelope infinite: left out.
+            if v[c].is_finite() {
+                spread[c] = spread[c].max((f64::from(v[c]) - f64::from(nearest[c])).abs());
+            }
         }
     }
     (0..4)
@@ -897,8 +901,9 @@ pub fn envelope_ratio(
             }
             let moved = (f64::from(got[c]) - f64::from(nearest[c])).abs();
             let ratio = moved / (MARGIN * spread[c] + ulp(f64::from(nearest[c])));
-            // A non-finite color where the model is finite is outside any
-            // envelope (f64::max would drop a NaN).
+            // A non-finite color, or a nearest evaluation that is not
+            // finite where the color is (inf / inf), is outside any
+            // envelope (f64::max would drop the NaN).
             if ratio.is_nan() {
                 f64::INFINITY
             } else {

@@ -297,17 +297,17 @@ fn the_envelope_holds_the_model_and_nothing_far_from_it() {
         for p in &points() {
             let nearest = shade(&mut Device::nearest(), p, &u, ShaderMath::Exact);
             assert_eq!(envelope_ratio(p, &u, ShaderMath::Exact, &nearest), 0.0);
-            // Every one of the model's devices lies within it: MARGIN
-            // times the largest move of its own devices.
-            for k in 0..4 {
+            // Other devices of the model (seeds the envelope does not use)
+            // lie within it.
+            for k in 0..8 {
                 let v = shade(
-                    &mut Device::random(1 + k, k % 2 == 0),
+                    &mut Device::random(100 + k, k % 2 == 0),
                     p,
                     &u,
                     ShaderMath::Exact,
                 );
                 let r = envelope_ratio(p, &u, ShaderMath::Exact, &v);
-                assert!(r <= 1.0 / MARGIN, "device {k}: {r}");
+                assert!(r <= 1.0, "device {k}: {r}");
             }
             let mut nan = nearest;
             nan[1] = f32::NAN;

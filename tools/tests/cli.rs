@@ -1077,9 +1077,15 @@ fn stability_portable_prints_the_model_and_names_the_exceptions() {
         &["stability", "--only", "shininess_128", "--search-seed", "7"],
         &[],
     );
+    let t = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "--search-seed without --portable: {t}"
+    );
     assert!(
-        !o.status.success(),
-        "--search-seed without --portable was accepted"
+        t.contains("--portable"),
+        "the refusal should name --portable: {t}"
     );
     let o = deferlight(
         &["stability", "--portable", "--only", "half_vector_zero"],

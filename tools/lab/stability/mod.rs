@@ -112,8 +112,8 @@ pub struct ModelResult {
     pub worst: Option<(usize, [f32; 4])>,
     /// The largest distance, in float32 ULPs, between the device's output
     /// and the model's nearest evaluation (a device as exact as float32
-    /// allows). On a device whose arithmetic is close to correctly rounded
-    /// (lavapipe) this ties the mirror to the compiled shader.
+    /// allows). Printed only: [`ModelResult::envelope`] is what the tests
+    /// check.
     pub mirror_ulps: u64,
     /// The largest [`precision::envelope_ratio`] of the device's output: its
     /// distance from the model's nearest evaluation as a fraction of how far

@@ -8,7 +8,6 @@
 mod common;
 
 use deferlight::renderer::precision::{self, Search};
-use deferlight::renderer::{shade_gbuffer, GBufferData};
 use deferlight::variant::ShaderMath;
 
 const TOLERANCE: f64 = 1e-5;
@@ -24,26 +23,12 @@ fn lighting_pass_matches_mesa_vectors() {
     common::with_gpu("lighting_pass_matches_mesa_vectors", |ctx| {
         let mut failures = Vec::new();
         for case in &cases {
-            let points: Vec<_> = case.points.iter().copied().map(Some).collect();
-            let width = points.len() as u32;
-            let gbuffer = GBufferData::from_points(width, 1, &points);
-            let out = shade_gbuffer(ctx, &case.params, &gbuffer).expect("lighting pass");
+            let out = case.shade_on(ctx).expect("lighting pass");
             let (spec_err, spec_at) = common::max_abs_diff(&out, &case.expected_spec);
             let (mesa_err, _) = common::max_abs_diff(&out, &case.mesa);
-            let pixels: Vec<_> = case
-                .points
-                .iter()
-                .copied()
-                .zip(case.expected_spec.iter().copied())
-                .collect();
-            let portable = precision::portable_bound(
-                &pixels,
-                &case.params,
-                ShaderMath::Exact,
-                &Search::default(),
-                8,
-            )
-            .expect("the model evaluates the case");
+            let portable = case
+                .portable_bound(&Search::default(), 8)
+                .expect("the model evaluates the case");
             // On lavapipe, closer to correctly rounded than the
             // specification requires, every point must lie within the
             // model's envelope around its nearest evaluation: the mirror in

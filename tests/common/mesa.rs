@@ -42,6 +42,39 @@ pub struct MesaCase {
     pub mesa: Vec<[f64; 4]>,
 }
 
+impl MesaCase {
+    /// The case's points through the lighting pass on `ctx`, fed as a
+    /// host-uploaded G-buffer of one row (one point per pixel).
+    pub fn shade_on(&self, ctx: &deferlight::vk::Context) -> deferlight::Result<Vec<[f32; 4]>> {
+        let some: Vec<_> = self.points.iter().copied().map(Some).collect();
+        let g = deferlight::renderer::GBufferData::from_points(self.points.len() as u32, 1, &some);
+        deferlight::renderer::shade_gbuffer(ctx, &self.params, &g)
+    }
+
+    /// The case's portable bound against the specification's values: the
+    /// precision model's search over every point (`guided` of them also
+    /// with the guided corners), exact math.
+    pub fn portable_bound(
+        &self,
+        search: &deferlight::renderer::precision::Search,
+        guided: usize,
+    ) -> deferlight::Result<f64> {
+        let pixels: Vec<_> = self
+            .points
+            .iter()
+            .copied()
+            .zip(self.expected_spec.iter().copied())
+            .collect();
+        deferlight::renderer::precision::portable_bound(
+            &pixels,
+            &self.params,
+            deferlight::variant::ShaderMath::Exact,
+            search,
+            guided,
+        )
+    }
+}
+
 /// The vector folder: `$DEFERLIGHT_SHARED_DIR/mesa-vectors`, by default the
 /// vendored `tests/data/external/mesa-vectors`.
 pub fn vectors_dir() -> PathBuf {

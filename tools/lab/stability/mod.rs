@@ -392,9 +392,7 @@ pub fn mesa_rows(ctx: &Context, search: &Search) -> Result<Vec<PortableRow>> {
         .map_err(deferlight::Error::Request)?;
     let mut rows = Vec::new();
     for case in cases {
-        let some: Vec<_> = case.points.iter().copied().map(Some).collect();
-        let g = GBufferData::from_points(case.points.len() as u32, 1, &some);
-        let gpu = shade_gbuffer(ctx, &case.params, &g)?;
+        let gpu = case.shade_on(ctx)?;
         let mut r = CaseResult {
             name: case.file.clone(),
             description: String::new(),
@@ -410,19 +408,7 @@ pub fn mesa_rows(ctx: &Context, search: &Search) -> Result<Vec<PortableRow>> {
             model: None,
         };
         accumulate(&mut r, &gpu, &case.expected_spec);
-        let pixels: Vec<_> = case
-            .points
-            .iter()
-            .copied()
-            .zip(case.expected_spec.iter().copied())
-            .collect();
-        let bound = precision::portable_bound(
-            &pixels,
-            &case.params,
-            ShaderMath::Exact,
-            search,
-            GUIDED_ROW_PIXELS,
-        )?;
+        let bound = case.portable_bound(search, GUIDED_ROW_PIXELS)?;
         rows.push(PortableRow {
             name: case.file,
             pixels: r.pixels,

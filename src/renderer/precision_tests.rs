@@ -388,6 +388,22 @@ fn the_search_finds_more_than_rounding_to_nearest() {
     }
 }
 
+/// The default search's worst case at `p` lit by `light` alone (exact
+/// math), against the float64 reference.
+fn worst_under(p: &SurfacePoint, light: Light) -> Worst {
+    let params = LightingParams {
+        lights: vec![light],
+        ..Default::default()
+    };
+    let u = uniforms(&params).unwrap();
+    let want = reference::shade(p, &params);
+    worst_case(
+        &|d| shade(d, p, &u, ShaderMath::Exact),
+        &want,
+        &Search::default(),
+    )
+}
+
 #[test]
 fn undefined_results_count_only_where_they_reach_the_output() {
     // A light exactly at the point with k0 = 0: the attenuation's
@@ -400,17 +416,7 @@ fn undefined_results_count_only_where_they_reach_the_output() {
         attenuation: [0.0, 1.0, 0.0],
         ..Light::gl_default(0)
     };
-    let params = LightingParams {
-        lights: vec![light],
-        ..Default::default()
-    };
-    let u = uniforms(&params).unwrap();
-    let want = reference::shade(&p, &params);
-    let w = worst_case(
-        &|d| shade(d, &p, &u, ShaderMath::Exact),
-        &want,
-        &Search::default(),
-    );
+    let w = worst_under(&p, light);
     assert!(!w.undefined && w.max_abs < 1e-5, "{w:?}");
     // Colors whose product leaves float32's range: the saturated output
     // rests on an infinity a device may assume away.
@@ -420,16 +426,6 @@ fn undefined_results_count_only_where_they_reach_the_output() {
         diffuse: [1e30, 1.0, 1.0, 1.0],
         ..Light::gl_default(0)
     };
-    let params = LightingParams {
-        lights: vec![light],
-        ..Default::default()
-    };
-    let u = uniforms(&params).unwrap();
-    let want = reference::shade(&hot, &params);
-    let w = worst_case(
-        &|d| shade(d, &hot, &u, ShaderMath::Exact),
-        &want,
-        &Search::default(),
-    );
+    let w = worst_under(&hot, light);
     assert!(w.undefined && w.max_abs.is_infinite(), "{w:?}");
 }

@@ -859,58 +859,81 @@ fn apply_fog(dev: &mut Device, color: [f32; 4], p: V3, u: &ShadeUniforms) -> [f3
     [c[0], c[1], c[2], color[3]]
 }
 
-/// Random devices of [`envelope_ratio`] (besides every choice at −1 and
+/// Random devices of an [`Envelope`] (besides every choice at −1 and
 /// every choice at 1).
 const ENVELOPE_RANDOM: u64 = 6;
 
-/// How far `got` (a device's color of `point`) is from the model's nearest
-/// evaluation, as a fraction of how far the model lets a device move it
-/// there: per channel, |got − nearest| over `MARGIN` × the largest move of
+/// The model's envelope of one pixel: its nearest evaluation, and how far
 /// eight of the model's devices (six random, all choices at −1, all at 1)
-/// plus one ULP of the nearest value; the largest channel's. On a device
-/// closer to correctly rounded than the specification requires (lavapipe),
-/// a ratio above 1 means the mirror no longer computes what the shader
-/// does.
+/// move each channel from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Envelope {
+    /// The nearest evaluation (float32 rounding to nearest only).
+    pub nearest: [f32; 4],
+    /// Per channel, the largest move of the envelope's devices.
+    spread: [f64; 4],
+}
+
+impl Envelope {
+    /// The envelope of `point` lit with `u` and `math`.
+    pub fn around(point: &SurfacePoint, u: &ShadeUniforms, math: ShaderMath) -> Self {
+        let mut nearest_device = Device::nearest();
+        let nearest = shade(&mut nearest_device, point, u, math);
+        let n = nearest_device.choices;
+        let devices = (0..ENVELOPE_RANDOM)
+            .map(|k| Device::random(1 + k, k % 2 == 0))
+            .chain([Device::given(vec![-1.0; n]), Device::given(vec![1.0; n])]);
+        let mut spread = [0f64; 4];
+        for mut d in devices {
+            let v = shade(&mut d, point, u, math);
+            for c in 0..4 {
+                // A device whose channel is not finite (undefined results
+                // reaching it) would make the envelope infinite: left out.
+                if v[c].is_finite() {
+                    spread[c] = spread[c].max((f64::from(v[c]) - f64::from(nearest[c])).abs());
+                }
+            }
+        }
+        Envelope { nearest, spread }
+    }
+
+    /// How far `got` (a device's color of the pixel) is from the nearest
+    /// evaluation, as a fraction of how far the model lets a device move
+    /// it: per channel, |got − nearest| over `MARGIN` × the spread plus one
+    /// ULP of the nearest value; the largest channel's. On a device closer
+    /// to correctly rounded than the specification requires (lavapipe), a
+    /// ratio above 1 means the mirror no longer computes what the shader
+    /// does.
+    pub fn ratio(&self, got: &[f32; 4]) -> f64 {
+        (0..4)
+            .map(|c| {
+                let nearest = self.nearest[c];
+                if got[c].to_bits() == nearest.to_bits() {
+                    return 0.0;
+                }
+                let moved = (f64::from(got[c]) - f64::from(nearest)).abs();
+                let ratio = moved / (MARGIN * self.spread[c] + ulp(f64::from(nearest)));
+                // A non-finite color, or a nearest evaluation that is not
+                // finite where the color is (inf / inf), is outside any
+                // envelope (f64::max would drop the NaN).
+                if ratio.is_nan() {
+                    f64::INFINITY
+                } else {
+                    ratio
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+/// [`Envelope::ratio`] of `got` in the envelope of `point`.
 pub fn envelope_ratio(
     point: &SurfacePoint,
     u: &ShadeUniforms,
     math: ShaderMath,
     got: &[f32; 4],
 ) -> f64 {
-    let mut nearest_device = Device::nearest();
-    let nearest = shade(&mut nearest_device, point, u, math);
-    let n = nearest_device.choices;
-    let devices = (0..ENVELOPE_RANDOM)
-        .map(|k| Device::random(1 + k, k % 2 == 0))
-        .chain([Device::given(vec![-1.0; n]), Device::given(vec![1.0; n])]);
-    let mut spread = [0f64; 4];
-    for mut d in devices {
-        let v = shade(&mut d, point, u, math);
-        for c in 0..4 {
-            // A device whose channel is not finite (undefined results
-            // reaching it) would make the envelope infinite: left out.
-            if v[c].is_finite() {
-                spread[c] = spread[c].max((f64::from(v[c]) - f64::from(nearest[c])).abs());
-            }
-        }
-    }
-    (0..4)
-        .map(|c| {
-            if got[c].to_bits() == nearest[c].to_bits() {
-                return 0.0;
-            }
-            let moved = (f64::from(got[c]) - f64::from(nearest[c])).abs();
-            let ratio = moved / (MARGIN * spread[c] + ulp(f64::from(nearest[c])));
-            // A non-finite color, or a nearest evaluation that is not
-            // finite where the color is (inf / inf), is outside any
-            // envelope (f64::max would drop the NaN).
-            if ratio.is_nan() {
-                f64::INFINITY
-            } else {
-                ratio
-            }
-        })
-        .fold(0.0, f64::max)
+    Envelope::around(point, u, math).ratio(got)
 }
 
 /// What the tests allow beyond the worst error the search finds: the search

@@ -296,7 +296,8 @@ fn the_envelope_holds_the_model_and_nothing_far_from_it() {
         let u = uniforms(params).unwrap();
         for p in &points() {
             let nearest = shade(&mut Device::nearest(), p, &u, ShaderMath::Exact);
-            assert_eq!(envelope_ratio(p, &u, ShaderMath::Exact, &nearest), 0.0);
+            let e = Envelope::around(p, &u, ShaderMath::Exact);
+            assert_eq!(e.ratio(&nearest), 0.0);
             // Other devices of the model (seeds the envelope does not use)
             // lie within it.
             for k in 0..8 {
@@ -306,20 +307,17 @@ fn the_envelope_holds_the_model_and_nothing_far_from_it() {
                     &u,
                     ShaderMath::Exact,
                 );
-                let r = envelope_ratio(p, &u, ShaderMath::Exact, &v);
+                let r = e.ratio(&v);
                 assert!(r <= 1.0, "device {k}: {r}");
             }
             let mut nan = nearest;
             nan[1] = f32::NAN;
-            assert_eq!(
-                envelope_ratio(p, &u, ShaderMath::Exact, &nan),
-                f64::INFINITY
-            );
+            assert_eq!(e.ratio(&nan), f64::INFINITY);
             // A color 1e-5 off (a different formula) is far outside.
             if nearest[0] > 0.1 && nearest[0] < 0.9 {
                 let mut off = nearest;
                 off[0] += 1e-5;
-                assert!(envelope_ratio(p, &u, ShaderMath::Exact, &off) > 1.0);
+                assert!(e.ratio(&off) > 1.0);
                 lit += 1;
             }
         }

@@ -115,7 +115,7 @@ pub struct ModelResult {
     /// allows). Printed only: [`ModelResult::envelope`] is what the tests
     /// check.
     pub mirror_ulps: u64,
-    /// The largest [`precision::envelope_ratio`] of the device's output: its
+    /// The largest [`precision::Envelope::ratio`] of the device's output: its
     /// distance from the model's nearest evaluation as a fraction of how far
     /// the model lets a device move it. On lavapipe, above 1 means the
     /// mirror no longer computes what the shader does.
@@ -307,11 +307,11 @@ fn add_model(
 ) -> Result<usize> {
     let u = precision::uniforms(params)?;
     for ((p, _), d) in pixels.iter().zip(device) {
-        let nearest = precision::shade(&mut precision::Device::nearest(), p, &u, math);
-        for c in 0..4 {
-            m.mirror_ulps = m.mirror_ulps.max(ulps(d[c], nearest[c]));
+        let envelope = precision::Envelope::around(p, &u, math);
+        for (a, b) in d.iter().zip(&envelope.nearest) {
+            m.mirror_ulps = m.mirror_ulps.max(ulps(*a, *b));
         }
-        m.envelope = m.envelope.max(precision::envelope_ratio(p, &u, math, d));
+        m.envelope = m.envelope.max(envelope.ratio(d));
     }
     let s = precision::worst_over(pixels, &u, math, search, GUIDED_PIXELS);
     m.evaluations += s.evaluations;

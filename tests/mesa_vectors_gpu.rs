@@ -33,7 +33,7 @@ fn lighting_pass_matches_mesa_vectors() {
             // specification requires, every point must lie within the
             // model's envelope around its nearest evaluation: the mirror in
             // renderer::precision computes what the shader does.
-            let envelope = if ctx.device_name().contains("llvmpipe") {
+            let envelope = if common::is_lavapipe(ctx) {
                 let u = precision::uniforms(&case.params).expect("the model takes the case");
                 let ratio = case
                     .points

@@ -73,7 +73,7 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
             // specification's whole freedom, so there it witnesses that the
             // mirror computes what the shader does. Other devices are held
             // to the portable bound only.
-            let mirror = if ctx.device_name().contains("llvmpipe") {
+            let mirror = if common::is_lavapipe(ctx) {
                 let (ratio, at) = envelope_check(&frame.pixels, g, &scene)?;
                 format!(", at most {ratio:.2} of the model's envelope (pixel {at})")
             } else {

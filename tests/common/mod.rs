@@ -27,6 +27,15 @@ pub fn gpu_required() -> bool {
         })
 }
 
+/// Whether `ctx` is lavapipe (llvmpipe), whose arithmetic is closer to
+/// correctly rounded than Vulkan requires: there the tests also hold every
+/// pixel within the precision model's envelope (`precision::Envelope`),
+/// which ties the model to the compiled shader. Other devices are held to
+/// the portable bounds only.
+pub fn is_lavapipe(ctx: &Context) -> bool {
+    ctx.device_name().contains("llvmpipe")
+}
+
 /// Runs `body` with a validated context, then drops the context and fails the
 /// test if the validation layer said anything. Without a Vulkan device the test
 /// prints `SKIPPED` — and fails when `CI` or `REQUIRE_GPU` is set.

@@ -55,7 +55,7 @@ fn check(name: &str) {
         // another formula (not one that orders the same operations
         // differently). Other devices are held to the portable bound above
         // only.
-        if ctx.device_name().contains("llvmpipe") {
+        if common::is_lavapipe(ctx) {
             let m = match &r.model {
                 Some(Ok(m)) => m,
                 _ => unreachable!("the portable bound above came from the model"),

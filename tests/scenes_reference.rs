@@ -74,8 +74,8 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
             // mirror computes what the shader does. Other devices are held
             // to the portable bound only.
             let mirror = if common::is_lavapipe(ctx) {
-                let (ratio, at) = envelope_check(&frame.pixels, g, &scene)?;
-                format!(", at most {ratio:.2} of the model's envelope (pixel {at})")
+                let (ratio, at, ulps) = envelope_check(&frame.pixels, g, &scene)?;
+                format!(", at most {ratio:.2} of the model's envelope (pixel {at}; {ulps} float32 ULPs from its nearest evaluation at most)")
             } else {
                 String::new()
             };
@@ -108,8 +108,9 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
     Ok(line)
 }
 
-/// The largest [`precision::envelope_ratio`] over the covered pixels, and
-/// its pixel; an error past 1. Every covered pixel must lie within the
+/// The largest [`precision::Envelope::ratio`] over the covered pixels, its
+/// pixel, and the largest distance in float32 ULPs from the nearest
+/// evaluation (printed only); an error past 1. Every covered pixel must lie within the
 /// model's envelope around its nearest evaluation. On lavapipe this ties
 /// the hand-written mirror in renderer::precision to the compiled shader on
 /// every feature the test scenes use (color material, fog, textures,
@@ -121,12 +122,16 @@ fn envelope_check(
     pixels: &[[f32; 4]],
     g: &deferlight::renderer::GBufferData,
     scene: &scene::Scene,
-) -> Result<(f64, usize), String> {
+) -> Result<(f64, usize, u64), String> {
     let u = precision::uniforms(&scene.lighting).map_err(|e| format!("model: {e}"))?;
-    let (mut worst, mut at) = (0f64, 0);
+    let (mut worst, mut at, mut ulps) = (0f64, 0, 0);
     for (i, got) in pixels.iter().enumerate() {
         let Some(p) = g.point(i) else { continue };
-        let ratio = precision::envelope_ratio(&p, &u, scene.variant.math, got);
+        let envelope = precision::Envelope::around(&p, &u, scene.variant.math);
+        for (a, b) in got.iter().zip(&envelope.nearest) {
+            ulps = ulps.max(precision::floats_between(*a, *b));
+        }
+        let ratio = envelope.ratio(got);
         if ratio > worst {
             (worst, at) = (ratio, i);
         }
@@ -137,7 +142,7 @@ fn envelope_check(
             pixels[at]
         ));
     }
-    Ok((worst, at))
+    Ok((worst, at, ulps))
 }
 
 /// The G-buffer pass's material choice, checked independently of the shader:

@@ -1,0 +1,551 @@
+//! Minimal reproduction of a llvmpipe (Mesa 22.3, LLVM 15) heap overflow at
+//! `LP_NATIVE_VECTOR_WIDTH=128`, with no deferlight code: only ash and
+//! shaderc.
+//!
+//! A vertex shader copies a per-draw struct of nine vec4s (read from a
+//! storage buffer indexed by a push constant, the shape of deferlight's
+//! G-buffer vertex stage, or from a uniform buffer, or made of constants)
+//! into flat outputs; `--draws` draws of `--triangles` triangles each into an
+//! RGBA32F target, `--frames` times. At 128 bits the draw module's vertex
+//! shader code stores the outputs of eight vertices per loop iteration
+//! (`vextractf128` of a 256-bit register, vertex stride 20 + 16 x outputs
+//! bytes) into a vertex buffer sized for the vertex count rounded up to four,
+//! plus 32 bytes: a draw whose count is 1 to 4 past a multiple of eight
+//! writes past the block. Under Electric Fence it faults on that store.
+//!
+//! ```text
+//! cargo build --release -p deferlight-cli --example llvmpipe_vs_outputs
+//! LP_NATIVE_VECTOR_WIDTH=128 target/release/examples/llvmpipe_vs_outputs                      # aborts (glibc heap check)
+//! LP_NATIVE_VECTOR_WIDTH=256 target/release/examples/llvmpipe_vs_outputs                      # clean
+//! LP_NATIVE_VECTOR_WIDTH=128 EF_ALIGNMENT=16 EF_ALLOW_MALLOC_0=1 \
+//!   LD_PRELOAD=/usr/lib/libefence.so.0.0 target/release/examples/llvmpipe_vs_outputs \
+//!   --frames 1 --draws 1 --triangles 1                                                        # SIGSEGV on the store
+//! ```
+//!
+//! `--source` picks where the struct comes from: `storage`, `uniform` (a
+//! uniform buffer bound with a dynamic offset per draw) or `constant` (no
+//! buffer); all three overflow, so the storage buffer is not the trigger.
+//! `--outputs` flat vec4s (1..=9; up to 28 with `constant`), `--smooth` makes
+//! them interpolated, `--extra-smooth N` adds N smooth vec4s (first with
+//! `--smooth-first`). Findings and the configurations measured:
+//! docs/experiments/llvmpipe-128.md.
+use std::ffi::CStr;
+
+use anyhow::{bail, Context as _, Result};
+use ash::vk;
+use clap::{Parser, ValueEnum};
+
+// Links glslang and SPIRV-Tools beside Debian's libshaderc (see build-support/).
+extern crate shaderc_link;
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum Source {
+    Storage,
+    Uniform,
+    Constant,
+}
+
+#[derive(Parser)]
+#[command(
+    about = "Reproduces llvmpipe's 128-bit heap corruption on vertex-stage storage-buffer reads"
+)]
+struct Args {
+    #[arg(long, value_enum, default_value = "storage")]
+    source: Source,
+    /// Frames (one submission each, waited for).
+    #[arg(long, default_value_t = 200)]
+    frames: u32,
+    /// Draws per frame, each with its own struct index.
+    #[arg(long, default_value_t = 37)]
+    draws: u32,
+    /// Triangles per draw.
+    #[arg(long, default_value_t = 100)]
+    triangles: u32,
+    /// vec4s of the struct copied into flat outputs (1..=9).
+    #[arg(long, default_value_t = 9)]
+    outputs: u32,
+    /// Interpolate the outputs instead of passing them flat.
+    #[arg(long)]
+    smooth: bool,
+    /// Smooth vec4 outputs besides (interpolated, not read from the buffer).
+    #[arg(long, default_value_t = 0)]
+    extra_smooth: u32,
+    /// Put the smooth outputs first (locations 0..), the struct's after them.
+    #[arg(long)]
+    smooth_first: bool,
+    /// Target size in pixels (square).
+    #[arg(long, default_value_t = 128)]
+    size: u32,
+}
+
+/// The struct: eight colors and one vec4 of scalars, 144 bytes.
+const STRUCT_BYTES: u64 = 9 * 16;
+
+/// The varyings between the two stages: the struct's `outputs` vec4s
+/// (`qualifier` "flat" or "smooth") and `extra` smooth vec4s, the extra ones
+/// first where `smooth_first`.
+struct Varyings {
+    outputs: u32,
+    qualifier: &'static str,
+    extra: u32,
+    smooth_first: bool,
+}
+
+impl Varyings {
+    /// Their declarations, `dir` "out" or "in".
+    fn declare(&self, dir: &str) -> String {
+        let (struct_at, extra_at) = if self.smooth_first {
+            (self.extra, 0)
+        } else {
+            (0, self.outputs)
+        };
+        let mut decl = format!(
+            "layout(location = {struct_at}) {} {dir} vec4 v_out[{}];\n",
+            self.qualifier, self.outputs
+        );
+        if self.extra > 0 {
+            decl += &format!(
+                "layout(location = {extra_at}) smooth {dir} vec4 v_extra[{}];\n",
+                self.extra
+            );
+        }
+        decl
+    }
+}
+
+fn vertex_source(source: Source, v: &Varyings) -> String {
+    let decl = match source {
+        Source::Storage => {
+            "struct S { vec4 c[8]; vec4 s; };\n\
+             layout(set = 0, binding = 0, std430) readonly buffer B { S items[]; };\n"
+        }
+        // Bound with a dynamic offset: the draw's struct is at offset 0.
+        Source::Uniform => {
+            "struct S { vec4 c[8]; vec4 s; };\n\
+             layout(set = 0, binding = 0, std140) uniform B { S item; };\n"
+        }
+        Source::Constant => "",
+    };
+    let read = |k: u32| match source {
+        Source::Storage if k < 8 => format!("items[pc.index].c[{k}]"),
+        Source::Storage => "items[pc.index].s".to_string(),
+        Source::Uniform if k < 8 => format!("item.c[{k}]"),
+        Source::Uniform => "item.s".to_string(),
+        Source::Constant => format!("vec4(float(pc.index) + {k}.0)"),
+    };
+    let mut body = String::new();
+    for k in 0..v.outputs {
+        body += &format!("    v_out[{k}] = {};\n", read(k));
+    }
+    for k in 0..v.extra {
+        body += &format!("    v_extra[{k}] = vec4(float(gl_VertexIndex) * {k}.0);\n");
+    }
+    format!(
+        "#version 460\n{decl}{}\
+         layout(push_constant) uniform P {{ uint index; uint triangles; }} pc;\n\
+         void main() {{\n\
+         {body}\
+             uint t = uint(gl_VertexIndex) / 3u, c = uint(gl_VertexIndex) % 3u;\n\
+             float x = -1.0 + 2.0 * float(t) / float(pc.triangles);\n\
+             vec2 p = vec2(x + (c == 1u ? 0.05 : 0.0), c == 2u ? 1.0 : -1.0);\n\
+             gl_Position = vec4(p, 0.5, 1.0);\n\
+         }}\n",
+        v.declare("out")
+    )
+}
+
+fn fragment_source(v: &Varyings) -> String {
+    let extra_sum = if v.extra == 0 {
+        String::new()
+    } else {
+        format!("for (int k = 0; k < {}; ++k) s += v_extra[k];\n", v.extra)
+    };
+    format!(
+        "#version 460\n{}\
+         layout(location = 0) out vec4 color;\n\
+         void main() {{\n\
+             vec4 s = vec4(0.0);\n\
+             for (int k = 0; k < {}; ++k) s += v_out[k];\n\
+             {extra_sum}\
+             color = s;\n\
+         }}\n",
+        v.declare("in"),
+        v.outputs
+    )
+}
+
+fn compile(src: &str, kind: shaderc::ShaderKind, name: &str) -> Result<Vec<u32>> {
+    let compiler = shaderc::Compiler::new().context("shaderc")?;
+    let out = compiler
+        .compile_into_spirv(src, kind, name, "main", None)
+        .with_context(|| format!("compiling {name}:\n{src}"))?;
+    Ok(out.as_binary().to_vec())
+}
+
+struct Gpu {
+    _entry: ash::Entry,
+    instance: ash::Instance,
+    physical: vk::PhysicalDevice,
+    device: ash::Device,
+    queue: vk::Queue,
+    family: u32,
+}
+
+fn gpu() -> Result<Gpu> {
+    // SAFETY: loading the system Vulkan loader.
+    let entry = unsafe { ash::Entry::load() }.context("Vulkan loader")?;
+    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_2);
+    let info = vk::InstanceCreateInfo::default().application_info(&app);
+    // SAFETY: valid create info; every object is destroyed before exit.
+    unsafe {
+        let instance = entry.create_instance(&info, None)?;
+        let physical = *instance
+            .enumerate_physical_devices()?
+            .first()
+            .context("no Vulkan device")?;
+        let props = instance.get_physical_device_properties(physical);
+        let name = CStr::from_ptr(props.device_name.as_ptr());
+        eprintln!("device: {}", name.to_string_lossy());
+        let family = instance
+            .get_physical_device_queue_family_properties(physical)
+            .iter()
+            .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
+            .context("no graphics queue")? as u32;
+        let prio = [1.0];
+        let queues = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(family)
+            .queue_priorities(&prio)];
+        let device = instance.create_device(
+            physical,
+            &vk::DeviceCreateInfo::default().queue_create_infos(&queues),
+            None,
+        )?;
+        let queue = device.get_device_queue(family, 0);
+        Ok(Gpu {
+            _entry: entry,
+            instance,
+            physical,
+            device,
+            queue,
+            family,
+        })
+    }
+}
+
+/// A buffer or image's memory, host-visible where `host`.
+unsafe fn memory(g: &Gpu, req: vk::MemoryRequirements, host: bool) -> Result<vk::DeviceMemory> {
+    let want = if host {
+        vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT
+    } else {
+        vk::MemoryPropertyFlags::empty()
+    };
+    let props = unsafe { g.instance.get_physical_device_memory_properties(g.physical) };
+    let index = (0..props.memory_type_count)
+        .find(|&i| {
+            req.memory_type_bits & (1 << i) != 0
+                && props.memory_types[i as usize].property_flags.contains(want)
+        })
+        .context("no memory type")?;
+    let info = vk::MemoryAllocateInfo::default()
+        .allocation_size(req.size)
+        .memory_type_index(index);
+    Ok(unsafe { g.device.allocate_memory(&info, None)? })
+}
+
+fn main() -> Result<()> {
+    let a = Args::parse();
+    let most = if a.source == Source::Constant { 28 } else { 9 };
+    if !(1..=most).contains(&a.outputs) || a.outputs + a.extra_smooth > 28 {
+        bail!("--outputs must be 1..=9 (1..=28 with --source constant), with --extra-smooth at most 28 locations in all");
+    }
+    let g = gpu()?;
+    let d = &g.device;
+    // SAFETY: plain object creation and recording on one device; the queue
+    // is idle before anything is destroyed (at exit, with the device).
+    unsafe {
+        let limits = g.instance.get_physical_device_properties(g.physical).limits;
+        let align = limits.min_uniform_buffer_offset_alignment.max(1);
+        let stride = STRUCT_BYTES.div_ceil(align) * align;
+        let bytes = stride * a.draws as u64;
+        let buffer = d.create_buffer(
+            &vk::BufferCreateInfo::default()
+                .size(bytes)
+                .usage(vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER),
+            None,
+        )?;
+        let mem = memory(&g, d.get_buffer_memory_requirements(buffer), true)?;
+        d.bind_buffer_memory(buffer, mem, 0)?;
+        let ptr = d.map_memory(mem, 0, bytes, vk::MemoryMapFlags::empty())? as *mut f32;
+        for i in 0..(bytes / 4) as usize {
+            *ptr.add(i) = (i % 97) as f32 / 97.0;
+        }
+
+        let format = vk::Format::R32G32B32A32_SFLOAT;
+        let extent = vk::Extent3D {
+            width: a.size,
+            height: a.size,
+            depth: 1,
+        };
+        let image = d.create_image(
+            &vk::ImageCreateInfo::default()
+                .image_type(vk::ImageType::TYPE_2D)
+                .format(format)
+                .extent(extent)
+                .mip_levels(1)
+                .array_layers(1)
+                .samples(vk::SampleCountFlags::TYPE_1)
+                .usage(vk::ImageUsageFlags::COLOR_ATTACHMENT),
+            None,
+        )?;
+        let image_mem = memory(&g, d.get_image_memory_requirements(image), false)?;
+        d.bind_image_memory(image, image_mem, 0)?;
+        let range = vk::ImageSubresourceRange::default()
+            .aspect_mask(vk::ImageAspectFlags::COLOR)
+            .level_count(1)
+            .layer_count(1);
+        let view = d.create_image_view(
+            &vk::ImageViewCreateInfo::default()
+                .image(image)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(format)
+                .subresource_range(range),
+            None,
+        )?;
+        let attachment = [vk::AttachmentDescription::default()
+            .format(format)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .final_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+        let color_ref = [vk::AttachmentReference::default()
+            .attachment(0)
+            .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+        let subpass = [vk::SubpassDescription::default()
+            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+            .color_attachments(&color_ref)];
+        let render_pass = d.create_render_pass(
+            &vk::RenderPassCreateInfo::default()
+                .attachments(&attachment)
+                .subpasses(&subpass),
+            None,
+        )?;
+        let views = [view];
+        let framebuffer = d.create_framebuffer(
+            &vk::FramebufferCreateInfo::default()
+                .render_pass(render_pass)
+                .attachments(&views)
+                .width(a.size)
+                .height(a.size)
+                .layers(1),
+            None,
+        )?;
+
+        let descriptor = match a.source {
+            Source::Uniform => vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
+            _ => vk::DescriptorType::STORAGE_BUFFER,
+        };
+        let binding = [vk::DescriptorSetLayoutBinding::default()
+            .binding(0)
+            .descriptor_type(descriptor)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::VERTEX)];
+        let set_layout = d.create_descriptor_set_layout(
+            &vk::DescriptorSetLayoutCreateInfo::default().bindings(&binding),
+            None,
+        )?;
+        let push = [vk::PushConstantRange::default()
+            .stage_flags(vk::ShaderStageFlags::VERTEX)
+            .size(8)];
+        let set_layouts = [set_layout];
+        let layout = d.create_pipeline_layout(
+            &vk::PipelineLayoutCreateInfo::default()
+                .set_layouts(&set_layouts)
+                .push_constant_ranges(&push),
+            None,
+        )?;
+        let sizes = [vk::DescriptorPoolSize {
+            ty: descriptor,
+            descriptor_count: 1,
+        }];
+        let pool = d.create_descriptor_pool(
+            &vk::DescriptorPoolCreateInfo::default()
+                .max_sets(1)
+                .pool_sizes(&sizes),
+            None,
+        )?;
+        let set = d.allocate_descriptor_sets(
+            &vk::DescriptorSetAllocateInfo::default()
+                .descriptor_pool(pool)
+                .set_layouts(&set_layouts),
+        )?[0];
+        let range_bytes = if a.source == Source::Uniform {
+            STRUCT_BYTES
+        } else {
+            vk::WHOLE_SIZE
+        };
+        let info = [vk::DescriptorBufferInfo {
+            buffer,
+            offset: 0,
+            range: range_bytes,
+        }];
+        let write = [vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(0)
+            .descriptor_type(descriptor)
+            .buffer_info(&info)];
+        d.update_descriptor_sets(&write, &[]);
+
+        let varyings = Varyings {
+            outputs: a.outputs,
+            qualifier: if a.smooth { "smooth" } else { "flat" },
+            extra: a.extra_smooth,
+            smooth_first: a.smooth_first,
+        };
+        let vs = compile(
+            &vertex_source(a.source, &varyings),
+            shaderc::ShaderKind::Vertex,
+            "repro.vert",
+        )?;
+        let fs = compile(
+            &fragment_source(&varyings),
+            shaderc::ShaderKind::Fragment,
+            "repro.frag",
+        )?;
+        let vs = d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&vs), None)?;
+        let fs = d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&fs), None)?;
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vs)
+                .name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fs)
+                .name(c"main"),
+        ];
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewports = [vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: a.size as f32,
+            height: a.size as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        let scissors = [vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent: vk::Extent2D {
+                width: a.size,
+                height: a.size,
+            },
+        }];
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewports(&viewports)
+            .scissors(&scissors);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .cull_mode(vk::CullModeFlags::NONE)
+            .line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .color_blend_state(&blend)
+            .layout(layout)
+            .render_pass(render_pass);
+        let pipeline = d
+            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+            .map_err(|(_, e)| e)?[0];
+
+        let cmd_pool = d.create_command_pool(
+            &vk::CommandPoolCreateInfo::default().queue_family_index(g.family),
+            None,
+        )?;
+        let cmd = d.allocate_command_buffers(
+            &vk::CommandBufferAllocateInfo::default()
+                .command_pool(cmd_pool)
+                .command_buffer_count(1),
+        )?[0];
+        d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())?;
+        let clear = [vk::ClearValue::default()];
+        d.cmd_begin_render_pass(
+            cmd,
+            &vk::RenderPassBeginInfo::default()
+                .render_pass(render_pass)
+                .framebuffer(framebuffer)
+                .render_area(scissors[0])
+                .clear_values(&clear),
+            vk::SubpassContents::INLINE,
+        );
+        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+        for k in 0..a.draws {
+            let offsets = [(k as u64 * stride) as u32];
+            let dynamic: &[u32] = if a.source == Source::Uniform {
+                &offsets
+            } else {
+                &[]
+            };
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                layout,
+                0,
+                &[set],
+                dynamic,
+            );
+            let pc = [k, a.triangles];
+            d.cmd_push_constants(
+                cmd,
+                layout,
+                vk::ShaderStageFlags::VERTEX,
+                0,
+                bytemuck_u32(&pc),
+            );
+            d.cmd_draw(cmd, 3 * a.triangles, 1, 0, 0);
+        }
+        d.cmd_end_render_pass(cmd);
+        d.end_command_buffer(cmd)?;
+        let cmds = [cmd];
+        for _ in 0..a.frames {
+            d.queue_submit(
+                g.queue,
+                &[vk::SubmitInfo::default().command_buffers(&cmds)],
+                vk::Fence::null(),
+            )?;
+            d.queue_wait_idle(g.queue)?;
+        }
+        eprintln!("{} frames of {} draws: completed", a.frames, a.draws);
+        d.device_wait_idle()?;
+        d.destroy_pipeline(pipeline, None);
+        d.destroy_command_pool(cmd_pool, None);
+        d.destroy_shader_module(vs, None);
+        d.destroy_shader_module(fs, None);
+        d.destroy_descriptor_pool(pool, None);
+        d.destroy_pipeline_layout(layout, None);
+        d.destroy_descriptor_set_layout(set_layout, None);
+        d.destroy_framebuffer(framebuffer, None);
+        d.destroy_render_pass(render_pass, None);
+        d.destroy_image_view(view, None);
+        d.destroy_image(image, None);
+        d.free_memory(image_mem, None);
+        d.destroy_buffer(buffer, None);
+        d.free_memory(mem, None);
+        d.destroy_device(None);
+        g.instance.destroy_instance(None);
+    }
+    Ok(())
+}
+
+fn bytemuck_u32(v: &[u32]) -> &[u8] {
+    // SAFETY: u32 has no padding; the slice covers the same memory.
+    unsafe { std::slice::from_raw_parts(v.as_ptr().cast(), std::mem::size_of_val(v)) }
+}

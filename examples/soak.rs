@@ -9,12 +9,13 @@
 //! waiting), and reports the growth between the first sample after warm-up
 //! and the last.
 //!
-//! Resident memory also holds the Vulkan driver's own allocations: lavapipe
-//! (Mesa 22.3) keeps about 250 KiB per compute dispatch for good (measured:
-//! the growth scales with the number of dispatches recorded per frame, does
-//! not depend on resizes or light edits, and the blocking `render` of the
-//! starting commit shows it too), so on lavapipe only the heap, object and
-//! device-memory counts can be held at zero.
+//! Resident memory also holds the Vulkan driver's own allocations. On this
+//! scene (tiled many-light mode) lavapipe (Mesa 22.3) grows by about 390 KiB
+//! a frame: each dispatch of the tiled lighting pipeline makes llvmpipe
+//! build and keep new shader code, while GL mode and brute force grow 0
+//! (bisected in docs/experiments/llvmpipe-128.md; issue 25, open). Until
+//! that is fixed only the heap, object and device-memory counts are held at
+//! zero on lavapipe.
 //!
 //! `cargo run --release --example soak -- [FRAMES] [SCENE]` (default 2000
 //! frames of `assets/tests/many_lights.json` at 64×48 and 80×56; validation

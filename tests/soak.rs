@@ -17,10 +17,12 @@ use std::path::Path;
 /// device memory and the Rust heap get none.
 const RSS_TOLERANCE: u64 = 4 << 20;
 
-/// lavapipe (Mesa 22.3) keeps about 250 KiB of host memory per compute
-/// dispatch (two per frame here) for good, outside the crate (see
-/// `examples/soak.rs`): on lavapipe resident memory may grow by this much
-/// per frame; the heap count above still holds the crate's side at zero.
+/// A known defect, not a property of lavapipe: in tiled many-light mode each
+/// dispatch of the lighting pipeline makes llvmpipe (Mesa 22.3) build and
+/// keep new shader code, about 390 KiB a frame, while GL mode and brute
+/// force grow 0 (docs/experiments/llvmpipe-128.md, issue 25, open). This
+/// allowance lets that leak pass and goes when it is fixed; the heap count
+/// above still holds the crate's side at zero.
 const LAVAPIPE_RSS_PER_FRAME: u64 = 640 << 10;
 
 #[test]

@@ -252,57 +252,88 @@ unsafe fn memory(g: &Gpu, req: vk::MemoryRequirements, host: bool) -> Result<vk:
     Ok(unsafe { g.device.allocate_memory(&info, None)? })
 }
 
-fn main() -> Result<()> {
-    let a = Args::parse();
-    let most = if a.source == Source::Constant { 28 } else { 9 };
-    if !(1..=most).contains(&a.outputs) || a.outputs + a.extra_smooth > 28 {
-        bail!("--outputs must be 1..=9 (1..=28 with --source constant), with --extra-smooth at most 28 locations in all");
-    }
-    let g = gpu()?;
+/// The host-visible buffer of `draws` structs, `stride` bytes apart (a
+/// multiple of the uniform-buffer offset alignment), filled with a pattern.
+struct Structs {
+    buffer: vk::Buffer,
+    memory: vk::DeviceMemory,
+    stride: u64,
+}
+
+unsafe fn structs(g: &Gpu, draws: u32) -> Result<Structs> {
     let d = &g.device;
-    // SAFETY: plain object creation and recording on one device; the queue
-    // is idle before anything is destroyed (at exit, with the device).
+    let limits = unsafe { g.instance.get_physical_device_properties(g.physical) }.limits;
+    let align = limits.min_uniform_buffer_offset_alignment.max(1);
+    let stride = STRUCT_BYTES.div_ceil(align) * align;
+    let bytes = stride * draws as u64;
+    let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER;
+    let info = vk::BufferCreateInfo::default().size(bytes).usage(usage);
+    // SAFETY: valid create infos; the memory is mapped whole and written
+    // within `bytes`.
     unsafe {
-        let limits = g.instance.get_physical_device_properties(g.physical).limits;
-        let align = limits.min_uniform_buffer_offset_alignment.max(1);
-        let stride = STRUCT_BYTES.div_ceil(align) * align;
-        let bytes = stride * a.draws as u64;
-        let buffer = d.create_buffer(
-            &vk::BufferCreateInfo::default()
-                .size(bytes)
-                .usage(vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER),
-            None,
-        )?;
-        let mem = memory(&g, d.get_buffer_memory_requirements(buffer), true)?;
-        d.bind_buffer_memory(buffer, mem, 0)?;
-        let ptr = d.map_memory(mem, 0, bytes, vk::MemoryMapFlags::empty())? as *mut f32;
+        let buffer = d.create_buffer(&info, None)?;
+        let memory = memory(g, d.get_buffer_memory_requirements(buffer), true)?;
+        d.bind_buffer_memory(buffer, memory, 0)?;
+        let ptr = d.map_memory(memory, 0, bytes, vk::MemoryMapFlags::empty())? as *mut f32;
         for i in 0..(bytes / 4) as usize {
             *ptr.add(i) = (i % 97) as f32 / 97.0;
         }
+        Ok(Structs {
+            buffer,
+            memory,
+            stride,
+        })
+    }
+}
 
-        let format = vk::Format::R32G32B32A32_SFLOAT;
-        let extent = vk::Extent3D {
-            width: a.size,
-            height: a.size,
-            depth: 1,
-        };
+/// The RGBA32F color target, its render pass and framebuffer.
+struct Target {
+    image: vk::Image,
+    memory: vk::DeviceMemory,
+    view: vk::ImageView,
+    render_pass: vk::RenderPass,
+    framebuffer: vk::Framebuffer,
+    area: vk::Rect2D,
+}
+
+unsafe fn target(g: &Gpu, size: u32) -> Result<Target> {
+    let d = &g.device;
+    let format = vk::Format::R32G32B32A32_SFLOAT;
+    let extent = vk::Extent2D {
+        width: size,
+        height: size,
+    };
+    let range = vk::ImageSubresourceRange::default()
+        .aspect_mask(vk::ImageAspectFlags::COLOR)
+        .level_count(1)
+        .layer_count(1);
+    let attachment = [vk::AttachmentDescription::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .final_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+    let color_ref = [vk::AttachmentReference::default()
+        .attachment(0)
+        .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
+    let subpass = [vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&color_ref)];
+    // SAFETY: valid create infos on one device.
+    unsafe {
         let image = d.create_image(
             &vk::ImageCreateInfo::default()
                 .image_type(vk::ImageType::TYPE_2D)
                 .format(format)
-                .extent(extent)
+                .extent(extent.into())
                 .mip_levels(1)
                 .array_layers(1)
                 .samples(vk::SampleCountFlags::TYPE_1)
                 .usage(vk::ImageUsageFlags::COLOR_ATTACHMENT),
             None,
         )?;
-        let image_mem = memory(&g, d.get_image_memory_requirements(image), false)?;
-        d.bind_image_memory(image, image_mem, 0)?;
-        let range = vk::ImageSubresourceRange::default()
-            .aspect_mask(vk::ImageAspectFlags::COLOR)
-            .level_count(1)
-            .layer_count(1);
+        let memory = memory(g, d.get_image_memory_requirements(image), false)?;
+        d.bind_image_memory(image, memory, 0)?;
         let view = d.create_image_view(
             &vk::ImageViewCreateInfo::default()
                 .image(image)
@@ -311,18 +342,6 @@ fn main() -> Result<()> {
                 .subresource_range(range),
             None,
         )?;
-        let attachment = [vk::AttachmentDescription::default()
-            .format(format)
-            .samples(vk::SampleCountFlags::TYPE_1)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .final_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
-        let color_ref = [vk::AttachmentReference::default()
-            .attachment(0)
-            .layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)];
-        let subpass = [vk::SubpassDescription::default()
-            .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
-            .color_attachments(&color_ref)];
         let render_pass = d.create_render_pass(
             &vk::RenderPassCreateInfo::default()
                 .attachments(&attachment)
@@ -334,28 +353,71 @@ fn main() -> Result<()> {
             &vk::FramebufferCreateInfo::default()
                 .render_pass(render_pass)
                 .attachments(&views)
-                .width(a.size)
-                .height(a.size)
+                .width(size)
+                .height(size)
                 .layers(1),
             None,
         )?;
+        Ok(Target {
+            image,
+            memory,
+            view,
+            render_pass,
+            framebuffer,
+            area: vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent,
+            },
+        })
+    }
+}
 
-        let descriptor = match a.source {
-            Source::Uniform => vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
-            _ => vk::DescriptorType::STORAGE_BUFFER,
-        };
-        let binding = [vk::DescriptorSetLayoutBinding::default()
-            .binding(0)
-            .descriptor_type(descriptor)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::VERTEX)];
+/// The vertex stage's one descriptor (the structs, as `source` reads them)
+/// and push constants (struct index, triangles per draw).
+struct Binding {
+    set_layout: vk::DescriptorSetLayout,
+    layout: vk::PipelineLayout,
+    pool: vk::DescriptorPool,
+    set: vk::DescriptorSet,
+    /// A uniform buffer is bound per draw with a dynamic offset.
+    dynamic: bool,
+}
+
+unsafe fn binding(g: &Gpu, source: Source, structs: &Structs) -> Result<Binding> {
+    let d = &g.device;
+    let dynamic = source == Source::Uniform;
+    let ty = if dynamic {
+        vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC
+    } else {
+        vk::DescriptorType::STORAGE_BUFFER
+    };
+    let bindings = [vk::DescriptorSetLayoutBinding::default()
+        .binding(0)
+        .descriptor_type(ty)
+        .descriptor_count(1)
+        .stage_flags(vk::ShaderStageFlags::VERTEX)];
+    let push = [vk::PushConstantRange::default()
+        .stage_flags(vk::ShaderStageFlags::VERTEX)
+        .size(8)];
+    let sizes = [vk::DescriptorPoolSize {
+        ty,
+        descriptor_count: 1,
+    }];
+    let info = [vk::DescriptorBufferInfo {
+        buffer: structs.buffer,
+        offset: 0,
+        range: if dynamic {
+            STRUCT_BYTES
+        } else {
+            vk::WHOLE_SIZE
+        },
+    }];
+    // SAFETY: valid create infos; the set is written before any use.
+    unsafe {
         let set_layout = d.create_descriptor_set_layout(
-            &vk::DescriptorSetLayoutCreateInfo::default().bindings(&binding),
+            &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
             None,
         )?;
-        let push = [vk::PushConstantRange::default()
-            .stage_flags(vk::ShaderStageFlags::VERTEX)
-            .size(8)];
         let set_layouts = [set_layout];
         let layout = d.create_pipeline_layout(
             &vk::PipelineLayoutCreateInfo::default()
@@ -363,10 +425,6 @@ fn main() -> Result<()> {
                 .push_constant_ranges(&push),
             None,
         )?;
-        let sizes = [vk::DescriptorPoolSize {
-            ty: descriptor,
-            descriptor_count: 1,
-        }];
         let pool = d.create_descriptor_pool(
             &vk::DescriptorPoolCreateInfo::default()
                 .max_sets(1)
@@ -378,94 +436,156 @@ fn main() -> Result<()> {
                 .descriptor_pool(pool)
                 .set_layouts(&set_layouts),
         )?[0];
-        let range_bytes = if a.source == Source::Uniform {
-            STRUCT_BYTES
-        } else {
-            vk::WHOLE_SIZE
-        };
-        let info = [vk::DescriptorBufferInfo {
-            buffer,
-            offset: 0,
-            range: range_bytes,
-        }];
         let write = [vk::WriteDescriptorSet::default()
             .dst_set(set)
             .dst_binding(0)
-            .descriptor_type(descriptor)
+            .descriptor_type(ty)
             .buffer_info(&info)];
         d.update_descriptor_sets(&write, &[]);
+        Ok(Binding {
+            set_layout,
+            layout,
+            pool,
+            set,
+            dynamic,
+        })
+    }
+}
 
-        let varyings = Varyings {
-            outputs: a.outputs,
-            qualifier: if a.smooth { "smooth" } else { "flat" },
-            extra: a.extra_smooth,
-            smooth_first: a.smooth_first,
-        };
-        let vs = compile(
-            &vertex_source(a.source, &varyings),
-            shaderc::ShaderKind::Vertex,
-            "repro.vert",
-        )?;
-        let fs = compile(
-            &fragment_source(&varyings),
-            shaderc::ShaderKind::Fragment,
-            "repro.frag",
-        )?;
-        let vs = d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&vs), None)?;
-        let fs = d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&fs), None)?;
-        let stages = [
-            vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::VERTEX)
-                .module(vs)
-                .name(c"main"),
-            vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::FRAGMENT)
-                .module(fs)
-                .name(c"main"),
-        ];
-        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewports = [vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: a.size as f32,
-            height: a.size as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        }];
-        let scissors = [vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent: vk::Extent2D {
-                width: a.size,
-                height: a.size,
-            },
-        }];
-        let viewport = vk::PipelineViewportStateCreateInfo::default()
-            .viewports(&viewports)
-            .scissors(&scissors);
-        let raster = vk::PipelineRasterizationStateCreateInfo::default()
-            .cull_mode(vk::CullModeFlags::NONE)
-            .line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-        let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
-            .color_write_mask(vk::ColorComponentFlags::RGBA)];
-        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
-        let info = vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
-            .vertex_input_state(&vertex_input)
-            .input_assembly_state(&assembly)
-            .viewport_state(&viewport)
-            .rasterization_state(&raster)
-            .multisample_state(&multisample)
-            .color_blend_state(&blend)
-            .layout(layout)
-            .render_pass(render_pass);
-        let pipeline = d
+/// The graphics pipeline of the two stages, with no vertex input (positions
+/// come from `gl_VertexIndex`).
+unsafe fn pipeline(
+    g: &Gpu,
+    modules: [vk::ShaderModule; 2],
+    layout: vk::PipelineLayout,
+    target: &Target,
+) -> Result<vk::Pipeline> {
+    let stages = [
+        (vk::ShaderStageFlags::VERTEX, modules[0]),
+        (vk::ShaderStageFlags::FRAGMENT, modules[1]),
+    ]
+    .map(|(stage, module)| {
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(stage)
+            .module(module)
+            .name(c"main")
+    });
+    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewports = [vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: target.area.extent.width as f32,
+        height: target.area.extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    }];
+    let scissors = [target.area];
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewports(&viewports)
+        .scissors(&scissors);
+    let raster = vk::PipelineRasterizationStateCreateInfo::default()
+        .cull_mode(vk::CullModeFlags::NONE)
+        .line_width(1.0);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
+        .color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
+    let info = vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&raster)
+        .multisample_state(&multisample)
+        .color_blend_state(&blend)
+        .layout(layout)
+        .render_pass(target.render_pass);
+    // SAFETY: valid create info; the modules and layout are alive.
+    let pipelines = unsafe {
+        g.device
             .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-            .map_err(|(_, e)| e)?[0];
+    };
+    Ok(pipelines.map_err(|(_, e)| e)?[0])
+}
 
+/// Records `a.draws` draws of `a.triangles` triangles into `cmd`, draw k
+/// reading struct k.
+unsafe fn record(
+    g: &Gpu,
+    cmd: vk::CommandBuffer,
+    a: &Args,
+    target: &Target,
+    b: &Binding,
+    pipeline: vk::Pipeline,
+    stride: u64,
+) -> Result<()> {
+    let d = &g.device;
+    let clear = [vk::ClearValue::default()];
+    let begin = vk::RenderPassBeginInfo::default()
+        .render_pass(target.render_pass)
+        .framebuffer(target.framebuffer)
+        .render_area(target.area)
+        .clear_values(&clear);
+    let bind = vk::PipelineBindPoint::GRAPHICS;
+    // SAFETY: `cmd` is a fresh primary command buffer; every bound object
+    // outlives its submissions.
+    unsafe {
+        d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())?;
+        d.cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+        d.cmd_bind_pipeline(cmd, bind, pipeline);
+        for k in 0..a.draws {
+            let offset = [(k as u64 * stride) as u32];
+            let dynamic: &[u32] = if b.dynamic { &offset } else { &[] };
+            d.cmd_bind_descriptor_sets(cmd, bind, b.layout, 0, &[b.set], dynamic);
+            let pc = [k, a.triangles];
+            let stage = vk::ShaderStageFlags::VERTEX;
+            d.cmd_push_constants(cmd, b.layout, stage, 0, as_bytes(&pc));
+            d.cmd_draw(cmd, 3 * a.triangles, 1, 0, 0);
+        }
+        d.cmd_end_render_pass(cmd);
+        d.end_command_buffer(cmd)?;
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let a = Args::parse();
+    let most = if a.source == Source::Constant { 28 } else { 9 };
+    if !(1..=most).contains(&a.outputs) || a.outputs + a.extra_smooth > 28 {
+        bail!("--outputs must be 1..=9 (1..=28 with --source constant), with --extra-smooth at most 28 locations in all");
+    }
+    let varyings = Varyings {
+        outputs: a.outputs,
+        qualifier: if a.smooth { "smooth" } else { "flat" },
+        extra: a.extra_smooth,
+        smooth_first: a.smooth_first,
+    };
+    let vs = compile(
+        &vertex_source(a.source, &varyings),
+        shaderc::ShaderKind::Vertex,
+        "repro.vert",
+    )?;
+    let fs = compile(
+        &fragment_source(&varyings),
+        shaderc::ShaderKind::Fragment,
+        "repro.frag",
+    )?;
+    let g = gpu()?;
+    let d = &g.device;
+    // SAFETY: plain object creation and recording on one device; the queue
+    // is idle before anything is destroyed.
+    unsafe {
+        let structs = structs(&g, a.draws)?;
+        let target = target(&g, a.size)?;
+        let b = binding(&g, a.source, &structs)?;
+        let module = |code: &[u32]| {
+            d.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(code), None)
+        };
+        let modules = [module(&vs)?, module(&fs)?];
+        let pipeline = pipeline(&g, modules, b.layout, &target)?;
         let cmd_pool = d.create_command_pool(
             &vk::CommandPoolCreateInfo::default().queue_family_index(g.family),
             None,
@@ -475,77 +595,37 @@ fn main() -> Result<()> {
                 .command_pool(cmd_pool)
                 .command_buffer_count(1),
         )?[0];
-        d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())?;
-        let clear = [vk::ClearValue::default()];
-        d.cmd_begin_render_pass(
-            cmd,
-            &vk::RenderPassBeginInfo::default()
-                .render_pass(render_pass)
-                .framebuffer(framebuffer)
-                .render_area(scissors[0])
-                .clear_values(&clear),
-            vk::SubpassContents::INLINE,
-        );
-        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-        for k in 0..a.draws {
-            let offsets = [(k as u64 * stride) as u32];
-            let dynamic: &[u32] = if a.source == Source::Uniform {
-                &offsets
-            } else {
-                &[]
-            };
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                layout,
-                0,
-                &[set],
-                dynamic,
-            );
-            let pc = [k, a.triangles];
-            d.cmd_push_constants(
-                cmd,
-                layout,
-                vk::ShaderStageFlags::VERTEX,
-                0,
-                bytemuck_u32(&pc),
-            );
-            d.cmd_draw(cmd, 3 * a.triangles, 1, 0, 0);
-        }
-        d.cmd_end_render_pass(cmd);
-        d.end_command_buffer(cmd)?;
+        record(&g, cmd, &a, &target, &b, pipeline, structs.stride)?;
         let cmds = [cmd];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
         for _ in 0..a.frames {
-            d.queue_submit(
-                g.queue,
-                &[vk::SubmitInfo::default().command_buffers(&cmds)],
-                vk::Fence::null(),
-            )?;
+            d.queue_submit(g.queue, &submit, vk::Fence::null())?;
             d.queue_wait_idle(g.queue)?;
         }
         eprintln!("{} frames of {} draws: completed", a.frames, a.draws);
-        d.device_wait_idle()?;
         d.destroy_pipeline(pipeline, None);
         d.destroy_command_pool(cmd_pool, None);
-        d.destroy_shader_module(vs, None);
-        d.destroy_shader_module(fs, None);
-        d.destroy_descriptor_pool(pool, None);
-        d.destroy_pipeline_layout(layout, None);
-        d.destroy_descriptor_set_layout(set_layout, None);
-        d.destroy_framebuffer(framebuffer, None);
-        d.destroy_render_pass(render_pass, None);
-        d.destroy_image_view(view, None);
-        d.destroy_image(image, None);
-        d.free_memory(image_mem, None);
-        d.destroy_buffer(buffer, None);
-        d.free_memory(mem, None);
+        for m in modules {
+            d.destroy_shader_module(m, None);
+        }
+        d.destroy_descriptor_pool(b.pool, None);
+        d.destroy_pipeline_layout(b.layout, None);
+        d.destroy_descriptor_set_layout(b.set_layout, None);
+        d.destroy_framebuffer(target.framebuffer, None);
+        d.destroy_render_pass(target.render_pass, None);
+        d.destroy_image_view(target.view, None);
+        d.destroy_image(target.image, None);
+        d.free_memory(target.memory, None);
+        d.destroy_buffer(structs.buffer, None);
+        d.free_memory(structs.memory, None);
         d.destroy_device(None);
         g.instance.destroy_instance(None);
     }
     Ok(())
 }
 
-fn bytemuck_u32(v: &[u32]) -> &[u8] {
+/// `v`'s bytes (for push constants).
+fn as_bytes(v: &[u32]) -> &[u8] {
     // SAFETY: u32 has no padding; the slice covers the same memory.
     unsafe { std::slice::from_raw_parts(v.as_ptr().cast(), std::mem::size_of_val(v)) }
 }

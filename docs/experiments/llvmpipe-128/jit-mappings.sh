@@ -14,11 +14,16 @@ bin="${1:?usage: jit-mappings.sh DEFERLIGHT_BINARY SCENE}"
 scene="${2:?usage: jit-mappings.sh DEFERLIGHT_BINARY SCENE}"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
-"$bin" render "$scene" --width 64 --height 48 --frames 1000000 -o "$out/x.png" >/dev/null 2>&1 &
+"$bin" render "$scene" --width 64 --height 48 --frames 1000000 -o "$out/x.png" >/dev/null 2>"$out/err" &
 pid=$!
 count() { awk '$2 ~ /x/ && $6 == ""' "/proc/$pid/maps" | wc -l; }
 rss() { awk '/VmRSS/ {print $2}' "/proc/$pid/status"; }
 sleep 3
+if ! kill -0 "$pid" 2>/dev/null; then
+    echo "jit-mappings.sh: the render ended early:" >&2
+    cat "$out/err" >&2
+    exit 1
+fi
 a=$(count); ra=$(rss)
 sleep 3
 b=$(count); rb=$(rss)

@@ -62,6 +62,16 @@ shared uint tile_before[MANY_SLICES * MANY_SUMMARY_WORDS];
 shared float tile_depth[2];
 
 // Every invocation of the workgroup calls this (it has barriers).
+//
+// No loop or branch here depends on a uniform-buffer value: the loops run to
+// the pipeline's compile-time MANY_SUMMARY_WORDS (this frame's g.many.w is at
+// most that, and a word past it is taken as zero by a select). Lavapipe
+// (Mesa 22.3) compiles a new copy of a compute shader at every dispatch, and
+// never frees it, when inlining the uniforms of its loop conditions shrinks
+// it enough: with `k < MANY_SLICES * g.many.w` here, every frame of tiled
+// mode leaked about 390 KiB (docs/lavapipe.md). The extra iterations cost the
+// summary words between the light count and the capacity, at most one per
+// 1,024 lights.
 void load_tile_lists() {
     uint per_slice = g.many.y + g.many.w;
     uint base = tile_lists_start();
@@ -69,12 +79,16 @@ void load_tile_lists() {
     const uint list_words = (MANY_MASK_WORDS + 1u) / 2u;
     uint lid = gl_LocalInvocationIndex;
     if (lid < 2u) tile_depth[lid] = uintBitsToFloat(tile_words[base + lid]);
+    uint header = base;
     base += TILE_HEADER_WORDS;
-    // The summary words first.
-    for (uint k = lid; k < MANY_SLICES * g.many.w; k += n) {
-        uint sl = k / g.many.w;
-        uint w = k - sl * g.many.w;
-        tile_summary[sl * MANY_SUMMARY_WORDS + w] = tile_words[base + sl * per_slice + g.many.y + w];
+    // The summary words first (past g.many.w: the tile's own header word is
+    // read, always in bounds, and zero kept).
+    for (uint k = lid; k < MANY_SLICES * MANY_SUMMARY_WORDS; k += n) {
+        uint sl = k / MANY_SUMMARY_WORDS;
+        uint w = k - sl * MANY_SUMMARY_WORDS;
+        bool used = w < g.many.w;
+        uint word = tile_words[used ? base + sl * per_slice + g.many.y + w : header];
+        tile_summary[k] = used ? word : 0u;
     }
     for (uint k = lid; k < MANY_SLICES * list_words; k += n) tile_word_list[k] = 0u;
     memoryBarrierShared();
@@ -83,7 +97,7 @@ void load_tile_lists() {
     // at most MAX_MANY_LIGHTS / 1024 words).
     if (lid < MANY_SLICES) {
         uint before = 0u;
-        for (uint w = 0u; w < g.many.w; ++w) {
+        for (uint w = 0u; w < MANY_SUMMARY_WORDS; ++w) {
             tile_before[lid * MANY_SUMMARY_WORDS + w] = before;
             before += uint(bitCount(tile_summary[lid * MANY_SUMMARY_WORDS + w]));
         }
@@ -94,11 +108,11 @@ void load_tile_lists() {
     // Only the mask words the summary marks nonzero (the walk reads no
     // others), each also listed at its rank: one invocation per summary
     // word, so an empty or sparse mask costs its summary words only.
-    for (uint k = lid; k < MANY_SLICES * g.many.w; k += n) {
-        uint sl = k / g.many.w;
-        uint sw = k - sl * g.many.w;
-        uint summary = tile_summary[sl * MANY_SUMMARY_WORDS + sw];
-        uint rank = tile_before[sl * MANY_SUMMARY_WORDS + sw];
+    for (uint k = lid; k < MANY_SLICES * MANY_SUMMARY_WORDS; k += n) {
+        uint sl = k / MANY_SUMMARY_WORDS;
+        uint sw = k - sl * MANY_SUMMARY_WORDS;
+        uint summary = tile_summary[k];
+        uint rank = tile_before[k];
         while (summary != 0u) {
             uint w = sw * 32u + uint(findLSB(summary));
             summary &= summary - 1u;

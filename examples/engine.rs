@@ -726,6 +726,10 @@ pub fn run(width: u32, height: u32) -> Result<(Report, Vec<String>), String> {
 
 #[allow(dead_code)]
 fn main() {
+    // Lavapipe at a non-default LP_NATIVE_VECTOR_WIDTH needs a shader cache
+    // of its own (deferlight::vk::lavapipe). SAFETY: one thread, before
+    // Vulkan is loaded.
+    unsafe { deferlight::vk::lavapipe::use_cache_for_width() };
     match run(320, 240) {
         Ok((r, messages)) => {
             println!(

@@ -251,6 +251,8 @@ pub fn soak(ctx: &Context, scene: &Scene, frames: usize) -> SoakReport {
 
 #[allow(dead_code)]
 fn main() {
+    // SAFETY: one thread, before Vulkan is loaded.
+    unsafe { deferlight::vk::lavapipe::use_cache_for_width() };
     let mut args = std::env::args().skip(1);
     let frames: usize = args.next().map_or(2000, |a| a.parse().expect("FRAMES"));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));

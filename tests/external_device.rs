@@ -20,6 +20,7 @@ use engine::Engine;
 
 #[test]
 fn the_engine_example_lights_its_own_gbuffer_validation_clean() {
+    common::lavapipe_cache_for_width();
     match engine::run(160, 120) {
         Ok((report, messages)) => {
             eprintln!(
@@ -40,6 +41,7 @@ fn the_engine_example_lights_its_own_gbuffer_validation_clean() {
 #[test]
 fn an_engines_own_device_renders_the_same_pixels() {
     let messages = Mutex::new(Vec::new());
+    common::lavapipe_cache_for_width();
     let engine = match Engine::new(&messages) {
         Ok(e) => e,
         Err(e) if common::gpu_required() => panic!("the engine's device: {e}"),

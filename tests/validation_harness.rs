@@ -13,6 +13,7 @@ fn a_leaked_buffer_is_reported_at_device_destruction() {
         validation: Validation::Required,
         device_name: None,
     };
+    common::lavapipe_cache_for_width();
     let ctx = match Context::new(&options) {
         Ok(c) => c,
         Err(e) if !common::gpu_required() => {

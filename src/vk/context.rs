@@ -157,6 +157,15 @@ impl Context {
         };
         let (physical_device, queue_family, properties, timestamp_valid_bits) =
             pick_device(&instance, options.device_name.as_deref())?;
+        let name = properties
+            .device_name_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if name.contains("llvmpipe") {
+            if let Some(width) = super::lavapipe::shared_cache_width() {
+                return Err(Error::NoDevice(super::lavapipe::shared_cache_error(&width)));
+            }
+        }
         let device = create_device(&instance, physical_device, queue_family)?;
         // SAFETY: the family was created with one queue.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };

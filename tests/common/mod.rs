@@ -36,10 +36,27 @@ pub fn is_lavapipe(ctx: &Context) -> bool {
     ctx.device_name().contains("llvmpipe")
 }
 
+/// Gives a non-default `LP_NATIVE_VECTOR_WIDTH` its own Mesa shader cache
+/// (`deferlight::vk::lavapipe`), once per test process, before its first
+/// Vulkan context: `Context::new` refuses lavapipe otherwise.
+pub fn lavapipe_cache_for_width() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // SAFETY: this runs before the process's first Vulkan context (every
+        // test reaches Vulkan through here, and the other tests' threads
+        // wait on ONCE), so no driver thread reads the environment; the
+        // test harness's threads read it through std, which locks.
+        if let Some((var, value)) = unsafe { deferlight::vk::lavapipe::use_cache_for_width() } {
+            eprintln!("lavapipe: {var}={}", value.to_string_lossy());
+        }
+    });
+}
+
 /// Runs `body` with a validated context, then drops the context and fails the
 /// test if the validation layer said anything. Without a Vulkan device the test
 /// prints `SKIPPED` — and fails when `CI` or `REQUIRE_GPU` is set.
 pub fn with_gpu<T>(name: &str, body: impl FnOnce(&Context) -> T) -> Option<T> {
+    lavapipe_cache_for_width();
     let options = ContextOptions {
         validation: Validation::Required,
         device_name: std::env::var(deferlight::vk::ENV_DEVICE)

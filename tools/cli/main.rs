@@ -51,6 +51,8 @@ enum Command {
 }
 
 fn main() {
+    // SAFETY: the program has one thread here and has not loaded Vulkan.
+    unsafe { deferlight::vk::lavapipe::use_cache_for_width() };
     let cli = Cli::parse();
     if !cli.no_shader_cache {
         deferlight::renderer::shaders::set_disk_cache(common::shader_cache_dir());

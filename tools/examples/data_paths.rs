@@ -1242,6 +1242,10 @@ struct Row {
 }
 
 fn main() {
+    // Lavapipe at a non-default LP_NATIVE_VECTOR_WIDTH needs a shader cache
+    // of its own (deferlight::vk::lavapipe). SAFETY: one thread, before
+    // Vulkan is loaded.
+    unsafe { deferlight::vk::lavapipe::use_cache_for_width() };
     let args = Args::parse();
     let fail = |e: anyhow::Error| -> ! {
         eprintln!("data_paths: error: {e:#}");

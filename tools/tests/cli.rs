@@ -1099,3 +1099,49 @@ fn stability_portable_prints_the_model_and_names_the_exceptions() {
     );
     assert!(text.contains("not portable: VP + VE = 0"), "{text}");
 }
+
+/// Mesa 22.3 keys llvmpipe's shader cache without its vector width: a
+/// 128-bit render after a 256-bit one loaded eight-wide vertex code into a
+/// buffer sized for four and aborted (`malloc(): invalid size (unsorted)`, 3
+/// of 3 before the fix). The program gives a width set by
+/// `LP_NATIVE_VECTOR_WIDTH` a cache folder of its own.
+#[test]
+fn a_128_bit_render_after_a_256_bit_one_keeps_its_own_mesa_cache() {
+    let Some(lavapipe) = common::with_gpu("cli: device probe", common::is_lavapipe) else {
+        return;
+    };
+    if !lavapipe {
+        eprintln!("not lavapipe: LP_NATIVE_VECTOR_WIDTH does not apply");
+        return;
+    }
+    let dir = out_dir("mesa-cache-width");
+    let cache = dir.join("cache");
+    let _ = std::fs::remove_dir_all(&cache);
+    std::fs::create_dir_all(&cache).expect("cache dir");
+    let render = |width: Option<&str>| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_deferlight"));
+        cmd.current_dir(root())
+            .env("DEFERLIGHT_SHADER_CACHE", common::shader_cache_dir())
+            .env("XDG_CACHE_HOME", &cache)
+            .env_remove("LP_NATIVE_VECTOR_WIDTH")
+            .env_remove("MESA_SHADER_CACHE_DIR")
+            .env_remove("MESA_SHADER_CACHE_DISABLE");
+        if let Some(w) = width {
+            cmd.env("LP_NATIVE_VECTOR_WIDTH", w);
+        }
+        let out = dir.join("default.png");
+        cmd.args(["render", "--width", "192", "--height", "108", "-o"])
+            .arg(&out);
+        let o = cmd.output().expect("run deferlight");
+        let t = text(&o);
+        assert!(o.status.success(), "render at {width:?} bits failed:\n{t}");
+        t
+    };
+    render(None);
+    for _ in 0..2 {
+        let t = render(Some("128"));
+        assert!(t.contains("128 bits"), "the device at 128 bits:\n{t}");
+    }
+    let own = cache.join("deferlight/lavapipe-128-bits/mesa_shader_cache");
+    assert!(own.is_dir(), "{} missing", own.display());
+}

@@ -1,33 +1,36 @@
 //! A soak run of the engine path: `Renderer::record` into the caller's
 //! command buffers with two frames in flight, the lights edited every few
 //! frames and the targets resized between two sizes every few frames, for
-//! many frames. It samples live Vulkan objects (`deferlight::vk::live_objects`),
-//! the allocator's live allocations and bytes (`Context::memory_usage`), the
+//! many frames. It samples the live Vulkan objects of each kind the crate
+//! creates (`deferlight::vk::live::live_by_kind`: buffers and images,
+//! pipelines, descriptor pools and sets, samplers, buffer views), the
+//! allocator's live allocations and bytes (`Context::memory_usage`), the
 //! live bytes of the Rust heap (a counting global allocator: the crate's,
-//! ash's and gpu-allocator's host memory) and the process's resident memory
-//! at frames with the same history (same size, same retired resources
-//! waiting), and reports the growth between the first sample after warm-up
-//! and the last.
+//! ash's and gpu-allocator's host memory), the process's anonymous
+//! executable mappings (a JIT driver's shader code: lavapipe's) and its
+//! resident memory at frames with the same history (same size, same retired
+//! resources waiting), and reports the growth between the first sample after
+//! warm-up and the last.
 //!
-//! Resident memory also holds the Vulkan driver's own allocations. On this
-//! scene (tiled many-light mode) lavapipe (Mesa 22.3) grows by about 390 KiB
-//! a frame: each dispatch of the tiled lighting pipeline makes llvmpipe
-//! build and keep new shader code, while GL mode and brute force grow 0
-//! (bisected in docs/experiments/llvmpipe-128.md; issue 25, open). Until
-//! that is fixed only the heap, object and device-memory counts are held at
-//! zero on lavapipe.
+//! Resident memory also holds the Vulkan driver's own allocations. It once
+//! grew 395 KiB a frame in tiled mode, where lavapipe (Mesa 22.3) compiled
+//! and kept a new copy of the lighting shader at every dispatch
+//! (docs/lavapipe.md); that shows in the executable mappings too.
 //!
-//! `cargo run --release --example soak -- [FRAMES] [SCENE]` (default 2000
-//! frames of `assets/tests/many_lights.json` at 64×48 and 80×56; validation
-//! as `DEFERLIGHT_VALIDATION` says). `tests/soak.rs` runs a short one.
+//! `cargo run --release --example soak -- [FRAMES] [MODE|SCENE]` (default
+//! 2000 frames of each mode: `gl` (`assets/tests/spot.json`), `brute` and
+//! `tiled` (`assets/tests/many_lights.json` with each culling), at 64×48 and
+//! 80×56; validation as `DEFERLIGHT_VALIDATION` says). `tests/soak.rs` runs
+//! shorter ones.
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ash::vk;
-use deferlight::lighting::LightingParams;
+use deferlight::lighting::{Culling, LightingParams};
 use deferlight::renderer::{FrameInputs, PipelineKind, Renderer};
 use deferlight::scene::{self, LoadOverrides, Scene};
+use deferlight::vk::live::{live_by_kind, LiveObjects};
 use deferlight::vk::Context;
 
 /// The system allocator, counting the bytes live on the Rust heap.
@@ -74,8 +77,8 @@ pub const SIZES: [[u32; 2]; 2] = [[64, 48], [80, 56]];
 pub struct Sample {
     /// Frame index the sample was taken before.
     pub frame: usize,
-    /// `deferlight::vk::live_objects()`.
-    pub live_objects: i64,
+    /// Live Vulkan objects of each kind.
+    pub live: LiveObjects,
     /// Live allocator sub-allocations.
     pub allocations: usize,
     /// Bytes they hold.
@@ -84,8 +87,56 @@ pub struct Sample {
     pub blocks: usize,
     /// Live bytes on the Rust heap.
     pub heap_bytes: usize,
+    /// Anonymous executable mappings of the process (`/proc/self/maps`).
+    pub jit_mappings: usize,
     /// Resident set size of the process, bytes (`/proc/self/statm`).
     pub rss_bytes: u64,
+}
+
+impl Sample {
+    /// What `later` holds beyond `self` other than resident memory, named
+    /// (empty: nothing grew).
+    pub fn growth(&self, later: &Sample) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut check = |what: &str, a: i64, b: i64| {
+            if a != b {
+                out.push(format!("{what}: {a} -> {b}"));
+            }
+        };
+        let (x, y) = (&self.live, &later.live);
+        check(
+            "buffers and images",
+            x.buffers_and_images,
+            y.buffers_and_images,
+        );
+        check("pipelines", x.pipelines, y.pipelines);
+        check("descriptor pools", x.descriptor_pools, y.descriptor_pools);
+        check("descriptor sets", x.descriptor_sets, y.descriptor_sets);
+        check("samplers", x.samplers, y.samplers);
+        check("buffer views", x.buffer_views, y.buffer_views);
+        check(
+            "allocations",
+            self.allocations as i64,
+            later.allocations as i64,
+        );
+        check(
+            "device bytes",
+            self.allocated_bytes as i64,
+            later.allocated_bytes as i64,
+        );
+        check("memory blocks", self.blocks as i64, later.blocks as i64);
+        check(
+            "heap bytes",
+            self.heap_bytes as i64,
+            later.heap_bytes as i64,
+        );
+        check(
+            "executable mappings",
+            self.jit_mappings as i64,
+            later.jit_mappings as i64,
+        );
+        out
+    }
 }
 
 /// The first sample after warm-up and the last.
@@ -99,14 +150,41 @@ pub struct SoakReport {
     pub last: Sample,
 }
 
-/// The scene the soak renders, at the first size.
-pub fn default_scene(root: &Path) -> Scene {
+/// The modes a soak covers.
+pub const MODES: [&str; 3] = ["gl", "brute", "tiled"];
+
+/// The scene of `mode` ([`MODES`]), at the first size.
+pub fn mode_scene(root: &Path, mode: &str) -> Scene {
     let small = LoadOverrides {
         width: Some(SIZES[0][0]),
         height: Some(SIZES[0][1]),
         ..Default::default()
     };
-    scene::load_with(&root.join("assets/tests/many_lights.json"), &small).expect("scene")
+    let file = if mode == "gl" {
+        "spot.json"
+    } else {
+        "many_lights.json"
+    };
+    let mut scene = scene::load_with(&root.join("assets/tests").join(file), &small).expect("scene");
+    if mode == "brute" {
+        scene
+            .many_lights
+            .as_mut()
+            .expect("many-light scene")
+            .culling = Culling::Brute;
+    }
+    scene
+}
+
+/// The process's anonymous executable mappings: code a JIT driver made.
+fn jit_mappings() -> usize {
+    let maps = std::fs::read_to_string("/proc/self/maps").unwrap_or_default();
+    maps.lines()
+        .filter(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            f.len() == 5 && f[1].contains('x')
+        })
+        .count()
 }
 
 fn rss_bytes() -> u64 {
@@ -123,11 +201,12 @@ fn sample(ctx: &Context, frame: usize) -> Sample {
     let m = ctx.memory_usage();
     Sample {
         frame,
-        live_objects: deferlight::vk::live_objects(),
+        live: live_by_kind(),
         allocations: m.allocations,
         allocated_bytes: m.allocated_bytes,
         blocks: m.blocks,
         heap_bytes: HEAP_BYTES.load(Ordering::Relaxed),
+        jit_mappings: jit_mappings(),
         rss_bytes: rss_bytes(),
     }
 }
@@ -256,35 +335,41 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let frames: usize = args.next().map_or(2000, |a| a.parse().expect("FRAMES"));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let scene = match args.next() {
-        Some(path) => scene::load(Path::new(&path)).expect("scene"),
-        None => default_scene(root),
+    let runs: Vec<(String, Scene)> = match args.next() {
+        Some(m) if MODES.contains(&m.as_str()) => vec![(m.clone(), mode_scene(root, &m))],
+        Some(path) => vec![(path.clone(), scene::load(Path::new(&path)).expect("scene"))],
+        None => MODES
+            .iter()
+            .map(|m| (m.to_string(), mode_scene(root, m)))
+            .collect(),
     };
     let options = deferlight::vk::ContextOptions::from_env();
     let ctx = Context::new(&options).expect("Vulkan context");
     let log = ctx.validation_log();
-    let report = soak(&ctx, &scene, frames);
-    println!("{} frames on {}", report.frames, ctx.device_name());
-    println!("after warm-up: {:?}", report.first);
-    println!("at the end:    {:?}", report.last);
+    let mut grew = false;
+    for (name, scene) in &runs {
+        let report = soak(&ctx, scene, frames);
+        let (a, b) = (report.first, report.last);
+        println!("{name}: {} frames on {}", report.frames, ctx.device_name());
+        println!("  after warm-up: {a:?}");
+        println!("  at the end:    {b:?}");
+        let growth = a.growth(&b);
+        println!(
+            "  growth: {}; resident memory {} KiB over {} frames",
+            if growth.is_empty() {
+                "none".to_string()
+            } else {
+                growth.join(", ")
+            },
+            (b.rss_bytes as i64 - a.rss_bytes as i64) / 1024,
+            b.frame - a.frame
+        );
+        grew |= !growth.is_empty();
+    }
     drop(ctx);
     let messages = log.messages();
     println!("validation messages: {}", messages.len());
-    let (a, b) = (report.first, report.last);
-    let grew = b.live_objects != a.live_objects
-        || b.allocations != a.allocations
-        || b.allocated_bytes != a.allocated_bytes
-        || b.heap_bytes != a.heap_bytes
-        || !messages.is_empty();
-    println!(
-        "growth: {} objects, {} allocations, {} bytes of device memory, {} heap bytes, {} KiB RSS",
-        b.live_objects - a.live_objects,
-        b.allocations as i64 - a.allocations as i64,
-        b.allocated_bytes as i64 - a.allocated_bytes as i64,
-        b.heap_bytes as i64 - a.heap_bytes as i64,
-        (b.rss_bytes as i64 - a.rss_bytes as i64) / 1024
-    );
-    if grew {
+    if grew || !messages.is_empty() {
         std::process::exit(1);
     }
 }

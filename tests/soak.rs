@@ -1,61 +1,79 @@
-//! A short soak of the engine path (`examples/soak.rs`): 120 frames with two
-//! in flight, a light edit every 3 frames and a resize every 5, on the tiled
-//! many-light scene at 64×48 / 80×56. Between the first sample after warm-up
-//! and the last (frames with the same history), live Vulkan objects, live
-//! allocations, allocated device memory and live Rust heap bytes do not grow
-//! at all, resident memory stays within its tolerance, and the validation
-//! layer stays silent.
+//! A soak of the engine path (`examples/soak.rs`) in every light mode: GL
+//! mode (`assets/tests/spot.json`), and many-light mode by brute force and
+//! tiled (`assets/tests/many_lights.json`), one after the other in this one
+//! test (resident memory is the process's). Each runs 300 frames with two in
+//! flight, a light edit every 3 frames and a resize every 5, at 64×48 /
+//! 80×56. Between the first sample after warm-up and the last (frames with
+//! the same history), the live Vulkan objects of each kind (buffers and
+//! images, pipelines, descriptor pools and sets, samplers, buffer views),
+//! live allocations, device memory and the driver's executable mappings do
+//! not grow at all; the Rust heap and resident memory stay within
+//! allowances measured on correct runs; the validation layer stays silent.
 mod common;
 #[path = "../examples/soak.rs"]
 mod soak;
 
 use std::path::Path;
 
-/// Resident memory may move by a few pages between samples for reasons
-/// outside the crate (the heap's free lists, the validation layer's
-/// bookkeeping, lazily touched pages), so it gets a small tolerance; objects,
-/// device memory and the Rust heap get none.
-const RSS_TOLERANCE: u64 = 4 << 20;
+/// Frames per mode.
+const FRAMES: usize = 300;
 
-/// A known defect, not a property of lavapipe: in tiled many-light mode each
-/// dispatch of the lighting pipeline makes llvmpipe (Mesa 22.3) build and
-/// keep new shader code, about 390 KiB a frame, while GL mode and brute
-/// force grow 0 (docs/experiments/llvmpipe-128.md, issue 25, open). This
-/// allowance lets that leak pass and goes when it is fixed; the heap count
-/// above still holds the crate's side at zero.
-const LAVAPIPE_RSS_PER_FRAME: u64 = 640 << 10;
+/// The Rust heap may grow once by a table's doubling: gpu-allocator's chunk
+/// map (a hash map of 88-byte entries) goes from 32 to 64 buckets, 2,848
+/// bytes, in some runs, as resizes churn its chunk ids (measured: of five
+/// runs of `cargo run --release --example soak -- 400`, three grew 2,848 or
+/// 5,696 bytes in one mode, none more; docs/lavapipe.md). A leak of one
+/// 32-byte allocation a frame would pass this over the 270 sampled frames.
+const HEAP_TOLERANCE: usize = 8 << 10;
+
+/// Resident memory moves by a few pages between samples for reasons outside
+/// the crate (the heap's free lists, lazily touched pages): at most 104 KiB
+/// measured over 360 to 1,950 frames in every mode after the tiled-mode fix
+/// (docs/lavapipe.md). One page a frame, or the 395 KiB a frame tiled mode
+/// leaked before, exceeds it.
+const RSS_TOLERANCE: u64 = 1 << 20;
 
 #[test]
-fn the_engine_path_grows_nothing_over_many_frames() {
+fn every_light_mode_grows_nothing_over_many_frames() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let scene = soak::default_scene(root);
-    let run = common::with_gpu("soak", |ctx| {
-        let lavapipe = ctx.device_name().starts_with("llvmpipe");
-        (soak::soak(ctx, &scene, 120), lavapipe)
+    let reports = common::with_gpu("soak", |ctx| {
+        soak::MODES
+            .iter()
+            .map(|mode| {
+                (
+                    *mode,
+                    soak::soak(ctx, &soak::mode_scene(root, mode), FRAMES),
+                )
+            })
+            .collect::<Vec<_>>()
     });
-    let Some((report, lavapipe)) = run else {
+    let Some(reports) = reports else {
         return;
     };
-    let (a, b) = (report.first, report.last);
-    eprintln!(
-        "soak: {} frames\n  first {a:?}\n  last  {b:?}",
-        report.frames
-    );
-    assert!(b.frame > a.frame, "two samples");
-    assert_eq!(b.live_objects, a.live_objects, "live Vulkan objects grew");
-    assert_eq!(b.allocations, a.allocations, "live allocations grew");
-    assert_eq!(b.allocated_bytes, a.allocated_bytes, "device memory grew");
-    assert_eq!(b.blocks, a.blocks, "the allocator's memory blocks grew");
-    assert_eq!(b.heap_bytes, a.heap_bytes, "the Rust heap grew");
-    let driver = if lavapipe {
-        LAVAPIPE_RSS_PER_FRAME * (b.frame - a.frame) as u64
-    } else {
-        0
-    };
-    assert!(
-        b.rss_bytes <= a.rss_bytes + RSS_TOLERANCE + driver,
-        "resident memory grew by {} KiB (allowed {} KiB)",
-        (b.rss_bytes - a.rss_bytes) / 1024,
-        (RSS_TOLERANCE + driver) / 1024
-    );
+    let mut failures = Vec::new();
+    for (mode, report) in &reports {
+        let (a, b) = (report.first, report.last);
+        eprintln!(
+            "soak {mode}: {} frames\n  first {a:?}\n  last  {b:?}",
+            report.frames
+        );
+        assert!(b.frame > a.frame, "two samples");
+        let mut growth = a.growth(&b);
+        growth.retain(|g| !g.starts_with("heap bytes"));
+        if b.heap_bytes > a.heap_bytes + HEAP_TOLERANCE {
+            growth.push(format!(
+                "heap bytes: {} -> {} (allowed {HEAP_TOLERANCE} more)",
+                a.heap_bytes, b.heap_bytes
+            ));
+        }
+        if b.rss_bytes > a.rss_bytes + RSS_TOLERANCE {
+            growth.push(format!(
+                "resident memory grew {} KiB (allowed {} KiB)",
+                (b.rss_bytes - a.rss_bytes) / 1024,
+                RSS_TOLERANCE / 1024
+            ));
+        }
+        failures.extend(growth.into_iter().map(|g| format!("{mode}: {g}")));
+    }
+    assert!(failures.is_empty(), "grew:\n{}", failures.join("\n"));
 }

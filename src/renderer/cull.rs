@@ -94,6 +94,7 @@ impl CullPass {
             Ok(p) => p,
             Err(e) => {
                 // SAFETY: nothing was submitted with it.
+                crate::vk::live::destroyed(super_pipeline);
                 unsafe { ctx.device.destroy_pipeline(super_pipeline, None) };
                 return Err(e);
             }
@@ -276,6 +277,8 @@ impl CullPass {
     /// No pending submission uses them.
     pub unsafe fn destroy(self, ctx: &Context) {
         // SAFETY: as this function's contract says.
+        crate::vk::live::destroyed(self.pipeline);
+        crate::vk::live::destroyed(self.super_pipeline);
         unsafe {
             ctx.device.destroy_pipeline(self.pipeline, None);
             ctx.device.destroy_pipeline(self.super_pipeline, None);

@@ -103,6 +103,7 @@ impl GBufferPass {
         // SAFETY: valid device and create info.
         self.pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }
             .vk("vkCreateDescriptorPool")?;
+        crate::vk::live::pool_created(self.pool);
         ctx.set_name(self.pool, "gbuffer.descriptors");
         let globals_size = std::mem::size_of::<GbufGlobals>() as u64;
         let usage = vk::BufferUsageFlags::UNIFORM_BUFFER;
@@ -157,10 +158,10 @@ impl GBufferPass {
             .descriptor_pool(self.pool)
             .set_layouts(&layouts);
         // SAFETY: the pool was sized for every set allocated here.
-        Ok(
-            unsafe { ctx.device.allocate_descriptor_sets(&info) }.vk("vkAllocateDescriptorSets")?
-                [0],
-        )
+        let set = unsafe { ctx.device.allocate_descriptor_sets(&info) }
+            .vk("vkAllocateDescriptorSets")?[0];
+        crate::vk::live::sets_allocated(self.pool, 1);
+        Ok(set)
     }
 
     fn write_globals_set(&self, ctx: &Context, slot: usize) {
@@ -442,6 +443,7 @@ impl GBufferPass {
             w.destroy(ctx);
         }
         // SAFETY: no pending submission uses the pool (its sets go with it).
+        crate::vk::live::pool_destroyed(self.pool);
         unsafe { ctx.device.destroy_descriptor_pool(self.pool, None) };
         self.pipeline.destroy(ctx);
     }

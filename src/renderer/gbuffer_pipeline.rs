@@ -48,6 +48,7 @@ impl PipelineParts {
         // SAFETY: no pending submission uses these objects.
         unsafe {
             for p in self.pipelines {
+                crate::vk::live::destroyed(p);
                 ctx.device.destroy_pipeline(p, None);
             }
             ctx.device.destroy_pipeline_layout(self.layout, None);
@@ -264,5 +265,6 @@ fn build_graphics_pipeline(
     }
     .map_err(|(_, r)| r)
     .vk("vkCreateGraphicsPipelines")?;
+    crate::vk::live::created(pipelines[0]);
     Ok(pipelines[0])
 }

@@ -535,6 +535,13 @@ impl LightingPass {
     /// completed).
     pub unsafe fn destroy(self, ctx: &Context) {
         let d = &ctx.device;
+        use crate::vk::live;
+        live::destroyed(self.pipeline);
+        live::destroyed(self.quad_pipeline);
+        live::pool_destroyed(self.pool);
+        live::destroyed(self.table_view);
+        self.light_views.iter().for_each(|v| live::destroyed(*v));
+        live::destroyed(self.sampler);
         // SAFETY: as this function's contract says; null handles are skipped.
         unsafe {
             if let Some(cull) = self.cull {
@@ -569,6 +576,7 @@ fn gbuffer_sampler(ctx: &Context) -> Result<vk::Sampler> {
         .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE);
     // SAFETY: valid device and create info.
     let sampler = unsafe { ctx.device.create_sampler(&info, None) }.vk("vkCreateSampler")?;
+    crate::vk::live::created(sampler);
     ctx.set_name(sampler, "shade.gbuffer_sampler");
     Ok(sampler)
 }

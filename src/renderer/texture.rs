@@ -70,7 +70,10 @@ impl GpuTexture {
         let info = sampler_info(&texture.sampler);
         // SAFETY: valid device and create info.
         let sampler = match unsafe { ctx.device.create_sampler(&info, None) } {
-            Ok(s) => s,
+            Ok(s) => {
+                crate::vk::live::created(s);
+                s
+            }
             Err(result) => {
                 image.destroy(ctx);
                 return Err(crate::Error::Vulkan {
@@ -123,6 +126,7 @@ impl GpuTexture {
     /// Destroys the sampler and image (the set is freed with its pool).
     pub fn destroy(self, ctx: &Context) {
         // SAFETY: no pending submission uses the sampler.
+        crate::vk::live::destroyed(self.sampler);
         unsafe { ctx.device.destroy_sampler(self.sampler, None) };
         self.image.destroy(ctx);
     }

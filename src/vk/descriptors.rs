@@ -35,6 +35,7 @@ pub fn pool(
     // SAFETY: valid device and create info.
     let pool =
         unsafe { ctx.device.create_descriptor_pool(&info, None) }.vk("vkCreateDescriptorPool")?;
+    super::live::pool_created(pool);
     ctx.set_name(pool, name);
     Ok(pool)
 }
@@ -49,7 +50,10 @@ pub fn allocate(
         .descriptor_pool(pool)
         .set_layouts(layouts);
     // SAFETY: the caller sized the pool for these sets.
-    unsafe { ctx.device.allocate_descriptor_sets(&info) }.vk("vkAllocateDescriptorSets")
+    let sets =
+        unsafe { ctx.device.allocate_descriptor_sets(&info) }.vk("vkAllocateDescriptorSets")?;
+    super::live::sets_allocated(pool, sets.len());
+    Ok(sets)
 }
 
 /// Points `binding` of `set` at the whole of `buffer` (a uniform or storage buffer).
@@ -117,6 +121,7 @@ pub fn rgba32f_view(ctx: &Context, name: &str, buffer: &Buffer) -> Result<vk::Bu
         .range(vk::WHOLE_SIZE);
     // SAFETY: the caller created the buffer with UNIFORM_TEXEL_BUFFER usage.
     let view = unsafe { ctx.device.create_buffer_view(&info, None) }.vk("vkCreateBufferView")?;
+    super::live::created(view);
     ctx.set_name(view, name);
     Ok(view)
 }

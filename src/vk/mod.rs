@@ -6,6 +6,7 @@
 mod context;
 mod debug;
 pub mod lavapipe;
+pub mod live;
 // Crate-internal: their preconditions (sets not in use, layouts alive) are
 // kept by the passes that call them.
 pub(crate) mod descriptors;

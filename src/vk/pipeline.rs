@@ -75,6 +75,7 @@ fn create_compute_pipeline(
     // SAFETY: the module is no longer needed once the pipeline exists.
     unsafe { ctx.device.destroy_shader_module(module, None) };
     let pipeline = pipeline?[0];
+    super::live::created(pipeline);
     ctx.set_name(pipeline, name);
     Ok(pipeline)
 }

@@ -1,33 +1,36 @@
-//! Minimal reproduction of a llvmpipe (Mesa 22.3, LLVM 15) heap overflow at
+//! Minimal reproduction of a lavapipe (Mesa 22.3, LLVM 15) heap overflow at
 //! `LP_NATIVE_VECTOR_WIDTH=128`, with no deferlight code: only ash and
 //! shaderc.
 //!
 //! A vertex shader copies a per-draw struct of nine vec4s (read from a
 //! storage buffer indexed by a push constant, the shape of deferlight's
 //! G-buffer vertex stage, or from a uniform buffer, or made of constants)
-//! into flat outputs; `--draws` draws of `--triangles` triangles each into an
-//! RGBA32F target, `--frames` times. At 128 bits the draw module's vertex
-//! shader code stores the outputs of eight vertices per loop iteration
-//! (`vextractf128` of a 256-bit register, vertex stride 20 + 16 x outputs
-//! bytes) into a vertex buffer sized for the vertex count rounded up to four,
-//! plus 32 bytes: a draw whose count is 1 to 4 past a multiple of eight
-//! writes past the block. Under Electric Fence it faults on that store.
+//! into flat outputs. The program makes `--draws` draws of `--triangles`
+//! triangles each into an RGBA32F target, `--frames` times.
+//!
+//! The overflow needs a 256-bit run first. llvmpipe's on-disk shader cache
+//! leaves the vector width out of its key, so a later 128-bit run with the
+//! same cache loads the eight-wide vertex code. That code stores eight
+//! vertices per loop iteration (`vextractf128` of a 256-bit register;
+//! vertex stride 20 + 16 × outputs bytes) into a vertex buffer the draw
+//! module sized for four: the count rounded up to four, plus 32 bytes. A
+//! draw whose count is 1 to 4 past a multiple of eight writes past the
+//! block. `docs/experiments/llvmpipe-128/cache-width.sh` runs the sequence
+//! on a fresh cache. Under Electric Fence the program faults on that store.
 //!
 //! ```text
 //! cargo build --release -p deferlight-cli --example llvmpipe_vs_outputs
-//! LP_NATIVE_VECTOR_WIDTH=128 target/release/examples/llvmpipe_vs_outputs                      # aborts (glibc heap check)
-//! LP_NATIVE_VECTOR_WIDTH=256 target/release/examples/llvmpipe_vs_outputs                      # clean
-//! LP_NATIVE_VECTOR_WIDTH=128 EF_ALIGNMENT=16 EF_ALLOW_MALLOC_0=1 \
-//!   LD_PRELOAD=/usr/lib/libefence.so.0.0 target/release/examples/llvmpipe_vs_outputs \
-//!   --frames 1 --draws 1 --triangles 1                                                        # SIGSEGV on the store
+//! docs/experiments/llvmpipe-128/cache-width.sh      # 128 after 256 on one cache: aborts
 //! ```
 //!
 //! `--source` picks where the struct comes from: `storage`, `uniform` (a
 //! uniform buffer bound with a dynamic offset per draw) or `constant` (no
-//! buffer); all three overflow, so the storage buffer is not the trigger.
+//! buffer). After a 256-bit run all three overflow, so the storage buffer is
+//! not the trigger.
 //! `--outputs` flat vec4s (1..=9; up to 28 with `constant`), `--smooth` makes
 //! them interpolated, `--extra-smooth N` adds N smooth vec4s (first with
-//! `--smooth-first`). Findings and the configurations measured:
+//! `--smooth-first`). These only change which code the cache holds. The
+//! cause and the workaround: docs/lavapipe.md; the configurations measured:
 //! docs/experiments/llvmpipe-128.md.
 use std::ffi::CStr;
 
@@ -47,7 +50,7 @@ enum Source {
 
 #[derive(Parser)]
 #[command(
-    about = "Reproduces llvmpipe's 128-bit heap corruption on vertex-stage storage-buffer reads"
+    about = "Reproduces lavapipe's heap corruption at 128 bits after a 256-bit run on the same shader cache"
 )]
 struct Args {
     #[arg(long, value_enum, default_value = "storage")]

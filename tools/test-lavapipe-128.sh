@@ -34,7 +34,8 @@ out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 failed=0
 export DEFERLIGHT_SHADER_CACHE="$root/target/spirv-cache"
-for s in "" assets/*.json assets/figures/*.json; do
+scenes=$(ls assets/*.json assets/bench/*.json assets/figures/*.json | grep -v '\.labels\.json$')
+for s in "" $scenes; do
     if target/debug/deferlight render $s --validation --width 256 --height 144 \
         -o "$out/x.png" >"$out/log" 2>&1; then
         echo "128 bits: rendered ${s:-the default scene}"

@@ -19,9 +19,10 @@
 //!
 //! `cargo run --release --example soak -- [FRAMES] [MODE|SCENE]` (default
 //! 2000 frames of each mode: `gl` (`assets/tests/spot.json`), `brute` and
-//! `tiled` (`assets/tests/many_lights.json` with each culling), at 64×48 and
-//! 80×56; validation as `DEFERLIGHT_VALIDATION` says). `tests/soak.rs` runs
-//! shorter ones.
+//! `tiled` (`assets/tests/many_lights.json` with each culling), each with
+//! the specialized pipeline and with the general one (`gl-general`, …), at
+//! 64×48 and 80×56; validation as `DEFERLIGHT_VALIDATION` says).
+//! `tests/soak.rs` runs shorter ones.
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -150,11 +151,29 @@ pub struct SoakReport {
     pub last: Sample,
 }
 
-/// The modes a soak covers.
-pub const MODES: [&str; 3] = ["gl", "brute", "tiled"];
+/// The modes a soak covers: each light mode with the specialized pipeline
+/// and with the general one (`-general`).
+pub const MODES: [&str; 6] = [
+    "gl",
+    "brute",
+    "tiled",
+    "gl-general",
+    "brute-general",
+    "tiled-general",
+];
+
+/// The pipeline of `mode` ([`MODES`]).
+pub fn mode_kind(mode: &str) -> PipelineKind {
+    if mode.ends_with("-general") {
+        PipelineKind::General
+    } else {
+        PipelineKind::Specialized
+    }
+}
 
 /// The scene of `mode` ([`MODES`]), at the first size.
 pub fn mode_scene(root: &Path, mode: &str) -> Scene {
+    let mode = mode.trim_end_matches("-general");
     let small = LoadOverrides {
         width: Some(SIZES[0][0]),
         height: Some(SIZES[0][1]),
@@ -287,11 +306,11 @@ fn frame(ctx: &Context, r: &mut Renderer, caller: &Caller, k: usize) {
     }
 }
 
-/// Runs `frames` frames of `scene` (at least two sample periods after a
-/// warm-up of one) and reports what was alive after warm-up and at the end.
-pub fn soak(ctx: &Context, scene: &Scene, frames: usize) -> SoakReport {
+/// Runs `frames` frames of `scene` with the `kind` pipeline (at least two
+/// sample periods after a warm-up of one) and reports what was alive after
+/// warm-up and at the end.
+pub fn soak(ctx: &Context, scene: &Scene, kind: PipelineKind, frames: usize) -> SoakReport {
     let frames = frames.max(3 * SAMPLE_EVERY);
-    let kind = PipelineKind::Specialized;
     let mut r = Renderer::with_frames_in_flight(ctx, scene, kind, scene.variant, FRAMES_IN_FLIGHT)
         .expect("renderer");
     let caller = Caller::new(ctx);
@@ -335,20 +354,26 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let frames: usize = args.next().map_or(2000, |a| a.parse().expect("FRAMES"));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let runs: Vec<(String, Scene)> = match args.next() {
-        Some(m) if MODES.contains(&m.as_str()) => vec![(m.clone(), mode_scene(root, &m))],
-        Some(path) => vec![(path.clone(), scene::load(Path::new(&path)).expect("scene"))],
+    let runs: Vec<(String, Scene, PipelineKind)> = match args.next() {
+        Some(m) if MODES.contains(&m.as_str()) => {
+            vec![(m.clone(), mode_scene(root, &m), mode_kind(&m))]
+        }
+        Some(path) => vec![(
+            path.clone(),
+            scene::load(Path::new(&path)).expect("scene"),
+            PipelineKind::Specialized,
+        )],
         None => MODES
             .iter()
-            .map(|m| (m.to_string(), mode_scene(root, m)))
+            .map(|m| (m.to_string(), mode_scene(root, m), mode_kind(m)))
             .collect(),
     };
     let options = deferlight::vk::ContextOptions::from_env();
     let ctx = Context::new(&options).expect("Vulkan context");
     let log = ctx.validation_log();
     let mut grew = false;
-    for (name, scene) in &runs {
-        let report = soak(&ctx, scene, frames);
+    for (name, scene, kind) in &runs {
+        let report = soak(&ctx, scene, *kind, frames);
         let (a, b) = (report.first, report.last);
         println!("{name}: {} frames on {}", report.frames, ctx.device_name());
         println!("  after warm-up: {a:?}");

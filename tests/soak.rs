@@ -1,7 +1,8 @@
 //! A soak of the engine path (`examples/soak.rs`) in every light mode: GL
 //! mode (`assets/tests/spot.json`), and many-light mode by brute force and
-//! tiled (`assets/tests/many_lights.json`), one after the other in this one
-//! test (resident memory is the process's). Each runs 300 frames with two in
+//! tiled (`assets/tests/many_lights.json`), each with the specialized and
+//! the general pipeline, one after the other in this one test (resident
+//! memory is the process's). Each runs 300 frames with two in
 //! flight, a light edit every 3 frames and a resize every 5, at 64×48 /
 //! 80×56. Between the first sample after warm-up and the last (frames with
 //! the same history), the live Vulkan objects of each kind (buffers and
@@ -40,9 +41,10 @@ fn every_light_mode_grows_nothing_over_many_frames() {
         soak::MODES
             .iter()
             .map(|mode| {
+                let scene = soak::mode_scene(root, mode);
                 (
                     *mode,
-                    soak::soak(ctx, &soak::mode_scene(root, mode), FRAMES),
+                    soak::soak(ctx, &scene, soak::mode_kind(mode), FRAMES),
                 )
             })
             .collect::<Vec<_>>()

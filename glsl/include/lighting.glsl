@@ -60,24 +60,33 @@
 #define HAS_CONELESS (SPEC_CONELESS != 0)
 #define SPECULAR_PHONG (SPEC_PHONG != 0)
 #else
+// The general pipeline reads its feature words at a run-time index (0, but
+// no compiler can know it: the dispatch's workgroup count in z is 1).
+// Lavapipe (Mesa 22.3) otherwise inlines the uniforms that decide its
+// branches and loops and, where that shrinks the shader enough (a scene that
+// uses few features), compiles and keeps a new copy of the lighting shader
+// at every dispatch: a leak of hundreds of KiB a frame (docs/lavapipe.md).
+// Uniforms at run-time offsets are not inlined.
+#define RUNTIME_ZERO (gl_NumWorkGroups.z - 1u)
+#define GENERAL_WORD(v, c) ((v)[RUNTIME_ZERO + (c)])
 #if !MANY_LIGHTS
-#define LIGHT_COUNT g.model.x
+#define LIGHT_COUNT GENERAL_WORD(g.model, 0u)
 #define IS_POSITIONAL(i) (lights[i].position.w != 0.0)
 #define IS_SPOT(i) (lights[i].spot.x != 0.0)
 #define IS_ATTENUATED(i) true
 #endif
-#define LOCAL_VIEWER (g.model.y != 0u)
-#define TWO_SIDE (g.model.z != 0u)
-#define SEPARATE_SPECULAR (g.model.w != 0u)
-#define FOG_MODE g.fog_mode.x
-#define FOG_DISTANCE (g.fog_mode.y != FOG_COORD_EYE_Z)
+#define LOCAL_VIEWER (GENERAL_WORD(g.model, 1u) != 0u)
+#define TWO_SIDE (GENERAL_WORD(g.model, 2u) != 0u)
+#define SEPARATE_SPECULAR (GENERAL_WORD(g.model, 3u) != 0u)
+#define FOG_MODE GENERAL_WORD(g.fog_mode, 0u)
+#define FOG_DISTANCE (GENERAL_WORD(g.fog_mode, 1u) != FOG_COORD_EYE_Z)
 #define HAS_AMBIENT true
 #define HAS_SPECULAR true
 #define HAS_EMISSION true
 #define HAS_ATT_CLAMP true
 #define HAS_FLAPS true
 #define HAS_CONELESS true
-#define SPECULAR_PHONG (g.ext.x != 0u)
+#define SPECULAR_PHONG (GENERAL_WORD(g.ext, 0u) != 0u)
 #endif
 
 // Many-light mode: the count comes from the uniforms; light kinds are read
@@ -85,7 +94,11 @@
 // light has (SPEC_KINDS_ALL) or none has (bits missing from SPEC_KINDS_ANY).
 // Kind bits: KIND_POSITIONAL, KIND_SPOT, KIND_ATTENUATED (src/shader_defs.rs).
 #if MANY_LIGHTS
+#ifdef SPECIALIZED
 #define LIGHT_COUNT g.many.x
+#else
+#define LIGHT_COUNT GENERAL_WORD(g.many, 0u)
+#endif
 #ifdef SPECIALIZED
 #define KIND_BIT(bit, test) (((SPEC_KINDS_ALL & (bit)) != 0u) || (((SPEC_KINDS_ANY & (bit)) != 0u) && (test)))
 #else

@@ -319,6 +319,9 @@ pub(super) unsafe fn dispatch(
         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
         let bind = vk::PipelineBindPoint::COMPUTE;
         d.cmd_bind_descriptor_sets(cmd, bind, layout, 0, &[set], &[]);
+        // One workgroup deep: the general lighting pipeline reads its
+        // feature words at index `gl_NumWorkGroups.z - 1`
+        // (glsl/include/lighting.glsl, docs/lavapipe.md).
         d.cmd_dispatch(
             cmd,
             extent.width.div_ceil(group.0),

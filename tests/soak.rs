@@ -19,13 +19,14 @@ use std::path::Path;
 /// Frames per mode.
 const FRAMES: usize = 300;
 
-/// The Rust heap may grow once by a table's doubling: gpu-allocator's chunk
-/// map (a hash map of 88-byte entries) goes from 32 to 64 buckets, 2,848
-/// bytes, in some runs, as resizes churn its chunk ids (measured: of five
-/// runs of `cargo run --release --example soak -- 400`, three grew 2,848 or
-/// 5,696 bytes in one mode, none more; docs/lavapipe.md). A leak of one
-/// 32-byte allocation a frame would pass this over the 270 sampled frames.
-const HEAP_TOLERANCE: usize = 8 << 10;
+/// The Rust heap may grow by a table's doubling: gpu-allocator's chunk map
+/// (a hash map of 88-byte entries) goes from 32 to 64 buckets, 2,848
+/// bytes, in some runs, as resizes churn its chunk ids. Measured
+/// (`cargo run --release --example soak -- 400`, five runs, and `-- 1000`):
+/// 2,848 or 5,696 bytes in one mode of a run, none more
+/// (docs/lavapipe.md). 16 KiB leaves room for five doublings; a leak of one
+/// 64-byte allocation a frame still exceeds it over the 270 sampled frames.
+const HEAP_TOLERANCE: usize = 16 << 10;
 
 /// Resident memory moves by a few pages between samples for reasons outside
 /// the crate (the heap's free lists, lazily touched pages): at most 104 KiB

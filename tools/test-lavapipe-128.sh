@@ -24,12 +24,12 @@ if [ -z "$lavapipe" ]; then
     exit 1
 fi
 export VK_DRIVER_FILES="$lavapipe"
-cargo test --no-fail-fast -p deferlight \
+# --workspace, as tools/run.sh test builds them, so nothing is rebuilt;
+# stability is the catalogue, each case within its portable bound.
+cargo test --workspace --no-fail-fast \
     --test mesa_vectors_gpu --test scenes_reference --test many_lights \
-    --test external_device --test lavapipe_cache --test soak
-# The stability catalogue, each case within its portable bound.
-cargo test --no-fail-fast -p deferlight-cli --test stability
-cargo build --quiet --bin deferlight
+    --test external_device --test lavapipe_cache --test soak --test stability
+cargo build --quiet --workspace --bin deferlight
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 failed=0

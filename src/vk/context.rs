@@ -157,11 +157,7 @@ impl Context {
         };
         let (physical_device, queue_family, properties, timestamp_valid_bits) =
             pick_device(&instance, options.device_name.as_deref())?;
-        let name = properties
-            .device_name_as_c_str()
-            .map(|c| c.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        if name.contains("llvmpipe") {
+        if device_name_of(&properties).contains("llvmpipe") {
             if let Some(width) = super::lavapipe::shared_cache_width() {
                 return Err(Error::NoDevice(super::lavapipe::shared_cache_error(&width)));
             }
@@ -305,10 +301,7 @@ impl Context {
 
     /// The device's name, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)".
     pub fn device_name(&self) -> String {
-        self.properties
-            .device_name_as_c_str()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|_| "(unnamed)".into())
+        device_name_of(&self.properties)
     }
 
     /// The memory allocator's live allocations and the bytes they hold
@@ -739,4 +732,12 @@ fn create_device(
         .push_next(&mut enable13);
     // SAFETY: all pointers in `info` live until the call returns.
     unsafe { instance.create_device(pd, &info, None) }.vk("vkCreateDevice")
+}
+
+/// The device name in `properties` ("(unnamed)" if it is not a C string).
+fn device_name_of(properties: &vk::PhysicalDeviceProperties) -> String {
+    properties
+        .device_name_as_c_str()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|_| "(unnamed)".into())
 }

@@ -260,24 +260,6 @@ vec4 shade_pixel(ivec2 at) {
 void main() {
     ivec2 size = ivec2(g.fog_mode.zw);
     ivec2 first = ivec2(gl_GlobalInvocationID.xy) * ivec2(PIXELS_X, 1);
-#if SHADE_FLOOR != 0
-    // Measurement floors (benchmarks): the same grid with an empty body (1),
-    // storing only the background (2), or reading each pixel's facing code,
-    // position and normal and storing a color made from them (3).
-#if SHADE_FLOOR >= 2
-    [[unroll]] for (int k = 0; k < PIXELS_X; ++k) {
-        ivec2 px = first + ivec2(k, 0);
-        vec4 color = g.background;
-#if SHADE_FLOOR == 3
-        ivec2 at = min(px, size - 1);
-        vec3 sum = surface_position(at) + fetch(GB_NORMAL, at).xyz;
-        color = (pixel_code(at) & 3u) == FACING_BACKGROUND ? color : vec4(clamp(sum, 0.0, 1.0), 1.0);
-#endif
-        if (px.x < size.x && px.y < size.y) imageStore(result, px, color);
-    }
-#endif
-    return;
-#endif
 #if MANY_LIGHTS == MANY_LIGHTS_TILED
 #if MANY_QUAD
     // Each tile is lit by one of the two pipelines (see light_surface_tiled);

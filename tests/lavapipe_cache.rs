@@ -6,7 +6,7 @@
 //!
 //! One test in its own binary, so that it can set the environment before
 //! the process loads Vulkan (no other thread reads it then).
-mod common;
+use deferlight_test_support as common;
 
 use deferlight::vk::lavapipe::{self, ENV_CACHE_DIR, ENV_CACHE_DISABLE, ENV_VECTOR_WIDTH};
 use deferlight::vk::{Context, ContextOptions, Validation};

@@ -10,7 +10,7 @@
 //! live allocations, device memory and the driver's executable mappings do
 //! not grow at all; the Rust heap and resident memory stay within
 //! allowances measured on correct runs; the validation layer stays silent.
-mod common;
+use deferlight_test_support as common;
 #[path = "../examples/soak.rs"]
 mod soak;
 

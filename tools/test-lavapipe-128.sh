@@ -24,11 +24,13 @@ if [ -z "$lavapipe" ]; then
     exit 1
 fi
 export VK_DRIVER_FILES="$lavapipe"
-# --workspace, as tools/run.sh test builds them, so nothing is rebuilt;
-# stability is the catalogue, each case within its portable bound.
-cargo test --workspace --no-fail-fast \
-    --test mesa_vectors_gpu --test scenes_reference --test many_lights \
-    --test external_device --test lavapipe_cache --test soak --test stability
+# --workspace, as tools/run.sh test builds them, so nothing is rebuilt. The
+# test programs that run alone, then the chosen subjects (modules) of the
+# gathered ones; lab's stability is the catalogue, each case within its
+# portable bound.
+cargo test --workspace --no-fail-fast --test lavapipe_cache --test soak
+cargo test --workspace --no-fail-fast --test gpu --test lab -- \
+    mesa_vectors_gpu:: scenes_reference:: many_lights:: external_device:: stability::
 cargo build --quiet --workspace --bin deferlight
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT

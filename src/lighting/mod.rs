@@ -1,12 +1,13 @@
 //! The lighting model on the CPU: light, material and light-model types with the
-//! OpenGL defaults of `LIGHTING.md`, and the float64 reference evaluation
-//! ([`mod@reference`]). Pure math: no Vulkan, no files.
+//! OpenGL defaults of `LIGHTING.md`, and the cut-off radii of many-light
+//! mode ([`cutoff`]). Pure math: no Vulkan, no files. The float64 reference
+//! evaluation of the model is in the verification crate
+//! (`deferlight_verify::reference`).
 //!
 //! All positions and directions here are in **eye space** (camera at the
 //! origin looking down -Z). Colors are linear RGBA.
 
 pub mod cutoff;
-pub mod reference;
 
 /// RGBA color, linear.
 pub type Rgba = [f32; 4];

@@ -1,15 +1,19 @@
-//! The culling pass of tiled many-light mode (`glsl/cull.comp`): its compute
-//! pipeline (on the lighting pass's pipeline layout, so both share one
-//! descriptor set), the tile-mask storage buffer it writes and the lighting
-//! pass reads, the record of its dispatch and the barriers around it, and the
-//! read-back of the masks ([`tile_light_counts`]).
+//! The culling pass of tiled many-light mode (`glsl/cull.comp`), a stage of
+//! the frame between the G-buffer pass and the lighting pass: its compute
+//! pipelines (on the lighting pass's pipeline layout, so both bind the
+//! lighting pass's descriptor set of the frame slot), the tile-mask storage
+//! buffer it writes and the lighting pass reads, the record of its dispatch
+//! and the barriers around it, and the read-back of the masks
+//! ([`tile_light_counts`]).
 //!
 //! A tile-mask buffer that grows (a resize, more lights) is retired into the
 //! owner's [`RetireQueue`]: frames recorded before may still use the old one.
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::features::Features;
 use super::pack::{tile_slices, tile_stride, tile_words};
+use super::shade::ShadePass;
 use crate::error::{Error, Result};
 use crate::shader_defs::{
     BINDING_SHADE_TILES, CULL_BOX_WORDS, SUPER_TILE, TILE_HEADER_WORDS, TILE_SIZE,
@@ -38,6 +42,18 @@ pub struct TileMasks<'a> {
     pub order: &'a [u32],
 }
 
+/// What a frame's culling needs from the lighting pass's update
+/// ([`ShadePass::update`] returns it in tiled mode).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CullInputs {
+    /// Lights in the light buffer.
+    pub lights: u32,
+    /// Which light of the scene each light buffer slot holds.
+    pub order: Vec<u32>,
+    /// The output's size.
+    pub extent: vk::Extent2D,
+}
+
 /// The culling pass and its tile masks.
 pub struct CullPass {
     /// The tile level (`cull.comp` with `CULL_SUPER` 0).
@@ -50,7 +66,7 @@ pub struct CullPass {
     stale: Vec<bool>,
     /// Depth slices per tile (fixed by the pass's light capacity).
     slices: u32,
-    /// Lights, their order and the extent of the last [`CullPass::prepare`].
+    /// Lights, their order and the extent of the last [`CullPass::update`].
     lights: u32,
     order: Vec<u32>,
     extent: vk::Extent2D,
@@ -78,6 +94,24 @@ pub fn check_shared_memory(ctx: &Context, capacity: u32) -> Result<()> {
 }
 
 impl CullPass {
+    /// The culling pass of `features` (tiled many-light mode) beside the
+    /// lighting pass `shade` built from the same features, for `frames`
+    /// frame slots.
+    pub fn for_features(
+        ctx: &Context,
+        features: &Features,
+        shade: &ShadePass,
+        frames: usize,
+    ) -> Result<Self> {
+        let defines = features.defines();
+        let spirv = super::shaders::compile("cull.comp", &defines)?;
+        let mut super_defines = defines;
+        super_defines.push(("CULL_SUPER".into(), "1".into()));
+        let super_spirv = super::shaders::compile("cull.comp", &super_defines)?;
+        let spirv = [spirv.as_slice(), super_spirv.as_slice()];
+        CullPass::new(ctx, spirv, shade.layout(), frames, features.many_capacity)
+    }
+
     /// Creates the culling pipelines from SPIR-V `spirv` (the tile level)
     /// and `super_spirv` (the super-tile level) on the lighting pass's
     /// `layout`, for `frames` frame slots and passes built for `capacity`
@@ -114,7 +148,7 @@ impl CullPass {
     /// Makes the tile-mask buffer hold the lists of `lights` lights, held in
     /// the light buffer in `order`, at `extent`. A smaller one is retired into `retire` (frames `0..recorded`
     /// may still use it), and every slot's set is repointed at its next flush.
-    pub fn prepare(
+    fn prepare(
         &mut self,
         ctx: &Context,
         lights: u32,
@@ -165,12 +199,40 @@ impl CullPass {
         Ok(())
     }
 
+    /// Prepares frame slot `slot`'s culling after the lighting pass's
+    /// [`ShadePass::update`] of the slot returned `inputs`: the tile-mask
+    /// buffer holds their lists (a smaller one is retired into `retire`:
+    /// frames `0..recorded` may still use it), and the slot's set of `shade`
+    /// points at it.
+    ///
+    /// # Safety
+    /// The slot's previous frame has completed (its set is not in use).
+    pub unsafe fn update(
+        &mut self,
+        ctx: &Context,
+        shade: &ShadePass,
+        slot: usize,
+        inputs: CullInputs,
+        retire: &mut RetireQueue,
+        recorded: u64,
+    ) -> Result<()> {
+        let CullInputs {
+            lights,
+            order,
+            extent,
+        } = inputs;
+        self.prepare(ctx, lights, order, extent, retire, recorded)?;
+        // SAFETY: as this function's contract says.
+        unsafe { self.flush(ctx, shade.set(slot), slot) };
+        Ok(())
+    }
+
     /// Points `set` (frame slot `slot`'s) at the current tile buffer if it
     /// still points at an older one.
     ///
     /// # Safety
     /// The slot's previous frame has completed (its set is not in use).
-    pub unsafe fn flush(&mut self, ctx: &Context, set: vk::DescriptorSet, slot: usize) {
+    unsafe fn flush(&mut self, ctx: &Context, set: vk::DescriptorSet, slot: usize) {
         if !self.stale[slot] {
             return;
         }
@@ -181,23 +243,26 @@ impl CullPass {
         self.stale[slot] = false;
     }
 
-    /// Records the culling pass (one workgroup per tile) with `set` bound on
-    /// `layout`, and the barriers before it (the previous frame's masks) and
-    /// after it (before the lighting pass reads them).
+    /// Records the culling pass (one workgroup per tile) with `shade`'s set
+    /// of frame slot `slot` bound on its layout, and the barriers before it
+    /// (the previous frame's masks) and after it (before the lighting pass
+    /// reads them).
     ///
     /// # Safety
     /// `cmd` is recording, outside a render pass, on the context's device;
-    /// `set` was flushed for this frame and the images it points at are in
-    /// the layouts of [`super::shade`]'s module docs, and stay alive until
-    /// the frame completes.
+    /// [`CullPass::update`] ran for `slot` since the slot's last frame, and
+    /// the images the set points at are in the layouts of
+    /// [`super::shade`]'s module docs, with their writes visible to
+    /// `COMPUTE_SHADER`, and stay alive until the frame completes.
     pub unsafe fn record(
         &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
-        layout: vk::PipelineLayout,
-        set: vk::DescriptorSet,
+        shade: &ShadePass,
+        slot: usize,
         extent: vk::Extent2D,
     ) {
+        let (layout, set) = (shade.layout(), shade.set(slot));
         let storage = |access| (vk::PipelineStageFlags2::COMPUTE_SHADER, access);
         let clear = (
             vk::PipelineStageFlags2::ALL_TRANSFER,
@@ -256,7 +321,7 @@ impl CullPass {
         );
     }
 
-    /// The tile-mask buffer as the last [`CullPass::prepare`] laid it out
+    /// The tile-mask buffer as the last [`CullPass::update`] laid it out
     /// (for read-back in tests and statistics).
     pub fn tile_masks(&self) -> Option<TileMasks<'_>> {
         let (mask_words, summary_words) = tile_words(self.lights);

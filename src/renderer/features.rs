@@ -119,9 +119,10 @@ pub enum GBufferRead {
     Storage,
 }
 
-/// A measurement floor: the same passes over the same grid and geometry with
+/// A measurement floor (feature `bench-floors`): the same passes over the same grid and geometry with
 /// the work taken out, for benchmarks that put each pass beside what it
 /// cannot go below. A renderer built with a floor renders no image.
+#[cfg(feature = "bench-floors")]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Floor {
     /// The lighting dispatch with an empty body (bounds test and return),
@@ -144,8 +145,9 @@ pub enum Floor {
     Depth,
 }
 
+#[cfg(feature = "bench-floors")]
 impl Floor {
-    /// The `SHADE_FLOOR` code of the lighting shader (0: the real pass).
+    /// The `SHADE_FLOOR` code of `glsl/floor.comp` (0: no dispatch floor).
     fn code(floor: Option<Floor>) -> u32 {
         match floor {
             None => 0,
@@ -153,11 +155,6 @@ impl Floor {
             Some(Floor::Store) => 2,
             Some(Floor::Fetch) => 3,
         }
-    }
-
-    /// Whether the G-buffer pass of `floor` draws depth only.
-    pub fn depth_only(floor: Option<Floor>) -> bool {
-        floor == Some(Floor::Depth)
     }
 }
 
@@ -228,6 +225,7 @@ pub struct Features {
     /// colour to sRGB before it stores it ([`crate::scene::ColorSpace`]).
     pub srgb_output: bool,
     /// A measurement floor instead of the real passes (benchmarks only).
+    #[cfg(feature = "bench-floors")]
     pub floor: Option<Floor>,
     /// How the lighting pass reads the G-buffer ([`GBufferRead::Storage`]
     /// only where [`Features::storage_read_possible`]).
@@ -235,6 +233,24 @@ pub struct Features {
 }
 
 impl Features {
+    /// Whether the G-buffer pass draws depth only (the depth floor).
+    pub(crate) fn depth_only(&self) -> bool {
+        #[cfg(feature = "bench-floors")]
+        return self.floor == Some(Floor::Depth);
+        #[cfg(not(feature = "bench-floors"))]
+        false
+    }
+
+    /// The lighting pass's shader: `shade.comp`, or the floors'
+    /// `floor.comp`.
+    pub(crate) fn lighting_shader(&self) -> &'static str {
+        #[cfg(feature = "bench-floors")]
+        if self.floor.is_some() {
+            return "floor.comp";
+        }
+        "shade.comp"
+    }
+
     /// Everything on, decided at run time: the all-features pipeline.
     pub fn general() -> Self {
         Features {
@@ -261,6 +277,7 @@ impl Features {
             many_capacity: 0,
             output: OutputPrecision::Float32,
             srgb_output: false,
+            #[cfg(feature = "bench-floors")]
             floor: None,
             gbuffer_read: GBufferRead::Sampled,
         }
@@ -428,6 +445,7 @@ impl Features {
             many_capacity: 0,
             output: OutputPrecision::Float32,
             srgb_output: false,
+            #[cfg(feature = "bench-floors")]
             floor: None,
             gbuffer_read: GBufferRead::Sampled,
         }
@@ -502,6 +520,7 @@ impl Features {
             ((self.output == OutputPrecision::Unorm8) as u32).to_string(),
         );
         set("OUTPUT_SRGB", (self.srgb_output as u32).to_string());
+        #[cfg(feature = "bench-floors")]
         set("SHADE_FLOOR", Floor::code(self.floor).to_string());
         set(
             "GBUFFER_STORAGE",

@@ -1,5 +1,5 @@
 //! The frame, in one place: the GPU side of a renderer ([`Passes`]: targets,
-//! G-buffer pass, lighting pass with its culling pass, timestamps), built
+//! G-buffer pass, culling pass (tiled mode), lighting pass, timestamps), built
 //! before the renderer exists, and the frame's command sequence: the barriers
 //! that start a frame, the G-buffer pass, the barrier to the compute passes,
 //! the culling pass (tiled mode) and the lighting pass, with optional
@@ -7,10 +7,11 @@
 //! [`super::Renderer::record`] record through [`record_frame`].
 use ash::vk;
 
+use super::cull::CullPass;
 use super::features::Features;
+use super::gbuffer::targets::Targets;
 use super::gbuffer::GBufferPass;
-use super::shade::LightingPass;
-use super::targets::Targets;
+use super::shade::ShadePass;
 use crate::error::Result;
 use crate::scene::Scene;
 use crate::vk::sync::{transition, ImageTransition};
@@ -21,7 +22,9 @@ use crate::vk::Context;
 pub(super) struct Passes {
     pub targets: Targets,
     pub gbuffer: GBufferPass,
-    pub shade: LightingPass,
+    /// Tiled many-light mode's culling pass (on the lighting pass's layout).
+    pub cull: Option<CullPass>,
+    pub shade: ShadePass,
     pub timestamps: Option<Timestamps>,
 }
 
@@ -48,11 +51,24 @@ impl Passes {
         } else {
             Vec::new()
         };
-        let shade = LightingPass::with_frames(ctx, features, &table, frames).and_then(|mut s| {
+        let shade = ShadePass::with_frames(ctx, features, &table, frames).and_then(|mut s| {
             let bound = s.bind_targets(&targets);
-            let stamps = bound.and_then(|()| Timestamps::new(ctx, 3));
+            let cull = bound.and_then(|()| match s.tiled() {
+                true => CullPass::for_features(ctx, features, &s, frames).map(Some),
+                false => Ok(None),
+            });
+            let stamps = cull.and_then(|c| match Timestamps::new(ctx, 3) {
+                Ok(t) => Ok((c, t)),
+                Err(e) => {
+                    if let Some(c) = c {
+                        // SAFETY: nothing was submitted with the new pass.
+                        unsafe { c.destroy(ctx) };
+                    }
+                    Err(e)
+                }
+            });
             match stamps {
-                Ok(t) => Ok((s, t)),
+                Ok((c, t)) => Ok((s, c, t)),
                 Err(e) => {
                     // SAFETY: nothing was submitted with the new pass.
                     unsafe { s.destroy(ctx) };
@@ -61,9 +77,10 @@ impl Passes {
             }
         });
         match shade {
-            Ok((shade, timestamps)) => Ok(Passes {
+            Ok((shade, cull, timestamps)) => Ok(Passes {
                 targets,
                 gbuffer,
+                cull,
                 shade,
                 timestamps,
             }),
@@ -82,18 +99,23 @@ impl Passes {
             t.destroy(ctx);
         }
         // SAFETY: the owner waited for the device.
-        unsafe { self.shade.destroy(ctx) };
+        unsafe {
+            if let Some(c) = self.cull {
+                c.destroy(ctx);
+            }
+            self.shade.destroy(ctx);
+        }
         self.gbuffer.destroy(ctx);
         self.targets.destroy(ctx);
     }
 }
 
-/// Records one frame of frame slot `slot` into `cmd`. With `stamps`, the
+/// Records one frame of frame slot `slot` into `cmd`. With `timed`, the
 /// query pool is reset and each pass is timed (the culling span is written
 /// in every mode, empty without culling, so every query is available).
 ///
 /// # Safety
-/// `cmd` is recording, outside a render pass, on the context's device; both
+/// `cmd` is recording, outside a render pass, on the context's device; the
 /// passes were updated for `slot` since the slot's last frame; `targets` are
 /// the ones the lighting pass is bound to; the submission completes before
 /// the slot is updated again or any of these is destroyed.
@@ -101,11 +123,17 @@ pub(super) unsafe fn record_frame(
     ctx: &Context,
     cmd: vk::CommandBuffer,
     slot: usize,
-    targets: &Targets,
-    passes: (&GBufferPass, &LightingPass),
-    stamps: Option<&Timestamps>,
+    passes: &Passes,
+    timed: bool,
 ) {
-    let (gb, shade) = passes;
+    let Passes {
+        targets,
+        gbuffer: gb,
+        cull,
+        shade,
+        timestamps: stamps,
+    } = passes;
+    let stamps = stamps.as_ref().filter(|_| timed);
     let extent = targets.extent;
     let stamp = |pass: u32, end: bool| {
         if let Some(ts) = stamps {
@@ -121,9 +149,11 @@ pub(super) unsafe fn record_frame(
     stamp(0, true);
     transition(ctx, cmd, &gbuffer_to_sampled(targets));
     stamp(1, false);
-    // SAFETY: as this function's contract says; the barrier above made the
-    // G-buffer and depth writes visible to the compute passes.
-    unsafe { shade.record_cull(ctx, cmd, slot, extent) };
+    if let Some(cull) = cull {
+        // SAFETY: as this function's contract says; the barrier above made
+        // the G-buffer and depth writes visible to the compute passes.
+        unsafe { cull.record(ctx, cmd, shade, slot, extent) };
+    }
     stamp(1, true);
     stamp(2, false);
     // SAFETY: as above; the culling pass was recorded just before.

@@ -1,9 +1,11 @@
-//! The passes and the frame. Each stage lives in one module: render targets
-//! ([`targets`]), the G-buffer raster pass ([`gbuffer`]), the culling pass of
-//! tiled many-light mode ([`cull`]), the compute lighting pass ([`shade`]),
-//! the CPU packing of what they read ([`pack`]), the frame's command sequence
-//! (`frame`), host upload and read-back of the G-buffer ([`gbuffer_data`],
-//! [`host`]) and image output ([`output`]).
+//! The passes and the frame. Each stage of a frame lives in one folder or
+//! file, in the order the frame runs them: the G-buffer raster pass with its
+//! pipeline, textures, render targets and host-side data ([`gbuffer`]), the
+//! culling pass of tiled many-light mode ([`cull`]), the compute lighting
+//! pass ([`shade`]), read-back and image output ([`output`]), and the frame's
+//! command sequence (`frame`). Beside them: what a scene needs of the
+//! pipeline ([`features`]), the CPU packing of what the passes read
+//! ([`pack`]) and the shader variants ([`shaders`]).
 //!
 //! Reads a [`Scene`] (CPU structs) once, uploads it, and keeps only what later
 //! frames need ([`Renderer::lighting`], the camera, color material, material
@@ -11,22 +13,17 @@
 //! ones through one [`RetireQueue`]. It borrows the [`Context`], which must
 //! outlive it.
 
-pub mod check;
 pub mod cull;
 mod explain;
 pub mod features;
 mod frame;
 pub mod gbuffer;
-pub mod gbuffer_data;
-mod gbuffer_pipeline;
-pub mod host;
+#[cfg(feature = "host-gbuffer")]
+pub mod host_gbuffer;
 pub mod output;
 pub mod pack;
-pub mod precision;
 pub mod shade;
 pub mod shaders;
-pub mod targets;
-mod texture;
 
 use std::mem::ManuallyDrop;
 use std::time::Instant;
@@ -35,19 +32,21 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 pub use crate::setup_timing::SetupTimings;
-pub use gbuffer_data::GBufferData;
-pub use host::shade_gbuffer;
+pub use gbuffer::GBufferData;
 
 use crate::error::{Error, Result};
 use crate::lighting::{LightingParams, ManyLights, Material};
 use crate::scene::{Camera, ColorMaterial, Scene};
 use crate::vk::timing::Timestamps;
 use crate::vk::{Buffer, Context, RetireQueue};
+#[cfg(feature = "bench-floors")]
+pub use features::Floor;
 use features::{Features, Variant};
-pub use features::{Floor, GBufferRead, OutputPrecision};
+pub use features::{GBufferRead, OutputPrecision};
 use frame::Passes;
+use gbuffer::targets::{self, Targets};
+use output::readback;
 use shade::ShadeInputs;
-use targets::Targets;
 
 /// GPU time of each pass (timestamp queries) and the frame's wall time.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -122,7 +121,8 @@ pub struct RendererConfig {
     /// What the lighting pass writes: float32, or the 8 bits a PNG holds.
     pub output: OutputPrecision,
     /// A measurement floor instead of the real passes (benchmarks only; see
-    /// [`Floor`]).
+    /// `Floor`; feature `bench-floors`).
+    #[cfg(feature = "bench-floors")]
     pub floor: Option<Floor>,
     /// How the lighting pass reads the G-buffer. `None`: storage images on a
     /// CPU device (lavapipe) where the layout allows them
@@ -138,6 +138,7 @@ impl Default for RendererConfig {
             variant: None,
             frames_in_flight: 1,
             output: OutputPrecision::Float32,
+            #[cfg(feature = "bench-floors")]
             floor: None,
             gbuffer_read: None,
         }
@@ -267,7 +268,10 @@ impl<'a> Renderer<'a> {
         features.output = config.output;
         features.srgb_output = scene.color_space == crate::scene::ColorSpace::Linear
             && config.output == OutputPrecision::Unorm8;
-        features.floor = config.floor;
+        #[cfg(feature = "bench-floors")]
+        {
+            features.floor = config.floor;
+        }
         features.gbuffer_read = match config.gbuffer_read {
             Some(read) => read,
             None if ctx.properties.device_type == vk::PhysicalDeviceType::CPU
@@ -345,7 +349,8 @@ impl<'a> Renderer<'a> {
         let extent = self.passes.targets.extent;
         let pixels = extent.width as u64 * extent.height as u64;
         let gbuffer = self.gbuffer_planes(options) as u64 * 16;
-        host::plane_span(pixels * self.features.output.bytes_per_pixel() as u64) + pixels * gbuffer
+        readback::plane_span(pixels * self.features.output.bytes_per_pixel() as u64)
+            + pixels * gbuffer
     }
 
     /// The features the pipeline supports (what it compiled in, when specialized).
@@ -440,7 +445,7 @@ impl<'a> Renderer<'a> {
     /// tile's lists (every depth slice's, without repeats; row-major tiles of [`crate::shader_defs::TILE_SIZE`]
     /// pixels), read back from the culling pass's masks. `None` in the other modes.
     pub fn tile_light_counts(&self) -> Result<Option<Vec<u32>>> {
-        match self.passes.shade.tile_masks() {
+        match self.passes.cull.as_ref().and_then(|c| c.tile_masks()) {
             Some(masks) => cull::tile_light_counts(self.ctx, &masks).map(Some),
             None => Ok(None),
         }
@@ -450,7 +455,7 @@ impl<'a> Renderer<'a> {
     /// light list of each of its depth slices (ascending indices; tiles as in
     /// [`Renderer::tile_light_counts`]). `None` in the other modes.
     pub fn tile_light_lists(&self) -> Result<Option<Vec<cull::TileLists>>> {
-        match self.passes.shade.tile_masks() {
+        match self.passes.cull.as_ref().and_then(|c| c.tile_masks()) {
             Some(masks) => cull::tile_light_lists(self.ctx, &masks).map(Some),
             None => Ok(None),
         }
@@ -475,11 +480,22 @@ impl<'a> Renderer<'a> {
         // SAFETY: the callers (record_and_submit, record) ensure the slot's
         // previous frame has completed; the bound views are the targets',
         // alive (replaced ones wait in `retired`).
-        unsafe {
-            passes
-                .shade
-                .update(self.ctx, slot, &inputs, &mut self.retired, self.recorded)
+        let cull_inputs = unsafe { passes.shade.update(self.ctx, slot, &inputs) }?;
+        if let (Some(cull), Some(cull_inputs)) = (passes.cull.as_mut(), cull_inputs) {
+            let (retired, recorded) = (&mut self.retired, self.recorded);
+            // SAFETY: as above.
+            unsafe {
+                cull.update(
+                    self.ctx,
+                    &passes.shade,
+                    slot,
+                    cull_inputs,
+                    retired,
+                    recorded,
+                )
+            }?;
         }
+        Ok(())
     }
 
     /// Records and submits one frame (reading back into `readback` if given)
@@ -505,10 +521,9 @@ impl<'a> Renderer<'a> {
         let p = &*self.passes;
         let targets = &p.targets;
         ctx.submit_and_wait(|cmd| {
-            let passes = (&p.gbuffer, &p.shade);
-            // SAFETY: `cmd` is recording; both passes were updated for slot
+            // SAFETY: `cmd` is recording; the passes were updated for slot
             // 0; the submission is waited for before anything changes.
-            unsafe { frame::record_frame(ctx, cmd, 0, targets, passes, p.timestamps.as_ref()) };
+            unsafe { frame::record_frame(ctx, cmd, 0, p, true) };
             if let Some(readback) = readback {
                 let mut list = vec![(&targets.output, vk::ImageLayout::GENERAL)];
                 if options.read_gbuffer {
@@ -528,7 +543,7 @@ impl<'a> Renderer<'a> {
                     ts.reset(ctx, cmd);
                 }
                 stamp(false);
-                host::record_readback(ctx, cmd, &list, readback);
+                readback::record_readback(ctx, cmd, &list, readback);
                 stamp(true);
             }
             Ok(())
@@ -540,7 +555,7 @@ impl<'a> Renderer<'a> {
         let mut t = PassTimings::default();
         if let Some(ts) = &self.passes.timestamps {
             let spans = ts.read_spans(ctx)?;
-            let ran = [true, self.passes.shade.has_cull(), true];
+            let ran = [true, self.passes.cull.is_some(), true];
             for (k, (span, ran)) in spans.iter().zip(ran).enumerate() {
                 if ran {
                     t.spans[k] = Some(*span);
@@ -603,9 +618,9 @@ impl<'a> Renderer<'a> {
         let slot = inputs.slot;
         self.update_passes(slot)?;
         let p = &*self.passes;
-        // SAFETY: as this function's contract says; both passes were just
+        // SAFETY: as this function's contract says; the passes were just
         // updated for `slot`.
-        unsafe { frame::record_frame(ctx, cmd, slot, &p.targets, (&p.gbuffer, &p.shade), None) };
+        unsafe { frame::record_frame(ctx, cmd, slot, p, false) };
         self.recorded += 1;
         Ok(())
     }
@@ -647,12 +662,12 @@ impl<'a> Renderer<'a> {
         let n = extent.width as usize * extent.height as usize;
         let output_bytes = n * self.features.output.bytes_per_pixel() as usize;
         // The G-buffer planes start at the output plane's 16-byte span.
-        let gbuffer_start = host::plane_span(output_bytes as u64) as usize;
+        let gbuffer_start = readback::plane_span(output_bytes as u64) as usize;
         if (bytes.len() as u64) < self.readback_bytes(options) {
             return Err(Error::Request("read-back buffer too small".into()));
         }
         let (pixels, rgba8) = match self.features.output {
-            OutputPrecision::Float32 => (host::decode_f32_planes(bytes, n, 1)?.remove(0), None),
+            OutputPrecision::Float32 => (readback::decode_f32_planes(bytes, n, 1)?.remove(0), None),
             OutputPrecision::Unorm8 => {
                 let rgba8: Vec<[u8; 4]> = bytes[..output_bytes]
                     .chunks_exact(4)
@@ -663,12 +678,12 @@ impl<'a> Renderer<'a> {
             }
         };
         let planes =
-            host::decode_f32_planes(&bytes[gbuffer_start..], n, self.gbuffer_planes(options))?;
+            readback::decode_f32_planes(&bytes[gbuffer_start..], n, self.gbuffer_planes(options))?;
         timings.readback_convert_ms = Some(convert.elapsed().as_secs_f64() * 1e3);
         let table = self
             .features
             .material_table
-            .then(|| gbuffer_data::MaterialTable {
+            .then(|| gbuffer::data::MaterialTable {
                 faces: self.state.material_faces.clone(),
                 two_side: self.features.two_side,
             });

@@ -4,9 +4,11 @@
 //! from a uniform texel buffer (many-light mode), and writes the lit color into
 //! the RGBA32F output image. It owns its descriptor sets (one per frame slot),
 //! their uniform and light buffers, the material table and which views each
-//! set points at. Tiled many-light mode adds the culling pass ([`super::cull`]),
-//! built on this pass's layout: both share one descriptor set. What the
-//! buffers hold is packed by [`super::pack`].
+//! set points at. Tiled many-light mode adds the culling pass
+//! ([`super::cull::CullPass`]), a pass of its own that the frame records
+//! before this one, built on this pass's pipeline layout: both share this
+//! pass's descriptor sets ([`ShadePass::layout`], [`ShadePass::set`]). What
+//! the buffers hold is packed by [`super::pack`].
 //!
 //! Image layouts: every G-buffer attachment must be in
 //! `SHADER_READ_ONLY_OPTIMAL` (it is sampled with `texelFetch`, which reads
@@ -14,17 +16,15 @@
 //! where the features read it as storage images
 //! ([`super::features::GBufferRead::Storage`], RGBA32F layouts only), the depth buffer (when positions are rebuilt
 //! from depth) in `READ_ONLY_OPTIMAL`, and the output in `GENERAL` when
-//! [`LightingPass::record`] runs; writes to them must be made visible to
-//! `COMPUTE_SHADER` reads beforehand. [`LightingPass::record_cull`] records the
-//! culling pass and the barrier that makes its masks visible to the lighting
-//! pass; it records nothing outside tiled mode.
+//! [`ShadePass::record`] runs; writes to them must be made visible to
+//! `COMPUTE_SHADER` reads beforehand (the culling pass reads the same views).
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use super::cull::{self, CullPass, TileMasks};
-use super::features::{Features, Floor, GBufferRead, PositionFormat};
+use super::cull::{self, CullInputs};
+use super::features::{Features, GBufferRead, PositionFormat};
+use super::gbuffer::targets::{gbuffer_read_layout, Targets};
 use super::pack;
-use super::targets::{gbuffer_read_layout, Targets};
 use crate::error::{Error, Result, VkContext};
 use crate::gpu_types::{GpuMaterialPair, ShadeUniforms};
 use crate::lighting::{Culling, LightingParams};
@@ -35,7 +35,7 @@ use crate::shader_defs::{
 };
 use crate::vk::descriptors::{self, binding};
 use crate::vk::pipeline::{compute_pipeline, pipeline_layout, set_layout};
-use crate::vk::{Buffer, Context, RetireQueue};
+use crate::vk::{Buffer, Context};
 
 /// What one frame's lighting reads besides the G-buffer.
 #[derive(Clone, Copy, Debug)]
@@ -51,7 +51,7 @@ pub struct ShadeInputs<'a> {
     pub inv_projection: [f32; 16],
 }
 
-/// The views of the last [`LightingPass::bind_views`].
+/// The views of the last [`ShadePass::bind_views`].
 struct BoundViews {
     gbuffer: Vec<vk::ImageView>,
     depth: Option<vk::ImageView>,
@@ -59,7 +59,7 @@ struct BoundViews {
 }
 
 /// The compute lighting pass.
-pub struct LightingPass {
+pub struct ShadePass {
     set_layout: vk::DescriptorSetLayout,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
@@ -84,28 +84,26 @@ pub struct LightingPass {
     many: Option<Culling>,
     /// Many-light mode: the light buffers' room, in lights.
     capacity: u32,
-    /// Tiled mode: the culling pass and the tile masks.
-    cull: Option<CullPass>,
     views: Option<BoundViews>,
-    /// The depth-only floor ([`Floor::Depth`]): no lighting dispatch.
+    /// The depth-only floor (feature `bench-floors`): no lighting dispatch.
     no_dispatch: bool,
     /// Per slot: its set still points at older views. Sets are rewritten
-    /// only in [`LightingPass::update`] of their own slot, when the slot's
+    /// only in [`ShadePass::update`] of their own slot, when the slot's
     /// previous frame has completed.
     views_stale: Vec<bool>,
 }
 
-impl LightingPass {
+impl ShadePass {
     /// Creates the variant of `features` (its G-buffer layout and, when
     /// specialized, its compiled-in features) and its descriptor set. With a
     /// material table, `materials` fills it. A failure half way destroys what
     /// was built.
     pub fn new(ctx: &Context, features: &Features, materials: &[GpuMaterialPair]) -> Result<Self> {
-        LightingPass::with_frames(ctx, features, materials, 1)
+        ShadePass::with_frames(ctx, features, materials, 1)
     }
 
-    /// Like [`LightingPass::new`], with per-frame uniforms (and light
-    /// buffers) for `frames` frames in flight: [`LightingPass::update`] and
+    /// Like [`ShadePass::new`], with per-frame uniforms (and light
+    /// buffers) for `frames` frames in flight: [`ShadePass::update`] and
     /// the `record` calls take the frame's slot, `0..frames`.
     pub fn with_frames(
         ctx: &Context,
@@ -114,7 +112,7 @@ impl LightingPass {
         frames: usize,
     ) -> Result<Self> {
         check_read(features)?;
-        let mut pass = LightingPass {
+        let mut pass = ShadePass {
             set_layout: vk::DescriptorSetLayout::null(),
             layout: vk::PipelineLayout::null(),
             pipeline: vk::Pipeline::null(),
@@ -132,10 +130,9 @@ impl LightingPass {
             depth: features.variant.position == PositionFormat::Depth,
             many: features.many,
             capacity: features.many_capacity,
-            cull: None,
             views: None,
             views_stale: Vec::new(),
-            no_dispatch: features.floor == Some(Floor::Depth),
+            no_dispatch: features.depth_only(),
         };
         match pass.build(ctx, features, materials, frames.max(1) as u32) {
             Ok(()) => Ok(pass),
@@ -163,8 +160,9 @@ impl LightingPass {
         self.set_layout = set_layout(ctx, "shade.set0", &self.bindings(features))?;
         self.layout = pipeline_layout(ctx, "shade.layout", &[self.set_layout], &[])?;
         let defines = features.defines();
-        let spirv = super::shaders::compile("shade.comp", &defines)?;
-        self.pipeline = compute_pipeline(ctx, "shade.comp", &spirv, self.layout)?;
+        let shader = features.lighting_shader();
+        let spirv = super::shaders::compile(shader, &defines)?;
+        self.pipeline = compute_pipeline(ctx, shader, &spirv, self.layout)?;
         if self.many == Some(Culling::Tiled)
             && features.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD
         {
@@ -173,21 +171,6 @@ impl LightingPass {
             let spirv = super::shaders::compile("shade.comp", &quad)?;
             self.quad_pipeline =
                 compute_pipeline(ctx, "shade.comp (long lists)", &spirv, self.layout)?;
-        }
-        if self.many == Some(Culling::Tiled) {
-            let spirv = super::shaders::compile("cull.comp", &defines)?;
-            let mut super_defines = defines.clone();
-            super_defines.push(("CULL_SUPER".into(), "1".into()));
-            let super_spirv = super::shaders::compile("cull.comp", &super_defines)?;
-            let frames = frames as usize;
-            let spirv = [spirv.as_slice(), super_spirv.as_slice()];
-            self.cull = Some(CullPass::new(
-                ctx,
-                spirv,
-                self.layout,
-                frames,
-                self.capacity,
-            )?);
         }
         self.build_sets(ctx, frames)?;
         self.build_uniforms(ctx)?;
@@ -347,7 +330,7 @@ impl LightingPass {
     /// [`Features::general`] the seven RGBA32F channels of the exact layout),
     /// the depth buffer when positions are rebuilt from depth, and an RGBA32F
     /// storage image for the result. Each frame slot's set is repointed at
-    /// the slot's next [`LightingPass::update`], so frames in flight keep
+    /// the slot's next [`ShadePass::update`], so frames in flight keep
     /// the views they were recorded with. The counts are checked.
     ///
     /// # Safety
@@ -384,8 +367,7 @@ impl LightingPass {
         Ok(())
     }
 
-    /// Rewrites slot `slot`'s set where it points at replaced views or tile
-    /// buffer.
+    /// Rewrites slot `slot`'s set where it points at replaced views.
     ///
     /// # Safety
     /// The slot's previous frame has completed.
@@ -397,39 +379,37 @@ impl LightingPass {
             }
             self.views_stale[slot] = false;
         }
-        if let Some(cull) = self.cull.as_mut() {
-            // SAFETY: as this function's contract says.
-            unsafe { cull.flush(ctx, set, slot) };
-        }
     }
 
     /// Writes the lights and light model for the next dispatch of frame slot
-    /// `slot`, and points the slot's set at the current views. A tile-mask
-    /// buffer that grows retires the old one into `retire` (frames
-    /// `0..recorded` may use it).
+    /// `slot`, and points the slot's set at the current views. In tiled
+    /// mode, returns what the culling pass of the frame needs
+    /// ([`super::cull::CullPass::update`]).
     ///
     /// # Safety
     /// The slot's previous frame has completed (its set, uniform and light
     /// buffers are not in use), and the views of the last
-    /// [`LightingPass::bind_views`] are still alive.
+    /// [`ShadePass::bind_views`] are still alive.
     pub unsafe fn update(
         &mut self,
         ctx: &Context,
         slot: usize,
         inputs: &ShadeInputs,
-        retire: &mut RetireQueue,
-        recorded: u64,
-    ) -> Result<()> {
+    ) -> Result<Option<CullInputs>> {
         let extent = [inputs.extent.width, inputs.extent.height];
+        let mut cull = None;
         let mut uniforms = match self.many {
             None => pack::shade_uniforms(inputs.params, extent)?,
-            Some(_) => {
+            Some(culling) => {
                 let many =
                     pack::many_uniforms(inputs.params, inputs.epsilon, extent, self.capacity)?;
                 self.light_buffers[slot].write(0, bytemuck::cast_slice(&many.lights))?;
-                if let Some(cull) = self.cull.as_mut() {
-                    let n = many.uniforms.globals.many[0];
-                    cull.prepare(ctx, n, many.order, inputs.extent, retire, recorded)?;
+                if culling == Culling::Tiled {
+                    cull = Some(CullInputs {
+                        lights: many.uniforms.globals.many[0],
+                        order: many.order,
+                        extent: inputs.extent,
+                    });
                 }
                 many.uniforms
             }
@@ -443,7 +423,8 @@ impl LightingPass {
             .to_cols_array();
         // SAFETY: as this function's contract says.
         unsafe { self.flush(ctx, slot) };
-        self.uniforms[slot].write(0, bytemuck::bytes_of(&uniforms))
+        self.uniforms[slot].write(0, bytemuck::bytes_of(&uniforms))?;
+        Ok(cull)
     }
 
     /// Frame slots (frames in flight) this pass was built for.
@@ -451,32 +432,21 @@ impl LightingPass {
         self.sets.len()
     }
 
-    /// Tiled many-light mode: records the culling pass (one workgroup per
-    /// tile) and the barrier before the lighting pass reads its masks.
-    /// Records nothing in the other modes.
-    ///
-    /// # Safety
-    /// `cmd` is recording, outside a render pass, on this pass's device;
-    /// [`LightingPass::update`] ran for `slot` since the slot's last frame;
-    /// the bound views are in the layouts of the module docs, with their
-    /// writes visible to `COMPUTE_SHADER`; the submission completes before
-    /// the slot is updated again or the pass is destroyed.
-    pub unsafe fn record_cull(
-        &self,
-        ctx: &Context,
-        cmd: vk::CommandBuffer,
-        slot: usize,
-        extent: vk::Extent2D,
-    ) {
-        if let Some(cull) = &self.cull {
-            // SAFETY: as this function's contract says.
-            unsafe { cull.record(ctx, cmd, self.layout, self.sets[slot], extent) };
-        }
+    /// The pipeline layout, which the culling pass shares.
+    pub fn layout(&self) -> vk::PipelineLayout {
+        self.layout
     }
 
-    /// Whether this pass has a culling pass ([`LightingPass::record_cull`]).
-    pub fn has_cull(&self) -> bool {
-        self.cull.is_some()
+    /// Frame slot `slot`'s descriptor set, which the culling pass of the
+    /// slot's frames binds too.
+    pub fn set(&self, slot: usize) -> vk::DescriptorSet {
+        self.sets[slot]
+    }
+
+    /// Whether this pass lights tiles after a culling pass (tiled
+    /// many-light mode).
+    pub fn tiled(&self) -> bool {
+        self.many == Some(Culling::Tiled)
     }
 
     /// Records the dispatch (one invocation per pixel, two side by side in GL
@@ -484,8 +454,13 @@ impl LightingPass {
     /// floor).
     ///
     /// # Safety
-    /// As [`LightingPass::record_cull`]; in tiled mode the culling pass of
-    /// this frame was recorded before, in the same command stream.
+    /// `cmd` is recording, outside a render pass, on this pass's device;
+    /// [`ShadePass::update`] ran for `slot` since the slot's last frame;
+    /// the bound views are in the layouts of the module docs, with their
+    /// writes visible to `COMPUTE_SHADER`; the submission completes before
+    /// the slot is updated again or the pass is destroyed. In tiled mode the
+    /// culling pass of this frame was recorded before, in the same command
+    /// stream.
     pub unsafe fn record(
         &self,
         ctx: &Context,
@@ -498,7 +473,7 @@ impl LightingPass {
         }
         // Pixels per workgroup (glsl/shade.comp): one tile in tiled mode; in
         // GL mode each invocation shades SHADE_PIXELS_X pixels side by side.
-        let group = if self.has_cull() {
+        let group = if self.tiled() {
             (TILE_SIZE, TILE_SIZE)
         } else if self.many.is_none() {
             (SHADE_GROUP_X * SHADE_PIXELS_X, SHADE_GROUP_Y)
@@ -521,12 +496,6 @@ impl LightingPass {
         }
     }
 
-    /// Tiled mode: the tile-mask buffer as the last [`LightingPass::update`]
-    /// laid it out (for read-back in tests and statistics).
-    pub fn tile_masks(&self) -> Option<TileMasks<'_>> {
-        self.cull.as_ref().and_then(|c| c.tile_masks())
-    }
-
     /// Destroys the pipelines, descriptors and buffers (also of a partly
     /// built pass).
     ///
@@ -544,9 +513,6 @@ impl LightingPass {
         live::destroyed(self.sampler);
         // SAFETY: as this function's contract says; null handles are skipped.
         unsafe {
-            if let Some(cull) = self.cull {
-                cull.destroy(ctx);
-            }
             d.destroy_pipeline(self.pipeline, None);
             d.destroy_pipeline(self.quad_pipeline, None);
             d.destroy_pipeline_layout(self.layout, None);

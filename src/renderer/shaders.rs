@@ -49,6 +49,8 @@ const SOURCES: &[(&str, &str)] = &[
     ("gbuffer.frag", include_str!("../../glsl/gbuffer.frag")),
     ("shade.comp", include_str!("../../glsl/shade.comp")),
     ("cull.comp", include_str!("../../glsl/cull.comp")),
+    #[cfg(feature = "bench-floors")]
+    ("floor.comp", include_str!("../../glsl/floor.comp")),
     (
         "shared/types.glsl",
         include_str!("../../glsl/shared/types.glsl"),
@@ -239,6 +241,8 @@ const ENTRY_POINT: &str = "main";
 /// The shader whose floating-point operations all get NoContraction
 /// ([`contraction`]): the lighting pass, whose error bounds assume it.
 const LIGHTING_PASS: &str = "shade.comp";
+/// The lighting pass's measurement floors (feature `bench-floors`).
+const FLOOR_PASS: &str = "floor.comp";
 
 /// The optimization level of `file`. The lighting pass is not optimized by
 /// SPIRV-Tools: its optimizer fuses `a * b + c` into `Fma` (seen in its
@@ -246,8 +250,11 @@ const LIGHTING_PASS: &str = "shade.comp";
 /// cross product) before [`contraction`] could forbid it. The driver's
 /// compiler optimizes the decorated module instead (1.5-3.6% slower on
 /// lavapipe: docs/experiments/precision.md).
+///
+/// The measurement floors (`floor.comp`) are compiled as the lighting pass
+/// they bound.
 fn optimization(file: &str) -> shaderc::OptimizationLevel {
-    if file == LIGHTING_PASS {
+    if file == LIGHTING_PASS || file == FLOOR_PASS {
         shaderc::OptimizationLevel::Zero
     } else {
         OPTIMIZATION
@@ -302,7 +309,7 @@ pub fn cache_key(file: &str, defines: &[(String, String)]) -> String {
 
 fn compile_uncached(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
     let words = compile_glsl(file, defines)?;
-    Ok(if file == LIGHTING_PASS {
+    Ok(if file == LIGHTING_PASS || file == FLOOR_PASS {
         contraction::decorate(words)
     } else {
         words

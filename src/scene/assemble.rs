@@ -7,9 +7,9 @@ use std::path::Path;
 
 use glam::{DMat4, DVec3, DVec4};
 
-use super::file::{CameraSpec, FaceOverride, LightSpace, LightSpec, LookAt, SceneFile};
-use super::gltf_import::GltfScene;
-use super::gltf_lights::{GltfCamera, GltfProjection};
+use super::gltf::lights::{GltfCamera, GltfProjection};
+use super::gltf::GltfScene;
+use super::validated::{CameraSpec, FaceOverride, LightSpace, LightSpec, LookAt, SceneFile};
 use super::{Camera, Projection, Scene};
 use crate::error::{Error, Result};
 use crate::lighting::{Light, LightModel, LightingParams, Material};

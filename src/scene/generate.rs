@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use super::file::{Falloff, Generator, Layout, LightSpace, LightSpec, ManySpec};
+use super::validated::{Falloff, Generator, Layout, LightSpace, LightSpec, ManySpec};
 use crate::error::{Error, Result};
 use crate::lighting::{cutoff, Light};
 

@@ -1,9 +1,9 @@
-//! Scene loading: the JSON scene file ([`mod@file`]) and the glTF it names
-//! ([`gltf_import`]) become plain CPU structs ([`Scene`]). No Vulkan here.
+//! Scene loading: the JSON scene file ([`json`], [`validated`]) and the glTF
+//! it names ([`mod@gltf`]) become plain CPU structs ([`Scene`]). No Vulkan here.
 //!
-//! The scene file flows one way: [`mod@format`] parses the text into serde types,
-//! `validate` checks them into a [`file::SceneFile`], `generate` expands the
-//! many-light generators, and `assemble` combines the result with the glTF.
+//! The scene file flows one way: [`json`] parses the text into serde types,
+//! `validate` checks them into a [`validated::SceneFile`], `generate` expands
+//! the many-light generators, and `assemble` combines the result with the glTF.
 //!
 //! Reads: the scene file, the glTF file and its buffers/images.
 //! Produces: meshes in world space with their node transforms, GL materials
@@ -11,21 +11,16 @@
 //! lighting parameters with every light already in **eye space**.
 
 mod assemble;
-pub mod file;
-pub mod format;
 mod generate;
-mod gltf_anim;
-pub mod gltf_import;
-pub mod gltf_lights;
-mod gltf_materials;
-mod gltf_mesh;
-mod gltf_uri;
+pub mod gltf;
+pub mod json;
 pub mod limits;
 mod validate;
+pub mod validated;
 
 use std::path::{Path, PathBuf};
 
-pub use gltf_import::{import as import_gltf, GltfScene};
+pub use self::gltf::{import as import_gltf, GltfScene};
 
 use glam::DMat4;
 
@@ -177,7 +172,7 @@ pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
         }
         Ok(_) => {}
     }
-    let g = gltf_import::import_with(&gltf_path, overrides.animation.as_ref())?;
+    let g = self::gltf::import_with(&gltf_path, overrides.animation.as_ref())?;
     let file = assemble::FileInput {
         path,
         spec: &spec,
@@ -188,8 +183,8 @@ pub fn load_with(path: &Path, overrides: &LoadOverrides) -> Result<Scene> {
 
 /// Parses and validates a scene file's text (see `docs/scene-format.md`);
 /// `file` is used in messages only. Generators are not expanded yet.
-pub fn parse_file(text: &str, file: &Path) -> Result<file::SceneFile> {
-    let doc = format::parse(text, file)?;
+pub fn parse_file(text: &str, file: &Path) -> Result<validated::SceneFile> {
+    let doc = json::parse(text, file)?;
     validate::scene(&doc, file)
 }
 
@@ -259,7 +254,7 @@ pub fn from_gltf_posed(
             ));
         }
     }
-    let g = gltf_import::import_with(gltf_path, animation)?;
+    let g = self::gltf::import_with(gltf_path, animation)?;
     assemble::scene(None, g, resolution)
 }
 

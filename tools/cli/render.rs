@@ -4,12 +4,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
 use deferlight::renderer::{
-    check, output, OutputPrecision, PipelineKind, RenderOptions, Renderer, RendererConfig,
+    output, OutputPrecision, PipelineKind, RenderOptions, Renderer, RendererConfig,
 };
 use deferlight::scene::{self, LoadOverrides, Scene};
 use deferlight::variant::{
     by_name, Variant, MATERIAL_NAMES, MATH_NAMES, NORMAL_NAMES, POSITION_NAMES,
 };
+use deferlight_verify::compare;
 
 use crate::common::{context, print_shader_cache_warnings, CullingArg};
 use crate::timings::Phases;
@@ -430,8 +431,8 @@ fn render_frames(
             }
         }
         if args.check {
-            let reference = check::reference_for(scene, g);
-            let stats = check::compare(&frame.pixels, &reference, g);
+            let reference = compare::reference_for(scene, g);
+            let stats = compare::error_stats(&frame.pixels, &reference, g);
             println!(
                 "float64 reference: max abs error {:.3e} over {} lit pixels, {} non-finite",
                 stats.max_abs, stats.covered, stats.non_finite

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Context as _, Result};
 
 use crate::common::context;
-use deferlight::renderer::precision;
 use deferlight_lab::stability;
+use deferlight_verify::precision;
 
 #[derive(clap::Args)]
 pub struct StabilityArgs {

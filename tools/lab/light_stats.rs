@@ -12,7 +12,7 @@
 //! bit-exact cut-off.
 use deferlight::lighting::Light;
 use deferlight::renderer::cull::TileLists;
-use deferlight::renderer::gbuffer_data::GBufferData;
+use deferlight::renderer::gbuffer::data::GBufferData;
 use deferlight::shader_defs::{SHADE_GROUP_X, SHADE_GROUP_Y, TILE_SIZE};
 use rayon::prelude::*;
 

@@ -1,14 +1,10 @@
-//! The Mesa test vectors (`tests/data/external/mesa-vectors`, or
-//! `$DEFERLIGHT_SHARED_DIR/mesa-vectors`) as lighting inputs: the library's
-//! tests' loader, shared so that `deferlight stability --portable` reports
-//! the same cases the tests check.
-#![allow(missing_docs)]
+//! Where the lab finds the Mesa test vectors (`tests/data/external/mesa-vectors`,
+//! or `$DEFERLIGHT_SHARED_DIR/mesa-vectors`), so that `deferlight stability
+//! --portable` reports the cases the tests check, with the verification
+//! crate's loader ([`deferlight_verify::mesa`]).
 use std::path::{Path, PathBuf};
 
-#[path = "../../tests/common/mesa.rs"]
-mod cases;
-
-pub use cases::{try_load_all, MesaCase};
+pub use deferlight_verify::mesa::{try_load_all, MesaCase};
 
 /// The external reference data: `$DEFERLIGHT_SHARED_DIR`, by default the
 /// source tree's vendored `tests/data/external`.
@@ -20,5 +16,5 @@ pub fn shared_dir() -> PathBuf {
 
 /// The vector folder.
 pub fn vectors_dir() -> PathBuf {
-    cases::vectors_dir()
+    shared_dir().join("mesa-vectors")
 }

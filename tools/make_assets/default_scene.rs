@@ -10,7 +10,7 @@ use crate::scene::{
 };
 use crate::textures;
 use anyhow::Result;
-use deferlight::scene::format::{FaceDoc, MaterialDoc};
+use deferlight::scene::json::{FaceDoc, MaterialDoc};
 use glam::{DQuat, DVec3};
 use std::path::Path;
 

@@ -132,7 +132,7 @@ fn texture_transform() -> Gltf {
 /// two joints: joint 0 at the origin, joint 1 its child at (1, 0, 0), bound
 /// there and now turned 90° about +Y. Vertices at x = 0 follow joint 0,
 /// those at x = 2 joint 1, those at x = 1 both by halves, so the bar's far
-/// end points to −Z (`tests/gltf_features.rs` checks where each vertex goes).
+/// end points to −Z (`tests/gpu/gltf_features.rs` checks where each vertex goes).
 fn skin() -> Gltf {
     let mut g = Gltf::default();
     let m = g.material(&Material {

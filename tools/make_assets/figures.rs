@@ -17,7 +17,7 @@ use crate::json::J;
 use crate::mesh::{plane, uv_sphere};
 use crate::scene::{flap, grey, nums, Camera, Light, SceneFile, Stage};
 use anyhow::Result;
-use deferlight::scene::format::{FlapsDoc, MaterialDoc, WarnDoc};
+use deferlight::scene::json::{FlapsDoc, MaterialDoc, WarnDoc};
 use glam::{DQuat, DVec3};
 use std::path::Path;
 

@@ -10,7 +10,7 @@ use crate::gltf::Material;
 use crate::mesh::{plane, uv_sphere};
 use crate::scene::{flap, grey, named, nums, Camera, Light, SceneFile, Stage};
 use anyhow::Result;
-use deferlight::scene::format::{BoxDoc, FlapsDoc, GeneratorDoc, ManyDoc, WarnDoc};
+use deferlight::scene::json::{BoxDoc, FlapsDoc, GeneratorDoc, ManyDoc, WarnDoc};
 use glam::{DQuat, DVec3};
 use std::path::Path;
 

@@ -1,12 +1,12 @@
 //! Scene files, written through the library's scene-format types
-//! (`deferlight::scene::format`, the same definition the loader parses), and
+//! (`deferlight::scene::json`, the same definition the loader parses), and
 //! a [`Stage`]: a glTF under construction that also remembers where every
 //! object went, so the generator can check light cones against the geometry.
 
 use crate::gltf::{Geometry, Gltf, Material};
 use crate::mesh::Mesh;
 use anyhow::Result;
-use deferlight::scene::format::{
+use deferlight::scene::json::{
     self, CameraDoc, CameraObject, ColorMaterialDoc, DepthCueDoc, FogDoc, LightDoc, LightModelDoc,
     ManyDoc, MaterialDoc, Materials, SceneDoc, WarnDoc,
 };
@@ -276,7 +276,7 @@ impl SceneFile {
             shader_math: None,
             color_space: self.color_space.map(named),
         };
-        std::fs::write(path, format::to_json(&doc))?;
+        std::fs::write(path, json::to_json(&doc))?;
         Ok(())
     }
 }

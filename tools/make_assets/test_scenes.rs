@@ -3,7 +3,7 @@
 
 use crate::scene::{flap, grey, named, nums, Camera, Fog, Light, SceneFile};
 use anyhow::Result;
-use deferlight::scene::format::{DepthCueDoc, FaceDoc, FlapsDoc, MaterialDoc, WarnDoc};
+use deferlight::scene::json::{DepthCueDoc, FaceDoc, FlapsDoc, MaterialDoc, WarnDoc};
 use std::path::Path;
 
 const RES: [u32; 2] = [96, 72];

@@ -3,7 +3,7 @@
 //! the arithmetic ("Evaluation of Expressions"), so no error bound could be
 //! stated for the shader as written; with it, each operation is evaluated as
 //! written, within its own precision, which is what the precision model
-//! (`renderer::precision`) evaluates. GLSL's `precise` does the same only for
+//! (`deferlight_verify::precision`) evaluates. GLSL's `precise` does the same only for
 //! the expressions that feed a `precise` variable within one function, so the
 //! decorations are added to the compiled module instead. That module must
 //! not have been through SPIRV-Tools' optimizer, which fuses `a * b + c`

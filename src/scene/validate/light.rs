@@ -1,12 +1,12 @@
 //! Validation of `lights` (GL's light parameters and the notes' `warn` and
 //! `attenuation_clamp`): GL defaults per light index, GL's ranges.
 
-use super::check::{index, key, Check};
+use super::field::{index, key, Check};
 use crate::error::Result;
 use crate::lighting::{Light, Warn};
-use crate::scene::file::{LightSpace, LightSpec};
-use crate::scene::format::{LightDoc, SpaceDoc, WarnDoc};
+use crate::scene::json::{LightDoc, SpaceDoc, WarnDoc};
 use crate::scene::limits::MAX_LIGHTS_MANY;
+use crate::scene::validated::{LightSpace, LightSpec};
 use crate::shader_defs::MAX_GL_LIGHTS;
 
 /// `lights`: at most [`MAX_GL_LIGHTS`], or [`MAX_LIGHTS_MANY`] in many-light mode.

@@ -2,13 +2,13 @@
 //! generator, whose light count is checked against [`MAX_LIGHTS_MANY`]
 //! before anything is generated.
 
-use super::check::{index, key, Check};
+use super::field::{index, key, Check};
 use super::light::attenuation;
 use crate::error::Result;
 use crate::lighting::{Culling, ManyLights};
-use crate::scene::file::{Falloff, Generator, Layout, ManySpec};
-use crate::scene::format::{CullingDoc, GeneratorDoc, LayoutDoc, ManyDoc};
+use crate::scene::json::{CullingDoc, GeneratorDoc, LayoutDoc, ManyDoc};
 use crate::scene::limits::MAX_LIGHTS_MANY;
+use crate::scene::validated::{Falloff, Generator, Layout, ManySpec};
 
 /// `many_lights`; `explicit` is the number of `lights` entries (they count
 /// towards [`MAX_LIGHTS_MANY`] too).

@@ -5,7 +5,7 @@
 //! file and the full field path. Generators are validated here (their light
 //! count included, before anything is generated) but expanded by `generate`.
 
-mod check;
+mod field;
 mod light;
 mod many;
 
@@ -13,16 +13,16 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use check::index;
-pub(crate) use check::{key, Check};
+use field::index;
+pub(crate) use field::{key, Check};
 
-use super::file::{CameraSpec, FaceOverride, LookAt, MaterialOverride, SceneFile};
-use super::format::{
+use super::json::{
     CameraDoc, CameraObject, ColorControlDoc, ColorMaterialDoc, ColorModeDoc, ColorSpaceDoc,
     DepthCueDoc, FaceChoiceDoc, FaceDoc, FogCoordDoc, FogDoc, FogModeDoc, GbufferDoc,
     LightModelDoc, MaterialDoc, SceneDoc, SpecularModelDoc,
 };
 use super::limits::MAX_RESOLUTION;
+use super::validated::{CameraSpec, FaceOverride, LookAt, MaterialOverride, SceneFile};
 use super::{ColorMaterial, ColorMaterialMode, MaterialFace};
 use crate::error::Result;
 use crate::lighting::{ColorControl, Fog, FogCoord, FogMode, LightModel, SpecularModel};

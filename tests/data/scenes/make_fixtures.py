@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Writes the small hand-made glTF fixtures of tests/scene_file.rs and
-tests/gltf_samples.rs. Run from this folder; the outputs are committed."""
+"""Writes the small hand-made glTF fixtures of tests/scene/scene_file.rs and
+tests/scene/gltf_samples.rs. Run from this folder; the outputs are committed."""
 import base64, json, struct
 
 def quad_bytes():

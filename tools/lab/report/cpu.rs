@@ -17,9 +17,9 @@ use rayon::prelude::*;
 pub use peer::Isa;
 
 use crate::report::Timing;
-use deferlight::lighting::reference;
 use deferlight::lighting::{LightingParams, SurfacePoint};
 use deferlight::renderer::GBufferData;
+use deferlight_verify::reference;
 
 /// The float64 reference at every pixel (row-major, row 0 at the top); the
 /// background color where the G-buffer has no geometry.
@@ -323,7 +323,7 @@ mod tests {
     #[test]
     fn f32_peer_reads_every_gbuffer_layout_like_point() {
         use deferlight::renderer::features::Channel;
-        use deferlight::renderer::gbuffer_data::MaterialTable;
+        use deferlight::renderer::gbuffer::data::MaterialTable;
         let mut r = Lcg(0x1a9e);
         let (w, h) = (24u32, 8u32);
         for round in 0..24 {
@@ -402,7 +402,7 @@ mod tests {
     }
 
     /// The stability catalogue's synthetic cases (the scene cases need a GPU
-    /// to render their G-buffer: `tools/tests/cpu_peer.rs`), each group a
+    /// to render their G-buffer: `tools/tests/lab/cpu_peer.rs`), each group a
     /// G-buffer as `stability::run_case` builds it, all within 1e-5 —
     /// `opposing_huge_colors` too, whose bound for the GPU path is only
     /// "finite": the peer sums the lights' terms from 0 and adds the unlit

@@ -14,17 +14,20 @@ mod geometry;
 mod report;
 
 pub use cases::catalogue;
-pub use deferlight::renderer::precision::floats_between as ulps;
+pub use deferlight_verify::precision::floats_between as ulps;
 pub use report::{csv, markdown, portable_markdown};
 
 use deferlight::error::Result;
-use deferlight::lighting::{reference, LightingParams, SurfacePoint};
+use deferlight::lighting::{LightingParams, SurfacePoint};
 use deferlight::renderer::output::to_u8;
-use deferlight::renderer::precision::{self, Search};
-use deferlight::renderer::{check, shade_gbuffer, GBufferData, RenderOptions, Renderer};
+use deferlight::renderer::{GBufferData, RenderOptions, Renderer};
 use deferlight::scene::Scene;
 use deferlight::variant::ShaderMath;
 use deferlight::vk::Context;
+use deferlight_verify::compare;
+use deferlight_verify::precision::{self, Search};
+use deferlight_verify::reference;
+use deferlight_verify::shade_gbuffer;
 
 /// What a case feeds the GPU.
 pub enum Input {
@@ -97,7 +100,7 @@ pub struct CaseResult {
 }
 
 /// The precision model's worst case over a case's pixels
-/// ([`deferlight::renderer::precision`]).
+/// ([`deferlight_verify::precision`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelResult {
     /// The largest error against the float64 reference that the search found
@@ -238,7 +241,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
         }
         Input::Scene { scene, twin } => {
             let (gpu, g) = render(ctx, &scene)?;
-            let want = check::reference_image(&scene.lighting, &g);
+            let want = compare::reference_image(&scene.lighting, &g);
             accumulate(&mut r, &gpu, &want);
             if let Some(search) = portable {
                 r.model = Some(match precision::covers(&scene) {
@@ -441,8 +444,8 @@ pub fn scene_rows(
     for path in files {
         let scene = deferlight::scene::load(&path)?;
         let (gpu, g) = render(ctx, &scene)?;
-        let want = check::reference_for(&scene, &g);
-        let s = check::compare(&gpu, &want, &g);
+        let want = compare::reference_for(&scene, &g);
+        let s = compare::error_stats(&gpu, &want, &g);
         let portable = match precision::covers(&scene) {
             Err(why) => Err(why),
             Ok(()) => {

@@ -1,6 +1,6 @@
 //! The stability report as Markdown and CSV.
 use super::CaseResult;
-use deferlight::renderer::precision;
+use deferlight_verify::precision;
 
 /// A Markdown table, one row per case; with the precision model's results
 /// (`deferlight stability --portable`), its columns too.

@@ -27,7 +27,7 @@ use deferlight::lighting::{
     ColorControl, FogCoord, FogMode, Light, LightingParams, Material, SpecularModel,
 };
 use deferlight::renderer::features::Channel;
-use deferlight::renderer::gbuffer_data::MaterialTable;
+use deferlight::renderer::gbuffer::data::MaterialTable;
 use deferlight::renderer::GBufferData;
 use deferlight::shader_defs::{FACING_BACK, FACING_BACKGROUND};
 use rayon::prelude::*;

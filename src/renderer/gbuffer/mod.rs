@@ -1,0 +1,497 @@
+//! The G-buffer pass: a depth-tested raster pipeline (dynamic rendering) that
+//! writes the G-buffer of a pipeline's layout (the exact one: seven RGBA32F attachments, layout in
+//! `glsl/shared/types.glsl`) for every mesh of a scene.
+//!
+//! Resources: one vertex and index buffer per mesh, the material table (storage
+//! buffer), the G-buffer uniforms (projection, two-sided and color material
+//! state), one sampled image per texture plus a 1×1 white one.
+pub mod data;
+pub use data::GBufferData;
+mod pipeline;
+pub mod targets;
+mod texture;
+
+use ash::vk;
+use glam::{DMat3, DMat4};
+use gpu_allocator::MemoryLocation;
+
+use self::pipeline::{create_pipeline, PipelineParts};
+use self::texture::GpuTexture;
+use crate::error::{Error, Result, VkContext};
+use crate::gpu_types::{DrawConstants, GbufGlobals, GpuMaterialPair, Vertex};
+use crate::renderer::features::Features;
+use crate::renderer::pack;
+use crate::scene::{Camera, ColorMaterial, Mesh, Projection, Scene, Topology};
+use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS};
+use crate::vk::{Buffer, Context};
+
+struct GpuMesh {
+    /// Model to world space (the draw constants follow the camera each frame).
+    world: DMat4,
+    vertices: Buffer,
+    indices: Buffer,
+    index_count: u32,
+    constants: DrawConstants,
+    cull: vk::CullModeFlags,
+    front_face: vk::FrontFace,
+    texture_set: vk::DescriptorSet,
+    topology: Topology,
+}
+
+/// The raster pass and the scene's GPU geometry. Built step by step; a
+/// failure half way destroys what was built, so no object leaks.
+pub struct GBufferPass {
+    pipeline: PipelineParts,
+    pool: vk::DescriptorPool,
+    /// Per frame in flight: the globals uniform buffer and its set.
+    globals_sets: Vec<vk::DescriptorSet>,
+    globals: Vec<Buffer>,
+    materials: Option<Buffer>,
+    textures: Vec<GpuTexture>,
+    white: Option<GpuTexture>,
+    meshes: Vec<GpuMesh>,
+    /// The depth-only measurement floor (feature `bench-floors`): no colors.
+    depth_only: bool,
+}
+
+impl GBufferPass {
+    /// Uploads the scene's meshes (device-local), materials and textures and
+    /// builds the pipeline, with per-frame uniforms for `frames` frames in
+    /// flight (at least 1).
+    pub fn new(ctx: &Context, scene: &Scene, features: &Features, frames: usize) -> Result<Self> {
+        let mut pass = GBufferPass {
+            pipeline: PipelineParts::default(),
+            pool: vk::DescriptorPool::null(),
+            globals_sets: Vec::new(),
+            globals: Vec::new(),
+            materials: None,
+            textures: Vec::new(),
+            white: None,
+            meshes: Vec::new(),
+            depth_only: features.depth_only(),
+        };
+        match pass.build(ctx, scene, features, frames.max(1) as u32) {
+            Ok(()) => Ok(pass),
+            Err(e) => {
+                pass.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn build(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        features: &Features,
+        frames: u32,
+    ) -> Result<()> {
+        let has = |t: Topology| scene.meshes.iter().any(|m| m.topology == t);
+        create_pipeline(
+            ctx,
+            &mut self.pipeline,
+            features,
+            [has(Topology::Lines), has(Topology::Points)],
+        )?;
+        let set_count = frames + 1 + scene.textures.len() as u32;
+        let size = |ty, descriptor_count| vk::DescriptorPoolSize {
+            ty,
+            descriptor_count,
+        };
+        let sizes = [
+            size(vk::DescriptorType::UNIFORM_BUFFER, frames),
+            size(vk::DescriptorType::STORAGE_BUFFER, frames),
+            size(vk::DescriptorType::COMBINED_IMAGE_SAMPLER, set_count),
+        ];
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(set_count)
+            .pool_sizes(&sizes);
+        // SAFETY: valid device and create info.
+        self.pool = unsafe { ctx.device.create_descriptor_pool(&pool_info, None) }
+            .vk("vkCreateDescriptorPool")?;
+        crate::vk::live::pool_created(self.pool);
+        ctx.set_name(self.pool, "gbuffer.descriptors");
+        let globals_size = std::mem::size_of::<GbufGlobals>() as u64;
+        let usage = vk::BufferUsageFlags::UNIFORM_BUFFER;
+        for k in 0..frames {
+            self.globals.push(Buffer::new(
+                ctx,
+                &format!("gbuffer.globals[{k}]"),
+                globals_size,
+                usage,
+                MemoryLocation::CpuToGpu,
+            )?);
+        }
+        let pairs = material_pairs(scene);
+        let pairs = if pairs.is_empty() {
+            vec![GpuMaterialPair::default()]
+        } else {
+            pairs
+        };
+        let bytes = bytemuck::cast_slice(&pairs);
+        self.materials = Some(Buffer::device_local(
+            ctx,
+            "gbuffer.materials",
+            bytes,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?);
+        for k in 0..frames as usize {
+            let set = self.allocate_set(ctx, 0)?;
+            self.globals_sets.push(set);
+            self.write_globals_set(ctx, k);
+        }
+        self.white = Some(GpuTexture::white(ctx)?);
+        let set = self.allocate_set(ctx, 1)?;
+        self.white.as_mut().expect("just created").bind(ctx, set);
+        let srgb = scene.color_space == crate::scene::ColorSpace::Linear;
+        for (i, t) in scene.textures.iter().enumerate() {
+            self.textures
+                .push(GpuTexture::new(ctx, &format!("texture[{i}]"), t, srgb)?);
+            let set = self.allocate_set(ctx, 1)?;
+            self.textures[i].bind(ctx, set);
+        }
+        for (i, mesh) in scene.meshes.iter().enumerate() {
+            use crate::setup_timing::{measure, Phase};
+            let gpu = measure(Phase::Upload, || self.upload_mesh(ctx, scene, i, mesh))?;
+            self.meshes.push(gpu);
+        }
+        Ok(())
+    }
+
+    fn allocate_set(&self, ctx: &Context, which: usize) -> Result<vk::DescriptorSet> {
+        let layouts = [self.pipeline.set_layouts[which]];
+        let info = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(self.pool)
+            .set_layouts(&layouts);
+        // SAFETY: the pool was sized for every set allocated here.
+        let set = unsafe { ctx.device.allocate_descriptor_sets(&info) }
+            .vk("vkAllocateDescriptorSets")?[0];
+        crate::vk::live::sets_allocated(self.pool, 1);
+        Ok(set)
+    }
+
+    fn write_globals_set(&self, ctx: &Context, slot: usize) {
+        let info = |b: &Buffer| {
+            [vk::DescriptorBufferInfo {
+                buffer: b.raw,
+                offset: 0,
+                range: vk::WHOLE_SIZE,
+            }]
+        };
+        let g = info(&self.globals[slot]);
+        let m = info(self.materials.as_ref().expect("created"));
+        let set = self.globals_sets[slot];
+        let writes = [
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(BINDING_GBUF_GLOBALS)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .buffer_info(&g),
+            vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(BINDING_GBUF_MATERIALS)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&m),
+        ];
+        // SAFETY: the set is not in use.
+        unsafe { ctx.device.update_descriptor_sets(&writes, &[]) };
+    }
+
+    fn upload_mesh(&self, ctx: &Context, scene: &Scene, i: usize, mesh: &Mesh) -> Result<GpuMesh> {
+        let material = scene.materials.get(mesh.material);
+        let texture = material
+            .and_then(|m| m.base_color_texture)
+            .filter(|_| mesh.texcoords.is_some());
+        let vertices: Vec<Vertex> = (0..mesh.positions.len())
+            .map(|v| Vertex {
+                position: mesh.positions[v],
+                normal: mesh.normals.get(v).copied().unwrap_or([0.0; 3]),
+                color: mesh
+                    .colors
+                    .as_ref()
+                    .and_then(|c| c.get(v).copied())
+                    .unwrap_or([1.0; 4]),
+                uv: mesh
+                    .texcoords
+                    .as_ref()
+                    .and_then(|c| c.get(v).copied())
+                    .unwrap_or([0.0; 2]),
+            })
+            .collect();
+        if let Some(&bad) = mesh
+            .indices
+            .iter()
+            .find(|&&ix| ix as usize >= vertices.len())
+        {
+            return Err(Error::scene(
+                &scene.source,
+                format!("meshes[{i}] ({})", mesh.name),
+                format!(
+                    "index {bad} is out of range for {} vertices",
+                    vertices.len()
+                ),
+            ));
+        }
+        let usage = vk::BufferUsageFlags::VERTEX_BUFFER;
+        let vb = Buffer::device_local(
+            ctx,
+            &format!("mesh[{i}].vertices"),
+            bytemuck::cast_slice(&vertices),
+            usage,
+        )?;
+        let usage = vk::BufferUsageFlags::INDEX_BUFFER;
+        let ib = match Buffer::device_local(
+            ctx,
+            &format!("mesh[{i}].indices"),
+            bytemuck::cast_slice(&mesh.indices),
+            usage,
+        ) {
+            Ok(b) => b,
+            Err(e) => {
+                vb.destroy(ctx);
+                return Err(e);
+            }
+        };
+        // The winding the rasterizer sees: a mirroring camera view flips it too.
+        let det = DMat3::from_mat4(scene.camera.view * mesh.world).determinant();
+        let double_sided = material.map(|m| m.double_sided).unwrap_or(false);
+        let white = self.white.as_ref().expect("created before meshes").set;
+        Ok(GpuMesh {
+            world: mesh.world,
+            vertices: vb,
+            indices: ib,
+            index_count: mesh.indices.len() as u32,
+            constants: DrawConstants {
+                model_view: [0.0; 16],
+                normal_matrix: [[0.0; 4]; 3],
+                draw: [
+                    mesh.material as u32,
+                    mesh.colors.is_some() as u32,
+                    texture.is_some() as u32,
+                    0,
+                ],
+            },
+            cull: if double_sided {
+                vk::CullModeFlags::NONE
+            } else {
+                vk::CullModeFlags::BACK
+            },
+            // A mirroring transform reverses the winding (glTF 2.0 specification).
+            front_face: if det < 0.0 {
+                vk::FrontFace::CLOCKWISE
+            } else {
+                vk::FrontFace::COUNTER_CLOCKWISE
+            },
+            texture_set: texture
+                .and_then(|t| self.textures.get(t))
+                .map(|t| t.set)
+                .unwrap_or(white),
+            topology: mesh.topology,
+        })
+    }
+
+    /// Writes frame slot `slot`'s uniforms and the draw constants for
+    /// `camera`, two-sided lighting and color material `cm` (the slot's
+    /// previous frame must have completed).
+    pub fn update(
+        &mut self,
+        slot: usize,
+        camera: &Camera,
+        two_side: bool,
+        cm: Option<ColorMaterial>,
+        extent: vk::Extent2D,
+    ) -> Result<()> {
+        let aspect = extent.width as f64 / extent.height as f64;
+        let projection = projection_matrix(&camera.projection, aspect);
+        let projection = projection.as_mat4().to_cols_array();
+        let globals: GbufGlobals = pack::gbuffer_globals(projection, two_side, cm);
+        self.globals[slot].write(0, bytemuck::bytes_of(&globals))?;
+        for gpu in self.meshes.iter_mut() {
+            let model_view = camera.view * gpu.world;
+            gpu.constants.model_view = model_view.as_mat4().to_cols_array();
+            gpu.constants.normal_matrix = normal_matrix(&model_view);
+        }
+        Ok(())
+    }
+
+    /// Records the raster pass. The G-buffer attachments must be in
+    /// `COLOR_ATTACHMENT_OPTIMAL` and the depth image in
+    /// `ATTACHMENT_OPTIMAL`; all are cleared (position.w = 0 marks background).
+    pub fn record(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        slot: usize,
+        targets: &targets::Targets,
+    ) {
+        let extent = targets.extent;
+        // A measurement floor's pipeline draws depth only.
+        let color_targets = if self.depth_only {
+            &[][..]
+        } else {
+            &targets.gbuffer[..]
+        };
+        let colors: Vec<vk::RenderingAttachmentInfo> = color_targets
+            .iter()
+            .map(|img| {
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(img.view)
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(vk::ClearValue {
+                        color: vk::ClearColorValue { float32: [0.0; 4] },
+                    })
+            })
+            .collect();
+        let depth = vk::RenderingAttachmentInfo::default()
+            .image_view(targets.depth.view)
+            .image_layout(vk::ImageLayout::ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            // Stored: positions may be rebuilt from depth in the lighting pass.
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            });
+        let area = vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent,
+        };
+        let info = vk::RenderingInfo::default()
+            .render_area(area)
+            .layer_count(1)
+            .color_attachments(&colors)
+            .depth_attachment(&depth);
+        // Negative height: +Y of eye space points up in the image, as in GL, and
+        // counter-clockwise stays the front face.
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: extent.height as f32,
+            width: extent.width as f32,
+            height: -(extent.height as f32),
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        let d = &ctx.device;
+        // SAFETY: `cmd` is recording; every bound object belongs to this pass and
+        // outlives the submission (the renderer waits for each frame).
+        unsafe {
+            d.cmd_begin_rendering(cmd, &info);
+            let mut bound = Topology::Triangles;
+            d.cmd_bind_pipeline(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.pipeline.pipeline(bound),
+            );
+            d.cmd_set_viewport(cmd, 0, &[viewport]);
+            d.cmd_set_scissor(cmd, 0, &[area]);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.pipeline.layout,
+                0,
+                &[self.globals_sets[slot]],
+                &[],
+            );
+            for mesh in &self.meshes {
+                if mesh.index_count == 0 {
+                    continue;
+                }
+                if mesh.topology != bound {
+                    bound = mesh.topology;
+                    d.cmd_bind_pipeline(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        self.pipeline.pipeline(bound),
+                    );
+                }
+                d.cmd_set_cull_mode(cmd, mesh.cull);
+                d.cmd_set_front_face(cmd, mesh.front_face);
+                d.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    self.pipeline.layout,
+                    1,
+                    &[mesh.texture_set],
+                    &[],
+                );
+                d.cmd_push_constants(
+                    cmd,
+                    self.pipeline.layout,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    bytemuck::bytes_of(&mesh.constants),
+                );
+                d.cmd_bind_vertex_buffers(cmd, 0, &[mesh.vertices.raw], &[0]);
+                d.cmd_bind_index_buffer(cmd, mesh.indices.raw, 0, vk::IndexType::UINT32);
+                d.cmd_draw_indexed(cmd, mesh.index_count, 1, 0, 0, 0);
+            }
+            d.cmd_end_rendering(cmd);
+        }
+    }
+
+    /// Destroys every resource of the pass (also a partly built one).
+    pub fn destroy(self, ctx: &Context) {
+        for m in self.meshes {
+            m.vertices.destroy(ctx);
+            m.indices.destroy(ctx);
+        }
+        for t in self.textures {
+            t.destroy(ctx);
+        }
+        for b in self.globals.into_iter().chain(self.materials) {
+            b.destroy(ctx);
+        }
+        if let Some(w) = self.white {
+            w.destroy(ctx);
+        }
+        // SAFETY: no pending submission uses the pool (its sets go with it).
+        crate::vk::live::pool_destroyed(self.pool);
+        unsafe { ctx.device.destroy_descriptor_pool(self.pool, None) };
+        self.pipeline.destroy(ctx);
+    }
+}
+
+/// The scene's materials as the GPU reads them (front and back per
+/// material; empty for a scene without materials).
+pub fn material_pairs(scene: &Scene) -> Vec<GpuMaterialPair> {
+    if scene.materials.is_empty() {
+        return Vec::new();
+    }
+    pack::material_table(scene.materials.iter().map(|m| (&m.front, &m.back)))
+}
+
+/// Eye to clip space for Vulkan (depth in [0, 1]); the image's Y flip is done
+/// by the viewport.
+pub fn projection_matrix(p: &Projection, aspect: f64) -> DMat4 {
+    match *p {
+        Projection::Perspective { yfov, znear, zfar } => {
+            DMat4::perspective_rh(yfov, aspect, znear, zfar)
+        }
+        Projection::Orthographic {
+            xmag,
+            ymag,
+            znear,
+            zfar,
+        } => DMat4::orthographic_rh(-xmag, xmag, -ymag, ymag, znear, zfar),
+    }
+}
+
+/// The normal matrix of `model_view`: the cofactor matrix of its 3×3 part, times
+/// the sign of its determinant. It equals the inverse transpose up to a positive
+/// scale (normals are renormalized per pixel), and stays finite for singular
+/// transforms where the inverse does not exist.
+pub fn normal_matrix(model_view: &DMat4) -> [[f32; 4]; 3] {
+    let m = DMat3::from_mat4(*model_view);
+    let (c0, c1, c2) = (m.x_axis, m.y_axis, m.z_axis);
+    // Columns of the cofactor matrix: cof(M) = [c1×c2, c2×c0, c0×c1] as rows of
+    // M⁻¹ times det, i.e. the inverse transpose's columns times det.
+    let cof = DMat3::from_cols(c1.cross(c2), c2.cross(c0), c0.cross(c1));
+    let sign = if m.determinant() < 0.0 { -1.0 } else { 1.0 };
+    let n = cof * sign;
+    let col = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
+    [col(n.x_axis), col(n.y_axis), col(n.z_axis)]
+}

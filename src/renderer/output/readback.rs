@@ -1,0 +1,127 @@
+//! Read-back: copies of images into consecutive planes of a host-visible
+//! buffer, and their decoding on the host.
+use ash::vk;
+
+use crate::error::{Error, Result};
+use crate::vk::sync::{copies_to_host, transition, ImageTransition};
+use crate::vk::{Buffer, Context, Image};
+
+/// Records copies of `images` (RGBA32F or RGBA8; each with the layout it is in and
+/// the stage and access that last wrote it, e.g. `GENERAL` after a compute
+/// write or `SHADER_READ_ONLY_OPTIMAL` after sampling) into consecutive planes
+/// of `buffer` (each [`plane_bytes`] long, tightly packed), then makes them
+/// visible to the host. The images are left in
+/// `TRANSFER_SRC_OPTIMAL`.
+pub fn record_readback(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    images: &[(&Image, vk::ImageLayout)],
+    buffer: &Buffer,
+) {
+    let to_src: Vec<ImageTransition> = images
+        .iter()
+        .map(|(img, layout)| ImageTransition {
+            image: img.raw,
+            aspect: vk::ImageAspectFlags::COLOR,
+            old_layout: *layout,
+            new_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER
+                | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE
+                | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            dst_stage: vk::PipelineStageFlags2::COPY,
+            dst_access: vk::AccessFlags2::TRANSFER_READ,
+        })
+        .collect();
+    transition(ctx, cmd, &to_src);
+    let mut offset = 0;
+    for (img, _) in images {
+        let region = plane_region(offset, img);
+        offset += plane_bytes(img);
+        // SAFETY: `cmd` is recording; the buffer holds every plane.
+        unsafe {
+            ctx.device.cmd_copy_image_to_buffer(
+                cmd,
+                img.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                buffer.raw,
+                &[region],
+            )
+        };
+    }
+    copies_to_host(ctx, cmd);
+}
+
+/// Splits a read-back buffer into `count` RGBA32F planes of `extent`.
+pub fn split_planes(
+    buffer: &Buffer,
+    extent: vk::Extent2D,
+    count: usize,
+) -> Result<Vec<Vec<[f32; 4]>>> {
+    let n = extent.width as usize * extent.height as usize;
+    decode_f32_planes(buffer.read()?, n, count)
+}
+
+/// `count` consecutive RGBA32F planes of `n` pixels from the start of `bytes`.
+pub fn decode_f32_planes(bytes: &[u8], n: usize, count: usize) -> Result<Vec<Vec<[f32; 4]>>> {
+    if bytes.len() < count * n * 16 {
+        return Err(Error::Request("read-back buffer too small".into()));
+    }
+    Ok((0..count)
+        .map(|p| {
+            bytes[p * n * 16..(p + 1) * n * 16]
+                .chunks_exact(16)
+                .map(|c| {
+                    let f = |k: usize| {
+                        f32::from_le_bytes([c[4 * k], c[4 * k + 1], c[4 * k + 2], c[4 * k + 3]])
+                    };
+                    [f(0), f(1), f(2), f(3)]
+                })
+                .collect()
+        })
+        .collect())
+}
+
+/// Bytes per texel of the formats read back (RGBA32F and RGBA8).
+pub fn texel_bytes(format: vk::Format) -> u64 {
+    match format {
+        vk::Format::R8G8B8A8_UNORM => 4,
+        _ => 16,
+    }
+}
+
+/// Bytes of `img` as one tightly packed plane of a read-back buffer.
+pub fn plane_bytes(img: &Image) -> u64 {
+    plane_span(img.extent.width as u64 * img.extent.height as u64 * texel_bytes(img.format))
+}
+
+/// The buffer span of a plane of `bytes` bytes: rounded up to 16, so that the
+/// next plane starts at a multiple of every texel size the planes use (an
+/// RGBA8 plane of a width × height that is not a multiple of 4 would leave
+/// the next RGBA32F plane misaligned for its copy).
+pub fn plane_span(bytes: u64) -> u64 {
+    bytes.div_ceil(16) * 16
+}
+
+/// The copy of image `img` to or from the plane at byte `offset` of a buffer.
+pub(crate) fn plane_region(offset: u64, img: &Image) -> vk::BufferImageCopy {
+    vk::BufferImageCopy {
+        buffer_offset: offset,
+        image_subresource: color_layers(),
+        image_extent: vk::Extent3D {
+            width: img.extent.width,
+            height: img.extent.height,
+            depth: 1,
+        },
+        ..Default::default()
+    }
+}
+
+fn color_layers() -> vk::ImageSubresourceLayers {
+    vk::ImageSubresourceLayers {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        mip_level: 0,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}

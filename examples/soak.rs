@@ -29,6 +29,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ash::vk;
 use deferlight::lighting::{Culling, LightingParams};
+use deferlight::renderer::RendererConfig;
 use deferlight::renderer::{FrameInputs, PipelineKind, Renderer};
 use deferlight::scene::{self, LoadOverrides, Scene};
 use deferlight::vk::live::{live_by_kind, LiveObjects};
@@ -311,8 +312,16 @@ fn frame(ctx: &Context, r: &mut Renderer, caller: &Caller, k: usize) {
 /// warm-up and at the end.
 pub fn soak(ctx: &Context, scene: &Scene, kind: PipelineKind, frames: usize) -> SoakReport {
     let frames = frames.max(3 * SAMPLE_EVERY);
-    let mut r = Renderer::with_frames_in_flight(ctx, scene, kind, scene.variant, FRAMES_IN_FLIGHT)
-        .expect("renderer");
+    let mut r = Renderer::with_config(
+        ctx,
+        scene,
+        &RendererConfig {
+            pipeline: kind,
+            frames_in_flight: FRAMES_IN_FLIGHT,
+            ..RendererConfig::default()
+        },
+    )
+    .expect("renderer");
     let caller = Caller::new(ctx);
     let d = &ctx.device;
     let (mut first, mut last) = (None, None);

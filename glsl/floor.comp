@@ -2,9 +2,11 @@
 // Measurement floors of the lighting pass (benchmarks only: the `bench-floors`
 // feature of the library, src/renderer/features.rs): the same workgroups over
 // the same grid as glsl/shade.comp, with the same bindings, and the work taken
-// out. SHADE_FLOOR 1: an empty body; 2: the background stored at every pixel;
-// 3: each pixel's facing code, position and normal read and a color made from
-// them stored. The depth-only floor of the G-buffer pass has no dispatch.
+// out. SHADE_FLOOR is SHADE_FLOOR_EMPTY: an empty body; SHADE_FLOOR_STORE: the
+// background stored at every pixel; SHADE_FLOOR_FETCH: each pixel's facing
+// code, position and normal read and a color made from them stored (the codes
+// come from renderer::features::Floor). The depth-only floor of the G-buffer
+// pass has no dispatch.
 #extension GL_EXT_control_flow_attributes : enable
 #include "shared/types.glsl"
 
@@ -29,13 +31,13 @@ layout(set = 0, binding = BINDING_SHADE_OUTPUT, rgba32f) writeonly uniform image
 #endif
 
 void main() {
-#if SHADE_FLOOR >= 2
+#if SHADE_FLOOR == SHADE_FLOOR_STORE || SHADE_FLOOR == SHADE_FLOOR_FETCH
     ivec2 size = ivec2(g.fog_mode.zw);
     ivec2 first = ivec2(gl_GlobalInvocationID.xy) * ivec2(PIXELS_X, 1);
     [[unroll]] for (int k = 0; k < PIXELS_X; ++k) {
         ivec2 px = first + ivec2(k, 0);
         vec4 color = g.background;
-#if SHADE_FLOOR == 3
+#if SHADE_FLOOR == SHADE_FLOOR_FETCH
         ivec2 at = min(px, size - 1);
         vec3 sum = surface_position(at) + fetch(GB_NORMAL, at).xyz;
         color = (pixel_code(at) & 3u) == FACING_BACKGROUND ? color : vec4(clamp(sum, 0.0, 1.0), 1.0);

@@ -51,15 +51,15 @@ layout(location = GB_SHININESS) out float o_shininess;
 
 // Writes position, facing/material code and normal in the variant's encoding.
 void write_geometry(uint code, float shininess) {
-#if POS_FMT <= 1
+#if POS_FMT != POS_FMT_DEPTH
     o_position = vec4(v_position, float(code));
 #endif
 #ifdef GB_CODE
     o_code = float(code);
 #endif
-#if NRM_FMT >= 2
+#if NRM_FMT == NRM_FMT_OCT16 || NRM_FMT == NRM_FMT_OCT8
     o_normal = vec4(oct_encode(v_normal), 0.0, 0.0);
-#elif NRM_FMT == 1
+#elif NRM_FMT == NRM_FMT_F16
     // Normalized before storing: the interpolated normal grows with the
     // transform's scale squared and would overflow float16 (zero stays zero).
     vec3 a = abs(v_normal);

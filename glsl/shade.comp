@@ -193,7 +193,7 @@ vec4 shade_pixel(ivec2 at) {
     bool flip = facing == FACING_BACK && TWO_SIDE;
     Surface s;
     s.P = surface_position(at);
-#if NRM_FMT >= 2
+#if NRM_FMT == NRM_FMT_OCT16 || NRM_FMT == NRM_FMT_OCT8
     s.n = unit_or_zero(oct_decode(nrm.xy));
 #else
     s.n = unit_or_zero(nrm.xyz);

@@ -138,6 +138,42 @@ pub const CM_FACE_BACK: u32 = 1;
 /// Color material face: GL_FRONT_AND_BACK.
 pub const CM_FACE_BOTH: u32 = 2;
 
+/// G-buffer position encodings (`POS_FMT`; `variant::PositionFormat`):
+/// float32, float16, rebuilt from the depth buffer.
+pub const POS_FMT_F32: u32 = 0;
+/// See [`POS_FMT_F32`].
+pub const POS_FMT_F16: u32 = 1;
+/// See [`POS_FMT_F32`].
+pub const POS_FMT_DEPTH: u32 = 2;
+/// G-buffer normal encodings (`NRM_FMT`; `variant::NormalFormat`): float32,
+/// float16, octahedral in 16 or 8 bits per component.
+pub const NRM_FMT_F32: u32 = 0;
+/// See [`NRM_FMT_F32`].
+pub const NRM_FMT_F16: u32 = 1;
+/// See [`NRM_FMT_F32`].
+pub const NRM_FMT_OCT16: u32 = 2;
+/// See [`NRM_FMT_F32`].
+pub const NRM_FMT_OCT8: u32 = 3;
+/// How powers are evaluated (`MATH_MODE`; `variant::ShaderMath`): exactly,
+/// as `exp2(e · log2 x)`, or by Schlick's approximation.
+pub const MATH_EXACT: u32 = 0;
+/// See [`MATH_EXACT`].
+pub const MATH_EXP2: u32 = 1;
+/// See [`MATH_EXACT`].
+pub const MATH_SCHLICK: u32 = 2;
+
+/// The lighting pass keeps products of colors within `±COLOR_RANGE`, so
+/// that colors whose products overflow saturate instead of becoming
+/// infinite (and `inf - inf` never happens).
+pub const COLOR_RANGE: f32 = 1e37;
+/// The floor of the attenuation denominator the lighting pass divides by.
+pub const MIN_ATTENUATION_DENOMINATOR: f32 = 1e-30;
+/// The smallest normal float32 (`f32::MIN_POSITIVE`): below it the lighting
+/// pass treats a vector's largest magnitude as zero.
+pub const FLT_MIN_NORMAL: f32 = f32::MIN_POSITIVE;
+/// The largest finite float32 (`f32::MAX`).
+pub const FLT_MAX: f32 = f32::MAX;
+
 /// Every (name, value) pair handed to shaderc as `#define NAME value` (an
 /// int literal: sizes, binding numbers, and values `#if` tests).
 pub const SHADER_DEFINES: &[(&str, u32)] = &[
@@ -168,6 +204,24 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("MANY_LIGHTS_GL", MANY_LIGHTS_GL),
     ("MANY_LIGHTS_BRUTE", MANY_LIGHTS_BRUTE),
     ("MANY_LIGHTS_TILED", MANY_LIGHTS_TILED),
+    ("POS_FMT_F32", POS_FMT_F32),
+    ("POS_FMT_DEPTH", POS_FMT_DEPTH),
+    ("NRM_FMT_F32", NRM_FMT_F32),
+    ("NRM_FMT_F16", NRM_FMT_F16),
+    ("NRM_FMT_OCT16", NRM_FMT_OCT16),
+    ("NRM_FMT_OCT8", NRM_FMT_OCT8),
+    ("MATH_EXACT", MATH_EXACT),
+    ("MATH_EXP2", MATH_EXP2),
+    ("MATH_SCHLICK", MATH_SCHLICK),
+];
+
+/// Every (name, value) pair handed to shaderc as `#define NAME value` with
+/// a float literal that reads back as exactly `value`.
+pub const SHADER_FLOAT_DEFINES: &[(&str, f32)] = &[
+    ("COLOR_RANGE", COLOR_RANGE),
+    ("MIN_ATTENUATION_DENOMINATOR", MIN_ATTENUATION_DENOMINATOR),
+    ("FLT_MIN_NORMAL", FLT_MIN_NORMAL),
+    ("FLT_MAX", FLT_MAX),
 ];
 
 /// Every (name, value) pair handed to shaderc as `#define NAME valueu` (a
@@ -198,14 +252,19 @@ pub const SHADER_UINT_DEFINES: &[(&str, u32)] = &[
     ("CM_FACE_BOTH", CM_FACE_BOTH),
 ];
 
-/// Every macro of [`SHADER_DEFINES`] and [`SHADER_UINT_DEFINES`] as
-/// (name, value text), in the form shaderc receives it.
+/// Every macro of [`SHADER_DEFINES`], [`SHADER_UINT_DEFINES`] and
+/// [`SHADER_FLOAT_DEFINES`] as (name, value text), in the form shaderc
+/// receives it. A float's text is the shortest that reads back as the same
+/// float32 (`{:e}`).
 pub fn shader_macros() -> Vec<(&'static str, String)> {
     let ints = SHADER_DEFINES.iter().map(|(n, v)| (*n, v.to_string()));
     let uints = SHADER_UINT_DEFINES
         .iter()
         .map(|(n, v)| (*n, format!("{v}u")));
-    ints.chain(uints).collect()
+    let floats = SHADER_FLOAT_DEFINES
+        .iter()
+        .map(|(n, v)| (*n, format!("{v:e}")));
+    ints.chain(uints).chain(floats).collect()
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 //! shaders used before these names existed do not come back.
 use std::path::{Path, PathBuf};
 
-use super::{SHADER_DEFINES, SHADER_UINT_DEFINES};
+use super::{SHADER_DEFINES, SHADER_FLOAT_DEFINES, SHADER_UINT_DEFINES};
 
 fn glsl_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for entry in std::fs::read_dir(dir).expect("glsl/").flatten() {
@@ -54,6 +54,7 @@ fn names() -> impl Iterator<Item = &'static str> {
         .iter()
         .chain(SHADER_UINT_DEFINES)
         .map(|(n, _)| *n)
+        .chain(SHADER_FLOAT_DEFINES.iter().map(|(n, _)| *n))
 }
 
 fn has_word(text: &str, word: &str) -> bool {
@@ -114,6 +115,101 @@ fn the_old_literal_forms_do_not_come_back() {
             );
         }
     }
+}
+
+/// The macros a shader compares with codes: each code has a name (from the
+/// define tables, or `renderer::features::Floor` for the floors), and no
+/// `#if` compares one of these with a bare number.
+#[test]
+fn no_shader_compares_a_variant_code_with_a_number() {
+    let coded = [
+        "POS_FMT",
+        "NRM_FMT",
+        "MATH_MODE",
+        "MANY_LIGHTS",
+        "SHADE_FLOOR",
+    ];
+    let mut bare = Vec::new();
+    for (file, code) in shaders() {
+        for (k, line) in code.lines().enumerate() {
+            let words: Vec<&str> = line.split_whitespace().collect();
+            for w in words.windows(3) {
+                let compares = ["==", "!=", "<=", ">=", "<", ">"].contains(&w[1]);
+                let number = w[2].trim_end_matches(')').parse::<u32>().is_ok();
+                if coded.contains(&w[0].trim_start_matches('(')) && compares && number {
+                    bare.push(format!("glsl/{file}:{}: {}", k + 1, w.join(" ")));
+                }
+            }
+        }
+    }
+    assert!(
+        bare.is_empty(),
+        "compare with the code's name (src/shader_defs.rs):\n{}",
+        bare.join("\n")
+    );
+}
+
+/// Every Rust source of the workspace but this one (the library, the
+/// verification crate, the tools).
+fn rust_sources() -> Vec<(PathBuf, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for dir in ["src", "verify/src", "tools"] {
+        rust_files(&root.join(dir), &mut files);
+    }
+    files
+        .into_iter()
+        .filter(|p| !p.ends_with("src/shader_defs.rs"))
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).expect("read source");
+            (p, text)
+        })
+        .collect()
+}
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for entry in std::fs::read_dir(dir).expect("a source folder").flatten() {
+        let p = entry.path();
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|e| e == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// No Rust code restates a constant the shaders get from here: a `const`
+/// of the same name, or a float `const` with the value of one of the
+/// shaders' float constants (the precision model and the CPU peer once had
+/// their own `COLOR_RANGE`, `MIN_ATTENUATION_DENOMINATOR` and
+/// `FLT_MIN_NORMAL`).
+#[test]
+fn no_rust_code_restates_a_shader_constant() {
+    let mut twins = Vec::new();
+    for (path, text) in rust_sources() {
+        for (k, line) in text.lines().enumerate() {
+            let Some(rest) = line.trim_start().split("const ").nth(1) else {
+                continue;
+            };
+            let Some((name, value)) = rest.split_once(':').map(|(n, v)| (n.trim(), v)) else {
+                continue;
+            };
+            let literal = value
+                .split_once('=')
+                .map(|(_, v)| v.trim().trim_end_matches(';'));
+            let float = literal.and_then(|l| l.replace('_', "").parse::<f32>().ok());
+            let same_value =
+                float.is_some_and(|f| SHADER_FLOAT_DEFINES.iter().any(|(_, v)| *v == f));
+            if names().any(|n| n == name) || (value.trim_start().starts_with("f32") && same_value) {
+                twins.push(format!("{}:{}: {}", path.display(), k + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        twins.is_empty(),
+        "use deferlight::shader_defs instead of a copy:\n{}",
+        twins.join("\n")
+    );
 }
 
 #[test]

@@ -1,17 +1,21 @@
 //! The G-buffer encodings and shader-math modes a pipeline can use: each is a
 //! real code path, selectable from the scene file (`gbuffer`, `shader_math`)
-//! and the command line, and measured by `deferlight report`.
+//! and the command line, and measured by `deferlight report`. The codes the
+//! shaders compare against (`POS_FMT`, `NRM_FMT`, `MATH_MODE`) are the
+//! discriminants, from [`crate::shader_defs`].
+
+use crate::shader_defs as defs;
 
 /// How the G-buffer stores positions.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum PositionFormat {
     /// Float32 xyz (exact).
     #[default]
-    F32,
+    F32 = defs::POS_FMT_F32 as isize,
     /// Float16 xyz.
-    F16,
+    F16 = defs::POS_FMT_F16 as isize,
     /// Not stored: rebuilt from the 32-bit depth buffer and the inverse projection.
-    Depth,
+    Depth = defs::POS_FMT_DEPTH as isize,
 }
 
 /// How the G-buffer stores normals.
@@ -19,13 +23,13 @@ pub enum PositionFormat {
 pub enum NormalFormat {
     /// Float32 xyz (exact).
     #[default]
-    F32,
+    F32 = defs::NRM_FMT_F32 as isize,
     /// Float16 xyz.
-    F16,
+    F16 = defs::NRM_FMT_F16 as isize,
     /// Octahedral encoding in 2 × 16-bit unorm.
-    Oct16,
+    Oct16 = defs::NRM_FMT_OCT16 as isize,
     /// Octahedral encoding in 2 × 8-bit unorm.
-    Oct8,
+    Oct8 = defs::NRM_FMT_OCT8 as isize,
 }
 
 /// How the G-buffer stores per-pixel material coefficients.
@@ -48,11 +52,11 @@ pub enum MaterialFormat {
 pub enum ShaderMath {
     /// Without cancellation near 1 (`1 - a·b = |a - b|²/2`, a log1p series).
     #[default]
-    Exact,
+    Exact = defs::MATH_EXACT as isize,
     /// `exp2(e · log2(x))` on the clamped dot product, as most shaders do.
-    Exp2,
+    Exp2 = defs::MATH_EXP2 as isize,
     /// Schlick's rational approximation `x / (e - e x + x)`.
-    Schlick,
+    Schlick = defs::MATH_SCHLICK as isize,
 }
 
 /// One choice per axis: a G-buffer encoding and a shader-math mode.

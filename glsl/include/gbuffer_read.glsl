@@ -18,7 +18,7 @@ layout(set = 0, binding = BINDING_SHADE_GBUFFER0, rgba32f) readonly uniform imag
 #else
 layout(set = 0, binding = BINDING_SHADE_GBUFFER0) uniform sampler2D gbuffer[GBUFFER_CHANNELS];
 #endif
-#if POS_FMT == 2
+#if POS_FMT == POS_FMT_DEPTH
 layout(set = 0, binding = BINDING_SHADE_DEPTH) uniform sampler2D depth_buffer;
 #endif
 #if MANY_LIGHTS
@@ -44,7 +44,7 @@ uint pixel_code(ivec2 px) {
 
 // Eye-space position of pixel px in the variant's encoding.
 vec3 surface_position(ivec2 px) {
-#if POS_FMT == 2
+#if POS_FMT == POS_FMT_DEPTH
     // Pixel center to NDC (row 0 is the top: y = +1), depth as stored.
     vec2 size = vec2(g.fog_mode.zw);
     vec2 ndc = vec2(2.0 * (float(px.x) + 0.5) / size.x - 1.0, 1.0 - 2.0 * (float(px.y) + 0.5) / size.y);

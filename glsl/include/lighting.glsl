@@ -120,20 +120,14 @@ struct Surface {
     vec4 texel;
 };
 
-// Largest attenuation is 1 / this.
-#define MIN_ATTENUATION_DENOMINATOR 1e-30
-
-// Largest finite float32.
-#define FLT_MAX 3.40282347e38
-
-// Smallest normal float32. Vectors whose components are all below it count as
-// zero (GPUs may flush subnormals to zero, so their direction is unknowable).
-#define FLT_MIN_NORMAL 1.17549435e-38
-
-// Products of colors are kept within +-COLOR_RANGE, so that colors whose
+// From src/shader_defs.rs (macros, like every number shared with the host):
+// MIN_ATTENUATION_DENOMINATOR, whose reciprocal is the largest attenuation;
+// FLT_MAX, the largest finite float32; FLT_MIN_NORMAL, the smallest normal
+// float32: vectors whose components are all below it count as zero (GPUs may
+// flush subnormals to zero, so their direction is unknowable); COLOR_RANGE:
+// products of colors are kept within +-COLOR_RANGE, so that colors whose
 // products overflow float32 saturate instead of meeting as inf - inf = NaN.
 // The output is clamped to [0, 1], so only the sign of such terms matters.
-#define COLOR_RANGE 1e37
 
 // Exact scaling by powers of two, built from the exponent bits: for a
 // positive m >= FLT_MIN_NORMAL, m * pow2_scale(m) lies in [1, 2) (in [1, 4)
@@ -200,10 +194,10 @@ float reciprocal(float x) {
 // serve both ranges, and the edge cases are selected at the end.
 float cos_pow(vec3 a, vec3 b, float e) {
     float c = dot(a, b);
-#if MATH_MODE == 1
+#if MATH_MODE == MATH_EXP2
     // The usual shader form, on the clamped dot product.
     float p = exp2(e * log2(clamp(c, 0.0, 1.0)));
-#elif MATH_MODE == 2
+#elif MATH_MODE == MATH_SCHLICK
     // Schlick's rational approximation of x^e (Graphics Gems IV, 1994).
     float x = clamp(c, 0.0, 1.0);
     float p = x / (e - e * x + x);

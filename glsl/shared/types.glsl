@@ -100,11 +100,11 @@ struct GbufGlobals {
 #endif
 
 #ifndef POS_FMT
-#define POS_FMT 0
-#define NRM_FMT 0
+#define POS_FMT POS_FMT_F32
+#define NRM_FMT NRM_FMT_F32
 #define MAT_UNORM8 0
 #define SEPARATE_SHININESS 0
-#define MATH_MODE 0
+#define MATH_MODE MATH_EXACT
 #endif
 
 // Octahedral normal encoding (Meyer et al. 2010) into [0, 1]^2.

@@ -147,13 +147,22 @@ pub enum Floor {
 
 #[cfg(feature = "bench-floors")]
 impl Floor {
-    /// The `SHADE_FLOOR` code of `glsl/floor.comp` (0: no dispatch floor).
+    /// The `SHADE_FLOOR` codes of `glsl/floor.comp`, which get them by these
+    /// names.
+    const CODES: [(&'static str, u32); 3] = [
+        ("SHADE_FLOOR_EMPTY", 1),
+        ("SHADE_FLOOR_STORE", 2),
+        ("SHADE_FLOOR_FETCH", 3),
+    ];
+
+    /// The `SHADE_FLOOR` code of `floor` (0: no dispatch floor).
     fn code(floor: Option<Floor>) -> u32 {
+        let [empty, store, fetch] = Floor::CODES.map(|(_, code)| code);
         match floor {
             None => 0,
-            Some(Floor::Empty | Floor::Depth) => 1,
-            Some(Floor::Store) => 2,
-            Some(Floor::Fetch) => 3,
+            Some(Floor::Empty | Floor::Depth) => empty,
+            Some(Floor::Store) => store,
+            Some(Floor::Fetch) => fetch,
         }
     }
 }
@@ -521,7 +530,12 @@ impl Features {
         );
         set("OUTPUT_SRGB", (self.srgb_output as u32).to_string());
         #[cfg(feature = "bench-floors")]
-        set("SHADE_FLOOR", Floor::code(self.floor).to_string());
+        if self.floor.is_some() {
+            set("SHADE_FLOOR", Floor::code(self.floor).to_string());
+            for (name, code) in Floor::CODES {
+                set(name, code.to_string());
+            }
+        }
         set(
             "GBUFFER_STORAGE",
             ((self.gbuffer_read == GBufferRead::Storage) as u32).to_string(),

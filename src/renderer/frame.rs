@@ -145,7 +145,9 @@ pub(super) unsafe fn record_frame(
     }
     transition(ctx, cmd, &begin_frame_transitions(targets));
     stamp(0, false);
-    gb.record(ctx, cmd, slot, targets);
+    // SAFETY: as this function's contract says; the transitions above put
+    // the targets in the layouts the G-buffer pass documents.
+    unsafe { gb.record(ctx, cmd, slot, targets) };
     stamp(0, true);
     transition(ctx, cmd, &gbuffer_to_sampled(targets));
     stamp(1, false);

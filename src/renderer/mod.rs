@@ -199,45 +199,11 @@ pub struct FrameInputs {
 }
 
 impl<'a> Renderer<'a> {
-    /// Uploads `scene` and creates the passes (specialized for it) and the
-    /// targets at its resolution.
+    /// Uploads `scene` and creates the passes (specialized for it, with the
+    /// scene's own G-buffer encodings and shader math) and the targets at its
+    /// resolution: [`Renderer::with_config`] with the default configuration.
     pub fn new(ctx: &'a Context, scene: &Scene) -> Result<Self> {
-        Renderer::with_pipeline(ctx, scene, PipelineKind::Specialized)
-    }
-
-    /// Like [`Renderer::new`], with the pipeline chosen. The scene's own
-    /// variant (its `gbuffer` and `shader_math` keys) applies.
-    pub fn with_pipeline(ctx: &'a Context, scene: &Scene, kind: PipelineKind) -> Result<Self> {
-        Renderer::with_variant(ctx, scene, kind, scene.variant)
-    }
-
-    /// Like [`Renderer::with_pipeline`], with the G-buffer encodings and shader
-    /// math of `variant` (see [`features::Variant`]).
-    pub fn with_variant(
-        ctx: &'a Context,
-        scene: &Scene,
-        kind: PipelineKind,
-        variant: Variant,
-    ) -> Result<Self> {
-        Renderer::with_frames_in_flight(ctx, scene, kind, variant, 1)
-    }
-
-    /// Like [`Renderer::with_variant`], with per-frame uniforms and light
-    /// buffers for `frames` frames in flight, for [`Renderer::record`].
-    pub fn with_frames_in_flight(
-        ctx: &'a Context,
-        scene: &Scene,
-        kind: PipelineKind,
-        variant: Variant,
-        frames: usize,
-    ) -> Result<Self> {
-        let config = RendererConfig {
-            pipeline: kind,
-            variant: Some(variant),
-            frames_in_flight: frames,
-            ..RendererConfig::default()
-        };
-        Renderer::with_config(ctx, scene, &config)
+        Renderer::with_config(ctx, scene, &RendererConfig::default())
     }
 
     /// Uploads `scene` and creates the passes and targets as `config` says.
@@ -574,7 +540,7 @@ impl<'a> Renderer<'a> {
     /// lighting pass — into the caller's command buffer `cmd`, with no
     /// submit and no wait, for frame slot `inputs.slot` of the frames in
     /// flight this renderer was built for
-    /// ([`Renderer::with_frames_in_flight`]). Slots must go round-robin
+    /// ([`RendererConfig::frames_in_flight`]). Slots must go round-robin
     /// (checked: another slot is an error, and nothing is recorded).
     ///
     /// On entry the targets' layouts do not matter (their contents are

@@ -9,7 +9,8 @@ use deferlight_test_support as common;
 use std::path::Path;
 
 use ash::vk;
-use deferlight::renderer::{FrameInputs, PipelineKind, RenderOptions, Renderer};
+use deferlight::renderer::RendererConfig;
+use deferlight::renderer::{FrameInputs, RenderOptions, Renderer};
 use deferlight::scene::{self, LoadOverrides, Scene};
 use deferlight::vk::{Buffer, Context};
 use gpu_allocator::MemoryLocation;
@@ -42,12 +43,13 @@ fn size_for(k: usize) -> [u32; 2] {
 
 fn run(ctx: &Context, scene: &Scene) {
     let d = &ctx.device;
-    let mut r = Renderer::with_frames_in_flight(
+    let mut r = Renderer::with_config(
         ctx,
         scene,
-        PipelineKind::Specialized,
-        scene.variant,
-        FRAMES,
+        &RendererConfig {
+            frames_in_flight: FRAMES,
+            ..RendererConfig::default()
+        },
     )
     .expect("renderer");
     // The caller's command pool, command buffers, fences and read-back buffers.

@@ -12,6 +12,7 @@ use deferlight::lighting::{
     Facing, Fog, FogCoord, FogMode, Light, LightModel, LightingParams, Material, SpecularModel,
     SurfacePoint, Warn,
 };
+use deferlight::renderer::RendererConfig;
 use deferlight::renderer::{GBufferData, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene;
 use deferlight_verify::reference::{self, shade};
@@ -278,7 +279,15 @@ fn warn_with_a_cone_and_no_flaps_equals_the_gl_spot_light() {
     with_gpu("warn_equals_spot", |ctx| {
         for kind in [PipelineKind::Specialized, PipelineKind::General] {
             let render = |s: &scene::Scene| {
-                let mut r = Renderer::with_pipeline(ctx, s, kind).expect("renderer");
+                let mut r = Renderer::with_config(
+                    ctx,
+                    s,
+                    &RendererConfig {
+                        pipeline: kind,
+                        ..RendererConfig::default()
+                    },
+                )
+                .expect("renderer");
                 r.render(RenderOptions::default()).expect("frame").pixels
             };
             let (a, b) = (render(&spot), render(&warn));
@@ -345,8 +354,15 @@ fn the_figures_match_the_reference_and_the_general_pipeline() {
                 &deferlight_verify::compare::reference_for(&s, g),
                 g,
             );
-            let mut general =
-                Renderer::with_pipeline(ctx, &s, PipelineKind::General).expect("renderer");
+            let mut general = Renderer::with_config(
+                ctx,
+                &s,
+                &RendererConfig {
+                    pipeline: PipelineKind::General,
+                    ..RendererConfig::default()
+                },
+            )
+            .expect("renderer");
             let gp = general
                 .render(RenderOptions::default())
                 .expect("frame")

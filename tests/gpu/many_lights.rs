@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use common::{max_abs_diff, with_gpu};
 use deferlight::lighting::{cutoff, Culling};
+use deferlight::renderer::RendererConfig;
 use deferlight::renderer::{Frame, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::{self, LoadOverrides, Scene};
 use deferlight::shader_defs::TILE_SIZE;
@@ -39,7 +40,15 @@ fn with_culling(scene: &Scene, culling: Culling, epsilon: Option<f64>) -> Scene 
 }
 
 fn render(ctx: &deferlight::vk::Context, scene: &Scene, kind: PipelineKind) -> Frame {
-    let mut r = Renderer::with_pipeline(ctx, scene, kind).expect("renderer");
+    let mut r = Renderer::with_config(
+        ctx,
+        scene,
+        &RendererConfig {
+            pipeline: kind,
+            ..RendererConfig::default()
+        },
+    )
+    .expect("renderer");
     r.render(RenderOptions { read_gbuffer: true })
         .expect("frame")
 }

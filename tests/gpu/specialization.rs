@@ -8,6 +8,7 @@ use deferlight_test_support as common;
 use std::path::{Path, PathBuf};
 
 use deferlight::renderer::features::{Channel, Features};
+use deferlight::renderer::RendererConfig;
 use deferlight::renderer::{PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::{self, Scene};
 
@@ -22,7 +23,15 @@ fn scenes() -> Vec<(String, Scene)> {
 }
 
 fn render(ctx: &deferlight::vk::Context, scene: &Scene, kind: PipelineKind) -> Vec<[f32; 4]> {
-    let mut r = Renderer::with_pipeline(ctx, scene, kind).expect("renderer");
+    let mut r = Renderer::with_config(
+        ctx,
+        scene,
+        &RendererConfig {
+            pipeline: kind,
+            ..RendererConfig::default()
+        },
+    )
+    .expect("renderer");
     r.render(RenderOptions::default()).expect("frame").pixels
 }
 
@@ -114,7 +123,15 @@ fn a_specialized_renderer_refuses_lighting_it_was_not_built_for() {
                 r.set_lighting(lighting.clone()).is_err(),
                 "a positional light was not compiled in"
             );
-            let mut g = Renderer::with_pipeline(ctx, &s, PipelineKind::General).unwrap();
+            let mut g = Renderer::with_config(
+                ctx,
+                &s,
+                &RendererConfig {
+                    pipeline: PipelineKind::General,
+                    ..RendererConfig::default()
+                },
+            )
+            .unwrap();
             g.set_lighting(lighting)
                 .expect("the general pipeline takes any lighting");
         },
@@ -195,9 +212,26 @@ fn specialized_equals_general_for_every_encoding() {
     common::with_gpu("specialized_equals_general_for_every_encoding", |ctx| {
         for (name, scene) in &scenes {
             for v in [compact, half, oct8] {
-                let mut g = Renderer::with_variant(ctx, scene, PipelineKind::General, v).unwrap();
-                let mut s =
-                    Renderer::with_variant(ctx, scene, PipelineKind::Specialized, v).unwrap();
+                let mut g = Renderer::with_config(
+                    ctx,
+                    scene,
+                    &RendererConfig {
+                        pipeline: PipelineKind::General,
+                        variant: Some(v),
+                        ..RendererConfig::default()
+                    },
+                )
+                .unwrap();
+                let mut s = Renderer::with_config(
+                    ctx,
+                    scene,
+                    &RendererConfig {
+                        pipeline: PipelineKind::Specialized,
+                        variant: Some(v),
+                        ..RendererConfig::default()
+                    },
+                )
+                .unwrap();
                 let a = g.render(RenderOptions::default()).unwrap().pixels;
                 let b = s.render(RenderOptions::default()).unwrap().pixels;
                 let worst = a

@@ -344,18 +344,7 @@ fn render_frames(
     if args.explain {
         print!("{}", renderer.features().explain());
     }
-    let exact = renderer.features().exact_storage();
-    if (args.dump_gbuffer || args.check) && !exact {
-        bail!("--dump-gbuffer and --check read the G-buffer back, which needs the float32 encodings (not {})", variant.name());
-    }
-    let counting = args.stats || args.heatmap.is_some();
-    let flag = if args.stats { "--stats" } else { "--heatmap" };
-    if counting && scene.many_lights.is_none() {
-        bail!("{flag} counts the lights of many-light mode; {name} has no \"many_lights\"");
-    }
-    if counting && !exact {
-        bail!("{flag} reads the G-buffer's positions back, which needs the float32 encodings (not {})", variant.name());
-    }
+    let counting = check_readback(args, &renderer, name, scene, variant)?;
     let want_gbuffer = args.dump_gbuffer || args.check || counting;
     let mut timings = Vec::new();
     for _ in 1..args.frames {
@@ -383,67 +372,114 @@ fn render_frames(
     };
     phases.time(encode, || write_image(&args.output, &frame, scene, labels))?;
     if let (true, Some(m), Some(g)) = (counting, scene.many_lights, &frame.gbuffer) {
-        let lights = &renderer.lighting().lights;
-        let radii = deferlight::lighting::cutoff::radii(lights, m.epsilon);
-        let tiles = renderer.tile_light_lists()?;
-        let (s, pixels) = deferlight_lab::light_stats::light_stats_per_pixel(
-            g,
-            lights,
-            &radii,
-            tiles.as_deref(),
-            ctx.subgroup_size(),
-        );
-        if let Some(p) = &args.heatmap {
-            let title = format!(
-                "{name}: {} lights, {:?}, R = {:.2}",
-                lights.len(),
-                m.culling,
-                s.efficiency()
-            );
-            let text = deferlight_lab::heatmap::write(p, &pixels, lights.len(), &title)?;
-            if !text {
-                eprintln!(
-                    "warning: {} has no text (the font {} is missing; Debian: fonts-dejavu-core)",
-                    p.display(),
-                    deferlight_lab::report::plot::FONT_PATH
-                );
-            }
-            println!("wrote {}", p.display());
-        }
-        println!(
-            "stats ({:?}, {} covered pixels): light_tests_per_pixel_mean {:.2}, \
-             lights_in_range_per_pixel_mean {:.2}, lane_evaluations_per_pixel_mean {:.2} \
-             ({} lanes), R = tests / in range = {:.2}",
-            m.culling,
-            s.covered,
-            s.tests,
-            s.in_range,
-            s.lane_evaluations,
-            s.lanes,
-            s.efficiency()
-        );
+        light_stats(args, ctx, &renderer, name, m, g)?;
     }
     let checks = std::time::Instant::now();
     if let Some(g) = &frame.gbuffer {
-        if args.dump_gbuffer {
-            for f in output::save_gbuffer(&args.output, g)? {
-                println!("wrote {}", f.display());
-            }
-        }
-        if args.check {
-            let reference = compare::reference_for(scene, g);
-            let stats = compare::error_stats(&frame.pixels, &reference, g);
-            println!(
-                "float64 reference: max abs error {:.3e} over {} lit pixels, {} non-finite",
-                stats.max_abs, stats.covered, stats.non_finite
-            );
-        }
-    }
-    if frame.gbuffer.is_some() {
+        dump_and_check(args, scene, &frame, g)?;
         let ms = checks.elapsed().as_secs_f64() * 1e3;
         phases.add("G-buffer dump, reference check", ms, "");
     }
     phases.time("teardown (renderer)", || drop(renderer));
+    Ok(())
+}
+
+/// Refuses what needs the G-buffer read back (`--dump-gbuffer`, `--check`,
+/// `--stats`, `--heatmap`) where the layout cannot give it; returns whether
+/// the many-light counters are asked for.
+fn check_readback(
+    args: &RenderArgs,
+    renderer: &Renderer,
+    name: &str,
+    scene: &Scene,
+    variant: Variant,
+) -> Result<bool> {
+    let exact = renderer.features().exact_storage();
+    if (args.dump_gbuffer || args.check) && !exact {
+        bail!("--dump-gbuffer and --check read the G-buffer back, which needs the float32 encodings (not {})", variant.name());
+    }
+    let counting = args.stats || args.heatmap.is_some();
+    let flag = if args.stats { "--stats" } else { "--heatmap" };
+    if counting && scene.many_lights.is_none() {
+        bail!("{flag} counts the lights of many-light mode; {name} has no \"many_lights\"");
+    }
+    if counting && !exact {
+        bail!("{flag} reads the G-buffer's positions back, which needs the float32 encodings (not {})", variant.name());
+    }
+    Ok(counting)
+}
+
+/// `--stats` and `--heatmap`: the per-pixel light counters of many-light mode.
+fn light_stats(
+    args: &RenderArgs,
+    ctx: &deferlight::vk::Context,
+    renderer: &Renderer,
+    name: &str,
+    m: deferlight::lighting::ManyLights,
+    g: &deferlight::renderer::GBufferData,
+) -> Result<()> {
+    let lights = &renderer.lighting().lights;
+    let radii = deferlight::lighting::cutoff::radii(lights, m.epsilon);
+    let tiles = renderer.tile_light_lists()?;
+    let (s, pixels) = deferlight_lab::light_stats::light_stats_per_pixel(
+        g,
+        lights,
+        &radii,
+        tiles.as_deref(),
+        ctx.subgroup_size(),
+    );
+    if let Some(p) = &args.heatmap {
+        let title = format!(
+            "{name}: {} lights, {:?}, R = {:.2}",
+            lights.len(),
+            m.culling,
+            s.efficiency()
+        );
+        let text = deferlight_lab::heatmap::write(p, &pixels, lights.len(), &title)?;
+        if !text {
+            eprintln!(
+                "warning: {} has no text (the font {} is missing; Debian: fonts-dejavu-core)",
+                p.display(),
+                deferlight_lab::report::plot::FONT_PATH
+            );
+        }
+        println!("wrote {}", p.display());
+    }
+    println!(
+        "stats ({:?}, {} covered pixels): light_tests_per_pixel_mean {:.2}, \
+         lights_in_range_per_pixel_mean {:.2}, lane_evaluations_per_pixel_mean {:.2} \
+         ({} lanes), R = tests / in range = {:.2}",
+        m.culling,
+        s.covered,
+        s.tests,
+        s.in_range,
+        s.lane_evaluations,
+        s.lanes,
+        s.efficiency()
+    );
+    Ok(())
+}
+
+/// `--dump-gbuffer` and `--check` on the frame's read-back G-buffer.
+fn dump_and_check(
+    args: &RenderArgs,
+    scene: &Scene,
+    frame: &deferlight::renderer::Frame,
+    g: &deferlight::renderer::GBufferData,
+) -> Result<()> {
+    if args.dump_gbuffer {
+        for f in output::save_gbuffer(&args.output, g)? {
+            println!("wrote {}", f.display());
+        }
+    }
+    if args.check {
+        let reference = compare::reference_for(scene, g);
+        let stats = compare::error_stats(&frame.pixels, &reference, g);
+        println!(
+            "float64 reference: max abs error {:.3e} over {} lit pixels, {} non-finite",
+            stats.max_abs, stats.covered, stats.non_finite
+        );
+    }
     Ok(())
 }
 

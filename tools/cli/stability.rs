@@ -46,6 +46,10 @@ impl StabilityArgs {
     }
 }
 
+/// The catalogue's rows (with --portable: also the test scenes' and the Mesa
+/// vectors'), by kind.
+type ExtraRows<'a> = Vec<(&'a str, Vec<stability::PortableRow>)>;
+
 /// Runs the catalogue; fails if a case misses its bound.
 pub fn run(args: StabilityArgs) -> Result<()> {
     let ctx = context(&args.device, false)?;
@@ -61,70 +65,90 @@ pub fn run(args: StabilityArgs) -> Result<()> {
             &case,
             args.portable.then_some(&search),
         )?;
-        println!(
-            "{:22} max abs {:9.2e}  float ulps {:>10}  8-bit {:>3}  non-finite {}  bound {:.0e}  {}",
-            r.name,
-            r.max_abs,
-            r.max_float_ulps,
-            r.max_u8_diff,
-            r.non_finite,
-            r.bound,
-            if r.passed() { "pass" } else { "FAIL" }
-        );
-        match &r.model {
-            Some(Ok(m)) => println!(
-                "    any device (model): worst {:9.2e}, portable bound {:.2e} (this device {:.2e}, {} ULP from the model's nearest evaluation, {:.2} of its envelope; nearest {:.2e}, {} evaluations)  {}",
-                m.max_abs,
-                precision::MARGIN * m.max_abs,
-                r.lighting_max_abs,
-                m.mirror_ulps,
-                m.envelope,
-                m.nearest_abs,
-                m.evaluations,
-                match (r.portable_passed(), stability::not_portable(&r.name)) {
-                    (Some(true), None) => "portable".to_string(),
-                    (Some(true), Some(why)) => format!("not portable: {why}"),
-                    _ => "FAIL".to_string(),
-                }
-            ),
-            Some(Err(why)) => println!("    any device (model): not modelled: {why}"),
-            None => {}
-        }
-        if let (false, Some((at, gpu, want))) = (r.passed(), r.worst) {
-            println!("    worst at point {at}: gpu {gpu:?}, reference {want:?}");
-        }
+        print_case(&r);
         results.push(r);
     }
     // With --portable and the whole catalogue: the test scenes and the Mesa
     // vectors too, each with its portable bound.
-    let mut extra: Vec<(&str, Vec<stability::PortableRow>)> = Vec::new();
+    let mut extra: ExtraRows = Vec::new();
     if args.portable && args.only.is_none() {
         let search = args.search();
         let scenes = crate::common::shipped("tests")?;
         extra.push(("test scene", stability::scene_rows(&ctx, &scenes, &search)?));
         extra.push(("Mesa vector case", stability::mesa_rows(&ctx, &search)?));
-        for (what, rows) in &extra {
-            for r in rows {
-                println!(
-                    "{what} {:44} device {:.2e}  {}",
-                    r.name,
-                    r.device_max_abs,
-                    match (&r.portable, r.passed()) {
-                        (Ok(b), Some(true)) => format!("any device within {b:.2e}"),
-                        (Ok(b), _) => format!("FAIL: portable bound {b:.2e}"),
-                        (Err(why), _) => format!("not modelled: {why}"),
-                    }
-                );
+        print_extra(&extra);
+    }
+    write_tables(&args, &results, &extra)?;
+    verdict(&results, &extra)
+}
+
+/// One catalogue case's lines.
+fn print_case(r: &stability::CaseResult) {
+    println!(
+        "{:22} max abs {:9.2e}  float ulps {:>10}  8-bit {:>3}  non-finite {}  bound {:.0e}  {}",
+        r.name,
+        r.max_abs,
+        r.max_float_ulps,
+        r.max_u8_diff,
+        r.non_finite,
+        r.bound,
+        if r.passed() { "pass" } else { "FAIL" }
+    );
+    match &r.model {
+        Some(Ok(m)) => println!(
+            "    any device (model): worst {:9.2e}, portable bound {:.2e} (this device {:.2e}, {} ULP from the model's nearest evaluation, {:.2} of its envelope; nearest {:.2e}, {} evaluations)  {}",
+            m.max_abs,
+            precision::MARGIN * m.max_abs,
+            r.lighting_max_abs,
+            m.mirror_ulps,
+            m.envelope,
+            m.nearest_abs,
+            m.evaluations,
+            match (r.portable_passed(), stability::not_portable(&r.name)) {
+                (Some(true), None) => "portable".to_string(),
+                (Some(true), Some(why)) => format!("not portable: {why}"),
+                _ => "FAIL".to_string(),
             }
+        ),
+        Some(Err(why)) => println!("    any device (model): not modelled: {why}"),
+        None => {}
+    }
+    if let (false, Some((at, gpu, want))) = (r.passed(), r.worst) {
+        println!("    worst at point {at}: gpu {gpu:?}, reference {want:?}");
+    }
+}
+
+/// The test scenes' and Mesa vectors' lines of --portable.
+fn print_extra(extra: &ExtraRows) {
+    for (what, rows) in extra {
+        for r in rows {
+            println!(
+                "{what} {:44} device {:.2e}  {}",
+                r.name,
+                r.device_max_abs,
+                match (&r.portable, r.passed()) {
+                    (Ok(b), Some(true)) => format!("any device within {b:.2e}"),
+                    (Ok(b), _) => format!("FAIL: portable bound {b:.2e}"),
+                    (Err(why), _) => format!("not modelled: {why}"),
+                }
+            );
         }
     }
+}
+
+/// --csv and --markdown.
+fn write_tables(
+    args: &StabilityArgs,
+    results: &[stability::CaseResult],
+    extra: &ExtraRows,
+) -> Result<()> {
     if let Some(p) = &args.csv {
-        std::fs::write(p, stability::csv(&results))
+        std::fs::write(p, stability::csv(results))
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.markdown {
-        let mut text = stability::markdown(&results);
-        for (what, rows) in &extra {
+        let mut text = stability::markdown(results);
+        for (what, rows) in extra {
             text.push_str(&format!("\n{}\n\n", match *what {
                 "test scene" => "Test scenes (`assets/tests/`), against the float64 reference on the read-back G-buffer:",
                 _ => "Mesa vector cases, against the specification's float64 values:",
@@ -133,12 +157,17 @@ pub fn run(args: StabilityArgs) -> Result<()> {
         }
         std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?;
     }
+    Ok(())
+}
+
+/// Fails naming every case that missed its bound; else the summary line.
+fn verdict(results: &[stability::CaseResult], extra: &ExtraRows) -> Result<()> {
     let mut failed: Vec<&str> = results
         .iter()
         .filter(|r| !r.passed() || r.portable_passed() == Some(false))
         .map(|r| r.name.as_str())
         .collect();
-    for (_, rows) in &extra {
+    for (_, rows) in extra {
         failed.extend(
             rows.iter()
                 .filter(|r| r.passed() == Some(false))

@@ -84,105 +84,38 @@ pub fn light_stats_per_pixel(
         Some(_) => (TILE_SIZE as usize, TILE_SIZE as usize),
         None => (SHADE_GROUP_X as usize, SHADE_GROUP_Y as usize),
     };
-    let lanes = lanes.max(1) as usize;
-    let groups_x = w.div_ceil(gx);
-    let all: Vec<u32> = (0..lights.len() as u32).collect();
-    let positions: Vec<Option<[f32; 3]>> =
-        (0..w * h).map(|i| g.point(i).map(|p| p.position)).collect();
-    let reaches = |l: u32, p: [f32; 3]| {
-        let p = p.map(f64::from);
-        reaches_box(&lights[l as usize], radii[l as usize], p, p)
+    let grid = Grid {
+        size: (w, h),
+        group: (gx, gy),
+        groups_x: w.div_ceil(gx),
+        lanes: lanes.max(1) as usize,
+        positions: (0..w * h).map(|i| g.point(i).map(|p| p.position)).collect(),
+        all: (0..lights.len() as u32).collect(),
+        lights,
+        radii,
+        tiles,
     };
     // One workgroup at a time: its pixels in invocation order, in groups of
     // `lanes`.
-    let workgroups = groups_x * h.div_ceil(gy);
-    let sums_by_group = (0..workgroups)
+    let workgroups = grid.groups_x * h.div_ceil(gy);
+    let sums_by_group: Vec<GroupSums> = (0..workgroups)
         .into_par_iter()
-        .map(|wg| {
-            let (ox, oy) = ((wg % groups_x) * gx, (wg / groups_x) * gy);
-            let list = |p: &[f32; 3]| -> &[u32] {
-                match tiles {
-                    Some(t) => t.get(wg).map_or(&[], |l| l.at_depth(p[2])),
-                    None => &all,
-                }
-            };
-            let pixels: Vec<Option<[f32; 3]>> = (0..gx * gy)
-                .map(|k| {
-                    let (x, y) = (ox + k % gx, oy + k / gx);
-                    (x < w && y < h).then(|| positions[y * w + x]).flatten()
-                })
-                .collect();
-            // The lights within reach of the workgroup's box of covered
-            // pixels: the candidates for "in range" (all lights, whatever
-            // the culling kept: its spot-cone test may drop lights in range).
-            let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-            for p in pixels.iter().flatten() {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(p[k] as f64);
-                    hi[k] = hi[k].max(p[k] as f64);
-                }
-            }
-            let near: Vec<u32> = all
-                .iter()
-                .copied()
-                .filter(|&l| reaches_box(&lights[l as usize], radii[l as usize], lo, hi))
-                .collect();
-            // A light out of reach of the box passes no lane's cut-off test.
-            let mut is_near = vec![false; lights.len()];
-            for &l in &near {
-                is_near[l as usize] = true;
-            }
-            let (mut covered, mut lane_evals) = (0usize, 0u64);
-            let mut counts: Vec<(usize, [u32; 2])> = Vec::new();
-            for (k, p) in pixels.iter().enumerate() {
-                let (x, y) = (ox + k % gx, oy + k / gx);
-                if let Some(p) = p {
-                    let tested = list(p).len() as u32;
-                    let near_p = near.iter().filter(|&&l| reaches(l, *p)).count() as u32;
-                    counts.push((y * w + x, [tested, near_p]));
-                }
-            }
-            for group in pixels.chunks(lanes) {
-                let lit = group.iter().filter(|p| p.is_some()).count();
-                if lit == 0 {
-                    continue;
-                }
-                covered += lit;
-                // What the pass evaluates: a light of a lane's list past
-                // that lane's cut-off test costs every lane.
-                let mut union: Vec<u32> = group
-                    .iter()
-                    .flatten()
-                    .flat_map(|p| {
-                        list(p)
-                            .iter()
-                            .copied()
-                            .filter(|&l| is_near[l as usize] && reaches(l, *p))
-                    })
-                    .collect();
-                union.sort_unstable();
-                union.dedup();
-                lane_evals += (union.len() * lit) as u64;
-            }
-            let tests = counts.iter().map(|c| c.1[0] as u64).sum::<u64>();
-            let in_range = counts.iter().map(|c| c.1[1] as u64).sum::<u64>();
-            (covered, tests, in_range, lane_evals, counts)
-        })
-        .collect::<Vec<_>>();
+        .map(|wg| grid.workgroup(wg))
+        .collect();
     let mut pixels = PixelCounts {
         width: g.width,
         height: g.height,
         counts: vec![None; w * h],
     };
     let mut sums = (0usize, 0u64, 0u64, 0u64);
-    for (covered, tests, in_range, lane_evals, counts) in sums_by_group {
+    for s in sums_by_group {
         sums = (
-            sums.0 + covered,
-            sums.1 + tests,
-            sums.2 + in_range,
-            sums.3 + lane_evals,
+            sums.0 + s.covered,
+            sums.1 + s.tests,
+            sums.2 + s.in_range,
+            sums.3 + s.lane_evals,
         );
-        for (i, c) in counts {
+        for (i, c) in s.counts {
             pixels.counts[i] = Some(c);
         }
     }
@@ -198,9 +131,139 @@ pub fn light_stats_per_pixel(
         tests: per(sums.1),
         in_range: per(sums.2),
         lane_evaluations: per(sums.3),
-        lanes: lanes as u32,
+        lanes: grid.lanes as u32,
     };
     (stats, pixels)
+}
+
+/// The lighting pass's dispatch over a G-buffer, as the counters see it.
+struct Grid<'a> {
+    /// Image width and height.
+    size: (usize, usize),
+    /// Workgroup width and height.
+    group: (usize, usize),
+    groups_x: usize,
+    /// Subgroup lanes.
+    lanes: usize,
+    /// Each pixel's eye-space position (`None`: background).
+    positions: Vec<Option<[f32; 3]>>,
+    /// Every light's index (the list of a pass without tiles).
+    all: Vec<u32>,
+    lights: &'a [Light],
+    radii: &'a [f64],
+    tiles: Option<&'a [TileLists]>,
+}
+
+/// One workgroup's counters.
+struct GroupSums {
+    covered: usize,
+    tests: u64,
+    in_range: u64,
+    lane_evals: u64,
+    /// Per covered pixel (its index): [lights tested, lights in range].
+    counts: Vec<(usize, [u32; 2])>,
+}
+
+impl Grid<'_> {
+    fn reaches(&self, l: u32, p: [f32; 3]) -> bool {
+        let p = p.map(f64::from);
+        reaches_box(&self.lights[l as usize], self.radii[l as usize], p, p)
+    }
+
+    /// The lights pixel `p` of workgroup `wg` tests.
+    fn list(&self, wg: usize, p: &[f32; 3]) -> &[u32] {
+        match self.tiles {
+            Some(t) => t.get(wg).map_or(&[], |l| l.at_depth(p[2])),
+            None => &self.all,
+        }
+    }
+
+    /// Workgroup `wg`'s pixels in invocation order (`None`: background or
+    /// past the image's edge).
+    fn pixels(&self, wg: usize) -> Vec<Option<[f32; 3]>> {
+        let ((w, h), (gx, gy)) = (self.size, self.group);
+        let (ox, oy) = ((wg % self.groups_x) * gx, (wg / self.groups_x) * gy);
+        (0..gx * gy)
+            .map(|k| {
+                let (x, y) = (ox + k % gx, oy + k / gx);
+                (x < w && y < h)
+                    .then(|| self.positions[y * w + x])
+                    .flatten()
+            })
+            .collect()
+    }
+
+    /// The lights within reach of the box of `pixels`: the candidates for
+    /// "in range" (all lights, whatever the culling kept: its spot-cone test
+    /// may drop lights in range).
+    fn near(&self, pixels: &[Option<[f32; 3]>]) -> Vec<u32> {
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for p in pixels.iter().flatten() {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k] as f64);
+                hi[k] = hi[k].max(p[k] as f64);
+            }
+        }
+        let reach =
+            |&l: &u32| reaches_box(&self.lights[l as usize], self.radii[l as usize], lo, hi);
+        self.all.iter().copied().filter(reach).collect()
+    }
+
+    fn workgroup(&self, wg: usize) -> GroupSums {
+        let (w, gx) = (self.size.0, self.group.0);
+        let (ox, oy) = (
+            (wg % self.groups_x) * gx,
+            (wg / self.groups_x) * self.group.1,
+        );
+        let pixels = self.pixels(wg);
+        let near = self.near(&pixels);
+        // A light out of reach of the box passes no lane's cut-off test.
+        let mut is_near = vec![false; self.lights.len()];
+        for &l in &near {
+            is_near[l as usize] = true;
+        }
+        let mut counts: Vec<(usize, [u32; 2])> = Vec::new();
+        for (k, p) in pixels.iter().enumerate() {
+            let (x, y) = (ox + k % gx, oy + k / gx);
+            if let Some(p) = p {
+                let tested = self.list(wg, p).len() as u32;
+                let near_p = near.iter().filter(|&&l| self.reaches(l, *p)).count() as u32;
+                counts.push((y * w + x, [tested, near_p]));
+            }
+        }
+        let (mut covered, mut lane_evals) = (0usize, 0u64);
+        for group in pixels.chunks(self.lanes) {
+            let lit = group.iter().filter(|p| p.is_some()).count();
+            if lit == 0 {
+                continue;
+            }
+            covered += lit;
+            // What the pass evaluates: a light of a lane's list past that
+            // lane's cut-off test costs every lane.
+            let mut union: Vec<u32> = group
+                .iter()
+                .flatten()
+                .flat_map(|p| {
+                    self.list(wg, p)
+                        .iter()
+                        .copied()
+                        .filter(|&l| is_near[l as usize] && self.reaches(l, *p))
+                })
+                .collect();
+            union.sort_unstable();
+            union.dedup();
+            lane_evals += (union.len() * lit) as u64;
+        }
+        let tests = counts.iter().map(|c| c.1[0] as u64).sum::<u64>();
+        let in_range = counts.iter().map(|c| c.1[1] as u64).sum::<u64>();
+        GroupSums {
+            covered,
+            tests,
+            in_range,
+            lane_evals,
+            counts,
+        }
+    }
 }
 
 /// Whether `light` reaches a point of the box [`lo`, `hi`] within `radius`:

@@ -18,6 +18,7 @@ use crate::report::plot::DrawResult;
 use crate::report::Timing;
 use deferlight::error::{Error, Result};
 use deferlight::lighting::Culling;
+use deferlight::renderer::RendererConfig;
 use deferlight::renderer::{PassTimings, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::Scene;
 use deferlight::vk::Context;
@@ -149,7 +150,14 @@ pub fn run(
                     culling: mode,
                     ..many
                 });
-                let mut r = Renderer::with_pipeline(ctx, &s, PipelineKind::Specialized)?;
+                let mut r = Renderer::with_config(
+                    ctx,
+                    &s,
+                    &RendererConfig {
+                        pipeline: PipelineKind::Specialized,
+                        ..RendererConfig::default()
+                    },
+                )?;
                 // The first frame: read back (for the comparison) and untimed,
                 // unless it is over the limit, which ends brute force here.
                 let first = r.render(RenderOptions { read_gbuffer: true })?;

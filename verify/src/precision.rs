@@ -48,12 +48,8 @@ use deferlight::variant::ShaderMath;
 
 type V3 = [f32; 3];
 
-/// Smallest normal float32 (`FLT_MIN_NORMAL` in lighting.glsl).
-const FLT_MIN_NORMAL: f32 = 1.175_494_4e-38;
-/// `COLOR_RANGE` in lighting.glsl.
-const COLOR_RANGE: f32 = 1e37;
-/// `MIN_ATTENUATION_DENOMINATOR` in lighting.glsl.
-const MIN_ATTENUATION_DENOMINATOR: f32 = 1e-30;
+// The lighting pass's own constants (macros of its GLSL).
+use deferlight::shader_defs::{COLOR_RANGE, FLT_MAX, FLT_MIN_NORMAL, MIN_ATTENUATION_DENOMINATOR};
 
 /// How a [`Device`] decides the choices the specification leaves open.
 #[derive(Clone, Debug)]
@@ -618,7 +614,7 @@ fn safe_length(dev: &mut Device, v: V3) -> f32 {
 /// `reciprocal` of lighting.glsl: `1 / x` for x clamped to
 /// `[MIN_ATTENUATION_DENOMINATOR, FLT_MAX]`.
 fn reciprocal(dev: &mut Device, x: f32) -> f32 {
-    let c = dev.clamp(x, MIN_ATTENUATION_DENOMINATOR, f32::MAX);
+    let c = dev.clamp(x, MIN_ATTENUATION_DENOMINATOR, FLT_MAX);
     let scale = pow2_scale(c);
     let cs = dev.mul(c, scale);
     let r = dev.div(1.0, cs);

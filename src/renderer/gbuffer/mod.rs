@@ -317,7 +317,13 @@ impl GBufferPass {
     /// Records the raster pass. The G-buffer attachments must be in
     /// `COLOR_ATTACHMENT_OPTIMAL` and the depth image in
     /// `ATTACHMENT_OPTIMAL`; all are cleared (position.w = 0 marks background).
-    pub fn record(
+    ///
+    /// # Safety
+    /// `cmd` is a command buffer of this pass's device in the recording
+    /// state, outside a render pass; [`GBufferPass::update`] ran for `slot`
+    /// since the slot's last frame; `targets` are in the layouts above and,
+    /// like this pass, stay alive until the submission completes.
+    pub unsafe fn record(
         &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
@@ -333,29 +339,9 @@ impl GBufferPass {
         };
         let colors: Vec<vk::RenderingAttachmentInfo> = color_targets
             .iter()
-            .map(|img| {
-                vk::RenderingAttachmentInfo::default()
-                    .image_view(img.view)
-                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                    .load_op(vk::AttachmentLoadOp::CLEAR)
-                    .store_op(vk::AttachmentStoreOp::STORE)
-                    .clear_value(vk::ClearValue {
-                        color: vk::ClearColorValue { float32: [0.0; 4] },
-                    })
-            })
+            .map(|img| color_attachment(img.view))
             .collect();
-        let depth = vk::RenderingAttachmentInfo::default()
-            .image_view(targets.depth.view)
-            .image_layout(vk::ImageLayout::ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            // Stored: positions may be rebuilt from depth in the lighting pass.
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
-                },
-            });
+        let depth = depth_attachment(targets.depth.view);
         let area = vk::Rect2D {
             offset: vk::Offset2D::default(),
             extent,
@@ -376,60 +362,50 @@ impl GBufferPass {
             max_depth: 1.0,
         };
         let d = &ctx.device;
-        // SAFETY: `cmd` is recording; every bound object belongs to this pass and
-        // outlives the submission (the renderer waits for each frame).
+        // SAFETY: as this function's contract says; every bound object
+        // belongs to this pass.
         unsafe {
             d.cmd_begin_rendering(cmd, &info);
-            let mut bound = Topology::Triangles;
-            d.cmd_bind_pipeline(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.pipeline.pipeline(bound),
-            );
             d.cmd_set_viewport(cmd, 0, &[viewport]);
             d.cmd_set_scissor(cmd, 0, &[area]);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.pipeline.layout,
-                0,
-                &[self.globals_sets[slot]],
-                &[],
-            );
+            self.draw_meshes(d, cmd, slot);
+            d.cmd_end_rendering(cmd);
+        }
+    }
+
+    /// Records the draws of every mesh, each with its pipeline (topology),
+    /// face culling, texture set and push constants.
+    ///
+    /// # Safety
+    /// As [`GBufferPass::record`], inside its rendering.
+    unsafe fn draw_meshes(&self, d: &ash::Device, cmd: vk::CommandBuffer, slot: usize) {
+        let layout = self.pipeline.layout;
+        let graphics = vk::PipelineBindPoint::GRAPHICS;
+        // SAFETY: as this function's contract says.
+        unsafe {
+            let mut bound = Topology::Triangles;
+            d.cmd_bind_pipeline(cmd, graphics, self.pipeline.pipeline(bound));
+            let globals = [self.globals_sets[slot]];
+            d.cmd_bind_descriptor_sets(cmd, graphics, layout, 0, &globals, &[]);
             for mesh in &self.meshes {
                 if mesh.index_count == 0 {
                     continue;
                 }
                 if mesh.topology != bound {
                     bound = mesh.topology;
-                    d.cmd_bind_pipeline(
-                        cmd,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        self.pipeline.pipeline(bound),
-                    );
+                    d.cmd_bind_pipeline(cmd, graphics, self.pipeline.pipeline(bound));
                 }
                 d.cmd_set_cull_mode(cmd, mesh.cull);
                 d.cmd_set_front_face(cmd, mesh.front_face);
-                d.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    self.pipeline.layout,
-                    1,
-                    &[mesh.texture_set],
-                    &[],
-                );
-                d.cmd_push_constants(
-                    cmd,
-                    self.pipeline.layout,
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytemuck::bytes_of(&mesh.constants),
-                );
+                let texture = [mesh.texture_set];
+                d.cmd_bind_descriptor_sets(cmd, graphics, layout, 1, &texture, &[]);
+                let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+                let constants = bytemuck::bytes_of(&mesh.constants);
+                d.cmd_push_constants(cmd, layout, stages, 0, constants);
                 d.cmd_bind_vertex_buffers(cmd, 0, &[mesh.vertices.raw], &[0]);
                 d.cmd_bind_index_buffer(cmd, mesh.indices.raw, 0, vk::IndexType::UINT32);
                 d.cmd_draw_indexed(cmd, mesh.index_count, 1, 0, 0, 0);
             }
-            d.cmd_end_rendering(cmd);
         }
     }
 
@@ -494,4 +470,33 @@ pub fn normal_matrix(model_view: &DMat4) -> [[f32; 4]; 3] {
     let n = cof * sign;
     let col = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32, 0.0];
     [col(n.x_axis), col(n.y_axis), col(n.z_axis)]
+}
+
+/// A G-buffer attachment of the raster pass: cleared to 0 (position.w = 0
+/// marks background), stored.
+fn color_attachment(view: vk::ImageView) -> vk::RenderingAttachmentInfo<'static> {
+    vk::RenderingAttachmentInfo::default()
+        .image_view(view)
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue {
+            color: vk::ClearColorValue { float32: [0.0; 4] },
+        })
+}
+
+/// The depth attachment: cleared to 1, and stored, because the lighting pass
+/// may rebuild positions from depth.
+fn depth_attachment(view: vk::ImageView) -> vk::RenderingAttachmentInfo<'static> {
+    vk::RenderingAttachmentInfo::default()
+        .image_view(view)
+        .image_layout(vk::ImageLayout::ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: 1.0,
+                stencil: 0,
+            },
+        })
 }

@@ -40,57 +40,8 @@ impl Targets {
     /// device's limits or a format is unsupported.
     pub fn new(ctx: &Context, extent: vk::Extent2D, features: &Features) -> Result<Self> {
         let channels = features.channels();
-        check_limits(ctx, channels.len() as u32)?;
-        if features.gbuffer_read == GBufferRead::Storage {
-            // The lighting pass's G-buffer binding and its output.
-            let (have, need) = (
-                ctx.properties
-                    .limits
-                    .max_per_stage_descriptor_storage_images,
-                channels.len() as u32 + 1,
-            );
-            if have < need {
-                return Err(Error::MissingFeature(format!(
-                    "reading the G-buffer as storage images needs {need} storage images per \
-                     stage (maxPerStageDescriptorStorageImages), {} has {have}",
-                    ctx.device_name()
-                )));
-            }
-        }
-        check_extent(ctx, extent)?;
-        let sampled = vk::FormatFeatureFlags::SAMPLED_IMAGE;
-        for c in &channels {
-            check_format(
-                ctx,
-                features.format(*c),
-                vk::FormatFeatureFlags::COLOR_ATTACHMENT | sampled,
-            )?;
-        }
+        let usage = check_support(ctx, extent, features, &channels)?;
         let output_format = features.output.format();
-        check_format(ctx, output_format, vk::FormatFeatureFlags::STORAGE_IMAGE)?;
-        check_format(
-            ctx,
-            DEPTH_FORMAT,
-            vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT | sampled,
-        )?;
-        // The lighting pass samples the G-buffer (texelFetch): every format
-        // the variants use can be sampled, not all can be storage images.
-        // Where it reads them as storage images (RGBA32F only), they are
-        // storage images too.
-        let mut usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
-            | vk::ImageUsageFlags::SAMPLED
-            | vk::ImageUsageFlags::TRANSFER_SRC
-            | vk::ImageUsageFlags::TRANSFER_DST;
-        if features.gbuffer_read == GBufferRead::Storage {
-            for c in &channels {
-                check_format(
-                    ctx,
-                    features.format(*c),
-                    vk::FormatFeatureFlags::STORAGE_IMAGE,
-                )?;
-            }
-            usage |= vk::ImageUsageFlags::STORAGE;
-        }
         let mut gbuffer = Vec::with_capacity(channels.len());
         let mut made = || -> Result<(Image, Image)> {
             for c in &channels {
@@ -156,6 +107,68 @@ impl Targets {
             img.destroy(ctx);
         }
     }
+}
+
+/// Checks what the targets of `features` at `extent` need of the device
+/// (sizes, descriptor counts, formats); returns the G-buffer images' usage.
+fn check_support(
+    ctx: &Context,
+    extent: vk::Extent2D,
+    features: &Features,
+    channels: &[Channel],
+) -> Result<vk::ImageUsageFlags> {
+    check_limits(ctx, channels.len() as u32)?;
+    if features.gbuffer_read == GBufferRead::Storage {
+        // The lighting pass's G-buffer binding and its output.
+        let (have, need) = (
+            ctx.properties
+                .limits
+                .max_per_stage_descriptor_storage_images,
+            channels.len() as u32 + 1,
+        );
+        if have < need {
+            return Err(Error::MissingFeature(format!(
+                "reading the G-buffer as storage images needs {need} storage images per \
+                     stage (maxPerStageDescriptorStorageImages), {} has {have}",
+                ctx.device_name()
+            )));
+        }
+    }
+    check_extent(ctx, extent)?;
+    let sampled = vk::FormatFeatureFlags::SAMPLED_IMAGE;
+    for c in channels {
+        check_format(
+            ctx,
+            features.format(*c),
+            vk::FormatFeatureFlags::COLOR_ATTACHMENT | sampled,
+        )?;
+    }
+    let output_format = features.output.format();
+    check_format(ctx, output_format, vk::FormatFeatureFlags::STORAGE_IMAGE)?;
+    check_format(
+        ctx,
+        DEPTH_FORMAT,
+        vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT | sampled,
+    )?;
+    // The lighting pass samples the G-buffer (texelFetch): every format
+    // the variants use can be sampled, not all can be storage images.
+    // Where it reads them as storage images (RGBA32F only), they are
+    // storage images too.
+    let mut usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
+        | vk::ImageUsageFlags::SAMPLED
+        | vk::ImageUsageFlags::TRANSFER_SRC
+        | vk::ImageUsageFlags::TRANSFER_DST;
+    if features.gbuffer_read == GBufferRead::Storage {
+        for c in channels {
+            check_format(
+                ctx,
+                features.format(*c),
+                vk::FormatFeatureFlags::STORAGE_IMAGE,
+            )?;
+        }
+        usage |= vk::ImageUsageFlags::STORAGE;
+    }
+    Ok(usage)
 }
 
 /// Rejects a zero size or one beyond the device's image and framebuffer limits.

@@ -39,6 +39,33 @@ pub(crate) fn sample(
             pick.time
         )));
     }
+    let anim = find(doc, pick, file)?;
+    check_targets(doc, &anim, file)?;
+    let mut poses: HashMap<usize, Pose> = HashMap::new();
+    for channel in anim.channels() {
+        let field = format!("animations[{}].channels[{}]", anim.index(), channel.index());
+        let keys = Keyframes::read(&channel, anim.index(), buffers, file)?;
+        let sampler = channel.sampler();
+        let property = channel.target().property();
+        let v = interpolate(
+            &keys.times,
+            pick.time,
+            sampler.interpolation(),
+            property,
+            &|k, part| keys.key(k, part),
+        );
+        let pose = poses.entry(channel.target().node().index()).or_default();
+        pose.set(property, v, file, field)?;
+    }
+    Ok((anim.index(), poses))
+}
+
+/// The animation `pick` names; the error lists the file's animations.
+fn find<'a>(
+    doc: &'a gltf::Document,
+    pick: &AnimationPick,
+    file: &Path,
+) -> Result<gltf::Animation<'a>> {
     let names: Vec<String> = doc
         .animations()
         .map(|a| match a.name() {
@@ -51,7 +78,7 @@ pub(crate) fn sample(
     } else {
         names.join(", ")
     };
-    let anim = match &pick.which {
+    match &pick.which {
         AnimationRef::Index(i) => doc.animations().nth(*i),
         AnimationRef::Name(n) => doc.animations().find(|a| a.name() == Some(n.as_str())),
     }
@@ -61,9 +88,12 @@ pub(crate) fn sample(
             "animations",
             format!("no animation {} (the file has: {listed})", pick.which),
         )
-    })?;
-    // What the gltf crate (1.4) neither validates nor checks before it
-    // unwraps: each channel's target node and path.
+    })
+}
+
+/// What the gltf crate (1.4) neither validates nor checks before it
+/// unwraps: each channel's target node and path.
+fn check_targets(doc: &gltf::Document, anim: &gltf::Animation, file: &Path) -> Result<()> {
     let json = &doc.as_json().animations[anim.index()];
     for (c, channel) in json.channels.iter().enumerate() {
         let field = format!("animations[{}].channels[{c}].target", anim.index());
@@ -89,80 +119,89 @@ pub(crate) fn sample(
             ));
         }
     }
-    let mut poses: HashMap<usize, Pose> = HashMap::new();
-    for channel in anim.channels() {
-        let field = format!("animations[{}].channels[{}]", anim.index(), channel.index());
+    Ok(())
+}
+
+/// The accessor dimensions and component types a channel's output may have.
+fn output_kinds(property: Property) -> (Dimensions, &'static [DataType]) {
+    const NORMALIZED: &[DataType] = &[
+        DataType::F32,
+        DataType::I8,
+        DataType::U8,
+        DataType::I16,
+        DataType::U16,
+    ];
+    match property {
+        Property::Translation | Property::Scale => (Dimensions::Vec3, &[DataType::F32]),
+        Property::Rotation => (Dimensions::Vec4, NORMALIZED),
+        Property::MorphTargetWeights => (Dimensions::Scalar, NORMALIZED),
+    }
+}
+
+/// One channel's keyframes, checked: increasing finite times, finite values,
+/// as many as the interpolation needs.
+struct Keyframes {
+    times: Vec<f64>,
+    values: Vec<Vec<f64>>,
+    /// Values per keyframe part: 3 (in-tangent, value, out-tangent) for
+    /// CUBICSPLINE, else 1.
+    per_key: usize,
+    /// Scalars per value: the morph targets of a weights channel, else 1.
+    width: usize,
+}
+
+impl Keyframes {
+    fn read(
+        channel: &gltf::animation::Channel,
+        anim: usize,
+        buffers: &[Vec<u8>],
+        file: &Path,
+    ) -> Result<Keyframes> {
         let sampler = channel.sampler();
-        let sfield = format!("animations[{}].samplers[{}]", anim.index(), sampler.index());
-        let input = sampler.input();
+        let sfield = format!("animations[{anim}].samplers[{}]", sampler.index());
+        let (dims, types) = output_kinds(channel.target().property());
+        let (input_field, output_field) = (format!("{sfield}.input"), format!("{sfield}.output"));
+        let scalar = [Dimensions::Scalar];
         check(
-            &input,
+            &sampler.input(),
             buffers,
-            &[Dimensions::Scalar],
+            &scalar,
             &[DataType::F32],
             false,
             file,
-            &format!("{sfield}.input"),
+            &input_field,
         )?;
-        let output = sampler.output();
-        let property = channel.target().property();
-        let (dims, types): (Dimensions, &[DataType]) = match property {
-            Property::Translation | Property::Scale => (Dimensions::Vec3, &[DataType::F32]),
-            Property::Rotation => (
-                Dimensions::Vec4,
-                &[
-                    DataType::F32,
-                    DataType::I8,
-                    DataType::U8,
-                    DataType::I16,
-                    DataType::U16,
-                ],
-            ),
-            Property::MorphTargetWeights => (
-                Dimensions::Scalar,
-                &[
-                    DataType::F32,
-                    DataType::I8,
-                    DataType::U8,
-                    DataType::I16,
-                    DataType::U16,
-                ],
-            ),
-        };
         check(
-            &output,
+            &sampler.output(),
             buffers,
             &[dims],
             types,
             true,
             file,
-            &format!("{sfield}.output"),
+            &output_field,
         )?;
         let reader = channel.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
-        let unreadable = |f: String| Error::scene(file, f, "cannot read the accessor data");
+        let unreadable = |f: &str| Error::scene(file, f, "cannot read the accessor data");
         let times: Vec<f64> = reader
             .read_inputs()
-            .ok_or_else(|| unreadable(format!("{sfield}.input")))?
+            .ok_or_else(|| unreadable(&input_field))?
             .map(f64::from)
             .collect();
         if let Some(k) = times.iter().position(|t| !t.is_finite()) {
             return Err(Error::scene(
                 file,
-                format!("{sfield}.input[{k}]"),
+                format!("{input_field}[{k}]"),
                 "is not finite",
             ));
         }
         if let Some(k) = (1..times.len()).find(|&k| times[k] <= times[k - 1]) {
-            return Err(Error::scene(
-                file,
-                format!("{sfield}.input[{k}]"),
-                "keyframe times must increase",
-            ));
+            let why = "keyframe times must increase";
+            return Err(Error::scene(file, format!("{input_field}[{k}]"), why));
         }
         use gltf::animation::util::ReadOutputs;
         let values: Vec<Vec<f64>> = match reader
             .read_outputs()
-            .ok_or_else(|| unreadable(format!("{sfield}.output")))?
+            .ok_or_else(|| unreadable(&output_field))?
         {
             ReadOutputs::Translations(t) => t.map(|v| v.map(f64::from).to_vec()).collect(),
             ReadOutputs::Scales(s) => s.map(|v| v.map(f64::from).to_vec()).collect(),
@@ -174,66 +213,78 @@ pub(crate) fn sample(
         if let Some(k) = values.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
             return Err(Error::scene(
                 file,
-                format!("{sfield}.output[{k}]"),
+                format!("{output_field}[{k}]"),
                 "is not finite",
             ));
         }
-        let cubic = sampler.interpolation() == Interpolation::CubicSpline;
-        let per_key = if cubic { 3 } else { 1 };
-        // Morph weights: one value per target per keyframe.
-        let width = match property {
+        let per_key = if sampler.interpolation() == Interpolation::CubicSpline {
+            3
+        } else {
+            1
+        };
+        let mut keys = Keyframes {
+            times,
+            values,
+            per_key,
+            width: 1,
+        };
+        keys.width = keys.width_of(channel, file, &output_field)?;
+        Ok(keys)
+    }
+
+    /// Scalars per value (morph weights: one per target per keyframe),
+    /// after checking that the values fill the keyframes.
+    fn width_of(
+        &self,
+        channel: &gltf::animation::Channel,
+        file: &Path,
+        field: &str,
+    ) -> Result<usize> {
+        let (times, values) = (self.times.len(), self.values.len());
+        let width = match channel.target().property() {
             Property::MorphTargetWeights => {
-                let n = times.len() * per_key;
-                if n == 0 || !values.len().is_multiple_of(n) {
-                    return Err(Error::scene(
-                        file,
-                        format!("{sfield}.output"),
-                        format!(
-                            "{} weights do not divide into {} keyframes",
-                            values.len(),
-                            times.len()
-                        ),
-                    ));
+                let n = times * self.per_key;
+                if n == 0 || !values.is_multiple_of(n) {
+                    let why = format!("{values} weights do not divide into {times} keyframes");
+                    return Err(Error::scene(file, field, why));
                 }
-                values.len() / n
+                values / n
             }
             _ => 1,
         };
-        if times.is_empty() || values.len() != times.len() * per_key * width {
-            return Err(Error::scene(
-                file,
-                format!("{sfield}.output"),
-                format!(
-                    "has {} values for {} keyframes ({:?})",
-                    values.len(),
-                    times.len(),
-                    sampler.interpolation()
-                ),
-            ));
+        if times == 0 || values != times * self.per_key * width {
+            let interpolation = channel.sampler().interpolation();
+            let why = format!("has {values} values for {times} keyframes ({interpolation:?})");
+            return Err(Error::scene(file, field, why));
         }
-        // Flatten each keyframe's values (weights: `width` scalars).
-        let key = |k: usize, part: usize| -> Vec<f64> {
-            (0..width)
-                .flat_map(|w| values[(k * per_key + part) * width + w].clone())
-                .collect()
-        };
-        let v = interpolate(&times, pick.time, sampler.interpolation(), property, &key);
-        let node = channel.target().node().index();
-        let pose = poses.entry(node).or_default();
+        Ok(width)
+    }
+
+    /// Keyframe `k`'s values of `part`, flattened (weights: `width` scalars).
+    fn key(&self, k: usize, part: usize) -> Vec<f64> {
+        (0..self.width)
+            .flat_map(|w| self.values[(k * self.per_key + part) * self.width + w].clone())
+            .collect()
+    }
+}
+
+impl Pose {
+    /// Sets `property` to the sampled value `v`.
+    fn set(&mut self, property: Property, v: Vec<f64>, file: &Path, field: String) -> Result<()> {
         match property {
-            Property::Translation => pose.translation = Some(DVec3::new(v[0], v[1], v[2])),
-            Property::Scale => pose.scale = Some(DVec3::new(v[0], v[1], v[2])),
+            Property::Translation => self.translation = Some(DVec3::new(v[0], v[1], v[2])),
+            Property::Scale => self.scale = Some(DVec3::new(v[0], v[1], v[2])),
             Property::Rotation => {
                 let q = DQuat::from_xyzw(v[0], v[1], v[2], v[3]);
                 if q.length() <= 0.0 || !q.is_finite() {
                     return Err(Error::scene(file, field, "samples a zero quaternion"));
                 }
-                pose.rotation = Some(q.normalize());
+                self.rotation = Some(q.normalize());
             }
-            Property::MorphTargetWeights => pose.weights = Some(v),
+            Property::MorphTargetWeights => self.weights = Some(v),
         }
+        Ok(())
     }
-    Ok((anim.index(), poses))
 }
 
 /// The value at `t` of keyframes `key(k, part)` at `times` (part: 0 for

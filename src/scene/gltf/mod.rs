@@ -75,6 +75,73 @@ pub fn import(path: &Path) -> Result<GltfScene> {
 /// [`import`], with the nodes posed by `animation` (`None`: the rest pose)
 /// before skins and morph targets apply.
 pub fn import_with(path: &Path, animation: Option<&super::AnimationPick>) -> Result<GltfScene> {
+    let (doc, blob) = read_document(path)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = load_buffers(&doc, path, base, blob)?;
+    let mut mats = materials::convert(&doc, path, base, &buffers)?;
+    let ignored: Vec<&str> = doc
+        .extensions_used()
+        .filter(|e| !SUPPORTED_REQUIRED.contains(e))
+        .collect();
+    let mut warnings = Vec::new();
+    if !ignored.is_empty() {
+        warnings.push(format!(
+            "{}: extensionsUsed: not applied: {}",
+            path.display(),
+            ignored.join(", ")
+        ));
+    }
+    warnings.append(&mut mats.warnings);
+    let poses = pose(&doc, &buffers, animation, path, &mut warnings)?;
+    let (roots, scene_label) = roots(&doc);
+    let mut out = GltfScene {
+        path: path.to_path_buf(),
+        scene_label,
+        mesh_count: doc.meshes().len(),
+        meshes: Vec::new(),
+        materials: mats.materials,
+        textures: mats.textures,
+        camera_count: doc.cameras().len(),
+        cameras: Vec::new(),
+        lights: Vec::new(),
+        bounds: None,
+        warnings,
+    };
+    let mut walk = Walk {
+        file: path,
+        buffers: &buffers,
+        tex_coords: &mats.tex_coords,
+        default_material: doc.materials().len(),
+        cache: HashMap::new(),
+        on_path: vec![false; doc.nodes().len()],
+        visits: 0,
+        instances: Vec::new(),
+        vertices: 0,
+        indices: 0,
+        out: &mut out,
+        uses_default: false,
+        doc_nodes: doc.nodes().collect(),
+        parents: parents(&doc),
+        poses,
+        globals: vec![None; doc.nodes().len()],
+    };
+    walk.all(roots)?;
+    if walk.uses_default {
+        out.materials.push(SceneMaterial {
+            name: None,
+            front: Default::default(),
+            back: Default::default(),
+            double_sided: false,
+            base_color_texture: None,
+        });
+    }
+    Ok(out)
+}
+
+/// The glTF file's document, checked before the gltf crate validates it
+/// ([`precheck`]), and its binary chunk; its required extensions are
+/// supported ones.
+fn read_document(path: &Path) -> Result<(gltf::Document, Option<Vec<u8>>)> {
     let bytes = match limits::read_capped(path, limits::MAX_GLTF_FILE_BYTES) {
         Ok(b) => b,
         Err(ReadError::Io(source)) => {
@@ -108,24 +175,20 @@ pub fn import_with(path: &Path, animation: Option<&super::AnimationPick>) -> Res
             ));
         }
     }
-    let base = path.parent().unwrap_or(Path::new("."));
-    let buffers = load_buffers(&doc, path, base, gltf.blob)?;
-    let mut mats = materials::convert(&doc, path, base, &buffers)?;
-    let ignored: Vec<&str> = doc
-        .extensions_used()
-        .filter(|e| !SUPPORTED_REQUIRED.contains(e))
-        .collect();
-    let mut warnings = Vec::new();
-    if !ignored.is_empty() {
-        warnings.push(format!(
-            "{}: extensionsUsed: not applied: {}",
-            path.display(),
-            ignored.join(", ")
-        ));
-    }
-    warnings.append(&mut mats.warnings);
-    let poses = match animation {
-        Some(pick) => anim::sample(&doc, &buffers, pick, path)?.1,
+    Ok((doc, gltf.blob))
+}
+
+/// The nodes' poses of `animation`; without one, the rest pose, with a
+/// warning when the file has animations.
+fn pose(
+    doc: &gltf::Document,
+    buffers: &[Vec<u8>],
+    animation: Option<&super::AnimationPick>,
+    path: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<HashMap<usize, Pose>> {
+    Ok(match animation {
+        Some(pick) => anim::sample(doc, buffers, pick, path)?.1,
         None => {
             if doc.animations().len() > 0 {
                 warnings.push(format!(
@@ -136,56 +199,7 @@ pub fn import_with(path: &Path, animation: Option<&super::AnimationPick>) -> Res
             }
             HashMap::new()
         }
-    };
-    let (roots, scene_label) = roots(&doc);
-    let mut out = GltfScene {
-        path: path.to_path_buf(),
-        scene_label,
-        mesh_count: doc.meshes().len(),
-        meshes: Vec::new(),
-        materials: mats.materials,
-        textures: mats.textures,
-        camera_count: doc.cameras().len(),
-        cameras: Vec::new(),
-        lights: Vec::new(),
-        bounds: None,
-        warnings,
-    };
-    let mut walk = Walk {
-        file: path,
-        buffers: &buffers,
-        tex_coords: &mats.tex_coords,
-        default_material: doc.materials().len(),
-        cache: HashMap::new(),
-        on_path: vec![false; doc.nodes().len()],
-        visits: 0,
-        instances: Vec::new(),
-        vertices: 0,
-        indices: 0,
-        out: &mut out,
-        uses_default: false,
-        doc_nodes: doc.nodes().collect(),
-        parents: parents(&doc),
-        poses,
-        globals: vec![None; doc.nodes().len()],
-    };
-    for node in roots {
-        walk.node(node, DMat4::IDENTITY, 0)?;
-    }
-    walk.check_declared_sizes()?;
-    for (node, mesh, world) in std::mem::take(&mut walk.instances) {
-        walk.mesh(&node, &mesh, world)?;
-    }
-    if walk.uses_default {
-        out.materials.push(SceneMaterial {
-            name: None,
-            front: Default::default(),
-            back: Default::default(),
-            double_sided: false,
-            base_color_texture: None,
-        });
-    }
-    Ok(out)
+    })
 }
 
 /// What the gltf crate (1.4) assumes without checking, and panics on:
@@ -481,6 +495,19 @@ struct Walk<'a> {
 }
 
 impl<'a> Walk<'a> {
+    /// Walks the scene from `roots`, checks the meshes' declared sizes, then
+    /// instantiates each mesh of the nodes visited.
+    fn all(&mut self, roots: Vec<gltf::Node<'a>>) -> Result<()> {
+        for node in roots {
+            self.node(node, DMat4::IDENTITY, 0)?;
+        }
+        self.check_declared_sizes()?;
+        for (node, mesh, world) in std::mem::take(&mut self.instances) {
+            self.mesh(&node, &mesh, world)?;
+        }
+        Ok(())
+    }
+
     /// Visits a node and its descendants: checks the hierarchy, records its
     /// mesh (read later, see [`Walk::check_declared_sizes`]), camera and light.
     fn node(&mut self, node: gltf::Node<'a>, parent: DMat4, depth: usize) -> Result<()> {
@@ -733,49 +760,9 @@ impl<'a> Walk<'a> {
             let Some(source) = self.cache.get(&key) else {
                 continue;
             };
-            let weights = match self
-                .poses
-                .get(&node.index())
-                .and_then(|p| p.weights.as_ref())
-            {
-                Some(w) if w.len() == source.targets.len() => w.clone(),
-                Some(w) => {
-                    return Err(Error::scene(
-                        self.file,
-                        format!("nodes[{}]", node.index()),
-                        format!(
-                            "the animation sets {} morph weights; meshes[{}] has {} targets",
-                            w.len(),
-                            mesh.index(),
-                            source.targets.len()
-                        ),
-                    ))
-                }
-                None => morph_weights(node, mesh, source.targets.len(), self.file)?,
-            };
-            let skin = match &joints {
-                Some((skin, joints)) => {
-                    let bad = source
-                        .max_joint()
-                        .filter(|&(j, _)| j as usize >= joints.len());
-                    if let Some((j, set)) = bad {
-                        return Err(Error::scene(
-                            self.file,
-                            format!(
-                                "meshes[{}].primitives[{}].attributes.JOINTS_{set}",
-                                key.0, key.1
-                            ),
-                            format!(
-                                "joint {j} is out of range: nodes[{}].skin (skins[{skin}]) has {} joints",
-                                node.index(),
-                                joints.len()
-                            ),
-                        ));
-                    }
-                    Some(joints.as_slice())
-                }
-                None => None,
-            };
+            let pose = self.poses.get(&node.index());
+            let weights = instance_weights(pose, node, mesh, source, self.file)?;
+            let skin = skin_joints(joints.as_ref(), source, key, node, self.file)?;
             let p = &source.instance(&weights, skin);
             // A skinned mesh is in world space: its node's transform is not
             // applied (glTF 2.0, "Skins").
@@ -785,28 +772,24 @@ impl<'a> Walk<'a> {
                 world
             };
             let field = || format!("nodes[{}].mesh", node.index());
-            self.vertices = self.vertices.saturating_add(p.positions.len());
-            if self.vertices > limits::MAX_VERTICES {
-                return Err(Error::scene(
-                    self.file,
-                    field(),
-                    format!(
-                        "the mesh instances hold more than {} vertices in all",
-                        limits::MAX_VERTICES
-                    ),
-                ));
-            }
-            self.indices = self.indices.saturating_add(p.indices.len());
-            if self.indices > limits::MAX_INDICES {
-                return Err(Error::scene(
-                    self.file,
-                    field(),
-                    format!(
-                        "the mesh instances hold more than {} indices in all",
-                        limits::MAX_INDICES
-                    ),
-                ));
-            }
+            let (vertices, indices) = (p.positions.len(), p.indices.len());
+            let max = (limits::MAX_VERTICES, limits::MAX_INDICES);
+            add_capped(
+                &mut self.vertices,
+                vertices,
+                max.0,
+                "vertices",
+                self.file,
+                field,
+            )?;
+            add_capped(
+                &mut self.indices,
+                indices,
+                max.1,
+                "indices",
+                self.file,
+                field,
+            )?;
             self.uses_default |= material.is_none();
             let name = format!(
                 "{} / {} / {}",
@@ -816,25 +799,115 @@ impl<'a> Walk<'a> {
                 node.name()
                     .map_or(format!("nodes[{}]", node.index()), str::to_string),
             );
-            for v in &p.positions {
-                let w = world.transform_point3(DVec3::from(v.map(f64::from)));
-                self.out.bounds = Some(match self.out.bounds {
-                    Some((lo, hi)) => (lo.min(w), hi.max(w)),
-                    None => (w, w),
-                });
-            }
-            self.out.meshes.push(Mesh {
-                name,
-                positions: p.positions.clone(),
-                normals: p.normals.clone(),
-                colors: p.colors.clone(),
-                texcoords: p.texcoords.clone(),
-                topology: p.topology,
-                indices: p.indices.clone(),
-                world,
-                material: material.unwrap_or(self.default_material),
-            });
+            let material = material.unwrap_or(self.default_material);
+            push_mesh(self.out, name, p, world, material);
         }
         Ok(())
     }
+}
+
+/// The morph weights of `node`'s instance of `mesh`: the animation's, else
+/// the node's or the mesh's own.
+fn instance_weights(
+    pose: Option<&Pose>,
+    node: &gltf::Node,
+    mesh: &gltf::Mesh,
+    source: &mesh::Source,
+    file: &Path,
+) -> Result<Vec<f64>> {
+    match pose.and_then(|p| p.weights.as_ref()) {
+        Some(w) if w.len() == source.targets.len() => Ok(w.clone()),
+        Some(w) => Err(Error::scene(
+            file,
+            format!("nodes[{}]", node.index()),
+            format!(
+                "the animation sets {} morph weights; meshes[{}] has {} targets",
+                w.len(),
+                mesh.index(),
+                source.targets.len()
+            ),
+        )),
+        None => morph_weights(node, mesh, source.targets.len(), file),
+    }
+}
+
+/// The joint matrices a skinned primitive `key` uses, after checking that
+/// its joint indices are within the skin's joints.
+fn skin_joints<'j>(
+    joints: Option<&'j (usize, Vec<DMat4>)>,
+    source: &mesh::Source,
+    key: (usize, usize),
+    node: &gltf::Node,
+    file: &Path,
+) -> Result<Option<&'j [DMat4]>> {
+    let Some((skin, joints)) = joints else {
+        return Ok(None);
+    };
+    let bad = source
+        .max_joint()
+        .filter(|&(j, _)| j as usize >= joints.len());
+    if let Some((j, set)) = bad {
+        return Err(Error::scene(
+            file,
+            format!(
+                "meshes[{}].primitives[{}].attributes.JOINTS_{set}",
+                key.0, key.1
+            ),
+            format!(
+                "joint {j} is out of range: nodes[{}].skin (skins[{skin}]) has {} joints",
+                node.index(),
+                joints.len()
+            ),
+        ));
+    }
+    Ok(Some(joints.as_slice()))
+}
+
+/// Adds `n` to the running `total` of the mesh instances' `what`, which must
+/// stay within `max`.
+fn add_capped(
+    total: &mut usize,
+    n: usize,
+    max: usize,
+    what: &str,
+    file: &Path,
+    field: impl Fn() -> String,
+) -> Result<()> {
+    *total = total.saturating_add(n);
+    if *total > max {
+        return Err(Error::scene(
+            file,
+            field(),
+            format!("the mesh instances hold more than {max} {what} in all"),
+        ));
+    }
+    Ok(())
+}
+
+/// Adds an instance of a primitive, in world space by `world`, to the scene.
+fn push_mesh(
+    out: &mut GltfScene,
+    name: String,
+    p: &mesh::Primitive,
+    world: DMat4,
+    material: usize,
+) {
+    for v in &p.positions {
+        let w = world.transform_point3(DVec3::from(v.map(f64::from)));
+        out.bounds = Some(match out.bounds {
+            Some((lo, hi)) => (lo.min(w), hi.max(w)),
+            None => (w, w),
+        });
+    }
+    out.meshes.push(Mesh {
+        name,
+        positions: p.positions.clone(),
+        normals: p.normals.clone(),
+        colors: p.colors.clone(),
+        texcoords: p.texcoords.clone(),
+        topology: p.topology,
+        indices: p.indices.clone(),
+        world,
+        material,
+    });
 }

@@ -9,6 +9,7 @@ use deferlight::error::{Error, Result};
 use deferlight::renderer::features::{
     MaterialFormat, NormalFormat, PositionFormat, ShaderMath, Variant,
 };
+use deferlight::renderer::RendererConfig;
 use deferlight::renderer::{PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::Scene;
 use deferlight::vk::Context;
@@ -92,8 +93,14 @@ pub fn run_scene(
         ));
     }
     // The exact geometry: the float32 G-buffer of the exact variant.
-    let mut exact =
-        Renderer::with_variant(ctx, scene, PipelineKind::Specialized, Variant::default())?;
+    let mut exact = Renderer::with_config(
+        ctx,
+        scene,
+        &RendererConfig {
+            variant: Some(Variant::default()),
+            ..RendererConfig::default()
+        },
+    )?;
     let frame = exact.render(RenderOptions { read_gbuffer: true })?;
     drop(exact);
     let g = frame
@@ -120,7 +127,17 @@ pub fn run_scene(
         .collect();
     let mut renderers = usable
         .iter()
-        .map(|v| Renderer::with_variant(ctx, scene, PipelineKind::Specialized, *v))
+        .map(|v| {
+            Renderer::with_config(
+                ctx,
+                scene,
+                &RendererConfig {
+                    pipeline: PipelineKind::Specialized,
+                    variant: Some(*v),
+                    ..RendererConfig::default()
+                },
+            )
+        })
         .collect::<Result<Vec<_>>>()?;
     for _ in 0..warmup {
         for r in &mut renderers {

@@ -6,6 +6,7 @@
 use deferlight_test_support as common;
 
 use deferlight::renderer::features::Variant;
+use deferlight::renderer::RendererConfig;
 use deferlight::renderer::{GBufferData, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::{self, LoadOverrides, Scene};
 use deferlight::vk::Context;
@@ -38,7 +39,15 @@ fn isas() -> Vec<Isa> {
 
 fn gbuffer(ctx: &Context, scene: &Scene, variant: Option<Variant>) -> GBufferData {
     let mut r = match variant {
-        Some(v) => Renderer::with_variant(ctx, scene, PipelineKind::Specialized, v),
+        Some(v) => Renderer::with_config(
+            ctx,
+            scene,
+            &RendererConfig {
+                pipeline: PipelineKind::Specialized,
+                variant: Some(v),
+                ..RendererConfig::default()
+            },
+        ),
         None => Renderer::new(ctx, scene),
     }
     .expect("renderer");

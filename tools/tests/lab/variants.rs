@@ -7,6 +7,7 @@ use deferlight_test_support as common;
 
 use std::path::{Path, PathBuf};
 
+use deferlight::renderer::RendererConfig;
 use deferlight::scene::{self, LoadOverrides};
 use deferlight_lab::report::run::{default_variants, documented_bound, run_scene, write};
 
@@ -198,11 +199,18 @@ fn a_material_table_is_refused_where_materials_vary_per_pixel() {
         "a_material_table_is_refused_where_materials_vary_per_pixel",
         |ctx| {
             let kind = deferlight::renderer::PipelineKind::Specialized;
-            let err =
-                deferlight::renderer::Renderer::with_variant(ctx, &scene, kind, scene.variant)
-                    .err()
-                    .expect("vertex colors under color material need per-pixel materials")
-                    .to_string();
+            let err = deferlight::renderer::Renderer::with_config(
+                ctx,
+                &scene,
+                &RendererConfig {
+                    pipeline: kind,
+                    variant: Some(scene.variant),
+                    ..RendererConfig::default()
+                },
+            )
+            .err()
+            .expect("vertex colors under color material need per-pixel materials")
+            .to_string();
             println!("{err}");
             assert!(
                 err.contains("color_material_diffuse.json") && err.contains("gbuffer"),

@@ -38,10 +38,10 @@ use super::math::{exp, ln_atanh, madd, split, to_u32_saturating};
 pub const BLOCK: usize = 64;
 
 /// Colors are saturated at this magnitude before and after the light factor,
-/// as the shader does (`COLOR_RANGE`).
-const SATURATE: f32 = 1e37;
-/// The attenuation denominator's floor (`MIN_ATTENUATION_DENOMINATOR`).
-const MIN_DENOMINATOR: f32 = 1e-30;
+/// as the shader does.
+const SATURATE: f32 = deferlight::shader_defs::COLOR_RANGE;
+/// The attenuation denominator's floor.
+const MIN_DENOMINATOR: f32 = deferlight::shader_defs::MIN_ATTENUATION_DENOMINATOR;
 /// The attenuation's cap, `1 / MIN_DENOMINATOR`.
 const MAX_ATTENUATION: f32 = 1e30;
 /// Cutoffs with a cosine above this (below 45°) are tested by `sin²` (the

@@ -18,6 +18,7 @@
 //! the command-line program live in the `deferlight-cli` package under
 //! `tools/`: this library compiles only what rendering needs.
 #![warn(missing_docs)]
+#![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod error;
 pub mod gpu_types;

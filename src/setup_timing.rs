@@ -14,7 +14,7 @@ use std::time::Instant;
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SetupTimings {
     /// Compiling GLSL to SPIR-V (shaderc), including cache look-ups: in
-    /// memory, and on disk when [`crate::renderer::shaders::set_disk_cache`]
+    /// memory, and on disk when [`crate::renderer::shaders::ShaderCache::set_disk_cache`]
     /// turned the disk cache on.
     pub shader_compile_ms: f64,
     /// Shaders compiled by shaderc.

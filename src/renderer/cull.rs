@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::shader_defs::{
     BINDING_SHADE_TILES, CULL_BOX_WORDS, SUPER_TILE, TILE_HEADER_WORDS, TILE_SIZE,
 };
+use crate::vk::guard::Guard;
 use crate::vk::pipeline::compute_pipeline;
 use crate::vk::sync::{copies_to_host, memory_barrier};
 use crate::vk::{descriptors, Buffer, Context, RetireQueue};
@@ -104,10 +105,10 @@ impl CullPass {
         frames: usize,
     ) -> Result<Self> {
         let defines = features.defines();
-        let spirv = super::shaders::compile("cull.comp", &defines)?;
+        let spirv = ctx.shader_cache().compile("cull.comp", &defines)?;
         let mut super_defines = defines;
         super_defines.push(("CULL_SUPER".into(), "1".into()));
-        let super_spirv = super::shaders::compile("cull.comp", &super_defines)?;
+        let super_spirv = ctx.shader_cache().compile("cull.comp", &super_defines)?;
         let spirv = [spirv.as_slice(), super_spirv.as_slice()];
         CullPass::new(ctx, spirv, shade.layout(), frames, features.many_capacity)
     }
@@ -124,18 +125,12 @@ impl CullPass {
         capacity: u32,
     ) -> Result<Self> {
         let super_pipeline = compute_pipeline(ctx, "cull.comp (super-tiles)", super_spirv, layout)?;
-        let pipeline = match compute_pipeline(ctx, "cull.comp", spirv, layout) {
-            Ok(p) => p,
-            Err(e) => {
-                // SAFETY: nothing was submitted with it.
-                crate::vk::live::destroyed(super_pipeline);
-                unsafe { ctx.device.destroy_pipeline(super_pipeline, None) };
-                return Err(e);
-            }
-        };
+        // SAFETY: nothing was submitted with it.
+        let super_pipeline = unsafe { Guard::new(ctx, super_pipeline) };
+        let pipeline = compute_pipeline(ctx, "cull.comp", spirv, layout)?;
         Ok(CullPass {
             pipeline,
-            super_pipeline,
+            super_pipeline: super_pipeline.keep(),
             tiles: None,
             stale: vec![false; frames],
             slices: tile_slices(capacity),
@@ -271,12 +266,15 @@ impl CullPass {
         // The previous frame's culling pass wrote, and its lighting pass read,
         // the masks this frame clears: the culling pass writes only the
         // nonzero words.
-        memory_barrier(
-            ctx,
-            cmd,
-            storage(vk::AccessFlags2::SHADER_STORAGE_WRITE),
-            clear,
-        );
+        // SAFETY: as this function's contract says.
+        unsafe {
+            memory_barrier(
+                ctx,
+                cmd,
+                storage(vk::AccessFlags2::SHADER_STORAGE_WRITE),
+                clear,
+            )
+        };
         if let Some(tiles) = &self.tiles {
             // SAFETY: `cmd` is recording outside a render pass.
             unsafe {
@@ -284,12 +282,17 @@ impl CullPass {
                     .cmd_fill_buffer(cmd, tiles.raw, 0, vk::WHOLE_SIZE, 0)
             };
         }
-        memory_barrier(
-            ctx,
-            cmd,
-            clear,
-            storage(vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::SHADER_STORAGE_READ),
-        );
+        // SAFETY: as this function's contract says.
+        unsafe {
+            memory_barrier(
+                ctx,
+                cmd,
+                clear,
+                storage(
+                    vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::SHADER_STORAGE_READ,
+                ),
+            )
+        };
         let side = TILE_SIZE * SUPER_TILE;
         // SAFETY: as this function's contract says.
         unsafe {
@@ -304,21 +307,29 @@ impl CullPass {
             )
         };
         // The tile level reads the super-tiles' masks.
-        memory_barrier(
-            ctx,
-            cmd,
-            storage(vk::AccessFlags2::SHADER_STORAGE_WRITE),
-            storage(vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::SHADER_STORAGE_WRITE),
-        );
+        // SAFETY: as this function's contract says.
+        unsafe {
+            memory_barrier(
+                ctx,
+                cmd,
+                storage(vk::AccessFlags2::SHADER_STORAGE_WRITE),
+                storage(
+                    vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::SHADER_STORAGE_WRITE,
+                ),
+            )
+        };
         let group = (TILE_SIZE, TILE_SIZE);
         // SAFETY: as this function's contract says.
         unsafe { dispatch(ctx, cmd, self.pipeline, layout, set, extent, group) };
-        memory_barrier(
-            ctx,
-            cmd,
-            storage(vk::AccessFlags2::SHADER_STORAGE_WRITE),
-            storage(vk::AccessFlags2::SHADER_STORAGE_READ),
-        );
+        // SAFETY: as this function's contract says.
+        unsafe {
+            memory_barrier(
+                ctx,
+                cmd,
+                storage(vk::AccessFlags2::SHADER_STORAGE_WRITE),
+                storage(vk::AccessFlags2::SHADER_STORAGE_READ),
+            )
+        };
     }
 
     /// The tile-mask buffer as the last [`CullPass::update`] laid it out
@@ -494,29 +505,33 @@ fn tile_buffer_words(ctx: &Context, masks: &TileMasks) -> Result<Vec<u32>> {
         MemoryLocation::GpuToCpu,
     )?;
     let copied = ctx.submit_and_wait(|cmd| {
-        memory_barrier(
-            ctx,
-            cmd,
-            (
-                vk::PipelineStageFlags2::COMPUTE_SHADER,
-                vk::AccessFlags2::SHADER_STORAGE_WRITE,
-            ),
-            (
-                vk::PipelineStageFlags2::COPY,
-                vk::AccessFlags2::TRANSFER_READ,
-            ),
-        );
+        // SAFETY (the barriers and the copy): `cmd` is recording on this
+        // device, outside a render pass; both buffers are large enough and
+        // not in use elsewhere; the submission is waited for.
+        unsafe {
+            memory_barrier(
+                ctx,
+                cmd,
+                (
+                    vk::PipelineStageFlags2::COMPUTE_SHADER,
+                    vk::AccessFlags2::SHADER_STORAGE_WRITE,
+                ),
+                (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::TRANSFER_READ,
+                ),
+            )
+        };
         let region = vk::BufferCopy {
             src_offset: 0,
             dst_offset: 0,
             size: bytes.max(4).min(masks.buffer.size),
         };
-        // SAFETY: both buffers are large enough and not in use elsewhere.
         unsafe {
             ctx.device
-                .cmd_copy_buffer(cmd, masks.buffer.raw, readback.raw, &[region])
-        };
-        copies_to_host(ctx, cmd);
+                .cmd_copy_buffer(cmd, masks.buffer.raw, readback.raw, &[region]);
+            copies_to_host(ctx, cmd);
+        }
         Ok(())
     });
     let result = copied.and_then(|_| readback.read()).map(|bytes| {

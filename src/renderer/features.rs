@@ -141,7 +141,7 @@ pub enum Floor {
     /// attachment; the G-buffer images stay undefined), and no lighting
     /// dispatch. (After a depth-only pass lavapipe runs the next dispatch
     /// before its start timestamp, so the dispatch floors keep the real
-    /// G-buffer pass and this floor has no dispatch: docs/bench.md.)
+    /// G-buffer pass and this floor has no dispatch: docs/results/bench.md.)
     Depth,
 }
 

@@ -14,6 +14,7 @@ use super::gbuffer::GBufferPass;
 use super::shade::ShadePass;
 use crate::error::Result;
 use crate::scene::Scene;
+use crate::vk::guard::{Destroy, Guard};
 use crate::vk::sync::{transition, ImageTransition};
 use crate::vk::timing::Timestamps;
 use crate::vk::Context;
@@ -38,58 +39,32 @@ impl Passes {
         extent: vk::Extent2D,
         frames: usize,
     ) -> Result<Self> {
-        let targets = Targets::new(ctx, extent, features)?;
-        let gbuffer = match GBufferPass::new(ctx, scene, features, frames) {
-            Ok(g) => g,
-            Err(e) => {
-                targets.destroy(ctx);
-                return Err(e);
-            }
-        };
+        // SAFETY (every guard): nothing is submitted with what is built here
+        // before it is kept.
+        let targets = unsafe { Guard::new(ctx, Targets::new(ctx, extent, features)?) };
+        let gbuffer = GBufferPass::new(ctx, scene, features, frames)?;
+        let gbuffer = unsafe { Guard::new(ctx, gbuffer) };
         let table = if features.material_table {
             super::gbuffer::material_pairs(scene)
         } else {
             Vec::new()
         };
-        let shade = ShadePass::with_frames(ctx, features, &table, frames).and_then(|mut s| {
-            let bound = s.bind_targets(&targets);
-            let cull = bound.and_then(|()| match s.tiled() {
-                true => CullPass::for_features(ctx, features, &s, frames).map(Some),
-                false => Ok(None),
-            });
-            let stamps = cull.and_then(|c| match Timestamps::new(ctx, 3) {
-                Ok(t) => Ok((c, t)),
-                Err(e) => {
-                    if let Some(c) = c {
-                        // SAFETY: nothing was submitted with the new pass.
-                        unsafe { c.destroy(ctx) };
-                    }
-                    Err(e)
-                }
-            });
-            match stamps {
-                Ok((c, t)) => Ok((s, c, t)),
-                Err(e) => {
-                    // SAFETY: nothing was submitted with the new pass.
-                    unsafe { s.destroy(ctx) };
-                    Err(e)
-                }
-            }
-        });
-        match shade {
-            Ok((shade, cull, timestamps)) => Ok(Passes {
-                targets,
-                gbuffer,
-                cull,
-                shade,
-                timestamps,
-            }),
-            Err(e) => {
-                gbuffer.destroy(ctx);
-                targets.destroy(ctx);
-                Err(e)
-            }
-        }
+        let shade = ShadePass::with_frames(ctx, features, &table, frames)?;
+        let mut shade = unsafe { Guard::new(ctx, shade) };
+        shade.bind_targets(&targets)?;
+        let cull = match shade.tiled() {
+            true => Some(CullPass::for_features(ctx, features, &shade, frames)?),
+            false => None,
+        };
+        let cull = unsafe { Guard::new(ctx, cull) };
+        let timestamps = Timestamps::new(ctx, 3)?;
+        Ok(Passes {
+            targets: targets.keep(),
+            gbuffer: gbuffer.keep(),
+            cull: cull.keep(),
+            shade: shade.keep(),
+            timestamps,
+        })
     }
 
     /// Destroys everything, in reverse order of creation (every frame has
@@ -107,6 +82,38 @@ impl Passes {
         }
         self.gbuffer.destroy(ctx);
         self.targets.destroy(ctx);
+    }
+}
+
+impl Destroy for Passes {
+    unsafe fn destroy_with(self, ctx: &Context) {
+        self.destroy(ctx);
+    }
+}
+
+impl Destroy for Targets {
+    unsafe fn destroy_with(self, ctx: &Context) {
+        self.destroy(ctx);
+    }
+}
+
+impl Destroy for GBufferPass {
+    unsafe fn destroy_with(self, ctx: &Context) {
+        self.destroy(ctx);
+    }
+}
+
+impl Destroy for ShadePass {
+    unsafe fn destroy_with(self, ctx: &Context) {
+        // SAFETY: as this function's contract says.
+        unsafe { self.destroy(ctx) };
+    }
+}
+
+impl Destroy for CullPass {
+    unsafe fn destroy_with(self, ctx: &Context) {
+        // SAFETY: as this function's contract says.
+        unsafe { self.destroy(ctx) };
     }
 }
 
@@ -137,19 +144,25 @@ pub(super) unsafe fn record_frame(
     let extent = targets.extent;
     let stamp = |pass: u32, end: bool| {
         if let Some(ts) = stamps {
-            ts.write(ctx, cmd, pass, end);
+            // SAFETY: `cmd` is recording on the pool's device; the pool was
+            // reset below, before the first write.
+            unsafe { ts.write(ctx, cmd, pass, end) };
         }
     };
     if let Some(ts) = stamps {
-        ts.reset(ctx, cmd);
+        // SAFETY: as this function's contract says (the previous frame that
+        // used the pool completed).
+        unsafe { ts.reset(ctx, cmd) };
     }
-    transition(ctx, cmd, &begin_frame_transitions(targets));
+    // SAFETY: as this function's contract says.
+    unsafe { transition(ctx, cmd, &begin_frame_transitions(targets)) };
     stamp(0, false);
     // SAFETY: as this function's contract says; the transitions above put
     // the targets in the layouts the G-buffer pass documents.
     unsafe { gb.record(ctx, cmd, slot, targets) };
     stamp(0, true);
-    transition(ctx, cmd, &gbuffer_to_sampled(targets));
+    // SAFETY: as this function's contract says.
+    unsafe { transition(ctx, cmd, &gbuffer_to_sampled(targets)) };
     stamp(1, false);
     if let Some(cull) = cull {
         // SAFETY: as this function's contract says; the barrier above made

@@ -11,6 +11,7 @@ use super::output::readback::{plane_bytes, plane_region, record_readback, split_
 use super::shade::{ShadeInputs, ShadePass};
 use crate::error::{Error, Result};
 use crate::lighting::LightingParams;
+use crate::vk::guard::Guard;
 use crate::vk::sync::{transition, ImageTransition};
 use crate::vk::{Buffer, Context, Image};
 
@@ -36,15 +37,10 @@ pub fn shade_gbuffer(
         ));
     }
     let features = super::features::Features::general();
-    let targets = Targets::new(ctx, extent, &features)?;
-    let result = ShadePass::new(ctx, &features, &[]).and_then(|mut pass| {
-        let r = shade_with(ctx, &mut pass, &targets, params, data);
-        // SAFETY: shade_with waited for its one submission.
-        unsafe { pass.destroy(ctx) };
-        r
-    });
-    targets.destroy(ctx);
-    result
+    // SAFETY (both guards): shade_with waits for its one submission.
+    let targets = unsafe { Guard::new(ctx, Targets::new(ctx, extent, &features)?) };
+    let mut pass = unsafe { Guard::new(ctx, ShadePass::new(ctx, &features, &[])?) };
+    shade_with(ctx, &mut pass, &targets, params, data)
 }
 
 fn shade_with(
@@ -75,42 +71,44 @@ fn shade_with(
         &upload_bytes,
         vk::BufferUsageFlags::TRANSFER_SRC,
     )?;
+    // SAFETY (both guards): the one submission that uses the buffers is
+    // waited for (`submit_and_wait`).
+    let upload = unsafe { Guard::new(ctx, upload) };
     let readback = Buffer::new(
         ctx,
         "shade.readback",
         extent.width as u64 * extent.height as u64 * 16,
         vk::BufferUsageFlags::TRANSFER_DST,
         MemoryLocation::GpuToCpu,
-    );
-    let readback = match readback {
-        Ok(b) => b,
-        Err(e) => {
-            upload.destroy(ctx);
-            return Err(e);
+    )?;
+    let readback = unsafe { Guard::new(ctx, readback) };
+    ctx.submit_and_wait(|cmd| {
+        // SAFETY: `cmd` is recording; the upload leaves the G-buffer
+        // sampled and the output in GENERAL, which the lighting pass and
+        // the read-back expect; the buffers and targets outlive the
+        // submission, which is waited for.
+        unsafe {
+            record_upload(ctx, cmd, &upload, targets);
+            pass.record(ctx, cmd, 0, extent);
+            record_readback(
+                ctx,
+                cmd,
+                &[(&targets.output, vk::ImageLayout::GENERAL)],
+                &readback,
+            );
         }
-    };
-    let submitted = ctx.submit_and_wait(|cmd| {
-        record_upload(ctx, cmd, &upload, targets);
-        // SAFETY: `cmd` is recording; the upload above left the G-buffer
-        // sampled and the output in GENERAL; the submission is waited for.
-        unsafe { pass.record(ctx, cmd, 0, extent) };
-        record_readback(
-            ctx,
-            cmd,
-            &[(&targets.output, vk::ImageLayout::GENERAL)],
-            &readback,
-        );
         Ok(())
-    });
-    let result = submitted
-        .and_then(|_| split_planes(&readback, extent, 1))
-        .map(|mut p| p.remove(0));
-    upload.destroy(ctx);
-    readback.destroy(ctx);
-    result
+    })?;
+    split_planes(&readback, extent, 1).map(|mut p| p.remove(0))
 }
 
-fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets: &Targets) {
+/// Records the copy of `upload` into the G-buffer planes and the transitions
+/// around it (the G-buffer to its read layout, the output to `GENERAL`).
+///
+/// # Safety
+/// `cmd` is recording on `ctx`'s device, outside a render pass; `upload`
+/// holds every plane; both stay alive until the submission completes.
+unsafe fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets: &Targets) {
     let to = |img: &Image,
               old,
               new,
@@ -155,7 +153,8 @@ fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets
             ),
         )))
         .collect();
-    transition(ctx, cmd, &before);
+    // SAFETY: as this function's contract says.
+    unsafe { transition(ctx, cmd, &before) };
     let mut offset = 0;
     for img in &targets.gbuffer {
         let region = plane_region(offset, img);
@@ -185,5 +184,6 @@ fn record_upload(ctx: &Context, cmd: vk::CommandBuffer, upload: &Buffer, targets
             )
         })
         .collect();
-    transition(ctx, cmd, &after);
+    // SAFETY: as this function's contract says.
+    unsafe { transition(ctx, cmd, &after) };
 }

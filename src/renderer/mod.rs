@@ -250,15 +250,10 @@ impl<'a> Renderer<'a> {
         shade::check_read(&features)?;
         let (passes, mut setup) =
             crate::setup_timing::collect(|| Passes::new(ctx, scene, &features, extent, frames));
-        let passes = passes?;
+        // SAFETY: nothing is submitted with the passes before they are kept.
+        let passes = unsafe { crate::vk::guard::Guard::new(ctx, passes?) };
         let stamps_start = Instant::now();
-        let readback_stamps = match Timestamps::new(ctx, 1) {
-            Ok(t) => t,
-            Err(e) => {
-                passes.destroy(ctx);
-                return Err(e);
-            }
-        };
+        let readback_stamps = Timestamps::new(ctx, 1)?;
         setup.total_ms += stamps_start.elapsed().as_secs_f64() * 1e3;
         let material_faces = match features.material_table {
             true => scene.materials.iter().map(|m| (m.front, m.back)).collect(),
@@ -274,7 +269,7 @@ impl<'a> Renderer<'a> {
                 material_faces,
                 color_space: scene.color_space,
             },
-            passes: ManuallyDrop::new(passes),
+            passes: ManuallyDrop::new(passes.keep()),
             features,
             frames,
             recorded: 0,
@@ -500,17 +495,21 @@ impl<'a> Renderer<'a> {
                             .map(|g| (g, targets.gbuffer_read_layout().0)),
                     );
                 }
-                let stamp = |end| {
-                    if let Some(ts) = &self.readback_stamps {
-                        ts.write(ctx, cmd, 0, end);
+                // SAFETY: `cmd` is recording outside a render pass, after the
+                // frame, which leaves the images in the layouts listed; the
+                // read-back buffer holds every plane; the submission is
+                // waited for. The query pool was reset before its writes.
+                unsafe {
+                    let stamps = self.readback_stamps.as_ref();
+                    if let Some(ts) = stamps {
+                        ts.reset(ctx, cmd);
+                        ts.write(ctx, cmd, 0, false);
                     }
-                };
-                if let Some(ts) = &self.readback_stamps {
-                    ts.reset(ctx, cmd);
+                    readback::record_readback(ctx, cmd, &list, readback);
+                    if let Some(ts) = stamps {
+                        ts.write(ctx, cmd, 0, true);
+                    }
                 }
-                stamp(false);
-                readback::record_readback(ctx, cmd, &list, readback);
-                stamp(true);
             }
             Ok(())
         })?;

@@ -34,6 +34,7 @@ use crate::shader_defs::{
     MATERIAL_TABLE_TEXELS, SHADE_GROUP_X, SHADE_GROUP_Y, SHADE_PIXELS_X, TILE_SIZE,
 };
 use crate::vk::descriptors::{self, binding};
+use crate::vk::guard::Guard;
 use crate::vk::pipeline::{compute_pipeline, pipeline_layout, set_layout};
 use crate::vk::{Buffer, Context};
 
@@ -112,7 +113,7 @@ impl ShadePass {
         frames: usize,
     ) -> Result<Self> {
         check_read(features)?;
-        let mut pass = ShadePass {
+        let pass = ShadePass {
             set_layout: vk::DescriptorSetLayout::null(),
             layout: vk::PipelineLayout::null(),
             pipeline: vk::Pipeline::null(),
@@ -134,14 +135,11 @@ impl ShadePass {
             views_stale: Vec::new(),
             no_dispatch: features.depth_only(),
         };
-        match pass.build(ctx, features, materials, frames.max(1) as u32) {
-            Ok(()) => Ok(pass),
-            Err(e) => {
-                // SAFETY: nothing was submitted with the partly built pass.
-                unsafe { pass.destroy(ctx) };
-                Err(e)
-            }
-        }
+        // SAFETY: nothing is submitted with the pass before it is kept; its
+        // null handles let a failure destroy what was built.
+        let mut pass = unsafe { Guard::new(ctx, pass) };
+        pass.build(ctx, features, materials, frames.max(1) as u32)?;
+        Ok(pass.keep())
     }
 
     /// Builds the pass step by step into `self` (whose null handles let a
@@ -161,14 +159,14 @@ impl ShadePass {
         self.layout = pipeline_layout(ctx, "shade.layout", &[self.set_layout], &[])?;
         let defines = features.defines();
         let shader = features.lighting_shader();
-        let spirv = super::shaders::compile(shader, &defines)?;
+        let spirv = ctx.shader_cache().compile(shader, &defines)?;
         self.pipeline = compute_pipeline(ctx, shader, &spirv, self.layout)?;
         if self.many == Some(Culling::Tiled)
             && features.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD
         {
             let mut quad = defines.clone();
             quad.push(("SHADE_QUAD_PASS".into(), "1".into()));
-            let spirv = super::shaders::compile("shade.comp", &quad)?;
+            let spirv = ctx.shader_cache().compile("shade.comp", &quad)?;
             self.quad_pipeline =
                 compute_pipeline(ctx, "shade.comp (long lists)", &spirv, self.layout)?;
         }
@@ -489,7 +487,8 @@ impl ShadePass {
             // validation layer's synchronization checks.
             let storage = |access| (vk::PipelineStageFlags2::COMPUTE_SHADER, access);
             let write = vk::AccessFlags2::SHADER_STORAGE_WRITE;
-            crate::vk::sync::memory_barrier(ctx, cmd, storage(write), storage(write));
+            // SAFETY: as this function's contract says.
+            unsafe { crate::vk::sync::memory_barrier(ctx, cmd, storage(write), storage(write)) };
             let quad = self.quad_pipeline;
             // SAFETY: as this function's contract says.
             unsafe { cull::dispatch(ctx, cmd, quad, self.layout, set, extent, group) };

@@ -1,12 +1,14 @@
 //! Run-time shader compilation for pipeline variants: the GLSL of `glsl/` is
 //! embedded in the library, compiled by shaderc with a feature set's defines
 //! (plus the constants of `shader_defs`), and cached in memory by source and
-//! defines, so each variant is compiled once per process.
+//! defines in a [`ShaderCache`], the context's (or one that several contexts
+//! share), so each variant is compiled once per cache.
 //!
 //! # The disk cache (opt-in)
 //!
 //! Compiling a scene's shaders takes shaderc about half a second on the
-//! 2-core test machine, in every process (docs/startup.md). [`set_disk_cache`] with a
+//! 2-core test machine, in every process (docs/startup.md).
+//! [`ShaderCache::set_disk_cache`] with a
 //! folder keeps the SPIR-V of every variant compiled there, and later
 //! processes read it instead of compiling. It is off unless turned on: an
 //! engine may not want disk writes (the `deferlight` program turns it on,
@@ -28,10 +30,10 @@
 //! the cache goes on read-only for the process. Nothing here panics or
 //! fails a compile because of the cache.
 //!
-//! Warnings are not printed: [`take_warnings`] returns them.
+//! Warnings are not printed: [`ShaderCache::take_warnings`] returns them.
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, OnceLock};
+use std::sync::Mutex;
 
 use crate::error::{Error, Result};
 use crate::setup_timing::{count_shader, measure, Phase, ShaderSource};
@@ -75,9 +77,24 @@ fn source(name: &str) -> Option<&'static str> {
 
 type Key = (String, Vec<(String, String)>);
 
-fn cache() -> &'static Mutex<HashMap<Key, Vec<u32>>> {
-    static CACHE: OnceLock<Mutex<HashMap<Key, Vec<u32>>>> = OnceLock::new();
-    CACHE.get_or_init(|| Mutex::new(HashMap::new()))
+/// Compiled SPIR-V by shader and defines, in memory and (opt-in) in a disk
+/// cache, with the disk cache's warnings. Each [`crate::vk::Context`] holds
+/// one ([`crate::vk::Context::shader_cache`]), which contexts may share
+/// ([`crate::vk::Context::set_shader_cache`]): a variant is then compiled once
+/// for all of them.
+#[derive(Default)]
+pub struct ShaderCache {
+    memory: Mutex<HashMap<Key, Vec<u32>>>,
+    disk: Mutex<Option<DiskCache>>,
+    warnings: Mutex<Vec<String>>,
+}
+
+impl std::fmt::Debug for ShaderCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ShaderCache")
+            .field("disk_cache", &self.disk_cache())
+            .finish_non_exhaustive()
+    }
 }
 
 /// The disk cache's folder, and whether writing there has failed already
@@ -87,95 +104,94 @@ struct DiskCache {
     write_failed: bool,
 }
 
-fn disk_state() -> &'static Mutex<Option<DiskCache>> {
-    static DISK: Mutex<Option<DiskCache>> = Mutex::new(None);
-    &DISK
-}
-
-/// Most warnings kept for [`take_warnings`]; later ones are dropped (an
-/// engine that never takes them does not grow without bound).
+/// Most warnings kept for [`ShaderCache::take_warnings`]; later ones are
+/// dropped (an engine that never takes them does not grow without bound).
 const MAX_WARNINGS: usize = 64;
 
-fn warnings() -> &'static Mutex<Vec<String>> {
-    static WARNINGS: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    &WARNINGS
-}
+impl ShaderCache {
+    /// An empty cache, with the disk cache off.
+    pub fn new() -> Self {
+        ShaderCache::default()
+    }
 
-fn warn(message: String) {
-    if let Ok(mut w) = warnings().lock() {
-        if w.len() < MAX_WARNINGS {
-            w.push(message);
+    fn warn(&self, message: String) {
+        if let Ok(mut w) = self.warnings.lock() {
+            if w.len() < MAX_WARNINGS {
+                w.push(message);
+            }
         }
     }
-}
 
-/// Turns the SPIR-V disk cache on in folder `dir` (created when the first
-/// entry is written), or off with `None` (the default), for the whole
-/// process. See the [module documentation](self) for what it keys on and
-/// how it treats bad files.
-pub fn set_disk_cache(dir: Option<PathBuf>) {
-    let cache = dir.map(|dir| DiskCache {
-        dir,
-        write_failed: false,
-    });
-    match disk_state().lock() {
-        Ok(mut d) => *d = cache,
-        Err(poisoned) => *poisoned.into_inner() = cache,
-    }
-}
-
-/// The disk cache's folder, `None` when it is off.
-pub fn disk_cache() -> Option<PathBuf> {
-    disk_state()
-        .lock()
-        .ok()
-        .and_then(|d| d.as_ref().map(|c| c.dir.clone()))
-}
-
-/// The disk cache's warnings since the last call (files ignored, folders
-/// that could not be written), oldest first; each names the file or folder.
-pub fn take_warnings() -> Vec<String> {
-    warnings()
-        .lock()
-        .map(|mut w| std::mem::take(&mut *w))
-        .unwrap_or_default()
-}
-
-/// SPIR-V of `file` (under `glsl/`) compiled with `defines`, from the cache
-/// when this variant was compiled before: in this process, or (with
-/// [`set_disk_cache`]) in the disk cache.
-pub fn compile(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
-    measure(Phase::ShaderCompile, || {
-        let key = (file.to_string(), defines.to_vec());
-        if let Some(words) = cache().lock().ok().and_then(|c| c.get(&key).cloned()) {
-            count_shader(ShaderSource::Memory);
-            return Ok(words);
+    /// Turns the SPIR-V disk cache on in folder `dir` (created when the
+    /// first entry is written), or off with `None` (the default). See the
+    /// [module documentation](self) for what it keys on and how it treats
+    /// bad files.
+    pub fn set_disk_cache(&self, dir: Option<PathBuf>) {
+        let cache = dir.map(|dir| DiskCache {
+            dir,
+            write_failed: false,
+        });
+        match self.disk.lock() {
+            Ok(mut d) => *d = cache,
+            Err(poisoned) => *poisoned.into_inner() = cache,
         }
-        let (dir, writable) = match disk_state().lock() {
-            Ok(d) => match d.as_ref() {
-                Some(c) => (Some(c.dir.clone()), !c.write_failed),
-                None => (None, false),
-            },
-            Err(_) => (None, false),
-        };
-        let mut notes = Vec::new();
-        let (words, source) = through_disk(file, defines, dir.as_deref(), writable, &mut notes)?;
-        for note in notes {
-            if let Note::WriteFailed(_) = note {
-                if let Ok(mut d) = disk_state().lock() {
-                    if let Some(c) = d.as_mut().filter(|c| Some(&c.dir) == dir.as_ref()) {
-                        c.write_failed = true;
+    }
+
+    /// The disk cache's folder, `None` when it is off.
+    pub fn disk_cache(&self) -> Option<PathBuf> {
+        self.disk
+            .lock()
+            .ok()
+            .and_then(|d| d.as_ref().map(|c| c.dir.clone()))
+    }
+
+    /// The disk cache's warnings since the last call (files ignored, folders
+    /// that could not be written), oldest first; each names the file or
+    /// folder.
+    pub fn take_warnings(&self) -> Vec<String> {
+        self.warnings
+            .lock()
+            .map(|mut w| std::mem::take(&mut *w))
+            .unwrap_or_default()
+    }
+
+    /// SPIR-V of `file` (under `glsl/`) compiled with `defines`, from this
+    /// cache when the variant was compiled before: in memory, or (with
+    /// [`ShaderCache::set_disk_cache`]) in the disk cache.
+    pub fn compile(&self, file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
+        measure(Phase::ShaderCompile, || {
+            let key = (file.to_string(), defines.to_vec());
+            if let Some(words) = self.memory.lock().ok().and_then(|c| c.get(&key).cloned()) {
+                count_shader(ShaderSource::Memory);
+                return Ok(words);
+            }
+            let (dir, writable) = match self.disk.lock() {
+                Ok(d) => match d.as_ref() {
+                    Some(c) => (Some(c.dir.clone()), !c.write_failed),
+                    None => (None, false),
+                },
+                Err(_) => (None, false),
+            };
+            let mut notes = Vec::new();
+            let (words, source) =
+                through_disk(file, defines, dir.as_deref(), writable, &mut notes)?;
+            for note in notes {
+                if let Note::WriteFailed(_) = note {
+                    if let Ok(mut d) = self.disk.lock() {
+                        if let Some(c) = d.as_mut().filter(|c| Some(&c.dir) == dir.as_ref()) {
+                            c.write_failed = true;
+                        }
                     }
                 }
+                self.warn(note.into_message());
             }
-            warn(note.into_message());
-        }
-        count_shader(source);
-        if let Ok(mut c) = cache().lock() {
-            c.insert(key, words.clone());
-        }
-        Ok(words)
-    })
+            count_shader(source);
+            if let Ok(mut c) = self.memory.lock() {
+                c.insert(key, words.clone());
+            }
+            Ok(words)
+        })
+    }
 }
 
 /// What a disk look-up or write had to say.
@@ -402,7 +418,9 @@ mod tests {
                 ops.len() - bare,
                 ops.len()
             );
-            let words = compile(LIGHTING_PASS, &defines).expect("compiles");
+            let words = ShaderCache::new()
+                .compile(LIGHTING_PASS, &defines)
+                .expect("compiles");
             let (ops, decorated) = contraction::float_results(&words);
             let missing: Vec<_> = ops.iter().filter(|id| !decorated.contains(id)).collect();
             assert!(

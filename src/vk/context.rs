@@ -10,6 +10,7 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::debug::{messenger_info, ValidationLog};
 use crate::error::{Error, Result, VkContext};
+use crate::renderer::shaders::ShaderCache;
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -104,6 +105,9 @@ pub struct Context {
     /// One command pool and queue without a lock: submissions must come from
     /// one thread at a time, so the context is `Send` but not `Sync`.
     _not_sync: std::marker::PhantomData<std::cell::Cell<()>>,
+    /// The SPIR-V cache the renderers and passes on this context compile
+    /// through.
+    shaders: Arc<ShaderCache>,
 }
 
 impl Context {
@@ -196,6 +200,7 @@ impl Context {
             validation_on,
             owns_device: true,
             _not_sync: std::marker::PhantomData,
+            shaders: Arc::new(ShaderCache::new()),
         })
     }
 
@@ -283,7 +288,22 @@ impl Context {
             validation_on: false,
             owns_device: false,
             _not_sync: std::marker::PhantomData,
+            shaders: Arc::new(ShaderCache::new()),
         })
+    }
+
+    /// The shader cache this context's renderers and passes compile through:
+    /// its own, or the one [`Context::set_shader_cache`] gave it.
+    pub fn shader_cache(&self) -> &ShaderCache {
+        &self.shaders
+    }
+
+    /// Makes the renderers and passes built on this context from now on
+    /// compile through `cache`, which other contexts may share (a variant
+    /// compiled for one then serves them all; its disk cache setting and
+    /// warnings are the shared cache's).
+    pub fn set_shader_cache(&mut self, cache: Arc<ShaderCache>) {
+        self.shaders = cache;
     }
 
     /// The device's subgroup size (lanes that run in lockstep: 8 on

@@ -7,6 +7,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
+use super::guard::Guard;
 use super::Context;
 use crate::error::{Error, Result, VkContext};
 
@@ -44,39 +45,27 @@ impl Buffer {
             .size(size)
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
-        // SAFETY: valid device and create info.
+        // SAFETY: valid device and create info; a failure below destroys
+        // the unused buffer (the guards, in reverse order).
         let raw = unsafe { ctx.device.create_buffer(&info, None) }.vk("vkCreateBuffer")?;
+        let raw = unsafe { Guard::new(ctx, raw) };
         // SAFETY: `raw` was just created on this device.
-        let requirements = unsafe { ctx.device.get_buffer_memory_requirements(raw) };
-        let allocation = allocate(ctx, name, requirements, location, true);
-        let allocation = match allocation {
-            Ok(a) => a,
-            Err(e) => {
-                // SAFETY: the buffer is unused.
-                unsafe { ctx.device.destroy_buffer(raw, None) };
-                return Err(e);
-            }
-        };
+        let requirements = unsafe { ctx.device.get_buffer_memory_requirements(*raw) };
+        let allocation = allocate(ctx, name, requirements, location, true)?;
+        // SAFETY: the memory is unused.
+        let allocation = unsafe { Guard::new(ctx, allocation) };
         // SAFETY: memory from the allocator for this buffer's requirements.
-        let bound = unsafe {
+        unsafe {
             ctx.device
-                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
-        };
-        if let Err(result) = bound {
-            free(ctx, allocation);
-            // SAFETY: the buffer is unused.
-            unsafe { ctx.device.destroy_buffer(raw, None) };
-            return Err(Error::Vulkan {
-                call: "vkBindBufferMemory",
-                result,
-            });
+                .bind_buffer_memory(*raw, allocation.memory(), allocation.offset())
         }
-        ctx.set_name(raw, name);
+        .vk("vkBindBufferMemory")?;
+        ctx.set_name(*raw, name);
         LIVE.fetch_add(1, Ordering::Relaxed);
         Ok(Buffer {
-            raw,
+            raw: raw.keep(),
             size,
-            allocation,
+            allocation: allocation.keep(),
         })
     }
 
@@ -87,15 +76,17 @@ impl Buffer {
         data: &[u8],
         usage: vk::BufferUsageFlags,
     ) -> Result<Self> {
-        let mut b = Buffer::new(
+        let b = Buffer::new(
             ctx,
             name,
             data.len() as u64,
             usage,
             MemoryLocation::CpuToGpu,
         )?;
+        // SAFETY: nothing was submitted with the new buffer.
+        let mut b = unsafe { Guard::new(ctx, b) };
         b.write(0, data)?;
-        Ok(b)
+        Ok(b.keep())
     }
 
     /// A device-local buffer filled with `data` through a staging buffer
@@ -117,53 +108,46 @@ impl Buffer {
             data,
             vk::BufferUsageFlags::TRANSFER_SRC,
         )?;
+        // SAFETY: the only submission with the two buffers is waited for
+        // (`submit_and_wait`) before either guard can drop.
+        let staging = unsafe { Guard::new(ctx, staging) };
         let buffer = Buffer::new(
             ctx,
             name,
             data.len() as u64,
             usage | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
-        );
-        let buffer = match buffer {
-            Ok(b) => b,
-            Err(e) => {
-                staging.destroy(ctx);
-                return Err(e);
-            }
-        };
-        let copied = ctx.submit_and_wait(|cmd| {
+        )?;
+        let buffer = unsafe { Guard::new(ctx, buffer) };
+        ctx.submit_and_wait(|cmd| {
             let region = vk::BufferCopy {
                 src_offset: 0,
                 dst_offset: 0,
                 size: data.len().max(1) as u64,
             };
-            // SAFETY: `cmd` is recording; both buffers hold at least `size` bytes.
+            // SAFETY: `cmd` is recording; both buffers hold at least `size`
+            // bytes; the submission is waited for.
             unsafe {
                 ctx.device
                     .cmd_copy_buffer(cmd, staging.raw, buffer.raw, &[region])
             };
-            super::sync::memory_barrier(
-                ctx,
-                cmd,
-                (
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                ),
-                (
-                    vk::PipelineStageFlags2::ALL_COMMANDS,
-                    vk::AccessFlags2::MEMORY_READ,
-                ),
-            );
+            unsafe {
+                super::sync::memory_barrier(
+                    ctx,
+                    cmd,
+                    (
+                        vk::PipelineStageFlags2::COPY,
+                        vk::AccessFlags2::TRANSFER_WRITE,
+                    ),
+                    (
+                        vk::PipelineStageFlags2::ALL_COMMANDS,
+                        vk::AccessFlags2::MEMORY_READ,
+                    ),
+                )
+            };
             Ok(())
-        });
-        staging.destroy(ctx);
-        match copied {
-            Ok(()) => Ok(buffer),
-            Err(e) => {
-                buffer.destroy(ctx);
-                Err(e)
-            }
-        }
+        })?;
+        Ok(buffer.keep())
     }
 
     /// Copies `data` into the mapped buffer at `offset`.
@@ -237,49 +221,30 @@ impl Image {
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
-        // SAFETY: valid device and create info.
+        // SAFETY: valid device and create info; a failure below destroys
+        // the unused image (the guards, in reverse order).
         let raw = unsafe { ctx.device.create_image(&info, None) }.vk("vkCreateImage")?;
+        let raw = unsafe { Guard::new(ctx, raw) };
         // SAFETY: `raw` was just created.
-        let requirements = unsafe { ctx.device.get_image_memory_requirements(raw) };
-        let allocation = match allocate(ctx, name, requirements, MemoryLocation::GpuOnly, false) {
-            Ok(a) => a,
-            Err(e) => {
-                // SAFETY: unused image.
-                unsafe { ctx.device.destroy_image(raw, None) };
-                return Err(e);
-            }
-        };
+        let requirements = unsafe { ctx.device.get_image_memory_requirements(*raw) };
+        let allocation = allocate(ctx, name, requirements, MemoryLocation::GpuOnly, false)?;
+        // SAFETY: the memory is unused.
+        let allocation = unsafe { Guard::new(ctx, allocation) };
         // SAFETY: memory sized for this image.
-        if let Err(result) = unsafe {
+        unsafe {
             ctx.device
-                .bind_image_memory(raw, allocation.memory(), allocation.offset())
-        } {
-            free(ctx, allocation);
-            // SAFETY: unused image.
-            unsafe { ctx.device.destroy_image(raw, None) };
-            return Err(Error::Vulkan {
-                call: "vkBindImageMemory",
-                result,
-            });
+                .bind_image_memory(*raw, allocation.memory(), allocation.offset())
         }
+        .vk("vkBindImageMemory")?;
         let view_info = vk::ImageViewCreateInfo::default()
-            .image(raw)
+            .image(*raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(format)
             .subresource_range(full_range(aspect_of(format)));
         // SAFETY: the image is bound to memory.
-        let view = match unsafe { ctx.device.create_image_view(&view_info, None) } {
-            Ok(v) => v,
-            Err(result) => {
-                free(ctx, allocation);
-                // SAFETY: unused image.
-                unsafe { ctx.device.destroy_image(raw, None) };
-                return Err(Error::Vulkan {
-                    call: "vkCreateImageView",
-                    result,
-                });
-            }
-        };
+        let view =
+            unsafe { ctx.device.create_image_view(&view_info, None) }.vk("vkCreateImageView")?;
+        let (raw, allocation) = (raw.keep(), allocation.keep());
         ctx.set_name(raw, name);
         ctx.set_name(view, name);
         LIVE.fetch_add(2, Ordering::Relaxed);
@@ -350,7 +315,7 @@ fn allocate(
         })
 }
 
-fn free(ctx: &Context, allocation: Allocation) {
+pub(super) fn free(ctx: &Context, allocation: Allocation) {
     if let Ok(mut alloc) = ctx.allocator.lock() {
         // A failed free leaks memory until the allocator is dropped; nothing to do.
         let _ = alloc.free(allocation);

@@ -10,6 +10,7 @@ pub mod live;
 // Crate-internal: their preconditions (sets not in use, layouts alive) are
 // kept by the passes that call them.
 pub(crate) mod descriptors;
+pub(crate) mod guard;
 mod memory;
 pub(crate) mod pipeline;
 pub mod retire;

@@ -25,7 +25,11 @@ pub struct ImageTransition {
 }
 
 /// Records all `transitions` as one `vkCmdPipelineBarrier2`.
-pub fn transition(ctx: &Context, cmd: vk::CommandBuffer, transitions: &[ImageTransition]) {
+///
+/// # Safety
+/// `cmd` is a command buffer of `ctx`'s device in the recording state, and
+/// the images are that device's, alive until the submission completes.
+pub unsafe fn transition(ctx: &Context, cmd: vk::CommandBuffer, transitions: &[ImageTransition]) {
     let barriers: Vec<vk::ImageMemoryBarrier2> = transitions
         .iter()
         .map(|t| {
@@ -43,12 +47,15 @@ pub fn transition(ctx: &Context, cmd: vk::CommandBuffer, transitions: &[ImageTra
         })
         .collect();
     let dep = vk::DependencyInfo::default().image_memory_barriers(&barriers);
-    // SAFETY: `cmd` is recording; the images belong to this device.
+    // SAFETY: as this function's contract says.
     unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &dep) };
 }
 
 /// A global memory barrier (e.g. transfer writes before host reads).
-pub fn memory_barrier(
+///
+/// # Safety
+/// `cmd` is a command buffer of `ctx`'s device in the recording state.
+pub unsafe fn memory_barrier(
     ctx: &Context,
     cmd: vk::CommandBuffer,
     src: (vk::PipelineStageFlags2, vk::AccessFlags2),
@@ -60,20 +67,21 @@ pub fn memory_barrier(
         .dst_stage_mask(dst.0)
         .dst_access_mask(dst.1)];
     let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
-    // SAFETY: `cmd` is recording.
+    // SAFETY: as this function's contract says.
     unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &dep) };
 }
 
 /// Copies recorded before become visible to host reads after the fence: the
 /// last command of every read-back.
-pub fn copies_to_host(ctx: &Context, cmd: vk::CommandBuffer) {
-    memory_barrier(
-        ctx,
-        cmd,
-        (
-            vk::PipelineStageFlags2::COPY,
-            vk::AccessFlags2::TRANSFER_WRITE,
-        ),
-        (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+///
+/// # Safety
+/// `cmd` is a command buffer of `ctx`'s device in the recording state.
+pub unsafe fn copies_to_host(ctx: &Context, cmd: vk::CommandBuffer) {
+    let copy = (
+        vk::PipelineStageFlags2::COPY,
+        vk::AccessFlags2::TRANSFER_WRITE,
     );
+    let host = (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ);
+    // SAFETY: as this function's contract says.
+    unsafe { memory_barrier(ctx, cmd, copy, host) };
 }

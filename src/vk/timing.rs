@@ -31,8 +31,13 @@ impl Timestamps {
     }
 
     /// Resets all queries; record before the first pass.
-    pub fn reset(&self, ctx: &Context, cmd: vk::CommandBuffer) {
-        // SAFETY: `cmd` is recording outside a render pass.
+    ///
+    /// # Safety
+    /// `cmd` is a command buffer of `ctx`'s device (this pool's) in the
+    /// recording state, outside a render pass, and no pending submission
+    /// uses the pool.
+    pub unsafe fn reset(&self, ctx: &Context, cmd: vk::CommandBuffer) {
+        // SAFETY: as this function's contract says.
         unsafe {
             ctx.device
                 .cmd_reset_query_pool(cmd, self.pool, 0, self.passes * 2)
@@ -41,10 +46,22 @@ impl Timestamps {
 
     /// Writes the start (`end == false`) or end timestamp of pass `pass`. Both
     /// wait for all earlier commands, so a pass's start is not written while
-    /// the previous pass still runs.
-    pub fn write(&self, ctx: &Context, cmd: vk::CommandBuffer, pass: u32, end: bool) {
+    /// the previous pass still runs. Panics when `pass` is not one of the
+    /// pool's passes.
+    ///
+    /// # Safety
+    /// `cmd` is a command buffer of `ctx`'s device (this pool's) in the
+    /// recording state, and [`Timestamps::reset`] was recorded before in the
+    /// same submission.
+    pub unsafe fn write(&self, ctx: &Context, cmd: vk::CommandBuffer, pass: u32, end: bool) {
+        assert!(
+            pass < self.passes,
+            "timestamp pass {pass} of a pool for {} passes",
+            self.passes
+        );
         let stage = vk::PipelineStageFlags2::ALL_COMMANDS;
-        // SAFETY: the query index is within the pool and was reset.
+        // SAFETY: as this function's contract says; the index is within the
+        // pool (checked above).
         unsafe {
             ctx.device
                 .cmd_write_timestamp2(cmd, stage, self.pool, pass * 2 + end as u32)

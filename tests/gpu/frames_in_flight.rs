@@ -134,13 +134,18 @@ fn run(ctx: &Context, scene: &Scene) {
         // (its fence was waited for above); every frame is waited for before
         // the renderer is dropped and the command buffers are freed.
         unsafe { r.record(cmd, &FrameInputs { slot }) }.expect("record");
-        // The caller reads the output back (GENERAL, written by the compute shader).
-        deferlight::renderer::output::readback::record_readback(
-            ctx,
-            cmd,
-            &[(r.output(), vk::ImageLayout::GENERAL)],
-            &readback[slot],
-        );
+        // The caller reads the output back (GENERAL, written by the compute
+        // shader). SAFETY: after the frame in the same command buffer; the
+        // slot's read-back buffer holds the image and was last read before
+        // the slot's fence was waited for.
+        unsafe {
+            deferlight::renderer::output::readback::record_readback(
+                ctx,
+                cmd,
+                &[(r.output(), vk::ImageLayout::GENERAL)],
+                &readback[slot],
+            )
+        };
         unsafe {
             d.end_command_buffer(cmd).expect("end");
             let c = [cmd];

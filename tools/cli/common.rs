@@ -8,6 +8,14 @@ use deferlight::lighting::Culling;
 use deferlight::scene::{self, LoadOverrides, Scene};
 use deferlight::vk::{Context, ContextOptions, Validation};
 
+/// The program's one SPIR-V cache, which every context it creates shares
+/// (`--no-shader-cache` leaves its disk cache off).
+pub fn shader_cache() -> &'static std::sync::Arc<deferlight::renderer::shaders::ShaderCache> {
+    static CACHE: std::sync::OnceLock<std::sync::Arc<deferlight::renderer::shaders::ShaderCache>> =
+        std::sync::OnceLock::new();
+    CACHE.get_or_init(Default::default)
+}
+
 /// A context from the environment, with `--device` taking precedence.
 pub fn context(device: &Option<String>, validation: bool) -> Result<Context> {
     let mut options = ContextOptions::from_env();
@@ -17,7 +25,9 @@ pub fn context(device: &Option<String>, validation: bool) -> Result<Context> {
     if validation {
         options.validation = Validation::Required;
     }
-    Ok(Context::new(&options)?)
+    let mut ctx = Context::new(&options)?;
+    ctx.set_shader_cache(shader_cache().clone());
+    Ok(ctx)
 }
 
 /// Where the SPIR-V disk cache lives: `$DEFERLIGHT_SHADER_CACHE` if set,
@@ -56,7 +66,7 @@ pub fn print_scene_warnings(scene: &deferlight::scene::Scene) {
 /// Prints the shader cache's warnings (files ignored, folders that could not
 /// be written) to stderr, once each.
 pub fn print_shader_cache_warnings() {
-    for w in deferlight::renderer::shaders::take_warnings() {
+    for w in shader_cache().take_warnings() {
         eprintln!("deferlight: warning: {w}");
     }
 }

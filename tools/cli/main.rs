@@ -55,7 +55,7 @@ fn main() {
     unsafe { deferlight::vk::lavapipe::use_cache_for_width() };
     let cli = Cli::parse();
     if !cli.no_shader_cache {
-        deferlight::renderer::shaders::set_disk_cache(common::shader_cache_dir());
+        common::shader_cache().set_disk_cache(common::shader_cache_dir());
     }
     let result = match cli.command {
         Command::Render(args) => render::run(args),

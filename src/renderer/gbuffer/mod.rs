@@ -23,6 +23,7 @@ use crate::renderer::features::Features;
 use crate::renderer::pack;
 use crate::scene::{Camera, ColorMaterial, Mesh, Projection, Scene, Topology};
 use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS};
+use crate::vk::guard::Guard;
 use crate::vk::{Buffer, Context};
 
 struct GpuMesh {
@@ -59,7 +60,7 @@ impl GBufferPass {
     /// builds the pipeline, with per-frame uniforms for `frames` frames in
     /// flight (at least 1).
     pub fn new(ctx: &Context, scene: &Scene, features: &Features, frames: usize) -> Result<Self> {
-        let mut pass = GBufferPass {
+        let pass = GBufferPass {
             pipeline: PipelineParts::default(),
             pool: vk::DescriptorPool::null(),
             globals_sets: Vec::new(),
@@ -70,13 +71,11 @@ impl GBufferPass {
             meshes: Vec::new(),
             depth_only: features.depth_only(),
         };
-        match pass.build(ctx, scene, features, frames.max(1) as u32) {
-            Ok(()) => Ok(pass),
-            Err(e) => {
-                pass.destroy(ctx);
-                Err(e)
-            }
-        }
+        // SAFETY: nothing is submitted with the pass before it is kept; its
+        // null handles let a failure destroy what was built.
+        let mut pass = unsafe { Guard::new(ctx, pass) };
+        pass.build(ctx, scene, features, frames.max(1) as u32)?;
+        Ok(pass.keep())
     }
 
     fn build(
@@ -239,19 +238,16 @@ impl GBufferPass {
             bytemuck::cast_slice(&vertices),
             usage,
         )?;
+        // SAFETY: nothing was submitted with the new buffer.
+        let vb = unsafe { Guard::new(ctx, vb) };
         let usage = vk::BufferUsageFlags::INDEX_BUFFER;
-        let ib = match Buffer::device_local(
+        let ib = Buffer::device_local(
             ctx,
             &format!("mesh[{i}].indices"),
             bytemuck::cast_slice(&mesh.indices),
             usage,
-        ) {
-            Ok(b) => b,
-            Err(e) => {
-                vb.destroy(ctx);
-                return Err(e);
-            }
-        };
+        )?;
+        let vb = vb.keep();
         // The winding the rasterizer sees: a mirroring camera view flips it too.
         let det = DMat3::from_mat4(scene.camera.view * mesh.world).determinant();
         let double_sided = material.map(|m| m.double_sided).unwrap_or(false);

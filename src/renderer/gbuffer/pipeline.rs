@@ -11,6 +11,7 @@ use crate::renderer::features::Features;
 use crate::scene::Topology;
 use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE};
 use crate::vk::descriptors::binding;
+use crate::vk::guard::Guard;
 use crate::vk::pipeline::{pipeline_layout, set_layout};
 use crate::vk::{shader_module, Context};
 
@@ -67,7 +68,6 @@ pub fn create_pipeline(
     features: &Features,
     [lines, points]: [bool; 2],
 ) -> Result<()> {
-    let d = &ctx.device;
     let frag_vert = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
     let frag = vk::ShaderStageFlags::FRAGMENT;
     let set0 = [
@@ -100,24 +100,21 @@ pub fn create_pipeline(
     let vert = shader_module(
         ctx,
         "gbuffer.vert",
-        &crate::renderer::shaders::compile("gbuffer.vert", &defines)?,
+        &ctx.shader_cache().compile("gbuffer.vert", &defines)?,
     )?;
+    // SAFETY (both guards): the modules are no longer needed once the
+    // pipelines exist, or when building them failed.
+    let vert = unsafe { Guard::new(ctx, vert) };
     // A measurement floor draws depth only: no fragment shader, no colors.
     let depth_only = features.depth_only();
     let frag = if depth_only {
         Ok(vk::ShaderModule::null())
     } else {
-        crate::renderer::shaders::compile("gbuffer.frag", &defines)
+        ctx.shader_cache()
+            .compile("gbuffer.frag", &defines)
             .and_then(|w| shader_module(ctx, "gbuffer.frag", &w))
     };
-    let frag = match frag {
-        Ok(f) => f,
-        Err(e) => {
-            // SAFETY: the module is unused.
-            unsafe { d.destroy_shader_module(vert, None) };
-            return Err(e);
-        }
-    };
+    let frag = unsafe { Guard::new(ctx, frag?) };
     let formats: Vec<vk::Format> = if depth_only {
         Vec::new()
     } else {
@@ -127,14 +124,15 @@ pub fn create_pipeline(
             .map(|c| features.format(*c))
             .collect()
     };
-    let built = build_topologies(ctx, parts, vert, frag, &formats, &defines, [lines, points]);
-    // SAFETY: the modules are no longer needed once the pipelines exist
-    // (destroying a null module is a no-op).
-    unsafe {
-        d.destroy_shader_module(vert, None);
-        d.destroy_shader_module(frag, None);
-    }
-    built
+    build_topologies(
+        ctx,
+        parts,
+        *vert,
+        *frag,
+        &formats,
+        &defines,
+        [lines, points],
+    )
 }
 
 /// The triangle pipeline, then the line and point pipelines asked for (the
@@ -164,7 +162,7 @@ fn build_topologies(
     if points {
         let mut defines = defines.to_vec();
         defines.push(("GB_POINTS".into(), "1".into()));
-        let words = crate::renderer::shaders::compile("gbuffer.vert", &defines)?;
+        let words = ctx.shader_cache().compile("gbuffer.vert", &defines)?;
         let point_vert = shader_module(ctx, "gbuffer.vert (points)", &words)?;
         let pipeline = build(point_vert, vk::PrimitiveTopology::POINT_LIST);
         // SAFETY: the module is no longer needed once the pipeline exists.

@@ -6,6 +6,7 @@ use ash::vk;
 
 use crate::error::{Error, Result};
 use crate::renderer::features::{Channel, Features, GBufferRead};
+use crate::vk::guard::Guard;
 use crate::vk::{Context, Image};
 
 /// Format of the exact G-buffer's attachments and of the float output.
@@ -42,55 +43,27 @@ impl Targets {
         let channels = features.channels();
         let usage = check_support(ctx, extent, features, &channels)?;
         let output_format = features.output.format();
-        let mut gbuffer = Vec::with_capacity(channels.len());
-        let mut made = || -> Result<(Image, Image)> {
-            for c in &channels {
-                gbuffer.push(Image::new(
-                    ctx,
-                    &format!("gbuffer.{}", c.name()),
-                    features.format(*c),
-                    extent,
-                    usage,
-                )?);
-            }
-            let depth = Image::new(
-                ctx,
-                "gbuffer.depth",
-                DEPTH_FORMAT,
-                extent,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
-            )?;
-            let output = match Image::new(
-                ctx,
-                "shade.output",
-                output_format,
-                extent,
-                vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-            ) {
-                Ok(o) => o,
-                Err(e) => {
-                    depth.destroy(ctx);
-                    return Err(e);
-                }
-            };
-            Ok((depth, output))
-        };
-        match made() {
-            Ok((depth, output)) => Ok(Targets {
-                extent,
-                channels,
-                gbuffer,
-                depth,
-                output,
-                read: features.gbuffer_read,
-            }),
-            Err(e) => {
-                for img in gbuffer {
-                    img.destroy(ctx);
-                }
-                Err(e)
-            }
+        // SAFETY (every guard): nothing is submitted with the new images
+        // before they are kept.
+        let mut gbuffer = unsafe { Guard::new(ctx, Vec::with_capacity(channels.len())) };
+        for c in &channels {
+            let name = format!("gbuffer.{}", c.name());
+            gbuffer.push(Image::new(ctx, &name, features.format(*c), extent, usage)?);
         }
+        let depth_usage =
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+        let depth = Image::new(ctx, "gbuffer.depth", DEPTH_FORMAT, extent, depth_usage)?;
+        let depth = unsafe { Guard::new(ctx, depth) };
+        let output_usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;
+        let output = Image::new(ctx, "shade.output", output_format, extent, output_usage)?;
+        Ok(Targets {
+            extent,
+            channels,
+            gbuffer: gbuffer.keep(),
+            depth: depth.keep(),
+            output,
+            read: features.gbuffer_read,
+        })
     }
 
     /// Every image, to destroy or retire one by one.

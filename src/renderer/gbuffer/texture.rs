@@ -5,8 +5,10 @@
 use ash::vk;
 
 use crate::error::Result;
+use crate::error::VkContext;
 use crate::scene::{Sampler, Texture, Wrap};
 use crate::shader_defs::BINDING_GBUF_TEXTURE;
+use crate::vk::guard::Guard;
 use crate::vk::sync::{transition, ImageTransition};
 use crate::vk::{Buffer, Context, Image};
 
@@ -45,46 +47,30 @@ impl GpuTexture {
             extent,
             vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         )?;
+        // SAFETY (both guards): the one submission that uses them is waited
+        // for (`submit_and_wait`).
+        let image = unsafe { Guard::new(ctx, image) };
         let staging = Buffer::with_data(
             ctx,
             &format!("{name}.staging"),
             &texture.rgba8,
             vk::BufferUsageFlags::TRANSFER_SRC,
-        );
-        let staging = match staging {
-            Ok(s) => s,
-            Err(e) => {
-                image.destroy(ctx);
-                return Err(e);
-            }
-        };
-        let uploaded = ctx.submit_and_wait(|cmd| {
-            upload(ctx, cmd, &staging, &image);
+        )?;
+        let staging = unsafe { Guard::new(ctx, staging) };
+        ctx.submit_and_wait(|cmd| {
+            // SAFETY: `cmd` is recording; the staging buffer holds the
+            // texels; the submission is waited for.
+            unsafe { upload(ctx, cmd, &staging, &image) };
             Ok(())
-        });
-        staging.destroy(ctx);
-        if let Err(e) = uploaded {
-            image.destroy(ctx);
-            return Err(e);
-        }
+        })?;
+        drop(staging);
         let info = sampler_info(&texture.sampler);
         // SAFETY: valid device and create info.
-        let sampler = match unsafe { ctx.device.create_sampler(&info, None) } {
-            Ok(s) => {
-                crate::vk::live::created(s);
-                s
-            }
-            Err(result) => {
-                image.destroy(ctx);
-                return Err(crate::Error::Vulkan {
-                    call: "vkCreateSampler",
-                    result,
-                });
-            }
-        };
+        let sampler = unsafe { ctx.device.create_sampler(&info, None) }.vk("vkCreateSampler")?;
+        crate::vk::live::created(sampler);
         ctx.set_name(sampler, name);
         Ok(GpuTexture {
-            image,
+            image: image.keep(),
             sampler,
             set: vk::DescriptorSet::null(),
         })
@@ -132,22 +118,30 @@ impl GpuTexture {
     }
 }
 
-fn upload(ctx: &Context, cmd: vk::CommandBuffer, staging: &Buffer, image: &Image) {
+/// Records the copy of `staging` into `image` and its transitions.
+///
+/// # Safety
+/// `cmd` is recording on `ctx`'s device, outside a render pass; `staging`
+/// holds the image's texels; both stay alive until the submission completes.
+unsafe fn upload(ctx: &Context, cmd: vk::CommandBuffer, staging: &Buffer, image: &Image) {
     let color = vk::ImageAspectFlags::COLOR;
-    transition(
-        ctx,
-        cmd,
-        &[ImageTransition {
-            image: image.raw,
-            aspect: color,
-            old_layout: vk::ImageLayout::UNDEFINED,
-            new_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::NONE,
-            src_access: vk::AccessFlags2::NONE,
-            dst_stage: vk::PipelineStageFlags2::COPY,
-            dst_access: vk::AccessFlags2::TRANSFER_WRITE,
-        }],
-    );
+    // SAFETY (both transitions): as this function's contract says.
+    unsafe {
+        transition(
+            ctx,
+            cmd,
+            &[ImageTransition {
+                image: image.raw,
+                aspect: color,
+                old_layout: vk::ImageLayout::UNDEFINED,
+                new_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::NONE,
+                src_access: vk::AccessFlags2::NONE,
+                dst_stage: vk::PipelineStageFlags2::COPY,
+                dst_access: vk::AccessFlags2::TRANSFER_WRITE,
+            }],
+        )
+    };
     let region = vk::BufferImageCopy {
         image_subresource: vk::ImageSubresourceLayers {
             aspect_mask: color,
@@ -172,20 +166,22 @@ fn upload(ctx: &Context, cmd: vk::CommandBuffer, staging: &Buffer, image: &Image
             &[region],
         )
     };
-    transition(
-        ctx,
-        cmd,
-        &[ImageTransition {
-            image: image.raw,
-            aspect: color,
-            old_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            src_stage: vk::PipelineStageFlags2::COPY,
-            src_access: vk::AccessFlags2::TRANSFER_WRITE,
-            dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
-            dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
-        }],
-    );
+    unsafe {
+        transition(
+            ctx,
+            cmd,
+            &[ImageTransition {
+                image: image.raw,
+                aspect: color,
+                old_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                new_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                src_stage: vk::PipelineStageFlags2::COPY,
+                src_access: vk::AccessFlags2::TRANSFER_WRITE,
+                dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+            }],
+        )
+    };
 }
 
 fn sampler_info(s: &Sampler) -> vk::SamplerCreateInfo<'static> {

@@ -12,7 +12,13 @@ use crate::vk::{Buffer, Context, Image};
 /// of `buffer` (each [`plane_bytes`] long, tightly packed), then makes them
 /// visible to the host. The images are left in
 /// `TRANSFER_SRC_OPTIMAL`.
-pub fn record_readback(
+///
+/// # Safety
+/// `cmd` is a command buffer of `ctx`'s device in the recording state,
+/// outside a render pass; the images are in the layouts given, their last
+/// writes by the stages above, and they and `buffer` (which holds every
+/// plane) stay alive until the submission completes.
+pub unsafe fn record_readback(
     ctx: &Context,
     cmd: vk::CommandBuffer,
     images: &[(&Image, vk::ImageLayout)],
@@ -33,7 +39,8 @@ pub fn record_readback(
             dst_access: vk::AccessFlags2::TRANSFER_READ,
         })
         .collect();
-    transition(ctx, cmd, &to_src);
+    // SAFETY: as this function's contract says.
+    unsafe { transition(ctx, cmd, &to_src) };
     let mut offset = 0;
     for (img, _) in images {
         let region = plane_region(offset, img);
@@ -49,7 +56,8 @@ pub fn record_readback(
             )
         };
     }
-    copies_to_host(ctx, cmd);
+    // SAFETY: as this function's contract says.
+    unsafe { copies_to_host(ctx, cmd) };
 }
 
 /// Splits a read-back buffer into `count` RGBA32F planes of `extent`.

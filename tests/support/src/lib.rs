@@ -78,6 +78,13 @@ pub fn lavapipe_cache_for_width() {
     });
 }
 
+/// The shader cache the contexts of [`with_gpu`] share.
+fn shared_shader_cache() -> &'static std::sync::Arc<deferlight::renderer::shaders::ShaderCache> {
+    static CACHE: std::sync::OnceLock<std::sync::Arc<deferlight::renderer::shaders::ShaderCache>> =
+        std::sync::OnceLock::new();
+    CACHE.get_or_init(Default::default)
+}
+
 /// Runs `body` with a validated context, then drops the context and fails the
 /// test if the validation layer said anything. Without a Vulkan device the test
 /// prints `SKIPPED` — and fails when `CI` or `REQUIRE_GPU` is set.
@@ -89,7 +96,7 @@ pub fn with_gpu<T>(name: &str, body: impl FnOnce(&Context) -> T) -> Option<T> {
             .ok()
             .filter(|s| !s.is_empty()),
     };
-    let ctx = match Context::new(&options) {
+    let mut ctx = match Context::new(&options) {
         Ok(c) => c,
         Err(e) => {
             if gpu_required() {
@@ -99,6 +106,9 @@ pub fn with_gpu<T>(name: &str, body: impl FnOnce(&Context) -> T) -> Option<T> {
             return None;
         }
     };
+    // One shader cache for every test of the program, as the process-wide
+    // cache was: each variant is compiled once, not once per test.
+    ctx.set_shader_cache(shared_shader_cache().clone());
     eprintln!("{name}: device {}", ctx.device_name());
     let log = ctx.validation_log();
     let out = body(&ctx);

@@ -784,7 +784,7 @@ pub(crate) mod tests {
     }
 
     /// The default scene's rows as the published report measured them
-    /// (docs/report/report.csv before the CPU peer's rewrite): the labels,
+    /// (docs/results/report/report.csv before the CPU peer's rewrite): the labels,
     /// the threshold's name and the legend are drawn without overlapping.
     /// Also written, with the sample plot, into the folder
     /// `$DEFERLIGHT_PLOT_SAMPLE` when it is set, for a look.

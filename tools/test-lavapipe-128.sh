@@ -31,7 +31,9 @@ export VK_DRIVER_FILES="$lavapipe"
 cargo test --workspace --no-fail-fast --test lavapipe_cache --test soak
 cargo test --workspace --no-fail-fast --test gpu --test lab -- \
     mesa_vectors_gpu:: scenes_reference:: many_lights:: external_device:: stability::
-cargo build --quiet --workspace --bin deferlight
+# The test profile, which tools/run.sh test built the program with (the
+# dev profile's debug info differs, and would rebuild every crate).
+cargo build --quiet --workspace --profile test --bin deferlight
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 failed=0

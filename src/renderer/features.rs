@@ -260,6 +260,57 @@ impl Features {
         "shade.comp"
     }
 
+    /// The features of a renderer of `scene` built as `config` says, in one
+    /// step and checked once: the pipeline kind's features (everything, or
+    /// what the scene uses), the G-buffer encodings and shader math
+    /// (`config.variant`, else the scene's), many-light mode, the output
+    /// and the read path of the G-buffer (storage images on a CPU device,
+    /// `cpu_device`, where the layout allows them, unless `config` says).
+    pub(crate) fn for_renderer(
+        scene: &Scene,
+        config: &super::RendererConfig,
+        cpu_device: bool,
+    ) -> crate::error::Result<Features> {
+        let variant = config.variant.unwrap_or(scene.variant);
+        let features = match config.pipeline {
+            super::PipelineKind::General => Features::general(),
+            super::PipelineKind::Specialized => Features::of(scene),
+        }
+        .with_variant_for(variant, scene.materials.len())
+        .map_err(|reason| crate::error::Error::scene(&scene.source, "gbuffer", reason))?;
+        let mut features = match scene.many_lights {
+            Some(m) => features.with_many(m.culling, scene.lighting.lights.len()),
+            None => features,
+        };
+        features.output = config.output;
+        features.srgb_output = scene.color_space == crate::scene::ColorSpace::Linear
+            && config.output == OutputPrecision::Unorm8;
+        #[cfg(feature = "bench-floors")]
+        {
+            features.floor = config.floor;
+        }
+        features.gbuffer_read = match config.gbuffer_read {
+            Some(read) => read,
+            None if cpu_device && features.storage_read_possible() => GBufferRead::Storage,
+            None => GBufferRead::Sampled,
+        };
+        features.check_read()?;
+        Ok(features)
+    }
+
+    /// Refuses a storage read of a layout that cannot have one
+    /// ([`Features::storage_read_possible`]).
+    pub(crate) fn check_read(&self) -> crate::error::Result<()> {
+        if self.gbuffer_read == GBufferRead::Storage && !self.storage_read_possible() {
+            return Err(crate::error::Error::Request(
+                "G-buffer read as storage images: only layouts whose channels are all RGBA32F \
+                 (the exact encodings) allow it"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
+
     /// Everything on, decided at run time: the all-features pipeline.
     pub fn general() -> Self {
         Features {

@@ -49,7 +49,8 @@ impl Passes {
         } else {
             Vec::new()
         };
-        let shade = ShadePass::with_frames(ctx, features, &table, frames)?;
+        // `features` were checked when the renderer built them.
+        let shade = ShadePass::for_checked(ctx, features, &table, frames)?;
         let mut shade = unsafe { Guard::new(ctx, shade) };
         shade.bind_targets(&targets)?;
         let cull = match shade.tiled() {

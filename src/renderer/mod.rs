@@ -208,8 +208,7 @@ impl<'a> Renderer<'a> {
 
     /// Uploads `scene` and creates the passes and targets as `config` says.
     pub fn with_config(ctx: &'a Context, scene: &Scene, config: &RendererConfig) -> Result<Self> {
-        let (kind, frames) = (config.pipeline, config.frames_in_flight);
-        let variant = config.variant.unwrap_or(scene.variant);
+        let frames = config.frames_in_flight;
         if frames == 0 || frames > 16 {
             return Err(Error::Request(format!(
                 "{frames} frames in flight; 1 to 16 are supported"
@@ -221,33 +220,8 @@ impl<'a> Renderer<'a> {
         };
         targets::check_extent(ctx, extent)
             .map_err(|e| Error::scene(&scene.source, "resolution", e.to_string()))?;
-        let features = match kind {
-            PipelineKind::General => Features::general(),
-            PipelineKind::Specialized => Features::of(scene),
-        }
-        .with_variant_for(variant, scene.materials.len())
-        .map_err(|reason| Error::scene(&scene.source, "gbuffer", reason))?;
-        let mut features = match scene.many_lights {
-            Some(m) => features.with_many(m.culling, scene.lighting.lights.len()),
-            None => features,
-        };
-        features.output = config.output;
-        features.srgb_output = scene.color_space == crate::scene::ColorSpace::Linear
-            && config.output == OutputPrecision::Unorm8;
-        #[cfg(feature = "bench-floors")]
-        {
-            features.floor = config.floor;
-        }
-        features.gbuffer_read = match config.gbuffer_read {
-            Some(read) => read,
-            None if ctx.properties.device_type == vk::PhysicalDeviceType::CPU
-                && features.storage_read_possible() =>
-            {
-                GBufferRead::Storage
-            }
-            None => GBufferRead::Sampled,
-        };
-        shade::check_read(&features)?;
+        let cpu_device = ctx.properties.device_type == vk::PhysicalDeviceType::CPU;
+        let features = Features::for_renderer(scene, config, cpu_device)?;
         let (passes, mut setup) =
             crate::setup_timing::collect(|| Passes::new(ctx, scene, &features, extent, frames));
         // SAFETY: nothing is submitted with the passes before they are kept.

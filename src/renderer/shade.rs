@@ -112,7 +112,18 @@ impl ShadePass {
         materials: &[GpuMaterialPair],
         frames: usize,
     ) -> Result<Self> {
-        check_read(features)?;
+        features.check_read()?;
+        ShadePass::for_checked(ctx, features, materials, frames)
+    }
+
+    /// [`ShadePass::with_frames`] for features already checked
+    /// ([`Features::for_renderer`]: the renderer's path checks them once).
+    pub(super) fn for_checked(
+        ctx: &Context,
+        features: &Features,
+        materials: &[GpuMaterialPair],
+        frames: usize,
+    ) -> Result<Self> {
         let pass = ShadePass {
             set_layout: vk::DescriptorSetLayout::null(),
             layout: vk::PipelineLayout::null(),
@@ -597,17 +608,4 @@ fn gbuffer_descriptor(read: GBufferRead) -> vk::DescriptorType {
         GBufferRead::Sampled => vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
         GBufferRead::Storage => vk::DescriptorType::STORAGE_IMAGE,
     }
-}
-
-/// Refuses a storage read of a layout that cannot have one
-/// ([`Features::storage_read_possible`]).
-pub(super) fn check_read(features: &Features) -> Result<()> {
-    if features.gbuffer_read == GBufferRead::Storage && !features.storage_read_possible() {
-        return Err(Error::Request(
-            "G-buffer read as storage images: only layouts whose channels are all RGBA32F \
-             (the exact encodings) allow it"
-                .into(),
-        ));
-    }
-    Ok(())
 }

@@ -30,7 +30,8 @@ export VK_DRIVER_FILES="$lavapipe"
 # portable bound.
 cargo test --workspace --no-fail-fast --test lavapipe_cache --test soak
 cargo test --workspace --no-fail-fast --test gpu --test lab -- \
-    mesa_vectors_gpu:: scenes_reference:: many_lights:: external_device:: stability::
+    mesa_vectors_gpu:: scenes_reference:: many_lights:: external_device:: engine_gbuffer:: \
+    stability::
 # The test profile, which tools/run.sh test built the program with (the
 # dev profile's debug info differs, and would rebuild every crate).
 cargo build --quiet --workspace --profile test --bin deferlight

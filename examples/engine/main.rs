@@ -118,15 +118,21 @@ pub fn frames(e: &Engine, ctx: &Context, width: u32, height: u32) -> Result<Repo
     };
     let mut r = Renderer::with_config(ctx, &scene, &config).map_err(|e| e.to_string())?;
     let bytes = 16 * width as u64 * height as u64;
+    let frames = Frames::new(e).map_err(|e| e.to_string())?;
     let buffer = Buffer::new(
         ctx,
         "engine.readback",
         bytes,
         vk::BufferUsageFlags::TRANSFER_DST,
         MemoryLocation::GpuToCpu,
-    )
-    .map_err(|e| e.to_string())?;
-    let frames = Frames::new(e).map_err(|e| e.to_string())?;
+    );
+    let buffer = match buffer {
+        Ok(b) => b,
+        Err(err) => {
+            frames.destroy(e);
+            return Err(err.to_string());
+        }
+    };
     let mut result = Ok(());
     for k in 0..6 {
         if k == 2 {

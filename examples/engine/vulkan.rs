@@ -213,18 +213,33 @@ impl Frames {
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(e.family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
-        // SAFETY: valid device and create infos.
+        // SAFETY: valid device and create infos; a failure destroys what was
+        // made (nothing was submitted).
         unsafe {
             let pool = d.create_command_pool(&pool_info, None)?;
+            let mut frames = Frames {
+                pool,
+                cmds: Vec::new(),
+                fences: Vec::new(),
+            };
             let alloc = vk::CommandBufferAllocateInfo::default()
                 .command_pool(pool)
                 .command_buffer_count(FRAMES_IN_FLIGHT as u32);
-            let cmds = d.allocate_command_buffers(&alloc)?;
             let signaled = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
-            let fences = (0..FRAMES_IN_FLIGHT)
-                .map(|_| d.create_fence(&signaled, None))
-                .collect::<Result<_, _>>()?;
-            Ok(Frames { pool, cmds, fences })
+            let mut build = || -> Result<(), vk::Result> {
+                frames.cmds = d.allocate_command_buffers(&alloc)?;
+                for _ in 0..FRAMES_IN_FLIGHT {
+                    frames.fences.push(d.create_fence(&signaled, None)?);
+                }
+                Ok(())
+            };
+            match build() {
+                Ok(()) => Ok(frames),
+                Err(err) => {
+                    frames.destroy(e);
+                    Err(err)
+                }
+            }
         }
     }
 
@@ -239,17 +254,19 @@ impl Frames {
         let (d, slot) = (&e.device, k % FRAMES_IN_FLIGHT);
         let (cmd, fence) = (self.cmds[slot], self.fences[slot]);
         // SAFETY: the slot's previous frame completed (its fence was waited
-        // for) before its command buffer is reset and recorded again.
+        // for) before its command buffer is reset and recorded again. The
+        // fence is reset only just before the submission that signals it, so
+        // a frame that fails to record leaves it signalled (`destroy` waits).
         unsafe {
             d.wait_for_fences(&[fence], true, u64::MAX)
                 .map_err(|e| e.to_string())?;
-            d.reset_fences(&[fence]).map_err(|e| e.to_string())?;
             d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
                 .map_err(|e| e.to_string())?;
             d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
                 .map_err(|e| e.to_string())?;
             record(cmd)?;
             d.end_command_buffer(cmd).map_err(|e| e.to_string())?;
+            d.reset_fences(&[fence]).map_err(|e| e.to_string())?;
             let cmds = [cmd];
             let submit = vk::SubmitInfo::default().command_buffers(&cmds);
             d.queue_submit(e.queue, &[submit], fence)

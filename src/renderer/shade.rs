@@ -177,7 +177,9 @@ impl ShadePass {
         {
             let mut quad = defines.clone();
             quad.push(("SHADE_QUAD_PASS".into(), "1".into()));
-            let spirv = ctx.shader_cache().compile("shade.comp", &quad)?;
+            // The floors' shader too (`bench-floors`): the second dispatch
+            // of a floor is its floor again, as the first.
+            let spirv = ctx.shader_cache().compile(shader, &quad)?;
             self.quad_pipeline =
                 compute_pipeline(ctx, "shade.comp (long lists)", &spirv, self.layout)?;
         }

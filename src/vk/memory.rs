@@ -109,7 +109,8 @@ impl Buffer {
             vk::BufferUsageFlags::TRANSFER_SRC,
         )?;
         // SAFETY: the only submission with the two buffers is waited for
-        // (`submit_and_wait`) before either guard can drop.
+        // (`submit_and_wait`) before either guard can drop, unless the wait
+        // itself fails (a lost device), when they go as they always did.
         let staging = unsafe { Guard::new(ctx, staging) };
         let buffer = Buffer::new(
             ctx,

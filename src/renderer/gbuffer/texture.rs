@@ -48,7 +48,8 @@ impl GpuTexture {
             vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         )?;
         // SAFETY (both guards): the one submission that uses them is waited
-        // for (`submit_and_wait`).
+        // for (`submit_and_wait`), unless the wait itself fails (a lost
+        // device), when they go as they always did.
         let image = unsafe { Guard::new(ctx, image) };
         let staging = Buffer::with_data(
             ctx,

@@ -161,7 +161,8 @@ pub fn frames(e: &Engine, ctx: &Context, width: u32, height: u32) -> Result<Repo
     frames.destroy(e);
     let engine_pixels =
         result.and_then(|()| buffer.read().map(<[u8]>::to_vec).map_err(|e| e.to_string()));
-    buffer.destroy(ctx);
+    // SAFETY: `frames.destroy` waited for every frame that copied into it.
+    unsafe { buffer.destroy(ctx) };
     check(&scene, &mut r, &engine_pixels?)
 }
 

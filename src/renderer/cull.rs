@@ -360,7 +360,8 @@ impl CullPass {
             ctx.device.destroy_pipeline(self.super_pipeline, None);
         }
         if let Some(t) = self.tiles {
-            t.destroy(ctx);
+            // SAFETY: as this function's contract says.
+            unsafe { t.destroy(ctx) };
         }
     }
 }
@@ -540,6 +541,7 @@ fn tile_buffer_words(ctx: &Context, masks: &TileMasks) -> Result<Vec<u32>> {
             .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
             .collect()
     });
-    readback.destroy(ctx);
+    // SAFETY: the copy into it was waited for (`submit_and_wait`).
+    unsafe { readback.destroy(ctx) };
     result
 }

@@ -68,39 +68,44 @@ impl Passes {
         })
     }
 
-    /// Destroys everything, in reverse order of creation (every frame has
-    /// completed).
-    pub fn destroy(self, ctx: &Context) {
-        if let Some(t) = self.timestamps {
-            t.destroy(ctx);
-        }
-        // SAFETY: the owner waited for the device.
+    /// Destroys everything, in reverse order of creation.
+    ///
+    /// # Safety
+    /// Every frame recorded with the passes has completed.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: as this function's contract says.
         unsafe {
+            if let Some(t) = self.timestamps {
+                t.destroy(ctx);
+            }
             if let Some(c) = self.cull {
                 c.destroy(ctx);
             }
             self.shade.destroy(ctx);
+            self.gbuffer.destroy(ctx);
+            self.targets.destroy(ctx);
         }
-        self.gbuffer.destroy(ctx);
-        self.targets.destroy(ctx);
     }
 }
 
 impl Destroy for Passes {
     unsafe fn destroy_with(self, ctx: &Context) {
-        self.destroy(ctx);
+        // SAFETY: as this function's contract says.
+        unsafe { self.destroy(ctx) };
     }
 }
 
 impl Destroy for Targets {
     unsafe fn destroy_with(self, ctx: &Context) {
-        self.destroy(ctx);
+        // SAFETY: as this function's contract says.
+        unsafe { self.destroy(ctx) };
     }
 }
 
 impl Destroy for GBufferPass {
     unsafe fn destroy_with(self, ctx: &Context) {
-        self.destroy(ctx);
+        // SAFETY: as this function's contract says.
+        unsafe { self.destroy(ctx) };
     }
 }
 

@@ -346,7 +346,8 @@ impl<'a> Renderer<'a> {
             MemoryLocation::GpuToCpu,
         )?;
         let result = self.render_into(&readback, options, start);
-        readback.destroy(ctx);
+        // SAFETY: render_into waited for the frame that copied into it.
+        unsafe { readback.destroy(ctx) };
         result
     }
 
@@ -572,7 +573,8 @@ impl<'a> Renderer<'a> {
         targets::check_extent(self.ctx, extent)?;
         let new = Targets::new(self.ctx, extent, &self.features)?;
         if let Err(e) = self.passes.shade.bind_targets(&new) {
-            new.destroy(self.ctx);
+            // SAFETY: nothing was recorded with the new targets.
+            unsafe { new.destroy(self.ctx) };
             return Err(e);
         }
         let old = std::mem::replace(&mut self.passes.targets, new);
@@ -656,9 +658,12 @@ impl Drop for Renderer<'_> {
         unsafe { self.retired.free_all(self.ctx) };
         // SAFETY: `passes` is taken once, here, and not used afterwards.
         let passes = unsafe { ManuallyDrop::take(&mut self.passes) };
-        passes.destroy(self.ctx);
-        if let Some(t) = self.readback_stamps.take() {
-            t.destroy(self.ctx);
+        // SAFETY: the device is idle: every frame has completed.
+        unsafe {
+            passes.destroy(self.ctx);
+            if let Some(t) = self.readback_stamps.take() {
+                t.destroy(self.ctx);
+            }
         }
     }
 }

@@ -538,7 +538,8 @@ impl ShadePass {
         }
         let buffers = self.uniforms.into_iter().chain(self.light_buffers);
         for b in buffers.chain(self.table) {
-            b.destroy(ctx);
+            // SAFETY: as this function's contract says.
+            unsafe { b.destroy(ctx) };
         }
     }
 }

@@ -128,18 +128,21 @@ impl Destroy for Allocation {
 
 impl Destroy for super::Buffer {
     unsafe fn destroy_with(self, ctx: &Context) {
-        self.destroy(ctx);
+        // SAFETY: as this function's contract says.
+        unsafe { self.destroy(ctx) };
     }
 }
 
 impl Destroy for super::Image {
     unsafe fn destroy_with(self, ctx: &Context) {
-        self.destroy(ctx);
+        // SAFETY: as this function's contract says.
+        unsafe { self.destroy(ctx) };
     }
 }
 
 impl Destroy for super::timing::Timestamps {
     unsafe fn destroy_with(self, ctx: &Context) {
-        self.destroy(ctx);
+        // SAFETY: as this function's contract says.
+        unsafe { self.destroy(ctx) };
     }
 }

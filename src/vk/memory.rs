@@ -177,8 +177,12 @@ impl Buffer {
     }
 
     /// Destroys the buffer and frees its memory.
-    pub fn destroy(self, ctx: &Context) {
-        // SAFETY: the caller guarantees the GPU no longer uses the buffer.
+    ///
+    /// # Safety
+    /// No pending submission uses it (every frame recorded with it has
+    /// completed), and it belongs to `ctx`'s device.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: as this function's contract says.
         unsafe { ctx.device.destroy_buffer(self.raw, None) };
         free(ctx, self.allocation);
         LIVE.fetch_sub(1, Ordering::Relaxed);
@@ -259,8 +263,12 @@ impl Image {
     }
 
     /// Destroys the view, the image and its memory.
-    pub fn destroy(self, ctx: &Context) {
-        // SAFETY: the caller guarantees the GPU no longer uses the image.
+    ///
+    /// # Safety
+    /// No pending submission uses it (every frame recorded with it has
+    /// completed), and it belongs to `ctx`'s device.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: as this function's contract says.
         unsafe {
             ctx.device.destroy_image_view(self.view, None);
             ctx.device.destroy_image(self.raw, None);

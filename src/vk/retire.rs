@@ -26,10 +26,15 @@ impl From<Image> for Retired {
 }
 
 impl Retired {
-    fn destroy(self, ctx: &Context) {
-        match self {
-            Retired::Buffer(b) => b.destroy(ctx),
-            Retired::Image(i) => i.destroy(ctx),
+    /// # Safety
+    /// No pending submission uses the resource.
+    unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: as this function's contract says.
+        unsafe {
+            match self {
+                Retired::Buffer(b) => b.destroy(ctx),
+                Retired::Image(i) => i.destroy(ctx),
+            }
         }
     }
 }
@@ -78,7 +83,8 @@ impl RetireQueue {
             .partition(|(recorded, _)| *recorded <= completed);
         self.pending = keep;
         for (_, r) in free {
-            r.destroy(ctx);
+            // SAFETY: as this function's contract says.
+            unsafe { r.destroy(ctx) };
         }
     }
 

@@ -108,8 +108,12 @@ impl Timestamps {
     }
 
     /// Destroys the pool.
-    pub fn destroy(self, ctx: &Context) {
-        // SAFETY: no submission using the pool is pending.
+    ///
+    /// # Safety
+    /// No pending submission uses it (every frame recorded with it has
+    /// completed), and it belongs to `ctx`'s device.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: as this function's contract says.
         unsafe { ctx.device.destroy_query_pool(self.pool, None) };
     }
 }

@@ -191,7 +191,8 @@ fn run(ctx: &Context, scene: &Scene) {
         d.destroy_command_pool(pool, None);
     }
     for b in readback {
-        b.destroy(ctx);
+        // SAFETY: every frame that copied into them was waited for.
+        unsafe { b.destroy(ctx) };
     }
 }
 

@@ -406,24 +406,31 @@ impl GBufferPass {
     }
 
     /// Destroys every resource of the pass (also a partly built one).
-    pub fn destroy(self, ctx: &Context) {
-        for m in self.meshes {
-            m.vertices.destroy(ctx);
-            m.indices.destroy(ctx);
-        }
-        for t in self.textures {
-            t.destroy(ctx);
-        }
-        for b in self.globals.into_iter().chain(self.materials) {
-            b.destroy(ctx);
-        }
-        if let Some(w) = self.white {
-            w.destroy(ctx);
-        }
-        // SAFETY: no pending submission uses the pool (its sets go with it).
+    ///
+    /// # Safety
+    /// No pending submission uses it (every frame recorded with it has
+    /// completed), and it belongs to `ctx`'s device.
+    pub unsafe fn destroy(self, ctx: &Context) {
         crate::vk::live::pool_destroyed(self.pool);
-        unsafe { ctx.device.destroy_descriptor_pool(self.pool, None) };
-        self.pipeline.destroy(ctx);
+        // SAFETY: as this function's contract says (the pool's sets go with
+        // it).
+        unsafe {
+            for m in self.meshes {
+                m.vertices.destroy(ctx);
+                m.indices.destroy(ctx);
+            }
+            for t in self.textures {
+                t.destroy(ctx);
+            }
+            for b in self.globals.into_iter().chain(self.materials) {
+                b.destroy(ctx);
+            }
+            if let Some(w) = self.white {
+                w.destroy(ctx);
+            }
+            ctx.device.destroy_descriptor_pool(self.pool, None);
+            self.pipeline.destroy(ctx);
+        }
     }
 }
 

@@ -45,8 +45,12 @@ fn topology_slot(t: Topology) -> usize {
 
 impl PipelineParts {
     /// Destroys whatever was created (null handles are skipped by Vulkan).
-    pub fn destroy(&self, ctx: &Context) {
-        // SAFETY: no pending submission uses these objects.
+    ///
+    /// # Safety
+    /// No pending submission uses it (every frame recorded with it has
+    /// completed), and it belongs to `ctx`'s device.
+    pub unsafe fn destroy(&self, ctx: &Context) {
+        // SAFETY: as this function's contract says.
         unsafe {
             for p in self.pipelines {
                 crate::vk::live::destroyed(p);

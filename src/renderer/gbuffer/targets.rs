@@ -75,9 +75,14 @@ impl Targets {
     }
 
     /// Destroys every image.
-    pub fn destroy(self, ctx: &Context) {
+    ///
+    /// # Safety
+    /// No pending submission uses it (every frame recorded with it has
+    /// completed), and it belongs to `ctx`'s device.
+    pub unsafe fn destroy(self, ctx: &Context) {
         for img in self.into_images() {
-            img.destroy(ctx);
+            // SAFETY: as this function's contract says.
+            unsafe { img.destroy(ctx) };
         }
     }
 }

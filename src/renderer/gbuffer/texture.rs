@@ -111,11 +111,17 @@ impl GpuTexture {
     }
 
     /// Destroys the sampler and image (the set is freed with its pool).
-    pub fn destroy(self, ctx: &Context) {
-        // SAFETY: no pending submission uses the sampler.
+    ///
+    /// # Safety
+    /// No pending submission uses it (every frame recorded with it has
+    /// completed), and it belongs to `ctx`'s device.
+    pub unsafe fn destroy(self, ctx: &Context) {
         crate::vk::live::destroyed(self.sampler);
-        unsafe { ctx.device.destroy_sampler(self.sampler, None) };
-        self.image.destroy(ctx);
+        // SAFETY: as this function's contract says.
+        unsafe {
+            ctx.device.destroy_sampler(self.sampler, None);
+            self.image.destroy(ctx);
+        }
     }
 }
 

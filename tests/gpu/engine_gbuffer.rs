@@ -13,7 +13,6 @@ use deferlight::renderer::features::{Features, ALL_CHANNELS};
 use deferlight::renderer::shade::{ShadeInputs, ShadePass};
 use deferlight::renderer::GBufferData;
 use deferlight::vk::Context;
-use deferlight_test_support as common;
 use deferlight_verify::compare;
 
 use crate::engine::Engine;
@@ -532,14 +531,8 @@ fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<Repo
 #[test]
 fn an_engines_own_gbuffer_is_lit_by_the_lighting_pass_validation_clean() {
     let messages = Mutex::new(Vec::new());
-    common::lavapipe_cache_for_width();
-    let engine = match Engine::new(&messages) {
-        Ok(e) => e,
-        Err(e) if common::gpu_required() => panic!("the engine's device: {e}"),
-        Err(e) => {
-            eprintln!("SKIPPED: {e}");
-            return;
-        }
+    let Some(engine) = crate::external_device::engine_or_skip(&messages) else {
+        return;
     };
     let report = {
         // SAFETY: the engine's handles belong together; the engine outlives

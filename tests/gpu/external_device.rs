@@ -48,17 +48,25 @@ fn the_engine_example_records_edits_resizes_and_reads_back_validation_clean() {
     }
 }
 
-#[test]
-fn an_engines_own_device_renders_the_same_pixels() {
-    let messages = Mutex::new(Vec::new());
+/// The example's engine, its validation messages going to `messages`;
+/// `None` (the test skips) without a device, a failure when one is required.
+pub(crate) fn engine_or_skip(messages: &Mutex<Vec<String>>) -> Option<Engine> {
     common::lavapipe_cache_for_width();
-    let engine = match Engine::new(&messages) {
-        Ok(e) => e,
+    match Engine::new(messages) {
+        Ok(e) => Some(e),
         Err(e) if common::gpu_required() => panic!("the engine's device: {e}"),
         Err(e) => {
             eprintln!("SKIPPED: {e}");
-            return;
+            None
         }
+    }
+}
+
+#[test]
+fn an_engines_own_device_renders_the_same_pixels() {
+    let messages = Mutex::new(Vec::new());
+    let Some(engine) = engine_or_skip(&messages) else {
+        return;
     };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let small = LoadOverrides {

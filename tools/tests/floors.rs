@@ -7,34 +7,22 @@ use deferlight_test_support as common;
 
 use deferlight::renderer::features::Channel;
 use deferlight::renderer::output::to_u8;
-use deferlight::renderer::{
-    Floor, OutputPrecision, PipelineKind, RenderOptions, Renderer, RendererConfig,
-};
-
-/// The depth floor's check reads the span of two back-to-back timestamps,
-/// which a busy 2-core CPU device can stretch when another test's frames run
-/// beside it: the floors take the device alone.
-static DEVICE: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn config(pipeline: PipelineKind, output: OutputPrecision) -> RendererConfig {
-    RendererConfig {
-        pipeline,
-        output,
-        ..RendererConfig::default()
-    }
-}
+use deferlight::renderer::{Floor, OutputPrecision, RenderOptions, Renderer, RendererConfig};
 
 #[test]
 fn the_floors_render_without_validation_messages() {
+    // The depth floor's check reads the span of two back-to-back
+    // timestamps, which a busy 2-core CPU device can stretch when another
+    // test's frames run beside it: this test is alone in its program.
     let scenes = common::small_scene_set();
-    let _turn = DEVICE.lock().unwrap_or_else(|e| e.into_inner());
     common::with_gpu("the_floors_render_without_validation_messages", |ctx| {
         for (name, scene) in scenes.iter().take(6) {
             for output in [OutputPrecision::Float32, OutputPrecision::Unorm8] {
                 for floor in [Floor::Empty, Floor::Store, Floor::Fetch, Floor::Depth] {
                     let c = RendererConfig {
                         floor: Some(floor),
-                        ..config(PipelineKind::Specialized, output)
+                        output,
+                        ..RendererConfig::default()
                     };
                     let mut r = Renderer::with_config(ctx, scene, &c).expect("floor renderer");
                     let t = r.render_timed().expect("floor frame");

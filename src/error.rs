@@ -1,7 +1,8 @@
 //! The crate's one error type. Variants are the things a caller can act on:
 //! a bad input file (with the file and the field), no usable Vulkan device, a
-//! failed Vulkan call or allocation, a shader that does not compile, a request
-//! the caller can change, I/O and image encoding. Broken internal invariants
+//! failed Vulkan call or allocation, a shader that does not compile, an
+//! argument out of range, something the renderer was not built for, a device
+//! limit, I/O and image encoding. Broken internal invariants
 //! are panics, not variants.
 use std::path::PathBuf;
 
@@ -71,12 +72,33 @@ pub enum Error {
         /// shaderc's log (file, line and message).
         log: String,
     },
-    /// A request the caller can change: a resolution above the device
-    /// limit, more lights than a pass was built for, lighting that a
-    /// specialized pipeline compiled out, a frame slot out of turn, a bad
-    /// argument.
+    /// An argument the caller passed is out of range or does not match what
+    /// it goes with: `argument` names it (`epsilon`, `inputs.slot`,
+    /// `lighting.lights[2].position`, ...), `reason` says what is wrong.
+    #[error("{argument}: {reason}")]
+    InvalidArgument {
+        /// The argument at fault, as the function's signature names it.
+        argument: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The renderer (or pass) was built without what this asks for:
+    /// lighting that a specialized pipeline compiled out, a float32 read of
+    /// a packed G-buffer, many-light settings in GL mode, more lights than
+    /// the pass holds. Build one that has it.
     #[error("{0}")]
-    Request(String),
+    Unsupported(String),
+    /// A size beyond what the device allows (an image side above its
+    /// limit).
+    #[error("{what} exceeds the limit {limit} of {device}")]
+    DeviceLimit {
+        /// What was asked for (`resolution 40000x100`).
+        what: String,
+        /// The device's limit.
+        limit: String,
+        /// The device's name.
+        device: String,
+    },
 }
 
 impl Error {
@@ -89,6 +111,14 @@ impl Error {
         Error::Scene {
             file: file.into(),
             field: field.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// Shorthand for an [`Error::InvalidArgument`].
+    pub fn invalid(argument: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::InvalidArgument {
+            argument: argument.into(),
             reason: reason.into(),
         }
     }

@@ -302,7 +302,7 @@ impl Features {
     /// ([`Features::storage_read_possible`]).
     pub(crate) fn check_read(&self) -> crate::error::Result<()> {
         if self.gbuffer_read == GBufferRead::Storage && !self.storage_read_possible() {
-            return Err(crate::error::Error::Request(
+            return Err(crate::error::Error::Unsupported(
                 "G-buffer read as storage images: only layouts whose channels are all RGBA32F \
                  (the exact encodings) allow it"
                     .into(),

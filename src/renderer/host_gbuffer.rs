@@ -32,8 +32,9 @@ pub fn shade_gbuffer(
         || data.attachments.len() != data.channels.len()
         || data.attachments.iter().any(|a| a.len() != n)
     {
-        return Err(Error::Request(
-            "a host G-buffer uses the exact layout (GBufferData::from_points) and one value per pixel".into(),
+        return Err(Error::invalid(
+            "data",
+            "a host G-buffer uses the exact layout (GBufferData::from_points) and one value per pixel",
         ));
     }
     let features = super::features::Features::general();

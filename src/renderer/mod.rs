@@ -210,9 +210,10 @@ impl<'a> Renderer<'a> {
     pub fn with_config(ctx: &'a Context, scene: &Scene, config: &RendererConfig) -> Result<Self> {
         let frames = config.frames_in_flight;
         if frames == 0 || frames > 16 {
-            return Err(Error::Request(format!(
-                "{frames} frames in flight; 1 to 16 are supported"
-            )));
+            return Err(Error::invalid(
+                "config.frames_in_flight",
+                format!("{frames} frames in flight; 1 to 16 are supported"),
+            ));
         }
         let extent = vk::Extent2D {
             width: scene.resolution[0],
@@ -317,7 +318,7 @@ impl<'a> Renderer<'a> {
     /// anything else is an error, and nothing is changed.
     pub fn set_lighting(&mut self, lighting: LightingParams) -> Result<()> {
         if !self.features.supports(&lighting) {
-            return Err(Error::Request(
+            return Err(Error::Unsupported(
                 "the new lighting uses features the specialized pipeline left out; \
                  create a new renderer (or use PipelineKind::General)"
                     .into(),
@@ -331,7 +332,7 @@ impl<'a> Renderer<'a> {
     /// needs float32 encodings (the exact variant).
     pub fn render(&mut self, options: RenderOptions) -> Result<Frame> {
         if options.read_gbuffer && !self.features.exact_storage() {
-            return Err(Error::Request(format!(
+            return Err(Error::Unsupported(format!(
                 "reading the G-buffer back needs the float32 encodings; this renderer uses {}",
                 self.features.variant.name()
             )));
@@ -364,14 +365,15 @@ impl<'a> Renderer<'a> {
     /// cut-off). An error in GL mode, or for ε outside [0, 1).
     pub fn set_epsilon(&mut self, epsilon: f64) -> Result<()> {
         let Some(m) = self.state.many_lights.as_mut() else {
-            return Err(Error::Request(
+            return Err(Error::Unsupported(
                 "the cut-off threshold applies to many-light mode only".into(),
             ));
         };
         if !(0.0..1.0).contains(&epsilon) {
-            return Err(Error::Request(format!(
-                "epsilon {epsilon} is outside [0, 1)"
-            )));
+            return Err(Error::invalid(
+                "epsilon",
+                format!("{epsilon} is outside [0, 1)"),
+            ));
         }
         m.epsilon = epsilon;
         Ok(())
@@ -542,10 +544,13 @@ impl<'a> Renderer<'a> {
     pub unsafe fn record(&mut self, cmd: vk::CommandBuffer, inputs: &FrameInputs) -> Result<()> {
         let expected = (self.recorded % self.frames as u64) as usize;
         if inputs.slot != expected {
-            return Err(Error::Request(format!(
-                "frame slot {}: slots go round-robin (this frame's is {expected} of {} frames in flight)",
-                inputs.slot, self.frames
-            )));
+            return Err(Error::invalid(
+                "inputs.slot",
+                format!(
+                    "slot {}: slots go round-robin (this frame's is {expected} of {} frames in flight)",
+                    inputs.slot, self.frames
+                ),
+            ));
         }
         let ctx = self.ctx;
         // Frames 0..done have completed (the caller waited for this slot's
@@ -604,9 +609,11 @@ impl<'a> Renderer<'a> {
         let output_bytes = n * self.features.output.bytes_per_pixel() as usize;
         // The G-buffer planes start at the output plane's 16-byte span.
         let gbuffer_start = readback::plane_span(output_bytes as u64) as usize;
-        if (bytes.len() as u64) < self.readback_bytes(options) {
-            return Err(Error::Request("read-back buffer too small".into()));
-        }
+        // The renderer sized the read-back buffer for these options.
+        assert!(
+            bytes.len() as u64 >= self.readback_bytes(options),
+            "read-back buffer smaller than the frame's planes"
+        );
         let (pixels, rgba8) = match self.features.output {
             OutputPrecision::Float32 => (readback::decode_f32_planes(bytes, n, 1)?.remove(0), None),
             OutputPrecision::Unorm8 => {

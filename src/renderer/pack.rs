@@ -51,10 +51,13 @@ pub fn gpu_light(i: usize, l: &Light, radius: f32) -> Result<GpuLight> {
         let w = l.position[3] as f64;
         let p = [0, 1, 2].map(|k| (l.position[k] as f64 / w) as f32);
         if p.iter().any(|c| !c.is_finite()) {
-            return Err(Error::Request(format!(
-                "lights[{i}].position: xyz / w = ({}, {}, {}) / {w} does not fit float32",
-                l.position[0], l.position[1], l.position[2]
-            )));
+            return Err(Error::invalid(
+                format!("lighting.lights[{i}].position"),
+                format!(
+                    "xyz / w = ({}, {}, {}) / {w} does not fit float32",
+                    l.position[0], l.position[1], l.position[2]
+                ),
+            ));
         }
         [p[0], p[1], p[2], 1.0]
     };
@@ -138,7 +141,7 @@ pub fn many_lights(lights: &[Light], epsilon: f64) -> Result<Vec<GpuLight>> {
 /// [`defs::MAX_GL_LIGHTS`] lights) for an `extent` pixels output.
 pub fn shade_uniforms(params: &LightingParams, extent: [u32; 2]) -> Result<ShadeUniforms> {
     if params.lights.len() > defs::MAX_GL_LIGHTS as usize {
-        return Err(Error::Request(format!(
+        return Err(Error::Unsupported(format!(
             "{} lights given; GL mode has at most {}",
             params.lights.len(),
             defs::MAX_GL_LIGHTS
@@ -201,7 +204,7 @@ pub fn many_uniforms(
 ) -> Result<ManyUniforms> {
     let n = params.lights.len();
     if n > capacity as usize {
-        return Err(Error::Request(format!(
+        return Err(Error::Unsupported(format!(
             "{n} lights given; this lighting pass was built for at most {capacity}"
         )));
     }

@@ -34,10 +34,12 @@ fn a_positional_light_is_divided_by_w_in_float64() {
 }
 
 #[test]
-fn a_position_that_overflows_float32_is_a_request_error() {
+fn a_position_that_overflows_float32_is_an_invalid_argument() {
     let e = gpu_light(3, &point(1e38, 0.0, 0.0, 1e-30), 1.0).unwrap_err();
-    assert!(matches!(e, Error::Request(_)), "{e}");
-    assert!(e.to_string().starts_with("lights[3].position"), "{e}");
+    assert!(
+        matches!(&e, Error::InvalidArgument { argument, .. } if argument == "lighting.lights[3].position"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -132,7 +134,7 @@ fn gl_mode_takes_eight_lights_and_refuses_a_ninth() {
     assert_eq!(shade_uniforms(&eight, [1, 1]).unwrap().globals.model[0], 8);
     let nine = params(vec![Light::gl_default(0); 9]);
     let e = shade_uniforms(&nine, [1, 1]).unwrap_err();
-    assert!(matches!(e, Error::Request(_)), "{e}");
+    assert!(matches!(e, Error::Unsupported(_)), "{e}");
 }
 
 #[test]
@@ -140,7 +142,7 @@ fn a_light_over_the_pass_capacity_is_an_error() {
     let p = params(vec![point(0.0, 0.0, 0.0, 1.0); 5]);
     assert!(many_uniforms(&p, 0.0, [32, 16], 5).is_ok());
     let e = many_uniforms(&p, 0.0, [32, 16], 4).unwrap_err();
-    assert!(matches!(e, Error::Request(_)), "{e}");
+    assert!(matches!(e, Error::Unsupported(_)), "{e}");
 }
 
 #[test]

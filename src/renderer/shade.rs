@@ -324,10 +324,13 @@ impl ShadePass {
     /// The targets must outlive every frame recorded with them.
     pub fn bind_targets(&mut self, targets: &Targets) -> Result<()> {
         if targets.read != self.read {
-            return Err(Error::Request(format!(
-                "the lighting pass reads the G-buffer as {:?}, the targets were made for {:?}",
-                self.read, targets.read
-            )));
+            return Err(Error::invalid(
+                "targets",
+                format!(
+                    "the lighting pass reads the G-buffer as {:?}, the targets were made for {:?}",
+                    self.read, targets.read
+                ),
+            ));
         }
         let views: Vec<vk::ImageView> = targets.gbuffer.iter().map(|i| i.view).collect();
         // SAFETY: the views are the targets', valid; the owner keeps the
@@ -358,15 +361,19 @@ impl ShadePass {
         output: vk::ImageView,
     ) -> Result<()> {
         if gbuffer.len() as u32 != self.channels {
-            return Err(Error::Request(format!(
-                "the lighting pass reads {} G-buffer attachments, {} views were given",
-                self.channels,
-                gbuffer.len()
-            )));
+            return Err(Error::invalid(
+                "gbuffer",
+                format!(
+                    "the lighting pass reads {} G-buffer attachments, {} views were given",
+                    self.channels,
+                    gbuffer.len()
+                ),
+            ));
         }
         if self.depth && depth.is_none() {
-            return Err(Error::Request(
-                "this lighting pass rebuilds positions from depth: a depth view is needed".into(),
+            return Err(Error::invalid(
+                "depth",
+                "this lighting pass rebuilds positions from depth: a depth view is needed",
             ));
         }
         self.views = Some(BoundViews {

@@ -340,16 +340,21 @@ fn compile_glsl(file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
     };
     // The crate compiles only the shaders it embeds (SOURCES).
     // `compile` is public: a name the caller got wrong is an error, not a panic.
-    let text = source(file)
-        .ok_or_else(|| Error::Request(format!("glsl/{file} is not one of the crate's shaders")))?;
+    let text = source(file).ok_or_else(|| {
+        Error::invalid(
+            "file",
+            format!("glsl/{file} is not one of the crate's shaders"),
+        )
+    })?;
     let kind = match file.rsplit('.').next() {
         Some("vert") => shaderc::ShaderKind::Vertex,
         Some("frag") => shaderc::ShaderKind::Fragment,
         Some("comp") => shaderc::ShaderKind::Compute,
         _ => {
-            return Err(Error::Request(format!(
-                "glsl/{file} is not a shader stage (.vert, .frag, .comp)"
-            )))
+            return Err(Error::invalid(
+                "file",
+                format!("glsl/{file} is not a shader stage (.vert, .frag, .comp)"),
+            ))
         }
     };
     let compiler = shaderc::Compiler::new().map_err(|e| fail(e.to_string()))?;

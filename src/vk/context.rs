@@ -249,10 +249,13 @@ impl Context {
         let families =
             unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
         let family = families.get(queue_family as usize).ok_or_else(|| {
-            Error::Request(format!(
-                "queue family {queue_family} does not exist ({} families)",
-                families.len()
-            ))
+            Error::invalid(
+                "queue_family",
+                format!(
+                    "queue family {queue_family} does not exist ({} families)",
+                    families.len()
+                ),
+            )
         })?;
         let want = vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE;
         if !family.queue_flags.contains(want) {

@@ -153,16 +153,18 @@ impl Buffer {
 
     /// Copies `data` into the mapped buffer at `offset`.
     pub fn write(&mut self, offset: usize, data: &[u8]) -> Result<()> {
-        let slice = self
-            .allocation
-            .mapped_slice_mut()
-            .ok_or_else(|| Error::Request("write to a buffer that is not host visible".into()))?;
-        let end = offset + data.len();
+        let slice = self.allocation.mapped_slice_mut().ok_or_else(|| {
+            Error::Unsupported("a write to a buffer that is not host visible".into())
+        })?;
+        let end = offset.saturating_add(data.len());
         if end > slice.len() {
-            return Err(Error::Request(format!(
-                "write of {end} bytes past a {} byte buffer",
-                slice.len()
-            )));
+            return Err(Error::invalid(
+                "offset",
+                format!(
+                    "a write up to byte {end} runs past the buffer's {} bytes",
+                    slice.len()
+                ),
+            ));
         }
         slice[offset..end].copy_from_slice(data);
         Ok(())
@@ -173,7 +175,9 @@ impl Buffer {
         self.allocation
             .mapped_slice()
             .map(|s| &s[..self.size as usize])
-            .ok_or_else(|| Error::Request("read from a buffer that is not host visible".into()))
+            .ok_or_else(|| {
+                Error::Unsupported("a read from a buffer that is not host visible".into())
+            })
     }
 
     /// Destroys the buffer and frees its memory.

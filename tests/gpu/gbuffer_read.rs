@@ -116,7 +116,7 @@ fn a_cpu_device_reads_exact_layouts_as_storage_and_lossy_ones_sampled() {
             ..lossy
         };
         match Renderer::with_config(ctx, &scene, &forced) {
-            Err(Error::Request(msg)) => assert!(msg.contains("RGBA32F"), "{msg}"),
+            Err(Error::Unsupported(msg)) => assert!(msg.contains("RGBA32F"), "{msg}"),
             Err(e) => panic!("wrong error: {e}"),
             Ok(_) => panic!("a storage read of a float16 position was accepted"),
         }
@@ -129,7 +129,7 @@ fn a_cpu_device_reads_exact_layouts_as_storage_and_lossy_ones_sampled() {
             .expect("features");
         features.gbuffer_read = GBufferRead::Storage;
         match ShadePass::with_frames(ctx, &features, &[], 1) {
-            Err(Error::Request(msg)) => assert!(msg.contains("RGBA32F"), "{msg}"),
+            Err(Error::Unsupported(msg)) => assert!(msg.contains("RGBA32F"), "{msg}"),
             Err(e) => panic!("wrong error: {e}"),
             Ok(_) => panic!("a lighting pass reading float16 positions as storage was built"),
         }
@@ -151,7 +151,7 @@ fn odd_sizes_match_the_reference_at_every_pixel() {
                         let mut r = match r {
                             Ok(r) => r,
                             // A lossy specialized layout has no storage read.
-                            Err(Error::Request(_)) if read == GBufferRead::Storage => continue,
+                            Err(Error::Unsupported(_)) if read == GBufferRead::Storage => continue,
                             Err(e) => panic!("{name} {w}x{h}: {e}"),
                         };
                         let frame = r

@@ -178,7 +178,7 @@ fn resolution_beyond_the_device_limit_names_the_field() {
             assert!(
                 err.contains("raster_conventions")
                     && err.contains("resolution")
-                    && err.contains("exceeds the device limit")
+                    && err.contains("exceeds the limit")
             );
         },
     );

@@ -176,6 +176,13 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
             modes.push(m.into());
         }
     }
+    let available = scene.lighting.lights.len();
+    if let Some(n) = args.lights.iter().find(|n| **n > available || **n == 0) {
+        bail!(
+            "--lights {n}: {} has {available} lights (counts are 1 to {available})",
+            scene.source.display()
+        );
+    }
     let options = sweep::SweepOptions {
         counts: args.lights.clone(),
         modes,

@@ -213,6 +213,9 @@ fn load_default(overrides: &LoadOverrides) -> Result<Scene> {
 
 /// The scene the arguments name (or the default scene) and its name for the output.
 fn load(args: &RenderArgs) -> Result<(String, Scene)> {
+    if let Some(t) = args.time.filter(|t| !t.is_finite()) {
+        bail!("--time {t} is not finite");
+    }
     let animation = args.animation.as_ref().map(|a| scene::AnimationPick {
         which: a
             .parse()

@@ -79,6 +79,14 @@ pub fn project(scene: &Scene, at: [f64; 3]) -> Option<(f64, f64)> {
     Some(((x + 1.0) * 0.5 * w, (1.0 - y) * 0.5 * h))
 }
 
+/// A failure to draw text, which comes from the font.
+fn label_error(e: impl std::fmt::Display) -> Error {
+    Error::Image {
+        path: crate::report::plot::FONT_PATH.into(),
+        reason: format!("drawing a label: {e}"),
+    }
+}
+
 /// Draws `labels` (white text on a dark outline) onto RGBA8 pixels of
 /// `scene`'s resolution.
 pub fn draw(rgba: &mut [u8], scene: &Scene, labels: &[Label]) -> Result<()> {
@@ -103,13 +111,12 @@ pub fn draw(rgba: &mut [u8], scene: &Scene, labels: &[Label]) -> Result<()> {
             let front = ("sans-serif", size).into_font().color(&WHITE).pos(pos);
             for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
                 root.draw_text(&l.text, &shadow, (x + dx, y + dy))
-                    .map_err(|e| Error::Request(format!("drawing a label: {e}")))?;
+                    .map_err(label_error)?;
             }
             root.draw_text(&l.text, &front, (x, y))
-                .map_err(|e| Error::Request(format!("drawing a label: {e}")))?;
+                .map_err(label_error)?;
         }
-        root.present()
-            .map_err(|e| Error::Request(format!("drawing labels: {e}")))?;
+        root.present().map_err(label_error)?;
     }
     for (p, c) in rgba.chunks_mut(4).zip(rgb.chunks(3)) {
         p[..3].copy_from_slice(c);

@@ -119,13 +119,16 @@ pub fn run(
     };
     let available = scene.lighting.lights.len();
     if let Some(n) = options.counts.iter().find(|n| **n > available || **n == 0) {
-        return Err(Error::Request(format!(
-            "--lights {n}: the scene {} has {available} lights (counts are 1 to {available})",
-            scene.source.display()
-        )));
+        return Err(Error::invalid(
+            "options.counts",
+            format!(
+                "{n} lights: the scene {} has {available} (counts are 1 to {available})",
+                scene.source.display()
+            ),
+        ));
     }
     if options.runs == 0 {
-        return Err(Error::Request("--runs must be at least 1".into()));
+        return Err(Error::invalid("options.runs", "at least 1 run is needed"));
     }
     let mut rows = Vec::new();
     for &[width, height] in &options.resolutions {
@@ -166,7 +169,7 @@ pub fn run(
                 let tiles = r.tile_light_lists()?;
                 let stats = {
                     let g = first.gbuffer.as_ref().ok_or_else(|| {
-                        Error::Request("the sweep's frame has no read-back G-buffer".into())
+                        unreachable!("the sweep's frame was rendered with read_gbuffer")
                     })?;
                     let lights = &s.lighting.lights;
                     let radii = deferlight::lighting::cutoff::radii(lights, many.epsilon);

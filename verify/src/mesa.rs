@@ -10,7 +10,7 @@
 //!
 //! A missing or empty vector folder is an error, never an empty list.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use deferlight::lighting::{
     ColorControl, Facing, Fog, FogCoord, FogMode, Light, LightModel, LightingParams, Material,
@@ -72,6 +72,21 @@ impl MesaCase {
             guided,
         )
     }
+}
+
+/// The external reference data (the Mesa vectors, glTF samples written by
+/// other tools): `$DEFERLIGHT_SHARED_DIR` when it is set (a folder with the
+/// same `mesa-vectors/` and `gltf-samples/` layout), otherwise the copy
+/// vendored in the source tree's `tests/data/external`.
+pub fn shared_dir() -> PathBuf {
+    std::env::var_os("DEFERLIGHT_SHARED_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/external"))
+}
+
+/// The Mesa vector folder: [`shared_dir`]`/mesa-vectors`.
+pub fn vectors_dir() -> PathBuf {
+    shared_dir().join("mesa-vectors")
 }
 
 /// Every case in `dir`, sorted by file name; an error names the folder, or

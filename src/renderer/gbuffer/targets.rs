@@ -155,18 +155,20 @@ pub fn check_extent(ctx: &Context, extent: vk::Extent2D) -> Result<()> {
     let max_w = l.max_image_dimension2_d.min(l.max_framebuffer_width);
     let max_h = l.max_image_dimension2_d.min(l.max_framebuffer_height);
     if extent.width == 0 || extent.height == 0 {
-        return Err(Error::Request(format!(
-            "resolution {}x{} has a zero side",
-            extent.width, extent.height
-        )));
+        return Err(Error::invalid(
+            "extent",
+            format!(
+                "resolution {}x{} has a zero side",
+                extent.width, extent.height
+            ),
+        ));
     }
     if extent.width > max_w || extent.height > max_h {
-        return Err(Error::Request(format!(
-            "resolution {}x{} exceeds the device limit {max_w}x{max_h} of {}",
-            extent.width,
-            extent.height,
-            ctx.device_name()
-        )));
+        return Err(Error::DeviceLimit {
+            what: format!("resolution {}x{}", extent.width, extent.height),
+            limit: format!("{max_w}x{max_h}"),
+            device: ctx.device_name(),
+        });
     }
     Ok(())
 }

@@ -219,12 +219,15 @@ fn sampler_info(s: &Sampler) -> vk::SamplerCreateInfo<'static> {
 pub fn check_texture(t: &Texture) -> Result<()> {
     let want = t.width as usize * t.height as usize * 4;
     if t.rgba8.len() != want || t.width == 0 || t.height == 0 {
-        return Err(crate::Error::Request(format!(
-            "texture of {}x{} has {} bytes, expected {want}",
-            t.width,
-            t.height,
-            t.rgba8.len()
-        )));
+        return Err(crate::Error::invalid(
+            "texture.rgba8",
+            format!(
+                "texture of {}x{} has {} bytes, expected {want}",
+                t.width,
+                t.height,
+                t.rgba8.len()
+            ),
+        ));
     }
     Ok(())
 }

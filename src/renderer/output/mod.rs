@@ -100,10 +100,10 @@ pub fn save_in(
         reason: e.to_string(),
     };
     if pixels.len() as u64 != width as u64 * height as u64 {
-        return Err(Error::Request(format!(
-            "{} pixels for a {width}x{height} image",
-            pixels.len()
-        )));
+        return Err(Error::invalid(
+            "pixels",
+            format!("{} pixels for a {width}x{height} image", pixels.len()),
+        ));
     }
     match OutputFormat::from_path(path)? {
         OutputFormat::Png => {
@@ -133,12 +133,15 @@ pub fn save_frame(path: &Path, frame: &super::Frame) -> Result<()> {
     match (&frame.rgba8, OutputFormat::from_path(path)?) {
         (Some(bytes), OutputFormat::Png) => {
             if bytes.len() as u64 != frame.width as u64 * frame.height as u64 {
-                return Err(Error::Request(format!(
-                    "{} pixels for a {}x{} image",
-                    bytes.len(),
-                    frame.width,
-                    frame.height
-                )));
+                return Err(Error::invalid(
+                    "frame.rgba8",
+                    format!(
+                        "{} pixels for a {}x{} image",
+                        bytes.len(),
+                        frame.width,
+                        frame.height
+                    ),
+                ));
             }
             write_png(
                 path,

@@ -73,7 +73,13 @@ pub fn split_planes(
 /// `count` consecutive RGBA32F planes of `n` pixels from the start of `bytes`.
 pub fn decode_f32_planes(bytes: &[u8], n: usize, count: usize) -> Result<Vec<Vec<[f32; 4]>>> {
     if bytes.len() < count * n * 16 {
-        return Err(Error::Request("read-back buffer too small".into()));
+        return Err(Error::invalid(
+            "bytes",
+            format!(
+                "{} bytes hold fewer than {count} planes of {n} RGBA32F pixels",
+                bytes.len()
+            ),
+        ));
     }
     Ok((0..count)
         .map(|p| {

@@ -34,10 +34,10 @@ pub(crate) fn sample(
     file: &Path,
 ) -> Result<(usize, HashMap<usize, Pose>)> {
     if !pick.time.is_finite() {
-        return Err(Error::Request(format!(
-            "--time {} is not finite",
-            pick.time
-        )));
+        return Err(Error::invalid(
+            "animation.time",
+            format!("{} seconds is not finite", pick.time),
+        ));
     }
     let anim = find(doc, pick, file)?;
     check_targets(doc, &anim, file)?;

@@ -24,15 +24,7 @@ pub fn shader_cache_dir() -> PathBuf {
 
 /// The Mesa test vectors of the external reference data.
 pub mod mesa {
-    use std::path::PathBuf;
-
-    pub use deferlight_verify::mesa::{try_load, try_load_all, MesaCase};
-
-    /// The vector folder: `$DEFERLIGHT_SHARED_DIR/mesa-vectors`, by default
-    /// the vendored `tests/data/external/mesa-vectors`.
-    pub fn vectors_dir() -> PathBuf {
-        super::shared_dir().join("mesa-vectors")
-    }
+    pub use deferlight_verify::mesa::{try_load, try_load_all, vectors_dir, MesaCase};
 
     /// Every case in the vector folder, sorted by file name. Panics with a
     /// clear message when the folder is missing, empty or malformed: a
@@ -138,15 +130,10 @@ pub fn max_abs_diff(a: &[[f32; 4]], b: &[[f64; 4]]) -> (f64, usize) {
     worst
 }
 
-/// The external reference data (Mesa vectors, glTF samples written by other
-/// tools): the copy vendored in `tests/data/external`, or wherever
-/// `DEFERLIGHT_SHARED_DIR` points (a folder with the same `mesa-vectors/` and
-/// `gltf-samples/` layout). Missing data fails the test that reads it.
-pub fn shared_dir() -> PathBuf {
-    std::env::var_os("DEFERLIGHT_SHARED_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| repo_root().join("tests/data/external"))
-}
+/// The external reference data ([`deferlight_verify::mesa::shared_dir`]:
+/// `$DEFERLIGHT_SHARED_DIR`, by default the vendored `tests/data/external`).
+/// Missing data fails the test that reads it.
+pub use deferlight_verify::mesa::shared_dir;
 
 /// The repository's top folder (the library's package), also for the tests
 /// of the `tools/` package that share this module.

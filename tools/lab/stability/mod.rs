@@ -391,8 +391,9 @@ const GUIDED_ROW_PIXELS: usize = 8;
 /// Every Mesa vector case through the lighting pass on `ctx`, against the
 /// specification's float64 values, with its portable bound.
 pub fn mesa_rows(ctx: &Context, search: &Search) -> Result<Vec<PortableRow>> {
-    let cases = crate::mesa_vectors::try_load_all(&crate::mesa_vectors::vectors_dir())
-        .map_err(deferlight::Error::Request)?;
+    let cases = crate::mesa_vectors::try_load_all(&crate::mesa_vectors::vectors_dir()).map_err(
+        |reason| deferlight::Error::scene(crate::mesa_vectors::vectors_dir(), "", reason),
+    )?;
     let mut rows = Vec::new();
     for case in cases {
         let gpu = case.shade_on(ctx)?;
@@ -435,7 +436,10 @@ pub fn scene_rows(
     search: &Search,
 ) -> Result<Vec<PortableRow>> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|e| deferlight::Error::Request(format!("{}: {e}", dir.display())))?
+        .map_err(|source| deferlight::Error::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == "json"))
         .collect();

@@ -698,6 +698,13 @@ fn bench_refuses_zero_runs_and_mixed_sweeps() {
         &[],
     );
     assert_clean_failure(&o, &["--runs must be at least 1"]);
+    for n in ["0", "100000"] {
+        let o = deferlight(
+            &["bench", "assets/bench/many_lights.json", "--lights", n],
+            &[],
+        );
+        assert_clean_failure(&o, &[&format!("--lights {n}: "), "many_lights.json has"]);
+    }
     let o = deferlight(
         &[
             "bench",
@@ -1025,6 +1032,22 @@ fn color_space_and_animation_flags_reach_the_render() {
         &[],
     );
     assert_clean_failure(&unknown, &["BoxAnimated.gltf", "animations", "walk"]);
+    for t in ["inf", "NaN"] {
+        let o = deferlight(
+            &[
+                "render",
+                gltf,
+                "-o",
+                out.to_str().unwrap(),
+                "--animation",
+                "0",
+                "--time",
+                t,
+            ],
+            &[],
+        );
+        assert_clean_failure(&o, &[&format!("--time {t} is not finite")]);
+    }
 }
 
 #[test]

@@ -1,14 +1,18 @@
 //! Wall-clock accounting of a renderer's construction: time spent compiling
 //! shaders, creating Vulkan pipelines and uploading geometry and textures,
-//! gathered by [`collect`] around the construction and reported as
-//! [`SetupTimings`] (`Renderer::setup_timings`). The stages call [`measure`]
-//! where they do that work; outside [`collect`] it only runs the work.
+//! reported as [`SetupTimings`] (`Renderer::setup_timings`).
 //!
-//! Thread-local: only work on the thread that runs [`collect`] is counted
-//! (a renderer is built on one thread). A phase measured inside another
-//! measured phase is counted once, by the outer one.
-use std::cell::RefCell;
+//! No process state: the renderer makes a [`SetupClock`] for its
+//! construction and hands it to the passes it builds, which wrap that work
+//! in [`SetupClock::measure`]. A pass built on its own (an engine's
+//! `ShadePass::new`) gets [`SetupClock::off`], which only runs the work. A
+//! phase measured inside another measured phase is counted once, by the
+//! outer one.
+use std::cell::Cell;
 use std::time::Instant;
+
+use crate::error::Result;
+use crate::vk::Context;
 
 /// Where a renderer's construction spent its time (wall clock, milliseconds).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -52,88 +56,84 @@ pub(crate) enum ShaderSource {
     Disk,
 }
 
-#[derive(Default)]
-struct State {
-    /// Some while [`collect`] runs.
-    timings: Option<SetupTimings>,
-    /// The phase being measured, if any (inner measurements are not counted).
-    running: Option<Phase>,
+/// Accounts the work of one construction ([`SetupClock::new`]), or none
+/// ([`SetupClock::off`]). Single-threaded by design (`Cell`s): a renderer is
+/// built on one thread, and its passes get the clock by reference.
+#[derive(Debug, Default)]
+pub(crate) struct SetupClock {
+    /// `None` when off.
+    timings: Cell<Option<SetupTimings>>,
+    /// A phase is being measured (inner measurements are not counted).
+    running: Cell<bool>,
 }
 
-thread_local! {
-    static STATE: RefCell<State> = RefCell::default();
-}
-
-/// Runs `work`, adding its wall time to `phase` when [`collect`] is running
-/// on this thread and no other phase is being measured.
-pub(crate) fn measure<T>(phase: Phase, work: impl FnOnce() -> T) -> T {
-    let outer = STATE.with(|s| {
-        let mut s = s.borrow_mut();
-        if s.timings.is_some() && s.running.is_none() {
-            s.running = Some(phase);
-            true
-        } else {
-            false
+impl SetupClock {
+    /// A clock that accounts what it measures.
+    pub(crate) fn new() -> Self {
+        SetupClock {
+            timings: Cell::new(Some(SetupTimings::default())),
+            running: Cell::new(false),
         }
-    });
-    if !outer {
-        return work();
     }
-    let start = Instant::now();
-    let out = work();
-    let ms = start.elapsed().as_secs_f64() * 1e3;
-    STATE.with(|s| {
-        let mut s = s.borrow_mut();
-        s.running = None;
-        if let Some(t) = s.timings.as_mut() {
-            match phase {
-                Phase::ShaderCompile => t.shader_compile_ms += ms,
-                Phase::PipelineCreation => t.pipeline_creation_ms += ms,
-                Phase::Upload => t.upload_ms += ms,
-            }
-        }
-    });
-    out
-}
 
-/// Counts one shader obtained from `source` when [`collect`] is running.
-pub(crate) fn count_shader(source: ShaderSource) {
-    STATE.with(|s| {
-        if let Some(t) = s.borrow_mut().timings.as_mut() {
-            match source {
-                ShaderSource::Compiled => t.shaders_compiled += 1,
-                ShaderSource::Memory => t.shaders_from_memory += 1,
-                ShaderSource::Disk => t.shaders_from_disk += 1,
-            }
-        }
-    });
-}
+    /// A clock that only runs the work.
+    pub(crate) fn off() -> Self {
+        SetupClock::default()
+    }
 
-/// Runs `work` and returns what [`measure`] and [`count_shader`] accounted
-/// during it, with its total wall time. Not reentrant: a nested `collect`
-/// returns zeros except its total, and the outer one keeps counting.
-pub(crate) fn collect<T>(work: impl FnOnce() -> T) -> (T, SetupTimings) {
-    let started = STATE.with(|s| {
-        let mut s = s.borrow_mut();
-        if s.timings.is_none() {
-            s.timings = Some(SetupTimings::default());
-            true
-        } else {
-            false
+    /// Runs `work`, adding its wall time to `phase` unless the clock is off
+    /// or another phase is being measured.
+    pub(crate) fn measure<T>(&self, phase: Phase, work: impl FnOnce() -> T) -> T {
+        if self.running.get() || self.timings.get().is_none() {
+            return work();
         }
-    });
-    let start = Instant::now();
-    let out = work();
-    let total_ms = start.elapsed().as_secs_f64() * 1e3;
-    let mut timings = if started {
-        STATE
-            .with(|s| s.borrow_mut().timings.take())
-            .unwrap_or_default()
-    } else {
-        SetupTimings::default()
-    };
-    timings.total_ms = total_ms;
-    (out, timings)
+        self.running.set(true);
+        let start = Instant::now();
+        let out = work();
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        self.running.set(false);
+        self.update(|t| match phase {
+            Phase::ShaderCompile => t.shader_compile_ms += ms,
+            Phase::PipelineCreation => t.pipeline_creation_ms += ms,
+            Phase::Upload => t.upload_ms += ms,
+        });
+        out
+    }
+
+    /// The SPIR-V of `file` with `defines` from the context's shader cache,
+    /// timed as shader compilation and counted by where it came from.
+    pub(crate) fn spirv(
+        &self,
+        ctx: &Context,
+        file: &str,
+        defines: &[(String, String)],
+    ) -> Result<Vec<u32>> {
+        let (words, source) = self.measure(Phase::ShaderCompile, || {
+            ctx.shader_cache().lookup(file, defines)
+        })?;
+        self.update(|t| match source {
+            ShaderSource::Compiled => t.shaders_compiled += 1,
+            ShaderSource::Memory => t.shaders_from_memory += 1,
+            ShaderSource::Disk => t.shaders_from_disk += 1,
+        });
+        Ok(words)
+    }
+
+    /// What the clock accounted, with `total_ms` as the whole
+    /// construction's time (zeros when off).
+    pub(crate) fn finish(self, total_ms: f64) -> SetupTimings {
+        SetupTimings {
+            total_ms,
+            ..self.timings.get().unwrap_or_default()
+        }
+    }
+
+    fn update(&self, f: impl FnOnce(&mut SetupTimings)) {
+        if let Some(mut t) = self.timings.get() {
+            f(&mut t);
+            self.timings.set(Some(t));
+        }
+    }
 }
 
 #[cfg(test)]
@@ -141,35 +141,36 @@ mod tests {
     use super::*;
 
     #[test]
-    fn phases_are_counted_inside_collect_only_and_once_when_nested() {
-        measure(Phase::Upload, || {
+    fn phases_are_counted_when_on_and_once_when_nested() {
+        let off = SetupClock::off();
+        off.measure(Phase::Upload, || {
             std::thread::sleep(std::time::Duration::from_millis(2))
         });
-        let ((), t) = collect(|| {
-            measure(Phase::Upload, || {
-                measure(Phase::Upload, || {
-                    std::thread::sleep(std::time::Duration::from_millis(5))
-                })
-            });
-            measure(Phase::ShaderCompile, || count_shader(ShaderSource::Disk));
-            count_shader(ShaderSource::Compiled);
-        });
-        assert!(
-            t.upload_ms >= 5.0 && t.upload_ms < t.total_ms + 1e-9,
-            "{t:?}"
-        );
-        assert_eq!(t.pipeline_creation_ms, 0.0);
         assert_eq!(
-            (
-                t.shaders_compiled,
-                t.shaders_from_disk,
-                t.shaders_from_memory
-            ),
-            (1, 1, 0)
+            off.finish(1.0),
+            SetupTimings {
+                total_ms: 1.0,
+                ..Default::default()
+            }
         );
+        let clock = SetupClock::new();
+        let start = Instant::now();
+        clock.measure(Phase::Upload, || {
+            clock.measure(Phase::Upload, || {
+                std::thread::sleep(std::time::Duration::from_millis(5))
+            })
+        });
+        clock.measure(Phase::ShaderCompile, || {
+            clock.measure(Phase::PipelineCreation, || ())
+        });
+        clock.update(|t| t.shaders_from_disk += 1);
+        let t = clock.finish(start.elapsed().as_secs_f64() * 1e3);
+        assert!(
+            t.upload_ms >= 5.0 && t.upload_ms <= t.total_ms,
+            "counted once: {t:?}"
+        );
+        assert_eq!(t.pipeline_creation_ms, 0.0, "inside another phase: {t:?}");
+        assert_eq!(t.shaders_from_disk, 1);
         assert!(t.total_ms >= t.upload_ms + t.shader_compile_ms);
-        // Nothing leaks into the next collection.
-        let ((), u) = collect(|| ());
-        assert_eq!((u.upload_ms, u.shaders_compiled), (0.0, 0));
     }
 }

@@ -15,6 +15,7 @@ use super::features::Features;
 use super::pack::{tile_slices, tile_stride, tile_words};
 use super::shade::ShadePass;
 use crate::error::{Error, Result};
+use crate::setup_timing::{Phase, SetupClock};
 use crate::shader_defs::{
     BINDING_SHADE_TILES, CULL_BOX_WORDS, SUPER_TILE, TILE_HEADER_WORDS, TILE_SIZE,
 };
@@ -104,13 +105,27 @@ impl CullPass {
         shade: &ShadePass,
         frames: usize,
     ) -> Result<Self> {
+        CullPass::timed(ctx, features, shade, frames, &SetupClock::off())
+    }
+
+    /// [`CullPass::for_features`], with its shader compilation and pipeline
+    /// creation accounted on `clock`.
+    pub(super) fn timed(
+        ctx: &Context,
+        features: &Features,
+        shade: &ShadePass,
+        frames: usize,
+        clock: &SetupClock,
+    ) -> Result<Self> {
         let defines = features.defines();
-        let spirv = ctx.shader_cache().compile("cull.comp", &defines)?;
+        let spirv = clock.spirv(ctx, "cull.comp", &defines)?;
         let mut super_defines = defines;
         super_defines.push(("CULL_SUPER".into(), "1".into()));
-        let super_spirv = ctx.shader_cache().compile("cull.comp", &super_defines)?;
+        let super_spirv = clock.spirv(ctx, "cull.comp", &super_defines)?;
         let spirv = [spirv.as_slice(), super_spirv.as_slice()];
-        CullPass::new(ctx, spirv, shade.layout(), frames, features.many_capacity)
+        clock.measure(Phase::PipelineCreation, || {
+            CullPass::new(ctx, spirv, shade.layout(), frames, features.many_capacity)
+        })
     }
 
     /// Creates the culling pipelines from SPIR-V `spirv` (the tile level)

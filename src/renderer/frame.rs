@@ -14,6 +14,7 @@ use super::gbuffer::GBufferPass;
 use super::shade::ShadePass;
 use crate::error::Result;
 use crate::scene::Scene;
+use crate::setup_timing::SetupClock;
 use crate::vk::guard::{Destroy, Guard};
 use crate::vk::sync::{transition, ImageTransition};
 use crate::vk::timing::Timestamps;
@@ -30,19 +31,20 @@ pub(super) struct Passes {
 }
 
 impl Passes {
-    /// Builds the targets and passes for `scene` at `extent`; a failure
-    /// destroys what was built.
+    /// Builds the targets and passes for `scene` at `extent`, accounting
+    /// the setup's phases on `clock`; a failure destroys what was built.
     pub fn new(
         ctx: &Context,
         scene: &Scene,
         features: &Features,
         extent: vk::Extent2D,
         frames: usize,
+        clock: &SetupClock,
     ) -> Result<Self> {
         // SAFETY (every guard): nothing is submitted with what is built here
         // before it is kept.
         let targets = unsafe { Guard::new(ctx, Targets::new(ctx, extent, features)?) };
-        let gbuffer = GBufferPass::new(ctx, scene, features, frames)?;
+        let gbuffer = GBufferPass::timed(ctx, scene, features, frames, clock)?;
         let gbuffer = unsafe { Guard::new(ctx, gbuffer) };
         let table = if features.material_table {
             super::gbuffer::material_pairs(scene)
@@ -50,11 +52,11 @@ impl Passes {
             Vec::new()
         };
         // `features` were checked when the renderer built them.
-        let shade = ShadePass::for_checked(ctx, features, &table, frames)?;
+        let shade = ShadePass::for_checked(ctx, features, &table, frames, clock)?;
         let mut shade = unsafe { Guard::new(ctx, shade) };
         shade.bind_targets(&targets)?;
         let cull = match shade.tiled() {
-            true => Some(CullPass::for_features(ctx, features, &shade, frames)?),
+            true => Some(CullPass::timed(ctx, features, &shade, frames, clock)?),
             false => None,
         };
         let cull = unsafe { Guard::new(ctx, cull) };

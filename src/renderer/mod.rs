@@ -223,8 +223,10 @@ impl<'a> Renderer<'a> {
             .map_err(|e| Error::scene(&scene.source, "resolution", e.to_string()))?;
         let cpu_device = ctx.properties.device_type == vk::PhysicalDeviceType::CPU;
         let features = Features::for_renderer(scene, config, cpu_device)?;
-        let (passes, mut setup) =
-            crate::setup_timing::collect(|| Passes::new(ctx, scene, &features, extent, frames));
+        let clock = crate::setup_timing::SetupClock::new();
+        let setup_start = Instant::now();
+        let passes = Passes::new(ctx, scene, &features, extent, frames, &clock);
+        let mut setup = clock.finish(setup_start.elapsed().as_secs_f64() * 1e3);
         // SAFETY: nothing is submitted with the passes before they are kept.
         let passes = unsafe { crate::vk::guard::Guard::new(ctx, passes?) };
         let stamps_start = Instant::now();

@@ -28,6 +28,7 @@ use super::pack;
 use crate::error::{Error, Result, VkContext};
 use crate::gpu_types::{GpuMaterialPair, ShadeUniforms};
 use crate::lighting::{Culling, LightingParams};
+use crate::setup_timing::{Phase, SetupClock};
 use crate::shader_defs::{
     BINDING_SHADE_DEPTH, BINDING_SHADE_GBUFFER0, BINDING_SHADE_LIGHTS, BINDING_SHADE_MATERIALS,
     BINDING_SHADE_OUTPUT, BINDING_SHADE_TILES, BINDING_SHADE_UNIFORMS, LIGHT_TEXELS,
@@ -113,16 +114,19 @@ impl ShadePass {
         frames: usize,
     ) -> Result<Self> {
         features.check_read()?;
-        ShadePass::for_checked(ctx, features, materials, frames)
+        ShadePass::for_checked(ctx, features, materials, frames, &SetupClock::off())
     }
 
     /// [`ShadePass::with_frames`] for features already checked
-    /// ([`Features::for_renderer`]: the renderer's path checks them once).
+    /// ([`Features::for_renderer`]: the renderer's path checks them once),
+    /// with its shader compilation, pipeline creation and upload accounted
+    /// on `clock`.
     pub(super) fn for_checked(
         ctx: &Context,
         features: &Features,
         materials: &[GpuMaterialPair],
         frames: usize,
+        clock: &SetupClock,
     ) -> Result<Self> {
         let pass = ShadePass {
             set_layout: vk::DescriptorSetLayout::null(),
@@ -149,7 +153,7 @@ impl ShadePass {
         // SAFETY: nothing is submitted with the pass before it is kept; its
         // null handles let a failure destroy what was built.
         let mut pass = unsafe { Guard::new(ctx, pass) };
-        pass.build(ctx, features, materials, frames.max(1) as u32)?;
+        pass.build(ctx, features, materials, frames.max(1) as u32, clock)?;
         Ok(pass.keep())
     }
 
@@ -161,6 +165,7 @@ impl ShadePass {
         features: &Features,
         materials: &[GpuMaterialPair],
         frames: u32,
+        clock: &SetupClock,
     ) -> Result<()> {
         if self.many == Some(Culling::Tiled) {
             cull::check_shared_memory(ctx, features.many_capacity)?;
@@ -170,8 +175,13 @@ impl ShadePass {
         self.layout = pipeline_layout(ctx, "shade.layout", &[self.set_layout], &[])?;
         let defines = features.defines();
         let shader = features.lighting_shader();
-        let spirv = ctx.shader_cache().compile(shader, &defines)?;
-        self.pipeline = compute_pipeline(ctx, shader, &spirv, self.layout)?;
+        let pipeline = |name: &str, spirv: &[u32]| {
+            clock.measure(Phase::PipelineCreation, || {
+                compute_pipeline(ctx, name, spirv, self.layout)
+            })
+        };
+        let spirv = clock.spirv(ctx, shader, &defines)?;
+        self.pipeline = pipeline(shader, &spirv)?;
         if self.many == Some(Culling::Tiled)
             && features.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD
         {
@@ -179,14 +189,13 @@ impl ShadePass {
             quad.push(("SHADE_QUAD_PASS".into(), "1".into()));
             // The floors' shader too (`bench-floors`): the second dispatch
             // of a floor is its floor again, as the first.
-            let spirv = ctx.shader_cache().compile(shader, &quad)?;
-            self.quad_pipeline =
-                compute_pipeline(ctx, "shade.comp (long lists)", &spirv, self.layout)?;
+            let spirv = clock.spirv(ctx, shader, &quad)?;
+            self.quad_pipeline = pipeline("shade.comp (long lists)", &spirv)?;
         }
         self.build_sets(ctx, frames)?;
         self.build_uniforms(ctx)?;
         if features.material_table {
-            self.build_table(ctx, materials)?;
+            clock.measure(Phase::Upload, || self.build_table(ctx, materials))?;
         }
         if self.many.is_some() {
             self.build_light_buffers(ctx)?;

@@ -36,7 +36,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use crate::error::{Error, Result};
-use crate::setup_timing::{count_shader, measure, Phase, ShaderSource};
+use crate::setup_timing::ShaderSource;
 use crate::shader_defs::shader_macros;
 
 pub mod contraction;
@@ -159,38 +159,42 @@ impl ShaderCache {
     /// cache when the variant was compiled before: in memory, or (with
     /// [`ShaderCache::set_disk_cache`]) in the disk cache.
     pub fn compile(&self, file: &str, defines: &[(String, String)]) -> Result<Vec<u32>> {
-        measure(Phase::ShaderCompile, || {
-            let key = (file.to_string(), defines.to_vec());
-            if let Some(words) = self.memory.lock().ok().and_then(|c| c.get(&key).cloned()) {
-                count_shader(ShaderSource::Memory);
-                return Ok(words);
-            }
-            let (dir, writable) = match self.disk.lock() {
-                Ok(d) => match d.as_ref() {
-                    Some(c) => (Some(c.dir.clone()), !c.write_failed),
-                    None => (None, false),
-                },
-                Err(_) => (None, false),
-            };
-            let mut notes = Vec::new();
-            let (words, source) =
-                through_disk(file, defines, dir.as_deref(), writable, &mut notes)?;
-            for note in notes {
-                if let Note::WriteFailed(_) = note {
-                    if let Ok(mut d) = self.disk.lock() {
-                        if let Some(c) = d.as_mut().filter(|c| Some(&c.dir) == dir.as_ref()) {
-                            c.write_failed = true;
-                        }
+        self.lookup(file, defines).map(|(words, _)| words)
+    }
+
+    /// [`ShaderCache::compile`], also saying where the SPIR-V came from.
+    pub(crate) fn lookup(
+        &self,
+        file: &str,
+        defines: &[(String, String)],
+    ) -> Result<(Vec<u32>, ShaderSource)> {
+        let key = (file.to_string(), defines.to_vec());
+        if let Some(words) = self.memory.lock().ok().and_then(|c| c.get(&key).cloned()) {
+            return Ok((words, ShaderSource::Memory));
+        }
+        let (dir, writable) = match self.disk.lock() {
+            Ok(d) => match d.as_ref() {
+                Some(c) => (Some(c.dir.clone()), !c.write_failed),
+                None => (None, false),
+            },
+            Err(_) => (None, false),
+        };
+        let mut notes = Vec::new();
+        let (words, source) = through_disk(file, defines, dir.as_deref(), writable, &mut notes)?;
+        for note in notes {
+            if let Note::WriteFailed(_) = note {
+                if let Ok(mut d) = self.disk.lock() {
+                    if let Some(c) = d.as_mut().filter(|c| Some(&c.dir) == dir.as_ref()) {
+                        c.write_failed = true;
                     }
                 }
-                self.warn(note.into_message());
             }
-            count_shader(source);
-            if let Ok(mut c) = self.memory.lock() {
-                c.insert(key, words.clone());
-            }
-            Ok(words)
-        })
+            self.warn(note.into_message());
+        }
+        if let Ok(mut c) = self.memory.lock() {
+            c.insert(key, words.clone());
+        }
+        Ok((words, source))
     }
 }
 

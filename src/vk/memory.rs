@@ -97,11 +97,6 @@ impl Buffer {
         data: &[u8],
         usage: vk::BufferUsageFlags,
     ) -> Result<Self> {
-        use crate::setup_timing::{measure, Phase};
-        measure(Phase::Upload, || Buffer::staged(ctx, name, data, usage))
-    }
-
-    fn staged(ctx: &Context, name: &str, data: &[u8], usage: vk::BufferUsageFlags) -> Result<Self> {
         let staging = Buffer::with_data(
             ctx,
             &format!("{name}.staging"),

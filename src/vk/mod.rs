@@ -31,12 +31,10 @@ use crate::error::{Result, VkContext};
 
 /// Creates a shader module from SPIR-V words.
 pub fn shader_module(ctx: &Context, name: &str, words: &[u32]) -> Result<vk::ShaderModule> {
-    crate::setup_timing::measure(crate::setup_timing::Phase::PipelineCreation, || {
-        let info = vk::ShaderModuleCreateInfo::default().code(words);
-        // SAFETY: valid SPIR-V words produced by shaderc.
-        let module =
-            unsafe { ctx.device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
-        ctx.set_name(module, name);
-        Ok(module)
-    })
+    let info = vk::ShaderModuleCreateInfo::default().code(words);
+    // SAFETY: valid SPIR-V words produced by shaderc.
+    let module =
+        unsafe { ctx.device.create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
+    ctx.set_name(module, name);
+    Ok(module)
 }

@@ -45,18 +45,6 @@ pub fn compute_pipeline(
     spirv: &[u32],
     layout: vk::PipelineLayout,
 ) -> Result<vk::Pipeline> {
-    use crate::setup_timing::{measure, Phase};
-    measure(Phase::PipelineCreation, || {
-        create_compute_pipeline(ctx, name, spirv, layout)
-    })
-}
-
-fn create_compute_pipeline(
-    ctx: &Context,
-    name: &str,
-    spirv: &[u32],
-    layout: vk::PipelineLayout,
-) -> Result<vk::Pipeline> {
     let module = super::shader_module(ctx, name, spirv)?;
     let stage = vk::PipelineShaderStageCreateInfo::default()
         .stage(vk::ShaderStageFlags::COMPUTE)

@@ -22,6 +22,7 @@ use crate::gpu_types::{DrawConstants, GbufGlobals, GpuMaterialPair, Vertex};
 use crate::renderer::features::Features;
 use crate::renderer::pack;
 use crate::scene::{Camera, ColorMaterial, Mesh, Projection, Scene, Topology};
+use crate::setup_timing::{Phase, SetupClock};
 use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS};
 use crate::vk::guard::Guard;
 use crate::vk::{Buffer, Context};
@@ -60,6 +61,18 @@ impl GBufferPass {
     /// builds the pipeline, with per-frame uniforms for `frames` frames in
     /// flight (at least 1).
     pub fn new(ctx: &Context, scene: &Scene, features: &Features, frames: usize) -> Result<Self> {
+        GBufferPass::timed(ctx, scene, features, frames, &SetupClock::off())
+    }
+
+    /// [`GBufferPass::new`], with its shader compilation, pipeline creation
+    /// and uploads accounted on `clock`.
+    pub(crate) fn timed(
+        ctx: &Context,
+        scene: &Scene,
+        features: &Features,
+        frames: usize,
+        clock: &SetupClock,
+    ) -> Result<Self> {
         let pass = GBufferPass {
             pipeline: PipelineParts::default(),
             pool: vk::DescriptorPool::null(),
@@ -74,7 +87,7 @@ impl GBufferPass {
         // SAFETY: nothing is submitted with the pass before it is kept; its
         // null handles let a failure destroy what was built.
         let mut pass = unsafe { Guard::new(ctx, pass) };
-        pass.build(ctx, scene, features, frames.max(1) as u32)?;
+        pass.build(ctx, scene, features, frames.max(1) as u32, clock)?;
         Ok(pass.keep())
     }
 
@@ -84,6 +97,7 @@ impl GBufferPass {
         scene: &Scene,
         features: &Features,
         frames: u32,
+        clock: &SetupClock,
     ) -> Result<()> {
         let has = |t: Topology| scene.meshes.iter().any(|m| m.topology == t);
         create_pipeline(
@@ -91,6 +105,7 @@ impl GBufferPass {
             &mut self.pipeline,
             features,
             [has(Topology::Lines), has(Topology::Points)],
+            clock,
         )?;
         let set_count = frames + 1 + scene.textures.len() as u32;
         let size = |ty, descriptor_count| vk::DescriptorPoolSize {
@@ -128,12 +143,14 @@ impl GBufferPass {
             pairs
         };
         let bytes = bytemuck::cast_slice(&pairs);
-        self.materials = Some(Buffer::device_local(
-            ctx,
-            "gbuffer.materials",
-            bytes,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-        )?);
+        self.materials = Some(clock.measure(Phase::Upload, || {
+            Buffer::device_local(
+                ctx,
+                "gbuffer.materials",
+                bytes,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+            )
+        })?);
         for k in 0..frames as usize {
             let set = self.allocate_set(ctx, 0)?;
             self.globals_sets.push(set);
@@ -144,14 +161,14 @@ impl GBufferPass {
         self.white.as_mut().expect("just created").bind(ctx, set);
         let srgb = scene.color_space == crate::scene::ColorSpace::Linear;
         for (i, t) in scene.textures.iter().enumerate() {
-            self.textures
-                .push(GpuTexture::new(ctx, &format!("texture[{i}]"), t, srgb)?);
+            let name = format!("texture[{i}]");
+            let texture = clock.measure(Phase::Upload, || GpuTexture::new(ctx, &name, t, srgb))?;
+            self.textures.push(texture);
             let set = self.allocate_set(ctx, 1)?;
             self.textures[i].bind(ctx, set);
         }
         for (i, mesh) in scene.meshes.iter().enumerate() {
-            use crate::setup_timing::{measure, Phase};
-            let gpu = measure(Phase::Upload, || self.upload_mesh(ctx, scene, i, mesh))?;
+            let gpu = clock.measure(Phase::Upload, || self.upload_mesh(ctx, scene, i, mesh))?;
             self.meshes.push(gpu);
         }
         Ok(())

@@ -9,6 +9,7 @@ use crate::error::{Result, VkContext};
 use crate::gpu_types::{DrawConstants, Vertex};
 use crate::renderer::features::Features;
 use crate::scene::Topology;
+use crate::setup_timing::{Phase, SetupClock};
 use crate::shader_defs::{BINDING_GBUF_GLOBALS, BINDING_GBUF_MATERIALS, BINDING_GBUF_TEXTURE};
 use crate::vk::descriptors::binding;
 use crate::vk::guard::Guard;
@@ -71,6 +72,7 @@ pub fn create_pipeline(
     parts: &mut PipelineParts,
     features: &Features,
     [lines, points]: [bool; 2],
+    clock: &SetupClock,
 ) -> Result<()> {
     let frag_vert = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
     let frag = vk::ShaderStageFlags::FRAGMENT;
@@ -101,11 +103,10 @@ pub fn create_pipeline(
     }];
     parts.layout = pipeline_layout(ctx, "gbuffer.layout", &parts.set_layouts, &push)?;
     let defines = features.defines();
-    let vert = shader_module(
-        ctx,
-        "gbuffer.vert",
-        &ctx.shader_cache().compile("gbuffer.vert", &defines)?,
-    )?;
+    let module = |name: &str, words: &[u32]| {
+        clock.measure(Phase::PipelineCreation, || shader_module(ctx, name, words))
+    };
+    let vert = module("gbuffer.vert", &clock.spirv(ctx, "gbuffer.vert", &defines)?)?;
     // SAFETY (both guards): the modules are no longer needed once the
     // pipelines exist, or when building them failed.
     let vert = unsafe { Guard::new(ctx, vert) };
@@ -114,9 +115,9 @@ pub fn create_pipeline(
     let frag = if depth_only {
         Ok(vk::ShaderModule::null())
     } else {
-        ctx.shader_cache()
-            .compile("gbuffer.frag", &defines)
-            .and_then(|w| shader_module(ctx, "gbuffer.frag", &w))
+        clock
+            .spirv(ctx, "gbuffer.frag", &defines)
+            .and_then(|w| module("gbuffer.frag", &w))
     };
     let frag = unsafe { Guard::new(ctx, frag?) };
     let formats: Vec<vk::Format> = if depth_only {
@@ -131,11 +132,11 @@ pub fn create_pipeline(
     build_topologies(
         ctx,
         parts,
-        *vert,
-        *frag,
+        [*vert, *frag],
         &formats,
         &defines,
         [lines, points],
+        clock,
     )
 }
 
@@ -144,16 +145,15 @@ pub fn create_pipeline(
 fn build_topologies(
     ctx: &Context,
     parts: &mut PipelineParts,
-    vert: vk::ShaderModule,
-    frag: vk::ShaderModule,
+    [vert, frag]: [vk::ShaderModule; 2],
     formats: &[vk::Format],
     defines: &[(String, String)],
     [lines, points]: [bool; 2],
+    clock: &SetupClock,
 ) -> Result<()> {
-    use crate::setup_timing::{measure, Phase};
     let layout = parts.layout;
     let build = |vert, topology| {
-        measure(Phase::PipelineCreation, || {
+        clock.measure(Phase::PipelineCreation, || {
             build_graphics_pipeline(ctx, layout, vert, frag, formats, topology)
         })
     };
@@ -166,8 +166,10 @@ fn build_topologies(
     if points {
         let mut defines = defines.to_vec();
         defines.push(("GB_POINTS".into(), "1".into()));
-        let words = ctx.shader_cache().compile("gbuffer.vert", &defines)?;
-        let point_vert = shader_module(ctx, "gbuffer.vert (points)", &words)?;
+        let words = clock.spirv(ctx, "gbuffer.vert", &defines)?;
+        let point_vert = clock.measure(Phase::PipelineCreation, || {
+            shader_module(ctx, "gbuffer.vert (points)", &words)
+        })?;
         let pipeline = build(point_vert, vk::PrimitiveTopology::POINT_LIST);
         // SAFETY: the module is no longer needed once the pipeline exists.
         unsafe { ctx.device.destroy_shader_module(point_vert, None) };

@@ -24,13 +24,6 @@ impl GpuTexture {
     /// Uploads `texture` (blocking); `srgb`: decode its colour from sRGB
     /// when sampled.
     pub fn new(ctx: &Context, name: &str, texture: &Texture, srgb: bool) -> Result<Self> {
-        use crate::setup_timing::{measure, Phase};
-        measure(Phase::Upload, || {
-            GpuTexture::create(ctx, name, texture, srgb)
-        })
-    }
-
-    fn create(ctx: &Context, name: &str, texture: &Texture, srgb: bool) -> Result<Self> {
         check_texture(texture)?;
         let extent = vk::Extent2D {
             width: texture.width.max(1),

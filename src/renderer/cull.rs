@@ -124,7 +124,13 @@ impl CullPass {
         let super_spirv = clock.spirv(ctx, "cull.comp", &super_defines)?;
         let spirv = [spirv.as_slice(), super_spirv.as_slice()];
         clock.measure(Phase::PipelineCreation, || {
-            CullPass::new(ctx, spirv, shade.layout(), frames, features.many_capacity)
+            CullPass::new(
+                ctx,
+                spirv,
+                shade.layout(),
+                frames,
+                features.permutation.many_capacity,
+            )
         })
     }
 

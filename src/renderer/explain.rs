@@ -29,7 +29,7 @@ impl Features {
     /// the G-buffer layout.
     pub fn explain(&self) -> String {
         let mut s = String::new();
-        if !self.specialized {
+        if !self.permutation.specialized {
             let _ = writeln!(
                 s,
                 "pipeline: general (every feature, decided at run time from uniforms)"
@@ -47,10 +47,16 @@ impl Features {
 
     /// The lights a specialized pipeline compiled in.
     fn explain_lights(&self, s: &mut String) {
-        let n = self.light_kinds.len();
-        let count = |bit: u32| self.light_kinds.iter().filter(|k| *k & bit != 0).count();
-        if self.many.is_some() {
-            let (any, all) = kinds_any_all(&self.light_kinds);
+        let n = self.permutation.light_kinds.len();
+        let count = |bit: u32| {
+            self.permutation
+                .light_kinds
+                .iter()
+                .filter(|k| *k & bit != 0)
+                .count()
+        };
+        if self.permutation.many.is_some() {
+            let (any, all) = kinds_any_all(&self.permutation.light_kinds);
             let kind = |bit: u32, name: &str| {
                 if all & bit != 0 {
                     format!("every light {name} (compiled in)")
@@ -63,7 +69,7 @@ impl Features {
             let _ = writeln!(
                 s,
                 "  lights: {n} in a texel buffer (room for {}); {}; {}; {}",
-                self.many_capacity,
+                self.permutation.many_capacity,
                 kind(KIND_POSITIONAL, "positional"),
                 kind(KIND_SPOT, "spot"),
                 kind(KIND_ATTENUATED, "attenuated")
@@ -84,17 +90,25 @@ impl Features {
 
     /// The light model, the specular model, the lecture-note extensions and fog.
     fn explain_model(&self, s: &mut String) {
-        let _ = writeln!(s, "  local viewer: {}", onoff(self.local_viewer));
+        let _ = writeln!(
+            s,
+            "  local viewer: {}",
+            onoff(self.permutation.local_viewer)
+        );
         let _ = writeln!(
             s,
             "  two-sided lighting: {} (needs two_side and a face that can show its back)",
-            onoff(self.two_side)
+            onoff(self.permutation.two_side)
         );
-        let _ = writeln!(s, "  separate specular: {}", onoff(self.separate_specular));
+        let _ = writeln!(
+            s,
+            "  separate specular: {}",
+            onoff(self.permutation.separate_specular)
+        );
         let _ = writeln!(
             s,
             "  specular model: {} (compiled in)",
-            match self.specular_model {
+            match self.permutation.specular_model {
                 SpecularModel::Blinn => "blinn (GL's half vector)",
                 SpecularModel::Phong => "phong (the notes' reflection vector)",
             }
@@ -102,33 +116,36 @@ impl Features {
         let _ = writeln!(
             s,
             "  lecture-note extensions: clamped attenuation {}, Warn flaps {}, Warn lights without a cone {}",
-            onoff(self.att_clamp),
-            onoff(self.flaps),
-            onoff(self.coneless)
+            onoff(self.permutation.att_clamp),
+            onoff(self.permutation.flaps),
+            onoff(self.permutation.coneless)
         );
-        let fog = self.fog.map(|f| format!("{:?}, {:?}", f.0, f.1));
+        let fog = self
+            .permutation
+            .fog
+            .map(|f| format!("{:?}, {:?}", f.0, f.1));
         let _ = writeln!(s, "  fog: {}", fog.unwrap_or("off".into()));
     }
 
     /// The material terms a specialized pipeline kept or left out.
     fn explain_terms(&self, s: &mut String) {
         let ambient = on_or_left_out(
-            self.ambient,
+            self.permutation.ambient,
             "no material ambient meets a nonzero scene or light ambient",
         );
         let _ = writeln!(s, "  ambient terms: {ambient}");
         let specular = on_or_left_out(
-            self.specular,
+            self.permutation.specular,
             "no material specular meets a nonzero light specular",
         );
         let _ = writeln!(s, "  specular terms: {specular}");
-        let emission = on_or_left_out(self.emission, "every emission is 0");
+        let emission = on_or_left_out(self.permutation.emission, "every emission is 0");
         let _ = writeln!(s, "  emission: {emission}");
     }
 
     /// Light mode, texture and materials (every pipeline).
     fn explain_modes(&self, s: &mut String) {
-        let mode = match self.many {
+        let mode = match self.permutation.many {
             None => "GL (8 uniform light slots)".to_string(),
             Some(Culling::Brute) => {
                 "many lights, brute force (every light per pixel, cut off per pixel)".into()
@@ -138,9 +155,9 @@ impl Features {
             ),
         };
         let _ = writeln!(s, "  light mode: {mode}");
-        let texture = on_or_left_out(self.texture, "no textured mesh");
+        let texture = on_or_left_out(self.permutation.texture, "no textured mesh");
         let _ = writeln!(s, "  texture: {texture}");
-        let materials = if self.material_table {
+        let materials = if self.layout.material_table {
             "a table indexed per pixel (materials are uniform per mesh)"
         } else {
             "per-pixel coefficients in the G-buffer"
@@ -155,7 +172,7 @@ impl Features {
             .iter()
             .map(|c| format!("{} {:?}", c.name(), self.format(*c)))
             .collect();
-        let _ = writeln!(s, "  encodings and math: {}", self.variant.name());
+        let _ = writeln!(s, "  encodings and math: {}", self.layout.variant.name());
         let _ = writeln!(
             s,
             "G-buffer: {} attachments ({}) = {} bytes per pixel (the general layout: 112)",
@@ -163,7 +180,7 @@ impl Features {
             names.join(", "),
             self.gbuffer_bytes_per_pixel()
         );
-        let read = match self.gbuffer_read {
+        let read = match self.layout.read {
             super::features::GBufferRead::Sampled => {
                 "sampled images (texelFetch, SHADER_READ_ONLY_OPTIMAL)"
             }

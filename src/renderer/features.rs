@@ -7,6 +7,7 @@
 
 use ash::vk;
 
+use crate::error::{Error, Result};
 use crate::lighting::{
     ColorControl, Culling, FogCoord, FogMode, Light, LightingParams, SpecularModel,
 };
@@ -178,142 +179,41 @@ pub const ALL_CHANNELS: [Channel; 7] = [
     Channel::Texel,
 ];
 
-/// The features a pipeline supports. [`Features::general`] has all of them;
-/// [`Features::of`] only what a scene uses.
+/// What the lighting code compiles in: the shader permutation.
+/// [`Permutation::general`] has every feature, decided at run time from
+/// uniforms; [`Permutation::of`] only what a scene uses, compiled in.
+/// Read through its accessors; built only by those two (and
+/// [`Permutation::with_many`]), so it always describes a scene or the
+/// general pipeline.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
-pub struct Features {
-    /// False for the general pipeline: light count, kinds and modes come from
-    /// uniforms at run time instead of being compiled in.
-    pub specialized: bool,
-    /// Per light: positional, spot and attenuated bits (specialized only).
-    pub light_kinds: Vec<u32>,
-    /// GL_LIGHT_MODEL_LOCAL_VIEWER.
-    pub local_viewer: bool,
-    /// Two-sided lighting with back faces that can show.
-    pub two_side: bool,
-    /// GL_SEPARATE_SPECULAR_COLOR.
-    pub separate_specular: bool,
-    /// Fog mode and coordinate, if any.
-    pub fog: Option<(FogMode, FogCoord)>,
-    /// Some ambient term can be nonzero.
-    pub ambient: bool,
-    /// Some specular term can be nonzero.
-    pub specular: bool,
-    /// Some emission is nonzero.
-    pub emission: bool,
-    /// Some mesh is textured.
-    pub texture: bool,
-    /// Materials are uniform per mesh: the G-buffer stores a material index and
-    /// the lighting pass reads the coefficients from a table.
-    pub material_table: bool,
-    /// The G-buffer encodings and shader math.
-    pub variant: Variant,
-    /// The light model's `two_side` the pipeline was built for (the raster
-    /// pass picks back materials by it).
-    pub two_side_requested: bool,
-    /// Some material (or color material) has a nonzero ambient color.
-    pub material_ambient: bool,
-    /// Some material (or color material) has a nonzero specular color.
-    pub material_specular: bool,
-    /// Some light has the lecture notes' clamped attenuation.
-    pub att_clamp: bool,
-    /// Some Warn light has flaps.
-    pub flaps: bool,
-    /// Some Warn light has no cone.
-    pub coneless: bool,
-    /// The specular model (specialized: compiled in; general: a uniform).
-    pub specular_model: SpecularModel,
-    /// Many-light mode and its culling (`None`: GL mode, at most 8 lights).
-    pub many: Option<Culling>,
-    /// Many-light mode: the most lights the compiled pass holds (the tiled
-    /// pass sizes its shared-memory mask by it).
-    pub many_capacity: u32,
-    /// The output image's format.
-    pub output: OutputPrecision,
-    /// The linear workflow's 8-bit output: the lighting pass encodes each
-    /// colour to sRGB before it stores it ([`crate::scene::ColorSpace`]).
-    pub srgb_output: bool,
-    /// A measurement floor instead of the real passes (benchmarks only).
-    #[cfg(feature = "bench-floors")]
-    pub floor: Option<Floor>,
-    /// How the lighting pass reads the G-buffer ([`GBufferRead::Storage`]
-    /// only where [`Features::storage_read_possible`]).
-    pub gbuffer_read: GBufferRead,
+pub struct Permutation {
+    pub(crate) specialized: bool,
+    pub(crate) light_kinds: Vec<u32>,
+    pub(crate) local_viewer: bool,
+    pub(crate) two_side: bool,
+    pub(crate) separate_specular: bool,
+    pub(crate) fog: Option<(FogMode, FogCoord)>,
+    pub(crate) ambient: bool,
+    pub(crate) specular: bool,
+    pub(crate) emission: bool,
+    pub(crate) texture: bool,
+    /// Materials are uniform per mesh, so a material table can hold them.
+    pub(crate) uniform_materials: bool,
+    pub(crate) two_side_requested: bool,
+    pub(crate) material_ambient: bool,
+    pub(crate) material_specular: bool,
+    pub(crate) att_clamp: bool,
+    pub(crate) flaps: bool,
+    pub(crate) coneless: bool,
+    pub(crate) specular_model: SpecularModel,
+    pub(crate) many: Option<Culling>,
+    pub(crate) many_capacity: u32,
 }
 
-impl Features {
-    /// Whether the G-buffer pass draws depth only (the depth floor).
-    pub(crate) fn depth_only(&self) -> bool {
-        #[cfg(feature = "bench-floors")]
-        return self.floor == Some(Floor::Depth);
-        #[cfg(not(feature = "bench-floors"))]
-        false
-    }
-
-    /// The lighting pass's shader: `shade.comp`, or the floors'
-    /// `floor.comp`.
-    pub(crate) fn lighting_shader(&self) -> &'static str {
-        #[cfg(feature = "bench-floors")]
-        if self.floor.is_some() {
-            return "floor.comp";
-        }
-        "shade.comp"
-    }
-
-    /// The features of a renderer of `scene` built as `config` says, in one
-    /// step and checked once: the pipeline kind's features (everything, or
-    /// what the scene uses), the G-buffer encodings and shader math
-    /// (`config.variant`, else the scene's), many-light mode, the output
-    /// and the read path of the G-buffer (storage images on a CPU device,
-    /// `cpu_device`, where the layout allows them, unless `config` says).
-    pub(crate) fn for_renderer(
-        scene: &Scene,
-        config: &super::RendererConfig,
-        cpu_device: bool,
-    ) -> crate::error::Result<Features> {
-        let variant = config.variant.unwrap_or(scene.variant);
-        let features = match config.pipeline {
-            super::PipelineKind::General => Features::general(),
-            super::PipelineKind::Specialized => Features::of(scene),
-        }
-        .with_variant_for(variant, scene.materials.len())
-        .map_err(|reason| crate::error::Error::scene(&scene.source, "gbuffer", reason))?;
-        let mut features = match scene.many_lights {
-            Some(m) => features.with_many(m.culling, scene.lighting.lights.len()),
-            None => features,
-        };
-        features.output = config.output;
-        features.srgb_output = scene.color_space == crate::scene::ColorSpace::Linear
-            && config.output == OutputPrecision::Unorm8;
-        #[cfg(feature = "bench-floors")]
-        {
-            features.floor = config.floor;
-        }
-        features.gbuffer_read = match config.gbuffer_read {
-            Some(read) => read,
-            None if cpu_device && features.storage_read_possible() => GBufferRead::Storage,
-            None => GBufferRead::Sampled,
-        };
-        features.check_read()?;
-        Ok(features)
-    }
-
-    /// Refuses a storage read of a layout that cannot have one
-    /// ([`Features::storage_read_possible`]).
-    pub(crate) fn check_read(&self) -> crate::error::Result<()> {
-        if self.gbuffer_read == GBufferRead::Storage && !self.storage_read_possible() {
-            return Err(crate::error::Error::Unsupported(
-                "G-buffer read as storage images: only layouts whose channels are all RGBA32F \
-                 (the exact encodings) allow it"
-                    .into(),
-            ));
-        }
-        Ok(())
-    }
-
+impl Permutation {
     /// Everything on, decided at run time: the all-features pipeline.
     pub fn general() -> Self {
-        Features {
+        Permutation {
             specialized: false,
             light_kinds: Vec::new(),
             local_viewer: true,
@@ -324,8 +224,7 @@ impl Features {
             specular: true,
             emission: true,
             texture: true,
-            material_table: false,
-            variant: Variant::default(),
+            uniform_materials: false,
             two_side_requested: true,
             material_ambient: true,
             material_specular: true,
@@ -335,114 +234,7 @@ impl Features {
             specular_model: SpecularModel::Blinn,
             many: None,
             many_capacity: 0,
-            output: OutputPrecision::Float32,
-            srgb_output: false,
-            #[cfg(feature = "bench-floors")]
-            floor: None,
-            gbuffer_read: GBufferRead::Sampled,
         }
-    }
-
-    /// Whether the G-buffer can be read as storage images: every channel is
-    /// RGBA32F (one format for the binding's image array).
-    pub fn storage_read_possible(&self) -> bool {
-        self.channels()
-            .iter()
-            .all(|c| self.format(*c) == vk::Format::R32G32B32A32_SFLOAT)
-    }
-
-    /// This feature set in many-light mode with `culling`, for `lights`
-    /// lights (room is made for up to the next power of two, at least 256,
-    /// so that [`crate::renderer::Renderer::set_lighting`] can add some).
-    pub fn with_many(mut self, culling: Culling, lights: usize) -> Self {
-        self.many = Some(culling);
-        self.many_capacity = (lights.max(256) as u32)
-            .next_power_of_two()
-            .min(crate::shader_defs::MAX_MANY_LIGHTS);
-        self
-    }
-
-    /// This feature set with the encodings and math of `v`. A material table
-    /// is only possible where materials are uniform per mesh (then `Auto`
-    /// chooses it); an explicit per-pixel format turns it off.
-    pub fn with_variant(mut self, v: Variant) -> std::result::Result<Self, String> {
-        match v.material {
-            MaterialFormat::Auto => {}
-            MaterialFormat::F32 | MaterialFormat::Unorm8 => self.material_table = false,
-            MaterialFormat::Table if self.material_table => {}
-            MaterialFormat::Table => return Err(
-                "material=table needs materials that are uniform per mesh (no vertex colors under \
-                            color material) and a specialized pipeline"
-                    .into(),
-            ),
-        }
-        self.variant = v;
-        Ok(self)
-    }
-
-    /// Like [`Features::with_variant`], also checking what depends on the
-    /// scene's size: a float16 position carries the material index of a table
-    /// in its w, exact for up to 512 materials.
-    pub fn with_variant_for(
-        self,
-        v: Variant,
-        materials: usize,
-    ) -> std::result::Result<Self, String> {
-        let f = self.with_variant(v)?;
-        if f.material_table && f.variant.position == PositionFormat::F16 && materials > 512 {
-            return Err(format!(
-                "position=f16 with a material table holds at most 512 materials; the scene has {materials}"
-            ));
-        }
-        Ok(f)
-    }
-
-    /// Whether shininess needs its own channel: per-pixel materials whose
-    /// normal channel has no room (octahedral) or whose colors are 8-bit.
-    fn separate_shininess(&self) -> bool {
-        !self.material_table
-            && self.specular
-            && (matches!(
-                self.variant.normal,
-                NormalFormat::Oct16 | NormalFormat::Oct8
-            ) || self.variant.material == MaterialFormat::Unorm8)
-    }
-
-    /// The Vulkan format of a channel under this variant.
-    pub fn format(&self, c: Channel) -> vk::Format {
-        let v = self.variant;
-        let color = if v.material == MaterialFormat::Unorm8 {
-            vk::Format::R8G8B8A8_UNORM
-        } else {
-            vk::Format::R32G32B32A32_SFLOAT
-        };
-        match c {
-            Channel::Position if v.position == PositionFormat::F16 => {
-                vk::Format::R16G16B16A16_SFLOAT
-            }
-            Channel::Position => vk::Format::R32G32B32A32_SFLOAT,
-            Channel::Code => vk::Format::R32_SFLOAT,
-            Channel::Normal => match v.normal {
-                NormalFormat::F32 => vk::Format::R32G32B32A32_SFLOAT,
-                NormalFormat::F16 => vk::Format::R16G16B16A16_SFLOAT,
-                NormalFormat::Oct16 => vk::Format::R16G16_UNORM,
-                NormalFormat::Oct8 => vk::Format::R8G8_UNORM,
-            },
-            Channel::Shininess => vk::Format::R16_SFLOAT,
-            Channel::Ambient
-            | Channel::Diffuse
-            | Channel::Specular
-            | Channel::Emission
-            | Channel::Texel => color,
-        }
-    }
-
-    /// True when every channel is stored exactly (float32), so that a read-back
-    /// G-buffer can be unpacked into surface points.
-    pub fn exact_storage(&self) -> bool {
-        self.channels()
-            .iter()
-            .all(|c| self.format(*c) == vk::Format::R32G32B32A32_SFLOAT)
     }
 
     /// What `scene` uses.
@@ -467,7 +259,7 @@ impl Features {
         let specular_cm = cm_sets(&[ColorMaterialMode::Specular]);
         let material_ambient = ambient_cm || faces().any(|m| rgb_nonzero(&m.ambient));
         let material_specular = specular_cm || faces().any(|m| rgb_nonzero(&m.specular));
-        Features {
+        Permutation {
             specialized: true,
             light_kinds: l.lights.iter().map(light_kind).collect(),
             local_viewer: l.light_model.local_viewer,
@@ -486,8 +278,7 @@ impl Features {
                         .get(m.material)
                         .is_some_and(|x| x.base_color_texture.is_some())
             }),
-            material_table: cm.is_none(),
-            variant: Variant::default(),
+            uniform_materials: cm.is_none(),
             two_side_requested: l.light_model.two_side,
             material_ambient,
             material_specular,
@@ -503,153 +294,105 @@ impl Features {
             specular_model: l.light_model.specular_model,
             many: None,
             many_capacity: 0,
-            output: OutputPrecision::Float32,
-            srgb_output: false,
-            #[cfg(feature = "bench-floors")]
-            floor: None,
-            gbuffer_read: GBufferRead::Sampled,
         }
     }
 
-    /// The G-buffer channels this pipeline writes and reads, in attachment order.
-    pub fn channels(&self) -> Vec<Channel> {
-        let mut c = match self.variant.position {
-            PositionFormat::F32 => vec![Channel::Position],
-            // The code (facing + 4 × material index) fits float16's w exactly
-            // up to 2048 (`with_variant` checks the table size).
-            PositionFormat::F16 => vec![Channel::Position],
-            PositionFormat::Depth => vec![Channel::Code],
-        };
-        c.push(Channel::Normal);
-        if !self.material_table {
-            if self.ambient {
-                c.push(Channel::Ambient);
-            }
-            c.push(Channel::Diffuse);
-            if self.specular {
-                c.push(Channel::Specular);
-            }
-            if self.emission {
-                c.push(Channel::Emission);
-            }
-        }
-        if self.separate_shininess() {
-            c.push(Channel::Shininess);
-        }
-        if self.texture {
-            c.push(Channel::Texel);
-        }
-        c
+    /// This permutation in many-light mode with `culling`, for `lights`
+    /// lights (room is made for up to the next power of two, at least 256,
+    /// so that [`crate::renderer::Renderer::set_lighting`] can add some).
+    pub fn with_many(mut self, culling: Culling, lights: usize) -> Self {
+        self.many = Some(culling);
+        self.many_capacity = (lights.max(256) as u32)
+            .next_power_of_two()
+            .min(crate::shader_defs::MAX_MANY_LIGHTS);
+        self
     }
 
-    /// Bytes per pixel of the color attachments.
-    pub fn gbuffer_bytes_per_pixel(&self) -> u32 {
-        self.channels()
-            .iter()
-            .map(|c| format_bytes(self.format(*c)))
-            .sum()
+    /// False for the general pipeline: light count, kinds and modes come
+    /// from uniforms at run time instead of being compiled in.
+    pub fn specialized(&self) -> bool {
+        self.specialized
     }
 
-    /// The macros handed to shaderc for both passes.
-    pub fn defines(&self) -> Vec<(String, String)> {
-        let mut d: Vec<(String, String)> = Vec::new();
-        let mut set = |k: &str, v: String| d.push((k.to_string(), v));
-        let channels = self.channels();
-        set("GBUFFER_CHANNELS", channels.len().to_string());
-        for (i, c) in channels.iter().enumerate() {
-            set(c.define(), i.to_string());
-        }
-        set("MATERIAL_TABLE", (self.material_table as u32).to_string());
-        let v = self.variant;
-        set("POS_FMT", (v.position as u32).to_string());
-        set("NRM_FMT", (v.normal as u32).to_string());
-        set(
-            "MAT_UNORM8",
-            ((v.material == MaterialFormat::Unorm8) as u32).to_string(),
-        );
-        set(
-            "SEPARATE_SHININESS",
-            (self.separate_shininess() as u32).to_string(),
-        );
-        set("MATH_MODE", (v.math as u32).to_string());
-        set("F_TEXTURE", (self.texture as u32).to_string());
-        let mode = super::pack::light_mode_code(self.many);
-        set("MANY_LIGHTS", mode.to_string());
-        set(
-            "OUTPUT_UNORM8",
-            ((self.output == OutputPrecision::Unorm8) as u32).to_string(),
-        );
-        set("OUTPUT_SRGB", (self.srgb_output as u32).to_string());
-        #[cfg(feature = "bench-floors")]
-        if self.floor.is_some() {
-            set("SHADE_FLOOR", Floor::code(self.floor).to_string());
-            for (name, code) in Floor::CODES {
-                set(name, code.to_string());
-            }
-        }
-        set(
-            "GBUFFER_STORAGE",
-            ((self.gbuffer_read == GBufferRead::Storage) as u32).to_string(),
-        );
-        if self.many.is_some() {
-            let (words, summary) = super::pack::tile_words(self.many_capacity);
-            set("MANY_MASK_WORDS", format!("{words}u"));
-            set("MANY_SUMMARY_WORDS", format!("{summary}u"));
-            // A second lighting pipeline for tiles with longer lists.
-            let quad = self.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD;
-            set("MANY_QUAD", (quad as u32).to_string());
-            let slices = super::pack::tile_slices(self.many_capacity);
-            set("MANY_SLICES", format!("{slices}u"));
-        }
-        if self.specialized && self.many.is_some() {
-            let (any, all) = kinds_any_all(&self.light_kinds);
-            set("SPEC_KINDS_ANY", format!("{any}u"));
-            set("SPEC_KINDS_ALL", format!("{all}u"));
-        }
-        if self.specialized {
-            set("SPECIALIZED", "1".into());
-            set("SPEC_LIGHT_COUNT", self.light_kinds.len().to_string());
-            let kinds = |bit: u32| {
-                self.light_kinds
-                    .iter()
-                    .take(MAX_GL_LIGHTS as usize)
-                    .enumerate()
-                    .fold(0u32, |m, (i, k)| m | (((k & bit) != 0) as u32) << i)
-            };
-            set(
-                "SPEC_POSITIONAL_MASK",
-                format!("{}u", kinds(KIND_POSITIONAL)),
-            );
-            set("SPEC_SPOT_MASK", format!("{}u", kinds(KIND_SPOT)));
-            set(
-                "SPEC_ATTENUATED_MASK",
-                format!("{}u", kinds(KIND_ATTENUATED)),
-            );
-            set("SPEC_LOCAL_VIEWER", (self.local_viewer as u32).to_string());
-            set("SPEC_TWO_SIDE", (self.two_side as u32).to_string());
-            set(
-                "SPEC_SEPARATE_SPECULAR",
-                (self.separate_specular as u32).to_string(),
-            );
-            let fog = super::pack::fog_mode_code(self.fog.map(|f| f.0));
-            set("SPEC_FOG_MODE", format!("{fog}u"));
-            let coord = super::pack::fog_coord_code(self.fog.map(|f| f.1));
-            set("SPEC_FOG_COORD", coord.to_string());
-            set("SPEC_ATT_CLAMP", (self.att_clamp as u32).to_string());
-            set("SPEC_FLAPS", (self.flaps as u32).to_string());
-            set("SPEC_CONELESS", (self.coneless as u32).to_string());
-            set(
-                "SPEC_PHONG",
-                ((self.specular_model == SpecularModel::Phong) as u32).to_string(),
-            );
-            set("SPEC_AMBIENT", (self.ambient as u32).to_string());
-            set("SPEC_SPECULAR", (self.specular as u32).to_string());
-            set("SPEC_EMISSION", (self.emission as u32).to_string());
-        }
-        d
+    /// Per light: positional, spot and attenuated bits
+    /// ([`crate::shader_defs::KIND_POSITIONAL`] and the others; specialized
+    /// only).
+    pub fn light_kinds(&self) -> &[u32] {
+        &self.light_kinds
     }
 
-    /// Checks that this (specialized) feature set can render `lighting`, e.g.
+    /// GL_LIGHT_MODEL_LOCAL_VIEWER.
+    pub fn local_viewer(&self) -> bool {
+        self.local_viewer
+    }
+
+    /// Two-sided lighting with back faces that can show.
+    pub fn two_side(&self) -> bool {
+        self.two_side
+    }
+
+    /// GL_SEPARATE_SPECULAR_COLOR.
+    pub fn separate_specular(&self) -> bool {
+        self.separate_specular
+    }
+
+    /// Fog mode and coordinate, if any.
+    pub fn fog(&self) -> Option<(FogMode, FogCoord)> {
+        self.fog
+    }
+
+    /// Some ambient term can be nonzero.
+    pub fn ambient(&self) -> bool {
+        self.ambient
+    }
+
+    /// Some specular term can be nonzero.
+    pub fn specular(&self) -> bool {
+        self.specular
+    }
+
+    /// Some emission is nonzero.
+    pub fn emission(&self) -> bool {
+        self.emission
+    }
+
+    /// Some mesh is textured.
+    pub fn texture(&self) -> bool {
+        self.texture
+    }
+
+    /// Some light has the lecture notes' clamped attenuation.
+    pub fn att_clamp(&self) -> bool {
+        self.att_clamp
+    }
+
+    /// Some Warn light has flaps.
+    pub fn flaps(&self) -> bool {
+        self.flaps
+    }
+
+    /// Some Warn light has no cone.
+    pub fn coneless(&self) -> bool {
+        self.coneless
+    }
+
+    /// The specular model (specialized: compiled in; general: a uniform).
+    pub fn specular_model(&self) -> SpecularModel {
+        self.specular_model
+    }
+
+    /// Many-light mode and its culling (`None`: GL mode, at most 8 lights).
+    pub fn many(&self) -> Option<Culling> {
+        self.many
+    }
+
+    /// Many-light mode: the most lights the compiled pass holds (the tiled
+    /// pass sizes its shared-memory mask by it).
+    pub fn many_capacity(&self) -> u32 {
+        self.many_capacity
+    }
+
+    /// Whether this (specialized) permutation can render `lighting`, e.g.
     /// after [`crate::renderer::Renderer::set_lighting`] changed the lights.
     pub fn supports(&self, lighting: &LightingParams) -> bool {
         let kinds: Vec<u32> = lighting.lights.iter().map(light_kind).collect();
@@ -686,6 +429,519 @@ impl Features {
             && lighting.fog.map(|f| (f.mode, f.coord)) == self.fog
             && ambient_ok
             && specular_ok
+    }
+
+    /// The channels' presence this permutation decides (the terms that
+    /// need a channel of their own).
+    fn terms(&self) -> LayoutTerms {
+        LayoutTerms {
+            ambient: self.ambient,
+            specular: self.specular,
+            emission: self.emission,
+            texture: self.texture,
+        }
+    }
+
+    /// The defines of the lighting code (everything but the layout and the
+    /// output), in the order [`Features::defines`] hands them to shaderc.
+    fn defines(&self, set: &mut impl FnMut(&str, String)) {
+        if self.many.is_some() {
+            let (words, summary) = super::pack::tile_words(self.many_capacity);
+            set("MANY_MASK_WORDS", format!("{words}u"));
+            set("MANY_SUMMARY_WORDS", format!("{summary}u"));
+            // A second lighting pipeline for tiles with longer lists.
+            let quad = self.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD;
+            set("MANY_QUAD", (quad as u32).to_string());
+            let slices = super::pack::tile_slices(self.many_capacity);
+            set("MANY_SLICES", format!("{slices}u"));
+        }
+        if self.specialized && self.many.is_some() {
+            let (any, all) = kinds_any_all(&self.light_kinds);
+            set("SPEC_KINDS_ANY", format!("{any}u"));
+            set("SPEC_KINDS_ALL", format!("{all}u"));
+        }
+        if self.specialized {
+            self.specialized_defines(set);
+        }
+    }
+
+    /// The compiled-in light setup of a specialized permutation.
+    fn specialized_defines(&self, set: &mut impl FnMut(&str, String)) {
+        set("SPECIALIZED", "1".into());
+        set("SPEC_LIGHT_COUNT", self.light_kinds.len().to_string());
+        let kinds = |bit: u32| {
+            self.light_kinds
+                .iter()
+                .take(MAX_GL_LIGHTS as usize)
+                .enumerate()
+                .fold(0u32, |m, (i, k)| m | (((k & bit) != 0) as u32) << i)
+        };
+        set(
+            "SPEC_POSITIONAL_MASK",
+            format!("{}u", kinds(KIND_POSITIONAL)),
+        );
+        set("SPEC_SPOT_MASK", format!("{}u", kinds(KIND_SPOT)));
+        set(
+            "SPEC_ATTENUATED_MASK",
+            format!("{}u", kinds(KIND_ATTENUATED)),
+        );
+        set("SPEC_LOCAL_VIEWER", (self.local_viewer as u32).to_string());
+        set("SPEC_TWO_SIDE", (self.two_side as u32).to_string());
+        set(
+            "SPEC_SEPARATE_SPECULAR",
+            (self.separate_specular as u32).to_string(),
+        );
+        let fog = super::pack::fog_mode_code(self.fog.map(|f| f.0));
+        set("SPEC_FOG_MODE", format!("{fog}u"));
+        let coord = super::pack::fog_coord_code(self.fog.map(|f| f.1));
+        set("SPEC_FOG_COORD", coord.to_string());
+        set("SPEC_ATT_CLAMP", (self.att_clamp as u32).to_string());
+        set("SPEC_FLAPS", (self.flaps as u32).to_string());
+        set("SPEC_CONELESS", (self.coneless as u32).to_string());
+        set(
+            "SPEC_PHONG",
+            ((self.specular_model == SpecularModel::Phong) as u32).to_string(),
+        );
+        set("SPEC_AMBIENT", (self.ambient as u32).to_string());
+        set("SPEC_SPECULAR", (self.specular as u32).to_string());
+        set("SPEC_EMISSION", (self.emission as u32).to_string());
+    }
+}
+
+/// The terms of a permutation that decide which G-buffer channels exist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct LayoutTerms {
+    pub(crate) ambient: bool,
+    pub(crate) specular: bool,
+    pub(crate) emission: bool,
+    pub(crate) texture: bool,
+}
+
+/// The G-buffer a permutation writes: its encodings and shader math
+/// ([`Variant`]), whether materials come from a table, its channels and
+/// their formats, and how the lighting pass reads them. Built only by
+/// [`GBufferLayout::new`], which refuses what cannot work.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct GBufferLayout {
+    pub(crate) variant: Variant,
+    pub(crate) material_table: bool,
+    pub(crate) terms: LayoutTerms,
+    pub(crate) read: GBufferRead,
+}
+
+impl GBufferLayout {
+    /// The layout of `permutation` with the encodings and math of
+    /// `variant`, for a scene of `materials` materials, read as `read`.
+    ///
+    /// A material table is only possible where materials are uniform per
+    /// mesh (then `Auto` chooses it); an explicit per-pixel format turns it
+    /// off. A float16 position carries the table's material index in its
+    /// w, exact for up to 512 materials. A storage read needs every channel
+    /// in RGBA32F. Each refusal is an [`Error::Unsupported`] that says why.
+    pub fn new(
+        permutation: &Permutation,
+        variant: Variant,
+        materials: usize,
+        read: GBufferRead,
+    ) -> Result<Self> {
+        let material_table =
+            match variant.material {
+                MaterialFormat::Auto => permutation.uniform_materials,
+                MaterialFormat::F32 | MaterialFormat::Unorm8 => false,
+                MaterialFormat::Table if permutation.uniform_materials => true,
+                MaterialFormat::Table => return Err(Error::Unsupported(
+                    "material=table needs materials that are uniform per mesh (no vertex colors \
+                     under color material) and a specialized pipeline"
+                        .into(),
+                )),
+            };
+        if material_table && variant.position == PositionFormat::F16 && materials > 512 {
+            return Err(Error::Unsupported(format!(
+                "position=f16 with a material table holds at most 512 materials; the scene has {materials}"
+            )));
+        }
+        let layout = GBufferLayout {
+            variant,
+            material_table,
+            terms: permutation.terms(),
+            read,
+        };
+        if read == GBufferRead::Storage && !layout.storage_read_possible() {
+            return Err(Error::Unsupported(
+                "G-buffer read as storage images: only layouts whose channels are all RGBA32F \
+                 (the exact encodings) allow it"
+                    .into(),
+            ));
+        }
+        Ok(layout)
+    }
+
+    /// The encodings and shader math.
+    pub fn variant(&self) -> Variant {
+        self.variant
+    }
+
+    /// Materials are uniform per mesh: the G-buffer stores a material index
+    /// and the lighting pass reads the coefficients from a table.
+    pub fn material_table(&self) -> bool {
+        self.material_table
+    }
+
+    /// How the lighting pass reads the G-buffer.
+    pub fn read(&self) -> GBufferRead {
+        self.read
+    }
+
+    /// Whether the G-buffer can be read as storage images: every channel is
+    /// RGBA32F (one format for the binding's image array).
+    pub fn storage_read_possible(&self) -> bool {
+        self.exact_storage()
+    }
+
+    /// True when every channel is stored exactly (float32), so that a read-back
+    /// G-buffer can be unpacked into surface points.
+    pub fn exact_storage(&self) -> bool {
+        self.channels()
+            .iter()
+            .all(|c| self.format(*c) == vk::Format::R32G32B32A32_SFLOAT)
+    }
+
+    /// Whether shininess needs its own channel: per-pixel materials whose
+    /// normal channel has no room (octahedral) or whose colors are 8-bit.
+    fn separate_shininess(&self) -> bool {
+        !self.material_table
+            && self.terms.specular
+            && (matches!(
+                self.variant.normal,
+                NormalFormat::Oct16 | NormalFormat::Oct8
+            ) || self.variant.material == MaterialFormat::Unorm8)
+    }
+
+    /// The Vulkan format of a channel.
+    pub fn format(&self, c: Channel) -> vk::Format {
+        let v = self.variant;
+        let color = if v.material == MaterialFormat::Unorm8 {
+            vk::Format::R8G8B8A8_UNORM
+        } else {
+            vk::Format::R32G32B32A32_SFLOAT
+        };
+        match c {
+            Channel::Position if v.position == PositionFormat::F16 => {
+                vk::Format::R16G16B16A16_SFLOAT
+            }
+            Channel::Position => vk::Format::R32G32B32A32_SFLOAT,
+            Channel::Code => vk::Format::R32_SFLOAT,
+            Channel::Normal => match v.normal {
+                NormalFormat::F32 => vk::Format::R32G32B32A32_SFLOAT,
+                NormalFormat::F16 => vk::Format::R16G16B16A16_SFLOAT,
+                NormalFormat::Oct16 => vk::Format::R16G16_UNORM,
+                NormalFormat::Oct8 => vk::Format::R8G8_UNORM,
+            },
+            Channel::Shininess => vk::Format::R16_SFLOAT,
+            Channel::Ambient
+            | Channel::Diffuse
+            | Channel::Specular
+            | Channel::Emission
+            | Channel::Texel => color,
+        }
+    }
+
+    /// The channels written and read, in attachment order.
+    pub fn channels(&self) -> Vec<Channel> {
+        let mut c = match self.variant.position {
+            PositionFormat::F32 => vec![Channel::Position],
+            // The code (facing + 4 × material index) fits float16's w exactly
+            // up to 2048 (`new` checks the table size).
+            PositionFormat::F16 => vec![Channel::Position],
+            PositionFormat::Depth => vec![Channel::Code],
+        };
+        c.push(Channel::Normal);
+        if !self.material_table {
+            if self.terms.ambient {
+                c.push(Channel::Ambient);
+            }
+            c.push(Channel::Diffuse);
+            if self.terms.specular {
+                c.push(Channel::Specular);
+            }
+            if self.terms.emission {
+                c.push(Channel::Emission);
+            }
+        }
+        if self.separate_shininess() {
+            c.push(Channel::Shininess);
+        }
+        if self.terms.texture {
+            c.push(Channel::Texel);
+        }
+        c
+    }
+
+    /// Bytes per pixel of the color attachments.
+    pub fn bytes_per_pixel(&self) -> u32 {
+        self.channels()
+            .iter()
+            .map(|c| format_bytes(self.format(*c)))
+            .sum()
+    }
+}
+
+/// What the lighting pass writes: the output image's precision and whether
+/// it encodes colours to sRGB (the linear workflow's 8-bit output,
+/// [`crate::scene::ColorSpace`]). Built by [`OutputDesc::new`] from what the
+/// caller chooses, so the encoding always follows from the two.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct OutputDesc {
+    pub(crate) precision: OutputPrecision,
+    pub(crate) srgb: bool,
+}
+
+impl OutputDesc {
+    /// An output of `precision` for a scene in `color_space`: an 8-bit
+    /// output of the linear workflow is encoded to sRGB.
+    pub fn new(precision: OutputPrecision, color_space: crate::scene::ColorSpace) -> Self {
+        OutputDesc {
+            precision,
+            srgb: color_space == crate::scene::ColorSpace::Linear
+                && precision == OutputPrecision::Unorm8,
+        }
+    }
+
+    /// The output image's precision.
+    pub fn precision(&self) -> OutputPrecision {
+        self.precision
+    }
+
+    /// The lighting pass encodes each colour to sRGB before it stores it.
+    pub fn srgb(&self) -> bool {
+        self.srgb
+    }
+}
+
+/// Everything a renderer's pipelines are built from: the shader
+/// permutation, the G-buffer layout made for it and the output, plus (with
+/// feature `bench-floors`) a measurement floor. Built by [`Features::new`],
+/// which checks that the layout belongs to the permutation; nothing changes
+/// after. [`Features::general`] and [`Features::of`] are the common cases.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct Features {
+    pub(crate) permutation: Permutation,
+    pub(crate) layout: GBufferLayout,
+    pub(crate) output: OutputDesc,
+    /// A measurement floor instead of the real passes (benchmarks only).
+    #[cfg(feature = "bench-floors")]
+    pub(crate) floor: Option<Floor>,
+}
+
+impl Features {
+    /// The pipelines of `permutation` with `layout` (which must be made for
+    /// it: [`GBufferLayout::new`] of the same permutation, else an
+    /// [`Error::InvalidArgument`]) writing `output`.
+    pub fn new(
+        permutation: Permutation,
+        layout: GBufferLayout,
+        output: OutputDesc,
+    ) -> Result<Self> {
+        if layout.terms != permutation.terms()
+            || (layout.material_table && !permutation.uniform_materials)
+        {
+            return Err(Error::invalid(
+                "layout",
+                "made for another permutation (GBufferLayout::new of this one)",
+            ));
+        }
+        Ok(Features {
+            permutation,
+            layout,
+            output,
+            #[cfg(feature = "bench-floors")]
+            floor: None,
+        })
+    }
+
+    /// These features measuring `floor` instead of the real passes.
+    #[cfg(feature = "bench-floors")]
+    pub fn with_floor(mut self, floor: Option<Floor>) -> Self {
+        self.floor = floor;
+        self
+    }
+
+    /// Everything on, decided at run time, in the exact layout read as
+    /// sampled images, with a float32 output.
+    pub fn general() -> Self {
+        Features::of_permutation(Permutation::general(), 0)
+    }
+
+    /// What `scene` uses, in the default layout read as sampled images, with
+    /// a float32 output.
+    pub fn of(scene: &Scene) -> Self {
+        Features::of_permutation(Permutation::of(scene), scene.materials.len())
+    }
+
+    fn of_permutation(permutation: Permutation, materials: usize) -> Self {
+        let layout = GBufferLayout::new(
+            &permutation,
+            Variant::default(),
+            materials,
+            GBufferRead::Sampled,
+        )
+        .expect("the default variant fits every permutation, read as sampled images");
+        Features {
+            permutation,
+            layout,
+            output: OutputDesc::default(),
+            #[cfg(feature = "bench-floors")]
+            floor: None,
+        }
+    }
+
+    /// The features of a renderer of `scene` built as `config` says, in one
+    /// step and checked once: the pipeline kind's permutation (everything,
+    /// or what the scene uses, in many-light mode where the scene is), the
+    /// G-buffer encodings and shader math (`config.variant`, else the
+    /// scene's; a refusal names the scene's `gbuffer`), the read path of the
+    /// G-buffer (storage images on a CPU device, `cpu_device`, where the
+    /// layout allows them, unless `config` says) and the output.
+    pub(crate) fn for_renderer(
+        scene: &Scene,
+        config: &super::RendererConfig,
+        cpu_device: bool,
+    ) -> Result<Features> {
+        let permutation = match config.pipeline {
+            super::PipelineKind::General => Permutation::general(),
+            super::PipelineKind::Specialized => Permutation::of(scene),
+        };
+        let permutation = match scene.many_lights {
+            Some(m) => permutation.with_many(m.culling, scene.lighting.lights.len()),
+            None => permutation,
+        };
+        let variant = config.variant.unwrap_or(scene.variant);
+        let materials = scene.materials.len();
+        let layout = |read| GBufferLayout::new(&permutation, variant, materials, read);
+        let sampled = layout(GBufferRead::Sampled)
+            .map_err(|e| Error::scene(&scene.source, "gbuffer", e.to_string()))?;
+        let layout = match config.gbuffer_read {
+            Some(GBufferRead::Sampled) => sampled,
+            Some(GBufferRead::Storage) => layout(GBufferRead::Storage)?,
+            None if cpu_device && sampled.storage_read_possible() => layout(GBufferRead::Storage)?,
+            None => sampled,
+        };
+        let output = OutputDesc::new(config.output, scene.color_space);
+        let features = Features::new(permutation, layout, output)?;
+        #[cfg(feature = "bench-floors")]
+        let features = features.with_floor(config.floor);
+        Ok(features)
+    }
+
+    /// The shader permutation.
+    pub fn permutation(&self) -> &Permutation {
+        &self.permutation
+    }
+
+    /// The G-buffer layout.
+    pub fn layout(&self) -> &GBufferLayout {
+        &self.layout
+    }
+
+    /// The output.
+    pub fn output(&self) -> OutputDesc {
+        self.output
+    }
+
+    /// The measurement floor, if any.
+    #[cfg(feature = "bench-floors")]
+    pub fn floor(&self) -> Option<Floor> {
+        self.floor
+    }
+
+    /// Whether the G-buffer pass draws depth only (the depth floor).
+    pub(crate) fn depth_only(&self) -> bool {
+        #[cfg(feature = "bench-floors")]
+        return self.floor == Some(Floor::Depth);
+        #[cfg(not(feature = "bench-floors"))]
+        false
+    }
+
+    /// The lighting pass's shader: `shade.comp`, or the floors'
+    /// `floor.comp`.
+    pub(crate) fn lighting_shader(&self) -> &'static str {
+        #[cfg(feature = "bench-floors")]
+        if self.floor.is_some() {
+            return "floor.comp";
+        }
+        "shade.comp"
+    }
+
+    /// The G-buffer channels, in attachment order ([`GBufferLayout::channels`]).
+    pub fn channels(&self) -> Vec<Channel> {
+        self.layout.channels()
+    }
+
+    /// The Vulkan format of a channel ([`GBufferLayout::format`]).
+    pub fn format(&self, c: Channel) -> vk::Format {
+        self.layout.format(c)
+    }
+
+    /// Bytes per pixel of the G-buffer's color attachments.
+    pub fn gbuffer_bytes_per_pixel(&self) -> u32 {
+        self.layout.bytes_per_pixel()
+    }
+
+    /// Every channel is float32 ([`GBufferLayout::exact_storage`]).
+    pub fn exact_storage(&self) -> bool {
+        self.layout.exact_storage()
+    }
+
+    /// Whether this lighting can be rendered without rebuilding
+    /// ([`Permutation::supports`]).
+    pub fn supports(&self, lighting: &LightingParams) -> bool {
+        self.permutation.supports(lighting)
+    }
+
+    /// The macros handed to shaderc for both passes.
+    pub fn defines(&self) -> Vec<(String, String)> {
+        let mut d: Vec<(String, String)> = Vec::new();
+        let mut set = |k: &str, v: String| d.push((k.to_string(), v));
+        let layout = &self.layout;
+        let channels = layout.channels();
+        set("GBUFFER_CHANNELS", channels.len().to_string());
+        for (i, c) in channels.iter().enumerate() {
+            set(c.define(), i.to_string());
+        }
+        set("MATERIAL_TABLE", (layout.material_table as u32).to_string());
+        let v = layout.variant;
+        set("POS_FMT", (v.position as u32).to_string());
+        set("NRM_FMT", (v.normal as u32).to_string());
+        set(
+            "MAT_UNORM8",
+            ((v.material == MaterialFormat::Unorm8) as u32).to_string(),
+        );
+        set(
+            "SEPARATE_SHININESS",
+            (layout.separate_shininess() as u32).to_string(),
+        );
+        set("MATH_MODE", (v.math as u32).to_string());
+        set("F_TEXTURE", (layout.terms.texture as u32).to_string());
+        let mode = super::pack::light_mode_code(self.permutation.many);
+        set("MANY_LIGHTS", mode.to_string());
+        set(
+            "OUTPUT_UNORM8",
+            ((self.output.precision == OutputPrecision::Unorm8) as u32).to_string(),
+        );
+        set("OUTPUT_SRGB", (self.output.srgb as u32).to_string());
+        #[cfg(feature = "bench-floors")]
+        if self.floor.is_some() {
+            set("SHADE_FLOOR", Floor::code(self.floor).to_string());
+            for (name, code) in Floor::CODES {
+                set(name, code.to_string());
+            }
+        }
+        set(
+            "GBUFFER_STORAGE",
+            ((layout.read == GBufferRead::Storage) as u32).to_string(),
+        );
+        self.permutation.defines(&mut set);
+        d
     }
 }
 
@@ -737,4 +993,73 @@ fn light_kind(l: &Light) -> u32 {
         k |= KIND_SPOT;
     }
     k
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::ColorSpace;
+
+    fn layout(
+        p: &Permutation,
+        v: Variant,
+        materials: usize,
+        read: GBufferRead,
+    ) -> Result<GBufferLayout> {
+        GBufferLayout::new(p, v, materials, read)
+    }
+
+    #[test]
+    fn features_refuse_a_layout_made_for_another_permutation() {
+        let general = Permutation::general();
+        let mut untextured = Permutation::general();
+        untextured.texture = false;
+        let l = layout(&general, Variant::default(), 0, GBufferRead::Sampled).unwrap();
+        assert!(Features::new(general, l.clone(), OutputDesc::default()).is_ok());
+        let e = Features::new(untextured, l, OutputDesc::default()).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidArgument { argument, .. } if argument == "layout"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn layouts_refuse_what_cannot_work() {
+        let general = Permutation::general();
+        let table = Variant {
+            material: MaterialFormat::Table,
+            ..Variant::default()
+        };
+        let e = layout(&general, table, 1, GBufferRead::Sampled).unwrap_err();
+        assert!(e.to_string().contains("uniform per mesh"), "{e}");
+        let mut uniform = Permutation::general();
+        uniform.uniform_materials = true;
+        let f16 = Variant {
+            position: PositionFormat::F16,
+            ..Variant::default()
+        };
+        assert!(layout(&uniform, f16, 512, GBufferRead::Sampled).is_ok());
+        let e = layout(&uniform, f16, 513, GBufferRead::Sampled).unwrap_err();
+        assert!(e.to_string().contains("at most 512 materials"), "{e}");
+        let e = layout(&general, f16, 0, GBufferRead::Storage).unwrap_err();
+        assert!(
+            matches!(&e, Error::Unsupported(m) if m.contains("RGBA32F")),
+            "{e}"
+        );
+        let exact = layout(&general, Variant::default(), 0, GBufferRead::Storage).unwrap();
+        assert_eq!(exact.read(), GBufferRead::Storage);
+    }
+
+    #[test]
+    fn an_8_bit_output_of_the_linear_workflow_is_encoded_to_srgb() {
+        use OutputPrecision::{Float32, Unorm8};
+        assert!(OutputDesc::new(Unorm8, ColorSpace::Linear).srgb());
+        for (p, c) in [
+            (Float32, ColorSpace::Linear),
+            (Unorm8, ColorSpace::Gl),
+            (Float32, ColorSpace::Gl),
+        ] {
+            assert!(!OutputDesc::new(p, c).srgb(), "{p:?} {c:?}");
+        }
+    }
 }

@@ -46,13 +46,12 @@ impl Passes {
         let targets = unsafe { Guard::new(ctx, Targets::new(ctx, extent, features)?) };
         let gbuffer = GBufferPass::timed(ctx, scene, features, frames, clock)?;
         let gbuffer = unsafe { Guard::new(ctx, gbuffer) };
-        let table = if features.material_table {
+        let table = if features.layout.material_table {
             super::gbuffer::material_pairs(scene)
         } else {
             Vec::new()
         };
-        // `features` were checked when the renderer built them.
-        let shade = ShadePass::for_checked(ctx, features, &table, frames, clock)?;
+        let shade = ShadePass::timed(ctx, features, &table, frames, clock)?;
         let mut shade = unsafe { Guard::new(ctx, shade) };
         shade.bind_targets(&targets)?;
         let cull = match shade.tiled() {

@@ -126,7 +126,7 @@ pub struct RendererConfig {
     pub floor: Option<Floor>,
     /// How the lighting pass reads the G-buffer. `None`: storage images on a
     /// CPU device (lavapipe) where the layout allows them
-    /// ([`Features::storage_read_possible`]), sampled images otherwise. An
+    /// ([`features::GBufferLayout::storage_read_possible`]), sampled images otherwise. An
     /// explicit [`GBufferRead::Storage`] the layout cannot have is an error.
     pub gbuffer_read: Option<GBufferRead>,
 }
@@ -232,7 +232,7 @@ impl<'a> Renderer<'a> {
         let stamps_start = Instant::now();
         let readback_stamps = Timestamps::new(ctx, 1)?;
         setup.total_ms += stamps_start.elapsed().as_secs_f64() * 1e3;
-        let material_faces = match features.material_table {
+        let material_faces = match features.layout.material_table {
             true => scene.materials.iter().map(|m| (m.front, m.back)).collect(),
             false => Vec::new(),
         };
@@ -287,7 +287,7 @@ impl<'a> Renderer<'a> {
         let extent = self.passes.targets.extent;
         let pixels = extent.width as u64 * extent.height as u64;
         let gbuffer = self.gbuffer_planes(options) as u64 * 16;
-        readback::plane_span(pixels * self.features.output.bytes_per_pixel() as u64)
+        readback::plane_span(pixels * self.features.output.precision.bytes_per_pixel() as u64)
             + pixels * gbuffer
     }
 
@@ -336,7 +336,7 @@ impl<'a> Renderer<'a> {
         if options.read_gbuffer && !self.features.exact_storage() {
             return Err(Error::Unsupported(format!(
                 "reading the G-buffer back needs the float32 encodings; this renderer uses {}",
-                self.features.variant.name()
+                self.features.layout.variant.name()
             )));
         }
         let start = Instant::now();
@@ -608,7 +608,7 @@ impl<'a> Renderer<'a> {
         let convert = Instant::now();
         let bytes = readback.read()?;
         let n = extent.width as usize * extent.height as usize;
-        let output_bytes = n * self.features.output.bytes_per_pixel() as usize;
+        let output_bytes = n * self.features.output.precision.bytes_per_pixel() as usize;
         // The G-buffer planes start at the output plane's 16-byte span.
         let gbuffer_start = readback::plane_span(output_bytes as u64) as usize;
         // The renderer sized the read-back buffer for these options.
@@ -616,7 +616,7 @@ impl<'a> Renderer<'a> {
             bytes.len() as u64 >= self.readback_bytes(options),
             "read-back buffer smaller than the frame's planes"
         );
-        let (pixels, rgba8) = match self.features.output {
+        let (pixels, rgba8) = match self.features.output.precision {
             OutputPrecision::Float32 => (readback::decode_f32_planes(bytes, n, 1)?.remove(0), None),
             OutputPrecision::Unorm8 => {
                 let rgba8: Vec<[u8; 4]> = bytes[..output_bytes]
@@ -632,10 +632,11 @@ impl<'a> Renderer<'a> {
         timings.readback_convert_ms = Some(convert.elapsed().as_secs_f64() * 1e3);
         let table = self
             .features
+            .layout
             .material_table
             .then(|| gbuffer::data::MaterialTable {
                 faces: self.state.material_faces.clone(),
-                two_side: self.features.two_side,
+                two_side: self.features.permutation.two_side,
             });
         let gbuffer = options.read_gbuffer.then_some(GBufferData {
             width: extent.width,

@@ -113,15 +113,12 @@ impl ShadePass {
         materials: &[GpuMaterialPair],
         frames: usize,
     ) -> Result<Self> {
-        features.check_read()?;
-        ShadePass::for_checked(ctx, features, materials, frames, &SetupClock::off())
+        ShadePass::timed(ctx, features, materials, frames, &SetupClock::off())
     }
 
-    /// [`ShadePass::with_frames`] for features already checked
-    /// ([`Features::for_renderer`]: the renderer's path checks them once),
-    /// with its shader compilation, pipeline creation and upload accounted
-    /// on `clock`.
-    pub(super) fn for_checked(
+    /// [`ShadePass::with_frames`], with its shader compilation, pipeline
+    /// creation and upload accounted on `clock`.
+    pub(super) fn timed(
         ctx: &Context,
         features: &Features,
         materials: &[GpuMaterialPair],
@@ -142,10 +139,10 @@ impl ShadePass {
             table_view: vk::BufferView::null(),
             sampler: vk::Sampler::null(),
             channels: features.channels().len() as u32,
-            read: features.gbuffer_read,
-            depth: features.variant.position == PositionFormat::Depth,
-            many: features.many,
-            capacity: features.many_capacity,
+            read: features.layout.read,
+            depth: features.layout.variant.position == PositionFormat::Depth,
+            many: features.permutation.many,
+            capacity: features.permutation.many_capacity,
             views: None,
             views_stale: Vec::new(),
             no_dispatch: features.depth_only(),
@@ -168,7 +165,7 @@ impl ShadePass {
         clock: &SetupClock,
     ) -> Result<()> {
         if self.many == Some(Culling::Tiled) {
-            cull::check_shared_memory(ctx, features.many_capacity)?;
+            cull::check_shared_memory(ctx, features.permutation.many_capacity)?;
         }
         self.sampler = gbuffer_sampler(ctx)?;
         self.set_layout = set_layout(ctx, "shade.set0", &self.bindings(features))?;
@@ -183,7 +180,7 @@ impl ShadePass {
         let spirv = clock.spirv(ctx, shader, &defines)?;
         self.pipeline = pipeline(shader, &spirv)?;
         if self.many == Some(Culling::Tiled)
-            && features.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD
+            && features.permutation.many_capacity > crate::shader_defs::TILE_QUAD_THRESHOLD
         {
             let mut quad = defines.clone();
             quad.push(("SHADE_QUAD_PASS".into(), "1".into()));
@@ -194,7 +191,7 @@ impl ShadePass {
         }
         self.build_sets(ctx, frames)?;
         self.build_uniforms(ctx)?;
-        if features.material_table {
+        if features.layout.material_table {
             clock.measure(Phase::Upload, || self.build_table(ctx, materials))?;
         }
         if self.many.is_some() {
@@ -220,7 +217,7 @@ impl ShadePass {
             ),
             one(BINDING_SHADE_OUTPUT, vk::DescriptorType::STORAGE_IMAGE),
         ];
-        if features.material_table {
+        if features.layout.material_table {
             bindings.push(one(BINDING_SHADE_MATERIALS, texel));
         }
         if self.depth {

@@ -393,7 +393,9 @@ mod tests {
     /// many-light brute force and tiled.
     fn lighting_variants() -> Vec<Vec<(String, String)>> {
         use crate::lighting::Culling;
-        use crate::renderer::features::Features;
+        use crate::renderer::features::{
+            Features, GBufferLayout, GBufferRead, OutputDesc, Permutation, Variant,
+        };
         let mut v = vec![Features::general().defines()];
         for name in [
             "warn_cone_flaps.json",
@@ -407,7 +409,21 @@ mod tests {
             v.push(Features::of(&scene).defines());
         }
         for culling in [Culling::Brute, Culling::Tiled] {
-            v.push(Features::general().with_many(culling, 5000).defines());
+            v.push(
+                Features::new(
+                    Permutation::general().with_many(culling, 5000),
+                    GBufferLayout::new(
+                        &Permutation::general(),
+                        Variant::default(),
+                        0,
+                        GBufferRead::Sampled,
+                    )
+                    .expect("the exact layout"),
+                    OutputDesc::default(),
+                )
+                .expect("features")
+                .defines(),
+            );
         }
         v
     }

@@ -16,8 +16,7 @@ use deferlight_test_support as common;
 
 use deferlight::error::Error;
 use deferlight::lighting::Culling;
-use deferlight::renderer::features::Features;
-use deferlight::renderer::shade::ShadePass;
+use deferlight::renderer::features::{GBufferLayout, Permutation};
 use deferlight::renderer::{GBufferRead, PipelineKind, RenderOptions, Renderer, RendererConfig};
 use deferlight::scene::{self, LoadOverrides};
 use deferlight::variant::{PositionFormat, Variant};
@@ -57,13 +56,13 @@ fn storage_and_sampled_reads_give_the_same_bits() {
                 let sampled =
                     Renderer::with_config(ctx, scene, &config(pipeline, GBufferRead::Sampled));
                 let mut sampled = sampled.expect("sampled renderer");
-                if !sampled.features().storage_read_possible() {
+                if !sampled.features().layout().storage_read_possible() {
                     continue;
                 }
                 let mut storage =
                     Renderer::with_config(ctx, scene, &config(pipeline, GBufferRead::Storage))
                         .expect("storage renderer");
-                assert_eq!(storage.features().gbuffer_read, GBufferRead::Storage);
+                assert_eq!(storage.features().layout().read(), GBufferRead::Storage);
                 let opts = RenderOptions { read_gbuffer: true };
                 let a = sampled.render(opts).expect("sampled frame");
                 let b = storage.render(opts).expect("storage frame");
@@ -100,7 +99,7 @@ fn a_cpu_device_reads_exact_layouts_as_storage_and_lossy_ones_sampled() {
         } else {
             GBufferRead::Sampled
         };
-        assert_eq!(auto.features().gbuffer_read, want);
+        assert_eq!(auto.features().layout().read(), want);
         let lossy = RendererConfig {
             variant: Some(Variant {
                 position: PositionFormat::F16,
@@ -109,8 +108,8 @@ fn a_cpu_device_reads_exact_layouts_as_storage_and_lossy_ones_sampled() {
             ..RendererConfig::default()
         };
         let r = Renderer::with_config(ctx, &scene, &lossy).expect("lossy renderer");
-        assert!(!r.features().storage_read_possible());
-        assert_eq!(r.features().gbuffer_read, GBufferRead::Sampled);
+        assert!(!r.features().layout().storage_read_possible());
+        assert_eq!(r.features().layout().read(), GBufferRead::Sampled);
         let forced = RendererConfig {
             gbuffer_read: Some(GBufferRead::Storage),
             ..lossy
@@ -120,18 +119,15 @@ fn a_cpu_device_reads_exact_layouts_as_storage_and_lossy_ones_sampled() {
             Err(e) => panic!("wrong error: {e}"),
             Ok(_) => panic!("a storage read of a float16 position was accepted"),
         }
-        // The same through the lighting pass alone (an engine's features).
-        let mut features = Features::general()
-            .with_variant(Variant {
-                position: PositionFormat::F16,
-                ..Variant::default()
-            })
-            .expect("features");
-        features.gbuffer_read = GBufferRead::Storage;
-        match ShadePass::with_frames(ctx, &features, &[], 1) {
+        // The same for an engine's own features: the layout refuses it.
+        let f16 = Variant {
+            position: PositionFormat::F16,
+            ..Variant::default()
+        };
+        match GBufferLayout::new(&Permutation::general(), f16, 0, GBufferRead::Storage) {
             Err(Error::Unsupported(msg)) => assert!(msg.contains("RGBA32F"), "{msg}"),
             Err(e) => panic!("wrong error: {e}"),
-            Ok(_) => panic!("a lighting pass reading float16 positions as storage was built"),
+            Ok(_) => panic!("a storage read of float16 positions was accepted"),
         }
     });
 }

@@ -82,12 +82,14 @@ fn one_directional_light_scene_leaves_out_what_it_does_not_use() {
     let s = scene::load(&root().join("assets/tests/directional.json")).unwrap();
     let f = Features::of(&s);
     println!("{}", f.explain());
+    let p = f.permutation();
     assert_eq!(
-        f.light_kinds,
-        vec![0],
+        p.light_kinds(),
+        [0],
         "one directional light, no spot, no attenuation"
     );
-    assert!(f.material_table && !f.texture && !f.emission && f.fog.is_none() && !f.two_side);
+    assert!(f.layout().material_table());
+    assert!(!p.texture() && !p.emission() && p.fog().is_none() && !p.two_side());
     assert_eq!(f.channels(), vec![Channel::Position, Channel::Normal]);
     assert!(Features::general().gbuffer_bytes_per_pixel() >= 3 * f.gbuffer_bytes_per_pixel());
 }
@@ -96,10 +98,11 @@ fn one_directional_light_scene_leaves_out_what_it_does_not_use() {
 fn the_default_scene_needs_every_feature() {
     let s = scene::load(&root().join("assets/default.json")).unwrap();
     let f = Features::of(&s);
-    assert!(f.local_viewer && f.two_side && f.separate_specular && f.fog.is_some());
-    assert!(f.ambient && f.specular && f.emission && f.texture);
+    let p = f.permutation();
+    assert!(p.local_viewer() && p.two_side() && p.separate_specular() && p.fog().is_some());
+    assert!(p.ambient() && p.specular() && p.emission() && p.texture());
     assert!(
-        !f.material_table,
+        !f.layout().material_table(),
         "vertex colors under color material are per-pixel"
     );
     assert_eq!(f.channels().len(), 7);
@@ -148,8 +151,8 @@ fn a_specialized_renderer_refuses_terms_it_compiled_out() {
         l.ambient = [0.0, 0.0, 0.0, 1.0];
         l.specular = [0.0, 0.0, 0.0, 1.0];
     }
-    let f = Features::of(&s);
-    assert!(!f.ambient && !f.specular, "both terms are left out");
+    let p = Features::of(&s).permutation().clone();
+    assert!(!p.ambient() && !p.specular(), "both terms are left out");
     common::with_gpu(
         "a_specialized_renderer_refuses_terms_it_compiled_out",
         |ctx| {

@@ -137,7 +137,7 @@ pub fn run_scene(
     } else {
         None
     };
-    let gbuffer_read = renderers[SPECIAL].features().gbuffer_read;
+    let gbuffer_read = renderers[SPECIAL].features().layout().read();
     let sampled = if gbuffer_read == GBufferRead::Storage {
         let c = RendererConfig {
             gbuffer_read: Some(GBufferRead::Sampled),

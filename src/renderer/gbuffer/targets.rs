@@ -42,7 +42,7 @@ impl Targets {
     pub fn new(ctx: &Context, extent: vk::Extent2D, features: &Features) -> Result<Self> {
         let channels = features.channels();
         let usage = check_support(ctx, extent, features, &channels)?;
-        let output_format = features.output.format();
+        let output_format = features.output.precision.format();
         // SAFETY (every guard): nothing is submitted with the new images
         // before they are kept.
         let mut gbuffer = unsafe { Guard::new(ctx, Vec::with_capacity(channels.len())) };
@@ -62,7 +62,7 @@ impl Targets {
             gbuffer: gbuffer.keep(),
             depth: depth.keep(),
             output,
-            read: features.gbuffer_read,
+            read: features.layout.read,
         })
     }
 
@@ -96,7 +96,7 @@ fn check_support(
     channels: &[Channel],
 ) -> Result<vk::ImageUsageFlags> {
     check_limits(ctx, channels.len() as u32)?;
-    if features.gbuffer_read == GBufferRead::Storage {
+    if features.layout.read == GBufferRead::Storage {
         // The lighting pass's G-buffer binding and its output.
         let (have, need) = (
             ctx.properties
@@ -121,7 +121,7 @@ fn check_support(
             vk::FormatFeatureFlags::COLOR_ATTACHMENT | sampled,
         )?;
     }
-    let output_format = features.output.format();
+    let output_format = features.output.precision.format();
     check_format(ctx, output_format, vk::FormatFeatureFlags::STORAGE_IMAGE)?;
     check_format(
         ctx,
@@ -136,7 +136,7 @@ fn check_support(
         | vk::ImageUsageFlags::SAMPLED
         | vk::ImageUsageFlags::TRANSFER_SRC
         | vk::ImageUsageFlags::TRANSFER_DST;
-    if features.gbuffer_read == GBufferRead::Storage {
+    if features.layout.read == GBufferRead::Storage {
         for c in channels {
             check_format(
                 ctx,

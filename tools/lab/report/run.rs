@@ -120,9 +120,15 @@ pub fn run_scene(
         .iter()
         .copied()
         .filter(|v| {
-            deferlight::renderer::features::Features::of(scene)
-                .with_variant(*v)
-                .is_ok()
+            use deferlight::renderer::features::{GBufferLayout, GBufferRead, Permutation};
+            let permutation = Permutation::of(scene);
+            GBufferLayout::new(
+                &permutation,
+                *v,
+                scene.materials.len(),
+                GBufferRead::Sampled,
+            )
+            .is_ok()
         })
         .collect();
     let mut renderers = usable

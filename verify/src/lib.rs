@@ -141,3 +141,44 @@ pub fn verify_frame(scene: &Scene, frame: &Frame, search: &Search) -> Result<Ver
     };
     Ok(Verdict { error, bound })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use deferlight::renderer::gbuffer::GBufferData;
+
+    /// A 2x1 frame of `scene` as the host sees one, without a device.
+    fn frame(gbuffer: bool, rgba8: bool) -> Frame {
+        Frame {
+            width: 2,
+            height: 1,
+            pixels: vec![[0.0; 4]; 2],
+            rgba8: rgba8.then(|| vec![[0; 4]; 2]),
+            gbuffer: gbuffer.then(|| GBufferData::from_points(2, 1, &[None, None])),
+            timings: Default::default(),
+            color_space: Default::default(),
+        }
+    }
+
+    #[test]
+    fn a_frame_without_its_gbuffer_or_with_8_bit_colors_is_refused() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../assets/tests/directional.json");
+        let scene = deferlight::scene::load(&path).expect("scene");
+        let search = Search::default();
+        let e = verify_frame(&scene, &frame(false, false), &search).unwrap_err();
+        assert!(matches!(e, VerifyError::NoGBuffer), "{e}");
+        assert!(e.to_string().contains("read_gbuffer: true"), "{e}");
+        let e = verify_frame(&scene, &frame(true, true), &search).unwrap_err();
+        assert!(matches!(e, VerifyError::Unorm8Output), "{e}");
+        // The same shape with its G-buffer and the reference's colors (the
+        // background everywhere) compares, with no error.
+        let mut f = frame(true, false);
+        f.pixels = compare::reference_for(&scene, f.gbuffer.as_ref().expect("G-buffer"))
+            .iter()
+            .map(|c| c.map(|x| x as f32))
+            .collect();
+        let v = verify_frame(&scene, &f, &search).expect("verdict");
+        assert_eq!(v.error.max_abs, 0.0);
+    }
+}

@@ -161,6 +161,14 @@ impl CullPass {
         })
     }
 
+    /// The pass's pipelines by name: super-tiles, then tiles.
+    pub(crate) fn pipelines(&self) -> Vec<(&'static str, vk::Pipeline)> {
+        vec![
+            ("culling (super-tiles)", self.super_pipeline),
+            ("culling (tiles)", self.pipeline),
+        ]
+    }
+
     /// Makes the tile-mask buffer hold the lists of `lights` lights, held in
     /// the light buffer in `order`, at `extent`. A smaller one is retired into `retire` (frames `0..recorded`
     /// may still use it), and every slot's set is repointed at its next flush.

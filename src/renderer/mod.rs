@@ -24,6 +24,7 @@ pub mod output;
 pub mod pack;
 pub mod shade;
 pub mod shaders;
+pub mod stats;
 
 use std::mem::ManuallyDrop;
 use std::time::Instant;

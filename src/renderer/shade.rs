@@ -125,7 +125,38 @@ impl ShadePass {
         frames: usize,
         clock: &SetupClock,
     ) -> Result<Self> {
-        let pass = ShadePass {
+        // SAFETY: nothing is submitted with the pass before it is kept; its
+        // null handles let a failure destroy what was built.
+        let mut pass = unsafe { Guard::new(ctx, ShadePass::unbuilt(features)) };
+        pass.build_pipelines(ctx, features, clock)?;
+        pass.build_resources(ctx, features, materials, frames.max(1) as u32, clock)?;
+        Ok(pass.keep())
+    }
+
+    /// Only the pass's layouts and pipelines (the ones
+    /// [`ShadePass::with_frames`] builds, with the same code), no
+    /// descriptor sets and no memory: for pipeline statistics on a
+    /// compile-only device.
+    pub(crate) fn pipelines_only(ctx: &Context, features: &Features) -> Result<Self> {
+        // SAFETY: as in `timed`.
+        let mut pass = unsafe { Guard::new(ctx, ShadePass::unbuilt(features)) };
+        pass.build_pipelines(ctx, features, &SetupClock::off())?;
+        Ok(pass.keep())
+    }
+
+    /// The pass's pipelines by name: the lighting pass, and the long-list
+    /// pass where tiled mode has one.
+    pub(crate) fn pipelines(&self) -> Vec<(&'static str, vk::Pipeline)> {
+        let mut v = vec![("lighting", self.pipeline)];
+        if self.quad_pipeline != vk::Pipeline::null() {
+            v.push(("lighting (long lists)", self.quad_pipeline));
+        }
+        v
+    }
+
+    /// The pass of `features` with null handles, nothing built.
+    fn unbuilt(features: &Features) -> Self {
+        ShadePass {
             set_layout: vk::DescriptorSetLayout::null(),
             layout: vk::PipelineLayout::null(),
             pipeline: vk::Pipeline::null(),
@@ -146,22 +177,15 @@ impl ShadePass {
             views: None,
             views_stale: Vec::new(),
             no_dispatch: features.depth_only(),
-        };
-        // SAFETY: nothing is submitted with the pass before it is kept; its
-        // null handles let a failure destroy what was built.
-        let mut pass = unsafe { Guard::new(ctx, pass) };
-        pass.build(ctx, features, materials, frames.max(1) as u32, clock)?;
-        Ok(pass.keep())
+        }
     }
 
-    /// Builds the pass step by step into `self` (whose null handles let a
-    /// failure destroy what was built).
-    fn build(
+    /// Builds the sampler, the layouts and the pipelines into `self` (whose
+    /// null handles let a failure destroy what was built).
+    fn build_pipelines(
         &mut self,
         ctx: &Context,
         features: &Features,
-        materials: &[GpuMaterialPair],
-        frames: u32,
         clock: &SetupClock,
     ) -> Result<()> {
         if self.many == Some(Culling::Tiled) {
@@ -189,6 +213,19 @@ impl ShadePass {
             let spirv = clock.spirv(ctx, shader, &quad)?;
             self.quad_pipeline = pipeline("shade.comp (long lists)", &spirv)?;
         }
+        Ok(())
+    }
+
+    /// Builds the descriptor sets, uniforms, material table and light
+    /// buffers into `self`, after [`ShadePass::build_pipelines`].
+    fn build_resources(
+        &mut self,
+        ctx: &Context,
+        features: &Features,
+        materials: &[GpuMaterialPair],
+        frames: u32,
+        clock: &SetupClock,
+    ) -> Result<()> {
         self.build_sets(ctx, frames)?;
         self.build_uniforms(ctx)?;
         if features.layout.material_table {

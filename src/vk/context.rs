@@ -108,12 +108,34 @@ pub struct Context {
     /// The SPIR-V cache the renderers and passes on this context compile
     /// through.
     shaders: Arc<ShaderCache>,
+    /// Built by [`Context::for_statistics`]: pipelines capture their
+    /// statistics.
+    statistics: bool,
 }
 
 impl Context {
     /// Creates a headless context: a real GPU when there is one, else a CPU
-    /// implementation such as lavapipe; `options.device_name` overrides.
+    /// implementation such as lavapipe; `options.device_name` overrides. A
+    /// compile-only device (no device memory: RADV's null device) is never
+    /// chosen; naming one is an error that points to
+    /// [`Context::for_statistics`].
     pub fn new(options: &ContextOptions) -> Result<Self> {
+        Context::create(options, Purpose::Render)
+    }
+
+    /// A context for pipeline statistics only
+    /// ([`crate::renderer::stats`]): on the first device (a GPU before a CPU
+    /// device; `options.device_name` picks) that reports them through
+    /// `VK_KHR_pipeline_executable_properties`, compile-only devices
+    /// included (RADV's null device under `RADV_FORCE_FAMILY`, read when the
+    /// instance is created). Every pipeline built on it captures its
+    /// statistics and internal representations. Build pipelines on it, never
+    /// buffers or images: a compile-only device has no memory.
+    pub fn for_statistics(options: &ContextOptions) -> Result<Self> {
+        Context::create(options, Purpose::Statistics)
+    }
+
+    fn create(options: &ContextOptions, purpose: Purpose) -> Result<Self> {
         // SAFETY: loading the system Vulkan loader; its entry points are only
         // used while `entry` lives (it is stored in the context).
         let entry = unsafe { ash::Entry::load() }.map_err(|e| {
@@ -160,13 +182,13 @@ impl Context {
             debug: debug_utils.clone(),
         };
         let (physical_device, queue_family, properties, timestamp_valid_bits) =
-            pick_device(&instance, options.device_name.as_deref())?;
+            pick_device(&instance, options.device_name.as_deref(), purpose)?;
         if device_name_of(&properties).contains("llvmpipe") {
             if let Some(width) = super::lavapipe::shared_cache_width() {
                 return Err(Error::NoDevice(super::lavapipe::shared_cache_error(&width)));
             }
         }
-        let device = create_device(&instance, physical_device, queue_family)?;
+        let device = create_device(&instance, physical_device, queue_family, purpose)?;
         // SAFETY: the family was created with one queue.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
         let objects = match DeviceObjects::new(&instance, &device, physical_device, queue_family) {
@@ -201,6 +223,7 @@ impl Context {
             owns_device: true,
             _not_sync: std::marker::PhantomData,
             shaders: Arc::new(ShaderCache::new()),
+            statistics: purpose == Purpose::Statistics,
         })
     }
 
@@ -292,7 +315,26 @@ impl Context {
             owns_device: false,
             _not_sync: std::marker::PhantomData,
             shaders: Arc::new(ShaderCache::new()),
+            statistics: false,
         })
+    }
+
+    /// Whether pipelines built on this context capture their statistics
+    /// ([`Context::for_statistics`]).
+    pub fn captures_statistics(&self) -> bool {
+        self.statistics
+    }
+
+    /// The flags every pipeline of the crate is created with on this
+    /// context: the capture of statistics and internal representations on
+    /// a [`Context::for_statistics`] context, none otherwise.
+    pub(crate) fn pipeline_flags(&self) -> vk::PipelineCreateFlags {
+        if self.statistics {
+            vk::PipelineCreateFlags::CAPTURE_STATISTICS_KHR
+                | vk::PipelineCreateFlags::CAPTURE_INTERNAL_REPRESENTATIONS_KHR
+        } else {
+            vk::PipelineCreateFlags::empty()
+        }
     }
 
     /// The shader cache this context's renderers and passes compile through:
@@ -429,7 +471,11 @@ impl Drop for Context {
         // every object created from this context has been destroyed by its owner
         // (owners borrow the context, so they are gone before it).
         unsafe {
-            let _ = self.device.device_wait_idle();
+            // A statistics context never submits (and RADV's null device
+            // crashes on a wait).
+            if !self.statistics {
+                let _ = self.device.device_wait_idle();
+            }
             if let Some(path) = &self.cache_file {
                 if let Ok(data) = self.device.get_pipeline_cache_data(self.pipeline_cache) {
                     // Best effort: a cache that cannot be written only costs compile time.
@@ -560,12 +606,43 @@ fn create_instance(
 
 type Picked = (vk::PhysicalDevice, u32, vk::PhysicalDeviceProperties, u32);
 
-fn pick_device(instance: &ash::Instance, wanted: Option<&str>) -> Result<Picked> {
+/// What a context's device is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Purpose {
+    /// Rendering: a device with memory.
+    Render,
+    /// Pipeline statistics only ([`Context::for_statistics`]): any device
+    /// with `VK_KHR_pipeline_executable_properties`, compile-only ones too.
+    Statistics,
+}
+
+/// Whether `pd` has no device memory at all: a compile-only device such as
+/// RADV's null device (`RADV_FORCE_FAMILY` without an AMD GPU), which
+/// creates pipelines but crashes on the first image.
+pub(crate) fn compile_only(instance: &ash::Instance, pd: vk::PhysicalDevice) -> bool {
+    // SAFETY: `pd` comes from this instance.
+    let memory = unsafe { instance.get_physical_device_memory_properties(pd) };
+    memory.memory_heap_count == 0 || memory.memory_type_count == 0
+}
+
+/// Whether `pd` offers `VK_KHR_pipeline_executable_properties`.
+fn has_statistics(instance: &ash::Instance, pd: vk::PhysicalDevice) -> bool {
+    // SAFETY: `pd` comes from this instance.
+    unsafe { instance.enumerate_device_extension_properties(pd) }.is_ok_and(|exts| {
+        exts.iter().any(|e| {
+            e.extension_name_as_c_str() == Ok(ash::khr::pipeline_executable_properties::NAME)
+        })
+    })
+}
+
+fn pick_device(instance: &ash::Instance, wanted: Option<&str>, purpose: Purpose) -> Result<Picked> {
     // SAFETY: valid instance.
     let devices =
         unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
     let mut candidates = Vec::new();
     let mut names = Vec::new();
+    let mut compile_only_names = Vec::new();
+    let mut without_statistics = Vec::new();
     for pd in devices {
         // SAFETY: `pd` comes from this instance.
         let props = unsafe { instance.get_physical_device_properties(pd) };
@@ -581,6 +658,17 @@ fn pick_device(instance: &ash::Instance, wanted: Option<&str>) -> Result<Picked>
             if !name.to_lowercase().contains(&w.to_lowercase()) {
                 continue;
             }
+        }
+        match purpose {
+            Purpose::Render if compile_only(instance, pd) => {
+                compile_only_names.push(name);
+                continue;
+            }
+            Purpose::Statistics if !has_statistics(instance, pd) => {
+                without_statistics.push(name);
+                continue;
+            }
+            _ => {}
         }
         // SAFETY: as above.
         let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
@@ -603,6 +691,15 @@ fn pick_device(instance: &ash::Instance, wanted: Option<&str>) -> Result<Picked>
     candidates.sort_by_key(|c| c.0);
     match candidates.into_iter().next() {
         Some((_, pd, fam, props, bits)) => Ok((pd, fam, props, bits)),
+        None if !compile_only_names.is_empty() && wanted.is_some() => Err(Error::NoDevice(format!(
+            "{compile_only_names:?} are compile-only (no device memory, like RADV's null device \
+             under RADV_FORCE_FAMILY) and cannot render; their compiler statistics come from \
+             Context::for_statistics (`deferlight shader-stats`)"
+        ))),
+        None if !without_statistics.is_empty() => Err(Error::NoDevice(format!(
+            "{without_statistics:?} do not report pipeline statistics \
+             (VK_KHR_pipeline_executable_properties)"
+        ))),
         None => Err(Error::NoDevice(match wanted {
             Some(w) => format!("no Vulkan 1.3 device with graphics+compute whose name contains {w:?} (devices: {names:?})"),
             None if names.is_empty() => "no Vulkan device found (install mesa-vulkan-drivers for lavapipe)".into(),
@@ -743,16 +840,25 @@ fn create_device(
     instance: &ash::Instance,
     pd: vk::PhysicalDevice,
     family: u32,
+    purpose: Purpose,
 ) -> Result<ash::Device> {
     check_vulkan13_features(instance, pd)?;
     let mut enable13 = required_vulkan13_features();
+    let mut executable_info = vk::PhysicalDevicePipelineExecutablePropertiesFeaturesKHR::default()
+        .pipeline_executable_info(true);
+    let statistics_ext = [ash::khr::pipeline_executable_properties::NAME.as_ptr()];
     let priorities = [1.0f32];
     let queues = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(family)
         .queue_priorities(&priorities)];
-    let info = vk::DeviceCreateInfo::default()
+    let mut info = vk::DeviceCreateInfo::default()
         .queue_create_infos(&queues)
         .push_next(&mut enable13);
+    if purpose == Purpose::Statistics {
+        info = info
+            .enabled_extension_names(&statistics_ext)
+            .push_next(&mut executable_info);
+    }
     // SAFETY: all pointers in `info` live until the call returns.
     unsafe { instance.create_device(pd, &info, None) }.vk("vkCreateDevice")
 }

@@ -52,7 +52,8 @@ pub fn compute_pipeline(
         .name(c"main");
     let info = vk::ComputePipelineCreateInfo::default()
         .stage(stage)
-        .layout(layout);
+        .layout(layout)
+        .flags(ctx.pipeline_flags());
     // SAFETY: valid device, module and layout.
     let pipeline = unsafe {
         ctx.device

@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! deferlight render [SCENE.json | MODEL.gltf] [-o out.png|out.exr] ...
-//! deferlight stability | bench | report ...
+//! deferlight stability | bench | report | shader-stats ...
 //! ```
 // The argument structs' doc comments are clap's --help text, written for a
 // terminal (`<output>.gbuffer.<attachment>.exr`), not as rustdoc HTML.
@@ -15,6 +15,7 @@ mod bench;
 mod common;
 mod render;
 mod report;
+mod shader_stats;
 mod stability;
 mod timings;
 
@@ -48,6 +49,11 @@ enum Command {
     /// Error against run time of every G-buffer and shader-math variant (and
     /// CPU peers), as a Markdown table, a CSV and a plot per scene.
     Report(report::ReportArgs),
+    /// What GPU compilers make of every pipeline the renderer builds for a
+    /// scene (registers, spills, waves, instructions, ACO's estimates), on
+    /// RADV's compile-only null device per AMD family, no GPU needed; or on
+    /// a real device that reports pipeline statistics (--device).
+    ShaderStats(shader_stats::ShaderStatsArgs),
 }
 
 fn main() {
@@ -62,6 +68,7 @@ fn main() {
         Command::Stability(args) => stability::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Report(args) => report::run(args),
+        Command::ShaderStats(args) => shader_stats::run(args),
     };
     common::print_shader_cache_warnings();
     if let Err(e) = result {

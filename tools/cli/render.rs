@@ -191,11 +191,11 @@ const DEFAULT_SCENE: [(&str, &[u8]); 4] = [
 ];
 
 /// How the default scene is named in the output.
-const DEFAULT_SCENE_NAME: &str = "assets/default.json (built in)";
+pub(crate) const DEFAULT_SCENE_NAME: &str = "assets/default.json (built in)";
 
 /// Loads the built-in default scene from a private temporary folder (created
 /// afresh, never reused, removed when the load is done).
-fn load_default(overrides: &LoadOverrides) -> Result<Scene> {
+pub(crate) fn load_default(overrides: &LoadOverrides) -> Result<Scene> {
     let dir = tempfile::Builder::new()
         .prefix("deferlight-default-")
         .tempdir()

@@ -56,6 +56,12 @@ pub struct GBufferPass {
     depth_only: bool,
 }
 
+/// Whether `scene` draws lines and points (each needs a pipeline of its own).
+fn topologies(scene: &Scene) -> [bool; 2] {
+    let has = |t: Topology| scene.meshes.iter().any(|m| m.topology == t);
+    [has(Topology::Lines), has(Topology::Points)]
+}
+
 impl GBufferPass {
     /// Uploads the scene's meshes (device-local), materials and textures and
     /// builds the pipeline, with per-frame uniforms for `frames` frames in
@@ -73,7 +79,50 @@ impl GBufferPass {
         frames: usize,
         clock: &SetupClock,
     ) -> Result<Self> {
-        let pass = GBufferPass {
+        // SAFETY: nothing is submitted with the pass before it is kept; its
+        // null handles let a failure destroy what was built.
+        let mut pass = unsafe { Guard::new(ctx, GBufferPass::unbuilt(features)) };
+        pass.build(ctx, scene, features, frames.max(1) as u32, clock)?;
+        Ok(pass.keep())
+    }
+
+    /// Only the pass's layouts and pipelines for `scene` (those
+    /// [`GBufferPass::new`] builds, with the same code), no uploads and no
+    /// memory: for pipeline statistics on a compile-only device.
+    pub(crate) fn pipelines_only(
+        ctx: &Context,
+        scene: &Scene,
+        features: &Features,
+    ) -> Result<Self> {
+        // SAFETY: as in `timed`.
+        let mut pass = unsafe { Guard::new(ctx, GBufferPass::unbuilt(features)) };
+        create_pipeline(
+            ctx,
+            &mut pass.pipeline,
+            features,
+            topologies(scene),
+            &SetupClock::off(),
+        )?;
+        Ok(pass.keep())
+    }
+
+    /// The pass's pipelines by name: triangles, and lines and points where
+    /// the scene draws them.
+    pub(crate) fn pipelines(&self) -> Vec<(&'static str, vk::Pipeline)> {
+        [
+            "G-buffer (triangles)",
+            "G-buffer (lines)",
+            "G-buffer (points)",
+        ]
+        .into_iter()
+        .zip(self.pipeline.pipelines)
+        .filter(|(_, p)| *p != vk::Pipeline::null())
+        .collect()
+    }
+
+    /// The pass of `features` with null handles, nothing built.
+    fn unbuilt(features: &Features) -> Self {
+        GBufferPass {
             pipeline: PipelineParts::default(),
             pool: vk::DescriptorPool::null(),
             globals_sets: Vec::new(),
@@ -83,12 +132,7 @@ impl GBufferPass {
             white: None,
             meshes: Vec::new(),
             depth_only: features.depth_only(),
-        };
-        // SAFETY: nothing is submitted with the pass before it is kept; its
-        // null handles let a failure destroy what was built.
-        let mut pass = unsafe { Guard::new(ctx, pass) };
-        pass.build(ctx, scene, features, frames.max(1) as u32, clock)?;
-        Ok(pass.keep())
+        }
     }
 
     fn build(
@@ -99,14 +143,7 @@ impl GBufferPass {
         frames: u32,
         clock: &SetupClock,
     ) -> Result<()> {
-        let has = |t: Topology| scene.meshes.iter().any(|m| m.topology == t);
-        create_pipeline(
-            ctx,
-            &mut self.pipeline,
-            features,
-            [has(Topology::Lines), has(Topology::Points)],
-            clock,
-        )?;
+        create_pipeline(ctx, &mut self.pipeline, features, topologies(scene), clock)?;
         let set_count = frames + 1 + scene.textures.len() as u32;
         let size = |ty, descriptor_count| vk::DescriptorPoolSize {
             ty,

@@ -251,6 +251,7 @@ fn build_graphics_pipeline(
         .color_attachment_formats(formats)
         .depth_attachment_format(DEPTH_FORMAT);
     let info = vk::GraphicsPipelineCreateInfo::default()
+        .flags(ctx.pipeline_flags())
         .stages(stages)
         .vertex_input_state(&vertex_input)
         .input_assembly_state(&assembly)

@@ -11,7 +11,7 @@ fn root() -> PathBuf {
     common::repo_root()
 }
 
-fn deferlight(args: &[&str], envs: &[(&str, &str)]) -> Output {
+pub(crate) fn deferlight(args: &[&str], envs: &[(&str, &str)]) -> Output {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_deferlight"));
     cmd.args(args).current_dir(root());
     // Never the user's home (the program's default); a test may override it.
@@ -22,7 +22,7 @@ fn deferlight(args: &[&str], envs: &[(&str, &str)]) -> Output {
     cmd.output().expect("run deferlight")
 }
 
-fn text(o: &Output) -> String {
+pub(crate) fn text(o: &Output) -> String {
     format!(
         "{}{}",
         String::from_utf8_lossy(&o.stdout),
@@ -30,13 +30,13 @@ fn text(o: &Output) -> String {
     )
 }
 
-fn out_dir(name: &str) -> PathBuf {
+pub(crate) fn out_dir(name: &str) -> PathBuf {
     let d = root().join("target/test-output").join(name);
     std::fs::create_dir_all(&d).expect("output dir");
     d
 }
 
-fn assert_clean_failure(o: &Output, wants: &[&str]) {
+pub(crate) fn assert_clean_failure(o: &Output, wants: &[&str]) {
     let t = text(o);
     assert!(!o.status.success(), "expected failure, got success:\n{t}");
     assert_eq!(

@@ -6,5 +6,6 @@
 mod cli;
 mod cpu_peer;
 mod pipeline_cache;
+mod shader_stats;
 mod stability;
 mod variants;

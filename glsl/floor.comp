@@ -24,6 +24,12 @@ layout(set = 0, binding = BINDING_SHADE_OUTPUT, rgba32f) writeonly uniform image
 #endif
 
 // The lighting pass's pixels per invocation (glsl/shade.comp).
+// The renderer defines SHADE_PIXELS_X per device class (2 on a CPU device,
+// 1 on a GPU: renderer::features::DeviceClass); the build's compile check
+// does not.
+#ifndef SHADE_PIXELS_X
+#define SHADE_PIXELS_X 1
+#endif
 #if MANY_LIGHTS == MANY_LIGHTS_GL
 #define PIXELS_X SHADE_PIXELS_X
 #else

@@ -30,7 +30,7 @@ layout(set = 0, binding = BINDING_SHADE_OUTPUT, rgba32f) writeonly uniform image
 #define OUTPUT_SRGB 0
 #endif
 #if OUTPUT_SRGB
-// The linear workflow's 8-bit output (renderer::features::Features::srgb_output):
+// The linear workflow's 8-bit output (renderer::features::OutputDesc::srgb):
 // the sRGB transfer function of the clamped linear colour, as
 // renderer::output::srgb_encode on the host; alpha stays linear.
 vec4 srgb_encode(vec4 c) {
@@ -245,6 +245,12 @@ vec4 shade_pixel(ivec2 at) {
 // work to overlap (docs/experiments/throughput.md). The tiled pass keeps one
 // pixel per invocation, one workgroup per tile; the host sizes the dispatch
 // to match (src/renderer/shade.rs).
+// The renderer defines SHADE_PIXELS_X per device class (2 on a CPU device,
+// 1 on a GPU: renderer::features::DeviceClass); the build's compile check
+// does not.
+#ifndef SHADE_PIXELS_X
+#define SHADE_PIXELS_X 1
+#endif
 #if MANY_LIGHTS == MANY_LIGHTS_GL
 #define PIXELS_X SHADE_PIXELS_X
 #else

@@ -8,10 +8,6 @@
 pub const SHADE_GROUP_X: u32 = 8;
 /// Compute workgroup height of the lighting pass.
 pub const SHADE_GROUP_Y: u32 = 8;
-/// Pixels each invocation of the GL-mode lighting pass shades, side by side
-/// in x (its workgroup covers `SHADE_GROUP_X * SHADE_PIXELS_X` by
-/// `SHADE_GROUP_Y` pixels); the many-light passes shade one.
-pub const SHADE_PIXELS_X: u32 = 2;
 /// Number of lights in GL mode (GL_LIGHT0..7).
 pub const MAX_GL_LIGHTS: u32 = 8;
 /// Most lights in many-light mode.
@@ -179,7 +175,6 @@ pub const FLT_MAX: f32 = f32::MAX;
 pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SHADE_GROUP_X", SHADE_GROUP_X),
     ("SHADE_GROUP_Y", SHADE_GROUP_Y),
-    ("SHADE_PIXELS_X", SHADE_PIXELS_X),
     ("MAX_GL_LIGHTS", MAX_GL_LIGHTS),
     ("MAX_MANY_LIGHTS", MAX_MANY_LIGHTS),
     ("TILE_SIZE", TILE_SIZE),

@@ -155,6 +155,15 @@ impl Features {
             ),
         };
         let _ = writeln!(s, "  light mode: {mode}");
+        if self.permutation.many.is_none() {
+            let n = self.device_class.pixels_per_invocation();
+            let _ = writeln!(
+                s,
+                "  lighting invocation: {n} pixel{} (shaped for a {}; docs/gpu-compilers.md)",
+                if n == 1 { "" } else { "s side by side" },
+                self.device_class.name()
+            );
+        }
         let texture = on_or_left_out(self.permutation.texture, "no textured mesh");
         let _ = writeln!(s, "  texture: {texture}");
         let materials = if self.layout.material_table {

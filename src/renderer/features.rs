@@ -120,6 +120,54 @@ pub enum GBufferRead {
     Storage,
 }
 
+/// The kind of device a lighting pass is compiled for: what differs is how
+/// its code is shaped, never what it computes (the output is bit-identical
+/// on one device, and each class stays inside the portable bounds).
+///
+/// On a CPU device (lavapipe) each GL-mode invocation shades two adjacent
+/// pixels: llvmpipe runs an 8-lane row through the whole shader, and two
+/// pixels give its scheduler independent work to overlap
+/// (docs/experiments/throughput.md). On a GPU compiler the same choice keeps
+/// every light's uniforms live across both pixels: ACO spills 31 to 115
+/// SGPRs in the specialized passes of five to eight lights and loses waves;
+/// one pixel per invocation spills none (docs/gpu-compilers.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum DeviceClass {
+    /// A CPU implementation of Vulkan (`VK_PHYSICAL_DEVICE_TYPE_CPU`).
+    Cpu,
+    /// Any other device: a GPU, or a GPU compiler's compile-only device.
+    #[default]
+    Gpu,
+}
+
+impl DeviceClass {
+    /// The class of `ctx`'s device.
+    pub fn of(ctx: &crate::vk::Context) -> Self {
+        match ctx.properties.device_type == vk::PhysicalDeviceType::CPU {
+            true => DeviceClass::Cpu,
+            false => DeviceClass::Gpu,
+        }
+    }
+
+    /// Pixels each invocation of the GL-mode lighting pass shades, side by
+    /// side in x (its workgroup covers `SHADE_GROUP_X` times this by
+    /// `SHADE_GROUP_Y` pixels); the many-light passes shade one.
+    pub fn pixels_per_invocation(self) -> u32 {
+        match self {
+            DeviceClass::Cpu => 2,
+            DeviceClass::Gpu => 1,
+        }
+    }
+
+    /// Its name in `--explain` and the statistics.
+    pub fn name(self) -> &'static str {
+        match self {
+            DeviceClass::Cpu => "CPU device",
+            DeviceClass::Gpu => "GPU",
+        }
+    }
+}
+
 /// A measurement floor (feature `bench-floors`): the same passes over the same grid and geometry with
 /// the work taken out, for benchmarks that put each pass beside what it
 /// cannot go below. A renderer built with a floor renders no image.
@@ -728,6 +776,8 @@ pub struct Features {
     pub(crate) permutation: Permutation,
     pub(crate) layout: GBufferLayout,
     pub(crate) output: OutputDesc,
+    /// The device class the lighting pass is shaped for.
+    pub(crate) device_class: DeviceClass,
     /// A measurement floor instead of the real passes (benchmarks only).
     #[cfg(feature = "bench-floors")]
     pub(crate) floor: Option<Floor>,
@@ -736,7 +786,8 @@ pub struct Features {
 impl Features {
     /// The pipelines of `permutation` with `layout` (which must be made for
     /// it: [`GBufferLayout::new`] of the same permutation, else an
-    /// [`Error::InvalidArgument`]) writing `output`.
+    /// [`Error::InvalidArgument`]) writing `output`, shaped for a GPU
+    /// ([`Features::with_device_class`] changes that).
     pub fn new(
         permutation: Permutation,
         layout: GBufferLayout,
@@ -754,9 +805,22 @@ impl Features {
             permutation,
             layout,
             output,
+            device_class: DeviceClass::Gpu,
             #[cfg(feature = "bench-floors")]
             floor: None,
         })
+    }
+
+    /// These features with the lighting pass shaped for `class`
+    /// ([`DeviceClass::of`] the context's device is the renderer's choice).
+    pub fn with_device_class(mut self, class: DeviceClass) -> Self {
+        self.device_class = class;
+        self
+    }
+
+    /// The device class the lighting pass is shaped for.
+    pub fn device_class(&self) -> DeviceClass {
+        self.device_class
     }
 
     /// These features measuring `floor` instead of the real passes.
@@ -767,13 +831,13 @@ impl Features {
     }
 
     /// Everything on, decided at run time, in the exact layout read as
-    /// sampled images, with a float32 output.
+    /// sampled images, with a float32 output, shaped for a GPU.
     pub fn general() -> Self {
         Features::of_permutation(Permutation::general(), 0)
     }
 
     /// What `scene` uses, in the default layout read as sampled images, with
-    /// a float32 output.
+    /// a float32 output, shaped for a GPU.
     pub fn of(scene: &Scene) -> Self {
         Features::of_permutation(Permutation::of(scene), scene.materials.len())
     }
@@ -790,6 +854,7 @@ impl Features {
             permutation,
             layout,
             output: OutputDesc::default(),
+            device_class: DeviceClass::Gpu,
             #[cfg(feature = "bench-floors")]
             floor: None,
         }
@@ -801,7 +866,8 @@ impl Features {
     /// G-buffer encodings and shader math (`config.variant`, else the
     /// scene's; a refusal names the scene's `gbuffer`), the read path of the
     /// G-buffer (storage images on a CPU device, `cpu_device`, where the
-    /// layout allows them, unless `config` says) and the output.
+    /// layout allows them, unless `config` says), the output, and the
+    /// device class (`config.device_class`, else `cpu_device`'s).
     pub(crate) fn for_renderer(
         scene: &Scene,
         config: &super::RendererConfig,
@@ -827,7 +893,11 @@ impl Features {
             None => sampled,
         };
         let output = OutputDesc::new(config.output, scene.color_space);
-        let features = Features::new(permutation, layout, output)?;
+        let class = config.device_class.unwrap_or(match cpu_device {
+            true => DeviceClass::Cpu,
+            false => DeviceClass::Gpu,
+        });
+        let features = Features::new(permutation, layout, output)?.with_device_class(class);
         #[cfg(feature = "bench-floors")]
         let features = features.with_floor(config.floor);
         Ok(features)
@@ -929,6 +999,10 @@ impl Features {
             ((self.output.precision == OutputPrecision::Unorm8) as u32).to_string(),
         );
         set("OUTPUT_SRGB", (self.output.srgb as u32).to_string());
+        set(
+            "SHADE_PIXELS_X",
+            self.device_class.pixels_per_invocation().to_string(),
+        );
         #[cfg(feature = "bench-floors")]
         if self.floor.is_some() {
             set("SHADE_FLOOR", Floor::code(self.floor).to_string());

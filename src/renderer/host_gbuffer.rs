@@ -37,7 +37,9 @@ pub fn shade_gbuffer(
             "a host G-buffer uses the exact layout (GBufferData::from_points) and one value per pixel",
         ));
     }
-    let features = super::features::Features::general();
+    // Shaped for this device, as a renderer on it would be.
+    let features = super::features::Features::general()
+        .with_device_class(super::features::DeviceClass::of(ctx));
     // SAFETY (both guards): shade_with waits for its one submission.
     let targets = unsafe { Guard::new(ctx, Targets::new(ctx, extent, &features)?) };
     let mut pass = unsafe { Guard::new(ctx, ShadePass::new(ctx, &features, &[])?) };

@@ -130,6 +130,11 @@ pub struct RendererConfig {
     /// ([`features::GBufferLayout::storage_read_possible`]), sampled images otherwise. An
     /// explicit [`GBufferRead::Storage`] the layout cannot have is an error.
     pub gbuffer_read: Option<GBufferRead>,
+    /// The device class the lighting pass is shaped for (`None`: the
+    /// device's own, [`features::DeviceClass::of`]). The output is
+    /// bit-identical either way; a test renders one class on the other's
+    /// device to show it.
+    pub device_class: Option<features::DeviceClass>,
 }
 
 impl Default for RendererConfig {
@@ -142,6 +147,7 @@ impl Default for RendererConfig {
             #[cfg(feature = "bench-floors")]
             floor: None,
             gbuffer_read: None,
+            device_class: None,
         }
     }
 }

@@ -32,7 +32,7 @@ use crate::setup_timing::{Phase, SetupClock};
 use crate::shader_defs::{
     BINDING_SHADE_DEPTH, BINDING_SHADE_GBUFFER0, BINDING_SHADE_LIGHTS, BINDING_SHADE_MATERIALS,
     BINDING_SHADE_OUTPUT, BINDING_SHADE_TILES, BINDING_SHADE_UNIFORMS, LIGHT_TEXELS,
-    MATERIAL_TABLE_TEXELS, SHADE_GROUP_X, SHADE_GROUP_Y, SHADE_PIXELS_X, TILE_SIZE,
+    MATERIAL_TABLE_TEXELS, SHADE_GROUP_X, SHADE_GROUP_Y, TILE_SIZE,
 };
 use crate::vk::descriptors::{self, binding};
 use crate::vk::guard::Guard;
@@ -89,6 +89,8 @@ pub struct ShadePass {
     views: Option<BoundViews>,
     /// The depth-only floor (feature `bench-floors`): no lighting dispatch.
     no_dispatch: bool,
+    /// Pixels per invocation in GL mode (`features::DeviceClass`).
+    pixels_x: u32,
     /// Per slot: its set still points at older views. Sets are rewritten
     /// only in [`ShadePass::update`] of their own slot, when the slot's
     /// previous frame has completed.
@@ -177,6 +179,7 @@ impl ShadePass {
             views: None,
             views_stale: Vec::new(),
             no_dispatch: features.depth_only(),
+            pixels_x: features.device_class.pixels_per_invocation(),
         }
     }
 
@@ -533,11 +536,11 @@ impl ShadePass {
             return;
         }
         // Pixels per workgroup (glsl/shade.comp): one tile in tiled mode; in
-        // GL mode each invocation shades SHADE_PIXELS_X pixels side by side.
+        // GL mode each invocation shades `pixels_x` pixels side by side.
         let group = if self.tiled() {
             (TILE_SIZE, TILE_SIZE)
         } else if self.many.is_none() {
-            (SHADE_GROUP_X * SHADE_PIXELS_X, SHADE_GROUP_Y)
+            (SHADE_GROUP_X * self.pixels_x, SHADE_GROUP_Y)
         } else {
             (SHADE_GROUP_X, SHADE_GROUP_Y)
         };

@@ -16,7 +16,7 @@
 use ash::vk;
 
 use super::cull::CullPass;
-use super::features::Features;
+use super::features::{DeviceClass, Features};
 use super::gbuffer::GBufferPass;
 use super::shade::ShadePass;
 use super::RendererConfig;
@@ -106,6 +106,15 @@ pub struct PipelineStats {
     pub executables: Vec<Executable>,
 }
 
+/// The pipelines of one renderer configuration on one device.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RendererStats {
+    /// The device class the lighting pass was shaped for.
+    pub device_class: DeviceClass,
+    /// Each pipeline's statistics, in the frame's order.
+    pub pipelines: Vec<PipelineStats>,
+}
+
 /// Builds the pipelines a renderer of `scene` with `config` would build on
 /// `ctx`'s device, reads their statistics (and, with `isa`, their internal
 /// representations) and destroys them. `ctx` must come from
@@ -115,7 +124,7 @@ pub fn renderer_pipelines(
     scene: &Scene,
     config: &RendererConfig,
     isa: bool,
-) -> Result<Vec<PipelineStats>> {
+) -> Result<RendererStats> {
     if !ctx.captures_statistics() {
         return Err(Error::Unsupported(
             "pipeline statistics need a context from Context::for_statistics".into(),
@@ -137,7 +146,7 @@ pub fn renderer_pipelines(
     }
     named.extend(shade.pipelines());
     let loader = ash::khr::pipeline_executable_properties::Device::new(&ctx.instance, &ctx.device);
-    named
+    let pipelines = named
         .into_iter()
         .map(|(name, pipeline)| {
             Ok(PipelineStats {
@@ -145,7 +154,11 @@ pub fn renderer_pipelines(
                 executables: executables(&loader, pipeline, isa)?,
             })
         })
-        .collect()
+        .collect::<Result<_>>()?;
+    Ok(RendererStats {
+        device_class: features.device_class,
+        pipelines,
+    })
 }
 
 /// The executables of `pipeline` with their statistics.

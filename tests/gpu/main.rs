@@ -8,6 +8,8 @@
 /// modules test.
 #[path = "../../examples/engine/main.rs"]
 mod engine;
+
+mod device_class;
 mod engine_gbuffer;
 mod external_device;
 mod frames_in_flight;

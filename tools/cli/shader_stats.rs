@@ -14,6 +14,7 @@ use std::process::Command;
 
 use anyhow::{bail, Context as _, Result};
 use deferlight::lighting::Culling;
+use deferlight::renderer::features::DeviceClass;
 use deferlight::renderer::stats::{renderer_pipelines, PipelineStats, StatValue};
 use deferlight::renderer::{PipelineKind, RendererConfig};
 use deferlight::scene::{self, Scene};
@@ -40,6 +41,10 @@ pub struct ShaderStatsArgs {
     /// Also the general pipeline (every feature, decided at run time).
     #[arg(long)]
     pub general: bool,
+    /// Shape the lighting pass for this device class instead of the
+    /// device's own (cpu: two pixels per invocation, as lavapipe gets).
+    #[arg(long, value_enum)]
+    pub device_class: Option<ClassArg>,
     /// Write the rows as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
@@ -55,6 +60,21 @@ pub struct ShaderStatsArgs {
     /// Internal: compile on this process's device and print JSON.
     #[arg(long, hide = true)]
     pub child: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
+pub enum ClassArg {
+    Cpu,
+    Gpu,
+}
+
+impl From<ClassArg> for DeviceClass {
+    fn from(c: ClassArg) -> Self {
+        match c {
+            ClassArg::Cpu => DeviceClass::Cpu,
+            ClassArg::Gpu => DeviceClass::Gpu,
+        }
+    }
 }
 
 /// One device's report: the statistics of every pipeline of every scene.
@@ -76,6 +96,9 @@ pub struct SceneReport {
     /// "specialized" or "general", and the many-light culling where the
     /// scene has many lights.
     pub config: String,
+    /// The device class the lighting pass was shaped for ("CPU device",
+    /// "GPU").
+    pub device_class: String,
     /// Its pipelines.
     pub pipelines: Vec<PipelineReport>,
 }
@@ -161,6 +184,12 @@ fn family_report(args: &ShaderStatsArgs, family: &str) -> Result<DeviceReport> {
     if args.general {
         cmd.arg("--general");
     }
+    if let Some(c) = args.device_class {
+        cmd.arg("--device-class").arg(match c {
+            ClassArg::Cpu => "cpu",
+            ClassArg::Gpu => "gpu",
+        });
+    }
     if args.validation {
         cmd.arg("--validation");
     }
@@ -198,16 +227,18 @@ fn device_report(args: &ShaderStatsArgs, scenes: &[(String, Scene)]) -> Result<D
     let device = ctx.device_name();
     let mut reports = Vec::new();
     for (name, scene) in scenes {
-        for (config_name, config, s) in configs(scene, args.general) {
-            let pipelines = renderer_pipelines(&ctx, &s, &config, args.isa.is_some())
+        for (config_name, mut config, s) in configs(scene, args.general) {
+            config.device_class = args.device_class.map(Into::into);
+            let stats = renderer_pipelines(&ctx, &s, &config, args.isa.is_some())
                 .with_context(|| format!("{name} ({config_name})"))?;
             if let Some(dir) = &args.isa {
-                write_isa(dir, &device, name, &config_name, &pipelines)?;
+                write_isa(dir, &device, name, &config_name, &stats.pipelines)?;
             }
             reports.push(SceneReport {
                 scene: name.clone(),
                 config: config_name,
-                pipelines: pipelines.iter().map(pipeline_report).collect(),
+                device_class: stats.device_class.name().into(),
+                pipelines: stats.pipelines.iter().map(pipeline_report).collect(),
             });
         }
     }
@@ -345,8 +376,8 @@ const COLUMNS: [(&str, &str); 9] = [
 fn finish(args: &ShaderStatsArgs, reports: Vec<DeviceReport>) -> Result<()> {
     println!("compiler statistics and static estimates, not run times");
     print!(
-        "{:<20} {:<34} {:<24} {:<22} {:<9}",
-        "device", "scene", "config", "pipeline", "stage"
+        "{:<20} {:<34} {:<24} {:<5} {:<22} {:<9}",
+        "device", "scene", "config", "class", "pipeline", "stage"
     );
     for (_, short) in COLUMNS {
         print!(" {:>8}", short.replace("inverse_throughput", "inv_thr"));
@@ -358,11 +389,13 @@ fn finish(args: &ShaderStatsArgs, reports: Vec<DeviceReport>) -> Result<()> {
             for p in &s.pipelines {
                 for e in &p.executables {
                     let stage = e.stage.trim_end_matches(" Shader");
+                    let class = s.device_class.trim_end_matches(" device");
                     print!(
-                        "{:<20} {:<34} {:<24} {:<22} {:<9}",
+                        "{:<20} {:<34} {:<24} {:<5} {:<22} {:<9}",
                         short_device(&r.device),
                         s.scene,
                         s.config,
+                        class,
                         p.pipeline,
                         stage
                     );
@@ -370,6 +403,7 @@ fn finish(args: &ShaderStatsArgs, reports: Vec<DeviceReport>) -> Result<()> {
                         r.device.clone(),
                         s.scene.clone(),
                         s.config.clone(),
+                        s.device_class.clone(),
                         p.pipeline.clone(),
                         e.stage.clone(),
                         e.subgroup_size.to_string(),
@@ -390,6 +424,7 @@ fn finish(args: &ShaderStatsArgs, reports: Vec<DeviceReport>) -> Result<()> {
             "device",
             "scene",
             "config",
+            "device_class",
             "pipeline",
             "stage",
             "subgroup_size",

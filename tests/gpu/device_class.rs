@@ -1,0 +1,57 @@
+//! The device classes of the lighting pass (`DeviceClass`): a CPU device
+//! gets two pixels per invocation, a GPU one, and the two shapes compute the
+//! same bits. Both run here, on lavapipe, at sizes whose last column and row
+//! leave lanes past the edge.
+use deferlight_test_support as common;
+
+use deferlight::renderer::features::DeviceClass;
+use deferlight::renderer::{PipelineKind, RenderOptions, Renderer, RendererConfig};
+
+#[test]
+fn each_class_computes_the_same_bits_and_a_cpu_device_gets_its_own() {
+    let scenes = common::small_scene_set();
+    common::with_gpu("each_class_computes_the_same_bits", |ctx| {
+        assert_eq!(
+            DeviceClass::of(ctx),
+            DeviceClass::Cpu,
+            "lavapipe is a CPU device"
+        );
+        assert_eq!(DeviceClass::Cpu.pixels_per_invocation(), 2);
+        assert_eq!(DeviceClass::Gpu.pixels_per_invocation(), 1);
+        let mut compared = 0;
+        for (name, scene) in &scenes {
+            for [w, h] in [[17, 9], [33, 5], [64, 36]] {
+                let mut sized = scene.clone();
+                sized.resolution = [w, h];
+                for pipeline in [PipelineKind::Specialized, PipelineKind::General] {
+                    // Both renderers live at once: a renderer made after
+                    // another was dropped may get its memory, and a pass
+                    // that left pixels unwritten would show the other's.
+                    let renderer = |class: Option<DeviceClass>| {
+                        let config = RendererConfig {
+                            pipeline,
+                            device_class: class,
+                            ..RendererConfig::default()
+                        };
+                        let r = Renderer::with_config(ctx, &sized, &config).expect("renderer");
+                        assert_eq!(
+                            r.features().device_class(),
+                            class.unwrap_or(DeviceClass::Cpu)
+                        );
+                        r
+                    };
+                    let (mut a, mut b) = (renderer(None), renderer(Some(DeviceClass::Gpu)));
+                    let cpu = a.render(RenderOptions::default()).expect("frame").pixels;
+                    let gpu = b.render(RenderOptions::default()).expect("frame").pixels;
+                    let same = cpu
+                        .iter()
+                        .zip(&gpu)
+                        .all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
+                    assert!(same, "{name} {w}x{h} {pipeline:?}: the classes differ");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared >= 24, "{compared} comparisons");
+    });
+}

@@ -30,7 +30,7 @@ export VK_DRIVER_FILES="$lavapipe"
 # portable bound.
 cargo test --workspace --no-fail-fast --test lavapipe_cache --test soak
 cargo test --workspace --no-fail-fast --test gpu --test lab -- \
-    mesa_vectors_gpu:: scenes_reference:: many_lights:: external_device:: engine_gbuffer:: \
+    mesa_vectors_gpu:: scenes_reference:: device_class:: many_lights:: external_device:: engine_gbuffer:: \
     stability::
 # The test profile, which tools/run.sh test built the program with (the
 # dev profile's debug info differs, and would rebuild every crate).

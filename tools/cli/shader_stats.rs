@@ -205,6 +205,12 @@ fn family_report(args: &ShaderStatsArgs, family: &str) -> Result<DeviceReport> {
         .with_context(|| format!("running shader-stats for {family}"))?;
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
+        if err.contains("Unknown family") {
+            bail!(
+                "--family {family}: RADV knows no such family (it takes RADV_FORCE_FAMILY's \
+                 names: gfx1100, navi21, vega10, gfx1030, polaris10, ...)"
+            );
+        }
         let err = err.trim().trim_start_matches("deferlight: error: ");
         bail!("family {family}: {err}");
     }

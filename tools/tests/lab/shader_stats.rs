@@ -46,6 +46,19 @@ fn a_compile_only_device_is_never_chosen_to_render() {
 use deferlight_test_support as common;
 use serde_json::Value;
 
+/// Bad requests are one clear line each: an unknown family, a device that
+/// reports no statistics (lavapipe), a missing scene.
+#[test]
+fn shader_stats_refuses_what_it_cannot_compile_for() {
+    let scene = "assets/tests/directional.json";
+    let o = deferlight(&["shader-stats", "--family", "gfx9999", scene], &[]);
+    assert_clean_failure(&o, &["--family gfx9999", "no such family", "navi21"]);
+    let o = deferlight(&["shader-stats", "--device", "llvmpipe", scene], &[]);
+    assert_clean_failure(&o, &["llvmpipe", "do not report pipeline statistics"]);
+    let o = deferlight(&["shader-stats", "no/such/scene.json"], &[]);
+    assert_clean_failure(&o, &["no/such/scene.json"]);
+}
+
 /// The AMD families the guard compiles for: RDNA3, RDNA2, GCN5.
 const FAMILIES: [&str; 3] = ["gfx1100", "navi21", "vega10"];
 

@@ -155,15 +155,22 @@ impl Features {
             ),
         };
         let _ = writeln!(s, "  light mode: {mode}");
-        if self.permutation.many.is_none() {
-            let n = self.device_class.pixels_per_invocation();
-            let _ = writeln!(
-                s,
-                "  lighting invocation: {n} pixel{} (shaped for a {}; docs/gpu-compilers.md)",
-                if n == 1 { "" } else { "s side by side" },
-                self.device_class.name()
-            );
-        }
+        let pixels = match (
+            self.permutation.many,
+            self.device_class.pixels_per_invocation(),
+        ) {
+            (Some(_), _) | (None, 1) => "1 pixel per invocation",
+            (None, _) => "2 pixels per invocation side by side",
+        };
+        let cone = match self.device_class {
+            super::features::DeviceClass::Cpu => "both spot-cone tests made and one selected",
+            super::features::DeviceClass::Gpu => "a branch on each spot light's cutoff",
+        };
+        let _ = writeln!(
+            s,
+            "  shaped for a {}: {pixels}, {cone} (docs/gpu-compilers.md)",
+            self.device_class.name()
+        );
         let texture = on_or_left_out(self.permutation.texture, "no textured mesh");
         let _ = writeln!(s, "  texture: {texture}");
         let materials = if self.layout.material_table {

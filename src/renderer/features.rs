@@ -130,7 +130,10 @@ pub enum GBufferRead {
 /// (docs/experiments/throughput.md). On a GPU compiler the same choice keeps
 /// every light's uniforms live across both pixels: ACO spills 31 to 115
 /// SGPRs in the specialized passes of five to eight lights and loses waves;
-/// one pixel per invocation spills none (docs/gpu-compilers.md).
+/// one pixel per invocation spills none. Likewise the spot cone's two
+/// tests: a CPU device makes both and selects one (llvmpipe runs both sides
+/// of a branch, and loads uniforms lane by lane inside one); a GPU branches
+/// on the light's cutoff, the same for every lane (docs/gpu-compilers.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum DeviceClass {
     /// A CPU implementation of Vulkan (`VK_PHYSICAL_DEVICE_TYPE_CPU`).
@@ -1002,6 +1005,10 @@ impl Features {
         set(
             "SHADE_PIXELS_X",
             self.device_class.pixels_per_invocation().to_string(),
+        );
+        set(
+            "DEVICE_CLASS_GPU",
+            ((self.device_class == DeviceClass::Gpu) as u32).to_string(),
         );
         #[cfg(feature = "bench-floors")]
         if self.floor.is_some() {

@@ -51,7 +51,13 @@ vec4 srgb_encode(vec4 c) {
 layout(set = 0, binding = BINDING_SHADE_TILES, std430) readonly buffer TileMasks {
     uint tile_words[];
 };
+#if !DEVICE_CLASS_GPU
+// A CPU device copies the tile's nonzero mask words into shared memory; a GPU
+// reads them from the tile buffer where the walk needs them, which keeps the
+// largest array out of shared memory and leaves room for more workgroups
+// (docs/gpu-compilers.md).
 shared uint tile_mask[MANY_SLICES * MANY_MASK_WORDS];
+#endif
 shared uint tile_summary[MANY_SLICES * MANY_SUMMARY_WORDS];
 // Per slice, its nonzero mask words' indices in ascending order, two 16-bit
 // indices per word (MANY_MASK_WORDS <= 65536), and how many there are; per
@@ -116,7 +122,9 @@ void load_tile_lists() {
         while (summary != 0u) {
             uint w = sw * 32u + uint(findLSB(summary));
             summary &= summary - 1u;
+#if !DEVICE_CLASS_GPU
             tile_mask[sl * MANY_MASK_WORDS + w] = tile_words[base + sl * per_slice + w];
+#endif
             atomicOr(tile_word_list[sl * list_words + (rank >> 1u)], w << ((rank & 1u) * 16u));
             ++rank;
         }
@@ -130,7 +138,11 @@ void load_tile_lists() {
 // word list when its current one is used up, so the loop costs the lights
 // only, not the mask's words.
 void add_tile_lights(uint sl, Surface s, vec3 VE, inout vec3 primary, inout vec3 secondary) {
+#if DEVICE_CLASS_GPU
+    uint mask = tile_lists_start() + TILE_HEADER_WORDS + sl * (g.many.y + g.many.w);
+#else
     uint mask = sl * MANY_MASK_WORDS;
+#endif
     uint list = sl * ((MANY_MASK_WORDS + 1u) / 2u);
     uint count = tile_word_count[sl];
     uint next = 0u;
@@ -145,7 +157,11 @@ void add_tile_lights(uint sl, Surface s, vec3 VE, inout vec3 primary, inout vec3
         [[unroll]] for (uint k = 0u; k < per_iteration; ++k) {
             if (bits == 0u && next < count) {
                 w = (tile_word_list[list + (next >> 1u)] >> ((next & 1u) * 16u)) & 0xFFFFu;
+#if DEVICE_CLASS_GPU
+                bits = tile_words[mask + w];
+#else
                 bits = tile_mask[mask + w];
+#endif
                 ++next;
             }
             if (bits != 0u) {

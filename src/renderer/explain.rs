@@ -166,9 +166,18 @@ impl Features {
             super::features::DeviceClass::Cpu => "both spot-cone tests made and one selected",
             super::features::DeviceClass::Gpu => "a branch on each spot light's cutoff",
         };
+        let masks = match (self.permutation.many, self.device_class) {
+            (Some(Culling::Tiled), super::features::DeviceClass::Cpu) => {
+                ", tile masks copied to shared memory"
+            }
+            (Some(Culling::Tiled), super::features::DeviceClass::Gpu) => {
+                ", tile masks read from the tile buffer"
+            }
+            _ => "",
+        };
         let _ = writeln!(
             s,
-            "  shaped for a {}: {pixels}, {cone} (docs/gpu-compilers.md)",
+            "  shaped for a {}: {pixels}, {cone}{masks} (docs/gpu-compilers.md)",
             self.device_class.name()
         );
         let texture = on_or_left_out(self.permutation.texture, "no textured mesh");

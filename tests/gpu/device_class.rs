@@ -55,3 +55,40 @@ fn each_class_computes_the_same_bits_and_a_cpu_device_gets_its_own() {
         assert!(compared >= 24, "{compared} comparisons");
     });
 }
+
+/// The tiled pass of a GPU reads its tile's mask words from the tile buffer
+/// instead of shared memory: with 65,537 lights (the long-list pipeline too)
+/// it lights every pixel with the same bits as the CPU device's shape.
+#[test]
+fn the_gpu_tiled_pass_reads_the_same_lights_as_the_cpu_one() {
+    let path = common::repo_root().join("assets/bench/many_lights.json");
+    let small = deferlight::scene::LoadOverrides {
+        width: Some(48),
+        height: Some(27),
+        ..Default::default()
+    };
+    let scene = deferlight::scene::load_with(&path, &small).expect("scene");
+    common::with_gpu("the_gpu_tiled_pass_reads_the_same_lights", |ctx| {
+        let renderer = |class| {
+            let config = RendererConfig {
+                device_class: Some(class),
+                ..RendererConfig::default()
+            };
+            Renderer::with_config(ctx, &scene, &config).expect("renderer")
+        };
+        let (mut cpu, mut gpu) = (renderer(DeviceClass::Cpu), renderer(DeviceClass::Gpu));
+        let a = cpu.render(RenderOptions::default()).expect("frame").pixels;
+        let b = gpu.render(RenderOptions::default()).expect("frame").pixels;
+        let lit = a.iter().filter(|p| p[..3] != a[0][..3]).count();
+        assert!(
+            lit > a.len() / 4,
+            "the frame is mostly background ({lit} lit)"
+        );
+        let differ = a
+            .iter()
+            .zip(&b)
+            .filter(|(x, y)| x.map(f32::to_bits) != y.map(f32::to_bits))
+            .count();
+        assert_eq!(differ, 0, "{differ} of {} pixels differ", a.len());
+    });
+}

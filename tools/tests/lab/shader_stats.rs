@@ -65,18 +65,17 @@ const FAMILIES: [&str; 3] = ["gfx1100", "navi21", "vega10"];
 /// The waves-per-SIMD floor of the lighting and culling passes, per family
 /// and pass: (family, tiled lighting, every other lighting and culling pass).
 ///
-/// Passes limited by registers get half their family's most: GCN holds at
-/// most 10 waves per SIMD, so 5 (at most 48 VGPRs); RDNA's report counts up
-/// to 32, so 16. Half occupancy is what a pass that streams the G-buffer
-/// needs to hide its fetch latency behind other waves' arithmetic. The tiled
-/// lighting pass is bound by its shared-memory light lists (LDS), not by
-/// registers: its floor is what it reaches today (3 on GCN, 10 on RDNA), so
-/// that a change costing shared memory or registers fails here and has to
-/// argue for itself (docs/gpu-compilers.md).
+/// Half their family's most: GCN holds at most 10 waves per SIMD, so 5 (at
+/// most 48 VGPRs); RDNA's report counts up to 32, so 16. Half occupancy is
+/// what a pass that streams the G-buffer needs to hide its fetch latency
+/// behind other waves' arithmetic. One exception: the general pipeline's
+/// tiled lighting pass needs 56 VGPRs on GCN (its run-time feature
+/// switches), 4 waves; its floor there is 4, so that nothing lowers it
+/// further unnoticed (docs/gpu-compilers.md).
 const FLOORS: [(&str, f64, f64); 3] = [
-    ("gfx1100", 10.0, 16.0),
-    ("navi21", 10.0, 16.0),
-    ("vega10", 3.0, 5.0),
+    ("gfx1100", 16.0, 16.0),
+    ("navi21", 16.0, 16.0),
+    ("vega10", 4.0, 5.0),
 ];
 
 /// Every shipped and test scene that loads (the others are bad-input tests).

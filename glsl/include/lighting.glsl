@@ -253,9 +253,12 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
         // resolves to about 1e-7 rad; cos(angle) near 1 only to about 3e-4 rad.
         // cross(to_point, axis), written out: GLSL.std.450's Cross cannot
         // carry NoContraction, and drivers lower it with a fused multiply-add.
+        bool has_cone = !HAS_CONELESS || (uint(L_SPOT(i).w) & LIGHT_CONE) != 0u;
 #if DEVICE_CLASS_GPU
-        // A GPU branches on the light's cutoff, the same for every lane, and
-        // makes one test (docs/gpu-compilers.md).
+        // A GPU branches on the light's cutoff, which every lane that
+        // evaluates this light shares (in tiled mode lanes of different
+        // depth slices may walk different lights), and makes one test
+        // (docs/gpu-compilers.md).
         bool in_cone;
         if (cos_cutoff > 0.70710678) {
             vec3 x = to_point.yzx * axis.zxy - to_point.zxy * axis.yzx;
@@ -263,16 +266,15 @@ float light_factor(uint i, vec3 P, out vec3 VP) {
         } else {
             in_cone = c >= cos_cutoff;
         }
+        bool inside = !has_cone || in_cone;
 #else
         // Both tests are made and one is selected: llvmpipe would run both
         // sides of a branch anyway, and loads uniforms lane by lane inside one.
         vec3 x = to_point.yzx * axis.zxy - to_point.zxy * axis.yzx;
         bool narrow = c > 0.0 && dot(x, x) <= L_SPOT(i).y;
         bool wide = c >= cos_cutoff;
-        bool in_cone = cos_cutoff > 0.70710678 ? narrow : wide;
+        bool inside = !has_cone || (cos_cutoff > 0.70710678 ? narrow : wide);
 #endif
-        bool has_cone = !HAS_CONELESS || (uint(L_SPOT(i).w) & LIGHT_CONE) != 0u;
-        bool inside = !has_cone || in_cone;
         spot = inside ? cos_pow(to_point, axis, L_ATTENUATION(i).w) : 0.0;
     }
     // Warn flaps: nothing outside the light's world-space box (boundary included).

@@ -11,7 +11,7 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use super::features::Features;
+use super::features::{DeviceClass, Features};
 use super::pack::{tile_slices, tile_stride, tile_words};
 use super::shade::ShadePass;
 use crate::error::{Error, Result};
@@ -76,21 +76,30 @@ pub struct CullPass {
 
 /// Fails when the device's compute shared memory cannot hold the tile lists
 /// of `capacity` lights (the larger of the two passes' needs: the lighting
-/// pass's masks, summary words, counts and depth range; the culling pass's
-/// boxes and summary words).
-pub fn check_shared_memory(ctx: &Context, capacity: u32) -> Result<()> {
+/// pass's masks where `class` copies them there, word lists, summary words,
+/// counts and depth range; the culling pass's boxes and summary words).
+pub fn check_shared_memory(ctx: &Context, capacity: u32, class: DeviceClass) -> Result<()> {
     let (words, summary) = tile_words(capacity);
     let slices = tile_slices(capacity);
-    // Per slice: the mask, its word list (16-bit indices), the summary
-    // words and the words before each, the list's length; the depth range.
-    let shade = slices * (words + words.div_ceil(2) + 2 * summary + 1) + 2;
+    // Per slice: the mask (a CPU device's copy), its word list (16-bit
+    // indices), the summary words and the words before each, the list's
+    // length; the depth range.
+    let mask = match class {
+        DeviceClass::Cpu => words,
+        DeviceClass::Gpu => 0,
+    };
+    let shade = slices * (mask + words.div_ceil(2) + 2 * summary + 1) + 2;
     let cull = 2 * CULL_BOX_WORDS * (slices + 1) + slices * summary;
     let shared = 4 * shade.max(cull) as u64;
     let max = ctx.properties.limits.max_compute_shared_memory_size as u64;
     if shared > max {
-        return Err(Error::MissingFeature(format!(
-            "{shared} bytes of compute shared memory for the tile masks of {capacity} lights (the device has {max})"
-        )));
+        return Err(Error::DeviceLimit {
+            what: format!(
+                "{shared} bytes of compute shared memory for the tile lists of {capacity} lights"
+            ),
+            limit: format!("{max} bytes"),
+            device: ctx.device_name(),
+        });
     }
     Ok(())
 }

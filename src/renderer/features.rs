@@ -133,7 +133,8 @@ pub enum GBufferRead {
 /// one pixel per invocation spills none. Likewise the spot cone's two
 /// tests: a CPU device makes both and selects one (llvmpipe runs both sides
 /// of a branch, and loads uniforms lane by lane inside one); a GPU branches
-/// on the light's cutoff, the same for every lane. And the tiled pass's
+/// on the light's cutoff, which the lanes evaluating that light share. And
+/// the tiled pass's
 /// light masks: a CPU device copies them into shared memory, a GPU reads
 /// them from the tile buffer, which keeps 16 KiB of the 65,537-light
 /// scene's shared memory free for more waves (docs/gpu-compilers.md).

@@ -192,7 +192,8 @@ impl ShadePass {
         clock: &SetupClock,
     ) -> Result<()> {
         if self.many == Some(Culling::Tiled) {
-            cull::check_shared_memory(ctx, features.permutation.many_capacity)?;
+            let (capacity, class) = (features.permutation.many_capacity, features.device_class);
+            cull::check_shared_memory(ctx, capacity, class)?;
         }
         self.sampler = gbuffer_sampler(ctx)?;
         self.set_layout = set_layout(ctx, "shade.set0", &self.bindings(features))?;

@@ -390,13 +390,14 @@ mod tests {
     use super::*;
 
     /// The lighting pass's variants: general, specialized for every feature,
-    /// many-light brute force and tiled.
+    /// many-light brute force and tiled, each shaped for a GPU and for a CPU
+    /// device (whose shape lavapipe runs).
     fn lighting_variants() -> Vec<Vec<(String, String)>> {
         use crate::lighting::Culling;
         use crate::renderer::features::{
-            Features, GBufferLayout, GBufferRead, OutputDesc, Permutation, Variant,
+            DeviceClass, Features, GBufferLayout, GBufferRead, OutputDesc, Permutation, Variant,
         };
-        let mut v = vec![Features::general().defines()];
+        let mut v: Vec<Features> = vec![Features::general()];
         for name in [
             "warn_cone_flaps.json",
             "fog_linear.json",
@@ -406,7 +407,7 @@ mod tests {
                 .join("assets/tests")
                 .join(name);
             let scene = crate::scene::load(&path).expect("test scene loads");
-            v.push(Features::of(&scene).defines());
+            v.push(Features::of(&scene));
         }
         for culling in [Culling::Brute, Culling::Tiled] {
             v.push(
@@ -421,11 +422,15 @@ mod tests {
                     .expect("the exact layout"),
                     OutputDesc::default(),
                 )
-                .expect("features")
-                .defines(),
+                .expect("features"),
             );
         }
-        v
+        v.iter()
+            .flat_map(|f| {
+                [DeviceClass::Gpu, DeviceClass::Cpu]
+                    .map(|class| f.clone().with_device_class(class).defines())
+            })
+            .collect()
     }
 
     /// Every floating-point operation of the lighting pass carries

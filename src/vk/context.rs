@@ -476,7 +476,9 @@ impl Drop for Context {
             if !self.statistics {
                 let _ = self.device.device_wait_idle();
             }
-            if let Some(path) = &self.cache_file {
+            // A statistics context's pipelines are no render's: it leaves
+            // the render's pipeline cache file alone.
+            if let Some(path) = self.cache_file.as_ref().filter(|_| !self.statistics) {
                 if let Ok(data) = self.device.get_pipeline_cache_data(self.pipeline_cache) {
                     // Best effort: a cache that cannot be written only costs compile time.
                     let _ = std::fs::write(path, data);
@@ -691,7 +693,7 @@ fn pick_device(instance: &ash::Instance, wanted: Option<&str>, purpose: Purpose)
     candidates.sort_by_key(|c| c.0);
     match candidates.into_iter().next() {
         Some((_, pd, fam, props, bits)) => Ok((pd, fam, props, bits)),
-        None if !compile_only_names.is_empty() && wanted.is_some() => Err(Error::NoDevice(format!(
+        None if !compile_only_names.is_empty() => Err(Error::NoDevice(format!(
             "{compile_only_names:?} are compile-only (no device memory, like RADV's null device \
              under RADV_FORCE_FAMILY) and cannot render; their compiler statistics come from \
              Context::for_statistics (`deferlight shader-stats`)"

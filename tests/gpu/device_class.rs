@@ -11,11 +11,22 @@ use deferlight::renderer::{PipelineKind, RenderOptions, Renderer, RendererConfig
 fn each_class_computes_the_same_bits_and_a_cpu_device_gets_its_own() {
     let scenes = common::small_scene_set();
     common::with_gpu("each_class_computes_the_same_bits", |ctx| {
+        // The device's own class follows its type (lavapipe: a CPU device),
+        // and a renderer takes it unless its configuration says.
+        let own = DeviceClass::of(ctx);
+        let cpu = ctx.properties.device_type == ash::vk::PhysicalDeviceType::CPU;
         assert_eq!(
-            DeviceClass::of(ctx),
-            DeviceClass::Cpu,
-            "lavapipe is a CPU device"
+            own,
+            if cpu {
+                DeviceClass::Cpu
+            } else {
+                DeviceClass::Gpu
+            }
         );
+        let (_, first) = &scenes[0];
+        let r = Renderer::new(ctx, first).expect("renderer");
+        assert_eq!(r.features().device_class(), own);
+        drop(r);
         assert_eq!(DeviceClass::Cpu.pixels_per_invocation(), 2);
         assert_eq!(DeviceClass::Gpu.pixels_per_invocation(), 1);
         let mut compared = 0;
@@ -27,20 +38,17 @@ fn each_class_computes_the_same_bits_and_a_cpu_device_gets_its_own() {
                     // Both renderers live at once: a renderer made after
                     // another was dropped may get its memory, and a pass
                     // that left pixels unwritten would show the other's.
-                    let renderer = |class: Option<DeviceClass>| {
+                    let renderer = |class: DeviceClass| {
                         let config = RendererConfig {
                             pipeline,
-                            device_class: class,
+                            device_class: Some(class),
                             ..RendererConfig::default()
                         };
                         let r = Renderer::with_config(ctx, &sized, &config).expect("renderer");
-                        assert_eq!(
-                            r.features().device_class(),
-                            class.unwrap_or(DeviceClass::Cpu)
-                        );
+                        assert_eq!(r.features().device_class(), class);
                         r
                     };
-                    let (mut a, mut b) = (renderer(None), renderer(Some(DeviceClass::Gpu)));
+                    let (mut a, mut b) = (renderer(DeviceClass::Cpu), renderer(DeviceClass::Gpu));
                     let cpu = a.render(RenderOptions::default()).expect("frame").pixels;
                     let gpu = b.render(RenderOptions::default()).expect("frame").pixels;
                     let same = cpu
@@ -57,8 +65,9 @@ fn each_class_computes_the_same_bits_and_a_cpu_device_gets_its_own() {
 }
 
 /// The tiled pass of a GPU reads its tile's mask words from the tile buffer
-/// instead of shared memory: with 65,537 lights (the long-list pipeline too)
-/// it lights every pixel with the same bits as the CPU device's shape.
+/// instead of shared memory: with 65,537 lights (and the long-list pipeline
+/// where a tile needs it) it lights every pixel with the same bits as the CPU
+/// device's shape.
 #[test]
 fn the_gpu_tiled_pass_reads_the_same_lights_as_the_cpu_one() {
     let path = common::repo_root().join("assets/bench/many_lights.json");

@@ -9,7 +9,7 @@ use std::sync::Mutex;
 
 use ash::vk;
 use deferlight::lighting::{Light, LightModel, LightingParams};
-use deferlight::renderer::features::{Features, ALL_CHANNELS};
+use deferlight::renderer::features::{DeviceClass, Features, ALL_CHANNELS};
 use deferlight::renderer::shade::{ShadeInputs, ShadePass};
 use deferlight::renderer::GBufferData;
 use deferlight::vk::Context;
@@ -182,7 +182,12 @@ fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<Repo
         ..Default::default()
     };
     // deferlight's lighting pass over the engine's images (exact layout).
-    let mut lighting = ShadePass::new(ctx, &Features::general(), &[]).map_err(|e| e.to_string())?;
+    let mut lighting = ShadePass::new(
+        ctx,
+        &Features::general().with_device_class(DeviceClass::of(ctx)),
+        &[],
+    )
+    .map_err(|e| e.to_string())?;
     let views: Vec<vk::ImageView> = gbuffer.iter().map(|i| i.view).collect();
     let extent = vk::Extent2D { width, height };
     let inputs = ShadeInputs {

@@ -30,13 +30,13 @@ pub struct ShaderStatsArgs {
     /// Scene files or glTF models (default: the built-in default scene).
     pub scenes: Vec<PathBuf>,
     /// AMD families for RADV's compile-only null device (RADV_FORCE_FAMILY
-    /// names: gfx1100, navi21, vega10, gfx1030, polaris10, ...), one child
-    /// process each; default gfx1100, navi21, vega10. Ignored with --device.
+    /// names: gfx1100, navi21, vega10, navi10, polaris10, ...), one child
+    /// process each; default gfx1100, navi21, vega10.
     #[arg(long = "family", value_delimiter = ',')]
     pub families: Vec<String>,
     /// A real device instead (the first whose name contains this) that
     /// reports pipeline statistics.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "families")]
     pub device: Option<String>,
     /// Also the general pipeline (every feature, decided at run time).
     #[arg(long)]
@@ -208,12 +208,14 @@ fn family_report(args: &ShaderStatsArgs, family: &str) -> Result<DeviceReport> {
         if err.contains("Unknown family") {
             bail!(
                 "--family {family}: RADV knows no such family (it takes RADV_FORCE_FAMILY's \
-                 names: gfx1100, navi21, vega10, gfx1030, polaris10, ...)"
+                 names: gfx1100, navi21, vega10, navi10, polaris10, ...)"
             );
         }
         let err = err.trim().trim_start_matches("deferlight: error: ");
         bail!("family {family}: {err}");
     }
+    // The child's warnings (a shader cache file ignored, ...) reach the user.
+    eprint!("{}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout)
         .with_context(|| format!("reading the statistics of family {family}"))
 }

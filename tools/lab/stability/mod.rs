@@ -392,7 +392,7 @@ const GUIDED_ROW_PIXELS: usize = 8;
 /// specification's float64 values, with its portable bound.
 pub fn mesa_rows(ctx: &Context, search: &Search) -> Result<Vec<PortableRow>> {
     let cases = crate::mesa_vectors::try_load_all(&crate::mesa_vectors::vectors_dir()).map_err(
-        |reason| deferlight::Error::scene(crate::mesa_vectors::vectors_dir(), "", reason),
+        |reason| deferlight::Error::scene(crate::mesa_vectors::vectors_dir(), "*.json", reason),
     )?;
     let mut rows = Vec::new();
     for case in cases {

@@ -872,13 +872,14 @@ impl Features {
     /// or what the scene uses, in many-light mode where the scene is), the
     /// G-buffer encodings and shader math (`config.variant`, else the
     /// scene's; a refusal names the scene's `gbuffer`), the read path of the
-    /// G-buffer (storage images on a CPU device, `cpu_device`, where the
-    /// layout allows them, unless `config` says), the output, and the
-    /// device class (`config.device_class`, else `cpu_device`'s).
+    /// G-buffer (storage images where `device`, the class of the device the
+    /// renderer runs on, is a CPU device and the layout allows them, unless
+    /// `config` says), the output, and the shape of the lighting pass
+    /// (`config.device_class`, else `device`).
     pub(crate) fn for_renderer(
         scene: &Scene,
         config: &super::RendererConfig,
-        cpu_device: bool,
+        device: DeviceClass,
     ) -> Result<Features> {
         let permutation = match config.pipeline {
             super::PipelineKind::General => Permutation::general(),
@@ -896,14 +897,13 @@ impl Features {
         let layout = match config.gbuffer_read {
             Some(GBufferRead::Sampled) => sampled,
             Some(GBufferRead::Storage) => layout(GBufferRead::Storage)?,
-            None if cpu_device && sampled.storage_read_possible() => layout(GBufferRead::Storage)?,
+            None if device == DeviceClass::Cpu && sampled.storage_read_possible() => {
+                layout(GBufferRead::Storage)?
+            }
             None => sampled,
         };
         let output = OutputDesc::new(config.output, scene.color_space);
-        let class = config.device_class.unwrap_or(match cpu_device {
-            true => DeviceClass::Cpu,
-            false => DeviceClass::Gpu,
-        });
+        let class = config.device_class.unwrap_or(device);
         let features = Features::new(permutation, layout, output)?.with_device_class(class);
         #[cfg(feature = "bench-floors")]
         let features = features.with_floor(config.floor);

@@ -228,8 +228,7 @@ impl<'a> Renderer<'a> {
         };
         targets::check_extent(ctx, extent)
             .map_err(|e| Error::scene(&scene.source, "resolution", e.to_string()))?;
-        let cpu_device = ctx.properties.device_type == vk::PhysicalDeviceType::CPU;
-        let features = Features::for_renderer(scene, config, cpu_device)?;
+        let features = Features::for_renderer(scene, config, features::DeviceClass::of(ctx))?;
         let clock = crate::setup_timing::SetupClock::new();
         let setup_start = Instant::now();
         let passes = Passes::new(ctx, scene, &features, extent, frames, &clock);

@@ -176,8 +176,8 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
             modes.push(m.into());
         }
     }
-    let available = scene.lighting.lights.len();
-    if let Some(n) = args.lights.iter().find(|n| **n > available || **n == 0) {
+    if let Some(n) = sweep::bad_count(&scene, &args.lights) {
+        let available = scene.lighting.lights.len();
         bail!(
             "--lights {n}: {} has {available} lights (counts are 1 to {available})",
             scene.source.display()

@@ -57,6 +57,14 @@ fn shader_cache_dir_from(env: impl Fn(&str) -> Option<std::ffi::OsString>) -> Op
 pub const ENV_SHADER_CACHE: &str = "DEFERLIGHT_SHADER_CACHE";
 
 /// Prints what the scene's files hold that is not applied, to stderr.
+/// Whether `path` names a bare glTF model (`.gltf` or `.glb`, any case)
+/// rather than a scene file.
+pub fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+}
+
 pub fn print_scene_warnings(scene: &deferlight::scene::Scene) {
     for w in &scene.warnings {
         eprintln!("deferlight: warning: {w}");

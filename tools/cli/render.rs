@@ -231,11 +231,7 @@ fn load(args: &RenderArgs) -> Result<(String, Scene)> {
     let Some(path) = &args.scene else {
         return Ok((DEFAULT_SCENE_NAME.into(), load_default(&overrides)?));
     };
-    let is_gltf = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
-    let scene = if is_gltf {
+    let scene = if crate::common::is_gltf(path) {
         let res = [
             args.width.unwrap_or(scene::DEFAULT_RESOLUTION[0]),
             args.height.unwrap_or(scene::DEFAULT_RESOLUTION[1]),

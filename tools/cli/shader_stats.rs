@@ -163,11 +163,7 @@ fn load_scenes(paths: &[PathBuf]) -> Result<Vec<(String, Scene)>> {
     paths
         .iter()
         .map(|p| {
-            let is_gltf = p
-                .extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"));
-            let s = match is_gltf {
+            let s = match crate::common::is_gltf(p) {
                 true => scene::from_gltf(p, scene::DEFAULT_RESOLUTION)?,
                 false => scene::load(p)?,
             };

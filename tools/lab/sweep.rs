@@ -102,6 +102,13 @@ fn name(c: Culling) -> &'static str {
     }
 }
 
+/// The first of `counts` that `scene` cannot sweep: 0, or more lights than
+/// it has.
+pub fn bad_count(scene: &Scene, counts: &[usize]) -> Option<usize> {
+    let available = scene.lighting.lights.len();
+    counts.iter().copied().find(|n| *n > available || *n == 0)
+}
+
 /// Runs the sweep on `scene` (a many-light scene). `step` is called before
 /// each point with its description (for a progress bar).
 pub fn run(
@@ -117,8 +124,8 @@ pub fn run(
             "missing: the light-count benchmark needs a many-light scene",
         ));
     };
-    let available = scene.lighting.lights.len();
-    if let Some(n) = options.counts.iter().find(|n| **n > available || **n == 0) {
+    if let Some(n) = bad_count(scene, &options.counts) {
+        let available = scene.lighting.lights.len();
         return Err(Error::invalid(
             "options.counts",
             format!(

@@ -71,7 +71,7 @@ bool light_reaches(uint i, vec3 lo, vec3 hi) {
     if (!isinf(sp.z)) {
         // Distance from the light to the nearest point of the box.
         vec3 d = max(max(lo - pos, pos - hi), vec3(0.0));
-        if (safe_length(d) > sp.z * (1.0 + 1e-5)) return false;
+        if (safe_length(d) > sp.z * (1.0 + CULL_DISTANCE_MARGIN)) return false;
     }
     if (IS_SPOT(i) && (uint(sp.w) & LIGHT_CONE) != 0u) {
         // Cone against the box's bounding sphere (a cone narrower than 89

@@ -8,6 +8,20 @@
 // many lights by brute force (MANY_LIGHTS_BRUTE) or tiled, after cull.comp
 // (MANY_LIGHTS_TILED).
 #extension GL_EXT_control_flow_attributes : enable
+// The float controls the renderer declares where the device supports them
+// (renderer::features::FloatControls): round to nearest, and infinities kept,
+// which the precision model's tighter rules assume (docs/precision.md).
+// SPIR-V capabilities 4467, 4466; execution modes RoundingModeRTE (4462) and
+// SignedZeroInfNanPreserve (4461), for 32-bit floats.
+#if (defined(FLOAT_CONTROLS_RTE) && FLOAT_CONTROLS_RTE) || (defined(FLOAT_CONTROLS_PRESERVE) && FLOAT_CONTROLS_PRESERVE)
+#extension GL_EXT_spirv_intrinsics : require
+#endif
+#if defined(FLOAT_CONTROLS_RTE) && FLOAT_CONTROLS_RTE
+spirv_execution_mode(capabilities = [4467], 4462, 32);
+#endif
+#if defined(FLOAT_CONTROLS_PRESERVE) && FLOAT_CONTROLS_PRESERVE
+spirv_execution_mode(capabilities = [4466], 4461, 32);
+#endif
 #include "shared/types.glsl"
 
 #if MANY_LIGHTS == MANY_LIGHTS_TILED

@@ -169,6 +169,20 @@ pub const MIN_ATTENUATION_DENOMINATOR: f32 = 1e-30;
 pub const FLT_MIN_NORMAL: f32 = f32::MIN_POSITIVE;
 /// The largest finite float32 (`f32::MAX`).
 pub const FLT_MAX: f32 = f32::MAX;
+/// The culling pass's relative margin on a light's cut-off radius: it drops
+/// a light from a box only where the light's distance to the box exceeds
+/// `radius * (1 + CULL_DISTANCE_MARGIN)`, so that no light the lighting
+/// pass's own distance test may keep on a conformant device is dropped
+/// (docs/many-lights.md; `deferlight_verify` tests it under the precision
+/// table).
+pub const CULL_DISTANCE_MARGIN: f32 = 1e-5;
+/// Below this squared length (2^-36: a length of 2^-18, about 3.8e-6) the
+/// lighting pass takes the half vector's sum `VP + VE` of two unit vectors
+/// as zero: at `VP = -VE` each carries a few ULP of rounding that the
+/// specification allows any device (its inverse square root alone 2 ULP),
+/// so a sum that short has no direction a device could know, and the
+/// reference's convention `unit(0) = 0` applies (docs/precision.md).
+pub const HALF_VECTOR_NOISE: f32 = 1.0 / 68_719_476_736.0;
 
 /// Every (name, value) pair handed to shaderc as `#define NAME value` (an
 /// int literal: sizes, binding numbers, and values `#if` tests).
@@ -217,6 +231,8 @@ pub const SHADER_FLOAT_DEFINES: &[(&str, f32)] = &[
     ("MIN_ATTENUATION_DENOMINATOR", MIN_ATTENUATION_DENOMINATOR),
     ("FLT_MIN_NORMAL", FLT_MIN_NORMAL),
     ("FLT_MAX", FLT_MAX),
+    ("HALF_VECTOR_NOISE", HALF_VECTOR_NOISE),
+    ("CULL_DISTANCE_MARGIN", CULL_DISTANCE_MARGIN),
 ];
 
 /// Every (name, value) pair handed to shaderc as `#define NAME valueu` (a

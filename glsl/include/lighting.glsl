@@ -341,8 +341,14 @@ void add_light(uint i, Surface s, vec3 VE, inout vec3 primary, inout vec3 second
     if (HAS_SPECULAR) {
         float f = ndl > 0.0 ? 1.0 : 0.0;
         // GL's half vector, or the notes' reflection vector R = 2 (n.VP) n - VP.
+        // A half-vector sum shorter than the unit vectors' rounding allows
+        // (HALF_VECTOR_NOISE, from src/shader_defs.rs) is zero: at VP = -VE
+        // its direction would be whatever the device's rounding made it.
+        vec3 half_sum = VP + VE;
+        float half_sq = dot(half_sum, half_sum);
+        vec3 H = half_sq < HALF_VECTOR_NOISE ? vec3(0.0) : unit_or_zero(half_sum);
         float power = SPECULAR_PHONG ? cos_pow(2.0 * ndl * s.n - VP, VE, s.shininess)
-                                     : cos_pow(s.n, unit_or_zero(VP + VE), s.shininess);
+                                     : cos_pow(s.n, H, s.shininess);
         vec3 specular = f * power * color_mul(s.specular.rgb, L_SPECULAR(i).rgb);
         secondary += clamp(k * specular, -COLOR_RANGE, COLOR_RANGE);
     }

@@ -180,6 +180,11 @@ impl Features {
             "  shaped for a {}: {pixels}, {cone}{masks} (docs/gpu-compilers.md)",
             self.device_class.name()
         );
+        let _ = writeln!(
+            s,
+            "  float controls declared: {} (docs/precision.md)",
+            self.float_controls.name()
+        );
         let texture = on_or_left_out(self.permutation.texture, "no textured mesh");
         let _ = writeln!(s, "  texture: {texture}");
         let materials = if self.layout.material_table {

@@ -175,6 +175,69 @@ impl DeviceClass {
     }
 }
 
+/// The shader float controls the lighting pass declares (Vulkan 1.2 core,
+/// SPIR-V 1.4 execution modes, for float32): what lets the precision model
+/// (`deferlight_verify::precision`) assume tighter rules. A declaration the
+/// device does not support is refused when the pass is built
+/// ([`FloatControls::supported_by`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct FloatControls {
+    /// `RoundingModeRTE`: `+`, `-`, `*` and conversions round to nearest,
+    /// ties to even, instead of to either neighbour.
+    pub rounding_rte: bool,
+    /// `SignedZeroInfNanPreserve`: infinities, NaNs and signed zeros are
+    /// kept, so a product beyond float32's range is an infinity that the
+    /// shader's clamps saturate, not a value the device may assume never
+    /// arises.
+    pub inf_nan_preserve: bool,
+}
+
+impl FloatControls {
+    /// Neither mode: what any Vulkan device accepts.
+    pub const NONE: FloatControls = FloatControls {
+        rounding_rte: false,
+        inf_nan_preserve: false,
+    };
+
+    /// Both modes.
+    pub const ALL: FloatControls = FloatControls {
+        rounding_rte: true,
+        inf_nan_preserve: true,
+    };
+
+    /// Every mode `ctx`'s device supports for float32
+    /// (`shaderRoundingModeRTEFloat32`, `shaderSignedZeroInfNanPreserveFloat32`).
+    pub fn of(ctx: &crate::vk::Context) -> Self {
+        let mut controls = vk::PhysicalDeviceFloatControlsProperties::default();
+        let mut props = vk::PhysicalDeviceProperties2::default().push_next(&mut controls);
+        // SAFETY: the physical device belongs to the context's instance.
+        unsafe {
+            ctx.instance
+                .get_physical_device_properties2(ctx.physical_device, &mut props)
+        };
+        FloatControls {
+            rounding_rte: controls.shader_rounding_mode_rte_float32 == vk::TRUE,
+            inf_nan_preserve: controls.shader_signed_zero_inf_nan_preserve_float32 == vk::TRUE,
+        }
+    }
+
+    /// Whether a device with `device`'s modes accepts these.
+    pub fn supported_by(self, device: FloatControls) -> bool {
+        (!self.rounding_rte || device.rounding_rte)
+            && (!self.inf_nan_preserve || device.inf_nan_preserve)
+    }
+
+    /// Its name in `--explain`.
+    pub fn name(self) -> &'static str {
+        match (self.rounding_rte, self.inf_nan_preserve) {
+            (true, true) => "RoundingModeRTE and SignedZeroInfNanPreserve",
+            (true, false) => "RoundingModeRTE",
+            (false, true) => "SignedZeroInfNanPreserve",
+            (false, false) => "none",
+        }
+    }
+}
+
 /// A measurement floor (feature `bench-floors`): the same passes over the same grid and geometry with
 /// the work taken out, for benchmarks that put each pass beside what it
 /// cannot go below. A renderer built with a floor renders no image.
@@ -785,6 +848,8 @@ pub struct Features {
     pub(crate) output: OutputDesc,
     /// The device class the lighting pass is shaped for.
     pub(crate) device_class: DeviceClass,
+    /// The float controls the lighting pass declares.
+    pub(crate) float_controls: FloatControls,
     /// A measurement floor instead of the real passes (benchmarks only).
     #[cfg(feature = "bench-floors")]
     pub(crate) floor: Option<Floor>,
@@ -813,6 +878,7 @@ impl Features {
             layout,
             output,
             device_class: DeviceClass::Gpu,
+            float_controls: FloatControls::NONE,
             #[cfg(feature = "bench-floors")]
             floor: None,
         })
@@ -828,6 +894,19 @@ impl Features {
     /// The device class the lighting pass is shaped for.
     pub fn device_class(&self) -> DeviceClass {
         self.device_class
+    }
+
+    /// These features with the lighting pass declaring `controls`
+    /// ([`FloatControls::of`] the context's device is the renderer's choice;
+    /// [`Features::new`] declares none).
+    pub fn with_float_controls(mut self, controls: FloatControls) -> Self {
+        self.float_controls = controls;
+        self
+    }
+
+    /// The float controls the lighting pass declares.
+    pub fn float_controls(&self) -> FloatControls {
+        self.float_controls
     }
 
     /// These features measuring `floor` instead of the real passes.
@@ -862,6 +941,7 @@ impl Features {
             layout,
             output: OutputDesc::default(),
             device_class: DeviceClass::Gpu,
+            float_controls: FloatControls::NONE,
             #[cfg(feature = "bench-floors")]
             floor: None,
         }
@@ -874,12 +954,15 @@ impl Features {
     /// scene's; a refusal names the scene's `gbuffer`), the read path of the
     /// G-buffer (storage images where `device`, the class of the device the
     /// renderer runs on, is a CPU device and the layout allows them, unless
-    /// `config` says), the output, and the shape of the lighting pass
-    /// (`config.device_class`, else `device`).
+    /// `config` says), the output, the shape of the lighting pass
+    /// (`config.device_class`, else `device`) and its float controls
+    /// (`config.float_controls`, else every mode of `controls`, the device's:
+    /// asking for one the device lacks is an [`Error::Unsupported`]).
     pub(crate) fn for_renderer(
         scene: &Scene,
         config: &super::RendererConfig,
         device: DeviceClass,
+        controls: FloatControls,
     ) -> Result<Features> {
         let permutation = match config.pipeline {
             super::PipelineKind::General => Permutation::general(),
@@ -904,7 +987,17 @@ impl Features {
         };
         let output = OutputDesc::new(config.output, scene.color_space);
         let class = config.device_class.unwrap_or(device);
-        let features = Features::new(permutation, layout, output)?.with_device_class(class);
+        let wanted = config.float_controls.unwrap_or(controls);
+        if !wanted.supported_by(controls) {
+            return Err(Error::Unsupported(format!(
+                "the device does not support the float controls {} (it has: {})",
+                wanted.name(),
+                controls.name()
+            )));
+        }
+        let features = Features::new(permutation, layout, output)?
+            .with_device_class(class)
+            .with_float_controls(wanted);
         #[cfg(feature = "bench-floors")]
         let features = features.with_floor(config.floor);
         Ok(features)
@@ -1013,6 +1106,14 @@ impl Features {
         set(
             "DEVICE_CLASS_GPU",
             ((self.device_class == DeviceClass::Gpu) as u32).to_string(),
+        );
+        set(
+            "FLOAT_CONTROLS_RTE",
+            (self.float_controls.rounding_rte as u32).to_string(),
+        );
+        set(
+            "FLOAT_CONTROLS_PRESERVE",
+            (self.float_controls.inf_nan_preserve as u32).to_string(),
         );
         #[cfg(feature = "bench-floors")]
         if self.floor.is_some() {
@@ -1146,5 +1247,77 @@ mod tests {
         ] {
             assert!(!OutputDesc::new(p, c).srgb(), "{p:?} {c:?}");
         }
+    }
+
+    /// The execution modes (and their capabilities) a SPIR-V module
+    /// declares: `(mode, literal)` of every OpExecutionMode, and every
+    /// OpCapability.
+    fn modes_and_capabilities(words: &[u32]) -> (Vec<(u32, u32)>, Vec<u32>) {
+        let (mut modes, mut caps) = (Vec::new(), Vec::new());
+        for (_, op, inst) in crate::renderer::shaders::contraction::instructions(words) {
+            match op {
+                16 if inst.len() >= 4 => modes.push((inst[2], inst[3])),
+                17 if inst.len() >= 2 => caps.push(inst[1]),
+                _ => {}
+            }
+        }
+        (modes, caps)
+    }
+
+    #[test]
+    fn float_controls_are_declared_as_the_device_allows() {
+        const RTE: (u32, u32) = (4462, 32);
+        const PRESERVE: (u32, u32) = (4461, 32);
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tests/fog_linear.json");
+        let scene = crate::scene::load(&path).expect("test scene loads");
+        let cache = crate::renderer::shaders::ShaderCache::new();
+        let config = crate::renderer::RendererConfig::default();
+        for (device, rte, preserve) in [
+            (FloatControls::ALL, true, true),
+            (FloatControls::NONE, false, false),
+            (
+                FloatControls {
+                    rounding_rte: true,
+                    inf_nan_preserve: false,
+                },
+                true,
+                false,
+            ),
+        ] {
+            // A renderer declares what its device supports.
+            let f = Features::for_renderer(&scene, &config, DeviceClass::Cpu, device)
+                .expect("features");
+            assert_eq!(f.float_controls(), device);
+            let words = cache
+                .compile(f.lighting_shader(), &f.defines())
+                .expect("compiles");
+            let (modes, caps) = modes_and_capabilities(&words);
+            assert_eq!(modes.contains(&RTE), rte, "{device:?}: {modes:?}");
+            assert_eq!(caps.contains(&4467), rte, "{device:?}: {caps:?}");
+            assert_eq!(modes.contains(&PRESERVE), preserve, "{device:?}: {modes:?}");
+            assert_eq!(caps.contains(&4466), preserve, "{device:?}: {caps:?}");
+        }
+        // Asking for a mode the device lacks is refused; none is always fine.
+        let ask = |c| crate::renderer::RendererConfig {
+            float_controls: Some(c),
+            ..Default::default()
+        };
+        let e = Features::for_renderer(
+            &scene,
+            &ask(FloatControls::ALL),
+            DeviceClass::Gpu,
+            FloatControls::NONE,
+        )
+        .expect_err("a device without float controls");
+        assert!(matches!(e, Error::Unsupported(_)), "{e}");
+        let f = Features::for_renderer(
+            &scene,
+            &ask(FloatControls::NONE),
+            DeviceClass::Gpu,
+            FloatControls::ALL,
+        )
+        .expect("none on a device with both");
+        assert_eq!(f.float_controls(), FloatControls::NONE);
     }
 }

@@ -5,6 +5,7 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::features::FloatControls;
 use super::gbuffer::data::GBufferData;
 use super::gbuffer::targets::Targets;
 use super::output::readback::{plane_bytes, plane_region, record_readback, split_planes};
@@ -16,11 +17,24 @@ use crate::vk::sync::{transition, ImageTransition};
 use crate::vk::{Buffer, Context, Image};
 
 /// Runs only the lighting pass on a G-buffer given by the host and returns the
-/// lit pixels (blocking). The G-buffer uses the exact layout.
+/// lit pixels (blocking). The G-buffer uses the exact layout. The pass
+/// declares every float control the device supports, as a renderer on it
+/// would.
 pub fn shade_gbuffer(
     ctx: &Context,
     params: &LightingParams,
     data: &GBufferData,
+) -> Result<Vec<[f32; 4]>> {
+    shade_gbuffer_with(ctx, params, data, FloatControls::of(ctx))
+}
+
+/// [`shade_gbuffer`] with the lighting pass declaring `controls` (which the
+/// device must support).
+pub fn shade_gbuffer_with(
+    ctx: &Context,
+    params: &LightingParams,
+    data: &GBufferData,
+    controls: FloatControls,
 ) -> Result<Vec<[f32; 4]>> {
     let extent = vk::Extent2D {
         width: data.width,
@@ -39,7 +53,8 @@ pub fn shade_gbuffer(
     }
     // Shaped for this device, as a renderer on it would be.
     let features = super::features::Features::general()
-        .with_device_class(super::features::DeviceClass::of(ctx));
+        .with_device_class(super::features::DeviceClass::of(ctx))
+        .with_float_controls(controls);
     // SAFETY (both guards): shade_with waits for its one submission.
     let targets = unsafe { Guard::new(ctx, Targets::new(ctx, extent, &features)?) };
     let mut pass = unsafe { Guard::new(ctx, ShadePass::new(ctx, &features, &[])?) };

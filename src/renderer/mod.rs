@@ -135,6 +135,10 @@ pub struct RendererConfig {
     /// bit-identical either way; a test renders one class on the other's
     /// device to show it.
     pub device_class: Option<features::DeviceClass>,
+    /// The float controls the lighting pass declares (`None`: every one the
+    /// device supports, [`features::FloatControls::of`]; the precision model
+    /// bounds both). One the device lacks is an error.
+    pub float_controls: Option<features::FloatControls>,
 }
 
 impl Default for RendererConfig {
@@ -148,6 +152,7 @@ impl Default for RendererConfig {
             floor: None,
             gbuffer_read: None,
             device_class: None,
+            float_controls: None,
         }
     }
 }
@@ -228,7 +233,12 @@ impl<'a> Renderer<'a> {
         };
         targets::check_extent(ctx, extent)
             .map_err(|e| Error::scene(&scene.source, "resolution", e.to_string()))?;
-        let features = Features::for_renderer(scene, config, features::DeviceClass::of(ctx))?;
+        let features = Features::for_renderer(
+            scene,
+            config,
+            features::DeviceClass::of(ctx),
+            features::FloatControls::of(ctx),
+        )?;
         let clock = crate::setup_timing::SetupClock::new();
         let setup_start = Instant::now();
         let passes = Passes::new(ctx, scene, &features, extent, frames, &clock);

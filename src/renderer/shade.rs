@@ -195,6 +195,16 @@ impl ShadePass {
             let (capacity, class) = (features.permutation.many_capacity, features.device_class);
             cull::check_shared_memory(ctx, capacity, class)?;
         }
+        let device_controls = super::features::FloatControls::of(ctx);
+        if !features.float_controls.supported_by(device_controls) {
+            return Err(Error::Unsupported(format!(
+                "the lighting pass declares the float controls {}, which {} does not support (it has: {}); \
+                 build its features with FloatControls::of(ctx)",
+                features.float_controls.name(),
+                ctx.device_name(),
+                device_controls.name()
+            )));
+        }
         self.sampler = gbuffer_sampler(ctx)?;
         self.set_layout = set_layout(ctx, "shade.set0", &self.bindings(features))?;
         self.layout = pipeline_layout(ctx, "shade.layout", &[self.set_layout], &[])?;

@@ -130,7 +130,12 @@ pub fn renderer_pipelines(
             "pipeline statistics need a context from Context::for_statistics".into(),
         ));
     }
-    let features = Features::for_renderer(scene, config, DeviceClass::of(ctx))?;
+    let features = Features::for_renderer(
+        scene,
+        config,
+        DeviceClass::of(ctx),
+        super::features::FloatControls::of(ctx),
+    )?;
     // SAFETY (every guard): nothing is ever submitted with these pipelines.
     let gbuffer = unsafe { Guard::new(ctx, GBufferPass::pipelines_only(ctx, scene, &features)?) };
     let shade = unsafe { Guard::new(ctx, ShadePass::pipelines_only(ctx, &features)?) };

@@ -9,7 +9,7 @@ use std::sync::Mutex;
 
 use ash::vk;
 use deferlight::lighting::{Light, LightModel, LightingParams};
-use deferlight::renderer::features::{DeviceClass, Features, ALL_CHANNELS};
+use deferlight::renderer::features::{DeviceClass, Features, FloatControls, ALL_CHANNELS};
 use deferlight::renderer::shade::{ShadeInputs, ShadePass};
 use deferlight::renderer::GBufferData;
 use deferlight::vk::Context;
@@ -184,7 +184,9 @@ fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<Repo
     // deferlight's lighting pass over the engine's images (exact layout).
     let mut lighting = ShadePass::new(
         ctx,
-        &Features::general().with_device_class(DeviceClass::of(ctx)),
+        &Features::general()
+            .with_device_class(DeviceClass::of(ctx))
+            .with_float_controls(FloatControls::of(ctx)),
         &[],
     )
     .map_err(|e| e.to_string())?;

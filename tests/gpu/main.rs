@@ -12,6 +12,7 @@ mod engine;
 mod device_class;
 mod engine_gbuffer;
 mod external_device;
+mod float_controls;
 mod frames_in_flight;
 mod gbuffer_read;
 mod gltf_features;

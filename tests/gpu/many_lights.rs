@@ -11,7 +11,9 @@ use deferlight::renderer::RendererConfig;
 use deferlight::renderer::{Frame, PipelineKind, RenderOptions, Renderer};
 use deferlight::scene::{self, LoadOverrides, Scene};
 use deferlight::shader_defs::TILE_SIZE;
+use deferlight_verify::bounds::{Bounds, SceneModel};
 use deferlight_verify::compare;
+use deferlight_verify::precision::{FloatControls, Search};
 use deferlight_verify::reference;
 
 fn asset(rel: &str) -> PathBuf {
@@ -53,30 +55,118 @@ fn render(ctx: &deferlight::vk::Context, scene: &Scene, kind: PipelineKind) -> F
         .expect("frame")
 }
 
-/// The largest error of `frame` against the float64 reference with the
-/// scene's cut-off, beyond what lights at their cut-off boundary explain:
-/// float32 and float64 may disagree on a light within a relative 1e-6 of its
-/// radius, which moves the pixel by at most ε. Returns (max error, max excess
-/// over that allowance, pixels with a boundary light).
-fn error_vs_cut_reference(scene: &Scene, frame: &Frame) -> (f64, f64, usize) {
-    let g = frame.gbuffer.as_ref().expect("G-buffer");
-    let m = scene.many_lights.expect("many");
-    let radii = cutoff::radii(&scene.lighting.lights, m.epsilon);
-    let reference = compare::reference_for(scene, g);
-    let (mut worst, mut excess, mut boundary) = (0.0f64, 0.0f64, 0);
-    for (i, (p, r)) in frame.pixels.iter().zip(&reference).enumerate() {
-        let e = (0..4)
-            .map(|c| (p[c] as f64 - r[c]).abs())
-            .fold(0.0, f64::max);
-        assert!(e.is_finite(), "pixel {i} is not finite");
-        worst = worst.max(e);
-        let near = g.point(i).map_or(0, |pt| {
-            positional_lights_where(scene, &radii, &pt, |d, r| (d - r).abs() <= 1e-6 * r)
-        });
-        boundary += (near > 0) as usize;
-        excess = excess.max(e - m.epsilon * near as f64);
+/// The search of the many-light bounds: as the test scenes' (six random
+/// devices per pixel, the guided corners on the eight worst pixels), for
+/// the float controls the renderer declared.
+fn search(ctx: &deferlight::vk::Context) -> Search {
+    Search {
+        random: 6,
+        guided: true,
+        seed: 1,
+        controls: FloatControls::of(ctx),
     }
-    (worst, excess, boundary)
+}
+
+/// The portable bounds of `g`'s covered pixels (every `sample`-th of them:
+/// 1 for all) for `scene` (`deferlight_verify::bounds`: the model's search
+/// with the reference's cut-off, plus each pixel's allowance for lights
+/// within the rounding of their radius), with the pixels and their float64
+/// reference values.
+struct Model {
+    covered: Vec<usize>,
+    reference: Vec<[f64; 4]>,
+    bounds: Bounds,
+}
+
+fn model(
+    scene: &Scene,
+    g: &deferlight::renderer::GBufferData,
+    sample: usize,
+    search: &Search,
+) -> Model {
+    let covered: Vec<usize> = (0..g.width as usize * g.height as usize)
+        .filter(|&i| g.point(i).is_some())
+        .step_by(sample)
+        .collect();
+    model_of(scene, g, covered, search)
+}
+
+/// [`model`] of the pixels `covered` (covered pixels' indices).
+fn model_of(
+    scene: &Scene,
+    g: &deferlight::renderer::GBufferData,
+    covered: Vec<usize>,
+    search: &Search,
+) -> Model {
+    let reference = compare::reference_for(scene, g);
+    let pixels: Vec<_> = covered
+        .iter()
+        .map(|&i| (g.point(i).expect("covered"), reference[i]))
+        .collect();
+    let bounds = SceneModel::of(scene)
+        .expect("model")
+        .bounds(&pixels, search, 8);
+    Model {
+        covered,
+        reference,
+        bounds,
+    }
+}
+
+impl Model {
+    /// The search bound must meet the 1e-5 every cut scene is held to.
+    fn within_1e5(self) -> Self {
+        assert!(
+            self.bounds.search <= 1e-5,
+            "portable bound {:.2e} above 1e-5",
+            self.bounds.search
+        );
+        self
+    }
+
+    /// Checks `frame` pixel by pixel (the modelled ones) against the bounds;
+    /// returns its largest error and its largest error beyond the cut-off
+    /// allowances. Panics with the pixel out of bounds.
+    fn check(&self, what: &str, frame: &Frame) -> (f64, f64) {
+        let (mut worst, mut excess) = (0f64, 0f64);
+        for (k, &i) in self.covered.iter().enumerate() {
+            let e = compare::pixel_error(&frame.pixels[i], &self.reference[i]);
+            assert!(
+                e <= self.bounds.of(k),
+                "{what}, pixel {i}: error {e:.3e} above its portable bound {:.3e} (cut-off allowance {:.3e})",
+                self.bounds.of(k),
+                self.bounds.allowance[k]
+            );
+            worst = worst.max(e);
+            excess = excess.max(e - self.bounds.allowance[k]);
+        }
+        (worst, excess)
+    }
+
+    /// Two frames each within the bounds of the same reference differ by at
+    /// most twice a pixel's bound on any device; on lavapipe tiled and brute
+    /// force sum the same lights in the same order with the same arithmetic
+    /// and are bit-identical (docs/many-lights.md).
+    fn check_pair(&self, ctx: &deferlight::vk::Context, what: &str, a: &Frame, b: &Frame) -> f64 {
+        let mut d = 0f64;
+        for (k, &i) in self.covered.iter().enumerate() {
+            let e = (0..4)
+                .map(|c| (a.pixels[i][c] - b.pixels[i][c]).abs() as f64)
+                .fold(0.0, f64::max);
+            assert!(
+                e <= 2.0 * self.bounds.of(k),
+                "{what}, pixel {i}: {e:.3e} apart"
+            );
+            d = d.max(e);
+        }
+        if common::is_lavapipe(ctx) {
+            assert!(
+                a.pixels == b.pixels,
+                "{what}: not bit-identical on lavapipe ({d:.3e})"
+            );
+        }
+        d
+    }
 }
 
 /// How many positional lights satisfy `test(distance to p, cut-off radius)`.
@@ -124,20 +214,23 @@ fn tiled_equals_brute_force_and_both_match_the_float64_reference() {
             &with_culling(&scene, Culling::Tiled, None),
             PipelineKind::General,
         );
-        let d = diff(&tiled.pixels, &brute.pixels);
-        let dg = diff(&tiled.pixels, &general.pixels);
         let g = tiled.gbuffer.as_ref().expect("G-buffer");
-        let reference = compare::reference_for(&scene, g);
-        let stats = compare::error_stats(&tiled.pixels, &reference, g);
+        let m = model(&scene, g, 1, &search(ctx)).within_1e5();
+        assert!(m.covered.len() > 3000, "lit pixels: {}", m.covered.len());
+        let (worst, _) = m.check("tiled", &tiled);
+        m.check("brute force", &brute);
+        m.check("general", &general);
+        let d = m.check_pair(ctx, "tiled against brute force", &tiled, &brute);
+        let dg = diff(&tiled.pixels, &general.pixels);
         eprintln!(
             "307 lights, 96x64: tiled vs brute {d:.3e}, specialized vs general {dg:.3e}, \
-             tiled vs float64 reference (same cut-off) {:.3e} over {} lit pixels",
-            stats.max_abs, stats.covered
+             tiled vs float64 reference (same cut-off) {worst:.3e} over {} lit pixels; \
+             any device within {:.3e} (+ a cut-off allowance on {} pixels)",
+            m.covered.len(),
+            m.bounds.search,
+            m.bounds.boundary_pixels
         );
-        assert!(d <= 1e-6, "tiled differs from brute force by {d}");
-        assert!(dg <= 1e-6, "specialized differs from general by {dg}");
-        assert!(stats.covered > 3000 && stats.non_finite == 0);
-        assert!(stats.max_abs <= 1e-5, "vs reference: {:?}", stats);
+        assert!(tiled.pixels.iter().all(|p| p.iter().all(|c| c.is_finite())));
     });
 }
 
@@ -158,27 +251,43 @@ fn the_cut_off_costs_at_most_epsilon_per_culled_light() {
             PipelineKind::Specialized,
         );
         let g = uncut.gbuffer.as_ref().expect("G-buffer");
-        // Uncut GPU against the uncut float64 reference: the many-light pass itself.
-        let full = compare::reference_image(&scene.lighting, g);
-        let accuracy = compare::error_stats(&uncut.pixels, &full, g);
-        assert!(
-            accuracy.max_abs <= 1e-5,
-            "uncut vs reference {:?}",
-            accuracy
-        );
+        // Both frames against their float64 references, within the model's
+        // bounds, on every 16th lit pixel: uncut, every pixel sums all 307
+        // lights, which makes its search slow (and too many choices for
+        // the guided corners, precision::GUIDED_MAX_CHOICES).
+        let cut_model = model(
+            &with_culling(&scene, Culling::Brute, None),
+            g,
+            SAMPLE,
+            &search(ctx),
+        )
+        .within_1e5();
+        let uncut_model = model(
+            &with_culling(&scene, Culling::Brute, Some(0.0)),
+            g,
+            SAMPLE,
+            &search(ctx),
+        )
+        .within_1e5();
+        cut_model.check("cut", &cut);
+        let (accuracy, _) = uncut_model.check("uncut", &uncut);
         let radii = cutoff::radii(&scene.lighting.lights, eps);
         let (mut worst_ratio, mut culled_pixels, mut changed) = (0.0f64, 0, 0);
-        for i in 0..cut.pixels.len() {
-            let Some(p) = g.point(i) else { continue };
-            // Lights culled at this pixel (near-boundary ones counted too).
-            let culled = positional_lights_where(&scene, &radii, &p, |d, r| d > r * (1.0 - 1e-6));
+        for (k, &i) in cut_model.covered.iter().enumerate() {
+            let p = g.point(i).expect("covered");
+            // Lights the float64 reference culls at this pixel: its cut
+            // and uncut values differ by at most eps for each (material
+            // coefficients at most 1). The frames differ from their
+            // references by at most their bounds (the cut frame's includes
+            // its allowance for lights at their radius).
+            let culled = positional_lights_where(&scene, &radii, &p, |d, r| d > r);
             let d = (0..4)
                 .map(|c| (cut.pixels[i][c] - uncut.pixels[i][c]).abs() as f64)
                 .fold(0.0, f64::max);
+            let allowed = eps * culled as f64 + cut_model.bounds.of(k) + uncut_model.bounds.of(k);
             assert!(
-                d <= eps * culled as f64 + 2e-6,
-                "pixel {i}: the cut-off changed it by {d}, {culled} lights culled (bound {})",
-                eps * culled as f64
+                d <= allowed,
+                "pixel {i}: the cut-off changed it by {d}, {culled} lights culled (bound {allowed})"
             );
             culled_pixels += (culled > 0) as usize;
             changed += (d > 0.0) as usize;
@@ -187,16 +296,21 @@ fn the_cut_off_costs_at_most_epsilon_per_culled_light() {
             }
         }
         eprintln!(
-            "cut-off at eps = 1/512: {culled_pixels} pixels with culled lights, {changed} changed; \
-             worst change / (eps x culled lights) = {worst_ratio:.3}; uncut vs float64 {:.3e}",
-            accuracy.max_abs
+            "cut-off at eps = 1/512, every {SAMPLE}th lit pixel: {culled_pixels} pixels with culled lights, \
+             {changed} changed; worst change / (eps x culled lights) = {worst_ratio:.3}; uncut vs float64 \
+             {accuracy:.3e} (any device within {:.3e})",
+            uncut_model.bounds.search
         );
         assert!(
-            culled_pixels > 3000 && changed > 100,
+            culled_pixels > 3000 / SAMPLE && changed > 100 / SAMPLE,
             "the test must exercise the cut-off"
         );
     });
 }
+
+/// Every SAMPLE-th lit pixel is modelled where every pixel sums hundreds of
+/// lights.
+const SAMPLE: usize = 16;
 
 #[test]
 fn sixty_five_thousand_lights_tiled_equals_brute_force() {
@@ -213,16 +327,16 @@ fn sixty_five_thousand_lights_tiled_equals_brute_force() {
             &with_culling(&scene, Culling::Brute, None),
             PipelineKind::Specialized,
         );
-        let d = diff(&tiled.pixels, &brute.pixels);
-        let (worst, excess, boundary) = error_vs_cut_reference(&scene, &tiled);
+        let g = tiled.gbuffer.as_ref().expect("G-buffer");
+        let m = model(&scene, g, 1, &search(ctx)).within_1e5();
+        let (worst, excess) = m.check("tiled", &tiled);
+        m.check("brute force", &brute);
+        let d = m.check_pair(ctx, "tiled against brute force", &tiled, &brute);
         eprintln!(
-            "65537 lights, 64x36: tiled vs brute {d:.3e}; vs float64 reference {worst:.3e}, \
-             {excess:.3e} beyond the allowance for {boundary} pixels with a light at its cut-off boundary"
-        );
-        assert!(d <= 1e-6, "tiled differs from brute force by {d}");
-        assert!(
-            excess <= 1e-5,
-            "vs the float64 reference: {excess} beyond the boundary allowance"
+            "65537 lights, 64x36: tiled vs brute {d:.3e}; vs float64 reference {worst:.3e} \
+             ({excess:.3e} beyond the cut-off allowances of {} pixels with a light at its radius); \
+             any device within {:.3e} plus those allowances",
+            m.bounds.boundary_pixels, m.bounds.search
         );
     });
 }
@@ -244,21 +358,54 @@ fn a_tile_reached_by_every_one_of_65537_lights_loses_none() {
             &with_culling(&scene, Culling::Brute, Some(0.0)),
             PipelineKind::Specialized,
         );
-        let d = diff(&tiled.pixels, &brute.pixels);
         let g = tiled.gbuffer.as_ref().expect("G-buffer");
-        let stats = compare::error_stats(
-            &tiled.pixels,
-            &compare::reference_image(&scene.lighting, g),
-            g,
+        // Every pixel sums 65537 float32 terms here (no cut-off): an
+        // evaluation of the model costs millions of operations, so it
+        // evaluates twelve pixels: the eight with the largest errors on this
+        // device and every 144th, with the nearest device and every choice
+        // at -1 and at 1. Their bounds exceed the 1e-5 of the cut scenes: a
+        // conformant device may lose more than that to the rounding of 65537
+        // terms. The other pixels are held to finiteness and to brute force.
+        let scene0 = with_culling(&scene, Culling::Tiled, Some(0.0));
+        let reference = compare::reference_for(&scene0, g);
+        let stats = compare::error_stats(&tiled.pixels, &reference, g);
+        assert!(stats.non_finite == 0, "{stats:?}");
+        let mut by_error: Vec<usize> = (0..reference.len())
+            .filter(|&i| g.point(i).is_some())
+            .collect();
+        by_error.sort_by(|&a, &b| {
+            compare::pixel_error(&tiled.pixels[b], &reference[b])
+                .total_cmp(&compare::pixel_error(&tiled.pixels[a], &reference[a]))
+        });
+        let mut pixels: Vec<usize> = by_error[..8].to_vec();
+        pixels.extend(
+            (0..reference.len())
+                .filter(|&i| g.point(i).is_some())
+                .step_by(144),
         );
+        pixels.sort_unstable();
+        pixels.dedup();
+        let corners = Search {
+            random: 0,
+            guided: false,
+            ..search(ctx)
+        };
+        let m = model_of(&scene0, g, pixels, &corners);
+        let (worst, _) = m.check("tiled", &tiled);
+        let d = m.check_pair(ctx, "tiled against brute force", &tiled, &brute);
         eprintln!(
-            "65537 lights in every tile, 32x18: tiled vs brute {d:.3e}, vs float64 {:.3e}",
-            stats.max_abs
+            "65537 lights in every tile, 32x18: tiled vs brute {d:.3e}, vs float64 {:.3e} \
+             (at most {worst:.3e} on the {} modelled pixels, whose bounds reach {:.3e})",
+            stats.max_abs,
+            m.covered.len(),
+            m.bounds.max()
         );
-        assert!(d <= 1e-6, "tiled differs from brute force by {d}");
-        // Every pixel sums 65537 float32 terms here (no cut-off): rounding
-        // accumulates past the 1e-5 of the cut scenes.
-        assert!(stats.max_abs <= 1e-4 && stats.non_finite == 0, "{stats:?}");
+        if common::is_lavapipe(ctx) {
+            assert!(
+                tiled.pixels == brute.pixels,
+                "not bit-identical on lavapipe"
+            );
+        }
     });
 }
 

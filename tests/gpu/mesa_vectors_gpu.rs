@@ -22,12 +22,16 @@ fn lighting_pass_matches_mesa_vectors() {
     );
     common::with_gpu("lighting_pass_matches_mesa_vectors", |ctx| {
         let mut failures = Vec::new();
+        // The bounds of the float controls the lighting pass declares on
+        // this device (shade_gbuffer declares every one it supports).
+        let controls = precision::FloatControls::of(ctx);
+        let search = Search::default().with_controls(controls);
         for case in &cases {
             let out = case.shade_on(ctx).expect("lighting pass");
             let (spec_err, spec_at) = common::max_abs_diff(&out, &case.expected_spec);
             let (mesa_err, _) = common::max_abs_diff(&out, &case.mesa);
             let portable = case
-                .portable_bound(&Search::default(), 8)
+                .portable_bound(&search, 8)
                 .expect("the model evaluates the case");
             // On lavapipe, closer to correctly rounded than the
             // specification requires, every point must lie within the

@@ -107,3 +107,65 @@ fn the_gbuffer_reads_back_after_an_8_bit_output_at_any_size() {
         },
     );
 }
+
+/// The linear workflow's 8-bit output is the sRGB encode of the lighting's
+/// float value: on every pixel, each byte is one the precision model allows
+/// a conformant device (`deferlight_verify::precision::srgb_encode` on the
+/// float output's value, under its devices, then the conversion to 8 bits,
+/// which may round to either neighbour); on lavapipe, which rounds to
+/// nearest, the nearest of the model's range. This ties the model's mirror
+/// of the encode to the shader's.
+#[test]
+fn the_srgb_output_is_the_models_encode_of_the_float_output() {
+    use deferlight::scene::ColorSpace;
+    use deferlight_verify::precision::{srgb_encode, Device};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/tests/spot.json");
+    let mut scene = deferlight::scene::load(&path).expect("scene");
+    scene.color_space = ColorSpace::Linear;
+    let _turn = DEVICE.lock().unwrap_or_else(|e| e.into_inner());
+    common::with_gpu("srgb_output", |ctx| {
+        let render = |output| {
+            let mut r =
+                Renderer::with_config(ctx, &scene, &config(PipelineKind::Specialized, output))
+                    .expect("renderer");
+            r.render(RenderOptions::default()).expect("frame")
+        };
+        let float = render(OutputPrecision::Float32);
+        let bytes = render(OutputPrecision::Unorm8);
+        let bytes = bytes.rgba8.as_ref().expect("8-bit output");
+        let lavapipe = common::is_lavapipe(ctx);
+        let (mut checked, mut spread) = (0usize, 0u32);
+        for (i, (p, b)) in float.pixels.iter().zip(bytes).enumerate() {
+            for c in 0..3 {
+                let mut nearest = Device::nearest();
+                let e0 = srgb_encode(&mut nearest, p[c]);
+                let n = nearest.choices;
+                let mut devices: Vec<Device> =
+                    (0..6).map(|k| Device::random(1 + k, k % 2 == 0)).collect();
+                devices.push(Device::given(vec![-1.0; n]));
+                devices.push(Device::given(vec![1.0; n]));
+                let (mut lo, mut hi) = (e0, e0);
+                for mut d in devices {
+                    let e = srgb_encode(&mut d, p[c]);
+                    lo = lo.min(e);
+                    hi = hi.max(e);
+                }
+                let (lo, hi) = (f64::from(lo) * 255.0, f64::from(hi) * 255.0);
+                let got = f64::from(b[c]);
+                let allowed = if lavapipe {
+                    got >= lo.round() && got <= hi.round()
+                } else {
+                    got >= lo.floor() && got <= hi.ceil()
+                };
+                assert!(
+                    allowed,
+                    "pixel {i}, channel {c}: byte {got} for linear {} (the model's encode: {lo:.4} to {hi:.4} codes)",
+                    p[c]
+                );
+                spread = spread.max((hi.round() - lo.round()) as u32);
+                checked += 1;
+            }
+        }
+        eprintln!("{checked} channels of the sRGB output within the model's encode (its range spans {spread} code(s) at most)");
+    });
+}

@@ -5,21 +5,22 @@
 //! model's worst case for any conformant Vulkan device
 //! (`deferlight_verify::precision`), which must itself be within 1e-5; on lavapipe,
 //! every pixel also within the model's per-pixel envelope around its nearest
-//! evaluation. Scenes the model does not cover (many-light mode) keep the
-//! measured bound 1e-4.
+//! evaluation. Many-light scenes add each pixel's cut-off allowance (lights
+//! within the rounding of their cut-off radius,
+//! `deferlight_verify::bounds`). Every test scene must be one the model
+//! covers.
 use deferlight_test_support as common;
 
 use std::path::{Path, PathBuf};
 
 use deferlight::renderer::{RenderOptions, Renderer};
 use deferlight::scene;
+use deferlight_verify::bounds::SceneModel;
 use deferlight_verify::compare;
 use deferlight_verify::precision::{self, Search};
 
 /// What every modelled scene's portable bound must be within.
 const PORTABLE: f64 = 1e-5;
-/// The bound of scenes the model does not cover, measured on lavapipe.
-const UNMODELLED: f64 = 1e-4;
 /// The search of the portable bound: fewer random evaluations than the
 /// catalogue's (the scenes have thousands of pixels), the guided corners on
 /// the pixels with the largest errors.
@@ -27,6 +28,7 @@ const SEARCH: Search = Search {
     random: 6,
     guided: true,
     seed: 1,
+    controls: precision::FloatControls::NONE,
 };
 const GUIDED_PIXELS: usize = 8;
 
@@ -49,25 +51,40 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
         .map_err(|e| format!("render: {e}"))?;
     let g = frame.gbuffer.as_ref().expect("asked for the G-buffer");
     gbuffer_materials_come_from_the_scene(&scene, g)?;
+    // The bound of the float controls the lighting pass declared.
+    let controls = renderer.features().float_controls();
     let reference = compare::reference_for(&scene, g);
     let s = compare::error_stats(&frame.pixels, &reference, g);
-    let (tolerance, what) = match precision::covers(&scene) {
+    // What bounds the error (each pixel is checked against it here).
+    let what = match precision::covers(&scene) {
         Ok(()) => {
-            let pixels: Vec<_> = (0..reference.len())
-                .filter_map(|i| g.point(i).map(|p| (p, reference[i])))
+            let covered: Vec<usize> = (0..reference.len())
+                .filter(|&i| g.point(i).is_some())
                 .collect();
-            let bound = precision::portable_bound(
-                &pixels,
-                &scene.lighting,
-                scene.variant.math,
-                &SEARCH,
-                GUIDED_PIXELS,
-            )
-            .map_err(|e| format!("model: {e}"))?;
-            if bound > PORTABLE {
+            let pixels: Vec<_> = covered
+                .iter()
+                .filter_map(|&i| g.point(i).map(|p| (p, reference[i])))
+                .collect();
+            let model = SceneModel::of(&scene).map_err(|e| format!("model: {e}"))?;
+            let bounds = model.bounds(&pixels, &SEARCH.with_controls(controls), GUIDED_PIXELS);
+            if bounds.search > PORTABLE {
                 return Err(format!(
-                    "portable bound {bound:.2e} above {PORTABLE:.0e}: some conformant device may miss it"
+                    "portable bound {:.2e} above {PORTABLE:.0e}: some conformant device may miss it",
+                    bounds.search
                 ));
+            }
+            // Each pixel within the search bound plus its cut-off allowance
+            // (many-light mode: lights within the rounding of their radius).
+            for (k, &i) in covered.iter().enumerate() {
+                let e = compare::pixel_error(&frame.pixels[i], &reference[i]) - bounds.allowance[k];
+                if e > bounds.search {
+                    return Err(format!(
+                        "pixel {i}: error {:.2e} beyond its cut-off allowance {:.2e} by more than the portable bound {:.2e}",
+                        e + bounds.allowance[k],
+                        bounds.allowance[k],
+                        bounds.search
+                    ));
+                }
             }
             // lavapipe's arithmetic is close to correctly rounded: its
             // results lie well inside the envelope of devices that use the
@@ -75,14 +92,23 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
             // mirror computes what the shader does. Other devices are held
             // to the portable bound only.
             let mirror = if common::is_lavapipe(ctx) {
-                let (ratio, at, ulps) = envelope_check(&frame.pixels, g, &scene)?;
-                format!(", at most {ratio:.2} of the model's envelope (pixel {at}; {ulps} float32 ULPs from its nearest evaluation at most)")
+                let (ratio, at, ulps, skipped) = envelope_check(&frame.pixels, g, &model)?;
+                format!(", at most {ratio:.2} of the model's envelope (pixel {at}; {ulps} float32 ULPs from its nearest evaluation at most; {skipped} pixels with a light at its cut-off radius left to the allowance)")
             } else {
                 String::new()
             };
-            (bound, format!("any device within {bound:.2e}{mirror}"))
+            let cut = if bounds.boundary_pixels > 0 {
+                format!(
+                    " plus a cut-off allowance of up to {:.2e} on {} pixels",
+                    bounds.max() - bounds.search,
+                    bounds.boundary_pixels
+                )
+            } else {
+                String::new()
+            };
+            format!("any device within {:.2e}{cut}{mirror}", bounds.search)
         }
-        Err(why) => (UNMODELLED, format!("bound {UNMODELLED:.0e} ({why})")),
+        Err(why) => return Err(format!("the precision model does not cover it: {why}")),
     };
     let line = format!(
         "max abs {:.2e}, {what}, over {} lit of {} pixels (worst at pixel {}: gpu {:?} vs ref {:?})",
@@ -103,9 +129,6 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
             frame.pixels.len()
         ));
     }
-    if s.max_abs > tolerance {
-        return Err(line);
-    }
     Ok(line)
 }
 
@@ -122,13 +145,15 @@ fn check_scene(ctx: &deferlight::vk::Context, path: &Path) -> Result<String, Str
 fn envelope_check(
     pixels: &[[f32; 4]],
     g: &deferlight::renderer::GBufferData,
-    scene: &scene::Scene,
-) -> Result<(f64, usize, u64), String> {
-    let u = precision::uniforms(&scene.lighting).map_err(|e| format!("model: {e}"))?;
-    let (mut worst, mut at, mut ulps) = (0f64, 0, 0);
+    model: &SceneModel,
+) -> Result<(f64, usize, u64, usize), String> {
+    let (mut worst, mut at, mut ulps, mut skipped) = (0f64, 0, 0, 0);
     for (i, got) in pixels.iter().enumerate() {
         let Some(p) = g.point(i) else { continue };
-        let envelope = precision::Envelope::around(&p, &u, scene.variant.math);
+        let Some(envelope) = model.envelope(&p) else {
+            skipped += 1;
+            continue;
+        };
         for (a, b) in got.iter().zip(&envelope.nearest) {
             ulps = ulps.max(precision::floats_between(*a, *b));
         }
@@ -143,7 +168,7 @@ fn envelope_check(
             pixels[at]
         ));
     }
-    Ok((worst, at, ulps))
+    Ok((worst, at, ulps, skipped))
 }
 
 /// The G-buffer pass's material choice, checked independently of the shader:

@@ -161,6 +161,30 @@ impl From<CullingArg> for Culling {
     }
 }
 
+/// `--float-controls`: the float controls the lighting pass declares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControlsArg {
+    /// Every float control the device supports (RoundingModeRTE,
+    /// SignedZeroInfNanPreserve).
+    Device,
+    /// None: the rules of a device without them.
+    None,
+}
+
+impl ControlsArg {
+    /// The float controls this asks for on `ctx`'s device.
+    pub fn resolve(
+        self,
+        ctx: &deferlight::vk::Context,
+    ) -> deferlight::renderer::features::FloatControls {
+        use deferlight::renderer::features::FloatControls;
+        match self {
+            ControlsArg::Device => FloatControls::of(ctx),
+            ControlsArg::None => FloatControls::NONE,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

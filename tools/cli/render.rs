@@ -35,6 +35,11 @@ pub struct RenderArgs {
     /// Enable the Khronos validation layer (fails if it is not installed).
     #[arg(long)]
     pub validation: bool,
+    /// The float controls the lighting pass declares: `device` (every one
+    /// the device supports: round to nearest, infinities kept), or `none`
+    /// (docs/precision.md bounds both).
+    #[arg(long, value_enum, default_value_t = crate::common::ControlsArg::Device)]
+    pub float_controls: crate::common::ControlsArg,
     /// Also write the G-buffer as <output>.gbuffer.<attachment>.exr.
     #[arg(long)]
     pub dump_gbuffer: bool,
@@ -334,6 +339,7 @@ fn render_frames(
         pipeline: args.pipeline.into(),
         variant: Some(variant),
         output: output_precision(args)?,
+        float_controls: Some(args.float_controls.resolve(ctx)),
         ..RendererConfig::default()
     };
     let built = Renderer::with_config(ctx, scene, &config);

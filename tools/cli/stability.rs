@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context as _, Result};
 
-use crate::common::context;
+use crate::common::{context, ControlsArg};
 use deferlight_lab::stability;
 use deferlight_verify::precision;
 
@@ -33,14 +33,21 @@ pub struct StabilityArgs {
     /// With --portable: seed of the search's random devices.
     #[arg(long, requires = "portable")]
     pub search_seed: Option<u64>,
+    /// With --portable: the float controls the lighting pass declares and
+    /// the model assumes: `device` (every one the device supports) or
+    /// `none` (the rules for a device without them).
+    #[arg(long, requires = "portable", value_enum, default_value_t = ControlsArg::Device)]
+    pub float_controls: ControlsArg,
 }
 
 impl StabilityArgs {
-    fn search(&self) -> precision::Search {
+    fn search(&self, ctx: &deferlight::vk::Context) -> precision::Search {
         let d = precision::Search::default();
+        let controls = self.float_controls.resolve(ctx);
         precision::Search {
             random: self.search_random.unwrap_or(d.random),
             seed: self.search_seed.unwrap_or(d.seed),
+            controls,
             ..d
         }
     }
@@ -54,12 +61,18 @@ type ExtraRows<'a> = Vec<(&'a str, Vec<stability::PortableRow>)>;
 pub fn run(args: StabilityArgs) -> Result<()> {
     let ctx = context(&args.device, false)?;
     println!("device: {}", ctx.device_name());
+    if args.portable {
+        println!(
+            "float controls declared and modelled: {}",
+            args.search(&ctx).controls.name()
+        );
+    }
     let mut results = Vec::new();
     for case in deferlight_lab::stability::catalogue() {
         if args.only.as_deref().is_some_and(|o| !case.name.contains(o)) {
             continue;
         }
-        let search = args.search();
+        let search = args.search(&ctx);
         let r = deferlight_lab::stability::run_case_with(
             &ctx,
             &case,
@@ -72,7 +85,7 @@ pub fn run(args: StabilityArgs) -> Result<()> {
     // vectors too, each with its portable bound.
     let mut extra: ExtraRows = Vec::new();
     if args.portable && args.only.is_none() {
-        let search = args.search();
+        let search = args.search(&ctx);
         let scenes = crate::common::shipped("tests")?;
         extra.push(("test scene", stability::scene_rows(&ctx, &scenes, &search)?));
         extra.push(("Mesa vector case", stability::mesa_rows(&ctx, &search)?));
@@ -104,7 +117,7 @@ fn print_case(r: &stability::CaseResult) {
             m.envelope,
             m.nearest_abs,
             m.evaluations,
-            match (r.portable_passed(), stability::not_portable(&r.name)) {
+            match (r.portable_passed(), r.named()) {
                 (Some(true), None) => "portable".to_string(),
                 (Some(true), Some(why)) => format!("not portable: {why}"),
                 _ => "FAIL".to_string(),

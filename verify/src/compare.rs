@@ -60,6 +60,21 @@ pub fn reference_for(scene: &deferlight::scene::Scene, g: &GBufferData) -> Vec<[
     }
 }
 
+/// The largest channel error of one pixel against its reference value
+/// (infinite for a non-finite pixel).
+pub fn pixel_error(pixel: &[f32; 4], reference: &[f64; 4]) -> f64 {
+    (0..4)
+        .map(|c| {
+            let d = (f64::from(pixel[c]) - reference[c]).abs();
+            if d.is_nan() {
+                f64::INFINITY
+            } else {
+                d
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
 /// Compares GPU pixels with reference pixels.
 pub fn error_stats(pixels: &[[f32; 4]], reference: &[[f64; 4]], g: &GBufferData) -> ErrorStats {
     let mut s = ErrorStats {

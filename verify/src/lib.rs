@@ -50,13 +50,14 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod bounds;
 pub mod compare;
 pub mod mesa;
 pub mod precision;
 pub mod reference;
 
 pub use compare::ErrorStats;
-pub use deferlight::renderer::host_gbuffer::shade_gbuffer;
+pub use deferlight::renderer::host_gbuffer::{shade_gbuffer, shade_gbuffer_with};
 pub use precision::Search;
 
 use deferlight::renderer::Frame;
@@ -82,12 +83,13 @@ pub enum VerifyError {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Bound {
     /// The precision model covers the scene: twice the worst error its
-    /// search finds on the frame's pixels ([`precision::portable_bound`];
+    /// search finds on the frame's pixels ([`bounds::Bounds::search`];
     /// infinite where some operation's result is not bounded by the
-    /// specification).
+    /// specification). In many-light mode a pixel may also move by its
+    /// cut-off allowance ([`Verdict::excess`] is its error beyond it).
     Portable(f64),
-    /// The precision model does not cover the scene (many-light mode,
-    /// positions rebuilt from depth, octahedral normals); why.
+    /// The precision model does not cover the scene (positions rebuilt from
+    /// depth, octahedral normals); why.
     NotModelled(String),
 }
 
@@ -98,6 +100,10 @@ pub struct Verdict {
     pub error: ErrorStats,
     /// What a conformant device may differ by.
     pub bound: Bound,
+    /// The largest error of a pixel beyond its many-light cut-off allowance
+    /// (`error.max_abs` in GL mode and where the model does not apply): what
+    /// [`Verdict::passes`] compares with the bound.
+    pub excess: f64,
 }
 
 impl Verdict {
@@ -108,7 +114,7 @@ impl Verdict {
             Bound::Portable(b) => b,
             Bound::NotModelled(_) => unmodelled,
         };
-        self.error.non_finite == 0 && self.error.max_abs <= bound
+        self.error.non_finite == 0 && self.excess <= bound
     }
 }
 
@@ -117,6 +123,10 @@ impl Verdict {
 /// lighting pass), and computes the portable bound of its covered pixels
 /// where the precision model covers the scene. The guided corners of
 /// `search` run on the eight pixels with the largest errors.
+/// `Search::default()` assumes no float controls, which bounds a frame
+/// whatever its lighting pass declared; `Search::default().with_controls(
+/// renderer.features().float_controls())` gives the tighter bound of what it
+/// declared.
 pub fn verify_frame(scene: &Scene, frame: &Frame, search: &Search) -> Result<Verdict, VerifyError> {
     let g = frame.gbuffer.as_ref().ok_or(VerifyError::NoGBuffer)?;
     if frame.rgba8.is_some() {
@@ -124,22 +134,32 @@ pub fn verify_frame(scene: &Scene, frame: &Frame, search: &Search) -> Result<Ver
     }
     let reference = compare::reference_for(scene, g);
     let error = compare::error_stats(&frame.pixels, &reference, g);
-    let bound = match precision::covers(scene) {
+    let (bound, excess) = match precision::covers(scene) {
         Ok(()) => {
-            let pixels: Vec<_> = (0..reference.len())
-                .filter_map(|i| g.point(i).map(|p| (p, reference[i])))
+            let covered: Vec<usize> = (0..reference.len())
+                .filter(|&i| g.point(i).is_some())
                 .collect();
-            Bound::Portable(precision::portable_bound(
-                &pixels,
-                &scene.lighting,
-                scene.variant.math,
-                search,
-                8,
-            )?)
+            let pixels: Vec<_> = covered
+                .iter()
+                .filter_map(|&i| g.point(i).map(|p| (p, reference[i])))
+                .collect();
+            let b = bounds::scene_bounds(scene, &pixels, search, 8)?;
+            let excess = covered
+                .iter()
+                .enumerate()
+                .map(|(k, &i)| {
+                    compare::pixel_error(&frame.pixels[i], &reference[i]) - b.allowance[k]
+                })
+                .fold(0.0, f64::max);
+            (Bound::Portable(b.search), excess)
         }
-        Err(why) => Bound::NotModelled(why),
+        Err(why) => (Bound::NotModelled(why), error.max_abs),
     };
-    Ok(Verdict { error, bound })
+    Ok(Verdict {
+        error,
+        bound,
+        excess,
+    })
 }
 
 #[cfg(test)]

@@ -45,9 +45,18 @@ impl MesaCase {
     /// The case's points through the lighting pass on `ctx`, fed as a
     /// host-uploaded G-buffer of one row (one point per pixel).
     pub fn shade_on(&self, ctx: &deferlight::vk::Context) -> deferlight::Result<Vec<[f32; 4]>> {
+        self.shade_on_with(ctx, crate::precision::FloatControls::of(ctx))
+    }
+
+    /// [`MesaCase::shade_on`] with the lighting pass declaring `controls`.
+    pub fn shade_on_with(
+        &self,
+        ctx: &deferlight::vk::Context,
+        controls: crate::precision::FloatControls,
+    ) -> deferlight::Result<Vec<[f32; 4]>> {
         let some: Vec<_> = self.points.iter().copied().map(Some).collect();
         let g = deferlight::renderer::GBufferData::from_points(self.points.len() as u32, 1, &some);
-        crate::shade_gbuffer(ctx, &self.params, &g)
+        crate::shade_gbuffer_with(ctx, &self.params, &g, controls)
     }
 
     /// The case's portable bound against the specification's values: the

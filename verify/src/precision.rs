@@ -43,13 +43,16 @@
 //! with their signs aligned).
 use deferlight::gpu_types::{GpuLight, ShadeUniforms};
 use deferlight::lighting::{Facing, SurfacePoint};
+pub use deferlight::renderer::features::FloatControls;
 use deferlight::shader_defs as defs;
 use deferlight::variant::ShaderMath;
 
 type V3 = [f32; 3];
 
 // The lighting pass's own constants (macros of its GLSL).
-use deferlight::shader_defs::{COLOR_RANGE, FLT_MAX, FLT_MIN_NORMAL, MIN_ATTENUATION_DENOMINATOR};
+use deferlight::shader_defs::{
+    COLOR_RANGE, FLT_MAX, FLT_MIN_NORMAL, HALF_VECTOR_NOISE, MIN_ATTENUATION_DENOMINATOR,
+};
 
 /// How a [`Device`] decides the choices the specification leaves open.
 #[derive(Clone, Debug)]
@@ -85,6 +88,13 @@ pub struct Device {
     poison: Option<f32>,
     /// The picks this device started with (to replay it with a poison).
     initial: Picks,
+    /// The float controls the shader declares: with `RoundingModeRTE`, `+`,
+    /// `-`, `*` and conversions round to nearest (a choice is still taken,
+    /// so that the choices of two evaluations line up); with
+    /// `SignedZeroInfNanPreserve`, a result beyond float32's range is an
+    /// infinity (or, without `RoundingModeRTE`, the largest float), not an
+    /// undefined value.
+    controls: FloatControls,
 }
 
 impl Device {
@@ -116,15 +126,38 @@ impl Device {
             choices: 0,
             undefined: false,
             poison: None,
+            controls: FloatControls::NONE,
         }
+    }
+
+    /// This device running a shader that declares `controls`.
+    pub fn with_controls(mut self, controls: FloatControls) -> Self {
+        self.controls = controls;
+        self
     }
 
     /// The same device from the start, with undefined results replaced by
     /// `value`.
     fn replay_with_poison(&self, value: f32) -> Self {
-        let mut d = Self::with(self.initial.clone());
+        let mut d = Self::with(self.initial.clone()).with_controls(self.controls);
         d.poison = Some(value);
         d
+    }
+
+    /// A result beyond float32's range (`hi`, exact): undefined without
+    /// `SignedZeroInfNanPreserve`; with it, the infinity of its sign, or
+    /// without `RoundingModeRTE` also the largest float of its sign (a
+    /// faithful rounding of a value past it), chosen by `s`.
+    fn beyond_range(&mut self, hi: f64, s: f64) -> f32 {
+        let near = hi as f32;
+        if !self.controls.inf_nan_preserve {
+            return self.undefined_result(near);
+        }
+        if self.controls.rounding_rte || s >= 0.0 {
+            near
+        } else {
+            f32::MAX.copysign(near)
+        }
     }
 
     /// An operation whose result the specification leaves undefined.
@@ -180,13 +213,14 @@ impl Device {
         // One choice per rounding, exact or not, so that the choices of two
         // evaluations line up operation by operation.
         let s = self.choose();
+        let s = if self.controls.rounding_rte { 0.0 } else { s };
         if !hi.is_finite() {
             // An operand was already infinite or NaN.
             return hi as f32;
         }
         let near = hi as f32;
         if hi.abs() > f64::from(f32::MAX) {
-            return self.undefined_result(near);
+            return self.beyond_range(hi, s);
         }
         let d = (hi - f64::from(near)) + lo;
         if d == 0.0 || d.is_nan() {
@@ -225,7 +259,9 @@ impl Device {
             return x as f32;
         }
         if x.abs() > f64::from(f32::MAX) {
-            return self.undefined_result(x as f32);
+            // The range of an exp beyond float32's: with infinities kept,
+            // the device returns an infinity (or the largest float).
+            return self.beyond_range(x, s);
         }
         let max = f64::from(f32::MAX);
         let mut r = (x + s * e).clamp(-max, max) as f32;
@@ -529,6 +565,35 @@ pub fn shade(
     u: &ShadeUniforms,
     math: ShaderMath,
 ) -> [f32; 4] {
+    let count = (u.globals.model[0] as usize).min(u.lights.len());
+    shade_lights(dev, point, (u, &u.lights[..count]), math, &Cut::None)
+}
+
+/// Which lights of the many-light passes' loop a pixel applies (`add_light`
+/// of lighting.glsl, many-light mode: a positional light is left out where
+/// its distance exceeds its cut-off radius).
+pub enum Cut<'a> {
+    /// GL mode: every light.
+    None,
+    /// The shader's own test, `safe_length(position - P) > radius`, on the
+    /// device.
+    Device,
+    /// The decisions given, per light of the list (the float64
+    /// reference's), with no arithmetic for them: the rest of the lighting
+    /// with the cut-off decided as the reference decides it.
+    Given(&'a [bool]),
+}
+
+/// The lighting pass's color of one covered pixel with `lights` (GL mode:
+/// the uniform slots in use; many-light mode: the light buffer, in its
+/// order) and the many-light cut-off `cut`.
+pub fn shade_lights(
+    dev: &mut Device,
+    point: &SurfacePoint,
+    (u, lights): (&ShadeUniforms, &[GpuLight]),
+    math: ShaderMath,
+    cut: &Cut,
+) -> [f32; 4] {
     let g = &u.globals;
     let two_side = g.model[2] != 0;
     let flip = point.facing == Facing::Back && two_side;
@@ -544,7 +609,7 @@ pub fn shade(
         shininess: m.shininess,
         texel: point.texel.map(|t| dev.clamp(t, 0.0, 1.0)),
     };
-    let color = light_surface(dev, &s, u, math);
+    let color = light_surface(dev, &s, (u, lights), math, cut);
     apply_fog(dev, color, s.p, u)
 }
 
@@ -554,12 +619,17 @@ pub fn uniforms(
     params: &deferlight::lighting::LightingParams,
 ) -> deferlight::error::Result<ShadeUniforms> {
     let mut u = deferlight::renderer::pack::shade_uniforms(params, [1, 1])?;
-    u.eye_to_world = params
+    u.eye_to_world = uniforms_eye_to_world(params);
+    Ok(u)
+}
+
+/// The inverse view the pass uploads for Warn flaps (identity without one).
+pub fn uniforms_eye_to_world(params: &deferlight::lighting::LightingParams) -> [f32; 16] {
+    params
         .eye_to_world
         .unwrap_or(glam::DMat4::IDENTITY)
         .as_mat4()
-        .to_cols_array();
-    Ok(u)
+        .to_cols_array()
 }
 
 /// `pow2_exponent` of lighting.glsl: the biased exponent of `m`, at most 253.
@@ -596,6 +666,33 @@ fn unit_or_zero(dev: &mut Device, v: V3) -> V3 {
     } else {
         unit
     }
+}
+
+/// The many-light cut-off distance of lighting.glsl's `add_light`:
+/// `safe_length(position - p)`.
+pub fn cut_distance(dev: &mut Device, position: V3, p: V3) -> f32 {
+    let v = dev.v_sub(position, p);
+    safe_length(dev, v)
+}
+
+/// The culling pass's sphere test (`light_reaches` in glsl/cull.comp, a
+/// light with a finite radius): whether a light at `position` with cut-off
+/// radius `radius` may reach the box `[lo, hi]`, that is, whether the
+/// distance from the light to the box is within `radius * (1 +
+/// CULL_DISTANCE_MARGIN)`.
+pub fn cull_sphere_keeps(dev: &mut Device, position: V3, radius: f32, (lo, hi): (V3, V3)) -> bool {
+    let below = dev.v_sub(lo, position);
+    let above = dev.v_sub(position, hi);
+    let d = [0, 1, 2].map(|k| {
+        let m = dev.max(below[k], above[k]);
+        dev.max(m, 0.0)
+    });
+    let length = safe_length(dev, d);
+    // One float32 constant, folded by the compiler (rounded either way,
+    // it moves the margin by 6e-8).
+    let limit = dev.mul(radius, 1.0 + deferlight::shader_defs::CULL_DISTANCE_MARGIN);
+    let out = dev.flush(length) > limit;
+    !out
 }
 
 fn safe_length(dev: &mut Device, v: V3) -> f32 {
@@ -764,14 +861,22 @@ fn add_light(
     let term = dev.v_clamp(term, -COLOR_RANGE, COLOR_RANGE);
     sums.0 = dev.v_add(sums.0, term);
     let f = if dev.flush(ndl) > 0.0 { 1.0 } else { 0.0 };
+    // The half vector's sum and its squared length, computed in both
+    // specular models (the shader selects after).
+    let half_sum = dev.v_add(vp, ve);
+    let half_sq = dev.dot(half_sum, half_sum);
     let power = if u.globals.ext[0] != 0 {
         let twice = dev.mul(2.0, ndl);
         let r = dev.v_scale(twice, s.n);
         let r = dev.v_sub(r, vp);
         cos_pow(dev, r, ve, s.shininess, math)
     } else {
-        let h = dev.v_add(vp, ve);
-        let h = unit_or_zero(dev, h);
+        let h = unit_or_zero(dev, half_sum);
+        let h = if dev.flush(half_sq) < HALF_VECTOR_NOISE {
+            [0.0; 3]
+        } else {
+            h
+        };
         cos_pow(dev, s.n, h, s.shininess, math)
     };
     let sc = color_mul(dev, rgb(s.specular), rgb(l.specular));
@@ -782,7 +887,13 @@ fn add_light(
     sums.1 = dev.v_add(sums.1, term);
 }
 
-fn light_surface(dev: &mut Device, s: &Surface, u: &ShadeUniforms, math: ShaderMath) -> [f32; 4] {
+fn light_surface(
+    dev: &mut Device,
+    s: &Surface,
+    (u, lights): (&ShadeUniforms, &[GpuLight]),
+    math: ShaderMath,
+    cut: &Cut,
+) -> [f32; 4] {
     let g = &u.globals;
     let ambient = color_mul(dev, rgb(s.ambient), rgb(g.scene_ambient));
     let primary = dev.v_add(rgb(s.emission), ambient);
@@ -792,9 +903,23 @@ fn light_surface(dev: &mut Device, s: &Surface, u: &ShadeUniforms, math: ShaderM
     } else {
         [0.0, 0.0, 1.0]
     };
-    let count = (g.model[0] as usize).min(u.lights.len());
-    for l in &u.lights[..count] {
-        add_light(dev, l, s, ve, (u, math), &mut sums);
+    for (i, l) in lights.iter().enumerate() {
+        let positional = l.position[3] != 0.0;
+        let applies = match cut {
+            Cut::None => true,
+            Cut::Given(keep) => !positional || keep[i],
+            Cut::Device => {
+                !positional || {
+                    let d = cut_distance(dev, xyz(l.position), s.p);
+                    // `> radius` leaves the light out (a NaN keeps it).
+                    let out = dev.flush(d) > l.spot[2];
+                    !out
+                }
+            }
+        };
+        if applies {
+            add_light(dev, l, s, ve, (u, math), &mut sums);
+        }
     }
     let (primary, secondary) = sums;
     let rgb = if g.model[3] == 0 {
@@ -857,6 +982,25 @@ fn apply_fog(dev: &mut Device, color: [f32; 4], p: V3, u: &ShadeUniforms) -> [f3
     [c[0], c[1], c[2], color[3]]
 }
 
+/// The linear workflow's sRGB encode of one clamped channel (`srgb_encode`
+/// in glsl/shade.comp) on `dev`: `12.92 l` up to 0.0031308, else `1.055
+/// pow(l, 1/2.4) - 0.055`, where `pow` is inherited from `exp2(y log2 x)`
+/// (undefined at 0, where the selection takes the linear branch).
+pub fn srgb_encode(dev: &mut Device, c: f32) -> f32 {
+    let l = dev.clamp(c, 0.0, 1.0);
+    let linear = dev.mul(12.92, l);
+    let lg = dev.log2(l);
+    let y = dev.mul((1.0f64 / 2.4) as f32, lg);
+    let p = dev.exp2(y);
+    let a = dev.mul(1.055, p);
+    let curve = dev.sub(a, 0.055);
+    if l > 0.0031308 {
+        curve
+    } else {
+        linear
+    }
+}
+
 /// Random devices of an [`Envelope`] (besides every choice at −1 and
 /// every choice at 1).
 const ENVELOPE_RANDOM: u64 = 6;
@@ -874,16 +1018,31 @@ pub struct Envelope {
 
 impl Envelope {
     /// The envelope of `point` lit with `u` and `math`.
+    ///
+    /// Its devices follow the rules without float controls, whatever the
+    /// shader declares: under `RoundingModeRTE` the envelope of a channel
+    /// computed by `+`, `-` and `*` alone shrinks to its nearest
+    /// evaluation, and then it would ask the driver to evaluate every
+    /// statement exactly as the mirror orders it. lavapipe does not: with
+    /// both modes declared, one pixel of `fog_linear` is 2 ULP from that
+    /// point, and a device that rounds the products `w * inversesqrt(q)` of
+    /// two normalizations up reproduces it exactly (docs/precision.md).
     pub fn around(point: &SurfacePoint, u: &ShadeUniforms, math: ShaderMath) -> Self {
+        Self::around_with(&|d| shade(d, point, u, math))
+    }
+
+    /// The envelope of any evaluation of one pixel (such as a closure
+    /// around [`shade_lights`]).
+    pub fn around_with(eval: &dyn Fn(&mut Device) -> [f32; 4]) -> Self {
         let mut nearest_device = Device::nearest();
-        let nearest = shade(&mut nearest_device, point, u, math);
+        let nearest = eval(&mut nearest_device);
         let n = nearest_device.choices;
         let devices = (0..ENVELOPE_RANDOM)
             .map(|k| Device::random(1 + k, k % 2 == 0))
             .chain([Device::given(vec![-1.0; n]), Device::given(vec![1.0; n])]);
         let mut spread = [0f64; 4];
         for mut d in devices {
-            let v = shade(&mut d, point, u, math);
+            let v = eval(&mut d);
             for c in 0..4 {
                 // A device whose channel is not finite (undefined results
                 // reaching it) would make the envelope infinite: left out.
@@ -951,6 +1110,9 @@ pub struct Search {
     pub guided: bool,
     /// Seed of the random choices.
     pub seed: u64,
+    /// The float controls the shader declares (what the devices may do
+    /// depends on them).
+    pub controls: FloatControls,
 }
 
 impl Default for Search {
@@ -959,7 +1121,15 @@ impl Default for Search {
             random: 16,
             guided: true,
             seed: 1,
+            controls: FloatControls::NONE,
         }
+    }
+}
+
+impl Search {
+    /// This search for a shader that declares `controls`.
+    pub fn with_controls(self, controls: FloatControls) -> Self {
+        Search { controls, ..self }
     }
 }
 
@@ -1002,7 +1172,8 @@ pub fn worst_case(
     want: &[f64; 4],
     search: &Search,
 ) -> Worst {
-    let (nearest, choices, undefined, evaluations) = run(eval, Device::nearest());
+    let device = |d: Device| d.with_controls(search.controls);
+    let (nearest, choices, undefined, evaluations) = run(eval, device(Device::nearest()));
     let mut w = Worst {
         max_abs: error_of(&nearest, want),
         value: nearest,
@@ -1027,12 +1198,15 @@ pub fn worst_case(
     }
     for k in 0..search.random {
         consider(
-            Device::random(search.seed.wrapping_add(k as u64), k % 2 == 0),
+            device(Device::random(
+                search.seed.wrapping_add(k as u64),
+                k % 2 == 0,
+            )),
             &mut w,
         );
     }
     for end in [-1.0f32, 1.0] {
-        consider(Device::given(vec![end; w.choices]), &mut w);
+        consider(device(Device::given(vec![end; w.choices])), &mut w);
     }
     if search.guided {
         // Each choice's effect on each channel, one choice at a time.
@@ -1042,7 +1216,7 @@ pub fn worst_case(
             for (side, end) in [-1.0f32, 1.0].into_iter().enumerate() {
                 let mut picks = vec![0.0f32; n];
                 picks[i] = end;
-                let v = consider(Device::given(picks), &mut w);
+                let v = consider(device(Device::given(picks)), &mut w);
                 for c in 0..4 {
                     e[side][c] = f64::from(v[c]) - f64::from(nearest[c]);
                 }
@@ -1063,7 +1237,7 @@ pub fn worst_case(
                         }
                     })
                     .collect();
-                consider(Device::given(picks), &mut w);
+                consider(device(Device::given(picks)), &mut w);
             }
         }
     }
@@ -1111,21 +1285,46 @@ pub fn worst_over(
     search: &Search,
     guided: usize,
 ) -> Summary {
+    let wants: Vec<[f64; 4]> = pixels.iter().map(|(_, w)| *w).collect();
+    worst_over_eval(
+        &wants,
+        &|i, d| shade(d, &pixels[i].0, u, math),
+        search,
+        guided,
+    )
+}
+
+/// Pixels whose nearest evaluation makes more choices than this get no
+/// guided corners (they cost two evaluations per choice, so a pixel's
+/// search grows with the square of its lights): only the random devices
+/// and every choice at -1 and at 1. GL mode's pixels stay below it (eight
+/// lights make about 1,300 choices); many-light pixels lit by a hundred
+/// lights and more pass it.
+pub const GUIDED_MAX_CHOICES: usize = 12_000;
+
+/// [`worst_over`] of any evaluation: pixel `i` is `eval(i, device)`,
+/// against `wants[i]`.
+pub fn worst_over_eval(
+    wants: &[[f64; 4]],
+    eval: &dyn Fn(usize, &mut Device) -> [f32; 4],
+    search: &Search,
+    guided: usize,
+) -> Summary {
     let random = Search {
         guided: false,
         ..*search
     };
-    let mut found: Vec<(usize, Worst)> = pixels
-        .iter()
-        .enumerate()
-        .map(|(i, (p, want))| (i, worst_case(&|d| shade(d, p, u, math), want, &random)))
+    let mut found: Vec<(usize, Worst)> = (0..wants.len())
+        .map(|i| (i, worst_case(&|d| eval(i, d), &wants[i], &random)))
         .collect();
     if search.guided {
-        let mut order: Vec<usize> = (0..found.len()).collect();
+        let mut order: Vec<usize> = (0..found.len())
+            .filter(|&k| found[k].1.choices <= GUIDED_MAX_CHOICES)
+            .collect();
         order.sort_by(|&a, &b| found[b].1.max_abs.total_cmp(&found[a].1.max_abs));
         for &k in order.iter().take(guided) {
-            let (p, want) = &pixels[found[k].0];
-            found[k].1 = worst_case(&|d| shade(d, p, u, math), want, search);
+            let i = found[k].0;
+            found[k].1 = worst_case(&|d| eval(i, d), &wants[i], search);
         }
     }
     let mut s = Summary::default();
@@ -1160,15 +1359,12 @@ pub struct Summary {
     pub worst: Option<(usize, Worst)>,
 }
 
-/// Whether the model covers a scene's lighting pass: GL mode, and G-buffer
-/// channels the shader reads as stored (not positions rebuilt from depth,
-/// nor octahedral normals, which the shader decodes with arithmetic of its
-/// own). The error says what is not covered.
+/// Whether the model covers a scene's lighting pass: GL mode and many-light
+/// mode, with G-buffer channels the shader reads as stored (not positions
+/// rebuilt from depth, nor octahedral normals, which the shader decodes with
+/// arithmetic of its own). The error says what is not covered.
 pub fn covers(scene: &deferlight::scene::Scene) -> std::result::Result<(), String> {
     use deferlight::variant::{NormalFormat, PositionFormat};
-    if scene.many_lights.is_some() {
-        return Err("many-light mode is not modelled".into());
-    }
     let v = scene.variant;
     if v.position == PositionFormat::Depth {
         return Err("positions rebuilt from depth are not modelled".into());

@@ -428,3 +428,52 @@ fn undefined_results_count_only_where_they_reach_the_output() {
     let w = worst_under(&hot, light);
     assert!(w.undefined && w.max_abs.is_infinite(), "{w:?}");
 }
+
+/// The float64 sRGB transfer function of a clamped channel.
+fn srgb64(c: f32) -> f64 {
+    let c = f64::from(c.clamp(0.0, 1.0));
+    if c <= 0.0031308 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+#[test]
+fn the_srgb_encode_stays_within_a_fraction_of_a_code() {
+    // Every 2^-16 of [0, 1], and the floats around the branch threshold.
+    let mut values: Vec<f32> = (0..=65536).map(|k| k as f32 / 65536.0).collect();
+    let mut t = 0.0031308f32;
+    for _ in 0..64 {
+        values.push(t);
+        t = t.next_down();
+    }
+    let mut worst = [0f64; 2];
+    for (w, controls) in worst
+        .iter_mut()
+        .zip([FloatControls::NONE, FloatControls::ALL])
+    {
+        let search = Search::default().with_controls(controls);
+        for &l in &values {
+            let want = srgb64(l);
+            let found = worst_case(
+                &|d| [srgb_encode(d, l), 0.0, 0.0, 0.0],
+                &[want, 0.0, 0.0, 0.0],
+                &search,
+            );
+            assert!(
+                !found.undefined,
+                "{l}: an undefined result reaches the encode"
+            );
+            *w = w.max(found.max_abs * 255.0);
+        }
+    }
+    eprintln!(
+        "sRGB encode: at most {:.4} (without float controls) and {:.4} (with) of an 8-bit code before the conversion",
+        worst[0], worst[1]
+    );
+    // Within half a code, the conversion to 8 bits (which may round to
+    // either neighbour) lands within one code of the float64 value's
+    // nearest.
+    assert!(worst[0].max(worst[1]) < 0.5, "{worst:?}");
+}

@@ -13,7 +13,7 @@ use deferlight::lighting::{
 
 const BOUND: f64 = 1e-5;
 /// Any value in [0, 1]: the case checks only that no pixel is NaN or infinite.
-const FINITE_ONLY: f64 = 1.0;
+pub const FINITE_ONLY: f64 = 1.0;
 
 fn material(shininess: f32) -> Material {
     Material {

@@ -27,7 +27,7 @@ use deferlight::vk::Context;
 use deferlight_verify::compare;
 use deferlight_verify::precision::{self, Search};
 use deferlight_verify::reference;
-use deferlight_verify::shade_gbuffer;
+use deferlight_verify::shade_gbuffer_with;
 
 /// What a case feeds the GPU.
 pub enum Input {
@@ -97,6 +97,9 @@ pub struct CaseResult {
     /// The precision model's worst case against the same reference (with
     /// `portable`), or why the model does not apply.
     pub model: Option<Result<ModelResult, String>>,
+    /// With the model: the float controls the lighting pass declared and
+    /// the model assumed.
+    pub controls: Option<precision::FloatControls>,
 }
 
 /// The precision model's worst case over a case's pixels
@@ -149,34 +152,74 @@ impl CaseResult {
     pub fn portable_passed(&self) -> Option<bool> {
         let bound = self.portable_bound()?;
         let within_model = self.non_finite == 0 && self.lighting_max_abs <= bound;
-        Some(within_model && (bound <= self.bound || not_portable(&self.name).is_some()))
+        let named = self.named().is_some();
+        Some(within_model && (self.portable_within_bound() == Some(true) || named))
+    }
+
+    /// With the model: why the case is named in [`NOT_PORTABLE`] for the
+    /// float controls it ran with, if it is.
+    pub fn named(&self) -> Option<&'static str> {
+        not_portable(&self.name, self.controls?)
+    }
+
+    /// With the model: whether the portable bound meets the case's bound.
+    /// For a case that checks finiteness only (a bound of 1, `FINITE_ONLY` in the catalogue): a
+    /// finite bound, which says that no result the specification leaves
+    /// undefined reaches the output.
+    pub fn portable_within_bound(&self) -> Option<bool> {
+        let bound = self.portable_bound()?;
+        Some(if self.bound >= cases::FINITE_ONLY {
+            bound.is_finite()
+        } else {
+            bound <= self.bound
+        })
     }
 }
 
-/// Catalogue cases whose portable bound exceeds their bound, and why: the
-/// bound holds on lavapipe, not on every conformant device
-/// (docs/precision.md).
-pub const NOT_PORTABLE: &[(&str, &str)] = &[
+/// When a [`NOT_PORTABLE`] entry applies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unless {
+    /// Whatever the shader declares.
+    Never,
+    /// Unless the shader declares `SignedZeroInfNanPreserve`.
+    InfNanPreserve,
+}
+
+/// Catalogue cases whose portable bound exceeds their bound, when, and why:
+/// the bound holds on lavapipe, not on every conformant device.
+/// docs/precision.md proves for each that no float32 evaluation under the
+/// same rules can meet the bound.
+pub const NOT_PORTABLE: &[(&str, Unless, &str)] = &[
     (
-        "half_vector_zero",
-        "VP + VE = 0 is a singular point of the half vector: an inversesqrt 2 ULP off moves VP off -VE, and the highlight of a surface facing the light switches on",
+        "saturating_colors",
+        Unless::InfNanPreserve,
+        "colors of 1e20 and 1e30 saturate through products beyond float32's range, and without SignedZeroInfNanPreserve Vulkan lets a device assume no infinity arises",
     ),
     (
         "saturating_colors",
-        "colors of 1e20 and 1e30 saturate through products beyond float32's range, and Vulkan lets a device assume no infinity arises (without SignedZeroInfNanPreserve); and lights of +-10 on a material of 10 sum terms of 100 that cancel to 0.02, where a few ULP of 100 survive",
+        Unless::Never,
+        "lights of +10 and -10 on a material of 10: each light's specular power goes through exp, which Vulkan allows 3 + 2|x| ULP for each light on its own, and of specular terms of 86 that cancel that much survives (up to 4.5e-5)",
     ),
     (
         "opposing_huge_colors",
-        "float32 cannot resolve the cancelling terms on any device, and their products leave float32's range; the case checks finiteness only",
+        Unless::InfNanPreserve,
+        "products beyond float32's range, which a device may assume never arise without SignedZeroInfNanPreserve",
     ),
 ];
 
-/// Why `case` is in [`NOT_PORTABLE`], if it is.
-pub fn not_portable(case: &str) -> Option<&'static str> {
+/// Why `case` is in [`NOT_PORTABLE`] for a shader that declares `controls`,
+/// if it is.
+pub fn not_portable(case: &str, controls: precision::FloatControls) -> Option<&'static str> {
     NOT_PORTABLE
         .iter()
-        .find(|(c, _)| *c == case)
-        .map(|(_, why)| *why)
+        .find(|(c, unless, _)| {
+            *c == case
+                && match unless {
+                    Unless::Never => true,
+                    Unless::InfNanPreserve => !controls.inf_nan_preserve,
+                }
+        })
+        .map(|(_, _, why)| *why)
 }
 
 /// Runs one case on `ctx`.
@@ -200,6 +243,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
         lighting_max_abs: 0.0,
         worst: None,
         model: None,
+        controls: None,
     };
     let mut model = ModelResult {
         max_abs: 0.0,
@@ -210,12 +254,14 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
         envelope: 0.0,
     };
     let mut model_pixels = 0;
+    let controls = controls_of(ctx, portable);
+    r.controls = portable.map(|s| s.controls);
     match (case.input)() {
         Input::Points(groups) => {
             for Group { params, points } in groups {
                 let some: Vec<_> = points.iter().copied().map(Some).collect();
                 let g = GBufferData::from_points(points.len() as u32, 1, &some);
-                let gpu = shade_gbuffer(ctx, &params, &g)?;
+                let gpu = shade_gbuffer_with(ctx, &params, &g, controls)?;
                 let want: Vec<[f64; 4]> = points
                     .iter()
                     .map(|p| reference::shade(p, &params))
@@ -240,7 +286,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
             }
         }
         Input::Scene { scene, twin } => {
-            let (gpu, g) = render(ctx, &scene)?;
+            let (gpu, g) = render(ctx, &scene, controls)?;
             let want = compare::reference_image(&scene.lighting, &g);
             accumulate(&mut r, &gpu, &want);
             if let Some(search) = portable {
@@ -269,7 +315,7 @@ pub fn run_case_with(ctx: &Context, case: &Case, portable: Option<&Search>) -> R
             }
             r.lighting_max_abs = r.max_abs;
             if let Some(twin) = twin {
-                let (twin_gpu, _) = render(ctx, &twin)?;
+                let (twin_gpu, _) = render(ctx, &twin, controls)?;
                 let as_f64: Vec<[f64; 4]> = twin_gpu.iter().map(|p| p.map(f64::from)).collect();
                 r.non_finite += twin_gpu
                     .iter()
@@ -328,8 +374,22 @@ fn add_model(
     Ok(base + pixels.len())
 }
 
-fn render(ctx: &Context, scene: &Scene) -> Result<(Vec<[f32; 4]>, GBufferData)> {
-    let mut renderer = Renderer::new(ctx, scene)?;
+/// The float controls the lighting pass declares: the search's (its model
+/// assumes them), else every one the device supports.
+fn controls_of(ctx: &Context, portable: Option<&Search>) -> precision::FloatControls {
+    portable.map_or_else(|| precision::FloatControls::of(ctx), |s| s.controls)
+}
+
+fn render(
+    ctx: &Context,
+    scene: &Scene,
+    controls: precision::FloatControls,
+) -> Result<(Vec<[f32; 4]>, GBufferData)> {
+    let config = deferlight::renderer::RendererConfig {
+        float_controls: Some(controls),
+        ..Default::default()
+    };
+    let mut renderer = Renderer::with_config(ctx, scene, &config)?;
     let frame = renderer.render(RenderOptions { read_gbuffer: true })?;
     let g = frame.gbuffer.expect("asked for the G-buffer");
     Ok((frame.pixels, g))
@@ -396,7 +456,7 @@ pub fn mesa_rows(ctx: &Context, search: &Search) -> Result<Vec<PortableRow>> {
     )?;
     let mut rows = Vec::new();
     for case in cases {
-        let gpu = case.shade_on(ctx)?;
+        let gpu = case.shade_on_with(ctx, search.controls)?;
         let mut r = CaseResult {
             name: case.file.clone(),
             description: String::new(),
@@ -410,6 +470,7 @@ pub fn mesa_rows(ctx: &Context, search: &Search) -> Result<Vec<PortableRow>> {
             lighting_max_abs: 0.0,
             worst: None,
             model: None,
+            controls: None,
         };
         accumulate(&mut r, &gpu, &case.expected_spec);
         let bound = case.portable_bound(search, GUIDED_ROW_PIXELS)?;
@@ -447,22 +508,35 @@ pub fn scene_rows(
     let mut rows = Vec::new();
     for path in files {
         let scene = deferlight::scene::load(&path)?;
-        let (gpu, g) = render(ctx, &scene)?;
+        let (gpu, g) = render(ctx, &scene, search.controls)?;
         let want = compare::reference_for(&scene, &g);
         let s = compare::error_stats(&gpu, &want, &g);
+        // The device's error; in many-light mode beyond each pixel's cut-off
+        // allowance (deferlight_verify::bounds), which the bound leaves out.
+        let mut device_max_abs = s.max_abs;
         let portable = match precision::covers(&scene) {
             Err(why) => Err(why),
             Ok(()) => {
-                let pixels: Vec<_> = (0..want.len())
-                    .filter_map(|i| g.point(i).map(|p| (p, want[i])))
+                let covered: Vec<usize> =
+                    (0..want.len()).filter(|&i| g.point(i).is_some()).collect();
+                let pixels: Vec<_> = covered
+                    .iter()
+                    .filter_map(|&i| g.point(i).map(|p| (p, want[i])))
                     .collect();
-                Ok(precision::portable_bound(
+                let b = deferlight_verify::bounds::scene_bounds(
+                    &scene,
                     &pixels,
-                    &scene.lighting,
-                    scene.variant.math,
                     search,
                     GUIDED_ROW_PIXELS,
-                )?)
+                )?;
+                if s.non_finite == 0 {
+                    device_max_abs = covered
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &i)| compare::pixel_error(&gpu[i], &want[i]) - b.allowance[k])
+                        .fold(0.0, f64::max);
+                }
+                Ok(b.search)
             }
         };
         rows.push(PortableRow {
@@ -471,7 +545,7 @@ pub fn scene_rows(
                 .map(|f| f.to_string_lossy().into_owned())
                 .unwrap_or_default(),
             pixels: s.covered,
-            device_max_abs: s.max_abs,
+            device_max_abs,
             portable,
         });
     }

@@ -39,7 +39,7 @@ pub fn markdown(results: &[CaseResult]) -> String {
                     r.lighting_max_abs,
                     m.max_abs,
                     precision::MARGIN * m.max_abs,
-                    match (r.portable_passed(), super::not_portable(&r.name)) {
+                    match (r.portable_passed(), r.named()) {
                         (Some(true), None) => "yes",
                         (Some(true), Some(_)) => "no (named)",
                         _ => "FAIL",

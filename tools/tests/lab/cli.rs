@@ -1109,17 +1109,34 @@ fn stability_portable_prints_the_model_and_names_the_exceptions() {
         t.contains("--portable"),
         "the refusal should name --portable: {t}"
     );
+    // A named case says why, for the float controls it ran with: the
+    // device's (lavapipe declares both), then none.
+    for (args, why) in [
+        (&[][..], "not portable: lights of +10 and -10"),
+        (
+            &["--float-controls", "none"][..],
+            "not portable: colors of 1e20 and 1e30",
+        ),
+    ] {
+        let mut all = vec!["stability", "--portable", "--only", "saturating_colors"];
+        all.extend_from_slice(args);
+        let o = deferlight(&all, &[]);
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "{text}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(text.contains(why), "{args:?}: {text}");
+    }
+    // The half vector's singular point is no longer named.
     let o = deferlight(
         &["stability", "--portable", "--only", "half_vector_zero"],
         &[],
     );
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{text}{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(text.contains("not portable: VP + VE = 0"), "{text}");
+    assert!(o.status.success(), "{text}");
+    assert!(text.contains("  portable"), "{text}");
 }
 
 /// Mesa 22.3 keys llvmpipe's shader cache without its vector width: a

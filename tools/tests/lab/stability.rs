@@ -6,13 +6,14 @@
 //! reference must lie within the case's portable bound (the worst error the
 //! model's search finds any conformant device can produce, times
 //! `precision::MARGIN`), and that bound within the case's bound unless the
-//! case is named in `NOT_PORTABLE` with its reason. Those two tolerances come
+//! case is named in `NOT_PORTABLE` with its reason, for the device's float
+//! controls and for none. Those two tolerances come
 //! from the model, not from lavapipe, so the tests hold on any conformant
 //! device.
 use deferlight_test_support as common;
 
-use deferlight_lab::stability::{catalogue, not_portable, run_case_with};
-use deferlight_verify::precision::Search;
+use deferlight_lab::stability::{catalogue, run_case_with, Case};
+use deferlight_verify::precision::{FloatControls, Search};
 
 fn check(name: &str) {
     let case = catalogue()
@@ -20,66 +21,81 @@ fn check(name: &str) {
         .find(|c| c.name == name)
         .unwrap_or_else(|| panic!("no case {name}"));
     common::with_gpu(name, |ctx| {
-        let r = run_case_with(ctx, &case, Some(&Search::default())).expect("case runs");
-        println!(
-            "{name}: {} pixels, max abs {:.3e} (bound {:.0e}), {} float32 ulps, 8-bit diff {}, non-finite {}, twin {:?}",
-            r.pixels, r.max_abs, r.bound, r.max_float_ulps, r.max_u8_diff, r.non_finite, r.twin_max_abs
-        );
-        let portable = r
-            .portable_bound()
-            .expect("the model covers every catalogue case");
-        println!(
-            "{name}: against the reference {:.3e}; any conformant device: portable bound {portable:.3e}{}",
-            r.lighting_max_abs,
-            not_portable(name).map(|why| format!(" (not portable: {why})")).unwrap_or_default()
-        );
-        assert!(r.pixels > 0, "{name}: nothing was compared");
-        assert_eq!(r.non_finite, 0, "{name}: non-finite pixels");
-        assert!(
-            r.passed(),
-            "{name}: max abs {:.3e} above its bound {:.0e} (worst {:?})",
-            r.max_abs,
-            r.bound,
-            r.worst
-        );
-        assert!(
-            r.lighting_max_abs <= portable,
-            "{name}: the device's error {:.3e} exceeds what the precision model allows a conformant device ({portable:.3e}): the model misses something this device does",
-            r.lighting_max_abs
-        );
-        // lavapipe's arithmetic is closer to correctly rounded than the
-        // specification requires: there every pixel lies well within the
-        // model's envelope around its nearest evaluation (how far the
-        // model's devices move it), which catches a mirror that computes
-        // another formula (not one that orders the same operations
-        // differently). Other devices are held to the portable bound above
-        // only.
-        if common::is_lavapipe(ctx) {
-            let m = match &r.model {
-                Some(Ok(m)) => m,
-                _ => unreachable!("the portable bound above came from the model"),
-            };
-            assert!(
-                m.envelope <= 1.0,
-                "{name}: lavapipe is {:.2} times as far from the model's nearest evaluation as the model lets a device move it ({} float32 ULPs): the mirror in deferlight_verify::precision no longer computes what the shader does",
-                m.envelope,
-                m.mirror_ulps
-            );
+        // The device's float controls (what a renderer on it declares) and
+        // none (the rules of a device without them): the lighting pass
+        // declares what the model assumes.
+        let mut controls = vec![FloatControls::of(ctx)];
+        if controls[0] != FloatControls::NONE {
+            controls.push(FloatControls::NONE);
         }
-        match not_portable(name) {
-            None => assert!(
-                portable <= r.bound,
-                "{name}: portable bound {portable:.3e} above the case's bound {:.0e}: some conformant device may miss it",
-                r.bound
-            ),
-            // A named case must still deserve its name.
-            Some(_) => assert!(
-                portable > r.bound,
-                "{name}: portable bound {portable:.3e} is now within {:.0e}: remove it from NOT_PORTABLE",
-                r.bound
-            ),
+        for c in controls {
+            check_with(ctx, &case, Search::default().with_controls(c));
         }
     });
+}
+
+fn check_with(ctx: &deferlight::vk::Context, case: &Case, search: Search) {
+    let name = case.name;
+    let controls = search.controls.name();
+    let r = run_case_with(ctx, case, Some(&search)).expect("case runs");
+    println!(
+        "{name} (float controls: {controls}): {} pixels, max abs {:.3e} (bound {:.0e}), {} float32 ulps, 8-bit diff {}, non-finite {}, twin {:?}",
+        r.pixels, r.max_abs, r.bound, r.max_float_ulps, r.max_u8_diff, r.non_finite, r.twin_max_abs
+    );
+    let portable = r
+        .portable_bound()
+        .expect("the model covers every catalogue case");
+    println!(
+        "{name} (float controls: {controls}): against the reference {:.3e}; any conformant device: portable bound {portable:.3e}{}",
+        r.lighting_max_abs,
+        r.named().map(|why| format!(" (not portable: {why})")).unwrap_or_default()
+    );
+    assert!(r.pixels > 0, "{name}: nothing was compared");
+    assert_eq!(r.non_finite, 0, "{name}: non-finite pixels");
+    assert!(
+        r.passed(),
+        "{name}: max abs {:.3e} above its bound {:.0e} (worst {:?})",
+        r.max_abs,
+        r.bound,
+        r.worst
+    );
+    assert!(
+        r.lighting_max_abs <= portable,
+        "{name} ({controls}): the device's error {:.3e} exceeds what the precision model allows a conformant device ({portable:.3e}): the model misses something this device does",
+        r.lighting_max_abs
+    );
+    // lavapipe's arithmetic is closer to correctly rounded than the
+    // specification requires: there every pixel lies well within the
+    // model's envelope around its nearest evaluation (how far the model's
+    // devices move it), which catches a mirror that computes another
+    // formula (not one that orders the same operations differently). Other
+    // devices are held to the portable bound above only.
+    if common::is_lavapipe(ctx) {
+        let m = match &r.model {
+            Some(Ok(m)) => m,
+            _ => unreachable!("the portable bound above came from the model"),
+        };
+        assert!(
+            m.envelope <= 1.0,
+            "{name} ({controls}): lavapipe is {:.2} times as far from the model's nearest evaluation as the model lets a device move it ({} float32 ULPs): the mirror in deferlight_verify::precision no longer computes what the shader does",
+            m.envelope,
+            m.mirror_ulps
+        );
+    }
+    let within = r.portable_within_bound() == Some(true);
+    match r.named() {
+        None => assert!(
+            within,
+            "{name} ({controls}): portable bound {portable:.3e} above the case's bound {:.0e}: some conformant device may miss it",
+            r.bound
+        ),
+        // A named case must still deserve its name.
+        Some(_) => assert!(
+            !within,
+            "{name} ({controls}): portable bound {portable:.3e} is now within {:.0e}: remove it from NOT_PORTABLE",
+            r.bound
+        ),
+    }
 }
 
 macro_rules! cases {

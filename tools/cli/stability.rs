@@ -160,7 +160,14 @@ fn write_tables(
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.markdown {
-        let mut text = stability::markdown(results);
+        let mut text = String::new();
+        if let Some(c) = results.iter().find_map(|r| r.controls) {
+            text.push_str(&format!(
+                "Float controls declared by the lighting pass and assumed by the model: {}.\n\n",
+                c.name()
+            ));
+        }
+        text.push_str(&stability::markdown(results));
         for (what, rows) in extra {
             text.push_str(&format!("\n{}\n\n", match *what {
                 "test scene" => "Test scenes (`assets/tests/`), against the float64 reference on the read-back G-buffer:",

@@ -716,8 +716,9 @@ impl GBufferLayout {
         self.exact_storage()
     }
 
-    /// True when every channel is stored exactly (float32), so that a read-back
-    /// G-buffer can be unpacked into surface points.
+    /// True when every channel is stored exactly (RGBA32F), so that a
+    /// read-back G-buffer is its surface points as they are (else it comes
+    /// back with its `GBufferData::stored` encodings to decode).
     pub fn exact_storage(&self) -> bool {
         self.channels()
             .iter()

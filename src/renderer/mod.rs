@@ -289,22 +289,46 @@ impl<'a> Renderer<'a> {
             .to_cols_array()
     }
 
-    /// G-buffer planes read back (RGBA32F): every attachment if asked, else none.
-    fn gbuffer_planes(&self, options: RenderOptions) -> usize {
-        match options.read_gbuffer {
-            true => self.features.channels().len(),
-            false => 0,
-        }
+    /// The inverse projection in float64 (what positions rebuilt from depth
+    /// mean exactly).
+    fn inv_projection64(&self, extent: vk::Extent2D) -> [f64; 16] {
+        let aspect = extent.width as f64 / extent.height as f64;
+        gbuffer::projection_matrix(&self.state.camera.projection, aspect)
+            .inverse()
+            .to_cols_array()
     }
 
-    /// Bytes read back: the output, plus the G-buffer attachments (RGBA32F)
-    /// if asked.
+    /// The formats of the G-buffer planes read back, as stored: every
+    /// attachment if asked, and the depth buffer where positions are rebuilt
+    /// from it; else none.
+    fn gbuffer_planes(&self, options: RenderOptions) -> Vec<vk::Format> {
+        if !options.read_gbuffer {
+            return Vec::new();
+        }
+        let layout = &self.features.layout;
+        let mut formats: Vec<vk::Format> = layout
+            .channels()
+            .iter()
+            .map(|c| layout.format(*c))
+            .collect();
+        if layout.variant.position == features::PositionFormat::Depth {
+            formats.push(targets::DEPTH_FORMAT);
+        }
+        formats
+    }
+
+    /// Bytes read back: the output, plus the G-buffer planes if asked (each
+    /// plane's span rounded up to 16 bytes).
     fn readback_bytes(&self, options: RenderOptions) -> u64 {
         let extent = self.passes.targets.extent;
         let pixels = extent.width as u64 * extent.height as u64;
-        let gbuffer = self.gbuffer_planes(options) as u64 * 16;
+        let gbuffer: u64 = self
+            .gbuffer_planes(options)
+            .iter()
+            .map(|f| readback::plane_span(pixels * readback::texel_bytes(*f)))
+            .sum();
         readback::plane_span(pixels * self.features.output.precision.bytes_per_pixel() as u64)
-            + pixels * gbuffer
+            + gbuffer
     }
 
     /// The features the pipeline supports (what it compiled in, when specialized).
@@ -346,15 +370,9 @@ impl<'a> Renderer<'a> {
         Ok(())
     }
 
-    /// Renders a frame and reads it back (blocking). Reading the G-buffer back
-    /// needs float32 encodings (the exact variant).
+    /// Renders a frame and reads it back (blocking). The G-buffer comes back
+    /// as stored ([`GBufferData::stored`] describes a lossy encoding).
     pub fn render(&mut self, options: RenderOptions) -> Result<Frame> {
-        if options.read_gbuffer && !self.features.exact_storage() {
-            return Err(Error::Unsupported(format!(
-                "reading the G-buffer back needs the float32 encodings; this renderer uses {}",
-                self.features.layout.variant.name()
-            )));
-        }
         let start = Instant::now();
         let ctx = self.ctx;
         let readback = Buffer::new(
@@ -489,6 +507,9 @@ impl<'a> Renderer<'a> {
                             .iter()
                             .map(|g| (g, targets.gbuffer_read_layout().0)),
                     );
+                    if self.features.layout.variant.position == features::PositionFormat::Depth {
+                        list.push((&targets.depth, vk::ImageLayout::READ_ONLY_OPTIMAL));
+                    }
                 }
                 // SAFETY: `cmd` is recording outside a render pass, after the
                 // frame, which leaves the images in the layouts listed; the
@@ -643,8 +664,22 @@ impl<'a> Renderer<'a> {
                 (pixels.collect(), Some(rgba8))
             }
         };
-        let planes =
-            readback::decode_f32_planes(&bytes[gbuffer_start..], n, self.gbuffer_planes(options))?;
+        let mut planes = Vec::new();
+        let mut at = gbuffer_start;
+        for format in self.gbuffer_planes(options) {
+            planes.push(readback::decode_plane(&bytes[at..], n, format)?);
+            at += readback::plane_span(n as u64 * readback::texel_bytes(format)) as usize;
+        }
+        let depth = (self.features.layout.variant.position == features::PositionFormat::Depth
+            && options.read_gbuffer)
+            .then(|| {
+                planes
+                    .pop()
+                    .expect("the depth plane")
+                    .iter()
+                    .map(|d| d[0])
+                    .collect()
+            });
         timings.readback_convert_ms = Some(convert.elapsed().as_secs_f64() * 1e3);
         let table = self
             .features
@@ -654,12 +689,19 @@ impl<'a> Renderer<'a> {
                 faces: self.state.material_faces.clone(),
                 two_side: self.features.permutation.two_side,
             });
+        let stored = (!self.features.exact_storage()).then(|| gbuffer::data::StoredEncoding {
+            variant: self.features.layout.variant,
+            depth: depth.unwrap_or_default(),
+            inv_projection: self.inv_projection(extent),
+            inv_projection64: self.inv_projection64(extent),
+        });
         let gbuffer = options.read_gbuffer.then_some(GBufferData {
             width: extent.width,
             height: extent.height,
             channels: self.features.channels(),
             attachments: planes,
             table,
+            stored,
         });
         timings.frame_ms = start.elapsed().as_secs_f64() * 1e3;
         Ok(Frame {

@@ -499,6 +499,7 @@ fn frame(engine: &Engine, ctx: &Context, width: u32, height: u32) -> Result<Repo
                 .map(|k| floats[k * n..(k + 1) * n].to_vec())
                 .collect(),
             table: None,
+            stored: None,
         };
         d.unmap_memory(memory);
         let reference = compare::reference_image(&params, &g);

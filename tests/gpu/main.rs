@@ -10,6 +10,7 @@
 mod engine;
 
 mod device_class;
+mod encodings;
 mod engine_gbuffer;
 mod external_device;
 mod float_controls;

@@ -399,17 +399,11 @@ fn check_readback(
     scene: &Scene,
     variant: Variant,
 ) -> Result<bool> {
-    let exact = renderer.features().exact_storage();
-    if (args.dump_gbuffer || args.check) && !exact {
-        bail!("--dump-gbuffer and --check read the G-buffer back, which needs the float32 encodings (not {})", variant.name());
-    }
+    let _ = (renderer, variant);
     let counting = args.stats || args.heatmap.is_some();
     let flag = if args.stats { "--stats" } else { "--heatmap" };
     if counting && scene.many_lights.is_none() {
         bail!("{flag} counts the lights of many-light mode; {name} has no \"many_lights\"");
-    }
-    if counting && !exact {
-        bail!("{flag} reads the G-buffer's positions back, which needs the float32 encodings (not {})", variant.name());
     }
     Ok(counting)
 }
@@ -480,8 +474,13 @@ fn dump_and_check(
     if args.check {
         let reference = compare::reference_for(scene, g);
         let stats = compare::error_stats(&frame.pixels, &reference, g);
+        let stored = g
+            .stored
+            .as_ref()
+            .map(|e| format!(" (on the G-buffer as stored: {})", e.variant.name()))
+            .unwrap_or_default();
         println!(
-            "float64 reference: max abs error {:.3e} over {} lit pixels, {} non-finite",
+            "float64 reference{stored}: max abs error {:.3e} over {} lit pixels, {} non-finite",
             stats.max_abs, stats.covered, stats.non_finite
         );
     }

@@ -13,7 +13,9 @@
 //! allowance (0 for every pixel of a GL-mode scene).
 use deferlight::gpu_types::{GpuLight, ShadeUniforms};
 use deferlight::lighting::{Light, SurfacePoint};
+use deferlight::renderer::features::Channel;
 use deferlight::renderer::pack;
+use deferlight::renderer::GBufferData;
 use deferlight::scene::Scene;
 
 use crate::precision::{self, Cut, Device, Envelope, Search};
@@ -233,6 +235,102 @@ impl SceneModel {
             return None;
         }
         Some(Envelope::around_with(&|d| self.shade(d, point, None)))
+    }
+}
+
+impl SceneModel {
+    /// Pixel `i` of the G-buffer `g` as the lighting pass reads it on `dev`:
+    /// the stored values of the exact encodings as they are, and the lossy
+    /// ones decoded by the pass's own arithmetic (UNORM fetches, the
+    /// octahedral decode, positions rebuilt from depth), from what was
+    /// stored. `None` for a background pixel.
+    pub fn read(&self, dev: &mut Device, g: &GBufferData, i: usize) -> Option<SurfacePoint> {
+        use deferlight::variant::{MaterialFormat, NormalFormat, PositionFormat};
+        let mut p = g.point(i)?;
+        let Some(e) = &g.stored else { return Some(p) };
+        let v = e.variant;
+        if v.position == PositionFormat::Depth {
+            let (x, y) = ((i % g.width as usize) as u32, (i / g.width as usize) as u32);
+            p.position = precision::position_from_depth(
+                dev,
+                (x, y),
+                [g.width, g.height],
+                e.depth[i],
+                &e.inv_projection,
+            );
+        }
+        if let Some(max) = match v.normal {
+            NormalFormat::Oct16 => Some(65535.0),
+            NormalFormat::Oct8 => Some(255.0),
+            _ => None,
+        } {
+            let n = g.texel(Channel::Normal, i).expect("a normal channel");
+            let ex = precision::unorm_fetch(dev, n[0], max);
+            let ey = precision::unorm_fetch(dev, n[1], max);
+            p.normal = precision::oct_decode(dev, [ex, ey]);
+        }
+        if v.material == MaterialFormat::Unorm8 && g.table.is_none() {
+            let m = &mut p.material;
+            for (c, color) in [
+                (Channel::Ambient, &mut m.ambient),
+                (Channel::Diffuse, &mut m.diffuse),
+                (Channel::Specular, &mut m.specular),
+                (Channel::Emission, &mut m.emission),
+            ] {
+                if g.texel(c, i).is_some() {
+                    *color = color.map(|x| precision::unorm_fetch(dev, x, 255.0));
+                }
+            }
+        }
+        Some(p)
+    }
+
+    /// The portable bounds of the covered pixels `covered` of the G-buffer
+    /// `g` (as stored) against `wants` (the float64 reference on the stored
+    /// values, `compare::reference_for`): as [`SceneModel::bounds`], with
+    /// each pixel read as the pass reads it ([`SceneModel::read`]).
+    pub fn bounds_stored(
+        &self,
+        g: &GBufferData,
+        covered: &[usize],
+        wants: &[[f64; 4]],
+        search: &Search,
+        guided: usize,
+    ) -> Bounds {
+        let cuts: Vec<Option<PixelCut>> = covered
+            .iter()
+            .map(|&i| g.point(i).and_then(|p| self.cut_at(&p)))
+            .collect();
+        let eval = |k: usize, d: &mut Device| {
+            let p = self.read(d, g, covered[k]).expect("a covered pixel");
+            self.shade(d, &p, cuts[k].as_ref().map(|c| c.keep.as_slice()))
+        };
+        let s = precision::worst_over_eval(wants, &eval, search, guided);
+        let allowance: Vec<f64> = cuts
+            .iter()
+            .map(|c| c.as_ref().map_or(0.0, |c| c.allowance))
+            .collect();
+        Bounds {
+            search: if s.undefined {
+                f64::INFINITY
+            } else {
+                precision::MARGIN * s.max_abs
+            },
+            boundary_pixels: allowance.iter().filter(|a| **a > 0.0).count(),
+            allowance,
+        }
+    }
+
+    /// [`SceneModel::envelope`] of pixel `i` of the stored G-buffer `g`.
+    pub fn envelope_stored(&self, g: &GBufferData, i: usize) -> Option<Envelope> {
+        let p = g.point(i)?;
+        if self.cut_at(&p).is_some_and(|c| c.ambiguous > 0) {
+            return None;
+        }
+        Some(Envelope::around_with(&|d| {
+            let p = self.read(d, g, i).expect("a covered pixel");
+            self.shade(d, &p, None)
+        }))
     }
 }
 

@@ -139,11 +139,10 @@ pub fn verify_frame(scene: &Scene, frame: &Frame, search: &Search) -> Result<Ver
             let covered: Vec<usize> = (0..reference.len())
                 .filter(|&i| g.point(i).is_some())
                 .collect();
-            let pixels: Vec<_> = covered
-                .iter()
-                .filter_map(|&i| g.point(i).map(|p| (p, reference[i])))
-                .collect();
-            let b = bounds::scene_bounds(scene, &pixels, search, 8)?;
+            let wants: Vec<[f64; 4]> = covered.iter().map(|&i| reference[i]).collect();
+            // Lossy encodings are read as the pass reads them, from what
+            // was stored.
+            let b = bounds::SceneModel::of(scene)?.bounds_stored(g, &covered, &wants, search, 8);
             let excess = covered
                 .iter()
                 .enumerate()

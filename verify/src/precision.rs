@@ -982,6 +982,57 @@ fn apply_fog(dev: &mut Device, color: [f32; 4], p: V3, u: &ShadeUniforms) -> [f3
     [c[0], c[1], c[2], color[3]]
 }
 
+/// A UNORM texel's value as the lighting pass's fetch returns it: the
+/// stored integer `value * max` (`max` = 2^b - 1) divided by `max`, within
+/// one ULP (either float32 neighbour of the exact quotient: the model's
+/// reading of Vulkan's fixed-point conversion, whose rounding it leaves to
+/// the implementation).
+pub fn unorm_fetch(dev: &mut Device, value: f32, max: f64) -> f32 {
+    let exact = (f64::from(value) * max).round() / max;
+    dev.within_ulps(exact, 1.0)
+}
+
+/// `oct_decode` of glsl/shared/types.glsl on `dev`: the octahedral encoding
+/// `e` (in [0, 1]^2) to an unnormalized direction.
+pub fn oct_decode(dev: &mut Device, e: [f32; 2]) -> V3 {
+    let f = e.map(|v| {
+        let twice = dev.mul(v, 2.0);
+        dev.sub(twice, 1.0)
+    });
+    let z = dev.sub(1.0, f[0].abs());
+    let z = dev.sub(z, f[1].abs());
+    let t = dev.max(-z, 0.0);
+    let x = dev.flush(f[0]);
+    let x = dev.add(x, if x >= 0.0 { -t } else { t });
+    let y = dev.flush(f[1]);
+    let y = dev.add(y, if y >= 0.0 { -t } else { t });
+    [x, y, z]
+}
+
+/// `surface_position` of glsl/include/gbuffer_read.glsl for positions
+/// rebuilt from depth, on `dev`: pixel `(x, y)` of a `size` image, its
+/// stored `depth`, through the float32 inverse projection `inv`
+/// (column-major, as uploaded).
+pub fn position_from_depth(
+    dev: &mut Device,
+    (x, y): (u32, u32),
+    size: [u32; 2],
+    depth: f32,
+    inv: &[f32; 16],
+) -> V3 {
+    let (w, h) = (size[0] as f32, size[1] as f32);
+    let ax = 2.0 * (x as f32 + 0.5);
+    let nx = dev.div(ax, w);
+    let nx = dev.sub(nx, 1.0);
+    let ay = 2.0 * (y as f32 + 0.5);
+    let ny = dev.div(ay, h);
+    let ny = dev.sub(1.0, ny);
+    let v = [nx, ny, depth, 1.0];
+    let eye: [f32; 4] =
+        [0, 1, 2, 3].map(|r| dev.dot([inv[r], inv[4 + r], inv[8 + r], inv[12 + r]], v));
+    [0, 1, 2].map(|k| dev.div(eye[k], eye[3]))
+}
+
 /// The linear workflow's sRGB encode of one clamped channel (`srgb_encode`
 /// in glsl/shade.comp) on `dev`: `12.92 l` up to 0.0031308, else `1.055
 /// pow(l, 1/2.4) - 0.055`, where `pow` is inherited from `exp2(y log2 x)`
@@ -1359,19 +1410,11 @@ pub struct Summary {
     pub worst: Option<(usize, Worst)>,
 }
 
-/// Whether the model covers a scene's lighting pass: GL mode and many-light
-/// mode, with G-buffer channels the shader reads as stored (not positions
-/// rebuilt from depth, nor octahedral normals, which the shader decodes with
-/// arithmetic of its own). The error says what is not covered.
-pub fn covers(scene: &deferlight::scene::Scene) -> std::result::Result<(), String> {
-    use deferlight::variant::{NormalFormat, PositionFormat};
-    let v = scene.variant;
-    if v.position == PositionFormat::Depth {
-        return Err("positions rebuilt from depth are not modelled".into());
-    }
-    if matches!(v.normal, NormalFormat::Oct16 | NormalFormat::Oct8) {
-        return Err("octahedral normals are not modelled".into());
-    }
+/// Whether the model covers a scene's lighting pass: it does for every
+/// scene, in GL and many-light mode, with every G-buffer encoding (the lossy
+/// ones from their stored values, `bounds::SceneModel::read`). Kept so that
+/// a mode the model does not mirror can say why.
+pub fn covers(_scene: &deferlight::scene::Scene) -> std::result::Result<(), String> {
     Ok(())
 }
 

@@ -50,8 +50,9 @@ impl Targets {
             let name = format!("gbuffer.{}", c.name());
             gbuffer.push(Image::new(ctx, &name, features.format(*c), extent, usage)?);
         }
-        let depth_usage =
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+        let depth_usage = vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+            | vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::TRANSFER_SRC;
         let depth = Image::new(ctx, "gbuffer.depth", DEPTH_FORMAT, extent, depth_usage)?;
         let depth = unsafe { Guard::new(ctx, depth) };
         let output_usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC;

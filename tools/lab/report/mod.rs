@@ -64,4 +64,31 @@ pub struct Row {
     pub frame_ms: Timing,
     /// Error against the float64 reference on the exact geometry.
     pub error: ErrorMetrics,
+    /// GPU variants: what any conformant device may differ by
+    /// ([`ModelBound`]).
+    pub model: Option<ModelBound>,
+}
+
+/// A GPU variant's error against the exact geometry on any conformant
+/// device: the encoding's own quantization (the float64 reference on the
+/// G-buffer as stored against the one on the exact geometry, the same on
+/// every device that stores the same values) plus the precision model's
+/// portable bound of the lighting pass on the stored values
+/// (`deferlight_verify::bounds`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelBound {
+    /// Largest channel difference of the two references.
+    pub quantization: f64,
+    /// The portable bound on the stored values (over the sampled pixels).
+    pub portable: f64,
+    /// Pixels the model searched: a sample (every k-th lit pixel, and the
+    /// ones with the largest errors on this device).
+    pub sampled: usize,
+}
+
+impl ModelBound {
+    /// The bound against the exact geometry's reference.
+    pub fn total(&self) -> f64 {
+        self.quantization + self.portable
+    }
 }

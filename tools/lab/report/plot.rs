@@ -623,6 +623,7 @@ pub(crate) mod tests {
 
     pub(crate) fn row(variant: &str, kind: &'static str, ms: f64, max_abs: f64) -> Row {
         Row {
+            model: None,
             scene: "s".into(),
             variant: variant.into(),
             kind,

@@ -175,7 +175,9 @@ pub fn run_scene(
     for ((v, r), (mut shade, mut gbuf, mut frame_ms)) in
         usable.iter().zip(&mut renderers).zip(samples)
     {
-        let pixels = r.render(RenderOptions::default())?.pixels;
+        let checked = r.render(RenderOptions { read_gbuffer: true })?;
+        let model = model_bound(ctx, (scene, *v), &checked, &reference)?;
+        let pixels = checked.pixels;
         rows.push(Row {
             scene: name.into(),
             variant: v.name(),
@@ -185,6 +187,7 @@ pub fn run_scene(
             gbuffer_ms: Some(Timing::of(&mut gbuf)),
             frame_ms: Timing::of(&mut frame_ms),
             error: error_metrics(&pixels, &reference, &lit),
+            model: Some(model),
         });
         progress(&v.name());
     }
@@ -204,10 +207,69 @@ pub fn run_scene(
             gbuffer_ms: None,
             frame_ms: time,
             error: error_metrics(&pixels, &reference, &lit),
+            model: None,
         });
         progress(variant);
     }
     Ok(rows)
+}
+
+/// Pixels the model searches per variant at most (every k-th lit pixel),
+/// besides the [`MODEL_WORST`] with the largest errors on the device.
+const MODEL_SAMPLE: usize = 1024;
+const MODEL_WORST: usize = 32;
+
+/// A GPU variant's [`ModelBound`]: `frame` rendered with its G-buffer read
+/// back as stored, `exact` the float64 reference on the exact geometry.
+fn model_bound(
+    ctx: &Context,
+    (scene, variant): (&Scene, Variant),
+    frame: &deferlight::renderer::Frame,
+    exact: &[[f64; 4]],
+) -> Result<super::ModelBound> {
+    use deferlight_verify::bounds::SceneModel;
+    use deferlight_verify::compare;
+    use deferlight_verify::precision::{FloatControls, Search};
+    let g = frame.gbuffer.as_ref().expect("read back");
+    let stored = compare::reference_for(scene, g);
+    let lit: Vec<usize> = (0..stored.len())
+        .filter(|&i| g.point(i).is_some())
+        .collect();
+    let quantization = lit
+        .iter()
+        .map(|&i| {
+            (0..4)
+                .map(|c| (stored[i][c] - exact[i][c]).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    let mut by_error = lit.clone();
+    by_error.sort_by(|&a, &b| {
+        compare::pixel_error(&frame.pixels[b], &stored[b])
+            .total_cmp(&compare::pixel_error(&frame.pixels[a], &stored[a]))
+    });
+    let step = lit.len().div_ceil(MODEL_SAMPLE).max(1);
+    let mut sample: Vec<usize> = lit.iter().copied().step_by(step).collect();
+    sample.extend(by_error.iter().take(MODEL_WORST));
+    sample.sort_unstable();
+    sample.dedup();
+    let wants: Vec<[f64; 4]> = sample.iter().map(|&i| stored[i]).collect();
+    let search = Search {
+        random: 4,
+        guided: true,
+        seed: 1,
+        controls: FloatControls::of(ctx),
+    };
+    // The variant's own shader math (its approximation error is then in
+    // the lighting part).
+    let mut model = SceneModel::of(scene)?;
+    model.math = variant.math;
+    let b = model.bounds_stored(g, &sample, &wants, &search, 8);
+    Ok(super::ModelBound {
+        quantization,
+        portable: b.search,
+        sampled: sample.len(),
+    })
 }
 
 /// Writes `report.md`, `report.csv` and one `<scene>.png` plot per scene into `dir`.

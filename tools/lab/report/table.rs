@@ -81,9 +81,9 @@ pub fn markdown(rows: &[Row]) -> String {
     s.push_str(
         "| scene | variant | kind | G-buffer B/px | shading ms median [p10–p90] \
          | G-buffer pass ms | frame ms | max abs | RMSE | PSNR dB | p99.9 \
-         | % 8-bit differ | Pareto |\n",
+         | % 8-bit differ | any device: quantization + lighting | Pareto |\n",
     );
-    s.push_str("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | :---: |\n");
+    s.push_str("| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | :---: |\n");
     let marks = marks(rows);
     for (r, m) in rows.iter().zip(&marks) {
         let e = &r.error;
@@ -101,9 +101,22 @@ pub fn markdown(rows: &[Row]) -> String {
             (true, false) => "✓",
             _ => "",
         };
+        let model = r.model.map_or("–".into(), |m| {
+            let what = if m.quantization > m.portable {
+                "quantization dominates"
+            } else {
+                "lighting dominates"
+            };
+            format!(
+                "{} = {} + {} ({what})",
+                sci(m.total()),
+                sci(m.quantization),
+                sci(m.portable)
+            )
+        });
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {bytes} | {} | {} | {} | {max_abs} | {} | {} | {} | {} | {pareto} |",
+            "| {} | {} | {} | {bytes} | {} | {} | {} | {max_abs} | {} | {} | {} | {} | {model} | {pareto} |",
             cell(&r.scene),
             cell(&r.variant),
             r.kind,
@@ -118,6 +131,10 @@ pub fn markdown(rows: &[Row]) -> String {
     }
     s.push_str(
         "\nErrors are against the float64 reference over pixels with geometry. \
+         \"any device\": what a conformant device may differ by, the encoding's quantization (the \
+         reference on the G-buffer as stored against the one on the exact geometry) plus the precision \
+         model's portable bound of the lighting pass on the stored values (over a sample of each \
+         variant's lit pixels and its worst ones; docs/precision.md). \
          ✓: on the scene's Pareto front (shading time against max abs error). \
          rec.: recommended, the fastest GPU variant on the GPU variants' front whose error is \
          invisible in 8 bits (max abs at most half an 8-bit step, 0.5/255).\n",
@@ -134,7 +151,7 @@ pub fn markdown(rows: &[Row]) -> String {
 }
 
 /// CSV header; one line per row follows in [`csv`](fn@csv).
-pub const CSV_HEADER: [&str; 22] = [
+pub const CSV_HEADER: [&str; 24] = [
     "scene",
     "variant",
     "kind",
@@ -155,6 +172,8 @@ pub const CSV_HEADER: [&str; 22] = [
     "p999_abs_error",
     "pct_8bit_differ",
     "non_finite",
+    "quantization_max_abs",
+    "portable_bound",
     "pareto",
     "recommended",
 ];
@@ -194,6 +213,8 @@ pub fn csv(rows: &[Row]) -> String {
             num(e.p999_abs),
             num(e.pct_8bit_differ),
             e.non_finite.to_string(),
+            num(r.model.map_or(f64::NAN, |x| x.quantization)),
+            num(r.model.map_or(f64::NAN, |x| x.portable)),
             u8::from(m.pareto).to_string(),
             u8::from(m.recommended).to_string(),
         ]

@@ -68,6 +68,20 @@ fn every_variant_stays_within_its_documented_bound() {
                 ));
             }
         }
+        // Against the exact geometry each GPU row is within the encoding's
+        // quantization plus the model's portable bound of the lighting on
+        // the stored values: the model searched the pixels with the largest
+        // errors on this device, so this holds lavapipe's worst pixel to it.
+        for r in &rows {
+            if let Some(m) = r.model {
+                if r.error.max_abs > m.total() {
+                    failures.push(format!(
+                        "{} on {}: {:.3e} above any device's {:.3e} (quantization {:.3e} + lighting {:.3e})",
+                        r.variant, r.scene, r.error.max_abs, m.total(), m.quantization, m.portable
+                    ));
+                }
+            }
+        }
         for r in rows.iter().filter(|r| r.variant == "cpu-f32-simd") {
             if r.error.max_abs > 1e-5 {
                 failures.push(format!(

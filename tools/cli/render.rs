@@ -349,7 +349,7 @@ fn render_frames(
     if args.explain {
         print!("{}", renderer.features().explain());
     }
-    let counting = check_readback(args, &renderer, name, scene, variant)?;
+    let counting = check_readback(args, name, scene)?;
     let want_gbuffer = args.dump_gbuffer || args.check || counting;
     let mut timings = Vec::new();
     for _ in 1..args.frames {
@@ -389,17 +389,10 @@ fn render_frames(
     Ok(())
 }
 
-/// Refuses what needs the G-buffer read back (`--dump-gbuffer`, `--check`,
-/// `--stats`, `--heatmap`) where the layout cannot give it; returns whether
-/// the many-light counters are asked for.
-fn check_readback(
-    args: &RenderArgs,
-    renderer: &Renderer,
-    name: &str,
-    scene: &Scene,
-    variant: Variant,
-) -> Result<bool> {
-    let _ = (renderer, variant);
+/// Whether the many-light counters (`--stats`, `--heatmap`) are asked for;
+/// refuses them for a scene in GL mode. (Every layout reads its G-buffer
+/// back, as stored.)
+fn check_readback(args: &RenderArgs, name: &str, scene: &Scene) -> Result<bool> {
     let counting = args.stats || args.heatmap.is_some();
     let flag = if args.stats { "--stats" } else { "--heatmap" };
     if counting && scene.many_lights.is_none() {

@@ -43,9 +43,21 @@ pub struct RenderArgs {
     /// Also write the G-buffer as <output>.gbuffer.<attachment>.exr.
     #[arg(long)]
     pub dump_gbuffer: bool,
-    /// Compare the frame with the float64 CPU reference and print the error.
+    /// Compare the frame with the float64 CPU reference on its read-back
+    /// G-buffer and print the error; exit non-zero beyond the tolerance
+    /// (--tolerance; by default the frame's portable bound: what the
+    /// precision model lets any conformant device differ by with this
+    /// pipeline's encodings and float controls and the exact shader math,
+    /// searched on about 2,000 of its pixels and the 64 with the largest
+    /// errors, plus each many-light pixel's cut-off allowance; so
+    /// `--math exp2` or `schlick` fails it by what the approximation loses;
+    /// docs/precision.md).
     #[arg(long)]
     pub check: bool,
+    /// With --check: the largest error per channel allowed, instead of the
+    /// portable bound.
+    #[arg(long, requires = "check")]
+    pub tolerance: Option<f64>,
     /// `specialized` (default): only what the scene uses, compiled in, and the
     /// G-buffer layout that follows; `general`: every feature, decided at run time.
     #[arg(long, value_enum, default_value_t = Pipeline::Specialized)]
@@ -381,7 +393,8 @@ fn render_frames(
     }
     let checks = std::time::Instant::now();
     if let Some(g) = &frame.gbuffer {
-        dump_and_check(args, scene, &frame, g)?;
+        let checked = (variant.math, renderer.features().float_controls());
+        dump_and_check(args, (scene, checked), &frame, g)?;
         let ms = checks.elapsed().as_secs_f64() * 1e3;
         phases.add("G-buffer dump, reference check", ms, "");
     }
@@ -455,7 +468,13 @@ fn light_stats(
 /// `--dump-gbuffer` and `--check` on the frame's read-back G-buffer.
 fn dump_and_check(
     args: &RenderArgs,
-    scene: &Scene,
+    (scene, (math, controls)): (
+        &Scene,
+        (
+            deferlight::variant::ShaderMath,
+            deferlight::renderer::features::FloatControls,
+        ),
+    ),
     frame: &deferlight::renderer::Frame,
     g: &deferlight::renderer::GBufferData,
 ) -> Result<()> {
@@ -476,9 +495,58 @@ fn dump_and_check(
             "float64 reference{stored}: max abs error {:.3e} over {} lit pixels, {} non-finite",
             stats.max_abs, stats.covered, stats.non_finite
         );
+        let search = deferlight_verify::precision::Search::default().with_controls(controls);
+        // The exact equation's bound: an approximate shader math is held to
+        // it too, and fails by what it loses.
+        let b = deferlight_verify::bounds::sampled_bound(
+            (scene, deferlight::variant::ShaderMath::Exact),
+            g,
+            (&frame.pixels, &reference),
+            (CHECK_SAMPLE, CHECK_WORST),
+            &search,
+        )?;
+        let cut = if b.boundary_pixels > 0 {
+            format!(
+                " (beyond the cut-off allowances of {} pixels: {:.3e})",
+                b.boundary_pixels, b.excess
+            )
+        } else {
+            String::new()
+        };
+        let (tolerance, what) = match args.tolerance {
+            Some(t) => (t, "--tolerance".to_string()),
+            None => (
+                b.search,
+                format!(
+                    "the portable bound, searched on {} pixels{}",
+                    b.sampled,
+                    if math == deferlight::variant::ShaderMath::Exact {
+                        ""
+                    } else {
+                        ", of the exact shader math: the approximation's own error is not in it"
+                    }
+                ),
+            ),
+        };
+        println!("tolerance {tolerance:.3e} ({what}){cut}");
+        if stats.non_finite > 0 {
+            bail!("--check: {} non-finite pixels", stats.non_finite);
+        }
+        // A NaN excess (never expected: non-finite pixels fail above) fails too.
+        let within = b.excess <= tolerance;
+        if !within {
+            bail!(
+                "--check: max abs error {:.3e}{cut} beyond the tolerance {tolerance:.3e} ({what})",
+                stats.max_abs
+            );
+        }
     }
     Ok(())
 }
+
+/// `--check`'s sample: about this many pixels, plus the worst on the device.
+const CHECK_SAMPLE: usize = 2048;
+const CHECK_WORST: usize = 64;
 
 /// What the lighting pass writes: the 8 bits a PNG holds, unless the float
 /// values are asked for (EXR, --check, --float-output).

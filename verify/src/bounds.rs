@@ -334,6 +334,67 @@ impl SceneModel {
     }
 }
 
+/// A frame's portable bound from a sample of its pixels: what the CLI's
+/// `render --check` and the report use where every pixel would cost too
+/// much.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampledBound {
+    /// [`Bounds::search`] over the sampled pixels.
+    pub search: f64,
+    /// The largest error of any covered pixel beyond its cut-off allowance
+    /// (every pixel's allowance is computed; it is cheap).
+    pub excess: f64,
+    /// Pixels searched.
+    pub sampled: usize,
+    /// Pixels with a cut-off allowance.
+    pub boundary_pixels: usize,
+}
+
+/// [`SampledBound`] of `pixels` (a frame's lighting output) rendered from
+/// `scene` with the lighting pass's `math`, against `reference` (the float64
+/// reference on the read-back G-buffer `g`, as stored): the search on every
+/// k-th covered pixel (at most `sample`) and the `worst` with the largest
+/// errors on the device, with `search`.
+pub fn sampled_bound(
+    (scene, math): (&Scene, deferlight::variant::ShaderMath),
+    g: &GBufferData,
+    (pixels, reference): (&[[f32; 4]], &[[f64; 4]]),
+    (sample, worst): (usize, usize),
+    search: &Search,
+) -> deferlight::Result<SampledBound> {
+    let mut model = SceneModel::of(scene)?;
+    model.math = math;
+    let covered: Vec<usize> = (0..reference.len())
+        .filter(|&i| g.point(i).is_some())
+        .collect();
+    let error = |i: usize| crate::compare::pixel_error(&pixels[i], &reference[i]);
+    let mut by_error = covered.clone();
+    by_error.sort_by(|&a, &b| error(b).total_cmp(&error(a)));
+    let step = covered.len().div_ceil(sample.max(1)).max(1);
+    let mut picked: Vec<usize> = covered.iter().copied().step_by(step).collect();
+    picked.extend(by_error.iter().take(worst));
+    picked.sort_unstable();
+    picked.dedup();
+    let wants: Vec<[f64; 4]> = picked.iter().map(|&i| reference[i]).collect();
+    let b = model.bounds_stored(g, &picked, &wants, search, 8);
+    let mut excess = 0f64;
+    let mut boundary_pixels = 0;
+    for &i in &covered {
+        let allowance = g
+            .point(i)
+            .and_then(|p| model.cut_at(&p))
+            .map_or(0.0, |c| c.allowance);
+        boundary_pixels += (allowance > 0.0) as usize;
+        excess = excess.max(error(i) - allowance);
+    }
+    Ok(SampledBound {
+        search: b.search,
+        excess,
+        sampled: picked.len(),
+        boundary_pixels,
+    })
+}
+
 /// The portable bounds of `scene`'s covered pixels `pixels` (with their
 /// float64 reference values).
 pub fn scene_bounds(

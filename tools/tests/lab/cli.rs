@@ -1184,3 +1184,65 @@ fn a_128_bit_render_after_a_256_bit_one_keeps_its_own_mesa_cache() {
     let own = cache.join("deferlight/lavapipe-128-bits/mesa_shader_cache");
     assert!(own.is_dir(), "{} missing", own.display());
 }
+
+/// `render --check` is a test a script can rely on: within the frame's
+/// portable bound it exits 0 and prints the tolerance; beyond it (Schlick's
+/// approximation against the exact equation's bound), or beyond an explicit
+/// --tolerance, it exits 1 naming both; --tolerance needs --check; every
+/// lossy encoding is checked on its G-buffer as stored.
+#[test]
+fn render_check_exits_non_zero_beyond_its_tolerance() {
+    if !have_gpu() {
+        panic!("no Vulkan device");
+    }
+    let out = out_dir("render_check").join("x.exr");
+    let out = out.to_str().expect("utf-8 path");
+    let scene = "assets/tests/spot.json";
+    let size = ["--width", "64", "--height", "48"];
+    let run = |extra: &[&str]| {
+        let mut a = vec!["render", scene, "-o", out, "--check"];
+        a.extend_from_slice(&size);
+        a.extend_from_slice(extra);
+        deferlight(&a, &[])
+    };
+    let o = run(&[]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(
+        t.contains("tolerance") && t.contains("the portable bound"),
+        "{t}"
+    );
+    for v in [
+        ["--normal", "oct8"],
+        ["--position", "depth"],
+        ["--material", "unorm8"],
+    ] {
+        let o = run(&v);
+        let t = text(&o);
+        assert!(o.status.success(), "{v:?}: {t}");
+        assert!(t.contains("on the G-buffer as stored"), "{v:?}: {t}");
+    }
+    // Schlick's approximation is far from x^e: beyond the exact equation's
+    // portable bound by default, within an explicit 0.5.
+    let o = run(&["--math", "schlick"]);
+    assert_clean_failure(
+        &o,
+        &[
+            "--check",
+            "beyond the tolerance",
+            "the approximation's own error",
+        ],
+    );
+    let o = run(&["--math", "schlick", "--tolerance", "0.5"]);
+    assert!(o.status.success(), "{}", text(&o));
+    // An exact render beyond a tolerance no float32 pass can meet.
+    let o = run(&["--tolerance", "1e-12"]);
+    assert_clean_failure(&o, &["beyond the tolerance 1.000e-12"]);
+    let o = deferlight(&["render", scene, "-o", out, "--tolerance", "1e-5"], &[]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "--tolerance without --check: {}",
+        text(&o)
+    );
+}

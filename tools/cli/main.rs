@@ -5,6 +5,7 @@
 //!
 //! ```text
 //! deferlight render [SCENE.json | MODEL.gltf] [-o out.png|out.exr] ...
+//! deferlight compare IMAGE REFERENCE [--tolerance X] [--diff D.png]
 //! deferlight stability | bench | report | shader-stats ...
 //! ```
 // The argument structs' doc comments are clap's --help text, written for a
@@ -13,6 +14,7 @@
 
 mod bench;
 mod common;
+mod compare;
 mod render;
 mod report;
 mod shader_stats;
@@ -41,6 +43,9 @@ struct Cli {
 enum Command {
     /// Render a scene file (default: the shipped default scene) to PNG or EXR.
     Render(render::RenderArgs),
+    /// Compare two images (EXR or PNG) channel by channel: max abs, RMS,
+    /// PSNR and the worst pixel; exits 1 beyond the tolerance.
+    Compare(compare::CompareArgs),
     /// Run the numerical-stability catalogue against the float64 reference;
     /// exits non-zero if any case misses its bound or produces a non-finite pixel.
     Stability(stability::StabilityArgs),
@@ -65,6 +70,7 @@ fn main() {
     }
     let result = match cli.command {
         Command::Render(args) => render::run(args),
+        Command::Compare(args) => compare::run(args),
         Command::Stability(args) => stability::run(args),
         Command::Bench(args) => bench::run(args),
         Command::Report(args) => report::run(args),

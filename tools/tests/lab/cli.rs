@@ -1246,3 +1246,75 @@ fn render_check_exits_non_zero_beyond_its_tolerance() {
         text(&o)
     );
 }
+
+/// `deferlight compare`, the golden-image check: identical images pass at
+/// the default tolerance of 0, different ones fail (exit 1) naming the
+/// largest difference and where, pass within an explicit tolerance, and
+/// write the difference image; a missing or unreadable file, images of two
+/// sizes, a bad --diff name (refused before any work) and a negative
+/// tolerance are one clear error each.
+#[test]
+fn compare_checks_two_images_and_exits_non_zero_beyond_the_tolerance() {
+    if !have_gpu() {
+        panic!("no Vulkan device");
+    }
+    let dir = out_dir("compare");
+    let path = |n: &str| dir.join(n).to_str().expect("utf-8").to_string();
+    let (a, b, small, diff) = (
+        path("a.exr"),
+        path("b.exr"),
+        path("small.png"),
+        path("diff.png"),
+    );
+    let _ = std::fs::remove_file(&diff);
+    let scene = "assets/tests/spot.json";
+    for (out, extra) in [
+        (&a, &["--width", "64", "--height", "48"][..]),
+        (
+            &b,
+            &["--width", "64", "--height", "48", "--normal", "oct8"][..],
+        ),
+        (&small, &["--width", "32", "--height", "24"][..]),
+    ] {
+        let mut args = vec!["render", scene, "-o", out.as_str()];
+        args.extend_from_slice(extra);
+        let o = deferlight(&args, &[]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let o = deferlight(&["compare", &a, &a], &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("max abs 0.000e0"), "{}", text(&o));
+    let o = deferlight(&["compare", &a, &b, "--diff", &diff], &[]);
+    assert_clean_failure(
+        &o,
+        &["max abs difference", "beyond the tolerance 0.000e0", "PSNR"],
+    );
+    let img = image::open(&diff).expect("the difference image").to_luma8();
+    assert_eq!(img.dimensions(), (64, 48));
+    assert!(
+        img.pixels().any(|p| p[0] == 255),
+        "the largest difference is white"
+    );
+    let o = deferlight(&["compare", &a, &b, "--tolerance", "0.5"], &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("within the tolerance 5.000e-1"),
+        "{}",
+        text(&o)
+    );
+    let o = deferlight(&["compare", &a, "no_such_image.exr"], &[]);
+    assert_clean_failure(&o, &["no_such_image.exr", "no such file"]);
+    let o = deferlight(&["compare", &a, "README.md"], &[]);
+    assert_clean_failure(&o, &["README.md", "not a readable image"]);
+    let o = deferlight(&["compare", &a, &small], &[]);
+    assert_clean_failure(&o, &["64x48", "32x24", "the same size"]);
+    let bad = path("diff.txt");
+    let o = deferlight(&["compare", &a, &b, "--diff", &bad], &[]);
+    assert_clean_failure(&o, &["--diff", ".png or .exr"]);
+    assert!(
+        !Path::new(&bad).exists(),
+        "nothing written for a refused --diff"
+    );
+    let o = deferlight(&["compare", &a, &b, "--tolerance=-1"], &[]);
+    assert_clean_failure(&o, &["--tolerance -1"]);
+}

@@ -196,9 +196,9 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
     let device = ctx.device_name();
     println!("device: {device}");
     println!(
-        "scene: {} ({} lights)",
+        "scene: {} ({})",
         path.display(),
-        scene.lighting.lights.len()
+        crate::common::count(scene.lighting.lights.len(), "light", "lights")
     );
     let steps = options.resolutions.len() * options.counts.len() * options.modes.len();
     let bar = deferlight_lab::report::table::progress(steps as u64, "light-count sweep");

@@ -161,6 +161,28 @@ impl From<CullingArg> for Culling {
     }
 }
 
+/// Refuses an output `path` (given with `flag`) whose folder does not exist,
+/// before any work is done.
+pub fn check_output_folder(flag: &str, path: &Path) -> Result<()> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !folder.is_dir() {
+        bail!(
+            "{flag} {}: the folder {} does not exist",
+            path.display(),
+            folder.display()
+        );
+    }
+    Ok(())
+}
+
+/// `n` and the noun in its number: "1 light", "2 lights".
+pub fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
 /// `--float-controls`: the float controls the lighting pass declares.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ControlsArg {

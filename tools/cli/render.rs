@@ -307,6 +307,19 @@ pub fn run(args: RenderArgs) -> Result<()> {
         };
         anyhow::Ok((name, scene, labels))
     })?;
+    // Everything that can be checked before any GPU work: the many-light
+    // flags' mode, and the folders every output goes to.
+    check_readback(&args, &name, &scene)?;
+    let outputs = [
+        ("-o", Some(&args.output)),
+        ("--heatmap", args.heatmap.as_ref()),
+        ("--trace", args.trace.as_ref()),
+    ];
+    for (flag, path) in outputs {
+        if let Some(p) = path {
+            crate::common::check_output_folder(flag, p)?;
+        }
+    }
     let ctx = phases.time("device (Vulkan instance, device)", || {
         context(&args.device, args.validation)
     })?;
@@ -322,9 +335,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let log = ctx.validation_log();
     let [w, h] = scene.resolution;
     println!(
-        "scene: {name} ({w}x{h}, {} meshes, {} lights)",
-        scene.meshes.len(),
-        scene.lighting.lights.len()
+        "scene: {name} ({w}x{h}, {}, {})",
+        crate::common::count(scene.meshes.len(), "mesh", "meshes"),
+        crate::common::count(scene.lighting.lights.len(), "light", "lights")
     );
     render_frames(&args, &ctx, &name, &scene, labels.as_deref(), &mut phases)?;
     phases.time("teardown (device)", || drop(ctx));
@@ -435,8 +448,8 @@ fn light_stats(
     );
     if let Some(p) = &args.heatmap {
         let title = format!(
-            "{name}: {} lights, {:?}, R = {:.2}",
-            lights.len(),
+            "{name}: {}, {:?}, R = {:.2}",
+            crate::common::count(lights.len(), "light", "lights"),
             m.culling,
             s.efficiency()
         );

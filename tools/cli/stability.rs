@@ -59,6 +59,18 @@ type ExtraRows<'a> = Vec<(&'a str, Vec<stability::PortableRow>)>;
 
 /// Runs the catalogue; fails if a case misses its bound.
 pub fn run(args: StabilityArgs) -> Result<()> {
+    if let Some(o) = &args.only {
+        let names: Vec<&str> = deferlight_lab::stability::catalogue()
+            .iter()
+            .map(|c| c.name)
+            .collect();
+        if !names.iter().any(|n| n.contains(o.as_str())) {
+            bail!(
+                "--only {o}: no case of the catalogue matches (its cases: {})",
+                names.join(", ")
+            );
+        }
+    }
     let ctx = context(&args.device, false)?;
     println!("device: {}", ctx.device_name());
     if args.portable {

@@ -1318,3 +1318,64 @@ fn compare_checks_two_images_and_exits_non_zero_beyond_the_tolerance() {
     let o = deferlight(&["compare", &a, &b, "--tolerance=-1"], &[]);
     assert_clean_failure(&o, &["--tolerance -1"]);
 }
+
+/// What can be checked before work is: an output folder that does not exist
+/// (-o, --heatmap, --trace), --stats or --heatmap on a GL-mode scene, and a
+/// stability --only that matches no case are refused before the device is
+/// created (no "device:" line) and nothing is written; a scene of one light
+/// and one mesh says so in the singular.
+#[test]
+fn what_can_be_checked_before_work_is_refused_first() {
+    if !have_gpu() {
+        panic!("no Vulkan device");
+    }
+    let dir = out_dir("prechecks");
+    let ok = dir.join("x.png");
+    let ok = ok.to_str().expect("utf-8");
+    let scene = "assets/tests/spot.json";
+    let cases: [(&[&str], &[&str]); 5] = [
+        (
+            &["render", scene, "-o", "no_such_dir/x.png"],
+            &["-o", "no_such_dir", "does not exist"],
+        ),
+        (
+            &[
+                "render",
+                "assets/many_lights.json",
+                "-o",
+                ok,
+                "--heatmap",
+                "no_such_dir/h.png",
+            ],
+            &["--heatmap", "does not exist"],
+        ),
+        (
+            &["render", scene, "-o", ok, "--trace", "no_such_dir/t.json"],
+            &["--trace", "does not exist"],
+        ),
+        (
+            &["render", scene, "-o", ok, "--stats"],
+            &["--stats", "many_lights"],
+        ),
+        (
+            &["stability", "--only", "nosuchcase"],
+            &["--only nosuchcase", "no case"],
+        ),
+    ];
+    for (args, wants) in cases {
+        let _ = std::fs::remove_file(ok);
+        let o = deferlight(args, &[]);
+        assert_clean_failure(&o, wants);
+        assert!(
+            !text(&o).contains("device:"),
+            "{args:?}: the device was created first:\n{}",
+            text(&o)
+        );
+        assert!(!Path::new(ok).exists(), "{args:?}: an image was written");
+    }
+    let o = deferlight(
+        &["render", scene, "-o", ok, "--width", "32", "--height", "24"],
+        &[],
+    );
+    assert!(text(&o).contains("1 light)"), "{}", text(&o));
+}

@@ -68,6 +68,23 @@ pub struct Bounds {
 }
 
 impl Bounds {
+    /// The bounds of a search `s` over pixels with the cut-offs `cuts`.
+    fn of_search(s: &precision::Summary, cuts: &[Option<PixelCut>]) -> Self {
+        let allowance: Vec<f64> = cuts
+            .iter()
+            .map(|c| c.as_ref().map_or(0.0, |c| c.allowance))
+            .collect();
+        Bounds {
+            search: if s.undefined {
+                f64::INFINITY
+            } else {
+                precision::MARGIN * s.max_abs
+            },
+            boundary_pixels: allowance.iter().filter(|a| **a > 0.0).count(),
+            allowance,
+        }
+    }
+
     /// Pixel `i`'s bound.
     pub fn of(&self, i: usize) -> f64 {
         self.search + self.allowance.get(i).copied().unwrap_or(0.0)
@@ -210,19 +227,7 @@ impl SceneModel {
             search,
             guided,
         );
-        let allowance: Vec<f64> = cuts
-            .iter()
-            .map(|c| c.as_ref().map_or(0.0, |c| c.allowance))
-            .collect();
-        Bounds {
-            search: if s.undefined {
-                f64::INFINITY
-            } else {
-                precision::MARGIN * s.max_abs
-            },
-            boundary_pixels: allowance.iter().filter(|a| **a > 0.0).count(),
-            allowance,
-        }
+        Bounds::of_search(&s, &cuts)
     }
 
     /// The model's envelope of `point` ([`Envelope::around`]; the cut-off
@@ -306,19 +311,7 @@ impl SceneModel {
             self.shade(d, &p, cuts[k].as_ref().map(|c| c.keep.as_slice()))
         };
         let s = precision::worst_over_eval(wants, &eval, search, guided);
-        let allowance: Vec<f64> = cuts
-            .iter()
-            .map(|c| c.as_ref().map_or(0.0, |c| c.allowance))
-            .collect();
-        Bounds {
-            search: if s.undefined {
-                f64::INFINITY
-            } else {
-                precision::MARGIN * s.max_abs
-            },
-            boundary_pixels: allowance.iter().filter(|a| **a > 0.0).count(),
-            allowance,
-        }
+        Bounds::of_search(&s, &cuts)
     }
 
     /// [`SceneModel::envelope`] of pixel `i` of the stored G-buffer `g`.

@@ -227,33 +227,19 @@ fn model_bound(
     frame: &deferlight::renderer::Frame,
     exact: &[[f64; 4]],
 ) -> Result<super::ModelBound> {
-    use deferlight_verify::bounds::SceneModel;
+    use deferlight_verify::bounds::sampled_bound;
     use deferlight_verify::compare;
     use deferlight_verify::precision::{FloatControls, Search};
     let g = frame.gbuffer.as_ref().expect("read back");
     let stored = compare::reference_for(scene, g);
-    let lit: Vec<usize> = (0..stored.len())
+    let quantization = (0..stored.len())
         .filter(|&i| g.point(i).is_some())
-        .collect();
-    let quantization = lit
-        .iter()
-        .map(|&i| {
+        .map(|i| {
             (0..4)
                 .map(|c| (stored[i][c] - exact[i][c]).abs())
                 .fold(0.0, f64::max)
         })
         .fold(0.0, f64::max);
-    let mut by_error = lit.clone();
-    by_error.sort_by(|&a, &b| {
-        compare::pixel_error(&frame.pixels[b], &stored[b])
-            .total_cmp(&compare::pixel_error(&frame.pixels[a], &stored[a]))
-    });
-    let step = lit.len().div_ceil(MODEL_SAMPLE).max(1);
-    let mut sample: Vec<usize> = lit.iter().copied().step_by(step).collect();
-    sample.extend(by_error.iter().take(MODEL_WORST));
-    sample.sort_unstable();
-    sample.dedup();
-    let wants: Vec<[f64; 4]> = sample.iter().map(|&i| stored[i]).collect();
     let search = Search {
         random: 4,
         guided: true,
@@ -262,13 +248,17 @@ fn model_bound(
     };
     // The variant's own shader math (its approximation error is then in
     // the lighting part).
-    let mut model = SceneModel::of(scene)?;
-    model.math = variant.math;
-    let b = model.bounds_stored(g, &sample, &wants, &search, 8);
+    let b = sampled_bound(
+        (scene, variant.math),
+        g,
+        (&frame.pixels, &stored),
+        (MODEL_SAMPLE, MODEL_WORST),
+        &search,
+    )?;
     Ok(super::ModelBound {
         quantization,
         portable: b.search,
-        sampled: sample.len(),
+        sampled: b.sampled,
     })
 }
 

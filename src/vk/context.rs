@@ -480,8 +480,12 @@ impl Drop for Context {
             // the render's pipeline cache file alone.
             if let Some(path) = self.cache_file.as_ref().filter(|_| !self.statistics) {
                 if let Ok(data) = self.device.get_pipeline_cache_data(self.pipeline_cache) {
-                    // Best effort: a cache that cannot be written only costs compile time.
-                    let _ = std::fs::write(path, data);
+                    // Best effort: a cache that cannot be written only costs
+                    // compile time. Whole or not at all: a torn cache file is
+                    // never handed to a driver.
+                    let _ = crate::renderer::output::write_atomically(path, |w| {
+                        std::io::Write::write_all(w, &data)
+                    });
                 }
             }
             self.device

@@ -150,11 +150,11 @@ pub fn run(args: BenchArgs) -> Result<()> {
         rows.push(r);
     }
     if let Some(p) = &args.markdown {
-        std::fs::write(p, deferlight_lab::bench::markdown(&rows, &device))
+        deferlight_lab::files::write(p, deferlight_lab::bench::markdown(&rows, &device))
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.csv {
-        std::fs::write(p, deferlight_lab::bench::csv(&rows))
+        deferlight_lab::files::write(p, deferlight_lab::bench::csv(&rows))
             .with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(())
@@ -230,10 +230,11 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
     let md = sweep::markdown(&rows, &device, options.brute_limit_ms);
     print!("{md}");
     if let Some(p) = &args.markdown {
-        std::fs::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
+        deferlight_lab::files::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.csv {
-        std::fs::write(p, sweep::csv(&rows)).with_context(|| format!("writing {}", p.display()))?;
+        deferlight_lab::files::write(p, sweep::csv(&rows))
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.plot {
         let title = format!(

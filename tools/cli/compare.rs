@@ -91,9 +91,10 @@ fn write_diff(path: &Path, d: &Differences, tolerance: f64) -> Result<()> {
                 let v = d.per_pixel[(y * d.width + x) as usize];
                 image::Rgba([v, v, v, 1.0])
             });
-            image::DynamicImage::ImageRgba32F(img)
-                .save(path)
-                .with_context(|| format!("writing {}", path.display()))
+            deferlight_lab::files::save_image(path, |w| {
+                image::DynamicImage::ImageRgba32F(img).write_to(w, image::ImageFormat::OpenExr)
+            })
+            .with_context(|| format!("writing {}", path.display()))
         }
         Some("png") => {
             let white = if tolerance > 0.0 { tolerance } else { d.max };
@@ -106,7 +107,7 @@ fn write_diff(path: &Path, d: &Differences, tolerance: f64) -> Result<()> {
                 };
                 image::Luma([(g * 255.0).round() as u8])
             });
-            img.save(path)
+            deferlight_lab::files::save_image(path, |w| img.write_to(w, image::ImageFormat::Png))
                 .with_context(|| format!("writing {}", path.display()))
         }
         _ => bail!(

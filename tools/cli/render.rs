@@ -388,7 +388,7 @@ fn render_frames(
     print_timings(&frame.timings, scene);
     if let Some(p) = &args.trace {
         let label = format!("deferlight {name} on {}", ctx.device_name());
-        std::fs::write(p, deferlight::trace::chrome_trace(&label, &timings))
+        deferlight_lab::files::write(p, deferlight::trace::chrome_trace(&label, &timings))
             .with_context(|| format!("writing {}", p.display()))?;
         println!("wrote {} ({} frames)", p.display(), timings.len());
     }
@@ -605,9 +605,9 @@ fn write_image(
         Some(labels) => {
             let mut rgba = output::frame_bytes(frame);
             deferlight_lab::labels::draw(&mut rgba, scene, labels)?;
-            image::RgbaImage::from_raw(frame.width, frame.height, rgba)
-                .context("image size")?
-                .save_with_format(out, image::ImageFormat::Png)
+            let img = image::RgbaImage::from_raw(frame.width, frame.height, rgba)
+                .context("image size")?;
+            deferlight_lab::files::save_image(out, |w| img.write_to(w, image::ImageFormat::Png))
                 .with_context(|| format!("writing {}", out.display()))?;
         }
     }

@@ -358,7 +358,8 @@ fn write_isa(
                 .iter()
                 .map(|(name, text)| format!("; {name}\n{text}\n"))
                 .collect();
-            std::fs::write(&file, text).with_context(|| format!("writing {}", file.display()))?;
+            deferlight_lab::files::write(&file, text)
+                .with_context(|| format!("writing {}", file.display()))?;
         }
     }
     Ok(())
@@ -435,11 +436,13 @@ fn finish(args: &ShaderStatsArgs, reports: Vec<DeviceReport>) -> Result<()> {
         ];
         header.extend(COLUMNS.map(|(_, short)| short));
         let text = deferlight_lab::csv_out::to_csv(&header, rows);
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+        deferlight_lab::files::write(path, text)
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&reports)?;
-        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+        deferlight_lab::files::write(path, text)
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
 }

@@ -168,7 +168,7 @@ fn write_tables(
     extra: &ExtraRows,
 ) -> Result<()> {
     if let Some(p) = &args.csv {
-        std::fs::write(p, stability::csv(results))
+        deferlight_lab::files::write(p, stability::csv(results))
             .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = &args.markdown {
@@ -187,7 +187,8 @@ fn write_tables(
             }));
             text.push_str(&stability::portable_markdown(what, rows));
         }
-        std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?;
+        deferlight_lab::files::write(p, text)
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(())
 }

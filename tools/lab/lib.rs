@@ -11,11 +11,13 @@
 //! - [`bench`](mod@bench): the specialization benchmark (`deferlight bench`).
 //! - [`sweep`]: the many-light light-count sweep (`deferlight bench
 //!   MANY_LIGHT_SCENE`).
+//! - [`files`]: every file written whole or not at all.
 //! - [`labels`]: text labels at world points on figures (`render --labels`).
 #![warn(missing_docs)]
 
 pub mod bench;
 pub mod csv_out;
+pub mod files;
 pub mod heatmap;
 pub mod labels;
 pub mod light_stats;

@@ -3,7 +3,9 @@
 //! extension; and G-buffer dumps as one EXR per attachment.
 pub mod readback;
 
+use std::io::{BufWriter, Write as _};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::gbuffer::GBufferData;
 use crate::error::{Error, Result};
@@ -35,6 +37,61 @@ impl OutputFormat {
             }),
         }
     }
+}
+
+/// Writes a file whole or not at all: `write` fills a temporary file in
+/// `path`'s folder (`.<name>.<pid>-<n>.tmp`), which is then renamed over
+/// `path`. A run interrupted while writing leaves `path` as it was (absent,
+/// or the previous file), never a partial file under the final name. On an
+/// error the temporary file is removed. No fsync: this guards against an
+/// interrupted process, not a power loss.
+pub fn write_atomically<E: From<std::io::Error>>(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<std::fs::File>) -> std::result::Result<(), E>,
+) -> std::result::Result<(), E> {
+    static SEQUENCE: AtomicU64 = AtomicU64::new(0);
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".into());
+    let tmp = folder.join(format!(
+        ".{name}.{}-{}.tmp",
+        std::process::id(),
+        SEQUENCE.fetch_add(1, Ordering::Relaxed)
+    ));
+    let result = (|| {
+        let mut w = BufWriter::new(
+            std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&tmp)?,
+        );
+        write(&mut w)?;
+        w.flush()?;
+        drop(w);
+        std::fs::rename(&tmp, path)?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// An image `encode`d into `path` with [`write_atomically`], its errors
+/// naming the path.
+fn encode_atomically(
+    path: &Path,
+    encode: impl FnOnce(&mut BufWriter<std::fs::File>) -> image::ImageResult<()>,
+) -> Result<()> {
+    write_atomically::<image::ImageError>(path, encode).map_err(|e| Error::Image {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
 }
 
 /// Converts a float color to 8 bits the way GL does for a fixed-point
@@ -95,10 +152,6 @@ pub fn save_in(
     pixels: &[[f32; 4]],
     color_space: ColorSpace,
 ) -> Result<()> {
-    let err = |e: image::ImageError| Error::Image {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    };
     if pixels.len() as u64 != width as u64 * height as u64 {
         return Err(Error::invalid(
             "pixels",
@@ -117,8 +170,7 @@ pub fn save_in(
             let floats: Vec<f32> = pixels.iter().flatten().copied().collect();
             let img =
                 image::Rgba32FImage::from_raw(width, height, floats).expect("size checked above");
-            img.save_with_format(path, image::ImageFormat::OpenExr)
-                .map_err(err)
+            encode_atomically(path, |w| img.write_to(w, image::ImageFormat::OpenExr))
         }
     }
 }
@@ -179,11 +231,7 @@ pub fn save_frame(path: &Path, frame: &super::Frame) -> Result<()> {
 /// Writes `width × height` RGBA bytes (length checked by the caller) as PNG.
 fn write_png(path: &Path, width: u32, height: u32, bytes: Vec<u8>) -> Result<()> {
     let img = image::RgbaImage::from_raw(width, height, bytes).expect("size checked by the caller");
-    img.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| Error::Image {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })
+    encode_atomically(path, |w| img.write_to(w, image::ImageFormat::Png))
 }
 
 /// The 8-bit RGBA bytes of `frame`, row-major, as its PNG holds them: the

@@ -104,7 +104,7 @@ pub(crate) fn write_png(
     draw(&mut buf).map_err(|e| fail(e.to_string()))?;
     let img = image::RgbImage::from_raw(w, h, buf)
         .ok_or_else(|| fail("plot buffer has the wrong size".into()))?;
-    img.save_with_format(path, image::ImageFormat::Png)
+    crate::files::save_image(path, |w| img.write_to(w, image::ImageFormat::Png))
         .map_err(|e| fail(e.to_string()))
 }
 

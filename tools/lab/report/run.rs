@@ -271,9 +271,9 @@ pub fn write(dir: &Path, rows: &[Row], device: &str) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let md = format!("Device: {device}.\n\n{}", super::table::markdown(rows));
     let p = dir.join("report.md");
-    std::fs::write(&p, md).map_err(io(&p))?;
+    crate::files::write(&p, md).map_err(io(&p))?;
     let p = dir.join("report.csv");
-    std::fs::write(&p, super::table::csv(rows)).map_err(io(&p))?;
+    crate::files::write(&p, super::table::csv(rows)).map_err(io(&p))?;
     let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
     scenes.dedup();
     for scene in scenes {

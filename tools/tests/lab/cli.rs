@@ -1379,3 +1379,65 @@ fn what_can_be_checked_before_work_is_refused_first() {
     );
     assert!(text(&o).contains("1 light)"), "{}", text(&o));
 }
+
+/// An output interrupted while it is written leaves the previous file (or
+/// none), never a partial one: the run is killed as soon as the folder shows
+/// the write begun (a new entry, or the old file's size changed), whatever
+/// way the program writes.
+#[test]
+fn a_run_killed_mid_write_leaves_no_partial_file() {
+    if !have_gpu() {
+        panic!("no Vulkan device");
+    }
+    let dir = out_dir("killed");
+    for e in std::fs::read_dir(&dir).expect("list").flatten() {
+        let _ = std::fs::remove_file(e.path());
+    }
+    let out = dir.join("big.exr");
+    let old = b"the previous file".to_vec();
+    std::fs::write(&out, &old).expect("old file");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_deferlight"))
+        .args([
+            "render",
+            "assets/tests/spot.json",
+            "-o",
+            out.to_str().expect("utf-8"),
+            // A 64 MiB EXR: its encoding lasts long enough to be caught.
+            "--width",
+            "4096",
+            "--height",
+            "4096",
+        ])
+        .current_dir(root())
+        .env("DEFERLIGHT_SHADER_CACHE", common::shader_cache_dir())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("run deferlight");
+    let begun = || {
+        let entries = std::fs::read_dir(&dir).expect("list").count();
+        let len = std::fs::metadata(&out).map(|m| m.len()).ok();
+        entries != 1 || len != Some(old.len() as u64)
+    };
+    let start = std::time::Instant::now();
+    let mut caught = false;
+    while start.elapsed() < std::time::Duration::from_secs(300) {
+        if begun() {
+            child.kill().expect("kill");
+            caught = true;
+            break;
+        }
+        if child.try_wait().expect("wait").is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_micros(200));
+    }
+    let _ = child.wait();
+    assert!(caught, "the run ended before its write was seen begun");
+    let now = std::fs::read(&out).expect("the output is still there");
+    assert!(
+        now == old,
+        "a killed run left {} bytes under the final name instead of the previous file",
+        now.len()
+    );
+}

@@ -11,6 +11,7 @@ phase as a Markdown table, the totals' spread, then runs with the cache
 off, with a VkPipelineCache file, and with --frames 3 (the first frame
 against a warm one). The cache folder is /tmp/dl-startup-cache.
 """
+import json
 import os
 import re
 import shutil
@@ -21,7 +22,6 @@ import sys
 BIN = "target/release/deferlight"
 CACHE = "/tmp/dl-startup-cache"
 PIPELINE_CACHE = "/tmp/dl-startup-pipelines.bin"
-ROW = re.compile(r"\s+(.+?)\s{2,}([0-9.]+)\s+([0-9.]+)%")
 SCENES = [
     ("default scene, 320x180", ["assets/default.json", "-o", "/tmp/dl-x.png", "--width", "320", "--height", "180"]),
     ("eight_spot_fog, 640x360", ["assets/bench/eight_spot_fog.json", "-o", "/tmp/dl-y.png", "--width", "640", "--height", "360"]),
@@ -31,10 +31,12 @@ SCENES = [
 def run(args, env_extra):
     env = dict(os.environ)
     env.update(env_extra)
-    out = subprocess.run([BIN, "render", *args, "--timings"], env=env,
+    out = subprocess.run([BIN, "render", *args, "--timings", "--json"], env=env,
                          capture_output=True, text=True, check=True).stdout
-    rows = {m.group(1): float(m.group(2)) for m in map(ROW.match, out.splitlines()) if m}
-    return rows, out
+    timings = json.loads(out)["timings"]
+    rows = {p["phase"]: p["ms"] for p in timings["phases"]}
+    rows["total"] = timings["total_ms"]
+    return rows, "\n".join(timings["notes"])
 
 
 def med(rows, key):

@@ -21,6 +21,10 @@ pub struct CompareArgs {
     /// largest difference) is white; or EXR with the differences themselves.
     #[arg(long)]
     pub diff: Option<PathBuf>,
+    /// Print one JSON document on stdout instead of the text (the sizes,
+    /// max abs with the worst pixel, RMS, PSNR, the verdict; docs/cli-json.md).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// The two images' differences.
@@ -119,6 +123,9 @@ fn write_diff(path: &Path, d: &Differences, tolerance: f64) -> Result<()> {
 
 /// Compares the two images; an error (exit 1) beyond the tolerance.
 pub fn run(args: CompareArgs) -> Result<()> {
+    if args.json {
+        crate::out::start_json("compare");
+    }
     if args.tolerance.is_nan() || args.tolerance < 0.0 {
         bail!("--tolerance {}: a difference of 0 or more", args.tolerance);
     }
@@ -158,7 +165,30 @@ pub fn run(args: CompareArgs) -> Result<()> {
         "inf".into()
     };
     let (x, y) = d.worst;
-    println!(
+    let within = d.non_finite == 0 && d.max <= args.tolerance;
+    crate::out::set(
+        "comparison",
+        serde_json::json!({
+            "image": args.image.display().to_string(),
+            "reference": args.reference.display().to_string(),
+            "width": d.width,
+            "height": d.height,
+            "max_abs": d.max,
+            "worst_pixel": {
+                "x": x,
+                "y": y,
+                "image": a.get_pixel(x, y).0.map(|c| crate::out::num(c.into())),
+                "reference": b.get_pixel(x, y).0.map(|c| crate::out::num(c.into())),
+            },
+            "rms": d.rms,
+            // null when the images are identical (an infinite PSNR).
+            "psnr_db": (d.rms > 0.0).then(|| -20.0 * d.rms.log10()),
+            "nan_channels": d.non_finite,
+            "tolerance": args.tolerance,
+            "passed": within,
+        }),
+    );
+    crate::out::say!(
         "{} against {}: {}x{} pixels, max abs {:.3e} at ({x}, {y}) ({:?} against {:?}), RMS {:.3e}, PSNR {psnr}",
         args.image.display(),
         args.reference.display(),
@@ -171,7 +201,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     );
     if let Some(p) = &args.diff {
         write_diff(p, &d, args.tolerance)?;
-        println!("wrote {}", p.display());
+        crate::out::wrote(p);
     }
     if d.non_finite > 0 {
         bail!(
@@ -186,6 +216,6 @@ pub fn run(args: CompareArgs) -> Result<()> {
             args.tolerance
         );
     }
-    println!("within the tolerance {:.3e}", args.tolerance);
+    crate::out::say!("within the tolerance {:.3e}", args.tolerance);
     Ok(())
 }

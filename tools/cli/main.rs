@@ -15,6 +15,7 @@
 mod bench;
 mod common;
 mod compare;
+mod out;
 mod render;
 mod report;
 mod shader_stats;
@@ -77,9 +78,14 @@ fn main() {
         Command::ShaderStats(args) => shader_stats::run(args),
     };
     common::print_shader_cache_warnings();
-    if let Err(e) = result {
-        eprintln!("deferlight: error: {}", describe(&e));
-        std::process::exit(1);
+    match result {
+        Ok(()) => out::finish(None),
+        Err(e) => {
+            let message = describe(&e);
+            eprintln!("deferlight: error: {message}");
+            out::finish(Some(&message));
+            std::process::exit(1);
+        }
     }
 }
 

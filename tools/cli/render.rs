@@ -13,6 +13,7 @@ use deferlight::variant::{
 use deferlight_verify::compare;
 
 use crate::common::{context, print_shader_cache_warnings, CullingArg};
+use crate::out::{self, say};
 use crate::timings::Phases;
 
 #[derive(clap::Args)]
@@ -132,6 +133,11 @@ pub struct RenderArgs {
     /// The time in seconds at which --animation is sampled (default 0)
     #[arg(long, value_name = "SECONDS", requires = "animation")]
     pub time: Option<f64>,
+    /// Print one JSON document on stdout instead of the text (device, scene,
+    /// pass times, files written, and what --check, --stats and --timings
+    /// measured; docs/cli-json.md), also when the command fails.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `--color-space`.
@@ -287,6 +293,9 @@ fn apply_many_light_args(args: &RenderArgs, name: &str, scene: &mut Scene) -> Re
 /// Renders the scene and writes the image.
 pub fn run(args: RenderArgs) -> Result<()> {
     let mut phases = Phases::start();
+    if args.json {
+        out::start_json("render");
+    }
     // Fail before any GPU work on an output name we cannot write.
     let format = output::OutputFormat::from_path(&args.output)?;
     if args.frames == 0 {
@@ -323,7 +332,11 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let ctx = phases.time("device (Vulkan instance, device)", || {
         context(&args.device, args.validation)
     })?;
-    println!(
+    out::set(
+        "device",
+        serde_json::json!({"name": ctx.device_name(), "validation": ctx.validation_enabled()}),
+    );
+    say!(
         "device: {}{}",
         ctx.device_name(),
         if ctx.validation_enabled() {
@@ -334,7 +347,17 @@ pub fn run(args: RenderArgs) -> Result<()> {
     );
     let log = ctx.validation_log();
     let [w, h] = scene.resolution;
-    println!(
+    out::set(
+        "scene",
+        serde_json::json!({
+            "name": name,
+            "width": w,
+            "height": h,
+            "meshes": scene.meshes.len(),
+            "lights": scene.lighting.lights.len(),
+        }),
+    );
+    say!(
         "scene: {name} ({w}x{h}, {}, {})",
         crate::common::count(scene.meshes.len(), "mesh", "meshes"),
         crate::common::count(scene.lighting.lights.len(), "light", "lights")
@@ -345,7 +368,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         bail!("{} validation message(s) (printed above)", log.len());
     }
     if args.timings {
-        print!("{}", phases.table());
+        out::set("timings", phases.json());
+        if !out::json() {
+            print!("{}", phases.table());
+        }
     }
     Ok(())
 }
@@ -372,7 +398,11 @@ fn render_frames(
     let mut renderer = built?;
     phases.add_setup(renderer.setup_timings());
     if args.explain {
-        print!("{}", renderer.features().explain());
+        let text = renderer.features().explain();
+        out::set("explain", &text);
+        if !out::json() {
+            print!("{text}");
+        }
     }
     let counting = check_readback(args, name, scene)?;
     let want_gbuffer = args.dump_gbuffer || args.check || counting;
@@ -390,9 +420,11 @@ fn render_frames(
         let label = format!("deferlight {name} on {}", ctx.device_name());
         deferlight_lab::files::write(p, deferlight::trace::chrome_trace(&label, &timings))
             .with_context(|| format!("writing {}", p.display()))?;
-        println!("wrote {} ({} frames)", p.display(), timings.len());
+        out::wrote_as(p, format!(" ({} frames)", timings.len()));
     }
-    println!(
+    out::set("frame_ms", out::num(frame.timings.frame_ms));
+    out::set("frames", timings.len());
+    say!(
         "frame (record, submit, wait, read back): {:.3} ms",
         frame.timings.frame_ms
     );
@@ -461,9 +493,21 @@ fn light_stats(
                 deferlight_lab::report::plot::FONT_PATH
             );
         }
-        println!("wrote {}", p.display());
+        out::wrote(p);
     }
-    println!(
+    out::set(
+        "stats",
+        serde_json::json!({
+            "culling": format!("{:?}", m.culling).to_lowercase(),
+            "covered_pixels": s.covered,
+            "light_tests_per_pixel_mean": out::num(s.tests),
+            "lights_in_range_per_pixel_mean": out::num(s.in_range),
+            "lane_evaluations_per_pixel_mean": out::num(s.lane_evaluations),
+            "lanes": s.lanes,
+            "efficiency": out::num(s.efficiency()),
+        }),
+    );
+    say!(
         "stats ({:?}, {} covered pixels): light_tests_per_pixel_mean {:.2}, \
          lights_in_range_per_pixel_mean {:.2}, lane_evaluations_per_pixel_mean {:.2} \
          ({} lanes), R = tests / in range = {:.2}",
@@ -493,7 +537,7 @@ fn dump_and_check(
 ) -> Result<()> {
     if args.dump_gbuffer {
         for f in output::save_gbuffer(&args.output, g)? {
-            println!("wrote {}", f.display());
+            out::wrote(&f);
         }
     }
     if args.check {
@@ -504,9 +548,11 @@ fn dump_and_check(
             .as_ref()
             .map(|e| format!(" (on the G-buffer as stored: {})", e.variant.name()))
             .unwrap_or_default();
-        println!(
+        say!(
             "float64 reference{stored}: max abs error {:.3e} over {} lit pixels, {} non-finite",
-            stats.max_abs, stats.covered, stats.non_finite
+            stats.max_abs,
+            stats.covered,
+            stats.non_finite
         );
         let search = deferlight_verify::precision::Search::default().with_controls(controls);
         // The exact equation's bound: an approximate shader math is held to
@@ -541,12 +587,32 @@ fn dump_and_check(
                 ),
             ),
         };
-        println!("tolerance {tolerance:.3e} ({what}){cut}");
+        say!("tolerance {tolerance:.3e} ({what}){cut}");
+        // A NaN excess (never expected: non-finite pixels fail below) fails too.
+        let within = stats.non_finite == 0 && b.excess <= tolerance;
+        out::set(
+            "check",
+            serde_json::json!({
+                "passed": within,
+                "max_abs": out::num(stats.max_abs),
+                "lit_pixels": stats.covered,
+                "non_finite": stats.non_finite,
+                "tolerance": out::num(tolerance),
+                "tolerance_from": if args.tolerance.is_some() { "--tolerance" } else { "portable_bound" },
+                "portable_bound": out::num(b.search),
+                "pixels_searched": b.sampled,
+                "shader_math": deferlight::variant::MATH_NAMES
+                    .iter()
+                    .find(|(_, m)| *m == math)
+                    .map(|(n, _)| *n),
+                "stored_encoding": g.stored.as_ref().map(|e| e.variant.name()),
+                "boundary_pixels": b.boundary_pixels,
+                "error_beyond_cut_off_allowances": out::num(b.excess),
+            }),
+        );
         if stats.non_finite > 0 {
             bail!("--check: {} non-finite pixels", stats.non_finite);
         }
-        // A NaN excess (never expected: non-finite pixels fail above) fails too.
-        let within = b.excess <= tolerance;
         if !within {
             bail!(
                 "--check: max abs error {:.3e}{cut} beyond the tolerance {tolerance:.3e} ({what})",
@@ -578,15 +644,31 @@ fn print_timings(t: &deferlight::renderer::PassTimings, scene: &Scene) {
         v.map(|v| format!("{v:.3} ms"))
             .unwrap_or_else(|| "n/a".into())
     };
-    println!("gbuffer pass: {}", ms(t.gbuffer_ms));
+    out::set(
+        "passes_ms",
+        serde_json::json!({
+            "gbuffer": t.gbuffer_ms.map(out::num),
+            "cull": t.cull_ms.map(out::num),
+            "lighting": t.shade_ms.map(out::num),
+        }),
+    );
+    say!("gbuffer pass: {}", ms(t.gbuffer_ms));
     if t.cull_ms.is_some() {
-        println!("culling pass: {}", ms(t.cull_ms));
+        say!("culling pass: {}", ms(t.cull_ms));
     }
-    println!("lighting pass: {}", ms(t.shade_ms));
+    say!("lighting pass: {}", ms(t.shade_ms));
     if let Some(m) = scene.many_lights {
-        println!(
+        out::set(
+            "many_lights",
+            serde_json::json!({
+                "culling": format!("{:?}", m.culling).to_lowercase(),
+                "epsilon": out::num(m.epsilon),
+            }),
+        );
+        say!(
             "many-light mode: {:?} culling, cut-off epsilon {}",
-            m.culling, m.epsilon
+            m.culling,
+            m.epsilon
         );
     }
 }
@@ -611,6 +693,6 @@ fn write_image(
                 .with_context(|| format!("writing {}", out.display()))?;
         }
     }
-    println!("wrote {}", out.display());
+    out::wrote(out);
     Ok(())
 }

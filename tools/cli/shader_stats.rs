@@ -48,9 +48,13 @@ pub struct ShaderStatsArgs {
     /// Write the rows as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Write every statistic of every executable as JSON.
+    /// Print every statistic of every executable as one JSON document on
+    /// stdout instead of the table (docs/cli-json.md).
     #[arg(long)]
-    pub json: Option<PathBuf>,
+    pub json: bool,
+    /// Write that JSON document into FILE (the table is still printed).
+    #[arg(long, value_name = "FILE")]
+    pub json_file: Option<PathBuf>,
     /// Write each executable's ISA text into DIR/<device>/<scene>/.
     #[arg(long, value_name = "DIR")]
     pub isa: Option<PathBuf>,
@@ -134,6 +138,9 @@ impl ExecutableReport {
 }
 
 pub fn run(args: ShaderStatsArgs) -> Result<()> {
+    if args.json && !args.child {
+        crate::out::start_json("shader-stats");
+    }
     let scenes = load_scenes(&args.scenes)?;
     if args.child || args.device.is_some() {
         let report = device_report(&args, &scenes)?;
@@ -379,15 +386,21 @@ const COLUMNS: [(&str, &str); 9] = [
 ];
 
 fn finish(args: &ShaderStatsArgs, reports: Vec<DeviceReport>) -> Result<()> {
-    println!("compiler statistics and static estimates, not run times");
-    print!(
+    use std::fmt::Write as _;
+    let mut table = String::from("compiler statistics and static estimates, not run times\n");
+    let _ = write!(
+        table,
         "{:<20} {:<34} {:<24} {:<5} {:<22} {:<9}",
         "device", "scene", "config", "class", "pipeline", "stage"
     );
     for (_, short) in COLUMNS {
-        print!(" {:>8}", short.replace("inverse_throughput", "inv_thr"));
+        let _ = write!(
+            table,
+            " {:>8}",
+            short.replace("inverse_throughput", "inv_thr")
+        );
     }
-    println!();
+    table.push('\n');
     let mut rows: Vec<Vec<String>> = Vec::new();
     for r in &reports {
         for s in &r.scenes {
@@ -395,7 +408,8 @@ fn finish(args: &ShaderStatsArgs, reports: Vec<DeviceReport>) -> Result<()> {
                 for e in &p.executables {
                     let stage = e.stage.trim_end_matches(" Shader");
                     let class = s.device_class.trim_end_matches(" device");
-                    print!(
+                    let _ = write!(
+                        table,
                         "{:<20} {:<34} {:<24} {:<5} {:<22} {:<9}",
                         short_device(&r.device),
                         s.scene,
@@ -415,14 +429,17 @@ fn finish(args: &ShaderStatsArgs, reports: Vec<DeviceReport>) -> Result<()> {
                     ];
                     for (name, _) in COLUMNS {
                         let v = e.get(name).map(|v| v.to_string());
-                        print!(" {:>8}", v.as_deref().unwrap_or("-"));
+                        let _ = write!(table, " {:>8}", v.as_deref().unwrap_or("-"));
                         row.push(v.unwrap_or_default());
                     }
-                    println!();
+                    table.push('\n');
                     rows.push(row);
                 }
             }
         }
+    }
+    if !crate::out::json() {
+        print!("{table}");
     }
     if let Some(path) = &args.csv {
         let mut header = vec![
@@ -438,11 +455,24 @@ fn finish(args: &ShaderStatsArgs, reports: Vec<DeviceReport>) -> Result<()> {
         let text = deferlight_lab::csv_out::to_csv(&header, rows);
         deferlight_lab::files::write(path, text)
             .with_context(|| format!("writing {}", path.display()))?;
+        crate::out::wrote(path);
     }
-    if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&reports)?;
-        deferlight_lab::files::write(path, text)
-            .with_context(|| format!("writing {}", path.display()))?;
+    if crate::out::json() {
+        crate::out::set("devices", &reports);
+    }
+    if let Some(path) = &args.json_file {
+        {
+            let doc = serde_json::json!({
+                "schema_version": crate::out::SCHEMA_VERSION,
+                "command": "shader-stats",
+                "ok": true,
+                "devices": reports,
+            });
+            let text = serde_json::to_string_pretty(&doc)?;
+            deferlight_lab::files::write(path, text)
+                .with_context(|| format!("writing {}", path.display()))?;
+            crate::out::wrote(path);
+        }
     }
     Ok(())
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context as _, Result};
 
 use crate::common::{context, ControlsArg};
+use crate::out::{self, say};
 use deferlight_lab::stability;
 use deferlight_verify::precision;
 
@@ -38,6 +39,10 @@ pub struct StabilityArgs {
     /// `none` (the rules for a device without them).
     #[arg(long, requires = "portable", value_enum, default_value_t = ControlsArg::Device)]
     pub float_controls: ControlsArg,
+    /// Print one JSON document on stdout instead of the text (each case's
+    /// errors, bound and verdict, the failed cases; docs/cli-json.md).
+    #[arg(long)]
+    pub json: bool,
 }
 
 impl StabilityArgs {
@@ -59,6 +64,9 @@ type ExtraRows<'a> = Vec<(&'a str, Vec<stability::PortableRow>)>;
 
 /// Runs the catalogue; fails if a case misses its bound.
 pub fn run(args: StabilityArgs) -> Result<()> {
+    if args.json {
+        out::start_json("stability");
+    }
     if let Some(o) = &args.only {
         let names: Vec<&str> = deferlight_lab::stability::catalogue()
             .iter()
@@ -72,9 +80,11 @@ pub fn run(args: StabilityArgs) -> Result<()> {
         }
     }
     let ctx = context(&args.device, false)?;
-    println!("device: {}", ctx.device_name());
+    say!("device: {}", ctx.device_name());
+    out::set("device", serde_json::json!({"name": ctx.device_name()}));
     if args.portable {
-        println!(
+        out::set("float_controls", args.search(&ctx).controls.name());
+        say!(
             "float controls declared and modelled: {}",
             args.search(&ctx).controls.name()
         );
@@ -109,6 +119,35 @@ pub fn run(args: StabilityArgs) -> Result<()> {
 
 /// One catalogue case's lines.
 fn print_case(r: &stability::CaseResult) {
+    let model = match &r.model {
+        Some(Ok(m)) => serde_json::json!({
+            "worst_any_device": out::num(m.max_abs),
+            "portable_bound": out::num(precision::MARGIN * m.max_abs),
+            "ulps_from_nearest_evaluation": m.mirror_ulps,
+            "envelope": out::num(m.envelope),
+            "evaluations": m.evaluations,
+            "passed": r.portable_passed(),
+            "not_portable_because": r.named(),
+        }),
+        Some(Err(why)) => serde_json::json!({"not_modelled": why.to_string()}),
+        None => serde_json::Value::Null,
+    };
+    out::push(
+        "cases",
+        serde_json::json!({
+            "name": r.name,
+            "max_abs": out::num(r.max_abs),
+            "max_float_ulps": r.max_float_ulps,
+            "max_8bit_difference": r.max_u8_diff,
+            "non_finite": r.non_finite,
+            "bound": out::num(r.bound),
+            "passed": r.passed(),
+            "portable": model,
+        }),
+    );
+    if out::json() {
+        return;
+    }
     println!(
         "{:22} max abs {:9.2e}  float ulps {:>10}  8-bit {:>3}  non-finite {}  bound {:.0e}  {}",
         r.name,
@@ -147,7 +186,21 @@ fn print_case(r: &stability::CaseResult) {
 fn print_extra(extra: &ExtraRows) {
     for (what, rows) in extra {
         for r in rows {
-            println!(
+            out::push(
+                if *what == "test scene" {
+                    "test_scenes"
+                } else {
+                    "mesa_vector_cases"
+                },
+                serde_json::json!({
+                    "name": r.name,
+                    "device_max_abs": out::num(r.device_max_abs),
+                    "portable_bound": r.portable.as_ref().ok().map(|b| out::num(*b)),
+                    "not_modelled": r.portable.as_ref().err().map(|w| w.to_string()),
+                    "passed": r.passed(),
+                }),
+            );
+            say!(
                 "{what} {:44} device {:.2e}  {}",
                 r.name,
                 r.device_max_abs,
@@ -170,6 +223,7 @@ fn write_tables(
     if let Some(p) = &args.csv {
         deferlight_lab::files::write(p, stability::csv(results))
             .with_context(|| format!("writing {}", p.display()))?;
+        out::wrote(p);
     }
     if let Some(p) = &args.markdown {
         let mut text = String::new();
@@ -189,6 +243,7 @@ fn write_tables(
         }
         deferlight_lab::files::write(p, text)
             .with_context(|| format!("writing {}", p.display()))?;
+        out::wrote(p);
     }
     Ok(())
 }
@@ -207,6 +262,7 @@ fn verdict(results: &[stability::CaseResult], extra: &ExtraRows) -> Result<()> {
                 .map(|r| r.name.as_str()),
         );
     }
+    out::set("failed", &failed);
     if !failed.is_empty() {
         bail!(
             "{} case(s) missed their bound: {}",
@@ -214,7 +270,7 @@ fn verdict(results: &[stability::CaseResult], extra: &ExtraRows) -> Result<()> {
             failed.join(", ")
         );
     }
-    println!(
+    say!(
         "all {} cases within their bounds, no non-finite pixel{}",
         results.len(),
         if extra.is_empty() {

@@ -143,6 +143,24 @@ impl Phases {
         );
     }
 
+    /// The rows as JSON: `phases` (name, ms, note) with the `other` row,
+    /// `total_ms` and the `notes`.
+    pub fn json(&self) -> serde_json::Value {
+        let total = ms_since(self.start);
+        let accounted: f64 = self.rows.iter().map(|r| r.ms).sum();
+        let mut phases: Vec<serde_json::Value> = self
+            .rows
+            .iter()
+            .map(|r| serde_json::json!({"phase": r.name, "ms": r.ms, "note": r.note}))
+            .collect();
+        phases.push(serde_json::json!({
+            "phase": "other",
+            "ms": (total - accounted).max(0.0),
+            "note": "argument parsing, printing, trace and image checks, rounding",
+        }));
+        serde_json::json!({"phases": phases, "total_ms": total, "notes": self.notes})
+    }
+
     /// The table, with an `other` row for the time no row accounts for and
     /// the total wall time since [`Phases::start`].
     pub fn table(&self) -> String {

@@ -1441,3 +1441,96 @@ fn a_run_killed_mid_write_leaves_no_partial_file() {
         now.len()
     );
 }
+
+/// The stdout of a `--json` run as one JSON document with the schema's
+/// fields, `ok` as the exit status says.
+fn json_doc(o: &Output, command: &str) -> serde_json::Value {
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout)
+        .unwrap_or_else(|e| panic!("stdout is not one JSON document ({e}):\n{}", text(o)));
+    assert_eq!(doc["schema_version"], 1, "{doc}");
+    assert_eq!(doc["command"], command, "{doc}");
+    assert_eq!(doc["ok"], o.status.success(), "{doc}");
+    doc
+}
+
+#[test]
+fn json_output_is_one_document_a_script_can_read() {
+    if !have_gpu() {
+        panic!("no Vulkan device");
+    }
+    let dir = out_dir("json");
+    let png = dir.join("spot.png");
+    let png = png.to_str().expect("utf-8");
+    let small = ["--width", "64", "--height", "48"];
+    let scene = "assets/tests/spot.json";
+    let render = |extra: &[&str]| {
+        let mut args = vec!["render", scene, "-o", png, "--json"];
+        args.extend(small);
+        args.extend(extra);
+        deferlight(&args, &[])
+    };
+
+    let o = render(&["--check", "--timings"]);
+    let doc = json_doc(&o, "render");
+    assert_eq!(doc["scene"]["width"], 64);
+    assert_eq!(doc["scene"]["lights"], 1);
+    assert!(doc["device"]["name"].is_string());
+    assert_eq!(doc["files"], serde_json::json!([png]));
+    assert!(doc["passes_ms"]["lighting"].is_number(), "{doc}");
+    let check = &doc["check"];
+    assert_eq!(check["passed"], true);
+    assert_eq!(check["tolerance_from"], "portable_bound");
+    let (max, tol) = (check["max_abs"].as_f64(), check["tolerance"].as_f64());
+    assert!(max.zip(tol).is_some_and(|(m, t)| m <= t), "{check}");
+    let phases = doc["timings"]["phases"].as_array().expect("phases");
+    assert!(phases
+        .iter()
+        .any(|p| p["phase"] == "device (Vulkan instance, device)"));
+    assert!(doc["timings"]["total_ms"].as_f64().is_some_and(|t| t > 0.0));
+
+    // A failed check: exit 1, and the document still holds what it measured.
+    let o = render(&["--check", "--math", "schlick"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let doc = json_doc(&o, "render");
+    assert_eq!(doc["check"]["passed"], false);
+    assert!(doc["error"].as_str().is_some_and(|e| e.contains("--check")));
+
+    // Bad input: the error, in the document too.
+    let o = deferlight(&["render", "no_such_scene.json", "--json"], &[]);
+    assert_eq!(o.status.code(), Some(1));
+    let doc = json_doc(&o, "render");
+    assert!(
+        doc["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("no_such_scene.json")),
+        "{doc}"
+    );
+
+    let mut args = vec!["render", "assets/many_lights.json", "-o", png, "--json"];
+    args.extend(small);
+    args.push("--stats");
+    let doc = json_doc(&deferlight(&args, &[]), "render");
+    assert!(
+        doc["stats"]["efficiency"]
+            .as_f64()
+            .is_some_and(|r| r >= 1.0),
+        "{doc}"
+    );
+    assert!(doc["many_lights"]["culling"].is_string());
+
+    let o = deferlight(&["compare", png, png, "--json"], &[]);
+    let doc = json_doc(&o, "compare");
+    let c = &doc["comparison"];
+    assert_eq!(c["max_abs"], 0.0);
+    assert_eq!(c["passed"], true);
+    assert!(c["psnr_db"].is_null(), "identical images: infinite PSNR");
+
+    let o = deferlight(&["stability", "--only", "fog", "--json"], &[]);
+    let doc = json_doc(&o, "stability");
+    let cases = doc["cases"].as_array().expect("cases");
+    assert!(!cases.is_empty());
+    assert!(cases
+        .iter()
+        .all(|c| c["passed"] == true && c["bound"].is_number()));
+    assert_eq!(doc["failed"], serde_json::json!([]));
+}

@@ -123,20 +123,19 @@ fn collect(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
-/// `shader-stats --json` of `scenes` on the three families (validation on).
+/// `shader-stats --json` of `scenes` on the three families (validation
+/// on): the document on stdout, its `devices`.
 fn stats(scenes: &[String], extra: &[&str]) -> Value {
-    let json = out_dir("shader-stats").join(format!("stats{}.json", extra.join("")));
-    let mut args = vec![
-        "shader-stats",
-        "--validation",
-        "--json",
-        json.to_str().unwrap(),
-    ];
+    let mut args = vec!["shader-stats", "--validation", "--json"];
     args.extend(extra);
     args.extend(scenes.iter().map(|s| s.as_str()));
     let o = deferlight(&args, &[]);
     assert!(o.status.success(), "shader-stats failed:\n{}", text(&o));
-    serde_json::from_str(&std::fs::read_to_string(&json).expect("JSON")).expect("JSON parses")
+    let doc: Value = serde_json::from_slice(&o.stdout).expect("stdout is one JSON document");
+    assert_eq!(doc["schema_version"], 1, "{doc}");
+    assert_eq!(doc["command"], "shader-stats");
+    assert_eq!(doc["ok"], true);
+    doc["devices"].clone()
 }
 
 /// What the guard refuses in a report: each spill, scratch use or

@@ -24,16 +24,17 @@ pub struct BenchArgs {
     /// Untimed runs first (lavapipe compiles shaders at the first dispatch).
     #[arg(long, default_value_t = 3)]
     pub warmup: usize,
-    /// Light-count sweep: the light counts.
-    #[arg(long, value_delimiter = ',', default_values_t = [8, 64, 256, 1024, 4096, 16384, 65536])]
+    /// Light-count sweep: the light counts (default
+    /// 8,64,256,1024,4096,16384,65536).
+    #[arg(long, value_delimiter = ',')]
     pub lights: Vec<usize>,
-    /// Light-count sweep: the culling modes.
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [CullingArg::Brute, CullingArg::Tiled])]
+    /// Light-count sweep: the culling modes (default brute,tiled).
+    #[arg(long, value_enum, value_delimiter = ',')]
     pub mode: Vec<CullingArg>,
     /// Light-count sweep: brute force stops at the first count whose frame
-    /// takes longer than this many seconds.
-    #[arg(long, default_value_t = 20.0)]
-    pub brute_limit_s: f64,
+    /// takes longer than this many seconds (default 20).
+    #[arg(long)]
+    pub brute_limit_s: Option<f64>,
     /// Light-count sweep: scale every cut-off radius by sqrt(first count / N)
     /// so that the lights per tile stay about constant while N grows.
     #[arg(long)]
@@ -58,9 +59,9 @@ pub struct BenchArgs {
     pub device: Option<String>,
     /// Specialization benchmark: the output the lighting pass writes, as a
     /// render to this format does: `png` (8 bits per channel) or `exr`
-    /// (float32).
-    #[arg(long, value_enum, default_value_t = OutputArg::Png)]
-    pub output: OutputArg,
+    /// (float32). Default png.
+    #[arg(long, value_enum)]
+    pub output: Option<OutputArg>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -75,6 +76,67 @@ impl From<OutputArg> for OutputPrecision {
             OutputArg::Png => OutputPrecision::Unorm8,
             OutputArg::Exr => OutputPrecision::Float32,
         }
+    }
+}
+
+/// The light-count sweep's counts without --lights.
+const DEFAULT_LIGHT_COUNTS: [usize; 7] = [8, 64, 256, 1024, 4096, 16384, 65536];
+
+impl BenchArgs {
+    /// The flags given that apply to one kind of benchmark only: the
+    /// sweep's (for the specialization benchmark) or the specialization
+    /// benchmark's (for the sweep).
+    fn misplaced(&self, sweep: bool) -> Vec<&'static str> {
+        let sweep_only = [
+            ("--lights", !self.lights.is_empty()),
+            ("--mode", !self.mode.is_empty()),
+            ("--brute-limit-s", self.brute_limit_s.is_some()),
+            ("--constant-tile-load", self.constant_tile_load),
+            ("--plot", self.plot.is_some()),
+        ];
+        let specialization_only = [("--output", self.output.is_some())];
+        let given = if sweep {
+            &specialization_only[..]
+        } else {
+            &sweep_only[..]
+        };
+        given.iter().filter(|(_, g)| *g).map(|(f, _)| *f).collect()
+    }
+
+    /// Refuses a --markdown, --csv or --plot whose folder does not exist,
+    /// before any work.
+    fn check_outputs(&self) -> Result<()> {
+        for (flag, path) in [
+            ("--markdown", &self.markdown),
+            ("--csv", &self.csv),
+            ("--plot", &self.plot),
+        ] {
+            if let Some(p) = path {
+                crate::common::check_output_folder(flag, p)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuses the flags that do not apply to this benchmark, before any work.
+    fn check_flags(&self, sweep: bool) -> Result<()> {
+        let wrong = self.misplaced(sweep);
+        if wrong.is_empty() {
+            return Ok(());
+        }
+        if sweep {
+            bail!(
+                "{} applies to the specialization benchmark of GL-mode scenes, not to a \
+                 many-light scene's light-count sweep",
+                wrong.join(", ")
+            );
+        }
+        bail!(
+            "{} {} to the light-count sweep of a many-light scene (e.g. \
+             assets/bench/many_lights.json); these scenes are in GL mode",
+            wrong.join(", "),
+            if wrong.len() == 1 { "applies" } else { "apply" }
+        );
     }
 }
 
@@ -100,22 +162,49 @@ pub fn run(args: BenchArgs) -> Result<()> {
                         path.display()
                     );
                 }
+                args.check_flags(true)?;
+                args.check_outputs()?;
                 return light_sweep(&args, path, scene);
             }
             loaded.push((path.clone(), scene));
         }
         loaded
     };
+    args.check_flags(false)?;
+    args.check_outputs()?;
     let runs = args.runs.unwrap_or(25);
     check_runs(runs, 20, "pipeline and scene")?;
     let ctx = context(&args.device, false)?;
     let device = ctx.device_name();
     println!("device: {device}");
     let mut rows = Vec::new();
+    let bar = deferlight_lab::report::table::progress(loaded.len() as u64, "bench");
     for (path, scene) in loaded {
         let name = scene_name(&path);
-        let output = args.output.into();
+        bar.set_message(name.clone());
+        let output = args.output.unwrap_or(OutputArg::Png).into();
         let r = deferlight_lab::bench::run_scene(&ctx, &name, &scene, output, args.warmup, runs)?;
+        bar.inc(1);
+        bar.suspend(|| print_bench_row(&name, &r));
+        rows.push(r);
+    }
+    bar.finish_and_clear();
+    if let Some(p) = &args.markdown {
+        deferlight_lab::files::write(p, deferlight_lab::bench::markdown(&rows, &device))
+            .with_context(|| format!("writing {}", p.display()))?;
+        println!("wrote {}", p.display());
+    }
+    if let Some(p) = &args.csv {
+        deferlight_lab::files::write(p, deferlight_lab::bench::csv(&rows))
+            .with_context(|| format!("writing {}", p.display()))?;
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+/// One scene's line of the specialization benchmark.
+fn print_bench_row(name: &str, r: &deferlight_lab::bench::BenchRow) {
+    {
         println!(
             "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)  \
              floors: empty {:.2}, store {:.2}, fetch {:.2} ms ({:.1}x empty, {:.2}x fetch)  G-buffer {:.2} ms, depth-only {:.2} ms ({:.2}x){}",
@@ -147,17 +236,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 sampled.median / r.shade.1.median
             );
         }
-        rows.push(r);
     }
-    if let Some(p) = &args.markdown {
-        deferlight_lab::files::write(p, deferlight_lab::bench::markdown(&rows, &device))
-            .with_context(|| format!("writing {}", p.display()))?;
-    }
-    if let Some(p) = &args.csv {
-        deferlight_lab::files::write(p, deferlight_lab::bench::csv(&rows))
-            .with_context(|| format!("writing {}", p.display()))?;
-    }
-    Ok(())
 }
 
 /// `deferlight bench MANY_LIGHT_SCENE`: the light-count sweep.
@@ -172,24 +251,32 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
     let mut modes: Vec<Culling> = Vec::new();
     // Brute force first: each tiled frame is compared with it.
     for m in [CullingArg::Brute, CullingArg::Tiled] {
-        if args.mode.contains(&m) {
+        if args.mode.is_empty() || args.mode.contains(&m) {
             modes.push(m.into());
         }
     }
-    if let Some(n) = sweep::bad_count(&scene, &args.lights) {
+    let counts = if args.lights.is_empty() {
+        DEFAULT_LIGHT_COUNTS.to_vec()
+    } else {
+        args.lights.clone()
+    };
+    if let Some(n) = sweep::bad_count(&scene, &counts) {
         let available = scene.lighting.lights.len();
         bail!(
             "--lights {n}: {} has {available} lights (counts are 1 to {available})",
             scene.source.display()
         );
     }
+    if let Some(l) = args.brute_limit_s.filter(|l| !(l.is_finite() && *l > 0.0)) {
+        bail!("--brute-limit-s {l}: a number of seconds above 0");
+    }
     let options = sweep::SweepOptions {
-        counts: args.lights.clone(),
+        counts,
         modes,
         resolutions,
         runs,
         warmup: args.warmup,
-        brute_limit_ms: args.brute_limit_s * 1e3,
+        brute_limit_ms: args.brute_limit_s.unwrap_or(20.0) * 1e3,
         constant_tile_load: args.constant_tile_load,
     };
     let ctx = context(&args.device, false)?;
@@ -231,10 +318,12 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
     print!("{md}");
     if let Some(p) = &args.markdown {
         deferlight_lab::files::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
+        println!("wrote {}", p.display());
     }
     if let Some(p) = &args.csv {
         deferlight_lab::files::write(p, sweep::csv(&rows))
             .with_context(|| format!("writing {}", p.display()))?;
+        println!("wrote {}", p.display());
     }
     if let Some(p) = &args.plot {
         let title = format!(

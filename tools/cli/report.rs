@@ -80,16 +80,15 @@ pub fn run(args: ReportArgs) -> Result<()> {
         rows.extend(r);
     }
     bar.finish_and_clear();
-    deferlight_lab::report::run::write(&args.out, &rows, &device)?;
+    let written = deferlight_lab::report::run::write(&args.out, &rows, &device)?;
     for r in &rows {
         println!(
             "{:24} {:58} {:>4} B/px  shade {:9.2} ms  max abs {:.2e}  PSNR {:6.1} dB  8-bit differ {:6.3}%",
             r.scene, r.variant, r.gbuffer_bytes_per_pixel, r.shade_ms.median, r.error.max_abs, r.error.psnr_db, r.error.pct_8bit_differ
         );
     }
-    println!(
-        "wrote {}/report.md, report.csv and one plot per scene",
-        args.out.display()
-    );
+    for p in written {
+        println!("wrote {}", p.display());
+    }
     Ok(())
 }

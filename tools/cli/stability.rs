@@ -79,6 +79,11 @@ pub fn run(args: StabilityArgs) -> Result<()> {
             );
         }
     }
+    for (flag, path) in [("--csv", &args.csv), ("--markdown", &args.markdown)] {
+        if let Some(p) = path {
+            crate::common::check_output_folder(flag, p)?;
+        }
+    }
     let ctx = context(&args.device, false)?;
     say!("device: {}", ctx.device_name());
     out::set("device", serde_json::json!({"name": ctx.device_name()}));
@@ -90,29 +95,43 @@ pub fn run(args: StabilityArgs) -> Result<()> {
         );
     }
     let mut results = Vec::new();
-    for case in deferlight_lab::stability::catalogue() {
-        if args.only.as_deref().is_some_and(|o| !case.name.contains(o)) {
-            continue;
-        }
+    let cases: Vec<_> = deferlight_lab::stability::catalogue()
+        .into_iter()
+        .filter(|c| args.only.as_deref().is_none_or(|o| c.name.contains(o)))
+        .collect();
+    let with_extra = args.portable && args.only.is_none();
+    // A bar on a terminal (hidden otherwise): --portable searches take minutes.
+    let bar = deferlight_lab::report::table::progress(
+        (cases.len() + if with_extra { 2 } else { 0 }) as u64,
+        "stability",
+    );
+    for case in cases {
+        bar.set_message(case.name.to_string());
         let search = args.search(&ctx);
         let r = deferlight_lab::stability::run_case_with(
             &ctx,
             &case,
             args.portable.then_some(&search),
         )?;
-        print_case(&r);
+        bar.inc(1);
+        bar.suspend(|| print_case(&r));
         results.push(r);
     }
     // With --portable and the whole catalogue: the test scenes and the Mesa
     // vectors too, each with its portable bound.
     let mut extra: ExtraRows = Vec::new();
-    if args.portable && args.only.is_none() {
+    if with_extra {
         let search = args.search(&ctx);
         let scenes = crate::common::shipped("tests")?;
+        bar.set_message("test scenes");
         extra.push(("test scene", stability::scene_rows(&ctx, &scenes, &search)?));
+        bar.inc(1);
+        bar.set_message("Mesa vectors");
         extra.push(("Mesa vector case", stability::mesa_rows(&ctx, &search)?));
-        print_extra(&extra);
+        bar.inc(1);
+        bar.suspend(|| print_extra(&extra));
     }
+    bar.finish_and_clear();
     write_tables(&args, &results, &extra)?;
     verdict(&results, &extra)
 }

@@ -263,7 +263,8 @@ fn model_bound(
 }
 
 /// Writes `report.md`, `report.csv` and one `<scene>.png` plot per scene into `dir`.
-pub fn write(dir: &Path, rows: &[Row], device: &str) -> Result<()> {
+/// Returns the files written, in order.
+pub fn write(dir: &Path, rows: &[Row], device: &str) -> Result<Vec<std::path::PathBuf>> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| Error::Io { path, source }
@@ -272,15 +273,19 @@ pub fn write(dir: &Path, rows: &[Row], device: &str) -> Result<()> {
     let md = format!("Device: {device}.\n\n{}", super::table::markdown(rows));
     let p = dir.join("report.md");
     crate::files::write(&p, md).map_err(io(&p))?;
+    let mut written = vec![p];
     let p = dir.join("report.csv");
     crate::files::write(&p, super::table::csv(rows)).map_err(io(&p))?;
+    written.push(p);
     let mut scenes: Vec<&str> = rows.iter().map(|r| r.scene.as_str()).collect();
     scenes.dedup();
     for scene in scenes {
         let of: Vec<Row> = rows.iter().filter(|r| r.scene == scene).cloned().collect();
-        super::plot::plot_scene(&dir.join(format!("{scene}.png")), scene, &of)?;
+        let p = dir.join(format!("{scene}.png"));
+        super::plot::plot_scene(&p, scene, &of)?;
+        written.push(p);
     }
-    Ok(())
+    Ok(written)
 }
 
 /// The documented bound on a variant's max abs error against the float64

@@ -234,6 +234,9 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
     if let Ok(style) = ProgressStyle::with_template(PROGRESS_TEMPLATE) {
         bar.set_style(style.progress_chars("=> "));
     }
+    // Drawn at once and kept ticking: a first step of many seconds still
+    // shows that work goes on, and for how long.
+    bar.enable_steady_tick(std::time::Duration::from_millis(500));
     bar
 }
 

@@ -1333,7 +1333,7 @@ fn what_can_be_checked_before_work_is_refused_first() {
     let ok = dir.join("x.png");
     let ok = ok.to_str().expect("utf-8");
     let scene = "assets/tests/spot.json";
-    let cases: [(&[&str], &[&str]); 5] = [
+    let cases: [(&[&str], &[&str]); 9] = [
         (
             &["render", scene, "-o", "no_such_dir/x.png"],
             &["-o", "no_such_dir", "does not exist"],
@@ -1360,6 +1360,22 @@ fn what_can_be_checked_before_work_is_refused_first() {
         (
             &["stability", "--only", "nosuchcase"],
             &["--only nosuchcase", "no case"],
+        ),
+        (
+            &["stability", "--csv", "no_such_dir/s.csv"],
+            &["--csv", "does not exist"],
+        ),
+        (
+            &["bench", "assets/bench/eight_spot_fog.json", "--plot", ok],
+            &["--plot applies to the light-count sweep"],
+        ),
+        (
+            &["bench", "--lights", "8", "--constant-tile-load"],
+            &["--lights, --constant-tile-load apply"],
+        ),
+        (
+            &["bench", "assets/bench/many_lights.json", "--output", "exr"],
+            &["--output applies to the specialization benchmark"],
         ),
     ];
     for (args, wants) in cases {

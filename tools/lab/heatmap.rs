@@ -1,9 +1,11 @@
 //! The light-complexity heatmap of a many-light frame (`deferlight render
 //! --heatmap`): two panels of the frame's size, the lights each pixel tests
 //! and the lights within their cut-off radius of it (the physical floor), on
-//! one logarithmic colour scale (0 to the scene's light count) with a
-//! legend. Background pixels are dark
-//! grey.
+//! one logarithmic colour scale fitted to the frame's counts (from the
+//! smallest to the largest over both panels, so that the panels compare
+//! with each other and the tiles' differences show), with a legend that
+//! says so. Background pixels are dark grey. Every text is sized to fit
+//! its panel or the image, from 160x90 frames up.
 use std::path::Path;
 
 use plotters::prelude::*;
@@ -13,7 +15,7 @@ use crate::light_stats::PixelCounts;
 use crate::report::plot::DrawResult;
 use deferlight::error::Result;
 
-/// Stops of the colour scale (from 0 lights to the scale's top): dark blue
+/// Stops of the colour scale (from its low end to its high end): dark blue
 /// through cyan, green and yellow to red, monotone in lightness up to the
 /// yellow so that more lights read as brighter.
 const STOPS: [[f64; 3]; 6] = [
@@ -27,117 +29,240 @@ const STOPS: [[f64; 3]; 6] = [
 
 const BACKGROUND: RGBColor = RGBColor(40, 40, 40);
 
-/// The colour of `v` lights on a scale whose top is `top` lights: position
-/// log2(1 + v) / log2(1 + top) along the stops.
-pub fn color(v: u32, top: u32) -> RGBColor {
-    let t = ((1.0 + v as f64).log2() / (1.0 + top.max(1) as f64).log2()).clamp(0.0, 1.0);
-    let x = t * (STOPS.len() - 1) as f64;
+/// The colour scale: `low` lights at its first stop, `high` at its last,
+/// logarithmic in 1 + lights between them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Scale {
+    /// The count at the first stop.
+    pub low: u32,
+    /// The count at the last stop (above `low`).
+    pub high: u32,
+}
+
+impl Scale {
+    /// The range of the covered pixels' counts over both panels (0 to 1
+    /// without a covered pixel; one count wide at least).
+    pub fn of(counts: &PixelCounts) -> Scale {
+        let mut it = counts.counts.iter().flatten().flatten().copied();
+        let first = it.next().unwrap_or(0);
+        let (low, high) = it.fold((first, first), |(l, h), v| (l.min(v), h.max(v)));
+        Scale {
+            low,
+            high: high.max(low + 1),
+        }
+    }
+
+    /// Where `v` lies along the scale, 0 to 1 (clamped).
+    fn position(&self, v: u32) -> f64 {
+        let l = |v: u32| (1.0 + f64::from(v)).log2();
+        ((l(v) - l(self.low)) / (l(self.high) - l(self.low))).clamp(0.0, 1.0)
+    }
+
+    /// The count at position `t` of the scale.
+    fn at(&self, t: f64) -> f64 {
+        let l = |v: u32| (1.0 + f64::from(v)).log2();
+        (l(self.low) + t * (l(self.high) - l(self.low))).exp2() - 1.0
+    }
+
+    /// Tick values: round numbers (1, 2 or 5 times a power of ten apart)
+    /// within the scale, about `max` of them at most, with both ends.
+    fn ticks(&self, max: usize) -> Vec<u32> {
+        let span = f64::from(self.high - self.low);
+        let raw = span / max.max(1) as f64;
+        let mag = 10f64.powf(raw.log10().floor());
+        let step = [1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .map(|m| m * mag)
+            .find(|s| *s >= raw)
+            .unwrap_or(10.0 * mag)
+            .max(1.0) as u32;
+        let mut ticks = vec![self.low];
+        let mut v = (self.low / step + 1) * step;
+        while v < self.high {
+            ticks.push(v);
+            v += step;
+        }
+        ticks.push(self.high);
+        ticks
+    }
+}
+
+/// The colour of `v` lights on `scale`.
+pub fn color(v: u32, scale: Scale) -> RGBColor {
+    let x = scale.position(v) * (STOPS.len() - 1) as f64;
     let i = (x.floor() as usize).min(STOPS.len() - 2);
     let f = x - i as f64;
     let c = |k: usize| ((STOPS[i][k] * (1.0 - f) + STOPS[i + 1][k] * f) * 255.0).round() as u8;
     RGBColor(c(0), c(1), c(2))
 }
 
-/// The top of the scale: the scene's light count rounded up to a power of
-/// two, so that heatmaps of one scene compare across culling modes (brute
-/// force sits at the top).
-pub fn scale_top(lights: usize) -> u32 {
-    (lights.max(1) as u32).next_power_of_two()
+/// The largest font size (at most `largest`, at least 7) at which `text`'s
+/// estimated width fits in `width` pixels (DejaVu Sans: about 0.6 em a
+/// character on average; checked again when drawn).
+fn font_for(text: &str, width: u32, largest: u32) -> u32 {
+    let chars = text.chars().count().max(1) as f64;
+    ((f64::from(width) / (0.6 * chars)).floor() as u32).clamp(7, largest)
 }
 
+/// Draws `text` at `at` in the largest size up to `size` whose measured
+/// width fits `width`.
+fn fitted_text<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    text: &str,
+    (size, width): (u32, u32),
+    at: (i32, i32),
+    pos: Pos,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let mut size = size;
+    while size > 7 {
+        let font = ("sans-serif", size).into_font().color(&BLACK);
+        match root.estimate_text_size(text, &font) {
+            Ok((w, _)) if w > width => size -= 1,
+            _ => break,
+        }
+    }
+    let style = ("sans-serif", size).into_font().color(&BLACK).pos(pos);
+    root.draw_text(text, &style, at)?;
+    Ok(())
+}
+
+/// The colour bar's height in pixels.
+const BAR: i32 = 14;
+
+/// The two panels' names.
+const NAMES: [&str; 2] = ["light tests per pixel", "lights in range per pixel"];
+
 /// Writes the heatmap of `counts` (of a scene with `lights` lights) to
-/// `path` (PNG) under the caption `title`. `text`: whether the legend and panel titles have text (false
-/// when the font is missing; the colour bar and its ticks are drawn either
-/// way).
+/// `path` (PNG) under the caption `title`. `text`: whether the legend and
+/// panel titles have text (false when the font is missing; the colour bar
+/// and its ticks are drawn either way).
 pub fn write(path: &Path, counts: &PixelCounts, lights: usize, title: &str) -> Result<bool> {
     let text = crate::report::plot::font_loaded();
     let (w, h) = (counts.width, counts.height);
     let gap = 12u32;
-    let header = 34u32;
-    let legend = 96u32;
-    let size = (2 * w + 3 * gap, header + h + legend);
+    let width = 2 * w + 3 * gap;
+    // Panel titles: the name, and the mean under it, each fitted to the panel.
+    // Larger text on larger images (a README shows them scaled down).
+    let (title_max, legend_max) = ((w / 45).clamp(16, 28), (width / 90).clamp(14, 24));
+    let title_px = NAMES
+        .iter()
+        .map(|n| font_for(n, w, title_max))
+        .min()
+        .unwrap_or(16);
+    let header = 2 * (title_px + 4) + 8;
+    let legend_px = font_for(
+        &legend_line(Scale::of(counts), lights),
+        width - 2 * gap,
+        legend_max,
+    )
+    .min(font_for(title, width - 2 * gap, legend_max));
+    let legend = 8 + BAR as u32 + 8 + (legend_px + 6) + 2 * (legend_px + 5) + 6;
+    let size = (width, header + h + legend);
     crate::report::plot::write_png(path, size, |buf| {
         draw(
             buf,
             size,
             counts,
-            scale_top(lights),
-            title,
-            text,
-            (gap, header),
+            (lights, title, text),
+            (gap, header, title_px, legend_px),
         )
     })?;
     Ok(text)
+}
+
+/// The legend's first line.
+fn legend_line(scale: Scale, lights: usize) -> String {
+    format!(
+        "lights per pixel, log scale fitted to this frame ({} to {} of {lights}); grey: no geometry",
+        scale.low, scale.high
+    )
 }
 
 fn draw(
     buf: &mut [u8],
     size: (u32, u32),
     counts: &PixelCounts,
-    top: u32,
-    title: &str,
-    text: bool,
-    (gap, header): (u32, u32),
+    (lights, title, text): (usize, &str, bool),
+    (gap, header, title_px, legend_px): (u32, u32, u32, u32),
 ) -> DrawResult {
     let (w, h) = (counts.width, counts.height);
+    let scale = Scale::of(counts);
     let root = BitMapBackend::with_buffer(buf, size).into_drawing_area();
     root.fill(&WHITE)?;
-    let names = ["light tests per pixel", "lights in range per pixel"];
-    for (panel, name) in names.iter().enumerate() {
+    let left = Pos::new(HPos::Left, VPos::Top);
+    for (panel, name) in NAMES.iter().enumerate() {
         let ox = gap + panel as u32 * (w + gap);
         for y in 0..h {
             for x in 0..w {
                 let c = match counts.counts[(y * w + x) as usize] {
-                    Some(c) => color(c[panel], top),
+                    Some(c) => color(c[panel], scale),
                     None => BACKGROUND,
                 };
                 root.draw_pixel(((ox + x) as i32, (header + y) as i32), &c)?;
             }
         }
         if text {
-            let mean = mean(counts, panel);
-            let style = ("sans-serif", 18).into_font().color(&BLACK);
-            let label = format!("{name} (mean {mean:.1} over covered pixels)");
-            root.draw_text(&label, &style, (ox as i32, 8))?;
+            let mean = format!("mean {:.1} (covered pixels)", mean(counts, panel));
+            fitted_text(&root, name, (title_px, w), (ox as i32, 4), left)?;
+            let y2 = 4 + title_px as i32 + 4;
+            fitted_text(&root, &mean, (title_px, w), (ox as i32, y2), left)?;
         }
     }
-    // The colour bar: ticks at 0 and the powers of two up to the top.
-    let bar_y = (header + h + 14) as i32;
+    // The colour bar, with round-number ticks that leave room for their labels.
+    let bar_y = (header + h + 8) as i32;
     let (bar_x0, bar_x1) = (gap as i32, (size.0 - gap) as i32);
     let span = (bar_x1 - bar_x0).max(1);
-    let at = |v: u32| {
-        let t = (1.0 + v as f64).log2() / (1.0 + top as f64).log2();
-        bar_x0 + (t * span as f64).round() as i32
-    };
     for x in bar_x0..=bar_x1 {
-        let t = (x - bar_x0) as f64 / span as f64;
-        let v = (2f64.powf(t * (1.0 + top as f64).log2()) - 1.0).round() as u32;
+        let t = f64::from(x - bar_x0) / f64::from(span);
+        let v = scale.at(t).round() as u32;
         root.draw(&PathElement::new(
-            [(x, bar_y), (x, bar_y + 16)],
-            color(v, top),
+            [(x, bar_y), (x, bar_y + BAR)],
+            color(v, scale),
         ))?;
     }
-    let mut ticks = vec![0u32];
-    let mut v = 1u32;
-    while v <= top {
-        ticks.push(v);
-        v *= 2;
-    }
-    for &v in &ticks {
-        let x = at(v);
-        root.draw(&PathElement::new([(x, bar_y + 16), (x, bar_y + 22)], BLACK))?;
+    let label_px = legend_px;
+    let digits = scale.high.to_string().len() as u32;
+    let room = (digits * label_px * 6 / 10 + 12).max(1);
+    let ticks = scale.ticks((span as u32 / room).clamp(1, 10) as usize);
+    let mut last_right = i32::MIN;
+    for (i, &v) in ticks.iter().enumerate() {
+        let x = bar_x0 + (scale.position(v) * f64::from(span)).round() as i32;
+        let label_w = (v.to_string().len() as u32 * label_px * 6 / 10) as i32;
+        // An end tick pushes out an inner one too close to it.
+        let next_end = ticks.len() - 1;
+        let end = i == 0 || i == next_end;
+        let end_x = bar_x0 + (scale.position(ticks[next_end]) * f64::from(span)).round() as i32;
+        if !end && (x - label_w / 2 < last_right + 6 || x + label_w / 2 > end_x - label_w - 6) {
+            continue;
+        }
+        root.draw(&PathElement::new(
+            [(x, bar_y + BAR), (x, bar_y + BAR + 5)],
+            BLACK,
+        ))?;
         if text {
-            let style = ("sans-serif", 13)
+            let hpos = match i {
+                0 => HPos::Left,
+                _ if i == next_end => HPos::Right,
+                _ => HPos::Center,
+            };
+            let style = ("sans-serif", label_px)
                 .into_font()
                 .color(&BLACK)
-                .pos(Pos::new(HPos::Center, VPos::Top));
-            root.draw_text(&v.to_string(), &style, (x, bar_y + 24))?;
+                .pos(Pos::new(hpos, VPos::Top));
+            root.draw_text(&v.to_string(), &style, (x, bar_y + BAR + 7))?;
         }
+        last_right = x + label_w / 2;
     }
     if text {
-        let style = ("sans-serif", 14).into_font().color(&BLACK);
-        let line = format!("lights (log scale); dark grey: no geometry. {title}");
-        root.draw_text(&line, &style, (bar_x0, bar_y + 46))?;
+        let y = bar_y + BAR + 8 + label_px as i32 + 6;
+        let width = (bar_x1 - bar_x0) as u32;
+        let line = legend_line(scale, lights);
+        fitted_text(&root, &line, (legend_px, width), (bar_x0, y), left)?;
+        let y = y + legend_px as i32 + 5;
+        fitted_text(&root, title, (legend_px, width), (bar_x0, y), left)?;
     }
     root.present()?;
     Ok(())
@@ -161,34 +286,67 @@ fn mean(counts: &PixelCounts, panel: usize) -> f64 {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_scale_runs_from_its_first_stop_to_its_last() {
-        let c = |s: [f64; 3]| s.map(|v| (v * 255.0).round() as u8);
-        let RGBColor(r, g, b) = color(0, 64);
-        assert_eq!([r, g, b], c(STOPS[0]));
-        let RGBColor(r, g, b) = color(64, 64);
-        assert_eq!([r, g, b], c(STOPS[5]));
-        // Past the top it saturates.
-        assert_eq!(color(1000, 64), color(64, 64));
+    fn counts(values: &[Option<[u32; 2]>], width: u32) -> PixelCounts {
+        PixelCounts {
+            width,
+            height: values.len() as u32 / width,
+            counts: values.to_vec(),
+        }
     }
 
     #[test]
-    fn the_top_is_the_light_count_rounded_up_to_a_power_of_two() {
-        let counts = PixelCounts {
-            width: 2,
-            height: 1,
-            counts: vec![Some([5, 3]), None],
-        };
-        assert_eq!(scale_top(5), 8);
-        assert_eq!(scale_top(4097), 8192);
+    fn the_scale_fits_the_counts_and_runs_from_its_first_stop_to_its_last() {
+        let c = counts(
+            &[Some([150, 133]), None, Some([250, 140]), Some([180, 131])],
+            2,
+        );
+        let scale = Scale::of(&c);
+        assert_eq!(
+            scale,
+            Scale {
+                low: 131,
+                high: 250
+            }
+        );
+        let rgb = |s: [f64; 3]| s.map(|v| (v * 255.0).round() as u8);
+        let RGBColor(r, g, b) = color(131, scale);
+        assert_eq!([r, g, b], rgb(STOPS[0]));
+        let RGBColor(r, g, b) = color(250, scale);
+        assert_eq!([r, g, b], rgb(STOPS[5]));
+        // Outside the range it saturates.
+        assert_eq!(color(1000, scale), color(250, scale));
+        assert_eq!(color(0, scale), color(131, scale));
+        // One count: a scale one wide.
+        assert_eq!(
+            Scale::of(&counts(&[Some([7, 7])], 1)),
+            Scale { low: 7, high: 8 }
+        );
+    }
+
+    #[test]
+    fn ticks_are_round_numbers_within_the_scale_with_both_ends() {
+        let t = Scale {
+            low: 131,
+            high: 250,
+        }
+        .ticks(6);
+        assert_eq!(t, [131, 140, 160, 180, 200, 220, 240, 250]);
+        let t = Scale { low: 0, high: 1 }.ticks(6);
+        assert_eq!(t, [0, 1]);
+    }
+
+    #[test]
+    fn the_panels_are_drawn_with_the_fitted_scale() {
+        let c = counts(&[Some([5, 3]), None], 2);
         let path = std::env::temp_dir().join("deferlight-heatmap-test.png");
-        write(&path, &counts, 5, "test").expect("written");
+        write(&path, &c, 5, "test").expect("written");
         let img = image::open(&path).expect("a PNG").to_rgb8();
         assert_eq!(img.width(), 2 * 2 + 3 * 12);
+        let header = 2 * (7 + 4) + 8;
         // The background pixel of the first panel is dark grey.
-        assert_eq!(img.get_pixel(12 + 1, 34).0, [40, 40, 40]);
-        let RGBColor(r, g, b) = color(5, 8);
-        assert_eq!(img.get_pixel(12, 34).0, [r, g, b]);
+        assert_eq!(img.get_pixel(12 + 1, header).0, [40, 40, 40]);
+        let RGBColor(r, g, b) = color(5, Scale { low: 3, high: 5 });
+        assert_eq!(img.get_pixel(12, header).0, [r, g, b]);
         let _ = std::fs::remove_file(path);
     }
 }

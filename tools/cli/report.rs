@@ -30,10 +30,42 @@ pub struct ReportArgs {
     /// Use the first Vulkan device whose name contains this.
     #[arg(long)]
     pub device: Option<String>,
+    /// Measure nothing: redraw report.md, report.csv and the plots of --out
+    /// from its report.csv (the device as its report.md names it), e.g.
+    /// after a change to the plots.
+    #[arg(long, conflicts_with_all = ["scenes", "device"])]
+    pub replot: bool,
+}
+
+/// `--replot`: the table and plots again from the measured CSV.
+fn replot(args: &ReportArgs) -> Result<()> {
+    use anyhow::Context as _;
+    let csv = args.out.join("report.csv");
+    let text =
+        std::fs::read_to_string(&csv).with_context(|| format!("reading {}", csv.display()))?;
+    let rows = deferlight_lab::report::table::read_csv(&text)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", csv.display()))?;
+    let md = args.out.join("report.md");
+    let device = std::fs::read_to_string(&md)
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .next()
+                .and_then(|l| l.strip_prefix("Device: "))
+                .map(|d| d.trim_end_matches('.').to_string())
+        })
+        .with_context(|| format!("{}: no \"Device: ...\" first line", md.display()))?;
+    for p in deferlight_lab::report::run::write(&args.out, &rows, &device)? {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
 }
 
 /// Measures every variant on every scene and writes the report.
 pub fn run(args: ReportArgs) -> Result<()> {
+    if args.replot {
+        return replot(&args);
+    }
     let overrides = LoadOverrides {
         width: Some(args.width),
         height: Some(args.height),

@@ -26,8 +26,14 @@ pub const ERROR_FLOOR: f64 = 1e-9;
 /// Times below this (ms) are drawn at it on the log axis.
 const TIME_FLOOR: f64 = 1e-6;
 
-/// The 8-bit visibility threshold: one step of an 8-bit channel.
+/// One step of an 8-bit channel.
 pub const EIGHT_BIT_STEP: f64 = 1.0 / 255.0;
+
+/// The one threshold of the report, in its rule, its plot and its text: an
+/// error of at most half an 8-bit step (0.5/255) is invisible in 8 bits (a
+/// pixel's 8-bit value moves by at most one level, and only where it sits
+/// on a rounding boundary).
+pub const INVISIBLE_8BIT: f64 = 0.5 * EIGHT_BIT_STEP;
 
 /// Where the font is read from (Debian's `fonts-dejavu-core`).
 pub const FONT_PATH: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
@@ -129,6 +135,8 @@ struct Point {
     error: f64,
     label: String,
     gpu: bool,
+    /// The scene's recommended variant ([`super::table::recommended`]).
+    recommended: bool,
     /// The row's own (time, ranked error), for the front.
     key: (f64, f64),
 }
@@ -147,8 +155,11 @@ fn layout(rows: &[Row]) -> (Vec<Point>, (f64, f64), (f64, f64)) {
         .collect();
     let times = finite.iter().map(|r| r.shade_ms.median.max(TIME_FLOOR));
     let (t0, t1) = times.fold((f64::INFINITY, 0.0f64), |(a, b), t| (a.min(t), b.max(t)));
+    // Round ends (1, 2 or 5 times a power of ten): plotters' log axis
+    // places its ticks from the start of the range, and names none in a
+    // decade it starts inside.
     let (t0, t1) = if t1 > 0.0 {
-        (t0 / 2.0, t1 * 2.0)
+        (round_down(t0 / 1.5), round_up(t1 * 1.5))
     } else {
         (0.1, 10.0)
     };
@@ -156,10 +167,11 @@ fn layout(rows: &[Row]) -> (Vec<Point>, (f64, f64), (f64, f64)) {
         .iter()
         .map(|r| ranked_error(r))
         .filter(|e| e.is_finite());
-    let (e0, e1) = errors.fold((EIGHT_BIT_STEP, EIGHT_BIT_STEP), |(a, b), e| {
+    let (e0, e1) = errors.fold((INVISIBLE_8BIT, INVISIBLE_8BIT), |(a, b), e| {
         (a.min(e.max(ERROR_FLOOR)), b.max(e))
     });
     let (e0, top) = (e0 / 5.0, e1 * 5.0);
+    let pick = super::table::recommended(rows).map(|i| &rows[i] as *const Row);
     let points = finite
         .into_iter()
         .map(|r| {
@@ -180,6 +192,7 @@ fn layout(rows: &[Row]) -> (Vec<Point>, (f64, f64), (f64, f64)) {
                 },
                 label: format!("{}{suffix}", r.variant),
                 gpu: r.kind == "gpu",
+                recommended: pick == Some(r as *const Row),
                 key: (r.shade_ms.median, e),
             }
         })
@@ -204,13 +217,23 @@ fn draw(buf: &mut [u8], scene: &str, rows: &[Row], text: bool) -> TextBoxes {
     }
     let mut chart = builder.build_cartesian_2d((t0..t1).log_scale(), (e0..e1).log_scale())?;
     if text {
+        let last_tick = std::cell::Cell::new(f64::NAN);
         chart
             .configure_mesh()
             .x_desc("shading time, ms (median; log scale)")
             .y_desc(format!(
                 "max abs error vs float64 (log; 0 drawn at {ERROR_FLOOR:e})"
             ))
-            .x_label_formatter(&|v| time_tick(*v))
+            // Ask for a tick at every integer multiple; time_tick names few.
+            .x_labels(60)
+            .x_label_formatter(&|v| {
+                // plotters repeats a decade's end as the next one's start:
+                // name it once (drawn twice, it looks bold).
+                if last_tick.replace(*v) == *v {
+                    return String::new();
+                }
+                time_tick(*v, (t1 / t0).log10())
+            })
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .label_style(("sans-serif", 14))
             .draw()?;
@@ -255,6 +278,7 @@ type Chart<'a, 'b> = ChartContext<
 const GPU_COLOR: RGBColor = RGBColor(31, 119, 180);
 const CPU_COLOR: RGBColor = RGBColor(214, 39, 40);
 const FRONT_COLOR: RGBColor = RGBColor(44, 160, 44);
+const REC_COLOR: RGBColor = RGBColor(255, 127, 14);
 
 /// The series, and with `legend` (the legend's box: text is drawn) their
 /// labels and legend entries.
@@ -266,7 +290,7 @@ fn draw_series(
 ) -> TextBoxes {
     let text = legend.is_some();
     let threshold = chart.draw_series(DashedLineSeries::new(
-        [(x.0, EIGHT_BIT_STEP), (x.1, EIGHT_BIT_STEP)],
+        [(x.0, INVISIBLE_8BIT), (x.1, INVISIBLE_8BIT)],
         8,
         6,
         BLACK.mix(0.6).stroke_width(1),
@@ -310,6 +334,16 @@ fn draw_series(
     if text {
         cpu.label(LEGEND[3])
             .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, CPU_COLOR.filled()));
+    }
+    // The recommended variant: a square around its point.
+    let rec = chart.draw_series(points.iter().filter(|p| p.recommended).map(|p| {
+        EmptyElement::at((p.time, p.error))
+            + Rectangle::new([(-12, -12), (12, 12)], REC_COLOR.stroke_width(3))
+    }))?;
+    if text {
+        rec.label(LEGEND[4]).legend(|(x, y)| {
+            Rectangle::new([(x + 3, y - 7), (x + 17, y + 7)], REC_COLOR.stroke_width(3))
+        });
         if let Some(legend) = legend {
             return draw_labels(chart, points, x, legend);
         }
@@ -317,19 +351,41 @@ fn draw_series(
     Ok(Vec::new())
 }
 
-/// A time axis tick's label: only 1, 2 and 5 times a power of ten are
-/// written (the log axis puts a tick at every integer multiple, and their
-/// labels run together towards each decade's end); the other ticks keep
-/// their grid line.
-fn time_tick(v: f64) -> String {
+/// The largest 1, 2 or 5 times a power of ten at most `v`.
+fn round_down(v: f64) -> f64 {
+    let p = 10f64.powf(v.log10().floor());
+    [5.0, 2.0, 1.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|r| *r <= v * (1.0 + 1e-9))
+        .unwrap_or(p)
+}
+
+/// The smallest 1, 2 or 5 times a power of ten at least `v`.
+fn round_up(v: f64) -> f64 {
+    let p = 10f64.powf(v.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|r| *r >= v * (1.0 - 1e-9))
+        .unwrap_or(10.0 * p)
+}
+
+/// A time axis tick's label on an axis `decades` wide: 1, 2, 3, 5 and 7
+/// times a power of ten (1, 2 and 5 beyond three decades, where the others
+/// would run together); the log axis puts a tick at every integer multiple,
+/// and the unnamed ones keep their grid line.
+fn time_tick(v: f64, decades: f64) -> String {
     if v.is_nan() || v <= 0.0 {
         return String::new();
     }
     let mantissa = v / 10f64.powf(v.log10().floor());
-    if [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .any(|m| (mantissa - m).abs() < 1e-6)
-    {
+    let named: &[f64] = if decades <= 3.0 {
+        &[1.0, 2.0, 3.0, 5.0, 7.0, 10.0]
+    } else {
+        &[1.0, 2.0, 5.0, 10.0]
+    };
+    if named.iter().any(|m| (mantissa - m).abs() < 1e-6) {
         format!("{v}")
     } else {
         String::new()
@@ -494,8 +550,8 @@ fn draw_labels(
             Ok((w as i32, h as i32))
         };
     // The threshold's name, above its left end.
-    let threshold = "8-bit visible";
-    let (tx, ty) = chart.backend_coord(&(x.0, EIGHT_BIT_STEP));
+    let threshold = "invisible in 8 bits below";
+    let (tx, ty) = chart.backend_coord(&(x.0, INVISIBLE_8BIT));
     let (tw, th) = size_of(threshold, &label_style)?;
     let threshold_box = Bbox {
         x: tx + 6,
@@ -515,8 +571,10 @@ fn draw_labels(
     // The front's labels first (the plot is about them), then left to right.
     let keys: Vec<(f64, f64)> = points.iter().map(|p| p.key).collect();
     let front = front_of(&keys);
-    let mut order: Vec<usize> = front.clone();
-    order.extend((0..points.len()).filter(|i| !front.contains(i)));
+    let rec = |i: &usize| points[*i].recommended;
+    let mut order: Vec<usize> = (0..points.len()).filter(rec).collect();
+    order.extend(front.iter().copied().filter(|i| !rec(i)));
+    order.extend((0..points.len()).filter(|i| !rec(i) && !front.contains(i)));
     let anchors: Vec<(i32, i32)> = order
         .iter()
         .map(|&i| chart.backend_coord(&(points[i].time, points[i].error)))
@@ -566,11 +624,12 @@ fn needs_leader(b: &Bbox, own: (i32, i32), anchors: &[(i32, i32)]) -> bool {
 }
 
 /// Entries of the legend, in drawing order (see [`draw_series`]).
-const LEGEND: [&str; 4] = [
-    "1/255: 8-bit visible",
+const LEGEND: [&str; 5] = [
+    "0.5/255: invisible in 8 bits below",
     "Pareto front (ringed)",
     "GPU variant",
     "CPU peer",
+    "recommended (table: rec.)",
 ];
 
 /// Font size of the legend.
@@ -726,18 +785,22 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn time_ticks_name_one_two_and_five_per_decade() {
-        let named: Vec<String> = [
+    fn time_ticks_name_more_per_decade_on_a_narrow_axis() {
+        let values = [
             0.1, 0.2, 0.3, 1.0, 2.0, 5.0, 7.0, 100.0, 300.0, 500.0, 900.0, 1000.0,
-        ]
-        .iter()
-        .map(|v| time_tick(*v))
-        .collect();
+        ];
+        let named = |decades: f64| -> Vec<String> {
+            values.iter().map(|v| time_tick(*v, decades)).collect()
+        };
         assert_eq!(
-            named,
+            named(5.0),
             ["0.1", "0.2", "", "1", "2", "5", "", "100", "", "500", "", "1000"]
         );
-        assert_eq!(time_tick(0.0), "");
+        assert_eq!(
+            named(2.0),
+            ["0.1", "0.2", "0.3", "1", "2", "5", "7", "100", "300", "500", "", "1000"]
+        );
+        assert_eq!(time_tick(0.0, 2.0), "");
     }
 
     #[test]

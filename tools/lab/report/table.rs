@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::plot::{front_of, ranked_error, EIGHT_BIT_STEP};
+use super::plot::{front_of, ranked_error, INVISIBLE_8BIT};
 use super::{Row, Timing};
 
 /// The recommended row of one scene's rows: the fastest GPU row on the GPU
@@ -34,7 +34,7 @@ fn recommended_of(rows: &[Row], group: &[usize]) -> Option<usize> {
     front_of(&keys)
         .into_iter()
         .map(|k| gpu[k])
-        .find(|&i| ranked_error(&rows[i]) <= 0.5 * EIGHT_BIT_STEP)
+        .find(|&i| ranked_error(&rows[i]) <= INVISIBLE_8BIT)
 }
 
 fn key(r: &Row) -> (f64, f64) {
@@ -97,8 +97,9 @@ pub fn markdown(rows: &[Row]) -> String {
             "–".into()
         };
         let pareto = match (m.pareto, m.recommended) {
-            (true, true) => "✓ rec.",
+            (true, true) => "✓ **rec.**",
             (true, false) => "✓",
+            (false, true) => "**rec.**",
             _ => "",
         };
         let model = r.model.map_or("–".into(), |m| {
@@ -136,8 +137,10 @@ pub fn markdown(rows: &[Row]) -> String {
          model's portable bound of the lighting pass on the stored values (over a sample of each \
          variant's lit pixels and its worst ones; docs/precision.md). \
          ✓: on the scene's Pareto front (shading time against max abs error). \
-         rec.: recommended, the fastest GPU variant on the GPU variants' front whose error is \
-         invisible in 8 bits (max abs at most half an 8-bit step, 0.5/255).\n",
+         rec.: recommended (a square in the plot), the fastest GPU variant on the GPU \
+         variants' own front whose error is invisible in 8 bits (max abs at most 0.5/255, \
+         the dashed line of the plot); CPU wall times are not GPU timestamps, so the CPU \
+         peers, which may push it off the front of all rows, do not rule it out.\n",
     );
     for group in scenes(rows) {
         let scene = cell(&rows[group[0]].scene);
@@ -220,6 +223,81 @@ pub fn csv(rows: &[Row]) -> String {
         ]
     });
     crate::csv_out::to_csv(&CSV_HEADER, records)
+}
+
+/// The rows of a report's CSV ([`csv`](fn@csv)), as measured: what `deferlight
+/// report --replot` redraws the table and plots from. The `pareto` and
+/// `recommended` columns are not read (they are derived again); a model
+/// bound's sample size is not in the CSV and reads as 0. Errors name the
+/// line and column.
+pub fn read_csv(text: &str) -> std::result::Result<Vec<Row>, String> {
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header = reader.headers().map_err(|e| e.to_string())?.clone();
+    if header.iter().collect::<Vec<_>>() != CSV_HEADER {
+        return Err(format!(
+            "the header is not a report's ({} columns: {})",
+            CSV_HEADER.len(),
+            CSV_HEADER.join(",")
+        ));
+    }
+    let mut rows = Vec::new();
+    for (n, record) in reader.records().enumerate() {
+        let line = n + 2;
+        let r = record.map_err(|e| format!("line {line}: {e}"))?;
+        let f = |i: usize| -> std::result::Result<f64, String> {
+            let v = &r[i];
+            match v {
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                "nan" => Ok(f64::NAN),
+                _ => v
+                    .parse()
+                    .map_err(|_| format!("line {line}, {}: {v:?} is not a number", CSV_HEADER[i])),
+            }
+        };
+        let u = |i: usize| -> std::result::Result<usize, String> {
+            r[i].parse()
+                .map_err(|_| format!("line {line}, {}: {:?} is not a count", CSV_HEADER[i], &r[i]))
+        };
+        let t = |i: usize| -> std::result::Result<Timing, String> {
+            Ok(Timing {
+                median: f(i)?,
+                p10: f(i + 1)?,
+                p90: f(i + 2)?,
+            })
+        };
+        let kind = match &r[2] {
+            "gpu" => "gpu",
+            "cpu" => "cpu",
+            k => return Err(format!("line {line}, kind: {k:?} is neither gpu nor cpu")),
+        };
+        let gbuffer = t(7)?;
+        let (quantization, portable) = (f(20)?, f(21)?);
+        rows.push(Row {
+            scene: r[0].to_string(),
+            variant: r[1].to_string(),
+            kind,
+            gbuffer_bytes_per_pixel: u(3)? as u32,
+            shade_ms: t(4)?,
+            gbuffer_ms: (!gbuffer.median.is_nan()).then_some(gbuffer),
+            frame_ms: t(10)?,
+            error: super::ErrorMetrics {
+                lit_pixels: u(13)?,
+                max_abs: f(14)?,
+                rmse: f(15)?,
+                psnr_db: f(16)?,
+                p999_abs: f(17)?,
+                pct_8bit_differ: f(18)?,
+                non_finite: u(19)?,
+            },
+            model: (!portable.is_nan()).then_some(super::ModelBound {
+                quantization,
+                portable,
+                sampled: 0,
+            }),
+        });
+    }
+    Ok(rows)
 }
 
 /// The progress bars' layout (indicatif template syntax).
@@ -382,6 +460,17 @@ mod tests {
     }
 
     #[test]
+    fn the_csv_reads_back_as_the_rows_it_was_written_from() {
+        let rows = two_scenes();
+        let back = read_csv(&csv(&rows)).expect("parses");
+        assert_eq!(markdown(&back), markdown(&rows));
+        assert_eq!(csv(&back), csv(&rows));
+        assert!(read_csv("a,b\n1,2\n").is_err_and(|e| e.contains("header")));
+        let bad = csv(&rows).replacen(",gpu,", ",fpga,", 1);
+        assert!(read_csv(&bad).is_err_and(|e| e.contains("line 2, kind")));
+    }
+
+    #[test]
     fn markdown_has_one_line_per_row_and_marks_the_front() {
         let rows = two_scenes();
         let md = markdown(&rows);
@@ -389,7 +478,11 @@ mod tests {
         assert_eq!(table.len(), 2 + rows.len());
         let columns = table[0].matches('|').count();
         assert!(table.iter().all(|l| l.matches('|').count() == columns));
-        assert!(table[3].ends_with("| ✓ rec. |"), "{}", table[3]);
+        assert!(table[3].ends_with("| ✓ **rec.** |"), "{}", table[3]);
+        // Every scene's recommended row is marked in the table, on the
+        // front of all rows or not.
+        let marked = table.iter().filter(|l| l.contains("**rec.**")).count();
+        assert_eq!(marked, 2, "{md}");
         assert!(table[5].ends_with("|  |"), "dominated: {}", table[5]);
         assert!(md.contains("- s: recommended `fast`"));
         assert!(md.contains("- other, with comma: recommended `exact`"));

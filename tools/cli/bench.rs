@@ -42,6 +42,10 @@ pub struct BenchArgs {
     /// Light-count sweep: write the plot (time against lights, log-log) as PNG.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Light-count sweep: measure nothing, draw --plot from this sweep CSV
+    /// (written by --csv), e.g. after a change to the plot.
+    #[arg(long, value_name = "CSV", requires = "plot", conflicts_with_all = ["markdown", "csv"])]
+    pub replot: Option<PathBuf>,
     /// Override the scenes' width.
     #[arg(long)]
     pub width: Option<u32>,
@@ -93,6 +97,7 @@ impl BenchArgs {
             ("--brute-limit-s", self.brute_limit_s.is_some()),
             ("--constant-tile-load", self.constant_tile_load),
             ("--plot", self.plot.is_some()),
+            ("--replot", self.replot.is_some()),
         ];
         let specialization_only = [("--output", self.output.is_some())];
         let given = if sweep {
@@ -239,6 +244,19 @@ fn print_bench_row(name: &str, r: &deferlight_lab::bench::BenchRow) {
     }
 }
 
+/// The sweep plot's title.
+fn sweep_title(args: &BenchArgs, path: &Path) -> String {
+    format!(
+        "{}: many-light passes against light count{}",
+        scene_name(path),
+        if args.constant_tile_load {
+            " (constant lights per tile)"
+        } else {
+            ""
+        }
+    )
+}
+
 /// `deferlight bench MANY_LIGHT_SCENE`: the light-count sweep.
 fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()> {
     use deferlight_lab::sweep;
@@ -266,6 +284,15 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
             "--lights {n}: {} has {available} lights (counts are 1 to {available})",
             scene.source.display()
         );
+    }
+    if let (Some(csv), Some(plot)) = (&args.replot, &args.plot) {
+        let text =
+            std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
+        let rows =
+            sweep::read_plot_rows(&text).map_err(|e| anyhow::anyhow!("{}: {e}", csv.display()))?;
+        sweep::plot(plot, &rows, &sweep_title(args, path))?;
+        println!("wrote {}", plot.display());
+        return Ok(());
     }
     if let Some(l) = args.brute_limit_s.filter(|l| !(l.is_finite() && *l > 0.0)) {
         bail!("--brute-limit-s {l}: a number of seconds above 0");
@@ -326,16 +353,7 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
         println!("wrote {}", p.display());
     }
     if let Some(p) = &args.plot {
-        let title = format!(
-            "{}: many-light passes against light count{}",
-            scene_name(path),
-            if args.constant_tile_load {
-                " (constant lights per tile)"
-            } else {
-                ""
-            }
-        );
-        sweep::plot(p, &rows, &title)?;
+        sweep::plot(p, &rows, &sweep_title(args, path))?;
         println!("wrote {}", p.display());
     }
     Ok(())

@@ -393,14 +393,93 @@ pub fn markdown(rows: &[SweepRow], device: &str, limit_ms: f64) -> String {
     s
 }
 
+/// The rows of a sweep's CSV ([`csv`]) with what [`plot`] draws: light
+/// count, mode, resolution, runs, the total time's median and spread, and
+/// whether a point is over the limit; the other fields read as zero or none.
+/// What `deferlight bench SCENE --replot CSV --plot PNG` redraws from.
+/// Errors name the line and column.
+pub fn read_plot_rows(text: &str) -> std::result::Result<Vec<SweepRow>, String> {
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header = reader.headers().map_err(|e| e.to_string())?.clone();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("no {name} column: not a light-count sweep's CSV"))
+    };
+    let cols = [
+        "lights",
+        "mode",
+        "width",
+        "height",
+        "runs",
+        "total_ms_median",
+        "total_ms_p10",
+        "total_ms_p90",
+        "over_limit",
+    ]
+    .map(col);
+    let mut at = [0usize; 9];
+    for (a, c) in at.iter_mut().zip(cols) {
+        *a = c?;
+    }
+    let mut rows = Vec::new();
+    for (n, record) in reader.records().enumerate() {
+        let line = n + 2;
+        let r = record.map_err(|e| format!("line {line}: {e}"))?;
+        let bad = |i: usize| format!("line {line}, {}: {:?}", &header[at[i]], &r[at[i]]);
+        let int = |i: usize| r[at[i]].parse::<usize>().map_err(|_| bad(i));
+        let ms = |i: usize| r[at[i]].parse::<f64>().map_err(|_| bad(i));
+        let mode = match &r[at[1]] {
+            "tiled" => Culling::Tiled,
+            "brute" => Culling::Brute,
+            _ => return Err(bad(1)),
+        };
+        let total = Timing {
+            median: ms(5)?,
+            p10: ms(6)?,
+            p90: ms(7)?,
+        };
+        let zero = Timing {
+            median: 0.0,
+            p10: 0.0,
+            p90: 0.0,
+        };
+        rows.push(SweepRow {
+            lights: int(0)?,
+            mode,
+            width: int(2)? as u32,
+            height: int(3)? as u32,
+            runs: int(4)?,
+            cull_ms: None,
+            shade_ms: zero,
+            gbuffer_ms: zero,
+            total_ms: total,
+            max_abs_error_vs_brute: None,
+            tile_lights_mean: None,
+            over_limit: match &r[at[8]] {
+                "true" => true,
+                "false" => false,
+                _ => return Err(bad(8)),
+            },
+            stats: LightStats::default(),
+        });
+    }
+    Ok(rows)
+}
+
 /// Plots total time against light count, log–log, one line per mode and
-/// resolution, to a PNG.
+/// resolution, to a PNG. A brute-force point over the limit (one frame,
+/// after which brute force stops) is drawn hollow, joined by a dashed line.
 pub fn plot(path: &Path, rows: &[SweepRow], title: &str) -> Result<()> {
     let size = (900u32, 600u32);
     crate::report::plot::write_png(path, size, |buf| {
         draw(buf, size, rows, title, crate::report::plot::font_loaded())
     })
 }
+
+/// The legend entry of the hollow points.
+const OVER_LIMIT_LEGEND: &str = "hollow, dashed: over the limit (one frame; brute force stops)";
 
 fn draw(
     buf: &mut [u8],
@@ -448,6 +527,7 @@ fn draw(
             series.push(k);
         }
     }
+    let mut any_over = false;
     let colors = [
         RGBColor(214, 39, 40),
         RGBColor(31, 119, 180),
@@ -456,10 +536,20 @@ fn draw(
     ];
     for (k, (mode, res)) in series.iter().enumerate() {
         let color = colors[k % colors.len()];
-        let pts: Vec<(f64, f64)> = rows
+        let of: Vec<&SweepRow> = rows
             .iter()
             .filter(|r| r.mode == *mode && [r.width, r.height] == *res)
-            .map(|r| (r.lights as f64, r.total_ms.median.max(1e-3)))
+            .collect();
+        let point = |r: &SweepRow| (r.lights as f64, r.total_ms.median.max(1e-3));
+        let pts: Vec<(f64, f64)> = of
+            .iter()
+            .filter(|r| !r.over_limit)
+            .map(|r| point(r))
+            .collect();
+        let over: Vec<(f64, f64)> = of
+            .iter()
+            .filter(|r| r.over_limit)
+            .map(|r| point(r))
             .collect();
         let style = if *mode == Culling::Brute {
             color.stroke_width(2)
@@ -474,6 +564,27 @@ fn draw(
                 });
         }
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
+        if let (Some(&last), false) = (pts.last(), over.is_empty()) {
+            let dashed: Vec<(f64, f64)> =
+                std::iter::once(last).chain(over.iter().copied()).collect();
+            chart.draw_series(DashedLineSeries::new(dashed, 6, 5, color.stroke_width(2)))?;
+        }
+        chart.draw_series(
+            over.iter()
+                .map(|&p| Circle::new(p, 6, WHITE.filled()))
+                .chain(
+                    over.iter()
+                        .map(|&p| Circle::new(p, 6, color.stroke_width(2))),
+                ),
+        )?;
+        any_over |= !over.is_empty();
+    }
+    if text && any_over {
+        // A legend entry for the hollow points (an empty series).
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(OVER_LIMIT_LEGEND)
+            .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.stroke_width(2)));
     }
     if text {
         chart

@@ -517,6 +517,25 @@ fn light_count_sweep_writes_csv_and_plot() {
     }
     let img = image::open(&plot).expect("plot PNG");
     assert!(img.width() > 100);
+    // --replot draws the same plot from the CSV, measuring nothing.
+    let again = plot.with_file_name("sweep-again.png");
+    let o = deferlight(
+        &[
+            "bench",
+            "assets/bench/many_lights.json",
+            "--replot",
+            csv.to_str().unwrap(),
+            "--plot",
+            again.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let said = self::text(&o);
+    assert!(o.status.success(), "replot failed:\n{said}");
+    assert!(!said.contains("device:"), "replot created a device");
+    let first = image::open(&plot).expect("plot").to_rgb8();
+    let second = image::open(&again).expect("replot").to_rgb8();
+    assert!(first == second, "the replot differs from the plot");
 }
 
 /// An installed binary may have no source tree: a copy of the binary, run

@@ -25,7 +25,12 @@ const D_L: [f64; 5] = [1.0, 1.375, 1.75, 2.125, 2.5];
 const K: [[f64; 3]; 3] = [[0.0, 0.0, 1.0], [0.25, 0.25, 0.5], [0.0, 1.0, 0.0]];
 const SHININESS: [f64; 5] = [3.0, 5.0, 10.0, 27.0, 200.0];
 const KS: [f64; 3] = [0.1, 0.25, 0.5];
-const R: f64 = 0.15;
+/// The attenuation grid's sphere radius: a row's neighbours are 0.375 × 0.8
+/// = 0.3 apart across the view, so a radius of 0.1 leaves a third of a
+/// diameter between them (0.15 made them touch and, in perspective, overlap).
+const R: f64 = 0.1;
+/// The Phong grid's sphere radius (its columns are 0.5 apart).
+const PHONG_R: f64 = 0.15;
 /// Each attenuation row runs from its light along this unit direction (exact
 /// decimals: 0.8² + 0.6² = 1), away from the camera, which so sees the lit
 /// sides.
@@ -68,18 +73,18 @@ fn attenuation_grid(dir: &Path) -> Result<()> {
         for (j, d) in D_L.iter().enumerate() {
             let at = apex + ROW_DIR * *d;
             stage.place(&format!("r{i} c{j}"), sphere, m, at, DQuat::IDENTITY, R);
-            if i == K.len() - 1 {
-                labels.push(label(at - DVec3::Y * (R + 0.1), num(*d)));
-            }
+            // Every sphere names its distance to the light ("d = 1", then
+            // the numbers).
+            let text = match j {
+                0 => format!("d = {}", num(*d)),
+                _ => num(*d),
+            };
+            labels.push(label(at - DVec3::Y * (R + 0.07), text));
         }
         labels.push(label(
             apex + DVec3::new(0.1, 0.0, 0.0),
             format!("k = ({}, {}, {})", num(k[0]), num(k[1]), num(k[2])),
         ));
-        if i == K.len() - 1 {
-            let first = apex + ROW_DIR * D_L[0] - DVec3::Y * (R + 0.1);
-            labels.push(label(first - DVec3::X * 0.35, "d_L =".into()));
-        }
         let flaps = FlapsDoc {
             y: flap(Some(y - ROW / 2.0), Some(y + ROW / 2.0)),
             ..FlapsDoc::default()
@@ -105,7 +110,8 @@ fn attenuation_grid(dir: &Path) -> Result<()> {
         Camera {
             eye: [0.9, 0.1, 3.2],
             target: [0.9, 0.0, -0.8],
-            yfov_deg: 34.0,
+            // Framed on the grid and its labels (34° left half the frame empty).
+            yfov_deg: 25.0,
             znear: 0.5,
             zfar: 30.0,
         },
@@ -138,7 +144,14 @@ fn phong_grid(dir: &Path) -> Result<()> {
             let name = format!("Phong n={n} ks={ks}");
             let m = stage.material(Material::matte(&name, [0.7, 0.15, 0.1, 1.0]));
             let at = DVec3::new(COL * j as f64, y, 0.0);
-            stage.place(&format!("r{i} c{j}"), sphere, m, at, DQuat::IDENTITY, R);
+            stage.place(
+                &format!("r{i} c{j}"),
+                sphere,
+                m,
+                at,
+                DQuat::IDENTITY,
+                PHONG_R,
+            );
             overrides.push((
                 name,
                 MaterialDoc {
@@ -151,7 +164,7 @@ fn phong_grid(dir: &Path) -> Result<()> {
             ));
             if i == KS.len() - 1 {
                 labels.push(label(
-                    at - DVec3::Y * (R + 0.12),
+                    at - DVec3::Y * (PHONG_R + 0.12),
                     format!("n = {}", num(*n)),
                 ));
             }

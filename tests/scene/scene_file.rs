@@ -897,3 +897,28 @@ fn a_key_given_twice_is_an_error() {
         "materials.a\"b",
     );
 }
+
+/// The example at the top of `docs/scene-format.md` loads as it is, beside
+/// the glTF it names, and sets what it says.
+#[test]
+fn the_scene_format_pages_example_loads() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let page = std::fs::read_to_string(root.join("docs/scene-format.md")).expect("page");
+    let start = page.find("```json\n").expect("a JSON example") + "```json\n".len();
+    let json = &page[start..start + page[start..].find("```").expect("its end")];
+    let gltf = root.join("assets/tests/plane_sphere.gltf");
+    let text = json.replace(
+        "\"plane_sphere.gltf\"",
+        &serde_json::to_string(&gltf.to_string_lossy()).unwrap(),
+    );
+    assert_ne!(text, json, "the example names plane_sphere.gltf");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("scene_format_page");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("example.json");
+    std::fs::write(&path, text).unwrap();
+    let s = scene::load(&path).unwrap_or_else(|e| panic!("the page's example: {e}"));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert_eq!(s.resolution, [640, 480]);
+    assert_eq!(s.lighting.lights.len(), 1);
+    assert_eq!(s.meshes.len(), 2);
+}

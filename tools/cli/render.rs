@@ -207,10 +207,22 @@ impl From<Pipeline> for PipelineKind {
 /// renders it from any directory: `assets/default.json` and the files it
 /// names, written to a temporary folder only while the scene loads.
 const DEFAULT_SCENE: [(&str, &[u8]); 4] = [
-    ("default.json", include_bytes!("../../assets/default.json")),
-    ("default.gltf", include_bytes!("../../assets/default.gltf")),
-    ("default.bin", include_bytes!("../../assets/default.bin")),
-    ("checker.png", include_bytes!("../../assets/checker.png")),
+    (
+        "default.json",
+        include_bytes!("../default-scene/default.json"),
+    ),
+    (
+        "default.gltf",
+        include_bytes!("../default-scene/default.gltf"),
+    ),
+    (
+        "default.bin",
+        include_bytes!("../default-scene/default.bin"),
+    ),
+    (
+        "checker.png",
+        include_bytes!("../default-scene/checker.png"),
+    ),
 ];
 
 /// How the default scene is named in the output.

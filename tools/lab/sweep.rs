@@ -393,7 +393,7 @@ pub fn markdown(rows: &[SweepRow], device: &str, limit_ms: f64) -> String {
     s
 }
 
-/// The rows of a sweep's CSV ([`csv`]) with what [`plot`] draws: light
+/// The rows of a sweep's CSV ([`csv`](fn@csv)) with what [`plot`] draws: light
 /// count, mode, resolution, runs, the total time's median and spread, and
 /// whether a point is over the limit; the other fields read as zero or none.
 /// What `deferlight bench SCENE --replot CSV --plot PNG` redraws from.

@@ -352,6 +352,7 @@ fn write_isa(
 ) -> Result<()> {
     let folder = dir.join(slug(device)).join(slug(scene));
     std::fs::create_dir_all(&folder).with_context(|| format!("creating {}", folder.display()))?;
+    let mut written = 0;
     for p in pipelines {
         for e in &p.executables {
             let file = folder.join(format!(
@@ -367,8 +368,11 @@ fn write_isa(
                 .collect();
             deferlight_lab::files::write(&file, text)
                 .with_context(|| format!("writing {}", file.display()))?;
+            written += 1;
         }
     }
+    // On stderr: a family's child process prints its report on stdout.
+    eprintln!("wrote {written} ISA files into {}", folder.display());
     Ok(())
 }
 

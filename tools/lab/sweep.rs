@@ -508,7 +508,8 @@ fn draw(
     }
     let mut chart = builder.build_cartesian_2d(
         (x0 * 0.8..x1 * 1.25).log_scale(),
-        (y0 * 0.7..y1 * 1.5).log_scale(),
+        // Headroom above the slowest point for the legend (upper left).
+        (y0 * 0.7..y1 * 8.0).log_scale(),
     )?;
     if text {
         chart

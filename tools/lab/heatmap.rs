@@ -141,11 +141,35 @@ const NAMES: [&str; 2] = ["light tests per pixel", "lights in range per pixel"];
 /// and its ticks are drawn either way).
 pub fn write(path: &Path, counts: &PixelCounts, lights: usize, title: &str) -> Result<bool> {
     let text = crate::report::plot::font_loaded();
-    let (w, h) = (counts.width, counts.height);
+    let l = layout(counts.width, counts.height);
+    crate::report::plot::write_png(path, l.size, |buf| {
+        draw(buf, counts, (lights, title, text), &l)
+    })?;
+    Ok(text)
+}
+
+/// Where a heatmap of a `w`×`h` frame puts things (it depends on the
+/// frame's size only; texts too long for their place are shrunk when drawn).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layout {
+    /// The image's size.
+    pub size: (u32, u32),
+    /// The gap left of, between and right of the panels.
+    pub gap: u32,
+    /// The rows above the panels (their titles).
+    pub header: u32,
+    /// The panel titles' font size.
+    title_px: u32,
+    /// The legend's font size.
+    legend_px: u32,
+}
+
+/// The [`Layout`] of a heatmap of a `w`×`h` frame.
+pub fn layout(w: u32, h: u32) -> Layout {
     let gap = 12u32;
     let width = 2 * w + 3 * gap;
-    // Panel titles: the name, and the mean under it, each fitted to the panel.
-    // Larger text on larger images (a README shows them scaled down).
+    // Panel titles: the name, and the mean under it, each fitted to the
+    // panel; larger text on larger images (a page shows them scaled down).
     let (title_max, legend_max) = ((w / 45).clamp(16, 28), (width / 90).clamp(14, 24));
     let title_px = NAMES
         .iter()
@@ -153,24 +177,16 @@ pub fn write(path: &Path, counts: &PixelCounts, lights: usize, title: &str) -> R
         .min()
         .unwrap_or(16);
     let header = 2 * (title_px + 4) + 8;
-    let legend_px = font_for(
-        &legend_line(Scale::of(counts), lights),
-        width - 2 * gap,
-        legend_max,
-    )
-    .min(font_for(title, width - 2 * gap, legend_max));
+    // Sized for a legend line of about 90 characters.
+    let legend_px = font_for(&"x".repeat(90), width - 2 * gap, legend_max);
     let legend = 8 + BAR as u32 + 8 + (legend_px + 6) + 2 * (legend_px + 5) + 6;
-    let size = (width, header + h + legend);
-    crate::report::plot::write_png(path, size, |buf| {
-        draw(
-            buf,
-            size,
-            counts,
-            (lights, title, text),
-            (gap, header, title_px, legend_px),
-        )
-    })?;
-    Ok(text)
+    Layout {
+        size: (width, header + h + legend),
+        gap,
+        header,
+        title_px,
+        legend_px,
+    }
 }
 
 /// The legend's first line.
@@ -183,11 +199,12 @@ fn legend_line(scale: Scale, lights: usize) -> String {
 
 fn draw(
     buf: &mut [u8],
-    size: (u32, u32),
     counts: &PixelCounts,
     (lights, title, text): (usize, &str, bool),
-    (gap, header, title_px, legend_px): (u32, u32, u32, u32),
+    l: &Layout,
 ) -> DrawResult {
+    let (size, gap, header, title_px, legend_px) =
+        (l.size, l.gap, l.header, l.title_px, l.legend_px);
     let (w, h) = (counts.width, counts.height);
     let scale = Scale::of(counts);
     let root = BitMapBackend::with_buffer(buf, size).into_drawing_area();
@@ -342,7 +359,8 @@ mod tests {
         write(&path, &c, 5, "test").expect("written");
         let img = image::open(&path).expect("a PNG").to_rgb8();
         assert_eq!(img.width(), 2 * 2 + 3 * 12);
-        let header = 2 * (7 + 4) + 8;
+        let header = layout(2, 1).header;
+        assert_eq!(header, 2 * (7 + 4) + 8);
         // The background pixel of the first panel is dark grey.
         assert_eq!(img.get_pixel(12 + 1, header).0, [40, 40, 40]);
         let RGBColor(r, g, b) = color(5, Scale { low: 3, high: 5 });

@@ -311,12 +311,14 @@ pub fn csv(rows: &[SweepRow]) -> String {
             r.width.to_string(),
             r.height.to_string(),
             r.runs.to_string(),
-            opt(r.cull_ms.map(|t| t.median), 3),
-            format!("{:.3}", r.shade_ms.median),
-            format!("{:.3}", r.gbuffer_ms.median),
-            format!("{:.3}", r.total_ms.median),
-            format!("{:.3}", r.total_ms.p10),
-            format!("{:.3}", r.total_ms.p90),
+            // Times in full precision: a replot from the CSV draws the same
+            // points as the sweep did.
+            r.cull_ms.map_or(String::new(), |t| t.median.to_string()),
+            r.shade_ms.median.to_string(),
+            r.gbuffer_ms.median.to_string(),
+            r.total_ms.median.to_string(),
+            r.total_ms.p10.to_string(),
+            r.total_ms.p90.to_string(),
             r.max_abs_error_vs_brute
                 .map_or(String::new(), |e| format!("{e:.3e}")),
             opt(r.tile_lights_mean, 1),

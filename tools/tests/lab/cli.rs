@@ -415,9 +415,9 @@ fn render_heatmap_draws_tests_and_lights_in_range_per_pixel() {
         assert!(o.status.success(), "render failed:\n{}", text(&o));
         image::open(&heat).expect("the heatmap PNG").to_rgb8()
     };
-    // The test scene is 96x64: two panels, 12-pixel gaps, a 34-pixel header
-    // and a 96-pixel legend.
-    let (w, h, ox, oy) = (96u32, 64u32, 12u32, 34u32);
+    // The test scene is 96x64: two panels between gaps, under a header.
+    let layout = deferlight_lab::heatmap::layout(96, 64);
+    let (w, h, ox, oy) = (96u32, 64u32, layout.gap, layout.header);
     let panel = |img: &image::RgbImage, p: u32| -> Vec<[u8; 3]> {
         let x0 = ox + p * (w + ox);
         (0..h)
@@ -426,7 +426,8 @@ fn render_heatmap_draws_tests_and_lights_in_range_per_pixel() {
             .collect()
     };
     let brute = render("brute");
-    assert_eq!(brute.dimensions(), (2 * w + 3 * ox, oy + h + 96));
+    assert_eq!(brute.dimensions(), layout.size);
+    assert_eq!(layout.size.0, 2 * w + 3 * ox);
     let grey = [40u8, 40, 40];
     // Brute force tests every light at every covered pixel: one colour on
     // the left; the lights in range vary from pixel to pixel on the right.
@@ -446,12 +447,19 @@ fn render_heatmap_draws_tests_and_lights_in_range_per_pixel() {
         "brute force right panel is uniform"
     );
     // Tiled: the left panel varies by tile and slice; the right panel (the
-    // physical floor) is the same as brute force's.
+    // physical floor) holds the same counts as brute force's, on a scale
+    // fitted to this frame: pixels of one colour there are of one colour
+    // here.
     let tiled = render("tiled");
-    assert!(
-        panel(&tiled, 1) == right,
-        "lights in range depend on the culling"
-    );
+    let mut same: std::collections::HashMap<[u8; 3], [u8; 3]> = Default::default();
+    for (b, t) in right.iter().zip(panel(&tiled, 1)) {
+        assert_eq!(
+            *same.entry(*b).or_insert(t),
+            t,
+            "lights in range depend on the culling"
+        );
+    }
+    assert!(same.len() > 1, "the right panel is uniform");
     let tl: Vec<[u8; 3]> = panel(&tiled, 0)
         .into_iter()
         .filter(|c| *c != grey)

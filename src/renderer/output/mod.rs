@@ -64,12 +64,10 @@ pub fn write_atomically<E: From<std::io::Error>>(
         SEQUENCE.fetch_add(1, Ordering::Relaxed)
     ));
     let result = (|| {
-        let mut w = BufWriter::new(
-            std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&tmp)?,
-        );
+        // Created or truncated: no live process shares the name (its pid and
+        // this process's sequence), and a stale one of a killed run whose
+        // pid came round again is ours to overwrite.
+        let mut w = BufWriter::new(std::fs::File::create(&tmp)?);
         write(&mut w)?;
         w.flush()?;
         drop(w);

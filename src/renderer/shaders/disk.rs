@@ -23,7 +23,6 @@
 //! file torn by a crash fails the checks above and is recompiled).
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The file's magic bytes.
 const MAGIC: &[u8; 8] = b"DLSPIRV\n";
@@ -207,33 +206,18 @@ pub(super) fn load(dir: &Path, file: &str, key: &str) -> Lookup {
 }
 
 /// Writes the entry for `key` of shader `file` into `dir` (created if
-/// missing) atomically: a temporary file in `dir`, renamed over the entry.
-/// On failure the temporary file is removed and the error says which path.
+/// missing) atomically ([`crate::renderer::output::write_atomically`]: a
+/// temporary file in `dir`, renamed over the entry, removed on failure).
+/// No fsync: the rename makes the entry whole or absent for other
+/// processes, and a file torn by a crash fails `decode` (length, checksum)
+/// and is recompiled; syncing cost about 9 ms an entry on the test machine's
+/// disk (docs/startup.md). The error says which path.
 pub(super) fn store(dir: &Path, file: &str, key: &str, words: &[u32]) -> Result<(), String> {
-    static SEQUENCE: AtomicU64 = AtomicU64::new(0);
     std::fs::create_dir_all(dir)
         .map_err(|e| format!("cannot create shader cache folder {}: {e}", dir.display()))?;
     let path = entry_path(dir, file, key);
-    let tmp = dir.join(format!(
-        ".{}.{}-{}.tmp",
-        path.file_name().and_then(|n| n.to_str()).unwrap_or("entry"),
-        std::process::id(),
-        SEQUENCE.fetch_add(1, Ordering::Relaxed)
-    ));
-    let written = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(&encode(key, words))?;
-        // No fsync: the rename makes the entry whole or absent for other
-        // processes, and a file torn by a crash fails `decode` (length,
-        // checksum) and is recompiled; syncing cost about 9 ms an entry on
-        // the test machine's disk (docs/startup.md).
-        drop(f);
-        std::fs::rename(&tmp, &path)
-    })();
-    written.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("cannot write shader cache file {}: {e}", path.display())
-    })
+    crate::renderer::output::write_atomically(&path, |w| w.write_all(&encode(key, words)))
+        .map_err(|e| format!("cannot write shader cache file {}: {e}", path.display()))
 }
 
 #[cfg(test)]

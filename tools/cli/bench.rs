@@ -8,7 +8,7 @@ use deferlight::lighting::Culling;
 use deferlight::renderer::OutputPrecision;
 use deferlight::scene::{self, LoadOverrides};
 
-use crate::common::{bench_scenes, check_runs, context, scene_name, CullingArg};
+use crate::common::{bench_scenes, check_runs, context, scene_name, write_output, CullingArg};
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
@@ -111,16 +111,11 @@ impl BenchArgs {
     /// Refuses a --markdown, --csv or --plot whose folder does not exist,
     /// before any work.
     fn check_outputs(&self) -> Result<()> {
-        for (flag, path) in [
-            ("--markdown", &self.markdown),
-            ("--csv", &self.csv),
-            ("--plot", &self.plot),
-        ] {
-            if let Some(p) = path {
-                crate::common::check_output_folder(flag, p)?;
-            }
-        }
-        Ok(())
+        crate::common::check_output_folders(&[
+            ("--markdown", self.markdown.as_ref()),
+            ("--csv", self.csv.as_ref()),
+            ("--plot", self.plot.as_ref()),
+        ])
     }
 
     /// Refuses the flags that do not apply to this benchmark, before any work.
@@ -195,52 +190,46 @@ pub fn run(args: BenchArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     if let Some(p) = &args.markdown {
-        deferlight_lab::files::write(p, deferlight_lab::bench::markdown(&rows, &device))
-            .with_context(|| format!("writing {}", p.display()))?;
-        println!("wrote {}", p.display());
+        write_output(p, deferlight_lab::bench::markdown(&rows, &device))?;
     }
     if let Some(p) = &args.csv {
-        deferlight_lab::files::write(p, deferlight_lab::bench::csv(&rows))
-            .with_context(|| format!("writing {}", p.display()))?;
-        println!("wrote {}", p.display());
+        write_output(p, deferlight_lab::bench::csv(&rows))?;
     }
     Ok(())
 }
 
 /// One scene's line of the specialization benchmark.
 fn print_bench_row(name: &str, r: &deferlight_lab::bench::BenchRow) {
-    {
+    println!(
+        "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)  \
+         floors: empty {:.2}, store {:.2}, fetch {:.2} ms ({:.1}x empty, {:.2}x fetch)  G-buffer {:.2} ms, depth-only {:.2} ms ({:.2}x){}",
+        r.resolution[0],
+        r.resolution[1],
+        r.bytes_per_pixel.0,
+        r.bytes_per_pixel.1,
+        r.shade.0.median,
+        r.shade.1.median,
+        r.shade_speedup(),
+        r.floor_empty.median,
+        r.floor_store.median,
+        r.floor_fetch.median,
+        r.shade_over_floor_empty(),
+        r.shade_over_floor_fetch(),
+        r.gbuffer.1.median,
+        r.floor_depth.median,
+        r.gbuffer_over_floor_depth(),
+        r.ns_per_pixel_light()
+            .map_or(String::new(), |n| format!("  {n:.2} ns per pixel-light beyond the first"))
+    );
+    if let Some(sampled) = &r.shade_sampled {
         println!(
-            "{name:24} {}x{}  G-buffer {} -> {} B/px  lighting pass {:.2} -> {:.2} ms  ({:.2}x)  \
-             floors: empty {:.2}, store {:.2}, fetch {:.2} ms ({:.1}x empty, {:.2}x fetch)  G-buffer {:.2} ms, depth-only {:.2} ms ({:.2}x){}",
-            r.resolution[0],
-            r.resolution[1],
-            r.bytes_per_pixel.0,
-            r.bytes_per_pixel.1,
-            r.shade.0.median,
+            "{:24} G-buffer read {}: {:.2} ms, sampled {:.2} ms ({:.2}x)",
+            "",
+            deferlight_lab::bench::read_name(r.gbuffer_read),
             r.shade.1.median,
-            r.shade_speedup(),
-            r.floor_empty.median,
-            r.floor_store.median,
-            r.floor_fetch.median,
-            r.shade_over_floor_empty(),
-            r.shade_over_floor_fetch(),
-            r.gbuffer.1.median,
-            r.floor_depth.median,
-            r.gbuffer_over_floor_depth(),
-            r.ns_per_pixel_light()
-                .map_or(String::new(), |n| format!("  {n:.2} ns per pixel-light beyond the first"))
+            sampled.median,
+            sampled.median / r.shade.1.median
         );
-        if let Some(sampled) = &r.shade_sampled {
-            println!(
-                "{:24} G-buffer read {}: {:.2} ms, sampled {:.2} ms ({:.2}x)",
-                "",
-                deferlight_lab::bench::read_name(r.gbuffer_read),
-                r.shade.1.median,
-                sampled.median,
-                sampled.median / r.shade.1.median
-            );
-        }
     }
 }
 
@@ -344,13 +333,10 @@ fn light_sweep(args: &BenchArgs, path: &Path, scene: scene::Scene) -> Result<()>
     let md = sweep::markdown(&rows, &device, options.brute_limit_ms);
     print!("{md}");
     if let Some(p) = &args.markdown {
-        deferlight_lab::files::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
-        println!("wrote {}", p.display());
+        write_output(p, &md)?;
     }
     if let Some(p) = &args.csv {
-        deferlight_lab::files::write(p, sweep::csv(&rows))
-            .with_context(|| format!("writing {}", p.display()))?;
-        println!("wrote {}", p.display());
+        write_output(p, sweep::csv(&rows))?;
     }
     if let Some(p) = &args.plot {
         sweep::plot(p, &rows, &sweep_title(args, path))?;

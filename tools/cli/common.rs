@@ -161,9 +161,20 @@ impl From<CullingArg> for Culling {
     }
 }
 
+/// Refuses, before any work, each output path given (flag and path) whose
+/// folder does not exist.
+pub fn check_output_folders(outputs: &[(&str, Option<&PathBuf>)]) -> Result<()> {
+    for (flag, path) in outputs {
+        if let Some(p) = path {
+            check_output_folder(flag, p)?;
+        }
+    }
+    Ok(())
+}
+
 /// Refuses an output `path` (given with `flag`) whose folder does not exist,
 /// before any work is done.
-pub fn check_output_folder(flag: &str, path: &Path) -> Result<()> {
+fn check_output_folder(flag: &str, path: &Path) -> Result<()> {
     let folder = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -175,6 +186,16 @@ pub fn check_output_folder(flag: &str, path: &Path) -> Result<()> {
             folder.display()
         );
     }
+    Ok(())
+}
+
+/// Writes `contents` into `path` whole or not at all
+/// ([`deferlight_lab::files::write`]), the error naming the path, and says
+/// so once ([`crate::out::wrote`]).
+pub fn write_output(path: &Path, contents: impl AsRef<[u8]>) -> Result<()> {
+    deferlight_lab::files::write(path, contents)
+        .with_context(|| format!("writing {}", path.display()))?;
+    crate::out::wrote(path);
     Ok(())
 }
 

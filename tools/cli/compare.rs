@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
+use deferlight::renderer::output::OutputFormat;
 
 #[derive(clap::Args)]
 pub struct CompareArgs {
@@ -84,13 +85,19 @@ fn differences(a: &image::Rgba32FImage, b: &image::Rgba32FImage) -> Differences 
     }
 }
 
+/// The format of the difference image, by its extension.
+fn diff_format(path: &Path) -> Result<OutputFormat> {
+    OutputFormat::from_path(path).map_err(|_| {
+        anyhow::anyhow!(
+            "--diff {}: the difference image is .png or .exr",
+            path.display()
+        )
+    })
+}
+
 fn write_diff(path: &Path, d: &Differences, tolerance: f64) -> Result<()> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("exr") => {
+    match diff_format(path)? {
+        OutputFormat::Exr => {
             let img = image::Rgba32FImage::from_fn(d.width, d.height, |x, y| {
                 let v = d.per_pixel[(y * d.width + x) as usize];
                 image::Rgba([v, v, v, 1.0])
@@ -100,7 +107,7 @@ fn write_diff(path: &Path, d: &Differences, tolerance: f64) -> Result<()> {
             })
             .with_context(|| format!("writing {}", path.display()))
         }
-        Some("png") => {
+        OutputFormat::Png => {
             let white = if tolerance > 0.0 { tolerance } else { d.max };
             let img = image::GrayImage::from_fn(d.width, d.height, |x, y| {
                 let v = f64::from(d.per_pixel[(y * d.width + x) as usize]);
@@ -114,10 +121,6 @@ fn write_diff(path: &Path, d: &Differences, tolerance: f64) -> Result<()> {
             deferlight_lab::files::save_image(path, |w| img.write_to(w, image::ImageFormat::Png))
                 .with_context(|| format!("writing {}", path.display()))
         }
-        _ => bail!(
-            "--diff {}: the difference image is .png or .exr",
-            path.display()
-        ),
     }
 }
 
@@ -131,19 +134,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     }
     if let Some(p) = &args.diff {
         // Checked before any work: a bad name fails first.
-        let ok = matches!(
-            p.extension()
-                .and_then(|e| e.to_str())
-                .map(str::to_ascii_lowercase)
-                .as_deref(),
-            Some("png") | Some("exr")
-        );
-        if !ok {
-            bail!(
-                "--diff {}: the difference image is .png or .exr",
-                p.display()
-            );
-        }
+        diff_format(p)?;
     }
     let a = load(&args.image)?;
     let b = load(&args.reference)?;

@@ -24,13 +24,34 @@ fn with_doc<T>(f: impl FnOnce(&mut Option<Map<String, Value>>) -> T) -> T {
     f(&mut doc)
 }
 
-/// Turns the JSON document on for `command` (called first by a subcommand
-/// given `--json`).
-pub fn start_json(command: &str) {
+/// A document's first fields: `schema_version` and `command`.
+fn envelope(command: &str) -> Map<String, Value> {
     let mut m = Map::new();
     m.insert("schema_version".into(), SCHEMA_VERSION.into());
     m.insert("command".into(), command.into());
-    with_doc(|d| *d = Some(m));
+    m
+}
+
+/// Turns the JSON document on for `command` (called first by a subcommand
+/// given `--json`).
+pub fn start_json(command: &str) {
+    with_doc(|d| *d = Some(envelope(command)));
+}
+
+/// The text of a finished document of `command` that succeeded with the one
+/// field `key`: what `--json` would print, for a file.
+pub fn ok_document(command: &str, key: &str, value: impl serde::Serialize) -> String {
+    let mut m = envelope(command);
+    m.insert(
+        key.into(),
+        serde_json::to_value(value).unwrap_or(Value::Null),
+    );
+    m.insert("ok".into(), true.into());
+    pretty(m)
+}
+
+fn pretty(m: Map<String, Value>) -> String {
+    serde_json::to_string_pretty(&Value::Object(m)).unwrap_or_default()
 }
 
 /// Whether the output is the JSON document.
@@ -90,8 +111,7 @@ pub fn finish(error: Option<&str>) {
         if let Some(e) = error {
             m.insert("error".into(), e.into());
         }
-        let text = serde_json::to_string_pretty(&Value::Object(m)).unwrap_or_default();
-        println!("{text}");
+        println!("{}", pretty(m));
     }
 }
 

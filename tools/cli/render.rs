@@ -331,16 +331,11 @@ pub fn run(args: RenderArgs) -> Result<()> {
     // Everything that can be checked before any GPU work: the many-light
     // flags' mode, and the folders every output goes to.
     check_readback(&args, &name, &scene)?;
-    let outputs = [
+    crate::common::check_output_folders(&[
         ("-o", Some(&args.output)),
         ("--heatmap", args.heatmap.as_ref()),
         ("--trace", args.trace.as_ref()),
-    ];
-    for (flag, path) in outputs {
-        if let Some(p) = path {
-            crate::common::check_output_folder(flag, p)?;
-        }
-    }
+    ])?;
     let ctx = phases.time("device (Vulkan instance, device)", || {
         context(&args.device, args.validation)
     })?;
@@ -416,7 +411,7 @@ fn render_frames(
             print!("{text}");
         }
     }
-    let counting = check_readback(args, name, scene)?;
+    let counting = counts_lights(args);
     let want_gbuffer = args.dump_gbuffer || args.check || counting;
     let mut timings = Vec::new();
     for _ in 1..args.frames {
@@ -459,16 +454,19 @@ fn render_frames(
     Ok(())
 }
 
-/// Whether the many-light counters (`--stats`, `--heatmap`) are asked for;
-/// refuses them for a scene in GL mode. (Every layout reads its G-buffer
-/// back, as stored.)
-fn check_readback(args: &RenderArgs, name: &str, scene: &Scene) -> Result<bool> {
-    let counting = args.stats || args.heatmap.is_some();
+/// Whether the many-light counters (`--stats`, `--heatmap`) are asked for.
+fn counts_lights(args: &RenderArgs) -> bool {
+    args.stats || args.heatmap.is_some()
+}
+
+/// Refuses the many-light counters for a scene in GL mode. (Every layout
+/// reads its G-buffer back, as stored.)
+fn check_readback(args: &RenderArgs, name: &str, scene: &Scene) -> Result<()> {
     let flag = if args.stats { "--stats" } else { "--heatmap" };
-    if counting && scene.many_lights.is_none() {
+    if counts_lights(args) && scene.many_lights.is_none() {
         bail!("{flag} counts the lights of many-light mode; {name} has no \"many_lights\"");
     }
-    Ok(counting)
+    Ok(())
 }
 
 /// `--stats` and `--heatmap`: the per-pixel light counters of many-light mode.
@@ -510,7 +508,7 @@ fn light_stats(
     out::set(
         "stats",
         serde_json::json!({
-            "culling": format!("{:?}", m.culling).to_lowercase(),
+            "culling": deferlight_lab::sweep::culling_name(m.culling),
             "covered_pixels": s.covered,
             "light_tests_per_pixel_mean": out::num(s.tests),
             "lights_in_range_per_pixel_mean": out::num(s.in_range),
@@ -673,7 +671,7 @@ fn print_timings(t: &deferlight::renderer::PassTimings, scene: &Scene) {
         out::set(
             "many_lights",
             serde_json::json!({
-                "culling": format!("{:?}", m.culling).to_lowercase(),
+                "culling": deferlight_lab::sweep::culling_name(m.culling),
                 "epsilon": out::num(m.epsilon),
             }),
         );

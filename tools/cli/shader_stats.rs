@@ -456,27 +456,14 @@ fn finish(args: &ShaderStatsArgs, reports: Vec<DeviceReport>) -> Result<()> {
             "subgroup_size",
         ];
         header.extend(COLUMNS.map(|(_, short)| short));
-        let text = deferlight_lab::csv_out::to_csv(&header, rows);
-        deferlight_lab::files::write(path, text)
-            .with_context(|| format!("writing {}", path.display()))?;
-        crate::out::wrote(path);
+        crate::common::write_output(path, deferlight_lab::csv_out::to_csv(&header, rows))?;
     }
     if crate::out::json() {
         crate::out::set("devices", &reports);
     }
     if let Some(path) = &args.json_file {
-        {
-            let doc = serde_json::json!({
-                "schema_version": crate::out::SCHEMA_VERSION,
-                "command": "shader-stats",
-                "ok": true,
-                "devices": reports,
-            });
-            let text = serde_json::to_string_pretty(&doc)?;
-            deferlight_lab::files::write(path, text)
-                .with_context(|| format!("writing {}", path.display()))?;
-            crate::out::wrote(path);
-        }
+        let doc = crate::out::ok_document("shader-stats", "devices", &reports);
+        crate::common::write_output(path, doc)?;
     }
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! against the float64 reference.
 use std::path::PathBuf;
 
-use anyhow::{bail, Context as _, Result};
+use anyhow::{bail, Result};
 
 use crate::common::{context, ControlsArg};
 use crate::out::{self, say};
@@ -79,11 +79,10 @@ pub fn run(args: StabilityArgs) -> Result<()> {
             );
         }
     }
-    for (flag, path) in [("--csv", &args.csv), ("--markdown", &args.markdown)] {
-        if let Some(p) = path {
-            crate::common::check_output_folder(flag, p)?;
-        }
-    }
+    crate::common::check_output_folders(&[
+        ("--csv", args.csv.as_ref()),
+        ("--markdown", args.markdown.as_ref()),
+    ])?;
     let ctx = context(&args.device, false)?;
     say!("device: {}", ctx.device_name());
     out::set("device", serde_json::json!({"name": ctx.device_name()}));
@@ -240,9 +239,7 @@ fn write_tables(
     extra: &ExtraRows,
 ) -> Result<()> {
     if let Some(p) = &args.csv {
-        deferlight_lab::files::write(p, stability::csv(results))
-            .with_context(|| format!("writing {}", p.display()))?;
-        out::wrote(p);
+        crate::common::write_output(p, stability::csv(results))?;
     }
     if let Some(p) = &args.markdown {
         let mut text = String::new();
@@ -260,9 +257,7 @@ fn write_tables(
             }));
             text.push_str(&stability::portable_markdown(what, rows));
         }
-        deferlight_lab::files::write(p, text)
-            .with_context(|| format!("writing {}", p.display()))?;
-        out::wrote(p);
+        crate::common::write_output(p, text)?;
     }
     Ok(())
 }

@@ -11,6 +11,7 @@ pub struct Phases {
     notes: Vec<String>,
 }
 
+#[derive(Clone)]
 struct Row {
     name: String,
     ms: f64,
@@ -146,40 +147,40 @@ impl Phases {
     /// The rows as JSON: `phases` (name, ms, note) with the `other` row,
     /// `total_ms` and the `notes`.
     pub fn json(&self) -> serde_json::Value {
-        let total = ms_since(self.start);
-        let accounted: f64 = self.rows.iter().map(|r| r.ms).sum();
-        let mut phases: Vec<serde_json::Value> = self
-            .rows
+        let (rows, total) = self.rows_and_total();
+        let phases: Vec<serde_json::Value> = rows
             .iter()
             .map(|r| serde_json::json!({"phase": r.name, "ms": r.ms, "note": r.note}))
             .collect();
-        phases.push(serde_json::json!({
-            "phase": "other",
-            "ms": (total - accounted).max(0.0),
-            "note": "argument parsing, printing, trace and image checks, rounding",
-        }));
         serde_json::json!({"phases": phases, "total_ms": total, "notes": self.notes})
+    }
+
+    /// The rows, then an `other` row for the time no row accounts for, and
+    /// the total wall time since [`Phases::start`].
+    fn rows_and_total(&self) -> (Vec<Row>, f64) {
+        let total = ms_since(self.start);
+        let accounted: f64 = self.rows.iter().map(|r| r.ms).sum();
+        let mut rows = self.rows.clone();
+        rows.push(Row {
+            name: "other".into(),
+            ms: (total - accounted).max(0.0),
+            note: "argument parsing, printing, trace and image checks, rounding".into(),
+        });
+        (rows, total)
     }
 
     /// The table, with an `other` row for the time no row accounts for and
     /// the total wall time since [`Phases::start`].
     pub fn table(&self) -> String {
-        let total = ms_since(self.start);
-        let accounted: f64 = self.rows.iter().map(|r| r.ms).sum();
-        let other = Row {
-            name: "other".into(),
-            ms: (total - accounted).max(0.0),
-            note: "argument parsing, printing, trace and image checks, rounding".into(),
-        };
+        let (rows, total) = self.rows_and_total();
         let total_row = Row {
             name: "total".into(),
             ms: total,
             note: "wall clock of the whole command".into(),
         };
-        let rows: Vec<&Row> = self.rows.iter().chain([&other]).collect();
         let width = rows
             .iter()
-            .chain([&&total_row])
+            .chain([&total_row])
             .map(|r| r.name.len())
             .max()
             .unwrap_or(0)
@@ -203,7 +204,7 @@ impl Phases {
                 pct(r.ms)
             )
         };
-        for r in rows {
+        for r in &rows {
             out.push_str(&line(r));
         }
         out.push_str(&line(&total_row));

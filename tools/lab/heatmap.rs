@@ -54,14 +54,14 @@ impl Scale {
 
     /// Where `v` lies along the scale, 0 to 1 (clamped).
     fn position(&self, v: u32) -> f64 {
-        let l = |v: u32| (1.0 + f64::from(v)).log2();
-        ((l(v) - l(self.low)) / (l(self.high) - l(self.low))).clamp(0.0, 1.0)
+        let (l, h) = (log_count(self.low), log_count(self.high));
+        ((log_count(v) - l) / (h - l)).clamp(0.0, 1.0)
     }
 
     /// The count at position `t` of the scale.
     fn at(&self, t: f64) -> f64 {
-        let l = |v: u32| (1.0 + f64::from(v)).log2();
-        (l(self.low) + t * (l(self.high) - l(self.low))).exp2() - 1.0
+        let (l, h) = (log_count(self.low), log_count(self.high));
+        (l + t * (h - l)).exp2() - 1.0
     }
 
     /// Tick values: round numbers (1, 2 or 5 times a power of ten apart)
@@ -85,6 +85,11 @@ impl Scale {
         ticks.push(self.high);
         ticks
     }
+}
+
+/// The scale's coordinate of `v` lights: log2(1 + v).
+fn log_count(v: u32) -> f64 {
+    (1.0 + f64::from(v)).log2()
 }
 
 /// The colour of `v` lights on `scale`.
@@ -244,14 +249,15 @@ fn draw(
     let digits = scale.high.to_string().len() as u32;
     let room = (digits * label_px * 6 / 10 + 12).max(1);
     let ticks = scale.ticks((span as u32 / room).clamp(1, 10) as usize);
+    let tick_x = |v: u32| bar_x0 + (scale.position(v) * f64::from(span)).round() as i32;
+    let next_end = ticks.len() - 1;
+    let end_x = tick_x(ticks[next_end]);
     let mut last_right = i32::MIN;
     for (i, &v) in ticks.iter().enumerate() {
-        let x = bar_x0 + (scale.position(v) * f64::from(span)).round() as i32;
+        let x = tick_x(v);
         let label_w = (v.to_string().len() as u32 * label_px * 6 / 10) as i32;
         // An end tick pushes out an inner one too close to it.
-        let next_end = ticks.len() - 1;
         let end = i == 0 || i == next_end;
-        let end_x = bar_x0 + (scale.position(ticks[next_end]) * f64::from(span)).round() as i32;
         if !end && (x - label_w / 2 < last_right + 6 || x + label_w / 2 > end_x - label_w - 6) {
             continue;
         }

@@ -95,7 +95,8 @@ pub struct SweepRow {
     pub stats: LightStats,
 }
 
-fn name(c: Culling) -> &'static str {
+/// A culling mode as the scene file, the CLI and the CSV spell it.
+pub fn culling_name(c: Culling) -> &'static str {
     match c {
         Culling::Tiled => "tiled",
         Culling::Brute => "brute",
@@ -143,7 +144,10 @@ pub fn run(
         for &n in &options.counts {
             let mut brute_pixels: Option<Vec<[f32; 4]>> = None;
             for &mode in &options.modes {
-                step(&format!("{width}x{height}, {n} lights, {}", name(mode)));
+                step(&format!(
+                    "{width}x{height}, {n} lights, {}",
+                    culling_name(mode)
+                ));
                 if mode == Culling::Brute && brute_stopped {
                     continue;
                 }
@@ -307,7 +311,7 @@ pub fn csv(rows: &[SweepRow]) -> String {
     let records = rows.iter().map(|r| {
         vec![
             r.lights.to_string(),
-            name(r.mode).to_string(),
+            culling_name(r.mode).to_string(),
             r.width.to_string(),
             r.height.to_string(),
             r.runs.to_string(),
@@ -409,7 +413,7 @@ pub fn read_plot_rows(text: &str) -> std::result::Result<Vec<SweepRow>, String> 
             .position(|h| h == name)
             .ok_or_else(|| format!("no {name} column: not a light-count sweep's CSV"))
     };
-    let cols = [
+    let at = [
         "lights",
         "mode",
         "width",
@@ -420,11 +424,9 @@ pub fn read_plot_rows(text: &str) -> std::result::Result<Vec<SweepRow>, String> 
         "total_ms_p90",
         "over_limit",
     ]
-    .map(col);
-    let mut at = [0usize; 9];
-    for (a, c) in at.iter_mut().zip(cols) {
-        *a = c?;
-    }
+    .into_iter()
+    .map(col)
+    .collect::<std::result::Result<Vec<usize>, String>>()?;
     let mut rows = Vec::new();
     for (n, record) in reader.records().enumerate() {
         let line = n + 2;
@@ -432,11 +434,10 @@ pub fn read_plot_rows(text: &str) -> std::result::Result<Vec<SweepRow>, String> 
         let bad = |i: usize| format!("line {line}, {}: {:?}", &header[at[i]], &r[at[i]]);
         let int = |i: usize| r[at[i]].parse::<usize>().map_err(|_| bad(i));
         let ms = |i: usize| r[at[i]].parse::<f64>().map_err(|_| bad(i));
-        let mode = match &r[at[1]] {
-            "tiled" => Culling::Tiled,
-            "brute" => Culling::Brute,
-            _ => return Err(bad(1)),
-        };
+        let mode = [Culling::Tiled, Culling::Brute]
+            .into_iter()
+            .find(|c| culling_name(*c) == &r[at[1]])
+            .ok_or_else(|| bad(1))?;
         let total = Timing {
             median: ms(5)?,
             p10: ms(6)?,
@@ -561,7 +562,7 @@ fn draw(
         };
         let line = chart.draw_series(LineSeries::new(pts.clone(), style))?;
         if text {
-            line.label(format!("{} {}x{}", name(*mode), res[0], res[1]))
+            line.label(format!("{} {}x{}", culling_name(*mode), res[0], res[1]))
                 .legend(move |(x, y)| {
                     PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3))
                 });

@@ -171,7 +171,7 @@ fn layout(rows: &[Row]) -> (Vec<Point>, (f64, f64), (f64, f64)) {
         (a.min(e.max(ERROR_FLOOR)), b.max(e))
     });
     let (e0, top) = (e0 / 5.0, e1 * 5.0);
-    let pick = super::table::recommended(rows).map(|i| &rows[i] as *const Row);
+    let pick = super::table::recommended(rows).map(|i| &rows[i]);
     let points = finite
         .into_iter()
         .map(|r| {
@@ -192,7 +192,7 @@ fn layout(rows: &[Row]) -> (Vec<Point>, (f64, f64), (f64, f64)) {
                 },
                 label: format!("{}{suffix}", r.variant),
                 gpu: r.kind == "gpu",
-                recommended: pick == Some(r as *const Row),
+                recommended: pick.is_some_and(|p| std::ptr::eq(p, r)),
                 key: (r.shade_ms.median, e),
             }
         })

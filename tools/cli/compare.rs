@@ -133,8 +133,9 @@ pub fn run(args: CompareArgs) -> Result<()> {
         bail!("--tolerance {}: a difference of 0 or more", args.tolerance);
     }
     if let Some(p) = &args.diff {
-        // Checked before any work: a bad name fails first.
+        // Checked before any work: a bad name or folder fails first.
         diff_format(p)?;
+        crate::common::check_output_folders(&[("--diff", Some(p))])?;
     }
     let a = load(&args.image)?;
     let b = load(&args.reference)?;

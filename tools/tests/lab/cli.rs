@@ -1360,7 +1360,7 @@ fn what_can_be_checked_before_work_is_refused_first() {
     let ok = dir.join("x.png");
     let ok = ok.to_str().expect("utf-8");
     let scene = "assets/tests/spot.json";
-    let cases: [(&[&str], &[&str]); 9] = [
+    let cases: [(&[&str], &[&str]); 10] = [
         (
             &["render", scene, "-o", "no_such_dir/x.png"],
             &["-o", "no_such_dir", "does not exist"],
@@ -1403,6 +1403,10 @@ fn what_can_be_checked_before_work_is_refused_first() {
         (
             &["bench", "assets/bench/many_lights.json", "--output", "exr"],
             &["--output applies to the specialization benchmark"],
+        ),
+        (
+            &["compare", ok, ok, "--diff", "no_such_dir/d.png"],
+            &["--diff", "does not exist"],
         ),
     ];
     for (args, wants) in cases {
